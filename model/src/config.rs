@@ -1,0 +1,699 @@
+//! Isolator descriptions as data: the TOML schema (MODEL.md §2), its
+//! validation, and the paper preset embedded from `presets/paper.toml`.
+//!
+//! Every error names the field as a TOML path and, when the description came
+//! from a file, the line where that field stands.
+
+use crate::error::{finite, non_negative, positive, Error};
+use crate::tabulated::TabulatedMobility;
+use nalgebra::Vector3;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// The paper preset (MODEL.md §2), as shipped in `presets/paper.toml`.
+pub const PAPER_PRESET_TOML: &str = include_str!("../../presets/paper.toml");
+
+/// Standard gravity used for the static preload (MODEL.md §2), m/s².
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// Solid cylinder source standing on the plane of the top joints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SourceConfig {
+    /// Cylinder radius r_A, m.
+    pub radius: f64,
+    /// Cylinder height, m.
+    pub height: f64,
+    /// Density, kg/m³.
+    pub density: f64,
+    /// Centre of mass c, m; `None` puts it on the z axis, half a height above
+    /// the plane of the top joints (MODEL.md §2).
+    pub centre: Option<Vector3<f64>>,
+}
+
+/// One limb: spring ∥ damper, optionally with distributed mass (a rod).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LimbConfig {
+    /// Index (0-based) of the top joint B_j the limb runs to (Eq. 9).
+    pub top_joint: usize,
+    /// Axial stiffness k_i, N/m.
+    pub stiffness: f64,
+    /// Axial damping c_i, N·s/m.
+    pub damping: f64,
+    /// Distributed mass m_l, kg; 0 for a massless spring-damper.
+    pub mass: f64,
+}
+
+/// How the plate's modal damping is modelled (MODEL.md §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DampingModel {
+    /// `d_n = ω_n² − ω² + j η ω_n ω` (ζ = η/2); realisable in the time domain.
+    Viscous,
+    /// `d_n = ω_n²(1 + jη) − ω²`; frequency domain only.
+    Hysteretic,
+}
+
+/// Concentrated masses at the bottom joints (paper §2.3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum JointMasses {
+    /// `m_i = f_i⁰ S_iz / g` from the static axial forces under the source's weight.
+    Static,
+    /// No joint masses.
+    None,
+    /// Given masses, kg.
+    Given([f64; 6]),
+}
+
+/// The clamped circular plate foundation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlateConfig {
+    /// Radius a, m.
+    pub radius: f64,
+    /// Thickness h, m.
+    pub thickness: f64,
+    /// Density ρ, kg/m³.
+    pub density: f64,
+    /// Young's modulus E, Pa.
+    pub youngs_modulus: f64,
+    /// Poisson's ratio ν.
+    pub poisson_ratio: f64,
+    /// Loss factor η.
+    pub loss_factor: f64,
+    /// Modal damping model.
+    pub damping_model: DampingModel,
+    /// Number of modes kept (a degenerate pair is never split).
+    pub modes: usize,
+    /// Add the residual flexibility R of the modes left out.
+    pub residual_flexibility: bool,
+}
+
+/// What the bottom joints stand on.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FoundationKind {
+    /// γ = 0.
+    Rigid,
+    /// Clamped thin circular plate (MODEL.md §3).
+    ClampedPlate(PlateConfig),
+    /// A 6×6 joint mobility read from a CSV file, interpolated in frequency.
+    Tabulated {
+        /// The file, as resolved when the config was read.
+        file: PathBuf,
+        /// Its contents.
+        data: TabulatedMobility,
+    },
+}
+
+/// The foundation and its joint masses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FoundationConfig {
+    /// The substructure.
+    pub kind: FoundationKind,
+    /// Masses added at the joints.
+    pub joint_masses: JointMasses,
+}
+
+/// The harmonic excitation of the source (paper §3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Excitation {
+    /// Frequency, Hz.
+    pub frequency: f64,
+    /// Amplitude of F_S = [Fx, Fy, Fz, Mx, My, Mz] at the centre of mass (N, N·m).
+    pub amplitude: [f64; 6],
+}
+
+/// One isolator, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IsolatorConfig {
+    /// Name of the description.
+    pub name: String,
+    /// The rigid source.
+    pub source: SourceConfig,
+    /// Top joints B1–B3, m (z down).
+    pub top: [Vector3<f64>; 3],
+    /// Bottom joints A1–A6, m, on the plate's mid-plane z = 0.
+    pub bottom: [Vector3<f64>; 6],
+    /// The six limbs.
+    pub limbs: [LimbConfig; 6],
+    /// The foundation.
+    pub foundation: FoundationConfig,
+    /// The harmonic case.
+    pub excitation: Excitation,
+}
+
+// ---------------------------------------------------------------------------
+// Raw serde schema
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawConfig {
+    name: Option<String>,
+    source: RawSource,
+    joints: RawJoints,
+    limbs: RawLimbs,
+    foundation: RawFoundation,
+    excitation: Option<RawExcitation>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSource {
+    radius: f64,
+    height: f64,
+    density: f64,
+    centre: Option<Vec<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawJoints {
+    top: Vec<Vec<f64>>,
+    bottom: Vec<Vec<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLimbs {
+    top_joint: Vec<i64>,
+    stiffness: Vec<f64>,
+    damping: Vec<f64>,
+    mass: Option<Vec<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFoundation {
+    kind: String,
+    radius: Option<f64>,
+    thickness: Option<f64>,
+    density: Option<f64>,
+    youngs_modulus: Option<f64>,
+    poisson_ratio: Option<f64>,
+    loss_factor: Option<f64>,
+    damping_model: Option<String>,
+    modes: Option<i64>,
+    residual_flexibility: Option<bool>,
+    joint_masses: Option<toml::Value>,
+    file: Option<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawExcitation {
+    frequency: Option<f64>,
+    amplitude: Option<Vec<f64>>,
+}
+
+fn exactly<const N: usize>(path: &str, what: &str, v: &[f64]) -> Result<[f64; N], Error> {
+    if v.len() != N {
+        return Err(Error::field(
+            path,
+            format!("expected {N} {what}, got {}", v.len()),
+        ));
+    }
+    let mut out = [0.0; N];
+    for (i, x) in v.iter().enumerate() {
+        out[i] = finite(&format!("{path}[{i}]"), *x)?;
+    }
+    Ok(out)
+}
+
+fn points<const N: usize>(path: &str, v: &[Vec<f64>]) -> Result<[Vector3<f64>; N], Error> {
+    if v.len() != N {
+        return Err(Error::field(
+            path,
+            format!("expected {N} joints [x, y, z], got {}", v.len()),
+        ));
+    }
+    let mut out = [Vector3::zeros(); N];
+    for (i, p) in v.iter().enumerate() {
+        let a: [f64; 3] = exactly(&format!("{path}[{i}]"), "coordinates [x, y, z]", p)?;
+        out[i] = Vector3::from(a);
+    }
+    Ok(out)
+}
+
+impl IsolatorConfig {
+    /// The paper preset (MODEL.md §2).
+    pub fn paper() -> Self {
+        Self::from_toml_str(PAPER_PRESET_TOML, "paper preset", None)
+            .expect("the embedded paper preset is valid")
+    }
+
+    /// Reads a config file; a tabulated foundation's file is resolved
+    /// relative to the config's folder.
+    pub fn from_file(path: &Path) -> Result<Self, Error> {
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            Error::field("", format!("cannot read the file: {e}")).with_origin(&origin)
+        })?;
+        Self::from_toml_str(&text, &origin, path.parent())
+    }
+
+    /// Parses and validates a TOML description. `origin` names it in errors;
+    /// `base_dir` resolves relative file names (tabulated foundations).
+    pub fn from_toml_str(text: &str, origin: &str, base_dir: Option<&Path>) -> Result<Self, Error> {
+        let raw: RawConfig = toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|s| line_of(text, s.start));
+            let msg = e.message().to_string();
+            let path = locate_serde_path(text, e.span());
+            Error {
+                origin: Some(origin.to_string()),
+                path,
+                line,
+                reason: msg,
+            }
+        })?;
+        Self::from_raw(raw, base_dir).map_err(|e| attach_line(e, text, origin))
+    }
+
+    fn from_raw(raw: RawConfig, base_dir: Option<&Path>) -> Result<Self, Error> {
+        let s = &raw.source;
+        let centre = match &s.centre {
+            None => None,
+            Some(v) => Some(Vector3::from(exactly::<3>(
+                "source.centre",
+                "coordinates",
+                v,
+            )?)),
+        };
+        let source = SourceConfig {
+            radius: positive("source.radius", s.radius)?,
+            height: positive("source.height", s.height)?,
+            density: positive("source.density", s.density)?,
+            centre,
+        };
+        let top: [Vector3<f64>; 3] = points("joints.top", &raw.joints.top)?;
+        let bottom: [Vector3<f64>; 6] = points("joints.bottom", &raw.joints.bottom)?;
+
+        let l = &raw.limbs;
+        if l.top_joint.len() != 6 {
+            return Err(Error::field(
+                "limbs.top_joint",
+                format!(
+                    "expected 6 entries (one per limb), got {}",
+                    l.top_joint.len()
+                ),
+            ));
+        }
+        let stiffness: [f64; 6] =
+            exactly("limbs.stiffness", "entries (one per limb)", &l.stiffness)?;
+        let damping: [f64; 6] = exactly("limbs.damping", "entries (one per limb)", &l.damping)?;
+        let mass: [f64; 6] = match &l.mass {
+            None => [0.0; 6],
+            Some(m) => exactly("limbs.mass", "entries (one per limb)", m)?,
+        };
+        let mut limbs = [LimbConfig {
+            top_joint: 0,
+            stiffness: 0.0,
+            damping: 0.0,
+            mass: 0.0,
+        }; 6];
+        for i in 0..6 {
+            let tj = l.top_joint[i];
+            if !(1..=3).contains(&tj) {
+                return Err(Error::field(
+                    format!("limbs.top_joint[{i}]"),
+                    format!("limb {}: top joint must be 1, 2 or 3, got {tj}", i + 1),
+                ));
+            }
+            limbs[i] = LimbConfig {
+                top_joint: (tj - 1) as usize,
+                stiffness: positive(&format!("limbs.stiffness[{i}]"), stiffness[i])?,
+                damping: non_negative(&format!("limbs.damping[{i}]"), damping[i])?,
+                mass: non_negative(&format!("limbs.mass[{i}]"), mass[i])?,
+            };
+        }
+
+        let foundation = foundation_from_raw(&raw.foundation, base_dir)?;
+
+        let excitation = match &raw.excitation {
+            None => Excitation {
+                frequency: 120.0,
+                amplitude: [1.0, 0.0, 1.0, 0.0, 1.0, 0.0],
+            },
+            Some(e) => Excitation {
+                frequency: positive("excitation.frequency", e.frequency.unwrap_or(120.0))?,
+                amplitude: match &e.amplitude {
+                    None => [1.0, 0.0, 1.0, 0.0, 1.0, 0.0],
+                    Some(a) => exactly(
+                        "excitation.amplitude",
+                        "entries [Fx, Fy, Fz, Mx, My, Mz]",
+                        a,
+                    )?,
+                },
+            },
+        };
+
+        let cfg = IsolatorConfig {
+            name: raw.name.clone().unwrap_or_else(|| "unnamed".to_string()),
+            source,
+            top,
+            bottom,
+            limbs,
+            foundation,
+            excitation,
+        };
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Checks what the schema alone cannot: coincident joints, zero-length
+    /// limbs, bottom joints off the plate, a source whose centre is undefined.
+    /// Called by every constructor; call it again after editing fields.
+    pub fn validate(&self) -> Result<(), Error> {
+        let s = &self.source;
+        positive("source.radius", s.radius)?;
+        positive("source.height", s.height)?;
+        positive("source.density", s.density)?;
+        // all nine joints distinct
+        let mut all: Vec<(String, Vector3<f64>)> = Vec::with_capacity(9);
+        for (j, p) in self.top.iter().enumerate() {
+            all.push((format!("joints.top[{j}]"), *p));
+        }
+        for (i, p) in self.bottom.iter().enumerate() {
+            all.push((format!("joints.bottom[{i}]"), *p));
+        }
+        let scale = all
+            .iter()
+            .map(|(_, p)| p.norm())
+            .fold(0.0, f64::max)
+            .max(1e-3);
+        for a in 0..all.len() {
+            for b in a + 1..all.len() {
+                if (all[a].1 - all[b].1).norm() <= 1e-9 * scale {
+                    return Err(Error::field(
+                        all[b].0.clone(),
+                        format!("coincides with {} at {:?}", all[a].0, all[b].1.as_slice()),
+                    ));
+                }
+            }
+        }
+        for (i, p) in self.bottom.iter().enumerate() {
+            if p.z.abs() > 1e-9 * scale {
+                return Err(Error::field(
+                    format!("joints.bottom[{i}]"),
+                    format!(
+                        "bottom joint A{} must lie on the foundation's mid-plane z = 0, got z = {}",
+                        i + 1,
+                        p.z
+                    ),
+                ));
+            }
+        }
+        if self.source.centre.is_none() {
+            let z0 = self.top[0].z;
+            if self.top.iter().any(|p| (p.z - z0).abs() > 1e-9 * scale) {
+                return Err(Error::field(
+                    "joints.top",
+                    "the top joints are not in one horizontal plane, so the cylinder's base is undefined: \
+                     make their z equal or give source.centre",
+                ));
+            }
+        }
+        for (i, l) in self.limbs.iter().enumerate() {
+            if l.top_joint > 2 {
+                return Err(Error::field(
+                    format!("limbs.top_joint[{i}]"),
+                    "top joint must be 1, 2 or 3",
+                ));
+            }
+            positive(&format!("limbs.stiffness[{i}]"), l.stiffness)?;
+            non_negative(&format!("limbs.damping[{i}]"), l.damping)?;
+            non_negative(&format!("limbs.mass[{i}]"), l.mass)?;
+            let len = (self.top[l.top_joint] - self.bottom[i]).norm();
+            if len <= 1e-9 * scale {
+                return Err(Error::field(
+                    format!("limbs.top_joint[{i}]"),
+                    format!("limb {} has zero length", i + 1),
+                ));
+            }
+        }
+        if let FoundationKind::ClampedPlate(p) = &self.foundation.kind {
+            for (i, b) in self.bottom.iter().enumerate() {
+                let r = (b.x * b.x + b.y * b.y).sqrt();
+                if r >= p.radius {
+                    return Err(Error::field(
+                        format!("joints.bottom[{i}]"),
+                        format!(
+                            "bottom joint A{} at radius {r} m is not inside the clamped plate (foundation.radius = {} m)",
+                            i + 1,
+                            p.radius
+                        ),
+                    ));
+                }
+            }
+        }
+        if let JointMasses::Given(m) = self.foundation.joint_masses {
+            for (i, v) in m.iter().enumerate() {
+                non_negative(&format!("foundation.joint_masses[{i}]"), *v)?;
+            }
+        }
+        positive("excitation.frequency", self.excitation.frequency)?;
+        for (i, a) in self.excitation.amplitude.iter().enumerate() {
+            finite(&format!("excitation.amplitude[{i}]"), *a)?;
+        }
+        Ok(())
+    }
+}
+
+fn foundation_from_raw(
+    f: &RawFoundation,
+    base_dir: Option<&Path>,
+) -> Result<FoundationConfig, Error> {
+    const PLATE_KEYS: [&str; 9] = [
+        "radius",
+        "thickness",
+        "density",
+        "youngs_modulus",
+        "poisson_ratio",
+        "loss_factor",
+        "damping_model",
+        "modes",
+        "residual_flexibility",
+    ];
+    let present = |k: &str| -> bool {
+        match k {
+            "radius" => f.radius.is_some(),
+            "thickness" => f.thickness.is_some(),
+            "density" => f.density.is_some(),
+            "youngs_modulus" => f.youngs_modulus.is_some(),
+            "poisson_ratio" => f.poisson_ratio.is_some(),
+            "loss_factor" => f.loss_factor.is_some(),
+            "damping_model" => f.damping_model.is_some(),
+            "modes" => f.modes.is_some(),
+            "residual_flexibility" => f.residual_flexibility.is_some(),
+            "file" => f.file.is_some(),
+            _ => false,
+        }
+    };
+    let not_for = |kind: &str, keys: &[&str]| -> Result<(), Error> {
+        for k in keys {
+            if present(k) {
+                return Err(Error::field(
+                    format!("foundation.{k}"),
+                    format!("not used by kind = \"{kind}\"; remove it"),
+                ));
+            }
+        }
+        Ok(())
+    };
+    let joint_masses = match &f.joint_masses {
+        None => JointMasses::Static,
+        Some(toml::Value::String(s)) if s == "static" => JointMasses::Static,
+        Some(toml::Value::String(s)) if s == "none" => JointMasses::None,
+        Some(toml::Value::Array(a)) => {
+            let mut v = Vec::with_capacity(a.len());
+            for (i, x) in a.iter().enumerate() {
+                let val = match x {
+                    toml::Value::Float(x) => *x,
+                    toml::Value::Integer(x) => *x as f64,
+                    other => {
+                        return Err(Error::field(
+                            format!("foundation.joint_masses[{i}]"),
+                            format!("expected a mass in kg, got {}", other.type_str()),
+                        ))
+                    }
+                };
+                v.push(non_negative(&format!("foundation.joint_masses[{i}]"), val)?);
+            }
+            JointMasses::Given(exactly(
+                "foundation.joint_masses",
+                "masses (one per bottom joint)",
+                &v,
+            )?)
+        }
+        Some(other) => {
+            return Err(Error::field(
+                "foundation.joint_masses",
+                format!("expected \"static\", \"none\" or a list of six masses, got {other}"),
+            ))
+        }
+    };
+    let kind = match f.kind.as_str() {
+        "rigid" => {
+            not_for("rigid", &PLATE_KEYS)?;
+            not_for("rigid", &["file"])?;
+            FoundationKind::Rigid
+        }
+        "tabulated" => {
+            not_for("tabulated", &PLATE_KEYS)?;
+            let Some(name) = &f.file else {
+                return Err(Error::field(
+                    "foundation.file",
+                    "kind = \"tabulated\" needs file = \"mobility.csv\" (6×6 joint mobility against frequency)",
+                ));
+            };
+            let path = match base_dir {
+                Some(d) if Path::new(name).is_relative() => d.join(name),
+                _ => PathBuf::from(name),
+            };
+            let data = TabulatedMobility::from_file(&path).map_err(|e| Error {
+                origin: None,
+                path: "foundation.file".into(),
+                line: None,
+                reason: e.to_string(),
+            })?;
+            FoundationKind::Tabulated { file: path, data }
+        }
+        "clamped-plate" => {
+            not_for("clamped-plate", &["file"])?;
+            let need = |k: &str, v: Option<f64>| -> Result<f64, Error> {
+                v.ok_or_else(|| {
+                    Error::field(
+                        format!("foundation.{k}"),
+                        "missing: kind = \"clamped-plate\" needs it",
+                    )
+                })
+            };
+            let nu = finite(
+                "foundation.poisson_ratio",
+                need("poisson_ratio", f.poisson_ratio)?,
+            )?;
+            if !(-1.0 < nu && nu < 0.5) {
+                return Err(Error::field(
+                    "foundation.poisson_ratio",
+                    format!("must be in (−1, 0.5), got {nu}"),
+                ));
+            }
+            let modes = f.modes.unwrap_or(30);
+            if !(1..=2000).contains(&modes) {
+                return Err(Error::field(
+                    "foundation.modes",
+                    format!("must be between 1 and 2000, got {modes}"),
+                ));
+            }
+            let damping_model = match f.damping_model.as_deref() {
+                None | Some("viscous") => DampingModel::Viscous,
+                Some("hysteretic") => DampingModel::Hysteretic,
+                Some(other) => {
+                    return Err(Error::field(
+                        "foundation.damping_model",
+                        format!("expected \"viscous\" or \"hysteretic\", got \"{other}\""),
+                    ))
+                }
+            };
+            FoundationKind::ClampedPlate(PlateConfig {
+                radius: positive("foundation.radius", need("radius", f.radius)?)?,
+                thickness: positive("foundation.thickness", need("thickness", f.thickness)?)?,
+                density: positive("foundation.density", need("density", f.density)?)?,
+                youngs_modulus: positive(
+                    "foundation.youngs_modulus",
+                    need("youngs_modulus", f.youngs_modulus)?,
+                )?,
+                poisson_ratio: nu,
+                loss_factor: non_negative("foundation.loss_factor", f.loss_factor.unwrap_or(0.0))?,
+                damping_model,
+                modes: modes as usize,
+                residual_flexibility: f.residual_flexibility.unwrap_or(true),
+            })
+        }
+        other => {
+            return Err(Error::field(
+                "foundation.kind",
+                format!("expected \"clamped-plate\", \"rigid\" or \"tabulated\", got \"{other}\""),
+            ))
+        }
+    };
+    Ok(FoundationConfig { kind, joint_masses })
+}
+
+// ---------------------------------------------------------------------------
+// Locating fields in the source text
+
+/// 1-based line of byte offset `pos` in `text`.
+pub(crate) fn line_of(text: &str, pos: usize) -> usize {
+    text[..pos.min(text.len())]
+        .bytes()
+        .filter(|&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// Adds the line of `e.path` in `text` (if the field is written there) and the origin.
+pub(crate) fn attach_line(mut e: Error, text: &str, origin: &str) -> Error {
+    if e.line.is_none() {
+        e.line = locate(text, &e.path);
+    }
+    e.with_origin(origin)
+}
+
+/// Line of a TOML path like `limbs.stiffness[2]` in `text`, or of the
+/// nearest enclosing field written there.
+pub fn locate(text: &str, path: &str) -> Option<usize> {
+    let doc = toml_edit::Document::parse(text.to_string()).ok()?;
+    let mut segments: Vec<(String, Vec<usize>)> = Vec::new();
+    for part in path.split('.') {
+        let mut it = part.split('[');
+        let key = it.next().unwrap_or("").to_string();
+        let idx = it
+            .filter_map(|s| s.trim_end_matches(']').parse::<usize>().ok())
+            .collect();
+        segments.push((key, idx));
+    }
+    let mut best: Option<std::ops::Range<usize>> = None;
+    let mut item: &toml_edit::Item = doc.as_item();
+    for (key, idx) in &segments {
+        let Some(table) = item.as_table_like() else {
+            break;
+        };
+        let Some((k, next)) = table.get_key_value(key) else {
+            break;
+        };
+        best = k.span().or_else(|| next.span()).or(best);
+        item = next;
+        let mut value = item.as_value();
+        for &i in idx {
+            let Some(v) = value.and_then(|v| v.as_array()).and_then(|a| a.get(i)) else {
+                value = None;
+                break;
+            };
+            best = v.span().or(best);
+            value = Some(v);
+        }
+    }
+    best.map(|r| line_of(text, r.start))
+}
+
+/// The dotted path of the innermost table around a serde error's span.
+fn locate_serde_path(text: &str, span: Option<std::ops::Range<usize>>) -> String {
+    let Some(span) = span else {
+        return String::new();
+    };
+    // the last [header] above the error's position
+    let head = &text[..span.start.min(text.len())];
+    head.lines()
+        .rev()
+        .find_map(|l| {
+            let t = l.trim();
+            (t.starts_with('[') && !t.starts_with("[[") && t.ends_with(']')
+                || t.starts_with('[') && t.contains(']') && !t.contains('='))
+            .then(|| {
+                t.trim_start_matches('[')
+                    .split(']')
+                    .next()
+                    .unwrap_or("")
+                    .trim()
+                    .to_string()
+            })
+        })
+        .unwrap_or_default()
+}

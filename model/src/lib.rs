@@ -1,0 +1,38 @@
+//! # isolator-model
+//!
+//! The mobility model of a weakly coupled parallel multi-DIM isolator, after
+//! "Mobility matrix of a weakly coupled parallel multi-DIM isolator based on
+//! axial force solution": a rigid source on six spring-damper limbs (3-2-1)
+//! on a clamped circular plate. Conventions, preset and formulations follow
+//! the project's `MODEL.md`: SI units, z down, axial forces positive in
+//! tension, complex amplitudes with e^{jωt}.
+//!
+//! * [`config`] — the TOML description and its validation.
+//! * [`geometry`] — limb lines, G and the axial force solution (Eq. 1–11).
+//! * [`system`] — source α, limbs β, foundation γ, both couplings (Eq. 29–37),
+//!   power flows (Eq. 38–39).
+//! * [`plate`], [`bessel`] — the clamped plate's modes, Green's function and
+//!   residual flexibility.
+//! * [`sweep`] — allocation-free frequency sweeps.
+//! * [`statespace`] — the time-domain realisation (M, C, K; first-order form)
+//!   and the coupled system's modes.
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod bessel;
+pub mod config;
+pub mod error;
+pub mod geometry;
+pub mod plate;
+pub mod statespace;
+pub mod sweep;
+pub mod system;
+pub mod tabulated;
+
+/// Complex number type used throughout.
+pub type C64 = num_complex::Complex64;
+
+pub use config::IsolatorConfig;
+pub use error::Error;
+pub use system::{Model, Response};

@@ -1,0 +1,701 @@
+//! The assembled isolator: source (α, Eq. 22), limbs (β, Eq. 27),
+//! foundation (γ, Eq. 28), their coupling (Eq. 29–37, MODEL.md §4) and the
+//! power flows (Eq. 38–39).
+
+#![allow(non_snake_case)]
+
+use crate::config::{FoundationKind, IsolatorConfig, JointMasses, STANDARD_GRAVITY};
+use crate::error::Error;
+use crate::geometry::{wrench_about_origin, Geometry};
+use crate::plate::ClampedPlate;
+use crate::tabulated::TabulatedMobility;
+use crate::C64;
+use nalgebra::{DMatrix, DVector, Matrix6, SMatrix, Vector3, Vector6};
+use std::f64::consts::PI;
+
+const J: C64 = C64::new(0.0, 1.0);
+
+/// Rigid source: a solid cylinder, axis along z (MODEL.md §2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Source {
+    /// Mass m = ρπr²h, kg.
+    pub mass: f64,
+    /// Principal moments of inertia at c, `[Ixx, Iyy, Izz]` with
+    /// `Ixx = Iyy = m(3r² + h²)/12`, `Izz = mr²/2`, kg·m².
+    pub inertia: [f64; 3],
+    /// Centre of mass c, m.
+    pub centre: Vector3<f64>,
+    /// Rigid-body mass matrix at c, `M_S = diag(m, m, m, Ixx, Iyy, Izz)`.
+    pub M: Matrix6<f64>,
+}
+
+impl Source {
+    /// Mass properties of a solid cylinder with its centre of mass at `centre`.
+    pub fn cylinder(radius: f64, height: f64, density: f64, centre: Vector3<f64>) -> Self {
+        let mass = density * PI * radius * radius * height;
+        let ixx = mass * (3.0 * radius * radius + height * height) / 12.0;
+        let izz = mass * radius * radius / 2.0;
+        let inertia = [ixx, ixx, izz];
+        let M = Matrix6::from_diagonal(&Vector6::new(mass, mass, mass, ixx, ixx, izz));
+        Source {
+            mass,
+            inertia,
+            centre,
+            M,
+        }
+    }
+
+    /// Rigid-body mobility at c, `Y_S = (jω M_S)⁻¹` (Eq. 22).
+    pub fn mobility(&self, omega: f64) -> Matrix6<C64> {
+        let mut y = Matrix6::zeros();
+        for k in 0..6 {
+            y[(k, k)] = C64::new(0.0, -1.0 / (omega * self.M[(k, k)]));
+        }
+        y
+    }
+}
+
+/// Limb model (MODEL.md §3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LimbModel {
+    /// Massless spring ∥ damper: impedance `z = c + k/(jω)`.
+    SpringDamper,
+    /// Rod with distributed mass (Kelvin–Voigt material).
+    Rod {
+        /// Distributed mass m_l, kg.
+        mass: f64,
+    },
+}
+
+/// One limb's axial constitutive data.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limb {
+    /// k_i, N/m.
+    pub stiffness: f64,
+    /// c_i, N·s/m.
+    pub damping: f64,
+    /// Model.
+    pub model: LimbModel,
+}
+
+impl Limb {
+    /// Interface flexibility (mobility) of the massless limb,
+    /// `y = jω/(k + jωc) = 1/z` (MODEL.md §3).
+    pub fn flexibility(&self, omega: f64) -> C64 {
+        J * omega / C64::new(self.stiffness, omega * self.damping)
+    }
+
+    /// Two-port mobility of a rod limb with both end forces and velocities
+    /// along +S_i (Eq. 27): `β = −j/(Z_c sin κl)·[[cos κl, 1], [1, cos κl]]`,
+    /// `κl = ω√(m_l/k*)`, `Z_c = √(k* m_l)`, `k* = k + jωc`. Returns
+    /// `(β11 = β22, β12 = β21)`; `None` for a massless limb.
+    pub fn rod_mobility(&self, omega: f64) -> Option<(C64, C64)> {
+        let LimbModel::Rod { mass } = self.model else {
+            return None;
+        };
+        let kstar = C64::new(self.stiffness, omega * self.damping);
+        let kl = omega * (C64::new(mass, 0.0) / kstar).sqrt();
+        let zc = (kstar * mass).sqrt();
+        let f = -J / (zc * kl.sin());
+        Some((f * kl.cos(), f))
+    }
+}
+
+/// The foundation substructure at the six bottom joints.
+#[derive(Debug, Clone)]
+pub enum Foundation {
+    /// γ = 0.
+    Rigid,
+    /// Clamped circular plate.
+    Plate(ClampedPlate),
+    /// Tabulated mobility.
+    Tabulated(TabulatedMobility),
+}
+
+/// Complex amplitudes and powers of one harmonic case (MODEL.md §1 signs,
+/// e^{jωt}, SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Response {
+    /// Excitation frequency, Hz.
+    pub frequency_hz: f64,
+    /// Source wrench F_S at c (Eq. 12).
+    pub force: Vector6<C64>,
+    /// Source twist v_S at c (Eq. 13, 32).
+    pub source_velocity: Vector6<C64>,
+    /// Axial force f at the top of each limb, tension positive (= −F_A).
+    pub axial_force: Vector6<C64>,
+    /// Axial force at the bottom of each limb (= F_C,ax, Eq. 34); equal to
+    /// `axial_force` for massless limbs.
+    pub axial_force_bottom: Vector6<C64>,
+    /// Limb elongation rates `ė = J_S v_S − D v_C`.
+    pub elongation_rate: Vector6<C64>,
+    /// Transverse velocity of bottom joint i, v_C,i (+z, Eq. 33).
+    pub joint_velocity: Vector6<C64>,
+    /// Transverse force on the plate at joint i, `F_C,i = S_iz f_bot,i` (Eq. 34).
+    pub joint_force: Vector6<C64>,
+    /// `P_in = ½ Re(F_Sᴴ v_S)` (Eq. 38), W.
+    pub power_in: f64,
+    /// `P_out = ½ Re(F_Cᴴ v_C)` (Eq. 39), W.
+    pub power_out: f64,
+    /// Power dissipated in the limbs: `½ Σ c_i |ė_i|²` for spring-dampers,
+    /// the net power into the limb for rods, W.
+    pub power_dissipated: f64,
+    /// Power transmissibility `T_P = P_out / P_in` (Fig. 8).
+    pub transmissibility: f64,
+}
+
+impl Response {
+    /// T_P in dB, `10 log10 T_P`.
+    pub fn transmissibility_db(&self) -> f64 {
+        10.0 * self.transmissibility.log10()
+    }
+}
+
+/// The isolator, assembled from its description.
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// The description it was built from.
+    pub config: IsolatorConfig,
+    /// Lines, G and its condition number.
+    pub geometry: Geometry,
+    /// The source.
+    pub source: Source,
+    /// The limbs.
+    pub limbs: [Limb; 6],
+    /// The foundation.
+    pub foundation: Foundation,
+    /// `J_S` (MODEL.md §3).
+    pub J_S: Matrix6<f64>,
+    /// `diag(D) = S_iz`.
+    pub d: [f64; 6],
+    /// Static axial forces under the source's weight, `f⁰ = G⁻¹ W_g`, N.
+    pub static_axial_force: Vector6<f64>,
+    /// Masses at the bottom joints, kg.
+    pub joint_mass: [f64; 6],
+    /// `J_S M_S⁻¹ J_Sᵀ` (α22 = this / jω).
+    Q: Matrix6<f64>,
+    /// `J_S M_S⁻¹` (α21 = this / jω).
+    JMinv: Matrix6<f64>,
+    all_massless: bool,
+}
+
+impl Model {
+    /// Assembles the model: G and the axial force solution, the source's
+    /// mass properties, the joint masses, the plate modes and R.
+    pub fn new(config: &IsolatorConfig) -> Result<Self, Error> {
+        config.validate()?;
+        let top_joint = std::array::from_fn(|i| config.limbs[i].top_joint);
+        let geometry = Geometry::new(config.top, config.bottom, top_joint)?;
+        let s = &config.source;
+        let centre = s
+            .centre
+            .unwrap_or_else(|| Vector3::new(0.0, 0.0, config.top[0].z - 0.5 * s.height));
+        let source = Source::cylinder(s.radius, s.height, s.density, centre);
+        let J_S = geometry.plucker_about(&centre);
+        let d = geometry.d_vector();
+        let weight = Vector6::new(0.0, 0.0, source.mass * STANDARD_GRAVITY, 0.0, 0.0, 0.0);
+        let static_axial_force = geometry.axial_forces(&wrench_about_origin(&centre, &weight));
+        let joint_mass = match config.foundation.joint_masses {
+            JointMasses::None => [0.0; 6],
+            JointMasses::Given(m) => m,
+            JointMasses::Static => {
+                let m: [f64; 6] =
+                    std::array::from_fn(|i| static_axial_force[i] * d[i] / STANDARD_GRAVITY);
+                if let Some(i) = m.iter().position(|&x| x < 0.0) {
+                    return Err(Error::field(
+                        "foundation.joint_masses",
+                        format!(
+                            "\"static\" gives a negative mass at joint A{} ({:.4} kg): limb {} is in tension \
+                             ({:.3} N) under the source's weight; give six masses explicitly or \"none\"",
+                            i + 1,
+                            m[i],
+                            i + 1,
+                            static_axial_force[i]
+                        ),
+                    ));
+                }
+                m
+            }
+        };
+        let limbs = std::array::from_fn(|i| {
+            let l = &config.limbs[i];
+            Limb {
+                stiffness: l.stiffness,
+                damping: l.damping,
+                model: if l.mass > 0.0 {
+                    LimbModel::Rod { mass: l.mass }
+                } else {
+                    LimbModel::SpringDamper
+                },
+            }
+        });
+        let foundation = match &config.foundation.kind {
+            FoundationKind::Rigid => Foundation::Rigid,
+            FoundationKind::ClampedPlate(p) => {
+                Foundation::Plate(ClampedPlate::new(p, &config.bottom)?)
+            }
+            FoundationKind::Tabulated { data, .. } => Foundation::Tabulated(data.clone()),
+        };
+        let Minv = Matrix6::from_diagonal(&source.M.diagonal().map(|m| 1.0 / m));
+        let JMinv = J_S * Minv;
+        let Q = JMinv * J_S.transpose();
+        let all_massless = limbs
+            .iter()
+            .all(|l: &Limb| l.model == LimbModel::SpringDamper);
+        Ok(Model {
+            config: config.clone(),
+            geometry,
+            source,
+            limbs,
+            foundation,
+            J_S,
+            d,
+            static_axial_force,
+            joint_mass,
+            Q,
+            JMinv,
+            all_massless,
+        })
+    }
+
+    /// Angular frequency of `f_hz`, rejecting f ≤ 0 and non-finite values.
+    pub fn omega(f_hz: f64) -> Result<f64, Error> {
+        if !f_hz.is_finite() || f_hz <= 0.0 {
+            return Err(Error::field(
+                "frequency",
+                format!("must be finite and > 0 Hz, got {f_hz}"),
+            ));
+        }
+        Ok(2.0 * PI * f_hz)
+    }
+
+    /// Foundation mobility at the joints, transverse (Eq. 28, MODEL.md §3):
+    /// the bare foundation's γ_b with the joint masses added as impedances,
+    /// `γ = (γ_b⁻¹ + jω diag m)⁻¹`, evaluated as `(I + jω γ_b diag m)⁻¹ γ_b`
+    /// (no inverse of γ_b, so a rigid foundation gives γ = 0). Allocation-free.
+    pub fn foundation_mobility(&self, omega: f64) -> Result<Matrix6<C64>, Error> {
+        let mut gb = Matrix6::zeros();
+        match &self.foundation {
+            Foundation::Rigid => return Ok(gb),
+            Foundation::Plate(p) => p.mobility_into(omega, &mut gb),
+            Foundation::Tabulated(t) => gb = t.at(omega / (2.0 * PI))?,
+        }
+        if self.joint_mass.iter().all(|&m| m == 0.0) {
+            return Ok(gb);
+        }
+        let mut a = Matrix6::identity();
+        for i in 0..6 {
+            for j in 0..6 {
+                a[(i, j)] += J * omega * gb[(i, j)] * self.joint_mass[j];
+            }
+        }
+        a.lu()
+            .solve(&gb)
+            .ok_or_else(|| singular(omega, "the foundation with its joint masses"))
+    }
+
+    /// Source mobility in axial coordinates (Eq. 22, MODEL.md §3):
+    /// `α = [[Y_S, Y_S J_Sᵀ], [J_S Y_S, J_S Y_S J_Sᵀ]]`.
+    pub fn alpha(&self, omega: f64) -> SMatrix<C64, 12, 12> {
+        let ys = self.source.mobility(omega);
+        let jc = self.J_S.map(|x| C64::new(x, 0.0));
+        let mut a = SMatrix::<C64, 12, 12>::zeros();
+        a.fixed_view_mut::<6, 6>(0, 0).copy_from(&ys);
+        a.fixed_view_mut::<6, 6>(0, 6)
+            .copy_from(&(ys * jc.transpose()));
+        a.fixed_view_mut::<6, 6>(6, 0).copy_from(&(jc * ys));
+        a.fixed_view_mut::<6, 6>(6, 6)
+            .copy_from(&(jc * ys * jc.transpose()));
+        a
+    }
+
+    /// The harmonic response to a source wrench `force` at `f_hz`
+    /// (MODEL.md §4, the sequential formulation of Eq. 29–36, generalised to
+    /// massless limbs). Allocation-free: this is the sweep's hot path.
+    pub fn solve(&self, f_hz: f64, force: &Vector6<C64>) -> Result<Response, Error> {
+        let omega = Self::omega(f_hz)?;
+        check_force(force)?;
+        let gamma = self.foundation_mobility(omega)?;
+        self.solve_with_gamma(f_hz, omega, force, &gamma)
+    }
+
+    /// [`Model::solve`] with the foundation's γ already evaluated.
+    pub(crate) fn solve_with_gamma(
+        &self,
+        f_hz: f64,
+        omega: f64,
+        force: &Vector6<C64>,
+        gamma: &Matrix6<C64>,
+    ) -> Result<Response, Error> {
+        let d = &self.d;
+        let inv_jw = C64::new(0.0, -1.0 / omega);
+        // γ_ax = D γ D
+        let mut gax = *gamma;
+        for i in 0..6 {
+            for j in 0..6 {
+                gax[(i, j)] *= d[i] * d[j];
+            }
+        }
+        // Ξ (F_C,ax = Ξ F_B1) and P (v_B1 = P F_B1), row by limb kind
+        let (xi, mut p) = if self.all_massless {
+            let mut p = gax;
+            for i in 0..6 {
+                p[(i, i)] += self.limbs[i].flexibility(omega);
+            }
+            (Matrix6::identity(), p)
+        } else {
+            self.xi_and_p(omega, &gax)?
+        };
+        // Θ = −(P + α22)⁻¹ α21, F_A = Θ F_S
+        for i in 0..6 {
+            for j in 0..6 {
+                p[(i, j)] += self.Q[(i, j)] * inv_jw;
+            }
+        }
+        let mut rhs = Vector6::zeros();
+        for i in 0..6 {
+            let mut s = C64::new(0.0, 0.0);
+            for k in 0..6 {
+                s += self.JMinv[(i, k)] * force[k];
+            }
+            rhs[i] = -s * inv_jw;
+        }
+        let f_a = p
+            .lu()
+            .solve(&rhs)
+            .ok_or_else(|| singular(omega, "the coupled system"))?;
+        let f_top = -f_a;
+        let f_bot = xi * f_top; // F_C,ax = −Ξ Θ F_S (Eq. 34)
+                                // v_S = α11 F_S + α12 F_A (Eq. 32)
+        let mut gen = *force;
+        for k in 0..6 {
+            for i in 0..6 {
+                gen[k] += self.J_S[(i, k)] * f_a[i];
+            }
+        }
+        let v_s = Vector6::from_fn(|k, _| gen[k] * inv_jw / self.source.M[(k, k)]);
+        let joint_force = Vector6::from_fn(|i, _| f_bot[i] * d[i]);
+        let joint_velocity = gamma * joint_force; // Eq. 33
+        Ok(self.finish(
+            f_hz,
+            omega,
+            force,
+            v_s,
+            f_top,
+            f_bot,
+            joint_velocity,
+            joint_force,
+        ))
+    }
+
+    /// Rows of Ξ and P for a mix of rod and massless limbs:
+    /// rod i: `(γ_ax + β22)_i F_C = β21 F_B1,i`, `P_i = β11 e_i − β12 Ξ_i`
+    /// (Eq. 35–36); massless i: `F_C,i = F_B1,i`, `P_i = (γ_ax Ξ)_i + y_i e_i`.
+    fn xi_and_p(
+        &self,
+        omega: f64,
+        gax: &Matrix6<C64>,
+    ) -> Result<(Matrix6<C64>, Matrix6<C64>), Error> {
+        let mut a = Matrix6::<C64>::zeros();
+        let mut b = Matrix6::<C64>::zeros();
+        let mut betas = [None; 6];
+        for i in 0..6 {
+            betas[i] = self.limbs[i].rod_mobility(omega);
+            match betas[i] {
+                Some((b11, b12)) => {
+                    for j in 0..6 {
+                        a[(i, j)] = gax[(i, j)];
+                    }
+                    a[(i, i)] += b11; // β22 = β11 for a uniform rod
+                    b[(i, i)] = b12; // β21 = β12
+                }
+                None => {
+                    a[(i, i)] = C64::new(1.0, 0.0);
+                    b[(i, i)] = C64::new(1.0, 0.0);
+                }
+            }
+        }
+        let xi = a
+            .lu()
+            .solve(&b)
+            .ok_or_else(|| singular(omega, "Ξ (Eq. 35)"))?;
+        let gx = gax * xi;
+        let mut p = Matrix6::zeros();
+        for i in 0..6 {
+            match betas[i] {
+                Some((b11, b12)) => {
+                    for j in 0..6 {
+                        p[(i, j)] = -b12 * xi[(i, j)];
+                    }
+                    p[(i, i)] += b11;
+                }
+                None => {
+                    for j in 0..6 {
+                        p[(i, j)] = gx[(i, j)];
+                    }
+                    p[(i, i)] += self.limbs[i].flexibility(omega);
+                }
+            }
+        }
+        Ok((xi, p))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn finish(
+        &self,
+        f_hz: f64,
+        omega: f64,
+        force: &Vector6<C64>,
+        v_s: Vector6<C64>,
+        f_top: Vector6<C64>,
+        f_bot: Vector6<C64>,
+        joint_velocity: Vector6<C64>,
+        joint_force: Vector6<C64>,
+    ) -> Response {
+        let mut v_top = Vector6::zeros();
+        for i in 0..6 {
+            let mut s = C64::new(0.0, 0.0);
+            for k in 0..6 {
+                s += self.J_S[(i, k)] * v_s[k];
+            }
+            v_top[i] = s;
+        }
+        let v_bot = Vector6::from_fn(|i, _| self.d[i] * joint_velocity[i]);
+        let elongation_rate = v_top - v_bot;
+        let power_in = 0.5
+            * force
+                .iter()
+                .zip(v_s.iter())
+                .map(|(f, v)| (f.conj() * v).re)
+                .sum::<f64>();
+        let power_out = 0.5
+            * joint_force
+                .iter()
+                .zip(joint_velocity.iter())
+                .map(|(f, v)| (f.conj() * v).re)
+                .sum::<f64>();
+        let mut power_dissipated = 0.0;
+        for i in 0..6 {
+            power_dissipated += match self.limbs[i].model {
+                LimbModel::SpringDamper => {
+                    0.5 * self.limbs[i].damping * elongation_rate[i].norm_sqr()
+                }
+                // net power into the rod: F_B1 = f_top at the top, F_B2 = −f_bot at the bottom
+                LimbModel::Rod { .. } => {
+                    0.5 * ((f_top[i].conj() * v_top[i]).re - (f_bot[i].conj() * v_bot[i]).re)
+                }
+            };
+        }
+        let _ = omega;
+        Response {
+            frequency_hz: f_hz,
+            force: *force,
+            source_velocity: v_s,
+            axial_force: f_top,
+            axial_force_bottom: f_bot,
+            elongation_rate,
+            joint_velocity,
+            joint_force,
+            power_in,
+            power_out,
+            power_dissipated,
+            transmissibility: power_out / power_in,
+        }
+    }
+
+    /// The paper's sequential formulation, literally (Eq. 29–36 in axial
+    /// coordinates, MODEL.md §4.1), returning (Ξ, Θ) with
+    /// `F_C,ax = −Ξ Θ F_S` and `F_A = Θ F_S`. For massless limbs the limit
+    /// β → spring-damper is used (Ξ = I, `β11 − β12 Ξ → −(γ_ax + diag y)`).
+    pub fn xi_theta(&self, f_hz: f64) -> Result<(Matrix6<C64>, Matrix6<C64>), Error> {
+        let omega = Self::omega(f_hz)?;
+        let gamma = self.foundation_mobility(omega)?;
+        let gax = Matrix6::from_fn(|i, j| gamma[(i, j)] * self.d[i] * self.d[j]);
+        let (xi, p) = self.xi_and_p(omega, &gax)?;
+        let alpha = self.alpha(omega);
+        let a22: Matrix6<C64> = alpha.fixed_view::<6, 6>(6, 6).into();
+        let a21: Matrix6<C64> = alpha.fixed_view::<6, 6>(6, 0).into();
+        // Θ = (β12 Ξ − α22 − β11)⁻¹ α21 with β12Ξ − β11 = −P
+        let m = -p - a22;
+        let theta = m
+            .lu()
+            .solve(&a21)
+            .ok_or_else(|| singular(omega, "Θ (Eq. 36)"))?;
+        Ok((xi, theta))
+    }
+
+    /// Dual assembly with the limbs as interface (LM-FBS, MODEL.md §4.2):
+    /// `Y = blkdiag(Y_S, γ, β_rods)`, signed Boolean/geometric `Bm`,
+    /// `λ = (Bm Y Bmᵀ + diag y)⁻¹ Bm Y F_ext`, `u = Y (F_ext − Bmᵀ λ)`.
+    /// Rod limbs are substructures of their own with rigid interfaces at both
+    /// ends; massless limbs are interface flexibilities. `plate_force` is an
+    /// external transverse force at the joints (+z), N.
+    pub fn solve_dual(
+        &self,
+        f_hz: f64,
+        force: &Vector6<C64>,
+        plate_force: &Vector6<C64>,
+    ) -> Result<Response, Error> {
+        let omega = Self::omega(f_hz)?;
+        check_force(force)?;
+        check_force(plate_force)?;
+        let gamma = self.foundation_mobility(omega)?;
+        let dual = self.dual_matrices(omega, &gamma);
+        let n = dual.y.nrows();
+        let mut fext = DVector::<C64>::zeros(n);
+        for k in 0..6 {
+            fext[k] = force[k];
+            fext[6 + k] = plate_force[k];
+        }
+        let yf = &dual.y * &fext;
+        let lambda = dual
+            .interface
+            .clone()
+            .lu()
+            .solve(&(&dual.b * &yf))
+            .ok_or_else(|| singular(omega, "the interface problem"))?;
+        let u = &dual.y * (fext - dual.b.transpose() * &lambda);
+        let v_s = Vector6::from_fn(|k, _| u[k]);
+        let joint_velocity = Vector6::from_fn(|i, _| u[6 + i]);
+        let f_top = Vector6::from_fn(|i, _| lambda[dual.top_row[i]]);
+        let f_bot = Vector6::from_fn(|i, _| lambda[dual.bottom_row[i]]);
+        // the force the isolator exerts on the plate (external force excluded)
+        let joint_force = Vector6::from_fn(|i, _| self.d[i] * f_bot[i]);
+        Ok(self.finish(
+            f_hz,
+            omega,
+            force,
+            v_s,
+            f_top,
+            f_bot,
+            joint_velocity,
+            joint_force,
+        ))
+    }
+
+    /// The coupled mobility of Eq. 37, `[v_S; v_C] = Γ [F_S; F_C]` with F_C
+    /// here an external transverse force on the plate at the joints:
+    /// `Γ = Y − Y Bmᵀ (Bm Y Bmᵀ + diag y)⁻¹ Bm Y` restricted to the source
+    /// and joint DOFs (MODEL.md §4.2).
+    pub fn coupled_mobility(&self, f_hz: f64) -> Result<SMatrix<C64, 12, 12>, Error> {
+        let omega = Self::omega(f_hz)?;
+        let gamma = self.foundation_mobility(omega)?;
+        let dual = self.dual_matrices(omega, &gamma);
+        let by = &dual.b * &dual.y;
+        let x = dual
+            .interface
+            .clone()
+            .lu()
+            .solve(&by)
+            .ok_or_else(|| singular(omega, "the interface problem"))?;
+        let full = &dual.y - by.transpose() * x;
+        Ok(SMatrix::<C64, 12, 12>::from_fn(|i, j| full[(i, j)]))
+    }
+
+    fn dual_matrices(&self, omega: f64, gamma: &Matrix6<C64>) -> Dual {
+        let rods: Vec<usize> = (0..6)
+            .filter(|&i| self.limbs[i].rod_mobility(omega).is_some())
+            .collect();
+        let n = 12 + 2 * rods.len();
+        let rows = 6 + rods.len();
+        let mut y = DMatrix::<C64>::zeros(n, n);
+        let ys = self.source.mobility(omega);
+        for i in 0..6 {
+            for j in 0..6 {
+                y[(i, j)] = ys[(i, j)];
+                y[(6 + i, 6 + j)] = gamma[(i, j)];
+            }
+        }
+        let mut b = DMatrix::<C64>::zeros(rows, n);
+        let mut flex = DMatrix::<C64>::zeros(rows, rows);
+        let mut top_row = [0; 6];
+        let mut bottom_row = [0; 6];
+        let mut next_row = 6;
+        for i in 0..6 {
+            match self.limbs[i].rod_mobility(omega) {
+                None => {
+                    for k in 0..6 {
+                        b[(i, k)] = C64::new(self.J_S[(i, k)], 0.0);
+                    }
+                    b[(i, 6 + i)] = C64::new(-self.d[i], 0.0);
+                    flex[(i, i)] = self.limbs[i].flexibility(omega);
+                    top_row[i] = i;
+                    bottom_row[i] = i;
+                }
+                Some((b11, b12)) => {
+                    let r = rods.iter().position(|&x| x == i).expect("listed");
+                    let (t, bo) = (12 + 2 * r, 13 + 2 * r);
+                    y[(t, t)] = b11;
+                    y[(t, bo)] = b12;
+                    y[(bo, t)] = b12;
+                    y[(bo, bo)] = b11;
+                    // top: axial velocity of the source's joint − rod top velocity
+                    for k in 0..6 {
+                        b[(i, k)] = C64::new(self.J_S[(i, k)], 0.0);
+                    }
+                    b[(i, t)] = C64::new(-1.0, 0.0);
+                    // bottom: rod bottom velocity − axial velocity of the plate's joint
+                    b[(next_row, bo)] = C64::new(1.0, 0.0);
+                    b[(next_row, 6 + i)] = C64::new(-self.d[i], 0.0);
+                    top_row[i] = i;
+                    bottom_row[i] = next_row;
+                    next_row += 1;
+                }
+            }
+        }
+        let interface = &b * &y * b.transpose() + flex;
+        Dual {
+            y,
+            b,
+            interface,
+            top_row,
+            bottom_row,
+        }
+    }
+
+    /// Number of plate modes kept (after completing a degenerate pair).
+    pub fn plate_mode_count(&self) -> usize {
+        match &self.foundation {
+            Foundation::Plate(p) => p.modes.len(),
+            _ => 0,
+        }
+    }
+
+    /// The harmonic case of the description (its excitation).
+    pub fn excitation_case(&self) -> Result<Response, Error> {
+        let e = &self.config.excitation;
+        let f = Vector6::from_fn(|k, _| C64::new(e.amplitude[k], 0.0));
+        self.solve(e.frequency, &f)
+    }
+}
+
+struct Dual {
+    y: DMatrix<C64>,
+    b: DMatrix<C64>,
+    interface: DMatrix<C64>,
+    top_row: [usize; 6],
+    bottom_row: [usize; 6],
+}
+
+fn singular(omega: f64, what: &str) -> Error {
+    Error::field(
+        "frequency",
+        format!(
+            "{what} is singular at {:.6} Hz (an undamped resonance?)",
+            omega / (2.0 * PI)
+        ),
+    )
+}
+
+fn check_force(force: &Vector6<C64>) -> Result<(), Error> {
+    const NAMES: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+    for k in 0..6 {
+        if !(force[k].re.is_finite() && force[k].im.is_finite()) {
+            return Err(Error::field(
+                format!("force.{}", NAMES[k]),
+                format!("must be finite, got {}", force[k]),
+            ));
+        }
+    }
+    Ok(())
+}
