@@ -1,1 +1,58 @@
-fn main() {}
+//! `cargo bench --bench sweep`: the paper preset's 10,000-point, log-spaced
+//! 0.5–200 Hz sweep, single-threaded, all quantities of `isolator sweep`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use isolator_model::sweep::{frequencies, sweep_into, SweepPoint};
+use isolator_model::{IsolatorConfig, Model, C64};
+use nalgebra::Vector6;
+use std::hint::black_box;
+
+fn paper_10k(c: &mut Criterion) {
+    let model = Model::new(&IsolatorConfig::paper()).expect("paper preset");
+    let freqs = frequencies(0.5, 200.0, 10_000, true).expect("band");
+    let force = Vector6::from_fn(|k, _| C64::new([1.0, 0.0, 1.0, 0.0, 1.0, 0.0][k], 0.0));
+    let mut out = vec![SweepPoint::default(); freqs.len()];
+    c.bench_function("paper_10k", |b| {
+        b.iter(|| {
+            sweep_into(&model, black_box(&force), black_box(&freqs), &mut out).expect("sweep");
+            black_box(&out);
+        })
+    });
+}
+
+fn assembly(c: &mut Criterion) {
+    let cfg = IsolatorConfig::paper();
+    c.bench_function("assemble_paper", |b| {
+        b.iter(|| Model::new(black_box(&cfg)).expect("paper preset"))
+    });
+}
+
+criterion_group!(benches, paper_10k, assembly);
+criterion_main!(benches, tmp);
+fn parts(c: &mut Criterion) {
+    let model = Model::new(&IsolatorConfig::paper()).expect("paper preset");
+    let freqs = frequencies(0.5, 200.0, 10_000, true).expect("band");
+    c.bench_function("gamma_10k", |b| {
+        b.iter(|| {
+            for f in &freqs {
+                black_box(
+                    model
+                        .foundation_mobility(2.0 * std::f64::consts::PI * f)
+                        .unwrap(),
+                );
+            }
+        })
+    });
+    if let isolator_model::system::Foundation::Plate(p) = &model.foundation {
+        c.bench_function("gamma_b_10k", |b| {
+            b.iter(|| {
+                let mut g = nalgebra::Matrix6::zeros();
+                for f in &freqs {
+                    p.mobility_into(2.0 * std::f64::consts::PI * f, &mut g);
+                    black_box(&g);
+                }
+            })
+        });
+    }
+}
+criterion_group!(tmp, parts);

@@ -22,6 +22,7 @@
 
 pub mod bessel;
 pub mod config;
+mod dense6;
 pub mod error;
 pub mod geometry;
 pub mod plate;

@@ -247,8 +247,10 @@ pub struct ClampedPlate {
     pub static_compliance: Matrix6<f64>,
     /// Residual flexibility `R = G_st − Σ φ_n φ_nᵀ/ω_n²` (zero when switched off), m/N.
     pub residual: Matrix6<f64>,
-    /// Packed upper triangle of `φ_n φ_nᵀ` per mode (hot-path layout).
-    pub(crate) outer: Vec<[f64; 21]>,
+    /// Hot-path layout of the modal sum: one term per distinct natural
+    /// frequency (a cos/sin pair shares d_n, so its two outer products are
+    /// added once), `(ω_n, packed upper triangle of Σ φ φᵀ padded to 24)`.
+    pub(crate) terms: Vec<(f64, [f64; 24])>,
 }
 
 /// Index pairs (i ≤ j) of the packed upper triangle of a 6×6 matrix.
@@ -296,10 +298,25 @@ impl ClampedPlate {
                 }
             }
         }
-        let outer = phi
-            .iter()
-            .map(|ph| std::array::from_fn(|k| ph[UPPER[k].0] * ph[UPPER[k].1]))
-            .collect();
+        let mut terms: Vec<(f64, [f64; 24])> = Vec::new();
+        for (md, ph) in modes.iter().zip(&phi) {
+            let outer: [f64; 24] = std::array::from_fn(|k| {
+                if k < 21 {
+                    ph[UPPER[k].0] * ph[UPPER[k].1]
+                } else {
+                    0.0
+                }
+            });
+            match terms.last_mut() {
+                // the sin partner of the cos mode just added
+                Some((w, acc)) if md.sin && *w == md.omega => {
+                    for k in 0..24 {
+                        acc[k] += outer[k];
+                    }
+                }
+                _ => terms.push((md.omega, outer)),
+            }
+        }
         Ok(ClampedPlate {
             config: config.clone(),
             D,
@@ -308,7 +325,7 @@ impl ClampedPlate {
             phi,
             static_compliance: g,
             residual,
-            outer,
+            terms,
         })
     }
 
@@ -330,22 +347,26 @@ impl ClampedPlate {
     /// Allocation-free.
     pub fn mobility_into(&self, omega: f64, out: &mut Matrix6<C64>) {
         let eta = self.config.loss_factor;
-        let mut acc = [C64::new(0.0, 0.0); 21];
+        let mut re = [0.0; 24];
+        let mut im = [0.0; 24];
         let w2 = omega * omega;
-        for (md, o) in self.modes.iter().zip(&self.outer) {
-            let wn2 = md.omega * md.omega;
-            let d = match self.config.damping_model {
-                DampingModel::Viscous => C64::new(wn2 - w2, eta * md.omega * omega),
-                DampingModel::Hysteretic => C64::new(wn2 - w2, eta * wn2),
+        for (wn, o) in &self.terms {
+            let wn2 = wn * wn;
+            let (dr, di) = match self.config.damping_model {
+                DampingModel::Viscous => (wn2 - w2, eta * wn * omega),
+                DampingModel::Hysteretic => (wn2 - w2, eta * wn2),
             };
-            let inv = d.inv();
-            for k in 0..21 {
-                acc[k] += inv * o[k];
+            // 1/d_n
+            let s = 1.0 / (dr * dr + di * di);
+            let (ir, ii) = (dr * s, -di * s);
+            for k in 0..24 {
+                re[k] += ir * o[k];
+                im[k] += ii * o[k];
             }
         }
         let jw = C64::new(0.0, omega);
         for (k, &(i, j)) in UPPER.iter().enumerate() {
-            let v = jw * (acc[k] + self.residual[(i, j)]);
+            let v = jw * C64::new(re[k] + self.residual[(i, j)], im[k]);
             out[(i, j)] = v;
             out[(j, i)] = v;
         }

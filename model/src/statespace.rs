@@ -1,1 +1,437 @@
-//! ss
+//! The time-domain realisation of the same system (MODEL.md §5): M, C, K
+//! over `q = [q_S; η; w]`, the first-order form with massless joint DOFs
+//! eliminated exactly, its frequency response (which equals §4's), and the
+//! natural frequencies and damping ratios of the plate and the coupled
+//! system.
+
+#![allow(non_snake_case)]
+
+use crate::config::DampingModel;
+use crate::error::Error;
+use crate::system::{Foundation, LimbModel, Model};
+use crate::C64;
+use nalgebra::{DMatrix, DVector, Vector6};
+use std::f64::consts::PI;
+
+/// Number of inputs `u = [F_S (6); F_plate (6)]`: the source wrench at c and
+/// external transverse forces on the plate at the joints.
+pub const N_INPUTS: usize = 12;
+
+/// Number of outputs `y = [v_S (6); f (6); v_C (6); F_C (6)]`.
+pub const N_OUTPUTS: usize = 24;
+
+/// The linear system `M q̈ + C q̇ + K q = Bq u` and its first-order form
+/// `ẋ = A x + B u`, `q = Pq x`, `q̇ = Vx x + Vu u`.
+#[derive(Debug, Clone)]
+pub struct Realisation {
+    /// Mass matrix over q (MODEL.md §5).
+    pub M: DMatrix<f64>,
+    /// Damping matrix over q.
+    pub C: DMatrix<f64>,
+    /// Stiffness matrix over q.
+    pub K: DMatrix<f64>,
+    /// Input matrix over q (u → generalised forces).
+    pub Bq: DMatrix<f64>,
+    /// Limb elongations `e = L q`.
+    pub L: DMatrix<f64>,
+    /// Transverse joint displacements `w = Wq q`.
+    pub Wq: DMatrix<f64>,
+    /// First-order state matrix.
+    pub A: DMatrix<f64>,
+    /// First-order input matrix.
+    pub B: DMatrix<f64>,
+    /// `q = Pq x`.
+    pub Pq: DMatrix<f64>,
+    /// `q̇ = Vx x + Vu u`.
+    pub Vx: DMatrix<f64>,
+    /// `q̇ = Vx x + Vu u`.
+    pub Vu: DMatrix<f64>,
+    /// Limb stiffnesses.
+    pub k: [f64; 6],
+    /// Limb dampings.
+    pub c: [f64; 6],
+    /// `S_iz`.
+    pub d: [f64; 6],
+    /// Plate modes in q.
+    pub n_modes: usize,
+    /// Joint DOFs in q (6 with residual flexibility, else 0).
+    pub n_joint: usize,
+}
+
+/// One natural mode of a damped system.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pole {
+    /// The eigenvalue s, 1/s.
+    pub s: C64,
+    /// Undamped natural frequency |s|/2π, Hz.
+    pub frequency_hz: f64,
+    /// Damping ratio −Re(s)/|s|.
+    pub damping_ratio: f64,
+}
+
+impl Realisation {
+    /// Builds M, C, K of MODEL.md §5 and the first-order form. Rejects what
+    /// has no finite-dimensional LTI realisation: rod limbs, a tabulated
+    /// foundation, hysteretic plate damping, and a massless joint whose limb
+    /// has no damper (its DOF would be algebraic).
+    pub fn new(model: &Model) -> Result<Self, Error> {
+        for (i, l) in model.limbs.iter().enumerate() {
+            if let LimbModel::Rod { .. } = l.model {
+                return Err(Error::field(
+                    format!("limbs.mass[{i}]"),
+                    "rod limbs (distributed mass) have no time-domain realisation here; use mass = 0",
+                ));
+            }
+        }
+        let k: [f64; 6] = std::array::from_fn(|i| model.limbs[i].stiffness);
+        let c: [f64; 6] = std::array::from_fn(|i| model.limbs[i].damping);
+        let d = model.d;
+        let (n_modes, n_joint, plate) = match &model.foundation {
+            Foundation::Rigid => (0, 0, None),
+            Foundation::Plate(p) => {
+                if p.config.damping_model == DampingModel::Hysteretic {
+                    return Err(Error::field(
+                        "foundation.damping_model",
+                        "hysteretic damping has no time-domain realisation; use \"viscous\"",
+                    ));
+                }
+                let nj = if p.config.residual_flexibility { 6 } else { 0 };
+                (p.modes.len(), nj, Some(p))
+            }
+            Foundation::Tabulated(_) => {
+                return Err(Error::field(
+                    "foundation.kind",
+                    "a tabulated foundation has no time-domain realisation; use \"clamped-plate\" or \"rigid\"",
+                ))
+            }
+        };
+        let n = 6 + n_modes + n_joint;
+        let (e0, w0) = (6, 6 + n_modes);
+        let mut M = DMatrix::zeros(n, n);
+        let mut Kp = DMatrix::zeros(n, n); // plate part
+        let mut Cp = DMatrix::zeros(n, n);
+        let mut L = DMatrix::zeros(6, n);
+        let mut Wq = DMatrix::zeros(6, n);
+        let mut Bq = DMatrix::zeros(n, N_INPUTS);
+        for a in 0..6 {
+            M[(a, a)] = model.source.M[(a, a)];
+            Bq[(a, a)] = 1.0;
+            for b in 0..6 {
+                L[(a, b)] = model.J_S[(a, b)];
+            }
+        }
+        let jm = model.joint_mass;
+        if let Some(p) = plate {
+            let eta = p.config.loss_factor;
+            for (m, md) in p.modes.iter().enumerate() {
+                M[(e0 + m, e0 + m)] = 1.0;
+                Kp[(e0 + m, e0 + m)] = md.omega * md.omega;
+                Cp[(e0 + m, e0 + m)] = eta * md.omega;
+            }
+            if n_joint == 6 {
+                // T q = w − Φ_J η; K_R = R⁻¹ between w and Φ_J η
+                let kr = p.residual.try_inverse().ok_or_else(|| {
+                    Error::field(
+                        "foundation.residual_flexibility",
+                        "the residual flexibility R is singular at these joints; switch it off or add modes",
+                    )
+                })?;
+                let mut T = DMatrix::zeros(6, n);
+                for i in 0..6 {
+                    T[(i, w0 + i)] = 1.0;
+                    for (m, ph) in p.phi.iter().enumerate() {
+                        T[(i, e0 + m)] = -ph[i];
+                    }
+                    M[(w0 + i, w0 + i)] = jm[i];
+                    L[(i, w0 + i)] = -d[i];
+                    Wq[(i, w0 + i)] = 1.0;
+                    Bq[(w0 + i, 6 + i)] = 1.0;
+                }
+                let krd = DMatrix::from_fn(6, 6, |i, j| kr[(i, j)]);
+                Kp += T.transpose() * krd * &T;
+            } else {
+                // w collapses onto Φ_J η
+                for i in 0..6 {
+                    for (m, ph) in p.phi.iter().enumerate() {
+                        L[(i, e0 + m)] = -d[i] * ph[i];
+                        Wq[(i, e0 + m)] = ph[i];
+                        Bq[(e0 + m, 6 + i)] = ph[i];
+                    }
+                }
+                let wt = Wq.transpose();
+                let mj = DMatrix::from_diagonal(&DVector::from_row_slice(&jm));
+                M += &wt * mj * &Wq;
+            }
+        }
+        let kd = DMatrix::from_diagonal(&DVector::from_row_slice(&k));
+        let cd = DMatrix::from_diagonal(&DVector::from_row_slice(&c));
+        let K = L.transpose() * kd * &L + Kp;
+        let C = L.transpose() * cd * &L + Cp;
+
+        // split q into DOFs with inertia (a) and massless joint DOFs (b)
+        let b_idx: Vec<usize> = (0..n).filter(|&i| M[(i, i)] == 0.0).collect();
+        let a_idx: Vec<usize> = (0..n).filter(|&i| M[(i, i)] != 0.0).collect();
+        for &i in &b_idx {
+            let j = i - w0;
+            if C[(i, i)] <= 0.0 {
+                return Err(Error::field(
+                    format!("limbs.damping[{j}]"),
+                    format!(
+                        "joint A{} has no mass and limb {} no damper: its DOF would be algebraic; \
+                         give the limb damping or the joint a mass",
+                        j + 1,
+                        j + 1
+                    ),
+                ));
+            }
+        }
+        let (na, nb) = (a_idx.len(), b_idx.len());
+        let sub = |X: &DMatrix<f64>, r: &[usize], cidx: &[usize]| {
+            DMatrix::from_fn(r.len(), cidx.len(), |i, j| X[(r[i], cidx[j])])
+        };
+        let Maa = sub(&M, &a_idx, &a_idx);
+        let Caa = sub(&C, &a_idx, &a_idx);
+        let Cab = sub(&C, &a_idx, &b_idx);
+        let Cba = sub(&C, &b_idx, &a_idx);
+        let Cbb = sub(&C, &b_idx, &b_idx);
+        let Kaa = sub(&K, &a_idx, &a_idx);
+        let Kab = sub(&K, &a_idx, &b_idx);
+        let Kba = sub(&K, &b_idx, &a_idx);
+        let Kbb = sub(&K, &b_idx, &b_idx);
+        let all: Vec<usize> = (0..N_INPUTS).collect();
+        let Ba = sub(&Bq, &a_idx, &all);
+        let Bb = sub(&Bq, &b_idx, &all);
+        // Cbb is diagonal and positive (checked above)
+        let Cbb_inv = DMatrix::from_fn(nb, nb, |i, j| if i == j { 1.0 / Cbb[(i, i)] } else { 0.0 });
+        // q̇_b = Cbb⁻¹ (Bb u − Cba v_a − Kba q_a − Kbb q_b)
+        let qb_qa = -(&Cbb_inv * &Kba);
+        let qb_va = -(&Cbb_inv * &Cba);
+        let qb_qb = -(&Cbb_inv * &Kbb);
+        let qb_u = &Cbb_inv * &Bb;
+        let Minv = Maa
+            .clone()
+            .cholesky()
+            .ok_or_else(|| {
+                Error::field(
+                    "foundation.joint_masses",
+                    "the mass matrix is not positive definite",
+                )
+            })?
+            .inverse();
+        // state x = [q_a; v_a; q_b]
+        let nx = 2 * na + nb;
+        let mut A = DMatrix::zeros(nx, nx);
+        let mut B = DMatrix::zeros(nx, N_INPUTS);
+        for i in 0..na {
+            A[(i, na + i)] = 1.0;
+        }
+        // v̇_a = M⁻¹(Ba u − Caa v_a − Cab q̇_b − Kaa q_a − Kab q_b)
+        let acc_qa = -(&Kaa + &Cab * &qb_qa);
+        let acc_va = -(&Caa + &Cab * &qb_va);
+        let acc_qb = -(&Kab + &Cab * &qb_qb);
+        let acc_u = &Ba - &Cab * &qb_u;
+        A.view_mut((na, 0), (na, na)).copy_from(&(&Minv * acc_qa));
+        A.view_mut((na, na), (na, na)).copy_from(&(&Minv * acc_va));
+        A.view_mut((na, 2 * na), (na, nb))
+            .copy_from(&(&Minv * acc_qb));
+        B.view_mut((na, 0), (na, N_INPUTS))
+            .copy_from(&(&Minv * acc_u));
+        A.view_mut((2 * na, 0), (nb, na)).copy_from(&qb_qa);
+        A.view_mut((2 * na, na), (nb, na)).copy_from(&qb_va);
+        A.view_mut((2 * na, 2 * na), (nb, nb)).copy_from(&qb_qb);
+        B.view_mut((2 * na, 0), (nb, N_INPUTS)).copy_from(&qb_u);
+        let mut Pq = DMatrix::zeros(n, nx);
+        let mut Vx = DMatrix::zeros(n, nx);
+        let mut Vu = DMatrix::zeros(n, N_INPUTS);
+        for (r, &i) in a_idx.iter().enumerate() {
+            Pq[(i, r)] = 1.0;
+            Vx[(i, na + r)] = 1.0;
+        }
+        for (r, &i) in b_idx.iter().enumerate() {
+            Pq[(i, 2 * na + r)] = 1.0;
+            for j in 0..na {
+                Vx[(i, j)] = qb_qa[(r, j)];
+                Vx[(i, na + j)] = qb_va[(r, j)];
+            }
+            for j in 0..nb {
+                Vx[(i, 2 * na + j)] = qb_qb[(r, j)];
+            }
+            for j in 0..N_INPUTS {
+                Vu[(i, j)] = qb_u[(r, j)];
+            }
+        }
+        Ok(Realisation {
+            M,
+            C,
+            K,
+            Bq,
+            L,
+            Wq,
+            A,
+            B,
+            Pq,
+            Vx,
+            Vu,
+            k,
+            c,
+            d,
+            n_modes,
+            n_joint,
+        })
+    }
+
+    /// Number of first-order states.
+    pub fn n_states(&self) -> usize {
+        self.A.nrows()
+    }
+
+    /// Output matrices of `y = Cy x + Dy u`, y = [v_S; f; v_C; F_C]
+    /// (MODEL.md §5: `f = diag(k) e + diag(c) ė`, `v_C = ẇ`, `F_C = D f`).
+    pub fn output_matrices(&self) -> (DMatrix<f64>, DMatrix<f64>) {
+        let nx = self.n_states();
+        let kd = DMatrix::from_diagonal(&DVector::from_row_slice(&self.k));
+        let cd = DMatrix::from_diagonal(&DVector::from_row_slice(&self.c));
+        let Ex = &self.L * &self.Pq;
+        let Edx = &self.L * &self.Vx;
+        let Edu = &self.L * &self.Vu;
+        let fx = &kd * Ex + &cd * Edx;
+        let fu = &cd * Edu;
+        let mut Cy = DMatrix::zeros(N_OUTPUTS, nx);
+        let mut Dy = DMatrix::zeros(N_OUTPUTS, N_INPUTS);
+        Cy.view_mut((0, 0), (6, nx)).copy_from(&self.Vx.rows(0, 6));
+        Dy.view_mut((0, 0), (6, N_INPUTS))
+            .copy_from(&self.Vu.rows(0, 6));
+        Cy.view_mut((6, 0), (6, nx)).copy_from(&fx);
+        Dy.view_mut((6, 0), (6, N_INPUTS)).copy_from(&fu);
+        Cy.view_mut((12, 0), (6, nx))
+            .copy_from(&(&self.Wq * &self.Vx));
+        Dy.view_mut((12, 0), (6, N_INPUTS))
+            .copy_from(&(&self.Wq * &self.Vu));
+        let dd = DMatrix::from_diagonal(&DVector::from_row_slice(&self.d));
+        Cy.view_mut((18, 0), (6, nx)).copy_from(&(&dd * &fx));
+        Dy.view_mut((18, 0), (6, N_INPUTS)).copy_from(&(&dd * &fu));
+        (Cy, Dy)
+    }
+
+    /// Frequency response `Y(jω) = Cy (jωI − A)⁻¹ B + Dy` (24 × 12) at `f_hz`.
+    pub fn frequency_response(&self, f_hz: f64) -> Result<DMatrix<C64>, Error> {
+        let omega = Model::omega(f_hz)?;
+        let nx = self.n_states();
+        let mut sys = self.A.map(|a| C64::new(-a, 0.0));
+        for i in 0..nx {
+            sys[(i, i)] += C64::new(0.0, omega);
+        }
+        let x = sys
+            .lu()
+            .solve(&self.B.map(|b| C64::new(b, 0.0)))
+            .ok_or_else(|| Error::field("frequency", format!("jω is a pole at {f_hz} Hz")))?;
+        let (Cy, Dy) = self.output_matrices();
+        Ok(Cy.map(|v| C64::new(v, 0.0)) * x + Dy.map(|v| C64::new(v, 0.0)))
+    }
+
+    /// Poles of the coupled system: eigenvalues of A with Im ≥ 0, sorted by
+    /// frequency (complex pairs appear once; real poles have frequency |s|/2π
+    /// and damping ratio 1).
+    pub fn poles(&self) -> Vec<Pole> {
+        let ev = self.A.clone().complex_eigenvalues();
+        let mut out: Vec<Pole> = ev
+            .iter()
+            .filter(|s| s.im >= -1e-9 * s.norm().max(1.0))
+            .map(|&s| {
+                let w = s.norm();
+                Pole {
+                    s,
+                    frequency_hz: w / (2.0 * PI),
+                    damping_ratio: if w > 0.0 { -s.re / w } else { 1.0 },
+                }
+            })
+            .collect();
+        out.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
+        out
+    }
+}
+
+/// Undamped natural frequencies (Hz) of the plate with its joint masses and
+/// residual stiffness, limbs removed (massless joint DOFs condensed exactly).
+pub fn plate_with_joint_masses_hz(model: &Model) -> Result<Vec<f64>, Error> {
+    let Foundation::Plate(p) = &model.foundation else {
+        return Ok(Vec::new());
+    };
+    let nm = p.modes.len();
+    let nj = if p.config.residual_flexibility { 6 } else { 0 };
+    let n = nm + nj;
+    let mut M = DMatrix::<f64>::zeros(n, n);
+    let mut K = DMatrix::<f64>::zeros(n, n);
+    for (m, md) in p.modes.iter().enumerate() {
+        M[(m, m)] = 1.0;
+        K[(m, m)] = md.omega * md.omega;
+    }
+    let jm = model.joint_mass;
+    if nj == 6 {
+        let kr = p.residual.try_inverse().ok_or_else(|| {
+            Error::field(
+                "foundation.residual_flexibility",
+                "the residual flexibility R is singular",
+            )
+        })?;
+        let mut T = DMatrix::zeros(6, n);
+        for i in 0..6 {
+            T[(i, nm + i)] = 1.0;
+            for (m, ph) in p.phi.iter().enumerate() {
+                T[(i, m)] = -ph[i];
+            }
+            M[(nm + i, nm + i)] = jm[i];
+        }
+        K += T.transpose() * DMatrix::from_fn(6, 6, |i, j| kr[(i, j)]) * &T;
+    } else {
+        let W = DMatrix::from_fn(6, nm, |i, m| p.phi[m][i]);
+        M += W.transpose() * DMatrix::from_diagonal(&DVector::from_row_slice(&jm)) * &W;
+    }
+    // exact static condensation of DOFs without inertia
+    let b: Vec<usize> = (0..n).filter(|&i| M[(i, i)] == 0.0).collect();
+    let a: Vec<usize> = (0..n).filter(|&i| M[(i, i)] != 0.0).collect();
+    let sub = |X: &DMatrix<f64>, r: &[usize], c: &[usize]| {
+        DMatrix::from_fn(r.len(), c.len(), |i, j| X[(r[i], c[j])])
+    };
+    let mut Kc = sub(&K, &a, &a);
+    if !b.is_empty() {
+        let kbb_inv = sub(&K, &b, &b).try_inverse().ok_or_else(|| {
+            Error::field("foundation", "singular stiffness at the massless joints")
+        })?;
+        Kc -= sub(&K, &a, &b) * kbb_inv * sub(&K, &b, &a);
+    }
+    let Mc = sub(&M, &a, &a);
+    let chol = Mc.cholesky().ok_or_else(|| {
+        Error::field(
+            "foundation.joint_masses",
+            "the mass matrix is not positive definite",
+        )
+    })?;
+    let linv = chol
+        .l()
+        .try_inverse()
+        .expect("Cholesky factor is invertible");
+    let S = &linv * Kc * linv.transpose();
+    let S = (&S + S.transpose()) * 0.5;
+    let mut w2: Vec<f64> = S.symmetric_eigenvalues().iter().copied().collect();
+    w2.sort_by(f64::total_cmp);
+    Ok(w2
+        .into_iter()
+        .map(|x| x.max(0.0).sqrt() / (2.0 * PI))
+        .collect())
+}
+
+/// Complex amplitudes of `[v_S; f; v_C; F_C]` for a source wrench at `f_hz`
+/// from the realisation (for comparison with §4).
+pub fn response_vector(
+    real: &Realisation,
+    f_hz: f64,
+    force: &Vector6<C64>,
+) -> Result<DVector<C64>, Error> {
+    let h = real.frequency_response(f_hz)?;
+    let mut u = DVector::<C64>::zeros(N_INPUTS);
+    for k in 0..6 {
+        u[k] = force[k];
+    }
+    Ok(h * u)
+}

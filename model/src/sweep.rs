@@ -1,1 +1,100 @@
-//! sweep
+//! Frequency sweeps: every quantity of a harmonic case, per frequency, with
+//! nothing allocated per point (the caller owns the output buffer).
+
+use crate::error::Error;
+use crate::system::{Model, Response};
+use crate::C64;
+use nalgebra::Vector6;
+
+/// What a sweep keeps per frequency.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SweepPoint {
+    /// Frequency, Hz.
+    pub frequency_hz: f64,
+    /// P_in (Eq. 38), W.
+    pub power_in: f64,
+    /// P_out (Eq. 39), W.
+    pub power_out: f64,
+    /// P_diss, W.
+    pub power_dissipated: f64,
+    /// T_P = P_out/P_in.
+    pub transmissibility: f64,
+    /// |f_i| (top end), N.
+    pub axial_force: [f64; 6],
+    /// |v_C,i|, m/s.
+    pub joint_velocity: [f64; 6],
+    /// |F_C,i|, N.
+    pub joint_force: [f64; 6],
+}
+
+/// Moduli by `sqrt(norm_sqr)`: `hypot` is exact to the last ulp too here
+/// (no overflow at these magnitudes) and several times slower.
+impl From<&Response> for SweepPoint {
+    fn from(r: &Response) -> Self {
+        SweepPoint {
+            frequency_hz: r.frequency_hz,
+            power_in: r.power_in,
+            power_out: r.power_out,
+            power_dissipated: r.power_dissipated,
+            transmissibility: r.transmissibility,
+            axial_force: std::array::from_fn(|i| r.axial_force[i].norm_sqr().sqrt()),
+            joint_velocity: std::array::from_fn(|i| r.joint_velocity[i].norm_sqr().sqrt()),
+            joint_force: std::array::from_fn(|i| r.joint_force[i].norm_sqr().sqrt()),
+        }
+    }
+}
+
+/// `points` frequencies from `from` to `to` Hz inclusive, linearly or
+/// logarithmically spaced.
+pub fn frequencies(from: f64, to: f64, points: usize, log: bool) -> Result<Vec<f64>, Error> {
+    if !from.is_finite() || from <= 0.0 {
+        return Err(Error::field(
+            "--from",
+            format!("must be finite and > 0 Hz, got {from}"),
+        ));
+    }
+    if !to.is_finite() || to < from {
+        return Err(Error::field(
+            "--to",
+            format!("must be finite and ≥ --from ({from} Hz), got {to}"),
+        ));
+    }
+    if points == 0 || (points == 1 && to != from) {
+        return Err(Error::field(
+            "--points",
+            format!("must be ≥ 2 for a band (or 1 with --from = --to), got {points}"),
+        ));
+    }
+    if points == 1 {
+        return Ok(vec![from]);
+    }
+    let n = (points - 1) as f64;
+    Ok((0..points)
+        .map(|k| {
+            let t = k as f64 / n;
+            if k == points - 1 {
+                to
+            } else if log {
+                from * (to / from).powf(t)
+            } else {
+                from + (to - from) * t
+            }
+        })
+        .collect())
+}
+
+/// Fills `out[k]` with the response at `freqs[k]` to the source wrench
+/// `force`. Allocation-free; stops at the first error.
+pub fn sweep_into(
+    model: &Model,
+    force: &Vector6<C64>,
+    freqs: &[f64],
+    out: &mut [SweepPoint],
+) -> Result<(), Error> {
+    assert_eq!(freqs.len(), out.len(), "one output slot per frequency");
+    for (f, slot) in freqs.iter().zip(out.iter_mut()) {
+        let r = model.solve(*f, force)?;
+        *slot = SweepPoint::from(&r);
+    }
+    Ok(())
+}

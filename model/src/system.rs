@@ -5,6 +5,7 @@
 #![allow(non_snake_case)]
 
 use crate::config::{FoundationKind, IsolatorConfig, JointMasses, STANDARD_GRAVITY};
+use crate::dense6::{solve6, M6};
 use crate::error::Error;
 use crate::geometry::{wrench_about_origin, Geometry};
 use crate::plate::ClampedPlate;
@@ -283,15 +284,19 @@ impl Model {
         if self.joint_mass.iter().all(|&m| m == 0.0) {
             return Ok(gb);
         }
-        let mut a = Matrix6::identity();
+        let mut a: M6 = [[C64::new(0.0, 0.0); 6]; 6];
+        let mut x: M6 = [[C64::new(0.0, 0.0); 6]; 6];
         for i in 0..6 {
             for j in 0..6 {
-                a[(i, j)] += J * omega * gb[(i, j)] * self.joint_mass[j];
+                a[i][j] = J * omega * gb[(i, j)] * self.joint_mass[j];
+                x[i][j] = gb[(i, j)];
             }
+            a[i][i] += 1.0;
         }
-        a.lu()
-            .solve(&gb)
-            .ok_or_else(|| singular(omega, "the foundation with its joint masses"))
+        if !solve6(&mut a, &mut x) {
+            return Err(singular(omega, "the foundation with its joint masses"));
+        }
+        Ok(Matrix6::from_fn(|i, j| x[i][j]))
     }
 
     /// Source mobility in axial coordinates (Eq. 22, MODEL.md §3):
@@ -337,7 +342,7 @@ impl Model {
             }
         }
         // Ξ (F_C,ax = Ξ F_B1) and P (v_B1 = P F_B1), row by limb kind
-        let (xi, mut p) = if self.all_massless {
+        let (xi, p) = if self.all_massless {
             let mut p = gax;
             for i in 0..6 {
                 p[(i, i)] += self.limbs[i].flexibility(omega);
@@ -347,26 +352,28 @@ impl Model {
             self.xi_and_p(omega, &gax)?
         };
         // Θ = −(P + α22)⁻¹ α21, F_A = Θ F_S
-        for i in 0..6 {
-            for j in 0..6 {
-                p[(i, j)] += self.Q[(i, j)] * inv_jw;
-            }
-        }
-        let mut rhs = Vector6::zeros();
+        let mut a: M6 = [[C64::new(0.0, 0.0); 6]; 6];
+        let mut rhs = [[C64::new(0.0, 0.0); 1]; 6];
         for i in 0..6 {
             let mut s = C64::new(0.0, 0.0);
-            for k in 0..6 {
-                s += self.JMinv[(i, k)] * force[k];
+            for j in 0..6 {
+                a[i][j] = p[(i, j)] + self.Q[(i, j)] * inv_jw;
+                s += self.JMinv[(i, j)] * force[j];
             }
-            rhs[i] = -s * inv_jw;
+            rhs[i][0] = -s * inv_jw;
         }
-        let f_a = p
-            .lu()
-            .solve(&rhs)
-            .ok_or_else(|| singular(omega, "the coupled system"))?;
+        if !solve6(&mut a, &mut rhs) {
+            return Err(singular(omega, "the coupled system"));
+        }
+        let f_a = Vector6::from_fn(|i, _| rhs[i][0]);
         let f_top = -f_a;
-        let f_bot = xi * f_top; // F_C,ax = −Ξ Θ F_S (Eq. 34)
-                                // v_S = α11 F_S + α12 F_A (Eq. 32)
+        // F_C,ax = −Ξ Θ F_S (Eq. 34); Ξ = I for massless limbs
+        let f_bot = if self.all_massless {
+            f_top
+        } else {
+            mat_vec(&xi, &f_top)
+        };
+        // v_S = α11 F_S + α12 F_A (Eq. 32)
         let mut gen = *force;
         for k in 0..6 {
             for i in 0..6 {
@@ -375,7 +382,7 @@ impl Model {
         }
         let v_s = Vector6::from_fn(|k, _| gen[k] * inv_jw / self.source.M[(k, k)]);
         let joint_force = Vector6::from_fn(|i, _| f_bot[i] * d[i]);
-        let joint_velocity = gamma * joint_force; // Eq. 33
+        let joint_velocity = mat_vec(gamma, &joint_force); // Eq. 33
         Ok(self.finish(
             f_hz,
             omega,
@@ -675,6 +682,19 @@ struct Dual {
     interface: DMatrix<C64>,
     top_row: [usize; 6],
     bottom_row: [usize; 6],
+}
+
+/// `a x` by plain loops (nalgebra's generic complex product is slower here).
+#[inline]
+fn mat_vec(a: &Matrix6<C64>, x: &Vector6<C64>) -> Vector6<C64> {
+    let mut y = Vector6::zeros();
+    for j in 0..6 {
+        let xj = x[j];
+        for i in 0..6 {
+            y[i] += a[(i, j)] * xj;
+        }
+    }
+    y
 }
 
 fn singular(omega: f64, what: &str) -> Error {
