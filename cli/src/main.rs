@@ -1,1 +1,739 @@
-fn main() {}
+//! `isolator`: the multi-DIM isolator's mobility model from the command line.
+
+mod svg;
+
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use isolator_model::statespace::{plate_with_joint_masses_hz, Realisation};
+use isolator_model::sweep::{frequencies, sweep_into, SweepPoint};
+use isolator_model::system::Foundation;
+use isolator_model::{Error, IsolatorConfig, Model, Response, C64};
+use nalgebra::Vector6;
+use rayon::prelude::*;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use svg::{Chart, Series};
+
+/// Mobility model of a weakly coupled parallel multi-DIM isolator: a rigid
+/// source on six spring-damper limbs (3-2-1) on a clamped circular plate.
+/// SI units, z down, axial forces positive in tension, complex amplitudes
+/// with e^{jωt}. Without --config the built-in paper preset is used.
+#[derive(Parser)]
+#[command(name = "isolator", version, about, long_about = None)]
+struct Cli {
+    /// Isolator description (TOML); default: the paper preset.
+    #[arg(long, global = true, value_name = "FILE")]
+    config: Option<PathBuf>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The harmonic case of the config (default: the paper's 120 Hz case).
+    Case(CaseArgs),
+    /// Axial force solution under the source's weight (and a given wrench),
+    /// G's condition number, the joint masses.
+    Static(StaticArgs),
+    /// Natural frequencies: bare plate, plate with joint masses, coupled system.
+    Modes(ModesArgs),
+    /// Frequency sweep to CSV (and optionally an SVG of T_P).
+    Sweep(SweepArgs),
+    /// SVG figures: T_P and power flow against frequency (Figs. 7–8),
+    /// complex-plane loci of joint velocities, joint forces and axial forces
+    /// around the excitation frequency (Figs. 3–5).
+    Plot(PlotArgs),
+    /// Print the paper preset's TOML (a starting point for your own config).
+    Preset,
+}
+
+#[derive(Args)]
+struct CaseArgs {
+    /// Excitation frequency, Hz (default: the config's).
+    #[arg(long, value_name = "HZ")]
+    freq: Option<f64>,
+    /// Excitation amplitude Fx,Fy,Fz,Mx,My,Mz at the centre of mass, N and N·m.
+    #[arg(long, value_name = "Fx,Fy,Fz,Mx,My,Mz", allow_negative_numbers = true)]
+    force: Option<String>,
+    /// Print exactly one JSON object (complex numbers as [re, im]).
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct StaticArgs {
+    /// A wrench Fx,Fy,Fz,Mx,My,Mz applied to the source at its centre of
+    /// mass (N, N·m), solved in addition to the weight.
+    #[arg(long, value_name = "Fx,Fy,Fz,Mx,My,Mz", allow_negative_numbers = true)]
+    wrench: Option<String>,
+}
+
+#[derive(Args)]
+struct ModesArgs {
+    /// How many of each list to print.
+    #[arg(long, default_value_t = 20)]
+    count: usize,
+}
+
+#[derive(Args, Clone)]
+struct BandArgs {
+    /// Lowest frequency, Hz.
+    #[arg(long, default_value_t = 0.5)]
+    from: f64,
+    /// Highest frequency, Hz.
+    #[arg(long, default_value_t = 200.0)]
+    to: f64,
+    /// Number of frequencies.
+    #[arg(long, default_value_t = 2000)]
+    points: usize,
+    /// Logarithmic spacing.
+    #[arg(long)]
+    log: bool,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Excitation amplitude Fx,Fy,Fz,Mx,My,Mz (default: the config's).
+    #[arg(long, value_name = "Fx,Fy,Fz,Mx,My,Mz", allow_negative_numbers = true)]
+    force: Option<String>,
+}
+
+#[derive(Args)]
+struct SweepArgs {
+    #[command(flatten)]
+    band: BandArgs,
+    /// Output CSV file.
+    #[arg(long, value_name = "FILE")]
+    csv: PathBuf,
+    /// Also write the power transmissibility against frequency as SVG.
+    #[arg(long, value_name = "FILE.svg")]
+    plot: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct PlotArgs {
+    #[command(flatten)]
+    band: BandArgs,
+    /// Folder for the SVG files (created if missing).
+    #[arg(long, default_value = "isolator-plots")]
+    out_dir: PathBuf,
+    /// Half-width of the loci's band around the excitation frequency, as a
+    /// fraction of it.
+    #[arg(long, default_value_t = 0.25)]
+    band_fraction: f64,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), Error> {
+    if let Command::Preset = cli.command {
+        print!("{}", isolator_model::config::PAPER_PRESET_TOML);
+        return Ok(());
+    }
+    let cfg = match &cli.config {
+        Some(p) => IsolatorConfig::from_file(p)?,
+        None => IsolatorConfig::paper(),
+    };
+    let model = Model::new(&cfg).map_err(|e| match &cli.config {
+        Some(p) => relocate(e, p),
+        None => e.with_origin("paper preset"),
+    })?;
+    match cli.command {
+        Command::Case(a) => case(&model, &a),
+        Command::Static(a) => statics(&model, &a),
+        Command::Modes(a) => modes(&model, &a),
+        Command::Sweep(a) => sweep(&model, &a),
+        Command::Plot(a) => plot(&model, &a),
+        Command::Preset => unreachable!("handled above"),
+    }
+}
+
+/// Adds the config file's line to an assembly error.
+fn relocate(e: Error, path: &Path) -> Error {
+    let origin = path.display().to_string();
+    match std::fs::read_to_string(path) {
+        Ok(text) if e.line.is_none() => Error {
+            line: isolator_model::config::locate(&text, &e.path),
+            ..e
+        }
+        .with_origin(origin),
+        _ => e.with_origin(origin),
+    }
+}
+
+fn parse_six(name: &str, s: &str) -> Result<[f64; 6], Error> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 6 {
+        return Err(Error::field(
+            name,
+            format!(
+                "expected six comma-separated numbers Fx,Fy,Fz,Mx,My,Mz, got {} in \"{s}\"",
+                parts.len()
+            ),
+        ));
+    }
+    let mut out = [0.0; 6];
+    for (k, p) in parts.iter().enumerate() {
+        let v: f64 = p
+            .parse()
+            .map_err(|_| Error::field(name, format!("entry {} is not a number: \"{p}\"", k + 1)))?;
+        if !v.is_finite() {
+            return Err(Error::field(
+                name,
+                format!("entry {} must be finite, got {v}", k + 1),
+            ));
+        }
+        out[k] = v;
+    }
+    Ok(out)
+}
+
+fn force_of(model: &Model, arg: &Option<String>) -> Result<Vector6<C64>, Error> {
+    let a = match arg {
+        Some(s) => parse_six("--force", s)?,
+        None => model.config.excitation.amplitude,
+    };
+    Ok(Vector6::from_fn(|k, _| C64::new(a[k], 0.0)))
+}
+
+fn check_freq(name: &str, f: f64) -> Result<f64, Error> {
+    if !f.is_finite() || f <= 0.0 {
+        return Err(Error::field(
+            name,
+            format!("must be finite and > 0 Hz, got {f}"),
+        ));
+    }
+    Ok(f)
+}
+
+/// Writes `bytes` to `path` atomically (temporary file, then rename), so an
+/// error never leaves a half-written file.
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    let name = path.display().to_string();
+    let io = |e: std::io::Error| Error::field(name.clone(), format!("cannot write: {e}"));
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(io)?;
+    }
+    let tmp = path.with_extension(format!(
+        "{}.tmp{}",
+        path.extension().and_then(|e| e.to_str()).unwrap_or(""),
+        std::process::id()
+    ));
+    let result = std::fs::File::create(&tmp)
+        .and_then(|mut f| f.write_all(bytes).and_then(|_| f.sync_all()))
+        .and_then(|_| std::fs::rename(&tmp, path));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(io)
+}
+
+// --------------------------------------------------------------------- case
+
+const WRENCH: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+const TWIST: [&str; 6] = ["vx", "vy", "vz", "wx", "wy", "wz"];
+const TWIST_UNIT: [&str; 6] = ["m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"];
+
+fn cjson(z: &C64) -> serde_json::Value {
+    serde_json::json!([z.re, z.im])
+}
+
+fn vjson(v: &Vector6<C64>) -> serde_json::Value {
+    serde_json::Value::Array(v.iter().map(cjson).collect())
+}
+
+/// The `case --json` object.
+fn case_json(r: &Response) -> serde_json::Value {
+    serde_json::json!({
+        "frequency_hz": r.frequency_hz,
+        "axial_force": vjson(&r.axial_force),
+        "source_velocity": vjson(&r.source_velocity),
+        "joint_velocity": vjson(&r.joint_velocity),
+        "joint_force": vjson(&r.joint_force),
+        "power_in": r.power_in,
+        "power_out": r.power_out,
+        "power_dissipated": r.power_dissipated,
+        "transmissibility": r.transmissibility,
+    })
+}
+
+fn polar(z: &C64) -> String {
+    format!("{:>12.5e} ∠{:>8.2}°", z.norm(), z.arg().to_degrees())
+}
+
+fn case(model: &Model, a: &CaseArgs) -> Result<(), Error> {
+    let f = check_freq(
+        "--freq",
+        a.freq.unwrap_or(model.config.excitation.frequency),
+    )?;
+    let force = force_of(model, &a.force)?;
+    let r = model.solve(f, &force)?;
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&case_json(&r)).expect("JSON of numbers")
+        );
+        return Ok(());
+    }
+    println!(
+        "isolator \"{}\" at {} Hz",
+        model.config.name, r.frequency_hz
+    );
+    println!("(amplitude ∠ phase of e^{{jωt}}; SI units; z down; axial force + in tension)\n");
+    println!("source at its centre of mass");
+    for k in 0..6 {
+        println!(
+            "  {:<2} = {:>10}   {:<2} = {}  {}",
+            WRENCH[k],
+            format!("{}", r.force[k].re),
+            TWIST[k],
+            polar(&r.source_velocity[k]),
+            TWIST_UNIT[k]
+        );
+    }
+    println!("\nlimb  top  axial force f [N]        joint  velocity v_C [m/s]     force on plate F_C [N]");
+    for i in 0..6 {
+        println!(
+            "  {}   B{}  {}   A{}   {}   {}",
+            i + 1,
+            model.geometry.top_joint[i] + 1,
+            polar(&r.axial_force[i]),
+            i + 1,
+            polar(&r.joint_velocity[i]),
+            polar(&r.joint_force[i])
+        );
+    }
+    println!("\npower into the source      P_in   = {:.6e} W", r.power_in);
+    println!("power into the foundation  P_out  = {:.6e} W", r.power_out);
+    println!(
+        "power dissipated in limbs  P_diss = {:.6e} W",
+        r.power_dissipated
+    );
+    println!(
+        "power transmissibility     T_P    = {:.6e} ({:.2} dB)",
+        r.transmissibility,
+        r.transmissibility_db()
+    );
+    Ok(())
+}
+
+// ------------------------------------------------------------------- static
+
+fn statics(model: &Model, a: &StaticArgs) -> Result<(), Error> {
+    let g = &model.geometry;
+    let s = &model.source;
+    println!(
+        "isolator \"{}\": static axial force solution (Eq. 11, f = G⁻¹ W)\n",
+        model.config.name
+    );
+    println!(
+        "source: m = {:.6} kg, Ixx = Iyy = {:.6} kg·m², Izz = {:.6} kg·m², c = ({}, {}, {}) m",
+        s.mass, s.inertia[0], s.inertia[2], s.centre.x, s.centre.y, s.centre.z
+    );
+    println!("G condition number (2-norm): {:.4}\n", g.condition_number);
+    let weight = Vector6::new(
+        0.0,
+        0.0,
+        s.mass * isolator_model::config::STANDARD_GRAVITY,
+        0.0,
+        0.0,
+        0.0,
+    );
+    let extra = match &a.wrench {
+        Some(w) => Some(parse_six("--wrench", w)?),
+        None => None,
+    };
+    let fw = extra.map(|w| {
+        let w = Vector6::from_row_slice(&w);
+        g.axial_forces(&isolator_model::geometry::wrench_about_origin(
+            &s.centre, &w,
+        ))
+    });
+    let f0 = g.axial_forces(&isolator_model::geometry::wrench_about_origin(
+        &s.centre, &weight,
+    ));
+    print!("limb  top  length [m]  S_i (unit line vector, up)      f under weight [N]  joint mass [kg]");
+    if fw.is_some() {
+        print!("  f under wrench [N]");
+    }
+    println!();
+    for i in 0..6 {
+        let si = g.S[i];
+        print!(
+            "  {}   B{}  {:.6}   ({:>9.6}, {:>9.6}, {:>9.6})   {:>14.6}      {:>10.6}",
+            i + 1,
+            g.top_joint[i] + 1,
+            g.length[i],
+            si.x,
+            si.y,
+            si.z,
+            f0[i],
+            model.joint_mass[i]
+        );
+        if let Some(fw) = &fw {
+            print!("  {:>14.6}", fw[i]);
+        }
+        println!();
+    }
+    println!(
+        "\nsum of joint masses {:.6} kg (source mass {:.6} kg); negative f is compression",
+        model.joint_mass.iter().sum::<f64>(),
+        s.mass
+    );
+    Ok(())
+}
+
+// -------------------------------------------------------------------- modes
+
+fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
+    println!("isolator \"{}\": natural frequencies\n", model.config.name);
+    match &model.foundation {
+        Foundation::Plate(p) => {
+            println!(
+                "bare clamped plate ({} modes kept, residual flexibility {}):",
+                p.modes.len(),
+                if p.config.residual_flexibility {
+                    "on"
+                } else {
+                    "off"
+                }
+            );
+            println!("   #   m  n  λ²          f [Hz]");
+            for (k, md) in p.modes.iter().enumerate().take(a.count) {
+                println!(
+                    "  {:>2}  {:>2} {:>2}  {:<10.4}  {:.3}{}",
+                    k + 1,
+                    md.m,
+                    md.n,
+                    md.lambda * md.lambda,
+                    md.omega / (2.0 * std::f64::consts::PI),
+                    if md.m > 0 {
+                        if md.sin {
+                            "  (sin)"
+                        } else {
+                            "  (cos)"
+                        }
+                    } else {
+                        ""
+                    }
+                );
+            }
+            let fj = plate_with_joint_masses_hz(model)?;
+            println!(
+                "\nplate with joint masses {:?} kg:",
+                round4(&model.joint_mass)
+            );
+            for (k, f) in fj.iter().enumerate().take(a.count) {
+                println!("  {:>2}  {:.3} Hz", k + 1, f);
+            }
+        }
+        Foundation::Rigid => println!("rigid foundation: no foundation modes"),
+        Foundation::Tabulated(_) => {
+            println!("tabulated foundation: its modes are not known to the model")
+        }
+    }
+    println!();
+    match Realisation::new(model) {
+        Ok(real) => {
+            let poles = real.poles();
+            println!(
+                "coupled system ({} first-order states): poles with Im(s) ≥ 0",
+                real.n_states()
+            );
+            println!("   #   f_n [Hz]      ζ         s [1/s]");
+            for (k, p) in poles.iter().enumerate().take(a.count) {
+                println!(
+                    "  {:>2}  {:<12.4}  {:<8.5}  {:.4} {:+.4}j{}",
+                    k + 1,
+                    p.frequency_hz,
+                    p.damping_ratio,
+                    p.s.re,
+                    p.s.im,
+                    if p.s.im.abs() < 1e-9 * p.s.norm().max(1.0) {
+                        "  (real)"
+                    } else {
+                        ""
+                    }
+                );
+            }
+        }
+        Err(e) => println!("coupled system: no time-domain realisation ({e})"),
+    }
+    Ok(())
+}
+
+fn round4(v: &[f64; 6]) -> Vec<f64> {
+    v.iter().map(|x| (x * 1e4).round() / 1e4).collect()
+}
+
+// -------------------------------------------------------------------- sweep
+
+fn run_sweep(model: &Model, band: &BandArgs) -> Result<Vec<SweepPoint>, Error> {
+    let freqs = frequencies(band.from, band.to, band.points, band.log)?;
+    let force = force_of(model, &band.force)?;
+    let mut out = vec![SweepPoint::default(); freqs.len()];
+    let chunk = 512;
+    let progress = if freqs.len() >= 20_000 {
+        let pb = ProgressBar::new(freqs.len() as u64);
+        pb.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} frequencies ({eta} left)")
+                .expect("valid template"),
+        );
+        Some(pb)
+    } else {
+        None
+    };
+    let work = |out: &mut [SweepPoint]| -> Result<(), Error> {
+        out.par_chunks_mut(chunk)
+            .zip(freqs.par_chunks(chunk))
+            .try_for_each(|(o, f)| {
+                sweep_into(model, &force, f, o)?;
+                if let Some(pb) = &progress {
+                    pb.inc(f.len() as u64);
+                }
+                Ok(())
+            })
+    };
+    match band.threads {
+        Some(0) => return Err(Error::field("--threads", "must be ≥ 1")),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| Error::field("--threads", e.to_string()))?
+            .install(|| work(&mut out))?,
+        None => work(&mut out)?,
+    }
+    if let Some(pb) = progress {
+        pb.finish_and_clear();
+    }
+    Ok(out)
+}
+
+fn sweep_csv(points: &[SweepPoint]) -> String {
+    let mut s = String::from("frequency [Hz],P_in [W],P_out [W],P_diss [W],T_P [1],T_P [dB]");
+    for i in 1..=6 {
+        s.push_str(&format!(",|f{i}| [N]"));
+    }
+    for i in 1..=6 {
+        s.push_str(&format!(",|v_C{i}| [m/s]"));
+    }
+    for i in 1..=6 {
+        s.push_str(&format!(",|F_C{i}| [N]"));
+    }
+    s.push('\n');
+    for p in points {
+        s.push_str(&format!(
+            "{:e},{:e},{:e},{:e},{:e},{:e}",
+            p.frequency_hz,
+            p.power_in,
+            p.power_out,
+            p.power_dissipated,
+            p.transmissibility,
+            10.0 * p.transmissibility.log10()
+        ));
+        for v in p
+            .axial_force
+            .iter()
+            .chain(&p.joint_velocity)
+            .chain(&p.joint_force)
+        {
+            s.push_str(&format!(",{v:e}"));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn sweep(model: &Model, a: &SweepArgs) -> Result<(), Error> {
+    let points = run_sweep(model, &a.band)?;
+    let csv = sweep_csv(&points);
+    let chart = a.plot.as_ref().map(|_| {
+        transmissibility_chart(model, &points, a.band.log || a.band.to / a.band.from > 20.0)
+    });
+    write_atomic(&a.csv, csv.as_bytes())?;
+    if let (Some(path), Some(chart)) = (&a.plot, chart) {
+        write_atomic(path, chart.render().as_bytes())?;
+    }
+    eprintln!(
+        "wrote {} frequencies {}–{} Hz to {}{}",
+        points.len(),
+        a.band.from,
+        a.band.to,
+        a.csv.display(),
+        a.plot
+            .as_ref()
+            .map(|p| format!(" and {}", p.display()))
+            .unwrap_or_default()
+    );
+    Ok(())
+}
+
+// --------------------------------------------------------------------- plot
+
+fn transmissibility_chart(model: &Model, points: &[SweepPoint], log_x: bool) -> Chart {
+    Chart {
+        title: format!(
+            "Power transmissibility T_P = P_out/P_in — \"{}\" (cf. paper Fig. 8)",
+            model.config.name
+        ),
+        x_label: "frequency [Hz]".into(),
+        y_label: "T_P [dB]".into(),
+        log_x,
+        equal_axes: false,
+        series: vec![Series {
+            name: "model".into(),
+            points: points
+                .iter()
+                .map(|p| (p.frequency_hz, 10.0 * p.transmissibility.log10()))
+                .collect(),
+            marks: vec![],
+        }],
+        note: Some(format!(
+            "excitation {:?}",
+            model.config.excitation.amplitude
+        )),
+    }
+}
+
+fn plot(model: &Model, a: &PlotArgs) -> Result<(), Error> {
+    let points = run_sweep(model, &a.band)?;
+    let log_x = a.band.log || a.band.to / a.band.from > 20.0;
+    let mut files: Vec<(String, String)> = Vec::new();
+    files.push((
+        "transmissibility.svg".into(),
+        transmissibility_chart(model, &points, log_x).render(),
+    ));
+    let power = Chart {
+        title: format!("Power flow — \"{}\" (cf. paper Fig. 7)", model.config.name),
+        x_label: "frequency [Hz]".into(),
+        y_label: "power [dB re 1 W]".into(),
+        log_x,
+        equal_axes: false,
+        series: vec![
+            Series {
+                name: "P_in".into(),
+                points: points
+                    .iter()
+                    .map(|p| (p.frequency_hz, 10.0 * p.power_in.log10()))
+                    .collect(),
+                marks: vec![],
+            },
+            Series {
+                name: "P_out".into(),
+                points: points
+                    .iter()
+                    .map(|p| (p.frequency_hz, 10.0 * p.power_out.log10()))
+                    .collect(),
+                marks: vec![],
+            },
+            Series {
+                name: "P_diss".into(),
+                points: points
+                    .iter()
+                    .map(|p| (p.frequency_hz, 10.0 * p.power_dissipated.log10()))
+                    .collect(),
+                marks: vec![],
+            },
+        ],
+        note: None,
+    };
+    files.push(("power.svg".into(), power.render()));
+
+    // loci around the excitation frequency
+    let f0 = model.config.excitation.frequency;
+    if !(a.band_fraction > 0.0 && a.band_fraction < 1.0) {
+        return Err(Error::field(
+            "--band-fraction",
+            format!("must be in (0, 1), got {}", a.band_fraction),
+        ));
+    }
+    let force = force_of(model, &a.band.force)?;
+    let lf = frequencies(
+        f0 * (1.0 - a.band_fraction),
+        f0 * (1.0 + a.band_fraction),
+        401,
+        false,
+    )?;
+    let mut responses = Vec::with_capacity(lf.len());
+    for f in &lf {
+        responses.push(model.solve(*f, &force)?);
+    }
+    let at_f0 = model.solve(f0, &force)?;
+    let note = format!(
+        "{:.1}–{:.1} Hz\n● = {} Hz (excitation)",
+        lf[0],
+        lf[lf.len() - 1],
+        f0
+    );
+    let locus =
+        |title: &str, unit: &str, prefix: &str, get: &dyn Fn(&Response) -> Vector6<C64>| Chart {
+            title: format!("{title} in the complex plane — \"{}\"", model.config.name),
+            x_label: format!("Re [{unit}]"),
+            y_label: format!("Im [{unit}]"),
+            log_x: false,
+            equal_axes: true,
+            series: (0..6)
+                .map(|i| Series {
+                    name: format!("{prefix}{}", i + 1),
+                    points: responses
+                        .iter()
+                        .map(|r| (get(r)[i].re, get(r)[i].im))
+                        .collect(),
+                    marks: vec![(get(&at_f0)[i].re, get(&at_f0)[i].im)],
+                })
+                .collect(),
+            note: Some(note.clone()),
+        };
+    files.push((
+        "joint-velocity-locus.svg".into(),
+        locus(
+            "Transverse velocity at the bottom joints (cf. Fig. 3)",
+            "m/s",
+            "A",
+            &|r| r.joint_velocity,
+        )
+        .render(),
+    ));
+    files.push((
+        "joint-force-locus.svg".into(),
+        locus(
+            "Transverse force at the bottom joints (cf. Fig. 4)",
+            "N",
+            "A",
+            &|r| r.joint_force,
+        )
+        .render(),
+    ));
+    files.push((
+        "axial-force-locus.svg".into(),
+        locus(
+            "Axial force of the six limbs (cf. Fig. 5)",
+            "N",
+            "limb ",
+            &|r| r.axial_force,
+        )
+        .render(),
+    ));
+    for (name, body) in &files {
+        write_atomic(&a.out_dir.join(name), body.as_bytes())?;
+    }
+    eprintln!(
+        "wrote {} to {}",
+        files
+            .iter()
+            .map(|f| f.0.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
+        a.out_dir.display()
+    );
+    Ok(())
+}
