@@ -51,7 +51,7 @@ enum Command {
 #[derive(Args)]
 struct CaseArgs {
     /// Excitation frequency, Hz (default: the config's).
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
     freq: Option<f64>,
     /// Excitation amplitude Fx,Fy,Fz,Mx,My,Mz at the centre of mass, N and N·m.
     #[arg(long, value_name = "Fx,Fy,Fz,Mx,My,Mz", allow_negative_numbers = true)]
@@ -79,10 +79,10 @@ struct ModesArgs {
 #[derive(Args, Clone)]
 struct BandArgs {
     /// Lowest frequency, Hz.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.5)]
     from: f64,
     /// Highest frequency, Hz.
-    #[arg(long, default_value_t = 200.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 200.0)]
     to: f64,
     /// Number of frequencies.
     #[arg(long, default_value_t = 2000)]

@@ -158,17 +158,34 @@ mod tests {
         }
     }
 
+    /// Power series `Σ (x/2)^{2k+n}/(k!(k+n)!)` scaled by e^{-x}: positive
+    /// terms, so relatively exact for moderate x.
+    fn i_scaled_series(n: usize, x: f64) -> f64 {
+        let mut term = (-x).exp();
+        for k in 1..=n {
+            term *= 0.5 * x / k as f64;
+        }
+        let mut s = 0.0;
+        let mut k = 0;
+        while term > 1e-20 * s || k < 5 {
+            s += term;
+            k += 1;
+            term *= 0.25 * x * x / (k as f64 * (k + n) as f64);
+        }
+        s
+    }
+
     #[test]
-    fn i_matches_integral_representation_relatively() {
+    fn i_matches_series_and_integral_relatively() {
         for &n in &[0usize, 1, 2, 5, 10, 30] {
-            for &x in &[0.5, 1.0, 3.7, 10.0, 25.3, 60.0, 300.0] {
+            for &x in &[1e-3, 0.5, 1.0, 3.7, 10.0, 25.3, 60.0] {
                 let a = bessel_i_scaled(n, x);
-                let b = i_scaled_integral(n, x);
-                if b.abs() < 1e-13 {
-                    continue; // trapezoid loses relative accuracy there
-                }
-                assert!(((a - b) / b).abs() < 1e-12, "e^-x I_{n}({x}): {a} vs {b}");
+                let b = i_scaled_series(n, x);
+                assert!(((a - b) / b).abs() < 1e-13, "e^-x I_{n}({x}): {a} vs {b}");
             }
+            // large argument: the trapezoid has no cancellation there
+            let (a, b) = (bessel_i_scaled(n, 300.0), i_scaled_integral(n, 300.0));
+            assert!(((a - b) / b).abs() < 1e-12, "e^-x I_{n}(300): {a} vs {b}");
         }
     }
 

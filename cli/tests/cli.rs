@@ -1,0 +1,333 @@
+//! The `isolator` command as a user runs it: JSON parsed back, CSV and SVG
+//! outputs checked, errors with field, line and a non-zero exit, nothing
+//! written half.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn isolator(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_isolator"))
+        .args(args)
+        .output()
+        .expect("runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("isolator-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn c(v: &serde_json::Value) -> (f64, f64) {
+    let a = v.as_array().expect("[re, im]");
+    assert_eq!(a.len(), 2, "complex numbers are [re, im]");
+    (a[0].as_f64().unwrap(), a[1].as_f64().unwrap())
+}
+
+#[test]
+fn case_json_is_exactly_the_documented_object_and_balances_power() {
+    let out = isolator(&["case", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let obj = v.as_object().unwrap();
+    let mut keys: Vec<&str> = obj.keys().map(|k| k.as_str()).collect();
+    keys.sort();
+    assert_eq!(
+        keys,
+        [
+            "axial_force",
+            "frequency_hz",
+            "joint_force",
+            "joint_velocity",
+            "power_dissipated",
+            "power_in",
+            "power_out",
+            "source_velocity",
+            "transmissibility"
+        ]
+    );
+    assert_eq!(v["frequency_hz"].as_f64(), Some(120.0));
+    for k in [
+        "axial_force",
+        "source_velocity",
+        "joint_velocity",
+        "joint_force",
+    ] {
+        assert_eq!(v[k].as_array().unwrap().len(), 6, "{k}");
+    }
+    // P_in = ½ Re(F_Sᴴ v_S) from the printed numbers, F_S = [1,0,1,0,1,0]
+    let vs: Vec<(f64, f64)> = v["source_velocity"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(c)
+        .collect();
+    let p_in = 0.5 * (vs[0].0 + vs[2].0 + vs[4].0);
+    let printed = v["power_in"].as_f64().unwrap();
+    assert!(
+        (p_in - printed).abs() < 1e-12 * printed.abs(),
+        "{p_in} vs {printed}"
+    );
+    // P_out = ½ Re(F_Cᴴ v_C)
+    let fc: Vec<(f64, f64)> = v["joint_force"].as_array().unwrap().iter().map(c).collect();
+    let vc: Vec<(f64, f64)> = v["joint_velocity"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(c)
+        .collect();
+    let p_out: f64 = 0.5
+        * fc.iter()
+            .zip(&vc)
+            .map(|(f, v)| f.0 * v.0 + f.1 * v.1)
+            .sum::<f64>();
+    let printed_out = v["power_out"].as_f64().unwrap();
+    assert!((p_out - printed_out).abs() < 1e-12 * printed_out.abs());
+    let p_diss = v["power_dissipated"].as_f64().unwrap();
+    assert!((printed - printed_out - p_diss).abs() < 1e-9 * printed);
+    assert!((v["transmissibility"].as_f64().unwrap() - printed_out / printed).abs() < 1e-15);
+}
+
+#[test]
+fn case_options_override_frequency_and_force() {
+    let out = isolator(&["case", "--json", "--freq", "60", "--force", "0,0,2,0,0,0"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["frequency_hz"].as_f64(), Some(60.0));
+    // linear: twice the force of a unit vertical case gives four times the power
+    let unit = isolator(&["case", "--json", "--freq", "60", "--force", "0,0,1,0,0,0"]);
+    let u: serde_json::Value = serde_json::from_slice(&unit.stdout).unwrap();
+    let ratio = v["power_in"].as_f64().unwrap() / u["power_in"].as_f64().unwrap();
+    assert!((ratio - 4.0).abs() < 1e-12, "{ratio}");
+}
+
+#[test]
+fn table_output_names_quantities_and_units() {
+    let out = isolator(&["case"]);
+    let s = String::from_utf8(out.stdout).unwrap();
+    for w in [
+        "P_in",
+        "P_out",
+        "P_diss",
+        "T_P",
+        "dB",
+        "axial force f [N]",
+        "m/s",
+    ] {
+        assert!(s.contains(w), "{w} missing from\n{s}");
+    }
+}
+
+#[test]
+fn bad_inputs_exit_non_zero_with_field_and_line() {
+    let d = scratch("bad");
+    let preset = String::from_utf8(isolator(&["preset"]).stdout).unwrap();
+    let bad = preset.replace("thickness = 0.003", "thickness = -0.003");
+    let line = bad
+        .lines()
+        .position(|l| l.starts_with("thickness"))
+        .unwrap()
+        + 1;
+    let f = d.join("bad.toml");
+    std::fs::write(&f, &bad).unwrap();
+    let out = isolator(&["case", "--config", f.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains(&format!(
+            "bad.toml:{line}: foundation.thickness: must be > 0"
+        )),
+        "{err}"
+    );
+    for (args, word) in [
+        (vec!["case", "--freq", "-1"], "--freq"),
+        (vec!["case", "--freq", "0"], "--freq"),
+        (vec!["case", "--force", "1,2,3"], "--force"),
+        (vec!["case", "--force", "1,2,3,4,5,x"], "--force"),
+        (vec!["static", "--wrench", "1,2,3,4,5,inf"], "--wrench"),
+    ] {
+        let out = isolator(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains(word),
+            "{args:?}"
+        );
+    }
+}
+
+fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(p).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn sweep_writes_a_consistent_csv_and_threads_do_not_change_it() {
+    let d = scratch("sweep");
+    let (a, b) = (d.join("a.csv"), d.join("b.csv"));
+    let svg = d.join("t.svg");
+    let out = isolator(&[
+        "sweep",
+        "--from",
+        "1",
+        "--to",
+        "150",
+        "--points",
+        "300",
+        "--log",
+        "--threads",
+        "1",
+        "--csv",
+        a.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = isolator(&[
+        "sweep",
+        "--from",
+        "1",
+        "--to",
+        "150",
+        "--points",
+        "300",
+        "--log",
+        "--threads",
+        "2",
+        "--csv",
+        b.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    assert_eq!(
+        std::fs::read(&a).unwrap(),
+        std::fs::read(&b).unwrap(),
+        "same bytes on 1 and 2 threads"
+    );
+    let (header, rows) = read_csv(&a);
+    assert_eq!(header.len(), 24);
+    assert_eq!(header[0], "frequency [Hz]");
+    assert!(
+        header.iter().all(|h| h.contains('[')),
+        "every column names its unit: {header:?}"
+    );
+    assert_eq!(rows.len(), 300);
+    assert_eq!(rows[0][0], 1.0);
+    assert_eq!(rows[299][0], 150.0);
+    for r in &rows {
+        assert!(
+            (r[1] - r[2] - r[3]).abs() < 1e-9 * r[1],
+            "power balance at {} Hz",
+            r[0]
+        );
+        assert!((r[4] - r[2] / r[1]).abs() < 1e-12 * r[4]);
+        assert!((r[5] - 10.0 * r[4].log10()).abs() < 1e-9);
+    }
+    well_formed_svg(&svg, &["T_P"]);
+}
+
+#[test]
+fn a_failing_sweep_writes_nothing() {
+    let d = scratch("fail");
+    let f = d.join("out.csv");
+    let out = isolator(&[
+        "sweep",
+        "--from",
+        "10",
+        "--to",
+        "5",
+        "--csv",
+        f.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(!f.exists());
+    assert_eq!(
+        std::fs::read_dir(&d).unwrap().count(),
+        0,
+        "no temporary left behind"
+    );
+}
+
+fn well_formed_svg(p: &Path, words: &[&str]) {
+    let text = std::fs::read_to_string(p).unwrap();
+    let mut reader = quick_xml::Reader::from_str(&text);
+    let mut elements = 0;
+    loop {
+        match reader.read_event() {
+            Ok(quick_xml::events::Event::Eof) => break,
+            Ok(quick_xml::events::Event::Start(_) | quick_xml::events::Event::Empty(_)) => {
+                elements += 1
+            }
+            Ok(_) => {}
+            Err(e) => panic!("{}: not well-formed XML: {e}", p.display()),
+        }
+    }
+    assert!(elements > 20, "{}: only {elements} elements", p.display());
+    for w in words {
+        assert!(text.contains(w), "{} lacks {w}", p.display());
+    }
+}
+
+#[test]
+fn plot_writes_the_papers_figures() {
+    let d = scratch("plot");
+    let out = isolator(&[
+        "plot",
+        "--points",
+        "200",
+        "--log",
+        "--out-dir",
+        d.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    well_formed_svg(
+        &d.join("transmissibility.svg"),
+        &["T_P [dB]", "frequency [Hz]"],
+    );
+    well_formed_svg(&d.join("power.svg"), &["P_in", "P_out", "P_diss"]);
+    well_formed_svg(
+        &d.join("joint-velocity-locus.svg"),
+        &["A1", "A6", "Re [m/s]", "Im [m/s]", "120 Hz"],
+    );
+    well_formed_svg(&d.join("joint-force-locus.svg"), &["A1", "Re [N]"]);
+    well_formed_svg(&d.join("axial-force-locus.svg"), &["limb 1", "limb 6"]);
+}
+
+#[test]
+fn static_and_modes_report_the_papers_numbers() {
+    let s = String::from_utf8(isolator(&["static", "--wrench", "0,0,100,0,0,0"]).stdout).unwrap();
+    assert!(s.contains("G condition number"), "{s}");
+    assert!(s.contains("f under wrench"), "{s}");
+    let m = String::from_utf8(isolator(&["modes"]).stdout).unwrap();
+    // Leissa's first clamped-plate eigenvalue and the 84-state coupled system
+    assert!(m.contains("10.2158"), "{m}");
+    assert!(m.contains("84 first-order states"), "{m}");
+}
+
+#[test]
+fn every_subcommand_has_help() {
+    for sub in ["case", "static", "modes", "sweep", "plot", "preset"] {
+        let out = isolator(&[sub, "--help"]);
+        assert!(out.status.success(), "{sub} --help");
+        assert!(
+            String::from_utf8_lossy(&out.stdout).contains("Usage"),
+            "{sub}"
+        );
+    }
+}

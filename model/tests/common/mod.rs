@@ -1,0 +1,93 @@
+//! Shared builders for the integration tests.
+#![allow(dead_code)]
+
+use isolator_model::config::{FoundationKind, JointMasses, PlateConfig};
+use isolator_model::{IsolatorConfig, C64};
+use nalgebra::{Vector3, Vector6};
+
+pub fn paper() -> IsolatorConfig {
+    IsolatorConfig::paper()
+}
+
+pub fn plate_of(cfg: &IsolatorConfig) -> PlateConfig {
+    match &cfg.foundation.kind {
+        FoundationKind::ClampedPlate(p) => p.clone(),
+        _ => panic!("not a plate"),
+    }
+}
+
+pub fn with_plate(mut cfg: IsolatorConfig, f: impl FnOnce(&mut PlateConfig)) -> IsolatorConfig {
+    if let FoundationKind::ClampedPlate(p) = &mut cfg.foundation.kind {
+        f(p);
+    }
+    cfg
+}
+
+pub fn rigid(mut cfg: IsolatorConfig) -> IsolatorConfig {
+    cfg.foundation.kind = FoundationKind::Rigid;
+    cfg.foundation.joint_masses = JointMasses::None;
+    cfg
+}
+
+pub fn with_rods(mut cfg: IsolatorConfig, masses: [f64; 6]) -> IsolatorConfig {
+    for (l, m) in cfg.limbs.iter_mut().zip(masses) {
+        l.mass = m;
+    }
+    cfg
+}
+
+pub fn paper_force() -> Vector6<C64> {
+    Vector6::from_fn(|k, _| C64::new([1.0, 0.0, 1.0, 0.0, 1.0, 0.0][k], 0.0))
+}
+
+/// A general complex wrench, all six components non-zero.
+pub fn general_force() -> Vector6<C64> {
+    Vector6::new(
+        C64::new(0.7, -0.2),
+        C64::new(-0.4, 0.3),
+        C64::new(1.1, 0.05),
+        C64::new(0.02, -0.03),
+        C64::new(-0.05, 0.01),
+        C64::new(0.03, 0.04),
+    )
+}
+
+/// max_k |a_k − b_k| / max_k |b_k|
+pub fn rel(a: &Vector6<C64>, b: &Vector6<C64>) -> f64 {
+    let scale = b.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    a.iter()
+        .zip(b.iter())
+        .map(|(x, y)| (x - y).norm())
+        .fold(0.0, f64::max)
+        / scale
+}
+
+pub fn rel_scalar(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+/// A mirror-symmetric 6-3 hexapod (limbs paired at each top joint), whose
+/// vertical translation decouples from every other rigid-body motion.
+pub fn symmetric_hexapod(k: f64, c: f64) -> IsolatorConfig {
+    let mut cfg = rigid(paper());
+    let (r1, r2, h) = (0.13, 0.22, 0.37);
+    let mut top = [Vector3::zeros(); 3];
+    let mut bottom = [Vector3::zeros(); 6];
+    for j in 0..3 {
+        let th = std::f64::consts::FRAC_PI_2 + j as f64 * 2.0 * std::f64::consts::PI / 3.0;
+        top[j] = Vector3::new(r1 * th.cos(), r1 * th.sin(), -h);
+        for (s, sign) in [(0usize, -1.0), (1, 1.0)] {
+            let a = th + sign * 0.45;
+            bottom[2 * j + s] = Vector3::new(r2 * a.cos(), r2 * a.sin(), 0.0);
+        }
+    }
+    cfg.top = top;
+    cfg.bottom = bottom;
+    for i in 0..6 {
+        cfg.limbs[i].top_joint = i / 2;
+        cfg.limbs[i].stiffness = k;
+        cfg.limbs[i].damping = c;
+        cfg.limbs[i].mass = 0.0;
+    }
+    cfg
+}
