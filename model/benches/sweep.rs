@@ -27,12 +27,12 @@ fn assembly(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, paper_10k, assembly);
-criterion_main!(benches, tmp);
+criterion_main!(benches);
+/// Breakdown of a frequency point: the foundation alone.
 fn parts(c: &mut Criterion) {
     let model = Model::new(&IsolatorConfig::paper()).expect("paper preset");
     let freqs = frequencies(0.5, 200.0, 10_000, true).expect("band");
-    c.bench_function("gamma_10k", |b| {
+    c.bench_function("foundation_mobility_10k", |b| {
         b.iter(|| {
             for f in &freqs {
                 black_box(
@@ -44,7 +44,7 @@ fn parts(c: &mut Criterion) {
         })
     });
     if let isolator_model::system::Foundation::Plate(p) = &model.foundation {
-        c.bench_function("gamma_b_10k", |b| {
+        c.bench_function("bare_plate_mobility_10k", |b| {
             b.iter(|| {
                 let mut g = nalgebra::Matrix6::zeros();
                 for f in &freqs {
@@ -55,4 +55,4 @@ fn parts(c: &mut Criterion) {
         });
     }
 }
-criterion_group!(tmp, parts);
+criterion_group!(benches, paper_10k, assembly, parts);

@@ -29,7 +29,7 @@ pub(crate) fn solve6<const R: usize>(a: &mut M6, b: &mut [[C64; R]; 6]) -> bool 
             bi[i][j] = b[i][j].im;
         }
     }
-    if !(scale > 0.0) || !scale.is_finite() {
+    if scale.is_nan() || scale <= 0.0 || scale.is_infinite() {
         return false;
     }
     for k in 0..6 {

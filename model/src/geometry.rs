@@ -63,7 +63,7 @@ impl Geometry {
         } else {
             f64::INFINITY
         };
-        if !(condition_number <= MAX_CONDITION_NUMBER) {
+        if condition_number.is_nan() || condition_number > MAX_CONDITION_NUMBER {
             return Err(Error::field(
                 "joints",
                 format!(

@@ -108,7 +108,7 @@ pub enum Foundation {
     /// γ = 0.
     Rigid,
     /// Clamped circular plate.
-    Plate(ClampedPlate),
+    Plate(Box<ClampedPlate>),
     /// Tabulated mobility.
     Tabulated(TabulatedMobility),
 }
@@ -233,7 +233,7 @@ impl Model {
         let foundation = match &config.foundation.kind {
             FoundationKind::Rigid => Foundation::Rigid,
             FoundationKind::ClampedPlate(p) => {
-                Foundation::Plate(ClampedPlate::new(p, &config.bottom)?)
+                Foundation::Plate(Box::new(ClampedPlate::new(p, &config.bottom)?))
             }
             FoundationKind::Tabulated { data, .. } => Foundation::Tabulated(data.clone()),
         };

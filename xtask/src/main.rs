@@ -1,0 +1,96 @@
+//! `cargo xtask <task>`: the project's build and demo tasks.
+//!
+//! * `demo` — the README's main job on the built-in paper preset: builds the
+//!   `isolator` tool, runs the paper's 120 Hz case, and writes the sweep CSV
+//!   and the figures to `target/demo/`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("demo") => demo(&args[1..]),
+        Some("help") | Some("--help") | Some("-h") | None => {
+            println!("usage: cargo xtask demo [--config FILE]\n\n  demo   the paper's 120 Hz case through the mobility model, sweep CSV and figures in target/demo/");
+            Ok(())
+        }
+        Some(other) => Err(format!("unknown task \"{other}\"; try `cargo xtask help`")),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("workspace root")
+        .to_path_buf()
+}
+
+fn run(cmd: &mut Command) -> Result<(), String> {
+    let status = cmd
+        .status()
+        .map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("{cmd:?} failed with {status}"))
+    }
+}
+
+fn demo(args: &[String]) -> Result<(), String> {
+    let root = root();
+    let mut config: Vec<String> = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--config" => {
+                let f = it.next().ok_or("--config needs a file")?;
+                config = vec!["--config".into(), f.clone()];
+            }
+            other => return Err(format!("demo: unknown option \"{other}\"")),
+        }
+    }
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    run(Command::new(&cargo).current_dir(&root).args([
+        "build",
+        "--quiet",
+        "--release",
+        "--package",
+        "isolator-cli",
+    ]))?;
+    let exe = root.join("target/release/isolator");
+    let out = root.join("target/demo");
+    std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    println!("== mobility model: the harmonic case ==\n");
+    run(Command::new(&exe).args(&config).arg("case"))?;
+    println!();
+    run(Command::new(&exe)
+        .args(&config)
+        .args([
+            "sweep", "--from", "0.5", "--to", "200", "--points", "4000", "--log", "--csv",
+        ])
+        .arg(out.join("sweep.csv")))?;
+    run(Command::new(&exe)
+        .args(&config)
+        .args([
+            "plot",
+            "--from",
+            "0.5",
+            "--to",
+            "200",
+            "--points",
+            "4000",
+            "--log",
+            "--out-dir",
+        ])
+        .arg(&out))?;
+    println!("\nfigures and sweep in {}", out.display());
+    Ok(())
+}
