@@ -55,4 +55,36 @@ fn parts(c: &mut Criterion) {
         });
     }
 }
-criterion_group!(benches, paper_10k, assembly, parts);
+criterion_group!(benches, paper_10k, assembly, parts, stepper);
+
+/// The exact stepper of the paper preset (84 states) with the 120 Hz
+/// internal excitation: one step at a cached step size, and one step with
+/// every output evaluated.
+fn stepper(c: &mut Criterion) {
+    use isolator_model::timedomain::{CosineExcitation, Stepper, TimeDomainModel};
+    let model = Model::new(&IsolatorConfig::paper()).expect("paper preset");
+    let td = std::sync::Arc::new(
+        TimeDomainModel::new(
+            &model,
+            Some(CosineExcitation {
+                frequency_hz: 120.0,
+                amplitude: [1.0, 0.0, 1.0, 0.0, 1.0, 0.0],
+            }),
+        )
+        .expect("realisation"),
+    );
+    let mut s = Stepper::new(td.clone(), 0.0, [0.0; 6], true);
+    c.bench_function("stepper_step", |b| b.iter(|| s.step(black_box(1e-3))));
+    c.bench_function("stepper_step_and_outputs", |b| {
+        b.iter(|| {
+            s.step(black_box(1e-3));
+            black_box(s.outputs())
+        })
+    });
+    c.bench_function("time_domain_assembly", |b| {
+        b.iter(|| {
+            let m = Model::new(black_box(&IsolatorConfig::paper())).expect("paper");
+            TimeDomainModel::new(&m, None).expect("realisation")
+        })
+    });
+}

@@ -16,6 +16,8 @@
 //! * [`sweep`] — allocation-free frequency sweeps.
 //! * [`statespace`] — the time-domain realisation (M, C, K; first-order form)
 //!   and the coupled system's modes.
+//! * [`timedomain`] — its exact stepping under held inputs and an internal
+//!   cosine excitation, with exact energies.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -30,6 +32,7 @@ pub mod statespace;
 pub mod sweep;
 pub mod system;
 pub mod tabulated;
+pub mod timedomain;
 
 /// Complex number type used throughout.
 pub type C64 = num_complex::Complex64;

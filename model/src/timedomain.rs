@@ -1,0 +1,903 @@
+//! Exact time stepping of the realisation of MODEL.md §5 under held inputs
+//! and an internal cosine excitation.
+//!
+//! The first-order system `ẋ = A x + B u` (u: the source wrench F_S) is
+//! brought to real modal form `x = T z`, `A_z = T⁻¹ A T` block-diagonal with
+//! 1×1 blocks σ (real poles) and 2×2 blocks `[[σ, ω], [−ω, σ]]` (a pole pair
+//! σ ± jω). Under a held input u the deviation from the static equilibrium,
+//! `w = z̃ + A_z⁻¹ B_z u`, evolves as `w(t + h) = e^{A_z h} w(t)`: one 2×2
+//! rotation per pole pair, exact for any step size and unconditionally
+//! stable. The internal excitation `F_exc = a cos Ω t` is superposed exactly:
+//! `x = x̃ + Re(X e^{jΩt})` with `X = (jΩ I − A)⁻¹ B a`, the periodic steady
+//! state, so `x̃` obeys the held-input system alone.
+//!
+//! Energies are exact integrals of the instantaneous powers:
+//! * `energy.in = ∫ F_S·v_S dt`: the held part telescopes to `u·Δq_S`, the
+//!   cosine part against the transient is a per-step-size linear functional
+//!   of w, the cosine part against the steady state is analytic;
+//! * `energy.diss = ∫ Σ c_i ė_i² dt`: the transient part is
+//!   `V(w_start) − V(w_end)` with `V(w) = wᵀ P w`,
+//!   `A_zᵀ P + P A_z = −R_ėᵀ diag(c) R_ė` (Lyapunov), telescoping over steps
+//!   with the same input; the cross and steady parts as above;
+//! * `energy.out` from the power balance of source and limbs,
+//!   `p_in = d/dt(½ v_Sᵀ M_S v_S + ½ Σ k_i e_i²) + p_diss + p_out`.
+
+#![allow(non_snake_case)]
+
+use crate::error::Error;
+use crate::statespace::Realisation;
+use crate::system::Model;
+use crate::C64;
+use nalgebra::{DMatrix, DVector};
+
+/// One diagonal block of the real modal form.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Block {
+    /// A real pole σ at state `offset`.
+    Real {
+        /// State index.
+        offset: usize,
+        /// The pole, 1/s.
+        sigma: f64,
+    },
+    /// A pole pair σ ± jω at states `offset`, `offset + 1`.
+    Pair {
+        /// State index of the first of the two.
+        offset: usize,
+        /// Real part, 1/s.
+        sigma: f64,
+        /// Imaginary part (> 0), rad/s.
+        omega: f64,
+    },
+}
+
+/// Output rows, in this order, over the modal state: v_S (6), v_C (6),
+/// e (6), ė (6), q_S (6).
+const ROWS: usize = 30;
+const R_VS: usize = 0;
+const R_VC: usize = 6;
+const R_E: usize = 12;
+const R_ED: usize = 18;
+const R_QS: usize = 24;
+
+/// Step sizes whose coefficients are kept (least recently used replaced).
+const CACHE_SLOTS: usize = 4;
+
+/// The internal excitation `F_exc(t) = a cos(Ω t)` added to the source wrench.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CosineExcitation {
+    /// Frequency, Hz.
+    pub frequency_hz: f64,
+    /// Amplitude `[Fx, Fy, Fz, Mx, My, Mz]`, N and N·m.
+    pub amplitude: [f64; 6],
+}
+
+/// The assembled time-domain model: immutable, shared by the steppers of one
+/// parameter set.
+#[derive(Debug, Clone)]
+pub struct TimeDomainModel {
+    n: usize,
+    blocks: Vec<Block>,
+    /// `A_z⁻¹ B_z` (equilibrium shift per unit input).
+    AinvB: DMatrix<f64>,
+    /// Output rows in modal coordinates.
+    R: DMatrix<f64>,
+    /// `R A_z⁻¹ B_z − Ru`: outputs = `R w − RAB u + …`.
+    RAB: DMatrix<f64>,
+    /// Lyapunov matrix of the limbs' dissipation.
+    P: DMatrix<f64>,
+    k: [f64; 6],
+    c: [f64; 6],
+    d: [f64; 6],
+    ms: [f64; 6],
+    excitation: Option<Steady>,
+    t_matrix: DMatrix<f64>,
+}
+
+#[derive(Debug, Clone)]
+struct Steady {
+    omega: f64,
+    a: [f64; 6],
+    /// Complex amplitudes of the output rows in the steady state (with feedthrough).
+    Y: [C64; ROWS],
+    /// Modal steady-state amplitudes `Z = (jΩ − A_z)⁻¹ B_z a`.
+    Z: DVector<C64>,
+    /// `aᵀ R_vS` (the excitation's power against the transient).
+    g_in: DVector<f64>,
+    /// `Ėᵀ diag(c) R_ė` (cross term of the dissipation).
+    g_d: DVector<C64>,
+}
+
+/// Coefficients of one step size.
+#[derive(Debug, Clone)]
+struct Coefficients {
+    h: f64,
+    /// Per block: `[e11, e12, e21, e22]` of `e^{A_b h}` (real blocks use e11).
+    e: Vec<[f64; 4]>,
+    /// `∫₀ʰ e^{jΩτ} g_in e^{A_z τ} dτ` and `2 ∫₀ʰ e^{jΩτ} g_d e^{A_z τ} dτ`.
+    c_in: DVector<C64>,
+    c_d: DVector<C64>,
+    used: u64,
+}
+
+/// `(e^{s h} − 1)/s`, accurate also for |s h| ≪ 1.
+fn phi1(s: C64, h: f64) -> C64 {
+    let x = s * h;
+    if x.norm() < 1e-5 {
+        // series: h (1 + x/2 + x²/6 + x³/24)
+        return C64::new(h, 0.0) * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x / 24.0)));
+    }
+    let (a, b) = (x.re, x.im);
+    let em1 = C64::new(
+        a.exp_m1() * b.cos() - 2.0 * (0.5 * b).sin().powi(2),
+        a.exp() * b.sin(),
+    );
+    em1 / s
+}
+
+impl TimeDomainModel {
+    /// Builds the modal form of the model's realisation, the Lyapunov matrix
+    /// and the steady state of `excitation`.
+    pub fn new(model: &Model, excitation: Option<CosineExcitation>) -> Result<Self, Error> {
+        let real = Realisation::new(model)?;
+        let n = real.n_states();
+        let (blocks, T) = real_modal_form(&real.A)?;
+        let Tinv = T.clone().try_inverse().ok_or_else(|| {
+            Error::field("", "the modal basis of the time-domain model is singular")
+        })?;
+        let B6 = real.B.columns(0, 6).into_owned();
+        let Bz = &Tinv * &B6;
+        // output rows in physical state coordinates
+        let mut Rx = DMatrix::zeros(ROWS, n);
+        let mut Rux = DMatrix::zeros(ROWS, 6);
+        let Vu6 = real.Vu.columns(0, 6).into_owned();
+        Rx.rows_mut(R_VS, 6).copy_from(&real.Vx.rows(0, 6));
+        Rux.rows_mut(R_VS, 6).copy_from(&Vu6.rows(0, 6));
+        Rx.rows_mut(R_VC, 6).copy_from(&(&real.Wq * &real.Vx));
+        Rux.rows_mut(R_VC, 6).copy_from(&(&real.Wq * &Vu6));
+        Rx.rows_mut(R_E, 6).copy_from(&(&real.L * &real.Pq));
+        Rx.rows_mut(R_ED, 6).copy_from(&(&real.L * &real.Vx));
+        Rux.rows_mut(R_ED, 6).copy_from(&(&real.L * &Vu6));
+        Rx.rows_mut(R_QS, 6).copy_from(&real.Pq.rows(0, 6));
+        let R = &Rx * &T;
+        // A_z⁻¹ B_z blockwise
+        let mut AinvB = DMatrix::zeros(n, 6);
+        for b in &blocks {
+            match *b {
+                Block::Real { offset, sigma } => {
+                    if sigma == 0.0 {
+                        return Err(Error::field(
+                            "",
+                            "the time-domain model has a zero pole (a free rigid-body motion)",
+                        ));
+                    }
+                    for j in 0..6 {
+                        AinvB[(offset, j)] = Bz[(offset, j)] / sigma;
+                    }
+                }
+                Block::Pair {
+                    offset,
+                    sigma,
+                    omega,
+                } => {
+                    // [[σ, ω], [−ω, σ]]⁻¹ = [[σ, −ω], [ω, σ]] / (σ² + ω²)
+                    let r = sigma * sigma + omega * omega;
+                    for j in 0..6 {
+                        let (b1, b2) = (Bz[(offset, j)], Bz[(offset + 1, j)]);
+                        AinvB[(offset, j)] = (sigma * b1 - omega * b2) / r;
+                        AinvB[(offset + 1, j)] = (omega * b1 + sigma * b2) / r;
+                    }
+                }
+            }
+        }
+        let RAB = &R * &AinvB - &Rux;
+        let c: [f64; 6] = real.c;
+        let Red = R.rows(R_ED, 6).into_owned();
+        let cd = DMatrix::from_diagonal(&DVector::from_row_slice(&c));
+        let Q = Red.transpose() * cd * &Red;
+        let P = lyapunov(&blocks, &Q);
+        let ms: [f64; 6] = std::array::from_fn(|k| model.source.M[(k, k)]);
+        let excitation = match excitation {
+            Some(e) if e.amplitude.iter().any(|&x| x != 0.0) => {
+                let omega = Model::omega(e.frequency_hz)?;
+                let ba = &Bz * DVector::from_row_slice(&e.amplitude);
+                let mut Z = DVector::<C64>::zeros(n);
+                for b in &blocks {
+                    match *b {
+                        Block::Real { offset, sigma } => {
+                            Z[offset] = C64::new(ba[offset], 0.0) / C64::new(-sigma, omega);
+                        }
+                        Block::Pair {
+                            offset,
+                            sigma,
+                            omega: w,
+                        } => {
+                            // (jΩ I − A_b) Z_b = b: [[jΩ−σ, −w], [w, jΩ−σ]]
+                            let p = C64::new(-sigma, omega);
+                            let det = p * p + w * w;
+                            let (b1, b2) = (ba[offset], ba[offset + 1]);
+                            Z[offset] = (p * b1 + w * b2) / det;
+                            Z[offset + 1] = (p * b2 - w * b1) / det;
+                        }
+                    }
+                }
+                if Z.iter().any(|z| !z.re.is_finite() || !z.im.is_finite()) {
+                    return Err(Error::field(
+                        "excitation.frequency",
+                        "the excitation frequency hits an undamped pole",
+                    ));
+                }
+                let Rc = R.map(|x| C64::new(x, 0.0));
+                let yz = &Rc * &Z;
+                let au = DVector::from_row_slice(&e.amplitude);
+                let yu = &Rux * &au;
+                let Y: [C64; ROWS] = std::array::from_fn(|r| yz[r] + yu[r]);
+                let g_in = R.rows(R_VS, 6).transpose() * &au;
+                let edot = DVector::from_fn(6, |i, _| Y[R_ED + i] * c[i]);
+                let g_d = Red.map(|x| C64::new(x, 0.0)).transpose() * edot;
+                Some(Steady {
+                    omega,
+                    a: e.amplitude,
+                    Y,
+                    Z,
+                    g_in: DVector::from_iterator(n, g_in.iter().copied()),
+                    g_d,
+                })
+            }
+            Some(e) => {
+                Model::omega(e.frequency_hz)?;
+                None
+            }
+            None => None,
+        };
+        Ok(TimeDomainModel {
+            n,
+            blocks,
+            AinvB,
+            R,
+            RAB,
+            P,
+            k: real.k,
+            c,
+            d: real.d,
+            ms,
+            excitation,
+            t_matrix: T,
+        })
+    }
+
+    /// Number of first-order states.
+    pub fn n_states(&self) -> usize {
+        self.n
+    }
+
+    /// The modal blocks.
+    pub fn blocks(&self) -> &[Block] {
+        &self.blocks
+    }
+
+    /// `T` of `x = T z` (physical first-order state from modal state).
+    pub fn modal_basis(&self) -> &DMatrix<f64> {
+        &self.t_matrix
+    }
+
+    fn coefficients(&self, h: f64) -> Coefficients {
+        let mut e = Vec::with_capacity(self.blocks.len());
+        let mut c_in = DVector::<C64>::zeros(self.n);
+        let mut c_d = DVector::<C64>::zeros(self.n);
+        let om = self.excitation.as_ref().map(|s| s.omega).unwrap_or(0.0);
+        for b in &self.blocks {
+            match *b {
+                Block::Real { offset, sigma } => {
+                    e.push([(sigma * h).exp(), 0.0, 0.0, 0.0]);
+                    if let Some(s) = &self.excitation {
+                        let k = phi1(C64::new(sigma, om), h);
+                        c_in[offset] = k * s.g_in[offset];
+                        c_d[offset] = 2.0 * k * s.g_d[offset];
+                    }
+                }
+                Block::Pair {
+                    offset,
+                    sigma,
+                    omega,
+                } => {
+                    let es = (sigma * h).exp();
+                    let (sn, cs) = (omega * h).sin_cos();
+                    e.push([es * cs, es * sn, -es * sn, es * cs]);
+                    if let Some(s) = &self.excitation {
+                        // K = cI·I + cJ·J, J = [[0, 1], [−1, 0]]
+                        let ip = phi1(C64::new(sigma, om + omega), h);
+                        let im = phi1(C64::new(sigma, om - omega), h);
+                        let ci = 0.5 * (ip + im);
+                        let cj = (ip - im) / C64::new(0.0, 2.0);
+                        // row vector g times K: [g1, g2] [[ci, cj], [−cj, ci]]
+                        let (g1, g2) = (s.g_in[offset], s.g_in[offset + 1]);
+                        c_in[offset] = g1 * ci - g2 * cj;
+                        c_in[offset + 1] = g1 * cj + g2 * ci;
+                        let (d1, d2) = (s.g_d[offset], s.g_d[offset + 1]);
+                        c_d[offset] = 2.0 * (d1 * ci - d2 * cj);
+                        c_d[offset + 1] = 2.0 * (d1 * cj + d2 * ci);
+                    }
+                }
+            }
+        }
+        Coefficients {
+            h,
+            e,
+            c_in,
+            c_d,
+            used: 0,
+        }
+    }
+
+    /// `wᵀ P w` over the upper triangle of the symmetric P (allocation-free).
+    fn quad(&self, w: &[f64]) -> f64 {
+        let n = self.n;
+        let mut s = 0.0;
+        for j in 0..n {
+            let col = &self.P.as_slice()[j * n..j * n + j];
+            let mut acc = 0.0;
+            for (pij, wi) in col.iter().zip(&w[..j]) {
+                acc += pij * wi;
+            }
+            s += w[j] * (2.0 * acc + self.P[(j, j)] * w[j]);
+        }
+        s
+    }
+
+    /// All output rows at modal deviation `w`, held input `u` and steady
+    /// phasor `rot = e^{jΩt}`.
+    fn rows(&self, w: &[f64], u: &[f64; 6], rot: C64, out: &mut [f64; ROWS]) {
+        *out = [0.0; ROWS];
+        let rs = self.R.as_slice();
+        for (j, wj) in w.iter().enumerate() {
+            let col = &rs[j * ROWS..(j + 1) * ROWS];
+            for r in 0..ROWS {
+                out[r] += col[r] * wj;
+            }
+        }
+        for j in 0..6 {
+            if u[j] != 0.0 {
+                for r in 0..ROWS {
+                    out[r] -= self.RAB[(r, j)] * u[j];
+                }
+            }
+        }
+        if let Some(ex) = &self.excitation {
+            for r in 0..ROWS {
+                out[r] += (ex.Y[r] * rot).re;
+            }
+        }
+    }
+
+    fn stored_energy(&self, y: &[f64; ROWS]) -> f64 {
+        (0..6)
+            .map(|i| {
+                0.5 * self.ms[i] * y[R_VS + i] * y[R_VS + i]
+                    + 0.5 * self.k[i] * y[R_E + i] * y[R_E + i]
+            })
+            .sum()
+    }
+}
+
+/// Real modal form of A from its real Schur form: eigenvectors of the
+/// quasi-triangular factor by back substitution, then `x = Q y`.
+fn real_modal_form(A: &DMatrix<f64>) -> Result<(Vec<Block>, DMatrix<f64>), Error> {
+    let n = A.nrows();
+    let (Q, S) = nalgebra::linalg::Schur::new(A.clone()).unpack();
+    // diagonal blocks of S
+    let mut starts: Vec<(usize, usize)> = Vec::new();
+    let mut i = 0;
+    while i < n {
+        if i + 1 < n && S[(i + 1, i)] != 0.0 {
+            starts.push((i, 2));
+            i += 2;
+        } else {
+            starts.push((i, 1));
+            i += 1;
+        }
+    }
+    let scale = A.norm().max(1e-300);
+    let mut T = DMatrix::<f64>::zeros(n, n);
+    let mut blocks = Vec::with_capacity(starts.len());
+    let mut col = 0;
+    for (bi, &(k, size)) in starts.iter().enumerate() {
+        let (lambda, mut y) = if size == 1 {
+            let lam = C64::new(S[(k, k)], 0.0);
+            let mut y = DVector::<C64>::zeros(n);
+            y[k] = C64::new(1.0, 0.0);
+            (lam, y)
+        } else {
+            let (a, b, c, d) = (S[(k, k)], S[(k, k + 1)], S[(k + 1, k)], S[(k + 1, k + 1)]);
+            let half = 0.5 * (a + d);
+            let disc = 0.25 * (a - d) * (a - d) + b * c; // < 0 for a complex pair
+            let lam = C64::new(half, (-disc).max(0.0).sqrt());
+            let mut y = DVector::<C64>::zeros(n);
+            if b.abs() >= c.abs() {
+                y[k] = C64::new(b, 0.0);
+                y[k + 1] = lam - a;
+            } else {
+                y[k] = lam - d;
+                y[k + 1] = C64::new(c, 0.0);
+            }
+            (lam, y)
+        };
+        // back substitution through the blocks above
+        let small = 1e-14 * scale;
+        for &(j, sz) in starts[..bi].iter().rev() {
+            let mut r1 = C64::new(0.0, 0.0);
+            let mut r2 = C64::new(0.0, 0.0);
+            for m in j + sz..k + size {
+                r1 += S[(j, m)] * y[m];
+                if sz == 2 {
+                    r2 += S[(j + 1, m)] * y[m];
+                }
+            }
+            if sz == 1 {
+                let mut piv = C64::new(S[(j, j)], 0.0) - lambda;
+                if piv.norm() < small {
+                    piv = C64::new(small, 0.0);
+                }
+                y[j] = -r1 / piv;
+            } else {
+                let a = C64::new(S[(j, j)], 0.0) - lambda;
+                let b = C64::new(S[(j, j + 1)], 0.0);
+                let c = C64::new(S[(j + 1, j)], 0.0);
+                let d = C64::new(S[(j + 1, j + 1)], 0.0) - lambda;
+                let mut det = a * d - b * c;
+                if det.norm() < small * small {
+                    det = C64::new(small * small, 0.0);
+                }
+                y[j] = (-r1 * d + b * r2) / det;
+                y[j + 1] = (-a * r2 + c * r1) / det;
+            }
+            // keep the magnitudes bounded
+            let m = y.iter().map(|z| z.norm()).fold(0.0, f64::max);
+            if m > 1e100 {
+                y /= C64::new(m, 0.0);
+            }
+        }
+        let qc = Q.map(|x| C64::new(x, 0.0));
+        let mut x = qc * y;
+        let norm = x.norm();
+        x /= C64::new(norm, 0.0);
+        if size == 1 {
+            for r in 0..n {
+                T[(r, col)] = x[r].re;
+            }
+            blocks.push(Block::Real {
+                offset: col,
+                sigma: lambda.re,
+            });
+            col += 1;
+        } else {
+            for r in 0..n {
+                T[(r, col)] = x[r].re;
+                T[(r, col + 1)] = x[r].im;
+            }
+            blocks.push(Block::Pair {
+                offset: col,
+                sigma: lambda.re,
+                omega: lambda.im,
+            });
+            col += 2;
+        }
+    }
+    // verify A T = T A_z
+    let mut az = DMatrix::<f64>::zeros(n, n);
+    for b in &blocks {
+        match *b {
+            Block::Real { offset, sigma } => az[(offset, offset)] = sigma,
+            Block::Pair {
+                offset,
+                sigma,
+                omega,
+            } => {
+                az[(offset, offset)] = sigma;
+                az[(offset, offset + 1)] = omega;
+                az[(offset + 1, offset)] = -omega;
+                az[(offset + 1, offset + 1)] = sigma;
+            }
+        }
+    }
+    let resid = (A * &T - &T * az).norm() / (scale * T.norm());
+    let svd = T.clone().svd(false, false);
+    let cond = svd.singular_values.max() / svd.singular_values.min();
+    if !(resid < 1e-9 && cond < 1e10) {
+        return Err(Error::field(
+            "",
+            format!(
+                "the time-domain model has no well-conditioned modal basis (residual {resid:.1e}, \
+                 condition number {cond:.1e}): repeated or defective poles"
+            ),
+        ));
+    }
+    Ok((blocks, T))
+}
+
+/// Solves `A_zᵀ P + P A_z = −Q` for block-diagonal A_z, block by block.
+fn lyapunov(blocks: &[Block], Q: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = Q.nrows();
+    let mut P = DMatrix::zeros(n, n);
+    let mat = |b: &Block| -> (usize, usize, [[f64; 2]; 2]) {
+        match *b {
+            Block::Real { offset, sigma } => (offset, 1, [[sigma, 0.0], [0.0, 0.0]]),
+            Block::Pair {
+                offset,
+                sigma,
+                omega,
+            } => (offset, 2, [[sigma, omega], [-omega, sigma]]),
+        }
+    };
+    for bi in blocks {
+        let (oi, si, ai) = mat(bi);
+        for bj in blocks {
+            let (oj, sj, aj) = mat(bj);
+            // unknown X (si × sj): A_iᵀ X + X A_j = −Q_ij; vec row-major
+            let m = si * sj;
+            let mut sys = [[0.0f64; 4]; 4];
+            let mut rhs = [0.0f64; 4];
+            for r in 0..si {
+                for c in 0..sj {
+                    let row = r * sj + c;
+                    rhs[row] = -Q[(oi + r, oj + c)];
+                    // (A_iᵀ X)_{rc} = Σ_k A_i[k][r] X_{kc}
+                    for k in 0..si {
+                        sys[row][k * sj + c] += ai[k][r];
+                    }
+                    // (X A_j)_{rc} = Σ_k X_{rk} A_j[k][c]
+                    for k in 0..sj {
+                        sys[row][r * sj + k] += aj[k][c];
+                    }
+                }
+            }
+            let x = solve_small(&mut sys, &mut rhs, m);
+            for r in 0..si {
+                for c in 0..sj {
+                    P[(oi + r, oj + c)] = x[r * sj + c];
+                }
+            }
+        }
+    }
+    // symmetric to round-off; symmetrise
+    (&P + P.transpose()) * 0.5
+}
+
+fn solve_small(a: &mut [[f64; 4]; 4], b: &mut [f64; 4], m: usize) -> [f64; 4] {
+    for k in 0..m {
+        let mut p = k;
+        for i in k + 1..m {
+            if a[i][k].abs() > a[p][k].abs() {
+                p = i;
+            }
+        }
+        a.swap(k, p);
+        b.swap(k, p);
+        for i in k + 1..m {
+            let l = a[i][k] / a[k][k];
+            for j in k..m {
+                a[i][j] -= l * a[k][j];
+            }
+            b[i] -= l * b[k];
+        }
+    }
+    let mut x = [0.0; 4];
+    for k in (0..m).rev() {
+        let mut s = b[k];
+        for j in k + 1..m {
+            s -= a[k][j] * x[j];
+        }
+        x[k] = s / a[k][k];
+    }
+    x
+}
+
+/// The instantaneous outputs of MODEL.md §5 / FMU.md §2.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Outputs {
+    /// Source twist at c `[vx, vy, vz, ωx, ωy, ωz]`.
+    pub source_velocity: [f64; 6],
+    /// Axial forces `f = k e + c ė`, tension positive, N.
+    pub axial_force: [f64; 6],
+    /// Transverse joint velocities v_C, m/s.
+    pub joint_velocity: [f64; 6],
+    /// Transverse forces on the plate `F_C = S_z f`, N.
+    pub joint_force: [f64; 6],
+    /// `p_in = F_S·v_S`, W.
+    pub power_in: f64,
+    /// `p_out = F_C·v_C`, W.
+    pub power_out: f64,
+    /// `p_diss = Σ c_i ė_i²`, W.
+    pub power_dissipated: f64,
+    /// `∫ p_in dt`, J.
+    pub energy_in: f64,
+    /// `∫ p_out dt`, J.
+    pub energy_out: f64,
+    /// `∫ p_diss dt`, J.
+    pub energy_dissipated: f64,
+}
+
+/// The evolving state of one simulation (what an FMU state holds).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepperState {
+    /// Time, s.
+    pub t: f64,
+    /// Start time, s.
+    pub t0: f64,
+    /// Modal deviation from the equilibrium of the held input.
+    pub w: Vec<f64>,
+    /// The held external source wrench.
+    pub u: [f64; 6],
+    /// Energy in, accumulated (held-input part excluded until a segment closes).
+    pub e_in: f64,
+    /// Dissipation accumulated (open segment's Lyapunov term excluded).
+    pub e_diss: f64,
+    /// `V(w)` at the start of the open segment.
+    pub v_mark: f64,
+    /// `q_S` at the start of the open segment.
+    pub qs_mark: [f64; 6],
+    /// Stored energy `½ v_Sᵀ M_S v_S + ½ Σ k e²` at the start.
+    pub stored0: f64,
+}
+
+/// Exact stepper of one simulation.
+#[derive(Debug, Clone)]
+pub struct Stepper {
+    model: std::sync::Arc<TimeDomainModel>,
+    state: StepperState,
+    cache: Vec<Coefficients>,
+    clock: u64,
+}
+
+impl Stepper {
+    /// Starts at time `t0` with held input `u`: at rest at the unloaded
+    /// equilibrium, or (`steady`) on the excitation's periodic steady state.
+    pub fn new(model: std::sync::Arc<TimeDomainModel>, t0: f64, u: [f64; 6], steady: bool) -> Self {
+        let n = model.n;
+        let mut w = DVector::<f64>::zeros(n);
+        if let (Some(s), false) = (&model.excitation, steady) {
+            let rot = C64::from_polar(1.0, s.omega * t0);
+            for i in 0..n {
+                w[i] = -(s.Z[i] * rot).re;
+            }
+        }
+        let uv = DVector::from_row_slice(&u);
+        w += &model.AinvB * &uv;
+        let cache = (0..CACHE_SLOTS)
+            .map(|_| Coefficients {
+                h: f64::NAN,
+                e: vec![[0.0; 4]; model.blocks.len()],
+                c_in: DVector::zeros(n),
+                c_d: DVector::zeros(n),
+                used: 0,
+            })
+            .collect();
+        let mut s = Stepper {
+            state: StepperState {
+                t: t0,
+                t0,
+                w: w.as_slice().to_vec(),
+                u,
+                e_in: 0.0,
+                e_diss: 0.0,
+                v_mark: 0.0,
+                qs_mark: [0.0; 6],
+                stored0: 0.0,
+            },
+            model,
+            cache,
+            clock: 0,
+        };
+        s.open_segment();
+        s.state.stored0 = s.stored_energy();
+        s
+    }
+
+    /// The model it steps.
+    pub fn model(&self) -> &std::sync::Arc<TimeDomainModel> {
+        &self.model
+    }
+
+    /// Current time, s.
+    pub fn time(&self) -> f64 {
+        self.state.t
+    }
+
+    /// The held external wrench.
+    pub fn input(&self) -> [f64; 6] {
+        self.state.u
+    }
+
+    /// A copy of the state (FMU get state).
+    pub fn state(&self) -> &StepperState {
+        &self.state
+    }
+
+    /// Restores a state taken from a stepper of the same model.
+    pub fn set_state(&mut self, s: &StepperState) -> Result<(), Error> {
+        if s.w.len() != self.model.n {
+            return Err(Error::field(
+                "state",
+                format!(
+                    "has {} modal states, this model {}",
+                    s.w.len(),
+                    self.model.n
+                ),
+            ));
+        }
+        self.state.clone_from(s);
+        Ok(())
+    }
+
+    fn rot(&self) -> C64 {
+        match &self.model.excitation {
+            Some(s) => C64::from_polar(1.0, s.omega * self.state.t),
+            None => C64::new(1.0, 0.0),
+        }
+    }
+
+    fn current_rows(&self) -> [f64; ROWS] {
+        let mut y = [0.0; ROWS];
+        self.model
+            .rows(&self.state.w, &self.state.u, self.rot(), &mut y);
+        y
+    }
+
+    fn stored_energy(&self) -> f64 {
+        self.model.stored_energy(&self.current_rows())
+    }
+
+    fn open_segment(&mut self) {
+        self.state.v_mark = self.model.quad(&self.state.w);
+        let y = self.current_rows();
+        self.state.qs_mark = std::array::from_fn(|i| y[R_QS + i]);
+    }
+
+    fn close_segment(&mut self) {
+        self.state.e_diss += self.state.v_mark - self.model.quad(&self.state.w);
+        let y = self.current_rows();
+        for i in 0..6 {
+            self.state.e_in += self.state.u[i] * (y[R_QS + i] - self.state.qs_mark[i]);
+        }
+    }
+
+    /// Changes the held external wrench from now on.
+    pub fn set_input(&mut self, u: [f64; 6]) {
+        if u == self.state.u {
+            return;
+        }
+        self.close_segment();
+        for i in 0..self.model.n {
+            let mut s = 0.0;
+            for j in 0..6 {
+                s += self.model.AinvB[(i, j)] * (u[j] - self.state.u[j]);
+            }
+            self.state.w[i] += s;
+        }
+        self.state.u = u;
+        self.open_segment();
+    }
+
+    fn slot(&mut self, h: f64) -> usize {
+        self.clock += 1;
+        if let Some(k) = self.cache.iter().position(|c| c.h == h) {
+            self.cache[k].used = self.clock;
+            return k;
+        }
+        let k = (0..CACHE_SLOTS)
+            .min_by_key(|&k| self.cache[k].used)
+            .expect("slots");
+        let fresh = self.model.coefficients(h);
+        let slot = &mut self.cache[k];
+        slot.h = fresh.h;
+        slot.e.copy_from_slice(&fresh.e);
+        slot.c_in.copy_from(&fresh.c_in);
+        slot.c_d.copy_from(&fresh.c_d);
+        slot.used = self.clock;
+        k
+    }
+
+    /// Advances by `h > 0` seconds under the held input, exactly.
+    /// Allocation-free for a step size among the last four used.
+    pub fn step(&mut self, h: f64) {
+        debug_assert!(h > 0.0);
+        let k = self.slot(h);
+        let c = &self.cache[k];
+        let st = &mut self.state;
+        if let Some(ex) = &self.model.excitation {
+            // cross terms against the transient, with the phase of the step start
+            let rot = C64::from_polar(1.0, ex.omega * st.t);
+            let mut ci = C64::new(0.0, 0.0);
+            let mut cd = C64::new(0.0, 0.0);
+            for (i, wi) in st.w.iter().enumerate() {
+                ci += c.c_in[i] * *wi;
+                cd += c.c_d[i] * *wi;
+            }
+            st.e_in += (rot * ci).re;
+            st.e_diss += (rot * cd).re;
+            // steady × steady, analytic: ∫ Re(A e^{jΩt}) Re(B e^{jΩt}) dt
+            let t1 = st.t + h;
+            let two = 2.0 * ex.omega;
+            let osc = (C64::from_polar(1.0, two * t1) - C64::from_polar(1.0, two * st.t))
+                / C64::new(0.0, two);
+            let mut av = C64::new(0.0, 0.0); // a·V
+            for i in 0..6 {
+                av += ex.Y[R_VS + i] * ex.a[i];
+            }
+            // a cos Ωt · Re(V e^{jΩt}) = ½Re(aV) + ½Re(aV e^{2jΩt})
+            st.e_in += 0.5 * av.re * h + 0.5 * (av * osc).re;
+            let mut herm = 0.0;
+            let mut sym = C64::new(0.0, 0.0);
+            for i in 0..6 {
+                let y = ex.Y[R_ED + i];
+                herm += self.model.c[i] * y.norm_sqr();
+                sym += self.model.c[i] * y * y;
+            }
+            st.e_diss += 0.5 * herm * h + 0.5 * (sym * osc).re;
+        }
+        for (b, e) in self.model.blocks.iter().zip(&c.e) {
+            match *b {
+                Block::Real { offset, .. } => st.w[offset] *= e[0],
+                Block::Pair { offset, .. } => {
+                    let (w1, w2) = (st.w[offset], st.w[offset + 1]);
+                    st.w[offset] = e[0] * w1 + e[1] * w2;
+                    st.w[offset + 1] = e[2] * w1 + e[3] * w2;
+                }
+            }
+        }
+        st.t += h;
+    }
+
+    /// The outputs at the current time (computed on demand, allocation-free).
+    pub fn outputs(&self) -> Outputs {
+        let rot = self.rot();
+        let m = &self.model;
+        let y = self.current_rows();
+        let mut o = Outputs::default();
+        for i in 0..6 {
+            o.source_velocity[i] = y[R_VS + i];
+            o.joint_velocity[i] = y[R_VC + i];
+            o.axial_force[i] = m.k[i] * y[R_E + i] + m.c[i] * y[R_ED + i];
+            o.joint_force[i] = m.d[i] * o.axial_force[i];
+        }
+        let fs: [f64; 6] = match &m.excitation {
+            Some(ex) => std::array::from_fn(|i| self.state.u[i] + ex.a[i] * rot.re),
+            None => self.state.u,
+        };
+        o.power_in = (0..6).map(|i| fs[i] * o.source_velocity[i]).sum();
+        o.power_out = (0..6).map(|i| o.joint_force[i] * o.joint_velocity[i]).sum();
+        o.power_dissipated = (0..6).map(|i| m.c[i] * y[R_ED + i] * y[R_ED + i]).sum();
+        // the open segment's telescoping terms, closed virtually
+        let mut e_in = self.state.e_in;
+        for i in 0..6 {
+            e_in += self.state.u[i] * (y[R_QS + i] - self.state.qs_mark[i]);
+        }
+        let e_diss = self.state.e_diss + self.state.v_mark - m.quad(&self.state.w);
+        o.energy_in = e_in;
+        o.energy_dissipated = e_diss;
+        o.energy_out = e_in - (m.stored_energy(&y) - self.state.stored0) - e_diss;
+        o
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn phi1_is_accurate_near_zero_and_far() {
+        let h = 0.01;
+        // tiny |s h|: (e^{sh} − 1)/s → h (1 + sh/2)
+        let s = C64::new(1e-9, 2e-9);
+        let approx = h * (1.0 + s * h * 0.5);
+        assert!((phi1(s, h) - approx).norm() < 1e-15 * h);
+        for s in [
+            C64::new(-3.0, 40.0),
+            C64::new(0.5, -7.0),
+            C64::new(-200.0, 0.0),
+        ] {
+            let exact = ((s * h).exp() - 1.0) / s;
+            assert!((phi1(s, h) - exact).norm() < 1e-13 * exact.norm());
+        }
+    }
+}

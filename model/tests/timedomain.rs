@@ -1,0 +1,304 @@
+//! The exact stepper against the mobility model and against an independent
+//! dense zero-order-hold solution built here from M, C, K (MODEL.md §5–§6).
+
+mod common;
+
+use common::*;
+use isolator_model::statespace::Realisation;
+use isolator_model::timedomain::{CosineExcitation, Outputs, Stepper, TimeDomainModel};
+use isolator_model::{Model, Response, C64};
+use nalgebra::{DMatrix, DVector};
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+const F0: f64 = 120.0;
+const A: [f64; 6] = [1.0, 0.0, 1.0, 0.0, 1.0, 0.0];
+
+fn excited(model: &Model) -> Arc<TimeDomainModel> {
+    Arc::new(
+        TimeDomainModel::new(
+            model,
+            Some(CosineExcitation {
+                frequency_hz: F0,
+                amplitude: A,
+            }),
+        )
+        .unwrap(),
+    )
+}
+
+/// max over the quantities of |y(t) − Re(X e^{jωt})| / |X|
+fn steady_error(o: &Outputs, r: &Response, t: f64) -> f64 {
+    let rot = C64::from_polar(1.0, 2.0 * PI * F0 * t);
+    let mut worst: f64 = 0.0;
+    for (got, amp) in [
+        (o.source_velocity, r.source_velocity),
+        (o.axial_force, r.axial_force),
+        (o.joint_velocity, r.joint_velocity),
+        (o.joint_force, r.joint_force),
+    ] {
+        let scale = amp.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        for i in 0..6 {
+            worst = worst.max((got[i] - (amp[i] * rot).re).abs() / scale);
+        }
+    }
+    worst
+}
+
+#[test]
+fn steady_start_equals_the_mobility_model_at_every_step_size() {
+    let model = Model::new(&paper()).unwrap();
+    let r = model.solve(F0, &paper_force()).unwrap();
+    let td = excited(&model);
+    assert_eq!(td.n_states(), 84);
+    for h in [1e-5, 1e-4, 7.3e-4, 1e-3, 5e-3] {
+        let mut s = Stepper::new(td.clone(), 0.0, [0.0; 6], true);
+        let mut worst = steady_error(&s.outputs(), &r, 0.0);
+        for _ in 0..400 {
+            s.step(h);
+            let t = s.time();
+            worst = worst.max(steady_error(&s.outputs(), &r, t));
+        }
+        assert!(worst < 1e-6, "h = {h}: {worst:e}");
+    }
+}
+
+#[test]
+fn a_start_from_rest_settles_onto_the_steady_state() {
+    let model = Model::new(&paper()).unwrap();
+    let r = model.solve(F0, &paper_force()).unwrap();
+    let mut s = Stepper::new(excited(&model), 0.0, [0.0; 6], false);
+    let o = s.outputs();
+    assert!(
+        o.source_velocity.iter().all(|v| v.abs() < 1e-15),
+        "starts at rest"
+    );
+    assert!(steady_error(&o, &r, 0.0) > 0.5, "not yet steady");
+    let h = 5e-3;
+    for _ in 0..60_000 {
+        s.step(h); // 300 s: the 0.145 Hz mode decays by e^{-18}
+    }
+    assert!(steady_error(&s.outputs(), &r, s.time()) < 1e-6);
+}
+
+#[test]
+fn steady_energies_over_whole_periods_match_the_mobility_powers() {
+    let model = Model::new(&paper()).unwrap();
+    let r = model.solve(F0, &paper_force()).unwrap();
+    for (h, steps_per_period) in [(1.0 / (F0 * 40.0), 40), (1.0 / (F0 * 3.0), 3)] {
+        let mut s = Stepper::new(excited(&model), 0.0, [0.0; 6], true);
+        let periods = 50;
+        for _ in 0..periods * steps_per_period {
+            s.step(h);
+        }
+        let t = s.time();
+        let o = s.outputs();
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+        assert!(
+            rel(o.energy_in, r.power_in * t) < 1e-6,
+            "h {h}: E_in {} vs {}",
+            o.energy_in,
+            r.power_in * t
+        );
+        assert!(
+            rel(o.energy_out, r.power_out * t) < 1e-6,
+            "h {h}: E_out {} vs {}",
+            o.energy_out,
+            r.power_out * t
+        );
+        assert!(
+            rel(o.energy_dissipated, r.power_dissipated * t) < 1e-6,
+            "h {h}: E_diss"
+        );
+        assert!(rel(o.energy_in, o.energy_out + o.energy_dissipated) < 1e-6);
+        // instantaneous powers average to the harmonic ones: p_in = F_S·v_S at t
+        let fs = A.map(|a| a * (2.0 * PI * F0 * t).cos());
+        let p: f64 = (0..6).map(|i| fs[i] * o.source_velocity[i]).sum();
+        assert!((p - o.power_in).abs() < 1e-12 * r.power_in * 10.0);
+    }
+}
+
+/// Dense first-order form from M, C, K (all joints with mass), independent
+/// of the library's massless-joint elimination and modal form.
+struct Dense {
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    real: Realisation,
+}
+
+fn dense(model: &Model) -> Dense {
+    let real = Realisation::new(model).unwrap();
+    let n = real.M.nrows();
+    let minv = real.M.clone().try_inverse().unwrap();
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    a.view_mut((0, n), (n, n))
+        .copy_from(&DMatrix::identity(n, n));
+    a.view_mut((n, 0), (n, n)).copy_from(&(-&minv * &real.K));
+    a.view_mut((n, n), (n, n)).copy_from(&(-&minv * &real.C));
+    let mut b = DMatrix::zeros(2 * n, 6);
+    b.view_mut((n, 0), (n, 6))
+        .copy_from(&(&minv * real.Bq.columns(0, 6)));
+    Dense { a, b, real }
+}
+
+impl Dense {
+    /// exp([[A, B], [0, 0]] h) = [[Φ, Γ], [0, I]]
+    fn zoh(&self, h: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+        let n = self.a.nrows();
+        let mut m = DMatrix::zeros(n + 6, n + 6);
+        m.view_mut((0, 0), (n, n)).copy_from(&(&self.a * h));
+        m.view_mut((0, n), (n, 6)).copy_from(&(&self.b * h));
+        let e = m.exp();
+        (
+            e.view((0, 0), (n, n)).into_owned(),
+            e.view((0, n), (n, 6)).into_owned(),
+        )
+    }
+
+    fn outputs(&self, x: &DVector<f64>) -> ([f64; 6], [f64; 6], [f64; 6], f64) {
+        let n = self.real.M.nrows();
+        let q = x.rows(0, n);
+        let qd = x.rows(n, n);
+        let e = &self.real.L * q;
+        let ed = &self.real.L * qd;
+        let vc = &self.real.Wq * qd;
+        let f: [f64; 6] = std::array::from_fn(|i| self.real.k[i] * e[i] + self.real.c[i] * ed[i]);
+        let pd = (0..6).map(|i| self.real.c[i] * ed[i] * ed[i]).sum();
+        (
+            std::array::from_fn(|i| qd[i]),
+            f,
+            std::array::from_fn(|i| vc[i]),
+            pd,
+        )
+    }
+}
+
+#[test]
+fn held_inputs_give_the_exact_zero_order_hold_solution() {
+    let model = Model::new(&paper()).unwrap();
+    let d = dense(&model);
+    let td = Arc::new(TimeDomainModel::new(&model, None).unwrap());
+    let mut s = Stepper::new(td, 0.0, [0.0; 6], false);
+    let mut x = DVector::zeros(d.a.nrows());
+    let h = 2e-3;
+    let (phi, gam) = d.zoh(h);
+    let (phi_fine, gam_fine) = d.zoh(h / 64.0);
+    let mut seed = 7u64;
+    let mut rnd = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    };
+    let mut worst: f64 = 0.0;
+    let mut scale: f64 = 0.0;
+    let mut e_diss_quadrature = 0.0;
+    let mut u = [0.0; 6];
+    for step in 0..600 {
+        if step % 25 == 0 {
+            u = [
+                10.0 * rnd(),
+                10.0 * rnd(),
+                30.0 * rnd(),
+                rnd(),
+                rnd(),
+                rnd(),
+            ];
+            s.set_input(u);
+        }
+        let uv = DVector::from_row_slice(&u);
+        // composite Simpson on 64 sub-steps for ∫ p_diss (independent check)
+        let mut xf = x.clone();
+        let mut p = Vec::with_capacity(65);
+        p.push(d.outputs(&xf).3);
+        for _ in 0..64 {
+            xf = &phi_fine * &xf + &gam_fine * &uv;
+            p.push(d.outputs(&xf).3);
+        }
+        let hs = h / 64.0;
+        e_diss_quadrature += hs / 3.0
+            * (p[0]
+                + p[64]
+                + (1..64)
+                    .map(|k| if k % 2 == 1 { 4.0 } else { 2.0 } * p[k])
+                    .sum::<f64>());
+        x = &phi * &x + &gam * &uv;
+        s.step(h);
+        let o = s.outputs();
+        let (vs, f, vc, _) = d.outputs(&x);
+        for i in 0..6 {
+            for (a, b) in [
+                (o.source_velocity[i], vs[i]),
+                (o.axial_force[i], f[i]),
+                (o.joint_velocity[i], vc[i]),
+            ] {
+                worst = worst.max((a - b).abs());
+                scale = scale.max(b.abs());
+            }
+        }
+    }
+    assert!(worst < 1e-9 * scale, "max deviation {worst:e} of {scale:e}");
+    let o = s.outputs();
+    assert!(
+        (o.energy_dissipated - e_diss_quadrature).abs() < 1e-6 * e_diss_quadrature,
+        "E_diss {} vs quadrature {}",
+        o.energy_dissipated,
+        e_diss_quadrature
+    );
+}
+
+#[test]
+fn variable_steps_land_on_the_fixed_step_trajectory() {
+    let model = Model::new(&paper()).unwrap();
+    let td = excited(&model);
+    let mut fixed = Stepper::new(td.clone(), 0.0, [0.0; 6], false);
+    let mut var = Stepper::new(td, 0.0, [0.0; 6], false);
+    let base = 2.5e-4;
+    let pattern = [1usize, 4, 2, 1, 8, 3];
+    let mut k = 0;
+    for round in 0..60 {
+        let m = pattern[round % pattern.len()];
+        if round == 20 {
+            fixed.set_input([0.0, 0.0, 5.0, 0.0, 0.0, 0.0]);
+            var.set_input([0.0, 0.0, 5.0, 0.0, 0.0, 0.0]);
+        }
+        for _ in 0..m {
+            fixed.step(base);
+        }
+        var.step(base * m as f64);
+        k += m;
+        let (a, b) = (fixed.outputs(), var.outputs());
+        for i in 0..6 {
+            let scale = a.axial_force.iter().map(|x| x.abs()).fold(1e-30, f64::max);
+            assert!(
+                (a.axial_force[i] - b.axial_force[i]).abs() < 1e-9 * scale,
+                "after {k} base steps"
+            );
+        }
+        assert!((a.energy_in - b.energy_in).abs() < 1e-9 * a.energy_in.abs().max(1e-30));
+        assert!(
+            (a.energy_dissipated - b.energy_dissipated).abs()
+                < 1e-9 * a.energy_dissipated.abs().max(1e-30)
+        );
+    }
+}
+
+#[test]
+fn a_restored_state_continues_bit_identically() {
+    let model = Model::new(&paper()).unwrap();
+    let td = excited(&model);
+    let mut a = Stepper::new(td.clone(), 0.0, [0.0; 6], false);
+    for _ in 0..100 {
+        a.step(1e-3);
+    }
+    a.set_input([1.0, 2.0, 3.0, 0.1, 0.2, 0.3]);
+    let saved = a.state().clone();
+    let mut b = Stepper::new(td, 0.0, [0.0; 6], true);
+    b.set_state(&saved).unwrap();
+    for _ in 0..100 {
+        a.step(1e-3);
+        b.step(1e-3);
+    }
+    assert_eq!(a.outputs(), b.outputs());
+    assert_eq!(a.state(), b.state());
+}
