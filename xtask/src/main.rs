@@ -1,8 +1,11 @@
 //! `cargo xtask <task>`: the project's build and demo tasks.
 //!
+//! * `fmu [--config F]` — builds `target/fmu/MultiDimIsolator.fmu`.
 //! * `demo` — the README's main job on the built-in paper preset: builds the
 //!   `isolator` tool, runs the paper's 120 Hz case, and writes the sweep CSV
 //!   and the figures to `target/demo/`.
+
+mod package;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -11,8 +14,11 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
         Some("demo") => demo(&args[1..]),
+        Some("fmu") => fmu(&args[1..]).map(|_| ()),
         Some("help") | Some("--help") | Some("-h") | None => {
-            println!("usage: cargo xtask demo [--config FILE]\n\n  demo   the paper's 120 Hz case through the mobility model, sweep CSV and figures in target/demo/");
+            println!(
+                "usage: cargo xtask <task>\n\n  fmu [--config FILE]    build target/fmu/MultiDimIsolator.fmu (defaults: that isolator, else the paper preset)\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/"
+            );
             Ok(())
         }
         Some(other) => Err(format!("unknown task \"{other}\"; try `cargo xtask help`")),
@@ -42,6 +48,34 @@ fn run(cmd: &mut Command) -> Result<(), String> {
     } else {
         Err(format!("{cmd:?} failed with {status}"))
     }
+}
+
+fn config_arg(args: &[String]) -> Result<Option<PathBuf>, String> {
+    let mut it = args.iter();
+    let mut config = None;
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--config" => config = Some(PathBuf::from(it.next().ok_or("--config needs a file")?)),
+            other => return Err(format!("unknown option \"{other}\"")),
+        }
+    }
+    Ok(config)
+}
+
+fn fmu(args: &[String]) -> Result<package::Built, String> {
+    let config = config_arg(args)?;
+    let built = package::build(&root(), config.as_deref())?;
+    println!(
+        "built {} ({} variables, GUID {})",
+        built
+            .fmu
+            .strip_prefix(root())
+            .unwrap_or(&built.fmu)
+            .display(),
+        built.variables,
+        built.guid
+    );
+    Ok(built)
 }
 
 fn demo(args: &[String]) -> Result<(), String> {

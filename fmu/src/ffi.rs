@@ -1,0 +1,724 @@
+//! The 34 FMI 2.0 co-simulation functions, exported unprefixed from the
+//! cdylib. Every function is the same thin shim: null checks →
+//! `catch_unwind` → "is this call legal in this state" → a safe
+//! [`Instance`] method returning `Result` → `fmi2Status`, the error text going
+//! to the importer's logger. No panic crosses the C boundary.
+
+#![allow(non_snake_case, clippy::missing_safety_doc)]
+
+use crate::fmi2::*;
+use crate::instance::{guid_of, mask, FmiError, Instance, Logger, Phase, Snapshot};
+use crate::variables::{self, Params};
+use isolator_model::IsolatorConfig;
+use std::ffi::{c_void, CStr};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::PathBuf;
+
+fn category(s: fmi2Status) -> &'static str {
+    match s {
+        fmi2Status::Warning => "logStatusWarning",
+        fmi2Status::Discard => "logStatusDiscard",
+        fmi2Status::Error => "logStatusError",
+        fmi2Status::Fatal => "logStatusFatal",
+        _ => "logEvents",
+    }
+}
+
+fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".into()
+    }
+}
+
+/// Runs `f` on the instance behind `c` if `function` is legal now.
+fn with(
+    c: fmi2Component,
+    function: &str,
+    allowed: u32,
+    f: impl FnOnce(&mut Instance) -> Result<fmi2Status, FmiError>,
+) -> fmi2Status {
+    if c.is_null() {
+        return fmi2Status::Error;
+    }
+    // SAFETY: a non-null component is one we returned from fmi2Instantiate
+    // and that was not freed (the importer's contract).
+    let inst = unsafe { &mut *(c as *mut Instance) };
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        inst.allowed(function, allowed)?;
+        f(inst)
+    }));
+    match result {
+        Ok(Ok(s)) => s,
+        Ok(Err(e)) => {
+            inst.logger.log(e.status, category(e.status), &e.message);
+            inst.phase = if e.status == fmi2Status::Fatal || inst.phase == Phase::Fatal {
+                Phase::Fatal
+            } else if e.status == fmi2Status::Error {
+                Phase::Error
+            } else {
+                inst.phase
+            };
+            e.status
+        }
+        Err(p) => {
+            let msg = format!(
+                "{function}: internal error (please report): {}",
+                panic_text(p.as_ref())
+            );
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                inst.logger.log(fmi2Status::Fatal, "logStatusFatal", &msg)
+            }));
+            inst.phase = Phase::Fatal;
+            fmi2Status::Fatal
+        }
+    }
+}
+
+fn ok(_: ()) -> fmi2Status {
+    fmi2Status::OK
+}
+
+/// Slice from a C array, `&[]` for n = 0; error for a null pointer with n > 0.
+unsafe fn slice<'a, T>(
+    p: *const T,
+    n: usize,
+    function: &str,
+    what: &str,
+) -> Result<&'a [T], FmiError> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if p.is_null() {
+        return Err(FmiError::error(format!(
+            "{function}: {what} is NULL for {n} values"
+        )));
+    }
+    Ok(std::slice::from_raw_parts(p, n))
+}
+
+unsafe fn slice_mut<'a, T>(
+    p: *mut T,
+    n: usize,
+    function: &str,
+    what: &str,
+) -> Result<&'a mut [T], FmiError> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if p.is_null() {
+        return Err(FmiError::error(format!(
+            "{function}: {what} is NULL for {n} values"
+        )));
+    }
+    Ok(std::slice::from_raw_parts_mut(p, n))
+}
+
+unsafe fn cstr(p: fmi2String) -> Option<String> {
+    if p.is_null() {
+        None
+    } else {
+        Some(CStr::from_ptr(p).to_string_lossy().into_owned())
+    }
+}
+
+/// Folder of a `fmuResourceLocation` URI: `file:///p`, `file:/p`,
+/// `file://localhost/p`, percent-decoded, trailing slash optional.
+pub fn resource_folder(uri: &str) -> Option<PathBuf> {
+    let rest = uri
+        .strip_prefix("file://localhost/")
+        .map(|r| format!("/{r}"))
+        .or_else(|| uri.strip_prefix("file:///").map(|r| format!("/{r}")))
+        .or_else(|| uri.strip_prefix("file:/").map(|r| format!("/{r}")))?;
+    let bytes = rest.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' && i + 3 <= bytes.len() {
+            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    Some(PathBuf::from(String::from_utf8(out).ok()?))
+}
+
+/// The config the FMU was built from (resources/config.toml), or the paper
+/// preset when the importer gives no resource location.
+fn load_config(resources: Option<&str>) -> Result<IsolatorConfig, String> {
+    let Some(uri) = resources.filter(|u| !u.is_empty()) else {
+        return Ok(IsolatorConfig::paper());
+    };
+    let folder = resource_folder(uri)
+        .ok_or_else(|| format!("fmuResourceLocation \"{uri}\" is not a file: URI"))?;
+    let file = folder.join("config.toml");
+    IsolatorConfig::from_file(&file)
+        .map_err(|e| format!("cannot read the FMU's configuration: {e}"))
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetTypesPlatform() -> fmi2String {
+    c"default".as_ptr()
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetVersion() -> fmi2String {
+    c"2.0".as_ptr()
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Instantiate(
+    instanceName: fmi2String,
+    fmuType: i32,
+    fmuGUID: fmi2String,
+    fmuResourceLocation: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    loggingOn: fmi2Boolean,
+) -> fmi2Component {
+    let r = catch_unwind(|| {
+        let name = cstr(instanceName).unwrap_or_else(|| "MultiDimIsolator".into());
+        let (cb, env) = if functions.is_null() {
+            (None, std::ptr::null_mut())
+        } else {
+            ((*functions).logger, (*functions).componentEnvironment)
+        };
+        let logger = Logger::new(cb, env, &name, loggingOn != 0);
+        let fail = |logger: &Logger, msg: String| {
+            logger.log(fmi2Status::Error, "logStatusError", &msg);
+            std::ptr::null_mut::<c_void>()
+        };
+        if fmuType != fmi2CoSimulation {
+            return fail(
+                &logger,
+                format!("fmi2Instantiate: fmuType {fmuType} is not fmi2CoSimulation: this FMU only supports co-simulation"),
+            );
+        }
+        let Some(guid) = cstr(fmuGUID) else {
+            return fail(&logger, "fmi2Instantiate: Wrong GUID (NULL)".into());
+        };
+        let cfg = match load_config(cstr(fmuResourceLocation).as_deref()) {
+            Ok(c) => c,
+            Err(e) => return fail(&logger, format!("fmi2Instantiate: {e}")),
+        };
+        let shown = Logger::new(cb, env, &name, true);
+        match Instance::new(&name, &guid, &cfg, logger) {
+            Ok(inst) => Box::into_raw(Box::new(inst)) as fmi2Component,
+            Err(e) => fail(&shown, e.message),
+        }
+    });
+    r.unwrap_or(std::ptr::null_mut())
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+    if c.is_null() {
+        return;
+    }
+    let _ = catch_unwind(|| drop(Box::from_raw(c as *mut Instance)));
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetDebugLogging(
+    c: fmi2Component,
+    loggingOn: fmi2Boolean,
+    nCategories: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    const F: &str = "fmi2SetDebugLogging";
+    with(c, F, mask::DEBUG_LOGGING, |i| {
+        let cats = slice(categories, nCategories, F, "categories")?;
+        let mut names = Vec::with_capacity(cats.len());
+        for p in cats {
+            names
+                .push(cstr(*p).ok_or_else(|| FmiError::error(format!("{F}: a category is NULL")))?);
+        }
+        i.logger.set(loggingOn != 0, &names).map(ok)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetupExperiment(
+    c: fmi2Component,
+    _toleranceDefined: fmi2Boolean,
+    _tolerance: fmi2Real,
+    startTime: fmi2Real,
+    stopTimeDefined: fmi2Boolean,
+    stopTime: fmi2Real,
+) -> fmi2Status {
+    with(c, "fmi2SetupExperiment", mask::INSTANTIATED, |i| {
+        i.setup_experiment(startTime, (stopTimeDefined != 0).then_some(stopTime))
+            .map(ok)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+    with(c, "fmi2EnterInitializationMode", mask::INSTANTIATED, |i| {
+        i.enter_initialization();
+        Ok(fmi2Status::OK)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+    with(c, "fmi2ExitInitializationMode", mask::INITIALIZATION, |i| {
+        i.exit_initialization().map(ok)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+    with(c, "fmi2Terminate", mask::TERMINATE, |i| {
+        i.terminate();
+        Ok(fmi2Status::OK)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+    with(c, "fmi2Reset", mask::ANY_LIVE, |i| {
+        i.reset();
+        Ok(fmi2Status::OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetReal(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    const F: &str = "fmi2GetReal";
+    with(c, F, mask::GET, |i| {
+        let vrs = slice(vr, nvr, F, "vr")?;
+        let out = slice_mut(value, nvr, F, "value")?;
+        i.get_real(vrs, out).map(ok)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetInteger(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    const F: &str = "fmi2GetInteger";
+    with(c, F, mask::GET, |i| {
+        let vrs = slice(vr, nvr, F, "vr")?;
+        let out = slice_mut(value, nvr, F, "value")?;
+        i.get_integer(vrs, out).map(ok)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetBoolean(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    const F: &str = "fmi2GetBoolean";
+    with(c, F, mask::GET, |i| {
+        let vrs = slice(vr, nvr, F, "vr")?;
+        let out = slice_mut(value, nvr, F, "value")?;
+        let mut b = vec![false; nvr];
+        i.get_boolean(vrs, &mut b)?;
+        for (o, x) in out.iter_mut().zip(b) {
+            *o = x as fmi2Boolean;
+        }
+        Ok(fmi2Status::OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetString(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    nvr: usize,
+    _value: *mut fmi2String,
+) -> fmi2Status {
+    with(c, "fmi2GetString", mask::GET, |_| {
+        if nvr == 0 {
+            Ok(fmi2Status::OK)
+        } else {
+            Err(FmiError::error(
+                "fmi2GetString: this FMU has no String variables",
+            ))
+        }
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetReal(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    const F: &str = "fmi2SetReal";
+    with(c, F, mask::SET, |i| {
+        let vrs = slice(vr, nvr, F, "vr")?;
+        let v = slice(value, nvr, F, "value")?;
+        i.set_real(vrs, v).map(ok)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetInteger(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
+    const F: &str = "fmi2SetInteger";
+    with(c, F, mask::SET, |i| {
+        let vrs = slice(vr, nvr, F, "vr")?;
+        let v = slice(value, nvr, F, "value")?;
+        i.set_integer(vrs, v).map(ok)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetBoolean(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
+    const F: &str = "fmi2SetBoolean";
+    with(c, F, mask::SET, |i| {
+        let vrs = slice(vr, nvr, F, "vr")?;
+        let v = slice(value, nvr, F, "value")?;
+        let b: Vec<bool> = v.iter().map(|x| *x != 0).collect();
+        i.set_boolean(vrs, &b).map(ok)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetString(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    nvr: usize,
+    _value: *const fmi2String,
+) -> fmi2Status {
+    with(c, "fmi2SetString", mask::SET, |_| {
+        if nvr == 0 {
+            Ok(fmi2Status::OK)
+        } else {
+            Err(FmiError::error(
+                "fmi2SetString: this FMU has no String variables",
+            ))
+        }
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    const F: &str = "fmi2GetFMUstate";
+    with(c, F, mask::ANY_LIVE, |i| {
+        if state.is_null() {
+            return Err(FmiError::error(format!("{F}: FMUstate is NULL")));
+        }
+        let snap = i.snapshot();
+        if (*state).is_null() {
+            *state = Box::into_raw(Box::new(snap)) as fmi2FMUstate;
+        } else {
+            *((*state) as *mut Snapshot) = snap;
+        }
+        Ok(fmi2Status::OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    const F: &str = "fmi2SetFMUstate";
+    with(c, F, mask::ANY_LIVE, |i| {
+        if state.is_null() {
+            return Err(FmiError::error(format!("{F}: FMUstate is NULL")));
+        }
+        let snap = (*(state as *const Snapshot)).clone();
+        i.restore(&snap).map(ok)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeFMUstate(
+    c: fmi2Component,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    with(c, "fmi2FreeFMUstate", mask::ANY_LIVE, |_| {
+        if !state.is_null() && !(*state).is_null() {
+            drop(Box::from_raw((*state) as *mut Snapshot));
+            *state = std::ptr::null_mut();
+        }
+        Ok(fmi2Status::OK)
+    })
+}
+
+fn guid_for(i: &Instance) -> String {
+    guid_of(i.table())
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
+    const F: &str = "fmi2SerializedFMUstateSize";
+    with(c, F, mask::ANY_LIVE, |i| {
+        if state.is_null() || size.is_null() {
+            return Err(FmiError::error(format!("{F}: FMUstate or size is NULL")));
+        }
+        *size = crate::state::serialize(&guid_for(i), &*(state as *const Snapshot)).len();
+        Ok(fmi2Status::OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SerializeFMUstate(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    bytes: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
+    const F: &str = "fmi2SerializeFMUstate";
+    with(c, F, mask::ANY_LIVE, |i| {
+        if state.is_null() {
+            return Err(FmiError::error(format!("{F}: FMUstate is NULL")));
+        }
+        let data = crate::state::serialize(&guid_for(i), &*(state as *const Snapshot));
+        if data.len() != size {
+            return Err(FmiError::error(format!(
+                "{F}: the buffer has {size} bytes, the state needs {} (fmi2SerializedFMUstateSize)",
+                data.len()
+            )));
+        }
+        let out = slice_mut(bytes as *mut u8, size, F, "serializedState")?;
+        out.copy_from_slice(&data);
+        Ok(fmi2Status::OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+    c: fmi2Component,
+    bytes: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    const F: &str = "fmi2DeSerializeFMUstate";
+    with(c, F, mask::ANY_LIVE, |i| {
+        if state.is_null() {
+            return Err(FmiError::error(format!("{F}: FMUstate is NULL")));
+        }
+        let data = slice(bytes as *const u8, size, F, "serializedState")?;
+        let snap = crate::state::deserialize(&guid_for(i), data)
+            .map_err(|e| FmiError::error(format!("{F}: {e}")))?;
+        if (*state).is_null() {
+            *state = Box::into_raw(Box::new(snap)) as fmi2FMUstate;
+        } else {
+            *((*state) as *mut Snapshot) = snap;
+        }
+        Ok(fmi2Status::OK)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetDirectionalDerivative(
+    c: fmi2Component,
+    _vUnknown: *const fmi2ValueReference,
+    _nUnknown: usize,
+    _vKnown: *const fmi2ValueReference,
+    _nKnown: usize,
+    _dvKnown: *const fmi2Real,
+    _dvUnknown: *mut fmi2Real,
+) -> fmi2Status {
+    with(c, "fmi2GetDirectionalDerivative", mask::DERIVATIVES, |_| {
+        Err(FmiError::error(
+            "fmi2GetDirectionalDerivative: not provided by this FMU (providesDirectionalDerivative=\"false\")",
+        ))
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetRealInputDerivatives(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _nvr: usize,
+    _order: *const fmi2Integer,
+    _value: *const fmi2Real,
+) -> fmi2Status {
+    with(c, "fmi2SetRealInputDerivatives", mask::SET, |_| {
+        Err(FmiError::error(
+            "fmi2SetRealInputDerivatives: inputs are held constant over a step (canInterpolateInputs=\"false\")",
+        ))
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetRealOutputDerivatives(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _nvr: usize,
+    _order: *const fmi2Integer,
+    _value: *mut fmi2Real,
+) -> fmi2Status {
+    with(c, "fmi2GetRealOutputDerivatives", mask::DERIVATIVES, |_| {
+        Err(FmiError::error(
+            "fmi2GetRealOutputDerivatives: not provided (maxOutputDerivativeOrder=\"0\")",
+        ))
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2DoStep(
+    c: fmi2Component,
+    currentCommunicationPoint: fmi2Real,
+    communicationStepSize: fmi2Real,
+    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+) -> fmi2Status {
+    with(c, "fmi2DoStep", mask::DO_STEP, |i| {
+        i.do_step(currentCommunicationPoint, communicationStepSize)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+    with(c, "fmi2CancelStep", 0, |_| Ok(fmi2Status::OK))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetStatus(
+    c: fmi2Component,
+    s: i32,
+    value: *mut fmi2Status,
+) -> fmi2Status {
+    with(c, "fmi2GetStatus", mask::STATUS, |_| {
+        if !value.is_null() {
+            *value = fmi2Status::OK;
+        }
+        let _ = s;
+        // fmi2DoStepStatus and fmi2PendingStatus apply to asynchronous steps only
+        Ok(fmi2Status::Discard)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetRealStatus(
+    c: fmi2Component,
+    s: i32,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    const F: &str = "fmi2GetRealStatus";
+    with(c, F, mask::STATUS, |i| {
+        if s != fmi2LastSuccessfulTime {
+            return Ok(fmi2Status::Discard);
+        }
+        if value.is_null() {
+            return Err(FmiError::error(format!("{F}: value is NULL")));
+        }
+        *value = i.time();
+        Ok(fmi2Status::OK)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetIntegerStatus(
+    c: fmi2Component,
+    _s: i32,
+    _value: *mut fmi2Integer,
+) -> fmi2Status {
+    with(c, "fmi2GetIntegerStatus", mask::STATUS, |_| {
+        Ok(fmi2Status::Discard)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetBooleanStatus(
+    c: fmi2Component,
+    s: i32,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    const F: &str = "fmi2GetBooleanStatus";
+    with(c, F, mask::STATUS, |i| {
+        if s != fmi2Terminated {
+            return Ok(fmi2Status::Discard);
+        }
+        if value.is_null() {
+            return Err(FmiError::error(format!("{F}: value is NULL")));
+        }
+        *value = i.terminated() as fmi2Boolean;
+        Ok(fmi2Status::OK)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetStringStatus(
+    c: fmi2Component,
+    _s: i32,
+    _value: *mut fmi2String,
+) -> fmi2Status {
+    with(c, "fmi2GetStringStatus", mask::STATUS, |_| {
+        Ok(fmi2Status::Discard)
+    })
+}
+
+/// The default parameters of an FMU built from `config` (for the packager).
+pub fn defaults(config: &IsolatorConfig) -> Result<Params, isolator_model::Error> {
+    Params::from_config(config)
+}
+
+/// The variable table of an FMU built from `config` (for the packager).
+pub fn table_for(
+    config: &IsolatorConfig,
+) -> Result<Vec<variables::Variable>, isolator_model::Error> {
+    Ok(variables::table(&defaults(config)?))
+}
+
+/// Exported symbol names, for `nm -D` checks.
+pub const EXPORTED: [&str; 34] = [
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];

@@ -1,0 +1,691 @@
+//! One FMU instance: the FMI 2.0 co-simulation state machine, parameters,
+//! inputs and the exact stepper, as safe methods returning `Result`. The
+//! `extern "C"` layer (`ffi.rs`) only checks pointers, catches panics and
+//! maps the result to `fmi2Status`.
+
+use crate::fmi2::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
+use crate::variables::{
+    self, Causality, Kind, Out, Params, Range, Slot, Variable, MODEL_IDENTIFIER,
+};
+use isolator_model::timedomain::{
+    CosineExcitation, Outputs, Stepper, StepperState, TimeDomainModel,
+};
+use isolator_model::{Error, IsolatorConfig, Model};
+use std::ffi::CString;
+use std::sync::Arc;
+
+/// States of the co-simulation state machine (FMI 2.0 §4.2.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// After fmi2Instantiate or fmi2Reset.
+    Instantiated,
+    /// Between Enter- and ExitInitializationMode.
+    Initialization,
+    /// Ready for fmi2DoStep.
+    StepComplete,
+    /// A step failed (not used by this exact integrator; kept for the masks).
+    StepFailed,
+    /// After fmi2Terminate, or at the stop time.
+    Terminated,
+    /// After an fmi2Error.
+    Error,
+    /// After an fmi2Fatal.
+    Fatal,
+}
+
+impl Phase {
+    fn bit(self) -> u32 {
+        1 << (self as u32)
+    }
+}
+
+/// Masks of the states in which each function may be called.
+pub mod mask {
+    use super::Phase::*;
+    /// Builds a mask.
+    pub const fn of(p: &[super::Phase]) -> u32 {
+        let mut m = 0;
+        let mut i = 0;
+        while i < p.len() {
+            m |= 1 << (p[i] as u32);
+            i += 1;
+        }
+        m
+    }
+    /// SetDebugLogging.
+    pub const DEBUG_LOGGING: u32 = of(&[
+        Instantiated,
+        Initialization,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+    ]);
+    /// SetupExperiment, EnterInitializationMode.
+    pub const INSTANTIATED: u32 = of(&[Instantiated]);
+    /// ExitInitializationMode.
+    pub const INITIALIZATION: u32 = of(&[Initialization]);
+    /// Terminate.
+    pub const TERMINATE: u32 = of(&[StepComplete, StepFailed]);
+    /// Reset, the FMU-state functions.
+    pub const ANY_LIVE: u32 = of(&[
+        Instantiated,
+        Initialization,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+    ]);
+    /// Get*.
+    pub const GET: u32 = of(&[Initialization, StepComplete, StepFailed, Terminated, Error]);
+    /// Set*.
+    pub const SET: u32 = of(&[Instantiated, Initialization, StepComplete]);
+    /// DoStep.
+    pub const DO_STEP: u32 = of(&[StepComplete]);
+    /// Get*Status.
+    pub const STATUS: u32 = of(&[StepComplete, StepFailed, Terminated]);
+    /// GetRealOutputDerivatives, GetDirectionalDerivative.
+    pub const DERIVATIVES: u32 = of(&[Initialization, StepComplete, StepFailed, Terminated, Error]);
+}
+
+/// An error to report: status and message (the message names the function,
+/// the variable and the reason).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FmiError {
+    /// fmi2Error, fmi2Discard or fmi2Fatal.
+    pub status: fmi2Status,
+    /// Text for the importer's logger.
+    pub message: String,
+}
+
+impl FmiError {
+    /// An fmi2Error with `message`.
+    pub fn error(message: impl Into<String>) -> Self {
+        FmiError {
+            status: fmi2Status::Error,
+            message: message.into(),
+        }
+    }
+}
+
+/// Log categories, as declared in modelDescription.xml.
+pub const LOG_CATEGORIES: [(&str, &str); 6] = [
+    (
+        "logEvents",
+        "lifecycle events: instantiation, initialization, model assembly, termination",
+    ),
+    ("logStatusWarning", "messages with status fmi2Warning"),
+    ("logStatusDiscard", "messages with status fmi2Discard"),
+    ("logStatusError", "messages with status fmi2Error"),
+    ("logStatusFatal", "messages with status fmi2Fatal"),
+    ("logAll", "all messages"),
+];
+
+/// The importer's logger callback and its environment.
+pub struct Logger {
+    callback: fmi2CallbackLogger,
+    env: fmi2ComponentEnvironment,
+    name: CString,
+    enabled: [bool; LOG_CATEGORIES.len()],
+}
+
+// The environment pointer is the importer's; it is only handed back to the
+// importer's own callback, from whatever thread the importer calls us on.
+unsafe impl Send for Logger {}
+
+impl Logger {
+    /// Wraps the importer's callback (which may be absent).
+    pub fn new(
+        callback: fmi2CallbackLogger,
+        env: fmi2ComponentEnvironment,
+        name: &str,
+        on: bool,
+    ) -> Self {
+        Logger {
+            callback,
+            env,
+            name: CString::new(name.replace('\0', " ")).unwrap_or_default(),
+            enabled: [on; LOG_CATEGORIES.len()],
+        }
+    }
+
+    /// Enables or disables categories (all of them if `categories` is empty).
+    pub fn set(&mut self, on: bool, categories: &[String]) -> Result<(), FmiError> {
+        if categories.is_empty() {
+            self.enabled = [on; LOG_CATEGORIES.len()];
+            return Ok(());
+        }
+        for c in categories {
+            let Some(k) = LOG_CATEGORIES.iter().position(|(n, _)| n == c) else {
+                return Err(FmiError::error(format!(
+                    "fmi2SetDebugLogging: unknown log category \"{c}\"; declared: {}",
+                    LOG_CATEGORIES.map(|c| c.0).join(", ")
+                )));
+            };
+            self.enabled[k] = on;
+        }
+        Ok(())
+    }
+
+    /// Sends a message: errors and fatals always (they say why a call
+    /// failed), other categories when enabled.
+    pub fn log(&self, status: fmi2Status, category: &str, message: &str) {
+        let Some(cb) = self.callback else { return };
+        let k = LOG_CATEGORIES
+            .iter()
+            .position(|(n, _)| *n == category)
+            .unwrap_or(0);
+        let all = self.enabled[LOG_CATEGORIES.len() - 1];
+        if !(status >= fmi2Status::Error || self.enabled[k] || all) {
+            return;
+        }
+        let cat = CString::new(category).unwrap_or_default();
+        let msg = CString::new(message.replace('\0', " ")).unwrap_or_default();
+        // SAFETY: the importer gave us this callback for this purpose; every
+        // string is NUL-terminated and outlives the call; the format is "%s"
+        // with exactly one string argument.
+        unsafe {
+            cb(
+                self.env,
+                self.name.as_ptr(),
+                status as i32,
+                cat.as_ptr(),
+                c"%s".as_ptr(),
+                msg.as_ptr(),
+            );
+        }
+    }
+}
+
+/// The assembled model of one parameter set.
+struct Assembled {
+    params: Params,
+    model: Arc<TimeDomainModel>,
+}
+
+/// A snapshot for fmi2GetFMUstate / serialization.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    /// State-machine phase.
+    pub phase: Phase,
+    /// Parameters.
+    pub params: Params,
+    /// Inputs.
+    pub inputs: [f64; 6],
+    /// Start and stop time.
+    pub start: f64,
+    /// Stop time, if defined.
+    pub stop: Option<f64>,
+    /// Whether the stop time was reached.
+    pub terminated: bool,
+    /// The stepper, after initialization.
+    pub stepper: Option<StepperState>,
+}
+
+/// One instance.
+pub struct Instance {
+    /// Instance name.
+    pub name: String,
+    /// The logger.
+    pub logger: Logger,
+    /// Current phase.
+    pub phase: Phase,
+    table: Arc<Vec<Variable>>,
+    defaults: Params,
+    params: Params,
+    inputs: [f64; 6],
+    start: f64,
+    stop: Option<f64>,
+    terminated: bool,
+    assembled: Option<Assembled>,
+    stepper: Option<Stepper>,
+    cache: Option<Outputs>,
+}
+
+/// GUID of the FMU with these defaults: a hash of the variable table.
+pub fn guid_of(table: &[Variable]) -> String {
+    crate::guid::guid(MODEL_IDENTIFIER, table)
+}
+
+impl Instance {
+    /// A fresh instance with the defaults of `config` (the one in the FMU's
+    /// resources); fails if `guid` is not this FMU's.
+    pub fn new(
+        name: &str,
+        guid: &str,
+        config: &IsolatorConfig,
+        logger: Logger,
+    ) -> Result<Self, FmiError> {
+        let defaults = Params::from_config(config).map_err(|e| {
+            FmiError::error(format!(
+                "fmi2Instantiate: the FMU's resources/config.toml cannot be used: {e}"
+            ))
+        })?;
+        let table = Arc::new(variables::table(&defaults));
+        let own = guid_of(&table);
+        if guid != own {
+            return Err(FmiError::error(format!(
+                "fmi2Instantiate: Wrong GUID {guid}: this FMU ({MODEL_IDENTIFIER}) has {own}"
+            )));
+        }
+        let inst = Instance {
+            name: name.to_string(),
+            logger,
+            phase: Phase::Instantiated,
+            table,
+            params: defaults.clone(),
+            defaults,
+            inputs: [0.0; 6],
+            start: 0.0,
+            stop: None,
+            terminated: false,
+            assembled: None,
+            stepper: None,
+            cache: None,
+        };
+        inst.logger.log(
+            fmi2Status::OK,
+            "logEvents",
+            &format!("fmi2Instantiate: {MODEL_IDENTIFIER} instance \"{name}\""),
+        );
+        Ok(inst)
+    }
+
+    /// Checks that `function` may be called in the current phase.
+    pub fn allowed(&self, function: &str, mask: u32) -> Result<(), FmiError> {
+        if self.phase == Phase::Fatal {
+            return Err(FmiError {
+                status: fmi2Status::Fatal,
+                message: format!(
+                    "{function}: the instance had a fatal error; only fmi2FreeInstance is allowed"
+                ),
+            });
+        }
+        if mask & self.phase.bit() == 0 {
+            return Err(FmiError::error(format!(
+                "{function}: Illegal call sequence. (the instance is in state {:?})",
+                self.phase
+            )));
+        }
+        Ok(())
+    }
+
+    fn var(&self, function: &str, vr: u32, kind: Kind) -> Result<&Variable, FmiError> {
+        let v = self
+            .table
+            .get(vr as usize)
+            .ok_or_else(|| FmiError::error(format!("{function}: unknown value reference {vr}")))?;
+        if v.kind != kind {
+            return Err(FmiError::error(format!(
+                "{function}: value reference {vr} is {} (of type {:?}), not {kind:?}",
+                v.name, v.kind
+            )));
+        }
+        Ok(v)
+    }
+
+    /// fmi2SetupExperiment.
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), FmiError> {
+        if !start.is_finite() {
+            return Err(FmiError::error(format!(
+                "fmi2SetupExperiment: startTime must be finite, got {start}"
+            )));
+        }
+        if let Some(s) = stop {
+            if !(s.is_finite() && s >= start) {
+                return Err(FmiError::error(format!(
+                    "fmi2SetupExperiment: stopTime must be finite and ≥ startTime ({start}), got {s}"
+                )));
+            }
+        }
+        self.start = start;
+        self.stop = stop;
+        Ok(())
+    }
+
+    /// fmi2EnterInitializationMode.
+    pub fn enter_initialization(&mut self) {
+        self.phase = Phase::Initialization;
+    }
+
+    fn assemble(&mut self, function: &str) -> Result<Arc<TimeDomainModel>, FmiError> {
+        if let Some(a) = &self.assembled {
+            if a.params == self.params {
+                return Ok(a.model.clone());
+            }
+        }
+        let p = &self.params;
+        let cfg = p.to_config(&self.name);
+        let wrap = |e: Error| {
+            FmiError::error(format!(
+                "{function}: parameter {}: {}",
+                variables::variable_for_path(&e.path),
+                e.reason
+            ))
+        };
+        cfg.validate().map_err(wrap)?;
+        let model = Model::new(&cfg).map_err(wrap)?;
+        let excitation = Some(CosineExcitation {
+            frequency_hz: p.exc_frequency,
+            amplitude: p.exc_amplitude,
+        });
+        let td = Arc::new(TimeDomainModel::new(&model, excitation).map_err(wrap)?);
+        self.logger.log(
+            fmi2Status::OK,
+            "logEvents",
+            &format!(
+                "{function}: model assembled: {} states, {} plate modes, G condition number {:.3}",
+                td.n_states(),
+                model.plate_mode_count(),
+                model.geometry.condition_number
+            ),
+        );
+        self.assembled = Some(Assembled {
+            params: self.params.clone(),
+            model: td.clone(),
+        });
+        Ok(td)
+    }
+
+    fn fresh_stepper(&mut self, function: &str) -> Result<Stepper, FmiError> {
+        let td = self.assemble(function)?;
+        Ok(Stepper::new(
+            td,
+            self.start,
+            self.inputs,
+            self.params.start_steady,
+        ))
+    }
+
+    /// fmi2ExitInitializationMode: assembles the model (once) and starts the stepper.
+    pub fn exit_initialization(&mut self) -> Result<(), FmiError> {
+        let s = self.fresh_stepper("fmi2ExitInitializationMode")?;
+        self.stepper = Some(s);
+        self.cache = None;
+        self.terminated = false;
+        self.phase = Phase::StepComplete;
+        Ok(())
+    }
+
+    /// fmi2Terminate.
+    pub fn terminate(&mut self) {
+        self.phase = Phase::Terminated;
+        self.logger
+            .log(fmi2Status::OK, "logEvents", "fmi2Terminate");
+    }
+
+    /// fmi2Reset: back to the state after instantiation (default values).
+    pub fn reset(&mut self) {
+        self.phase = Phase::Instantiated;
+        self.params = self.defaults.clone();
+        self.inputs = [0.0; 6];
+        self.start = 0.0;
+        self.stop = None;
+        self.terminated = false;
+        self.stepper = None;
+        self.cache = None;
+        self.logger.log(fmi2Status::OK, "logEvents", "fmi2Reset");
+    }
+
+    fn outputs(&mut self, function: &str) -> Result<Outputs, FmiError> {
+        if let Some(o) = self.cache {
+            return Ok(o);
+        }
+        let o = match (&mut self.stepper, self.phase) {
+            (Some(s), p) if p != Phase::Initialization => {
+                s.set_input(self.inputs);
+                s.outputs()
+            }
+            _ => {
+                // initialization mode: the initial values of the outputs
+                if self.phase != Phase::Initialization {
+                    return Err(FmiError::error(format!(
+                        "{function}: the outputs are not available: the model was never assembled"
+                    )));
+                }
+                self.fresh_stepper(function)?.outputs()
+            }
+        };
+        self.cache = Some(o);
+        Ok(o)
+    }
+
+    fn output_value(o: &Outputs, which: Out) -> f64 {
+        match which {
+            Out::SourceVelocity(k) => o.source_velocity[k],
+            Out::AxialForce(i) => o.axial_force[i],
+            Out::JointVelocity(i) => o.joint_velocity[i],
+            Out::JointForce(i) => o.joint_force[i],
+            Out::PowerIn => o.power_in,
+            Out::PowerOut => o.power_out,
+            Out::PowerDiss => o.power_dissipated,
+            Out::EnergyIn => o.energy_in,
+            Out::EnergyOut => o.energy_out,
+            Out::EnergyDiss => o.energy_dissipated,
+        }
+    }
+
+    /// fmi2GetReal.
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmiError> {
+        const F: &str = "fmi2GetReal";
+        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
+            let slot = self.var(F, *vr, Kind::Real)?.slot;
+            *out = match slot {
+                Slot::Input(k) => self.inputs[k],
+                Slot::Param(p) => self.params.real(p),
+                Slot::Output(o) => Self::output_value(&self.outputs(F)?, o),
+            };
+        }
+        Ok(())
+    }
+
+    /// fmi2GetInteger.
+    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmiError> {
+        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
+            let Slot::Param(p) = self.var("fmi2GetInteger", *vr, Kind::Integer)?.slot else {
+                unreachable!("Integer variables are parameters")
+            };
+            *out = self.params.integer(p);
+        }
+        Ok(())
+    }
+
+    /// fmi2GetBoolean.
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), FmiError> {
+        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
+            let Slot::Param(p) = self.var("fmi2GetBoolean", *vr, Kind::Boolean)?.slot else {
+                unreachable!("Boolean variables are parameters")
+            };
+            *out = self.params.boolean(p);
+        }
+        Ok(())
+    }
+
+    fn settable(&self, function: &str, v: &Variable) -> Result<(), FmiError> {
+        match (v.causality, self.phase) {
+            (Causality::Output, _) => Err(FmiError::error(format!(
+                "{function}: {} is an output and cannot be set",
+                v.name
+            ))),
+            (Causality::Parameter, Phase::StepComplete) => Err(FmiError::error(format!(
+                "{function}: {} is a fixed parameter and cannot be set after initialization",
+                v.name
+            ))),
+            _ => Ok(()),
+        }
+    }
+
+    fn check_real(function: &str, v: &Variable, x: f64) -> Result<(), FmiError> {
+        let bad = |why: String| {
+            Err(FmiError::error(format!(
+                "{function}: {} = {x}: {why}",
+                v.name
+            )))
+        };
+        if !x.is_finite() {
+            return bad("must be finite".into());
+        }
+        match v.range {
+            Range::Positive if x <= 0.0 => bad("must be > 0".into()),
+            Range::NonNegative if x < 0.0 => bad("must be ≥ 0".into()),
+            Range::Open(a, b) if !(a < x && x < b) => bad(format!("must be in ({a}, {b})")),
+            _ => Ok(()),
+        }
+    }
+
+    /// fmi2SetReal: all values are checked before any is stored.
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmiError> {
+        const F: &str = "fmi2SetReal";
+        for (vr, x) in vrs.iter().zip(values) {
+            let v = self.var(F, *vr, Kind::Real)?;
+            self.settable(F, v)?;
+            Self::check_real(F, v, *x)?;
+        }
+        for (vr, x) in vrs.iter().zip(values) {
+            match self.table[*vr as usize].slot {
+                Slot::Input(k) => self.inputs[k] = *x,
+                Slot::Param(p) => self.params.set_real(p, *x),
+                Slot::Output(_) => unreachable!("checked above"),
+            }
+        }
+        self.cache = None;
+        Ok(())
+    }
+
+    /// fmi2SetInteger.
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmiError> {
+        const F: &str = "fmi2SetInteger";
+        for (vr, x) in vrs.iter().zip(values) {
+            let v = self.var(F, *vr, Kind::Integer)?;
+            self.settable(F, v)?;
+            if let Range::Int(a, b) = v.range {
+                if !(a..=b).contains(x) {
+                    return Err(FmiError::error(format!(
+                        "{F}: {} = {x}: must be between {a} and {b}",
+                        v.name
+                    )));
+                }
+            }
+        }
+        for (vr, x) in vrs.iter().zip(values) {
+            if let Slot::Param(p) = self.table[*vr as usize].slot {
+                self.params.set_integer(p, *x);
+            }
+        }
+        self.cache = None;
+        Ok(())
+    }
+
+    /// fmi2SetBoolean.
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmiError> {
+        const F: &str = "fmi2SetBoolean";
+        for vr in vrs {
+            let v = self.var(F, *vr, Kind::Boolean)?;
+            self.settable(F, v)?;
+        }
+        for (vr, x) in vrs.iter().zip(values) {
+            if let Slot::Param(p) = self.table[*vr as usize].slot {
+                self.params.set_boolean(p, *x);
+            }
+        }
+        self.cache = None;
+        Ok(())
+    }
+
+    /// fmi2DoStep. Returns fmi2Discard when the step would pass the stop
+    /// time: the instance then stops exactly there.
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<fmi2Status, FmiError> {
+        const F: &str = "fmi2DoStep";
+        if !(h.is_finite() && h > 0.0) {
+            return Err(FmiError::error(format!(
+                "{F}: communicationStepSize must be finite and > 0, got {h}"
+            )));
+        }
+        let stepper = self.stepper.as_mut().expect("StepComplete has a stepper");
+        let now = stepper.time();
+        let tol = (1e-9 * now.abs()).max(1e-6 * h).max(1e-14);
+        if !t.is_finite() || (t - now).abs() > tol {
+            return Err(FmiError::error(format!(
+                "{F}: currentCommunicationPoint {t} is not the FMU's time {now}"
+            )));
+        }
+        stepper.set_input(self.inputs);
+        self.cache = None;
+        if let Some(stop) = self.stop {
+            let ttol = (1e-9 * stop.abs()).max(1e-6 * h);
+            if now + h > stop + ttol {
+                let rest = stop - now;
+                if rest > 0.0 {
+                    stepper.step(rest);
+                }
+                self.terminated = true;
+                self.phase = Phase::Terminated;
+                let msg = format!(
+                    "{F}: step from {now} by {h} passes the stop time {stop}; stopped there"
+                );
+                self.logger
+                    .log(fmi2Status::Discard, "logStatusDiscard", &msg);
+                return Ok(fmi2Status::Discard);
+            }
+        }
+        stepper.step(h);
+        Ok(fmi2Status::OK)
+    }
+
+    /// Time of the last completed step.
+    pub fn time(&self) -> f64 {
+        self.stepper
+            .as_ref()
+            .map(|s| s.time())
+            .unwrap_or(self.start)
+    }
+
+    /// Whether the stop time was reached.
+    pub fn terminated(&self) -> bool {
+        self.terminated
+    }
+
+    /// fmi2GetFMUstate.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            phase: self.phase,
+            params: self.params.clone(),
+            inputs: self.inputs,
+            start: self.start,
+            stop: self.stop,
+            terminated: self.terminated,
+            stepper: self.stepper.as_ref().map(|s| s.state().clone()),
+        }
+    }
+
+    /// fmi2SetFMUstate.
+    pub fn restore(&mut self, s: &Snapshot) -> Result<(), FmiError> {
+        const F: &str = "fmi2SetFMUstate";
+        self.params = s.params.clone();
+        self.inputs = s.inputs;
+        self.start = s.start;
+        self.stop = s.stop;
+        self.terminated = s.terminated;
+        self.cache = None;
+        self.stepper = match &s.stepper {
+            None => None,
+            Some(st) => {
+                let mut stepper = self.fresh_stepper(F)?;
+                stepper
+                    .set_state(st)
+                    .map_err(|e| FmiError::error(format!("{F}: {e}")))?;
+                Some(stepper)
+            }
+        };
+        self.phase = match s.phase {
+            Phase::Error | Phase::Fatal => Phase::Error,
+            p => p,
+        };
+        Ok(())
+    }
+
+    /// The variable table.
+    pub fn table(&self) -> &[Variable] {
+        &self.table
+    }
+}

@@ -1,0 +1,234 @@
+//! Serialized FMU states: a versioned little-endian byte layout with a
+//! magic, the GUID it belongs to, and every field of the snapshot, so a
+//! restored state continues bit-identically.
+
+use crate::instance::{Phase, Snapshot};
+use crate::variables::Params;
+use isolator_model::timedomain::StepperState;
+
+const MAGIC: &[u8; 8] = b"MDIFMU\x00\x01";
+
+struct W(Vec<u8>);
+
+impl W {
+    fn f(&mut self, x: f64) {
+        self.0.extend_from_slice(&x.to_le_bytes());
+    }
+    fn fs(&mut self, x: &[f64]) {
+        for v in x {
+            self.f(*v);
+        }
+    }
+    fn u(&mut self, x: u64) {
+        self.0.extend_from_slice(&x.to_le_bytes());
+    }
+    fn b(&mut self, x: bool) {
+        self.0.push(x as u8);
+    }
+    fn i(&mut self, x: i32) {
+        self.0.extend_from_slice(&x.to_le_bytes());
+    }
+}
+
+struct R<'a>(&'a [u8]);
+
+impl R<'_> {
+    fn take(&mut self, n: usize) -> Result<&[u8], String> {
+        if self.0.len() < n {
+            return Err("the serialized state is truncated".into());
+        }
+        let (a, b) = self.0.split_at(n);
+        self.0 = b;
+        Ok(a)
+    }
+    fn f(&mut self) -> Result<f64, String> {
+        Ok(f64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
+    }
+    fn fs<const N: usize>(&mut self) -> Result<[f64; N], String> {
+        let mut a = [0.0; N];
+        for v in a.iter_mut() {
+            *v = self.f()?;
+        }
+        Ok(a)
+    }
+    fn u(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
+    }
+    fn b(&mut self) -> Result<bool, String> {
+        Ok(self.take(1)?[0] != 0)
+    }
+    fn i(&mut self) -> Result<i32, String> {
+        Ok(i32::from_le_bytes(
+            self.take(4)?.try_into().expect("4 bytes"),
+        ))
+    }
+}
+
+fn phase_code(p: Phase) -> u64 {
+    p as u64
+}
+
+fn phase_of(c: u64) -> Result<Phase, String> {
+    Ok(match c {
+        0 => Phase::Instantiated,
+        1 => Phase::Initialization,
+        2 => Phase::StepComplete,
+        3 => Phase::StepFailed,
+        4 => Phase::Terminated,
+        5 => Phase::Error,
+        6 => Phase::Fatal,
+        _ => return Err(format!("unknown state-machine phase {c}")),
+    })
+}
+
+/// Bytes of a snapshot of the FMU with `guid`.
+pub fn serialize(guid: &str, s: &Snapshot) -> Vec<u8> {
+    let mut w = W(Vec::with_capacity(4096));
+    w.0.extend_from_slice(MAGIC);
+    w.u(guid.len() as u64);
+    w.0.extend_from_slice(guid.as_bytes());
+    w.u(phase_code(s.phase));
+    let p = &s.params;
+    w.fs(&p.k);
+    w.fs(&p.c);
+    for t in p.top_joint {
+        w.i(t);
+    }
+    for t in &p.top {
+        w.fs(t);
+    }
+    for b in &p.bottom {
+        w.fs(b);
+    }
+    w.fs(&p.source);
+    w.fs(&p.centre);
+    w.b(p.rigid);
+    w.fs(&p.plate);
+    w.i(p.n_modes);
+    w.b(p.residual);
+    w.b(p.static_joint_masses);
+    w.fs(&p.joint_mass);
+    w.f(p.exc_frequency);
+    w.fs(&p.exc_amplitude);
+    w.b(p.start_steady);
+    w.fs(&s.inputs);
+    w.f(s.start);
+    w.b(s.stop.is_some());
+    w.f(s.stop.unwrap_or(0.0));
+    w.b(s.terminated);
+    w.b(s.stepper.is_some());
+    if let Some(st) = &s.stepper {
+        w.f(st.t);
+        w.f(st.t0);
+        w.u(st.w.len() as u64);
+        w.fs(&st.w);
+        w.fs(&st.u);
+        w.f(st.e_in);
+        w.f(st.e_diss);
+        w.f(st.v_mark);
+        w.fs(&st.qs_mark);
+        w.f(st.stored0);
+    }
+    w.0
+}
+
+/// A snapshot from bytes made by [`serialize`] for the FMU with `guid`.
+pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
+    let mut r = R(bytes);
+    if r.take(8)? != MAGIC {
+        return Err("not a serialized state of this FMU (bad magic or version)".into());
+    }
+    let n = r.u()? as usize;
+    if n > 256 {
+        return Err("not a serialized state of this FMU (bad GUID length)".into());
+    }
+    let g = r.take(n)?;
+    if g != guid.as_bytes() {
+        return Err(format!(
+            "the state belongs to the FMU with GUID {}, this one is {guid}",
+            String::from_utf8_lossy(g)
+        ));
+    }
+    let phase = phase_of(r.u()?)?;
+    let k = r.fs::<6>()?;
+    let c = r.fs::<6>()?;
+    let mut top_joint = [0; 6];
+    for t in top_joint.iter_mut() {
+        *t = r.i()?;
+    }
+    let mut top = [[0.0; 3]; 3];
+    for t in top.iter_mut() {
+        *t = r.fs::<3>()?;
+    }
+    let mut bottom = [[0.0; 3]; 6];
+    for b in bottom.iter_mut() {
+        *b = r.fs::<3>()?;
+    }
+    let params = Params {
+        k,
+        c,
+        top_joint,
+        top,
+        bottom,
+        source: r.fs::<3>()?,
+        centre: r.fs::<3>()?,
+        rigid: r.b()?,
+        plate: r.fs::<6>()?,
+        n_modes: r.i()?,
+        residual: r.b()?,
+        static_joint_masses: r.b()?,
+        joint_mass: r.fs::<6>()?,
+        exc_frequency: r.f()?,
+        exc_amplitude: r.fs::<6>()?,
+        start_steady: r.b()?,
+    };
+    let inputs = r.fs::<6>()?;
+    let start = r.f()?;
+    let has_stop = r.b()?;
+    let stop_value = r.f()?;
+    let terminated = r.b()?;
+    let stepper = if r.b()? {
+        let t = r.f()?;
+        let t0 = r.f()?;
+        let n = r.u()? as usize;
+        if n > 100_000 {
+            return Err("the serialized state is corrupt (state size)".into());
+        }
+        let mut w = vec![0.0; n];
+        for v in w.iter_mut() {
+            *v = r.f()?;
+        }
+        Some(StepperState {
+            t,
+            t0,
+            w,
+            u: r.fs::<6>()?,
+            e_in: r.f()?,
+            e_diss: r.f()?,
+            v_mark: r.f()?,
+            qs_mark: r.fs::<6>()?,
+            stored0: r.f()?,
+        })
+    } else {
+        None
+    };
+    if !r.0.is_empty() {
+        return Err(format!(
+            "the serialized state has {} unexpected trailing bytes",
+            r.0.len()
+        ));
+    }
+    Ok(Snapshot {
+        phase,
+        params,
+        inputs,
+        start,
+        stop: has_stop.then_some(stop_value),
+        terminated,
+        stepper,
+    })
+}

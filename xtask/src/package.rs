@@ -1,0 +1,163 @@
+//! `cargo xtask fmu`: builds `target/fmu/MultiDimIsolator.fmu` from the
+//! variable table (plain Rust data, the library is never loaded), the
+//! template in `modelDescription-template/`, the compiled cdylib and the
+//! config. Reproducible: fixed entry order, timestamps and permissions, and a
+//! generation date from SOURCE_DATE_EPOCH or the last commit.
+
+use isolator_fmu::description;
+use isolator_fmu::ffi::table_for;
+use isolator_fmu::instance::guid_of;
+use isolator_fmu::variables::MODEL_IDENTIFIER;
+use isolator_model::IsolatorConfig;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use zip::write::SimpleFileOptions;
+
+/// Civil date of a Unix time, as xs:dateTime (UTC).
+pub fn iso8601(epoch: i64) -> String {
+    let days = epoch.div_euclid(86_400);
+    let secs = epoch.rem_euclid(86_400);
+    // Howard Hinnant's days-to-civil
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let y = yoe + era * 400;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = if m <= 2 { y + 1 } else { y };
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        secs / 3600,
+        (secs / 60) % 60,
+        secs % 60
+    )
+}
+
+fn generation_date(root: &Path) -> String {
+    if let Some(e) = std::env::var("SOURCE_DATE_EPOCH")
+        .ok()
+        .and_then(|s| s.trim().parse::<i64>().ok())
+    {
+        return iso8601(e);
+    }
+    let git = Command::new("git")
+        .current_dir(root)
+        .args(["log", "-1", "--format=%ct"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .and_then(|s| s.trim().parse::<i64>().ok());
+    iso8601(git.unwrap_or(1_767_225_600)) // 2026-01-01
+}
+
+/// What `build` produced.
+pub struct Built {
+    pub fmu: PathBuf,
+    pub guid: String,
+    pub variables: usize,
+}
+
+/// Builds the cdylib and packs the FMU for `config_path` (default: the paper preset).
+pub fn build(root: &Path, config_path: Option<&Path>) -> Result<Built, String> {
+    let preset = root.join("presets/paper.toml");
+    let config_path = config_path.map(Path::to_path_buf).unwrap_or(preset);
+    let config_text = std::fs::read_to_string(&config_path)
+        .map_err(|e| format!("cannot read {}: {e}", config_path.display()))?;
+    let config = IsolatorConfig::from_toml_str(
+        &config_text,
+        &config_path.display().to_string(),
+        config_path.parent(),
+    )
+    .map_err(|e| e.to_string())?;
+    let table = table_for(&config).map_err(|e| {
+        format!(
+            "{}: this isolator cannot be an FMU: {e}",
+            config_path.display()
+        )
+    })?;
+    let guid = guid_of(&table);
+    let template_path = root.join("modelDescription-template/modelDescription.xml.in");
+    let template = std::fs::read_to_string(&template_path)
+        .map_err(|e| format!("cannot read {}: {e}", template_path.display()))?;
+    let xml = description::render(&template, &table, &guid, &generation_date(root))?;
+    let docs = description::documentation(&table, &guid, &config.name);
+
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let status = Command::new(cargo)
+        .current_dir(root)
+        .args([
+            "build",
+            "--quiet",
+            "--release",
+            "--package",
+            "isolator-fmu",
+            "--lib",
+        ])
+        .status()
+        .map_err(|e| format!("cannot run cargo: {e}"))?;
+    if !status.success() {
+        return Err("building the FMU library failed".into());
+    }
+    let so = root.join("target/release/libisolator_fmu.so");
+    let binary = std::fs::read(&so).map_err(|e| format!("cannot read {}: {e}", so.display()))?;
+
+    let out_dir = root.join("target/fmu");
+    std::fs::create_dir_all(&out_dir)
+        .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    let fmu = out_dir.join(format!("{MODEL_IDENTIFIER}.fmu"));
+    let entries: Vec<(String, &[u8], u32)> = vec![
+        ("modelDescription.xml".into(), xml.as_bytes(), 0o644),
+        (
+            format!("binaries/linux64/{MODEL_IDENTIFIER}.so"),
+            &binary,
+            0o755,
+        ),
+        ("documentation/index.html".into(), docs.as_bytes(), 0o644),
+        (
+            "resources/config.toml".into(),
+            config_text.as_bytes(),
+            0o644,
+        ),
+    ];
+    let mut buf = std::io::Cursor::new(Vec::new());
+    {
+        let mut z = zip::ZipWriter::new(&mut buf);
+        for (name, data, mode) in &entries {
+            let opts = SimpleFileOptions::default()
+                .compression_method(zip::CompressionMethod::Deflated)
+                .last_modified_time(zip::DateTime::default())
+                .unix_permissions(*mode);
+            z.start_file(name.as_str(), opts)
+                .map_err(|e| e.to_string())?;
+            z.write_all(data).map_err(|e| e.to_string())?;
+        }
+        z.finish().map_err(|e| e.to_string())?;
+    }
+    let tmp = out_dir.join(format!(".{MODEL_IDENTIFIER}.fmu.tmp"));
+    std::fs::write(&tmp, buf.into_inner())
+        .map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, &fmu).map_err(|e| format!("cannot write {}: {e}", fmu.display()))?;
+    std::fs::write(out_dir.join("modelDescription.xml"), &xml).map_err(|e| e.to_string())?;
+    Ok(Built {
+        fmu,
+        guid,
+        variables: table.len(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::iso8601;
+
+    #[test]
+    fn dates() {
+        assert_eq!(iso8601(0), "1970-01-01T00:00:00Z");
+        assert_eq!(iso8601(1_767_225_600), "2026-01-01T00:00:00Z");
+        assert_eq!(iso8601(951_782_400 + 3661), "2000-02-29T01:01:01Z");
+    }
+}
