@@ -400,6 +400,19 @@ impl Instance {
     /// fmi2ExitInitializationMode: assembles the model (once) and starts the stepper.
     pub fn exit_initialization(&mut self) -> Result<(), FmiError> {
         let s = self.fresh_stepper("fmi2ExitInitializationMode")?;
+        self.logger.log(
+            fmi2Status::OK,
+            "logEvents",
+            &format!(
+                "fmi2ExitInitializationMode: simulation starts at t = {}{}",
+                self.start,
+                if self.params.start_steady {
+                    " on the excitation's steady state"
+                } else {
+                    " at rest"
+                }
+            ),
+        );
         self.stepper = Some(s);
         self.cache = None;
         self.terminated = false;

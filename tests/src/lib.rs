@@ -1,0 +1,746 @@
+//! A loader harness for FMI 2.0 co-simulation FMUs: unpacks an `.fmu`
+//! safely, reads its modelDescription.xml, resolves variables by name, loads
+//! the binary and drives it exactly as an importer does — through the 34 C
+//! functions only.
+
+#![allow(non_snake_case, clippy::missing_safety_doc)]
+
+use serde::Deserialize;
+use std::collections::HashMap;
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::io::Read;
+use std::path::{Component as PathPart, Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+/// fmi2Status values.
+pub const OK: i32 = 0;
+/// fmi2Warning.
+pub const WARNING: i32 = 1;
+/// fmi2Discard.
+pub const DISCARD: i32 = 2;
+/// fmi2Error.
+pub const ERROR: i32 = 3;
+/// fmi2Fatal.
+pub const FATAL: i32 = 4;
+
+// ------------------------------------------------------------ unpacking
+
+/// Extracts `fmu` into `dest`; refuses any entry whose path would leave
+/// `dest` (absolute paths, `..`, drive prefixes) and symbolic links.
+pub fn unpack(fmu: &Path, dest: &Path) -> Result<(), String> {
+    let file = std::fs::File::open(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
+    let mut zip = zip::ZipArchive::new(file)
+        .map_err(|e| format!("{}: not a zip archive: {e}", fmu.display()))?;
+    std::fs::create_dir_all(dest).map_err(|e| e.to_string())?;
+    for i in 0..zip.len() {
+        let mut entry = zip.by_index(i).map_err(|e| e.to_string())?;
+        let name = entry.name().map_err(|e| e.to_string())?.to_string();
+        let rel = Path::new(&name);
+        let safe = !name.is_empty()
+            && !name.contains('\\')
+            && rel
+                .components()
+                .all(|c| matches!(c, PathPart::Normal(_) | PathPart::CurDir));
+        if !safe {
+            return Err(format!(
+                "{}: entry \"{name}\" would leave the extraction folder",
+                fmu.display()
+            ));
+        }
+        if entry.is_symlink() {
+            return Err(format!(
+                "{}: entry \"{name}\" is a symbolic link",
+                fmu.display()
+            ));
+        }
+        let out = dest.join(rel);
+        if entry.is_dir() {
+            std::fs::create_dir_all(&out).map_err(|e| e.to_string())?;
+            continue;
+        }
+        if let Some(p) = out.parent() {
+            std::fs::create_dir_all(p).map_err(|e| e.to_string())?;
+        }
+        let mut data = Vec::new();
+        entry.read_to_end(&mut data).map_err(|e| e.to_string())?;
+        std::fs::write(&out, data).map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+// ------------------------------------------------------ model description
+
+/// `<fmiModelDescription>`.
+#[derive(Debug, Deserialize)]
+pub struct ModelDescription {
+    /// fmiVersion.
+    #[serde(rename = "@fmiVersion")]
+    pub fmi_version: String,
+    /// modelName.
+    #[serde(rename = "@modelName")]
+    pub model_name: String,
+    /// guid.
+    #[serde(rename = "@guid")]
+    pub guid: String,
+    /// generationDateAndTime.
+    #[serde(rename = "@generationDateAndTime")]
+    pub generation_date: Option<String>,
+    /// variableNamingConvention.
+    #[serde(rename = "@variableNamingConvention")]
+    pub naming: Option<String>,
+    /// `<CoSimulation>`.
+    #[serde(rename = "CoSimulation")]
+    pub co_simulation: CoSimulation,
+    /// `<UnitDefinitions>`.
+    #[serde(rename = "UnitDefinitions")]
+    pub units: Option<UnitDefinitions>,
+    /// `<LogCategories>`.
+    #[serde(rename = "LogCategories")]
+    pub log_categories: Option<LogCategories>,
+    /// `<ModelVariables>`.
+    #[serde(rename = "ModelVariables")]
+    pub model_variables: ModelVariables,
+    /// `<ModelStructure>`.
+    #[serde(rename = "ModelStructure")]
+    pub model_structure: ModelStructure,
+}
+
+/// `<CoSimulation>`.
+#[derive(Debug, Deserialize)]
+pub struct CoSimulation {
+    /// modelIdentifier.
+    #[serde(rename = "@modelIdentifier")]
+    pub model_identifier: String,
+    /// canHandleVariableCommunicationStepSize.
+    #[serde(rename = "@canHandleVariableCommunicationStepSize")]
+    pub variable_step: Option<bool>,
+    /// canGetAndSetFMUstate.
+    #[serde(rename = "@canGetAndSetFMUstate")]
+    pub get_set_state: Option<bool>,
+    /// canSerializeFMUstate.
+    #[serde(rename = "@canSerializeFMUstate")]
+    pub serialize_state: Option<bool>,
+    /// canInterpolateInputs.
+    #[serde(rename = "@canInterpolateInputs")]
+    pub interpolate_inputs: Option<bool>,
+}
+
+/// `<UnitDefinitions>`.
+#[derive(Debug, Deserialize)]
+pub struct UnitDefinitions {
+    /// Units.
+    #[serde(rename = "Unit", default)]
+    pub units: Vec<Unit>,
+}
+
+/// `<Unit>`.
+#[derive(Debug, Deserialize)]
+pub struct Unit {
+    /// name.
+    #[serde(rename = "@name")]
+    pub name: String,
+}
+
+/// `<LogCategories>`.
+#[derive(Debug, Deserialize)]
+pub struct LogCategories {
+    /// Categories.
+    #[serde(rename = "Category", default)]
+    pub categories: Vec<Category>,
+}
+
+/// `<Category>`.
+#[derive(Debug, Deserialize)]
+pub struct Category {
+    /// name.
+    #[serde(rename = "@name")]
+    pub name: String,
+}
+
+/// `<ModelVariables>`.
+#[derive(Debug, Deserialize)]
+pub struct ModelVariables {
+    /// Variables, in order (index = position + 1).
+    #[serde(rename = "ScalarVariable", default)]
+    pub variables: Vec<ScalarVariable>,
+}
+
+/// `<ScalarVariable>`.
+#[derive(Debug, Deserialize, Clone)]
+pub struct ScalarVariable {
+    /// name.
+    #[serde(rename = "@name")]
+    pub name: String,
+    /// valueReference.
+    #[serde(rename = "@valueReference")]
+    pub vr: u32,
+    /// description.
+    #[serde(rename = "@description")]
+    pub description: Option<String>,
+    /// causality.
+    #[serde(rename = "@causality")]
+    pub causality: Option<String>,
+    /// variability.
+    #[serde(rename = "@variability")]
+    pub variability: Option<String>,
+    /// initial.
+    #[serde(rename = "@initial")]
+    pub initial: Option<String>,
+    /// `<Real>`.
+    #[serde(rename = "Real")]
+    pub real: Option<TypeAttrs>,
+    /// `<Integer>`.
+    #[serde(rename = "Integer")]
+    pub integer: Option<TypeAttrs>,
+    /// `<Boolean>`.
+    #[serde(rename = "Boolean")]
+    pub boolean: Option<TypeAttrs>,
+}
+
+/// Attributes of the type element.
+#[derive(Debug, Deserialize, Clone)]
+pub struct TypeAttrs {
+    /// unit.
+    #[serde(rename = "@unit")]
+    pub unit: Option<String>,
+    /// start.
+    #[serde(rename = "@start")]
+    pub start: Option<String>,
+}
+
+/// `<ModelStructure>`.
+#[derive(Debug, Deserialize)]
+pub struct ModelStructure {
+    /// `<Outputs>`.
+    #[serde(rename = "Outputs")]
+    pub outputs: Option<Unknowns>,
+    /// `<InitialUnknowns>`.
+    #[serde(rename = "InitialUnknowns")]
+    pub initial_unknowns: Option<Unknowns>,
+}
+
+/// A list of `<Unknown>`.
+#[derive(Debug, Deserialize)]
+pub struct Unknowns {
+    /// Entries.
+    #[serde(rename = "Unknown", default)]
+    pub unknowns: Vec<Unknown>,
+}
+
+/// `<Unknown>`.
+#[derive(Debug, Deserialize)]
+pub struct Unknown {
+    /// 1-based index into ModelVariables.
+    #[serde(rename = "@index")]
+    pub index: usize,
+    /// Space-separated indices, if given.
+    #[serde(rename = "@dependencies")]
+    pub dependencies: Option<String>,
+}
+
+impl ModelDescription {
+    /// Parses modelDescription.xml.
+    pub fn parse(xml: &str) -> Result<Self, String> {
+        quick_xml::de::from_str(xml).map_err(|e| format!("modelDescription.xml: {e}"))
+    }
+
+    /// The variable called `name`.
+    pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
+        self.model_variables
+            .variables
+            .iter()
+            .find(|v| v.name == name)
+    }
+}
+
+// ------------------------------------------------------------ the binary
+
+type Component = *mut c_void;
+type Str = *const c_char;
+
+/// The callback struct handed to fmi2Instantiate.
+#[repr(C)]
+struct CallbackFunctions {
+    logger: Option<LoggerFn>,
+    allocate: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
+    free: Option<unsafe extern "C" fn(*mut c_void)>,
+    step_finished: Option<unsafe extern "C" fn(*mut c_void, i32)>,
+    env: *mut c_void,
+}
+
+/// The logger's C type (variadic, as fmi2CallbackLogger).
+type LoggerFn = unsafe extern "C" fn(*mut c_void, Str, i32, Str, Str, ...);
+
+/// Resolved entry points.
+#[allow(missing_docs)]
+pub struct Functions {
+    pub fmi2GetTypesPlatform: unsafe extern "C" fn() -> Str,
+    pub fmi2GetVersion: unsafe extern "C" fn() -> Str,
+    pub fmi2SetDebugLogging: unsafe extern "C" fn(Component, i32, usize, *const Str) -> i32,
+    pub fmi2Instantiate:
+        unsafe extern "C" fn(Str, i32, Str, Str, *const c_void, i32, i32) -> Component,
+    pub fmi2FreeInstance: unsafe extern "C" fn(Component),
+    pub fmi2SetupExperiment: unsafe extern "C" fn(Component, i32, f64, f64, i32, f64) -> i32,
+    pub fmi2EnterInitializationMode: unsafe extern "C" fn(Component) -> i32,
+    pub fmi2ExitInitializationMode: unsafe extern "C" fn(Component) -> i32,
+    pub fmi2Terminate: unsafe extern "C" fn(Component) -> i32,
+    pub fmi2Reset: unsafe extern "C" fn(Component) -> i32,
+    pub fmi2GetReal: unsafe extern "C" fn(Component, *const u32, usize, *mut f64) -> i32,
+    pub fmi2GetInteger: unsafe extern "C" fn(Component, *const u32, usize, *mut i32) -> i32,
+    pub fmi2GetBoolean: unsafe extern "C" fn(Component, *const u32, usize, *mut i32) -> i32,
+    pub fmi2GetString: unsafe extern "C" fn(Component, *const u32, usize, *mut Str) -> i32,
+    pub fmi2SetReal: unsafe extern "C" fn(Component, *const u32, usize, *const f64) -> i32,
+    pub fmi2SetInteger: unsafe extern "C" fn(Component, *const u32, usize, *const i32) -> i32,
+    pub fmi2SetBoolean: unsafe extern "C" fn(Component, *const u32, usize, *const i32) -> i32,
+    pub fmi2SetString: unsafe extern "C" fn(Component, *const u32, usize, *const Str) -> i32,
+    pub fmi2GetFMUstate: unsafe extern "C" fn(Component, *mut *mut c_void) -> i32,
+    pub fmi2SetFMUstate: unsafe extern "C" fn(Component, *mut c_void) -> i32,
+    pub fmi2FreeFMUstate: unsafe extern "C" fn(Component, *mut *mut c_void) -> i32,
+    pub fmi2SerializedFMUstateSize: unsafe extern "C" fn(Component, *mut c_void, *mut usize) -> i32,
+    pub fmi2SerializeFMUstate:
+        unsafe extern "C" fn(Component, *mut c_void, *mut c_char, usize) -> i32,
+    pub fmi2DeSerializeFMUstate:
+        unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> i32,
+    pub fmi2GetDirectionalDerivative: unsafe extern "C" fn(
+        Component,
+        *const u32,
+        usize,
+        *const u32,
+        usize,
+        *const f64,
+        *mut f64,
+    ) -> i32,
+    pub fmi2SetRealInputDerivatives:
+        unsafe extern "C" fn(Component, *const u32, usize, *const i32, *const f64) -> i32,
+    pub fmi2GetRealOutputDerivatives:
+        unsafe extern "C" fn(Component, *const u32, usize, *const i32, *mut f64) -> i32,
+    pub fmi2DoStep: unsafe extern "C" fn(Component, f64, f64, i32) -> i32,
+    pub fmi2CancelStep: unsafe extern "C" fn(Component) -> i32,
+    pub fmi2GetStatus: unsafe extern "C" fn(Component, i32, *mut i32) -> i32,
+    pub fmi2GetRealStatus: unsafe extern "C" fn(Component, i32, *mut f64) -> i32,
+    pub fmi2GetIntegerStatus: unsafe extern "C" fn(Component, i32, *mut i32) -> i32,
+    pub fmi2GetBooleanStatus: unsafe extern "C" fn(Component, i32, *mut i32) -> i32,
+    pub fmi2GetStringStatus: unsafe extern "C" fn(Component, i32, *mut Str) -> i32,
+}
+
+macro_rules! resolve {
+    ($lib:expr, $($name:ident),* $(,)?) => {
+        Functions { $($name: {
+            let sym: libloading::Symbol<*const c_void> = $lib
+                .get(concat!(stringify!($name), "\0").as_bytes())
+                .map_err(|e| format!("{} is not exported: {e}", stringify!($name)))?;
+            std::mem::transmute::<*const c_void, _>(*sym)
+        }),* }
+    };
+}
+
+/// An unpacked, loaded FMU.
+pub struct Fmu {
+    /// Its model description.
+    pub md: ModelDescription,
+    /// Extraction folder.
+    pub dir: PathBuf,
+    /// Entry points.
+    pub fns: Functions,
+    by_name: HashMap<String, usize>,
+    _lib: libloading::Library,
+}
+
+// The library handle and function pointers are shareable; instances are not.
+unsafe impl Sync for Fmu {}
+unsafe impl Send for Fmu {}
+
+/// One logged message.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogMessage {
+    /// Status the FMU logged with.
+    pub status: i32,
+    /// Category.
+    pub category: String,
+    /// Text.
+    pub message: String,
+}
+
+type Log = Arc<Mutex<Vec<LogMessage>>>;
+
+/// The harness's logger. Rust cannot define C-variadic functions on
+/// stable, so this takes the FMU's `"%s"` format and its one argument as
+/// fixed parameters; on x86-64 System V both arrive in the same registers
+/// (rdi … r9) as for the variadic call.
+unsafe extern "C" fn logger(
+    env: *mut c_void,
+    _name: Str,
+    status: i32,
+    category: Str,
+    format: Str,
+    arg: Str,
+) {
+    if env.is_null() {
+        return;
+    }
+    let log = &*(env as *const Mutex<Vec<LogMessage>>);
+    let text = |p: Str| {
+        if p.is_null() {
+            String::new()
+        } else {
+            CStr::from_ptr(p).to_string_lossy().into_owned()
+        }
+    };
+    let fmt = text(format);
+    let message = if fmt == "%s" { text(arg) } else { fmt };
+    if let Ok(mut l) = log.lock() {
+        l.push(LogMessage {
+            status,
+            category: text(category),
+            message,
+        });
+    }
+}
+
+impl Fmu {
+    /// Unpacks `fmu` into `dir` and loads its linux64 binary.
+    pub fn load(fmu: &Path, dir: &Path) -> Result<Fmu, String> {
+        unpack(fmu, dir)?;
+        let xml =
+            std::fs::read_to_string(dir.join("modelDescription.xml")).map_err(|e| e.to_string())?;
+        let md = ModelDescription::parse(&xml)?;
+        let id = md.co_simulation.model_identifier.clone();
+        let so = dir.join("binaries/linux64").join(format!("{id}.so"));
+        // SAFETY: loading the FMU's own binary, as every importer does.
+        let lib = unsafe { libloading::Library::new(&so) }
+            .map_err(|e| format!("{}: {e}", so.display()))?;
+        let fns = unsafe {
+            resolve!(
+                lib,
+                fmi2GetTypesPlatform,
+                fmi2GetVersion,
+                fmi2SetDebugLogging,
+                fmi2Instantiate,
+                fmi2FreeInstance,
+                fmi2SetupExperiment,
+                fmi2EnterInitializationMode,
+                fmi2ExitInitializationMode,
+                fmi2Terminate,
+                fmi2Reset,
+                fmi2GetReal,
+                fmi2GetInteger,
+                fmi2GetBoolean,
+                fmi2GetString,
+                fmi2SetReal,
+                fmi2SetInteger,
+                fmi2SetBoolean,
+                fmi2SetString,
+                fmi2GetFMUstate,
+                fmi2SetFMUstate,
+                fmi2FreeFMUstate,
+                fmi2SerializedFMUstateSize,
+                fmi2SerializeFMUstate,
+                fmi2DeSerializeFMUstate,
+                fmi2GetDirectionalDerivative,
+                fmi2SetRealInputDerivatives,
+                fmi2GetRealOutputDerivatives,
+                fmi2DoStep,
+                fmi2CancelStep,
+                fmi2GetStatus,
+                fmi2GetRealStatus,
+                fmi2GetIntegerStatus,
+                fmi2GetBooleanStatus,
+                fmi2GetStringStatus,
+            )
+        };
+        let by_name = md
+            .model_variables
+            .variables
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (v.name.clone(), i))
+            .collect();
+        Ok(Fmu {
+            md,
+            dir: dir.to_path_buf(),
+            fns,
+            by_name,
+            _lib: lib,
+        })
+    }
+
+    /// Value reference of `name` (panics with the name if unknown).
+    pub fn vr(&self, name: &str) -> u32 {
+        let i = self
+            .by_name
+            .get(name)
+            .unwrap_or_else(|| panic!("no variable {name}"));
+        self.md.model_variables.variables[*i].vr
+    }
+
+    /// `file://` URI of the resources folder.
+    pub fn resource_uri(&self) -> String {
+        format!("file://{}/resources/", self.dir.display())
+    }
+
+    /// fmi2Instantiate with the model description's GUID.
+    pub fn instantiate(&self, name: &str) -> Result<Instance<'_>, Vec<LogMessage>> {
+        self.instantiate_with(name, &self.md.guid.clone(), 1, Some(&self.resource_uri()))
+    }
+
+    /// fmi2Instantiate with a given GUID, fmuType and resource location.
+    pub fn instantiate_with(
+        &self,
+        name: &str,
+        guid: &str,
+        fmu_type: i32,
+        resources: Option<&str>,
+    ) -> Result<Instance<'_>, Vec<LogMessage>> {
+        let log: Log = Arc::new(Mutex::new(Vec::new()));
+        // SAFETY: the variadic pointer type is what fmi2CallbackLogger is;
+        // see `logger` for why a fixed-argument function stands in for it.
+        let lg: LoggerFn = unsafe {
+            std::mem::transmute::<
+                unsafe extern "C" fn(*mut c_void, Str, i32, Str, Str, Str),
+                LoggerFn,
+            >(logger)
+        };
+        let callbacks = Box::new(CallbackFunctions {
+            logger: Some(lg),
+            allocate: None,
+            free: None,
+            step_finished: None,
+            env: Arc::as_ptr(&log) as *mut c_void,
+        });
+        let cname = CString::new(name).expect("name");
+        let cguid = CString::new(guid).expect("guid");
+        let cres = resources.map(|r| CString::new(r).expect("uri"));
+        let c = unsafe {
+            (self.fns.fmi2Instantiate)(
+                cname.as_ptr(),
+                fmu_type,
+                cguid.as_ptr(),
+                cres.as_ref()
+                    .map(|c| c.as_ptr())
+                    .unwrap_or(std::ptr::null()),
+                &*callbacks as *const CallbackFunctions as *const c_void,
+                0,
+                1,
+            )
+        };
+        if c.is_null() {
+            return Err(log.lock().expect("log").clone());
+        }
+        Ok(Instance {
+            fmu: self,
+            c,
+            log,
+            _callbacks: callbacks,
+        })
+    }
+}
+
+/// One instance, freed on drop.
+pub struct Instance<'a> {
+    /// The FMU.
+    pub fmu: &'a Fmu,
+    /// The component pointer.
+    pub c: *mut c_void,
+    log: Log,
+    _callbacks: Box<CallbackFunctions>,
+}
+
+// An instance may be moved to another thread (FMU.md §3), never shared.
+unsafe impl Send for Instance<'_> {}
+
+impl Instance<'_> {
+    /// Messages logged so far (and clears them).
+    pub fn take_log(&self) -> Vec<LogMessage> {
+        std::mem::take(&mut *self.log.lock().expect("log"))
+    }
+
+    /// Whether some message so far contains all of `words`.
+    pub fn logged(&self, words: &[&str]) -> bool {
+        self.log
+            .lock()
+            .expect("log")
+            .iter()
+            .any(|m| words.iter().all(|w| m.message.contains(w)))
+    }
+
+    /// fmi2SetupExperiment.
+    pub fn setup(&self, start: f64, stop: Option<f64>) -> i32 {
+        unsafe {
+            (self.fmu.fns.fmi2SetupExperiment)(
+                self.c,
+                0,
+                0.0,
+                start,
+                stop.is_some() as i32,
+                stop.unwrap_or(0.0),
+            )
+        }
+    }
+
+    /// fmi2EnterInitializationMode.
+    pub fn enter_init(&self) -> i32 {
+        unsafe { (self.fmu.fns.fmi2EnterInitializationMode)(self.c) }
+    }
+
+    /// fmi2ExitInitializationMode.
+    pub fn exit_init(&self) -> i32 {
+        unsafe { (self.fmu.fns.fmi2ExitInitializationMode)(self.c) }
+    }
+
+    /// Setup, enter and exit initialization; panics on failure.
+    pub fn initialize(&self, start: f64) {
+        assert_eq!(self.setup(start, None), OK);
+        assert_eq!(self.enter_init(), OK);
+        assert_eq!(self.exit_init(), OK, "{:?}", self.take_log());
+    }
+
+    /// fmi2DoStep.
+    pub fn do_step(&self, t: f64, h: f64) -> i32 {
+        unsafe { (self.fmu.fns.fmi2DoStep)(self.c, t, h, 1) }
+    }
+
+    /// fmi2Terminate.
+    pub fn terminate(&self) -> i32 {
+        unsafe { (self.fmu.fns.fmi2Terminate)(self.c) }
+    }
+
+    /// fmi2Reset.
+    pub fn reset(&self) -> i32 {
+        unsafe { (self.fmu.fns.fmi2Reset)(self.c) }
+    }
+
+    /// fmi2SetReal by value references.
+    pub fn set_real_vr(&self, vrs: &[u32], v: &[f64]) -> i32 {
+        unsafe { (self.fmu.fns.fmi2SetReal)(self.c, vrs.as_ptr(), vrs.len(), v.as_ptr()) }
+    }
+
+    /// fmi2GetReal by value references.
+    pub fn get_real_vr(&self, vrs: &[u32], v: &mut [f64]) -> i32 {
+        unsafe { (self.fmu.fns.fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) }
+    }
+
+    /// Sets Real variables by name.
+    pub fn set_real(&self, pairs: &[(&str, f64)]) -> i32 {
+        let vrs: Vec<u32> = pairs.iter().map(|(n, _)| self.fmu.vr(n)).collect();
+        let vals: Vec<f64> = pairs.iter().map(|(_, v)| *v).collect();
+        self.set_real_vr(&vrs, &vals)
+    }
+
+    /// Reads Real variables by name (panics on a non-OK status).
+    pub fn get_real(&self, names: &[&str]) -> Vec<f64> {
+        let vrs: Vec<u32> = names.iter().map(|n| self.fmu.vr(n)).collect();
+        let mut out = vec![f64::NAN; vrs.len()];
+        let s = self.get_real_vr(&vrs, &mut out);
+        assert_eq!(s, OK, "fmi2GetReal {names:?}: {:?}", self.take_log());
+        out
+    }
+
+    /// Sets Integer variables by name.
+    pub fn set_integer(&self, pairs: &[(&str, i32)]) -> i32 {
+        let vrs: Vec<u32> = pairs.iter().map(|(n, _)| self.fmu.vr(n)).collect();
+        let vals: Vec<i32> = pairs.iter().map(|(_, v)| *v).collect();
+        unsafe { (self.fmu.fns.fmi2SetInteger)(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
+    }
+
+    /// Sets Boolean variables by name.
+    pub fn set_boolean(&self, pairs: &[(&str, bool)]) -> i32 {
+        let vrs: Vec<u32> = pairs.iter().map(|(n, _)| self.fmu.vr(n)).collect();
+        let vals: Vec<i32> = pairs.iter().map(|(_, v)| *v as i32).collect();
+        unsafe { (self.fmu.fns.fmi2SetBoolean)(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
+    }
+
+    /// fmi2GetFMUstate into a new state.
+    pub fn get_state(&self) -> *mut c_void {
+        let mut s: *mut c_void = std::ptr::null_mut();
+        assert_eq!(
+            unsafe { (self.fmu.fns.fmi2GetFMUstate)(self.c, &mut s) },
+            OK
+        );
+        s
+    }
+
+    /// fmi2SetFMUstate.
+    pub fn set_state(&self, s: *mut c_void) -> i32 {
+        unsafe { (self.fmu.fns.fmi2SetFMUstate)(self.c, s) }
+    }
+
+    /// fmi2FreeFMUstate.
+    pub fn free_state(&self, mut s: *mut c_void) -> i32 {
+        unsafe { (self.fmu.fns.fmi2FreeFMUstate)(self.c, &mut s) }
+    }
+
+    /// Serializes a state.
+    pub fn serialize(&self, s: *mut c_void) -> Vec<u8> {
+        let mut n = 0usize;
+        assert_eq!(
+            unsafe { (self.fmu.fns.fmi2SerializedFMUstateSize)(self.c, s, &mut n) },
+            OK
+        );
+        let mut buf = vec![0u8; n];
+        assert_eq!(
+            unsafe {
+                (self.fmu.fns.fmi2SerializeFMUstate)(self.c, s, buf.as_mut_ptr() as *mut c_char, n)
+            },
+            OK
+        );
+        buf
+    }
+
+    /// Deserializes bytes into a new state.
+    pub fn deserialize(&self, bytes: &[u8]) -> Result<*mut c_void, i32> {
+        let mut s: *mut c_void = std::ptr::null_mut();
+        let st = unsafe {
+            (self.fmu.fns.fmi2DeSerializeFMUstate)(
+                self.c,
+                bytes.as_ptr() as *const c_char,
+                bytes.len(),
+                &mut s,
+            )
+        };
+        if st == OK {
+            Ok(s)
+        } else {
+            Err(st)
+        }
+    }
+}
+
+impl Drop for Instance<'_> {
+    fn drop(&mut self) {
+        unsafe { (self.fmu.fns.fmi2FreeInstance)(self.c) }
+    }
+}
+
+/// The FMU under test: `$ISOLATOR_FMU`, else `target/fmu/MultiDimIsolator.fmu`
+/// of this workspace (built by `cargo xtask fmu`).
+pub fn default_fmu_path() -> PathBuf {
+    if let Ok(p) = std::env::var("ISOLATOR_FMU") {
+        return PathBuf::from(p);
+    }
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/fmu/MultiDimIsolator.fmu")
+}
+
+/// A fresh extraction folder under the system's temporary folder.
+pub fn scratch_dir(tag: &str) -> PathBuf {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let d = std::env::temp_dir().join(format!(
+        "isolator-harness-{}-{tag}-{}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Loads the FMU under test into a fresh folder (panics with instructions
+/// if it was not built).
+pub fn load_default(tag: &str) -> Fmu {
+    let p = default_fmu_path();
+    assert!(
+        p.exists(),
+        "{} is missing: build it with `cargo xtask fmu` (scripts/test-all does)",
+        p.display()
+    );
+    Fmu::load(&p, &scratch_dir(tag)).unwrap_or_else(|e| panic!("{e}"))
+}
