@@ -1,1 +1,71 @@
-fn main() {}
+//! `cargo bench --bench do_step` (needs `cargo xtask fmu` first): the built
+//! MultiDimIsolator FMU through its C API, loaded by the harness.
+//!
+//! * `do_step` — one fmi2DoStep of the default FMU (84 states, 120 Hz
+//!   internal excitation) at a step size seen before;
+//! * `do_step_and_get_outputs` — the same plus fmi2GetReal of all 30 outputs;
+//! * `instantiate_to_first_step` — instantiate, initialize (model assembly),
+//!   the first step, free.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use fmi_harness::{load_default, Instance, OK};
+use std::hint::black_box;
+
+fn excited(i: &Instance) {
+    assert_eq!(
+        i.set_real(&[
+            ("excitation.Fx", 1.0),
+            ("excitation.Fz", 1.0),
+            ("excitation.My", 1.0)
+        ]),
+        OK
+    );
+    assert_eq!(i.set_boolean(&[("excitation.startSteady", true)]), OK);
+    i.initialize(0.0);
+}
+
+fn benches(c: &mut Criterion) {
+    let fmu = load_default("bench");
+    let i = fmu.instantiate("bench").expect("instantiate");
+    excited(&i);
+    let h = 1e-3;
+    let mut t = 0.0;
+    c.bench_function("do_step", |b| {
+        b.iter(|| {
+            let s = unsafe { (fmu.fns.fmi2DoStep)(i.c, black_box(t), h, 1) };
+            debug_assert_eq!(s, OK);
+            t += h;
+        })
+    });
+    let outputs: Vec<u32> = fmu
+        .md
+        .model_variables
+        .variables
+        .iter()
+        .filter(|v| v.causality.as_deref() == Some("output"))
+        .map(|v| v.vr)
+        .collect();
+    let mut values = vec![0.0; outputs.len()];
+    // a fresh instance: `t` above kept counting
+    let j = fmu.instantiate("bench2").expect("instantiate");
+    excited(&j);
+    let mut t = 0.0;
+    c.bench_function("do_step_and_get_outputs", |b| {
+        b.iter(|| {
+            unsafe { (fmu.fns.fmi2DoStep)(j.c, t, h, 1) };
+            t += h;
+            j.get_real_vr(&outputs, &mut values);
+            black_box(&values);
+        })
+    });
+    c.bench_function("instantiate_to_first_step", |b| {
+        b.iter(|| {
+            let k = fmu.instantiate("first").expect("instantiate");
+            excited(&k);
+            assert_eq!(k.do_step(0.0, h), OK);
+        })
+    });
+}
+
+criterion_group!(name = group; config = Criterion::default().sample_size(30); targets = benches);
+criterion_main!(group);

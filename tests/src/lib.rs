@@ -323,14 +323,19 @@ pub struct Functions {
     pub fmi2GetStringStatus: unsafe extern "C" fn(Component, i32, *mut Str) -> i32,
 }
 
+/// One exported function of `lib`, typed by the caller.
+unsafe fn symbol<T: Copy>(lib: &libloading::Library, name: &str) -> Result<T, String> {
+    let mut c = name.as_bytes().to_vec();
+    c.push(0);
+    let s: libloading::Symbol<T> = lib
+        .get(c.as_slice())
+        .map_err(|e| format!("{name} is not exported: {e}"))?;
+    Ok(*s)
+}
+
 macro_rules! resolve {
     ($lib:expr, $($name:ident),* $(,)?) => {
-        Functions { $($name: {
-            let sym: libloading::Symbol<*const c_void> = $lib
-                .get(concat!(stringify!($name), "\0").as_bytes())
-                .map_err(|e| format!("{} is not exported: {e}", stringify!($name)))?;
-            std::mem::transmute::<*const c_void, _>(*sym)
-        }),* }
+        Functions { $($name: symbol(&$lib, stringify!($name))?),* }
     };
 }
 
@@ -535,6 +540,10 @@ impl Fmu {
     }
 }
 
+/// An FMU state handle (fmi2FMUstate), owned by the instance that made it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FmuState(*mut c_void);
+
 /// One instance, freed on drop.
 pub struct Instance<'a> {
     /// The FMU.
@@ -650,44 +659,44 @@ impl Instance<'_> {
     }
 
     /// fmi2GetFMUstate into a new state.
-    pub fn get_state(&self) -> *mut c_void {
+    pub fn get_state(&self) -> FmuState {
         let mut s: *mut c_void = std::ptr::null_mut();
         assert_eq!(
             unsafe { (self.fmu.fns.fmi2GetFMUstate)(self.c, &mut s) },
             OK
         );
-        s
+        FmuState(s)
     }
 
     /// fmi2SetFMUstate.
-    pub fn set_state(&self, s: *mut c_void) -> i32 {
-        unsafe { (self.fmu.fns.fmi2SetFMUstate)(self.c, s) }
+    pub fn set_state(&self, s: FmuState) -> i32 {
+        unsafe { (self.fmu.fns.fmi2SetFMUstate)(self.c, s.0) }
     }
 
     /// fmi2FreeFMUstate.
-    pub fn free_state(&self, mut s: *mut c_void) -> i32 {
-        unsafe { (self.fmu.fns.fmi2FreeFMUstate)(self.c, &mut s) }
+    pub fn free_state(&self, s: FmuState) -> i32 {
+        let mut p = s.0;
+        unsafe { (self.fmu.fns.fmi2FreeFMUstate)(self.c, &mut p) }
     }
 
     /// Serializes a state.
-    pub fn serialize(&self, s: *mut c_void) -> Vec<u8> {
+    pub fn serialize(&self, state: FmuState) -> Vec<u8> {
+        let s = state.0;
         let mut n = 0usize;
         assert_eq!(
             unsafe { (self.fmu.fns.fmi2SerializedFMUstateSize)(self.c, s, &mut n) },
             OK
         );
         let mut buf = vec![0u8; n];
-        assert_eq!(
-            unsafe {
-                (self.fmu.fns.fmi2SerializeFMUstate)(self.c, s, buf.as_mut_ptr() as *mut c_char, n)
-            },
-            OK
-        );
+        let st = unsafe {
+            (self.fmu.fns.fmi2SerializeFMUstate)(self.c, s, buf.as_mut_ptr() as *mut c_char, n)
+        };
+        assert_eq!(st, OK);
         buf
     }
 
     /// Deserializes bytes into a new state.
-    pub fn deserialize(&self, bytes: &[u8]) -> Result<*mut c_void, i32> {
+    pub fn deserialize(&self, bytes: &[u8]) -> Result<FmuState, i32> {
         let mut s: *mut c_void = std::ptr::null_mut();
         let st = unsafe {
             (self.fmu.fns.fmi2DeSerializeFMUstate)(
@@ -698,7 +707,7 @@ impl Instance<'_> {
             )
         };
         if st == OK {
-            Ok(s)
+            Ok(FmuState(s))
         } else {
             Err(st)
         }

@@ -5,6 +5,7 @@
 //!   `isolator` tool, runs the paper's 120 Hz case, and writes the sweep CSV
 //!   and the figures to `target/demo/`.
 
+mod demo;
 mod package;
 
 use std::path::{Path, PathBuf};
@@ -80,17 +81,11 @@ fn fmu(args: &[String]) -> Result<package::Built, String> {
 
 fn demo(args: &[String]) -> Result<(), String> {
     let root = root();
-    let mut config: Vec<String> = Vec::new();
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--config" => {
-                let f = it.next().ok_or("--config needs a file")?;
-                config = vec!["--config".into(), f.clone()];
-            }
-            other => return Err(format!("demo: unknown option \"{other}\"")),
-        }
-    }
+    let config_path = config_arg(args)?;
+    let config: Vec<String> = match &config_path {
+        Some(p) => vec!["--config".into(), p.display().to_string()],
+        None => Vec::new(),
+    };
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     run(Command::new(&cargo).current_dir(&root).args([
         "build",
@@ -102,7 +97,13 @@ fn demo(args: &[String]) -> Result<(), String> {
     let exe = root.join("target/release/isolator");
     let out = root.join("target/demo");
     std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    println!("== mobility model: the harmonic case ==\n");
+
+    println!("== 1. the FMU ==\n");
+    let built = fmu(args)?;
+    println!("\n== 2. the harmonic case through the FMU and through the mobility model ==\n");
+    demo::compare(&built.fmu, config_path.as_deref(), &out)?;
+
+    println!("\n== 3. the mobility model: the harmonic case ==\n");
     run(Command::new(&exe).args(&config).arg("case"))?;
     println!();
     run(Command::new(&exe)
@@ -125,6 +126,6 @@ fn demo(args: &[String]) -> Result<(), String> {
             "--out-dir",
         ])
         .arg(&out))?;
-    println!("\nfigures and sweep in {}", out.display());
+    println!("\nfigures, sweep and FMU time series in {}", out.display());
     Ok(())
 }

@@ -1,0 +1,87 @@
+"""fmpy as the external client of the built FMU: validate_fmu must report no
+problem, and simulate_fmu of the paper's 120 Hz case (internal excitation
+[1, 0, 1, 0, 1, 0], steady start) must equal the mobility model's complex
+amplitudes X, every output y(t) = Re(X e^{jwt}), to 1e-6 relative.
+
+usage: python check_fmu.py path/to/MultiDimIsolator.fmu path/to/isolator
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+TOL = 1e-6
+
+
+def main() -> int:
+    fmu, exe = sys.argv[1], sys.argv[2]
+    failed = passed = 0
+
+    def check(ok: bool, what: str) -> None:
+        nonlocal failed, passed
+        print(("ok   " if ok else "FAIL ") + what)
+        passed += ok
+        failed += not ok
+
+    problems = validate_fmu(fmu)
+    for p in problems:
+        print("  problem:", p)
+    check(len(problems) == 0, f"fmpy.validation.validate_fmu: {len(problems)} problems")
+
+    md = read_model_description(fmu, validate=True)
+    check(md.coSimulation is not None and md.coSimulation.modelIdentifier == "MultiDimIsolator", "read_model_description(validate=True)")
+
+    case = json.loads(subprocess.run([exe, "case", "--json"], check=True, capture_output=True, text=True).stdout)
+    groups = {
+        "source": (["source.vx", "source.vy", "source.vz", "source.wx", "source.wy", "source.wz"], case["source_velocity"]),
+        "limb": ([f"limb[{i}].f" for i in range(1, 7)], case["axial_force"]),
+        "joint.v": ([f"joint[{i}].v" for i in range(1, 7)], case["joint_velocity"]),
+        "joint.F": ([f"joint[{i}].F" for i in range(1, 7)], case["joint_force"]),
+    }
+    names = [n for g in groups.values() for n in g[0]] + ["energy.in", "energy.out", "energy.diss"]
+    f0 = case["frequency_hz"]
+    for step in [1e-4, 1e-3]:
+        periods = 12
+        stop = periods / f0
+        res = simulate_fmu(
+            fmu,
+            stop_time=stop,
+            output_interval=step,
+            start_values={
+                "excitation.frequency": f0,
+                "excitation.Fx": 1.0,
+                "excitation.Fz": 1.0,
+                "excitation.My": 1.0,
+                "excitation.startSteady": True,
+            },
+            output=names,
+            validate=True,
+        )
+        t = res["time"]
+        rot = np.exp(1j * 2 * math.pi * f0 * t)
+        worst = 0.0
+        for cols, amps in groups.values():
+            x = np.array([complex(re, im) for re, im in amps])
+            scale = np.max(np.abs(x))
+            for name, a in zip(cols, x):
+                worst = max(worst, float(np.max(np.abs(res[name] - np.real(a * rot))) / scale))
+        check(worst <= TOL, f"simulate_fmu, output interval {step} s, {len(t)} points: max rel. difference {worst:.2e}")
+        T = t[-1]
+        e_in, e_out, e_diss = res["energy.in"][-1], res["energy.out"][-1], res["energy.diss"][-1]
+        rel_in = abs(e_in - case["power_in"] * T) / (case["power_in"] * T)
+        rel_bal = abs(e_in - e_out - e_diss) / e_in
+        check(rel_in <= TOL and rel_bal <= TOL, f"energies over {periods} periods: E_in vs P_in*t {rel_in:.1e}, balance {rel_bal:.1e}")
+
+    print(f"{passed} passed, {failed} failed")
+    return 0 if failed == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
