@@ -187,10 +187,7 @@ fn parse_six(name: &str, s: &str) -> Result<[f64; 6], Error> {
             .parse()
             .map_err(|_| Error::field(name, format!("entry {} is not a number: \"{p}\"", k + 1)))?;
         if !v.is_finite() {
-            return Err(Error::field(
-                name,
-                format!("entry {} must be finite, got {v}", k + 1),
-            ));
+            return Err(Error::field(name, format!("entry {} must be finite, got {v}", k + 1)));
         }
         out[k] = v;
     }
@@ -207,10 +204,7 @@ fn force_of(model: &Model, arg: &Option<String>) -> Result<Vector6<C64>, Error> 
 
 fn check_freq(name: &str, f: f64) -> Result<f64, Error> {
     if !f.is_finite() || f <= 0.0 {
-        return Err(Error::field(
-            name,
-            format!("must be finite and > 0 Hz, got {f}"),
-        ));
+        return Err(Error::field(name, format!("must be finite and > 0 Hz, got {f}")));
     }
     Ok(f)
 }
@@ -271,10 +265,7 @@ fn polar(z: &C64) -> String {
 }
 
 fn case(model: &Model, a: &CaseArgs) -> Result<(), Error> {
-    let f = check_freq(
-        "--freq",
-        a.freq.unwrap_or(model.config.excitation.frequency),
-    )?;
+    let f = check_freq("--freq", a.freq.unwrap_or(model.config.excitation.frequency))?;
     let force = force_of(model, &a.force)?;
     let r = model.solve(f, &force)?;
     if a.json {
@@ -284,10 +275,7 @@ fn case(model: &Model, a: &CaseArgs) -> Result<(), Error> {
         );
         return Ok(());
     }
-    println!(
-        "isolator \"{}\" at {} Hz",
-        model.config.name, r.frequency_hz
-    );
+    println!("isolator \"{}\" at {} Hz", model.config.name, r.frequency_hz);
     println!("(amplitude ∠ phase of e^{{jωt}}; SI units; z down; axial force + in tension)\n");
     println!("source at its centre of mass");
     for k in 0..6 {
@@ -314,10 +302,7 @@ fn case(model: &Model, a: &CaseArgs) -> Result<(), Error> {
     }
     println!("\npower into the source      P_in   = {:.6e} W", r.power_in);
     println!("power into the foundation  P_out  = {:.6e} W", r.power_out);
-    println!(
-        "power dissipated in limbs  P_diss = {:.6e} W",
-        r.power_dissipated
-    );
+    println!("power dissipated in limbs  P_diss = {:.6e} W", r.power_dissipated);
     println!(
         "power transmissibility     T_P    = {:.6e} ({:.2} dB)",
         r.transmissibility,
@@ -354,13 +339,9 @@ fn statics(model: &Model, a: &StaticArgs) -> Result<(), Error> {
     };
     let fw = extra.map(|w| {
         let w = Vector6::from_row_slice(&w);
-        g.axial_forces(&isolator_model::geometry::wrench_about_origin(
-            &s.centre, &w,
-        ))
+        g.axial_forces(&isolator_model::geometry::wrench_about_origin(&s.centre, &w))
     });
-    let f0 = g.axial_forces(&isolator_model::geometry::wrench_about_origin(
-        &s.centre, &weight,
-    ));
+    let f0 = g.axial_forces(&isolator_model::geometry::wrench_about_origin(&s.centre, &weight));
     print!("limb  top  length [m]  S_i (unit line vector, up)      f under weight [N]  joint mass [kg]");
     if fw.is_some() {
         print!("  f under wrench [N]");
@@ -401,11 +382,7 @@ fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
             println!(
                 "bare clamped plate ({} modes kept, residual flexibility {}):",
                 p.modes.len(),
-                if p.config.residual_flexibility {
-                    "on"
-                } else {
-                    "off"
-                }
+                if p.config.residual_flexibility { "on" } else { "off" }
             );
             println!("   #   m  n  λ²          f [Hz]");
             for (k, md) in p.modes.iter().enumerate().take(a.count) {
@@ -428,10 +405,7 @@ fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
                 );
             }
             let fj = plate_with_joint_masses_hz(model)?;
-            println!(
-                "\nplate with joint masses {:?} kg:",
-                round4(&model.joint_mass)
-            );
+            println!("\nplate with joint masses {:?} kg:", round4(&model.joint_mass));
             for (k, f) in fj.iter().enumerate().take(a.count) {
                 println!("  {:>2}  {:.3} Hz", k + 1, f);
             }
@@ -485,8 +459,7 @@ fn run_sweep(model: &Model, band: &BandArgs) -> Result<Vec<SweepPoint>, Error> {
     let progress = if freqs.len() >= 20_000 {
         let pb = ProgressBar::new(freqs.len() as u64);
         pb.set_style(
-            ProgressStyle::with_template("{bar:40} {pos}/{len} frequencies ({eta} left)")
-                .expect("valid template"),
+            ProgressStyle::with_template("{bar:40} {pos}/{len} frequencies ({eta} left)").expect("valid template"),
         );
         Some(pb)
     } else {
@@ -540,12 +513,7 @@ fn sweep_csv(points: &[SweepPoint]) -> String {
             p.transmissibility,
             10.0 * p.transmissibility.log10()
         ));
-        for v in p
-            .axial_force
-            .iter()
-            .chain(&p.joint_velocity)
-            .chain(&p.joint_force)
-        {
+        for v in p.axial_force.iter().chain(&p.joint_velocity).chain(&p.joint_force) {
             s.push_str(&format!(",{v:e}"));
         }
         s.push('\n');
@@ -556,9 +524,10 @@ fn sweep_csv(points: &[SweepPoint]) -> String {
 fn sweep(model: &Model, a: &SweepArgs) -> Result<(), Error> {
     let points = run_sweep(model, &a.band)?;
     let csv = sweep_csv(&points);
-    let chart = a.plot.as_ref().map(|_| {
-        transmissibility_chart(model, &points, a.band.log || a.band.to / a.band.from > 20.0)
-    });
+    let chart = a
+        .plot
+        .as_ref()
+        .map(|_| transmissibility_chart(model, &points, a.band.log || a.band.to / a.band.from > 20.0));
     write_atomic(&a.csv, csv.as_bytes())?;
     if let (Some(path), Some(chart)) = (&a.plot, chart) {
         write_atomic(path, chart.render().as_bytes())?;
@@ -597,10 +566,7 @@ fn transmissibility_chart(model: &Model, points: &[SweepPoint], log_x: bool) -> 
                 .collect(),
             marks: vec![],
         }],
-        note: Some(format!(
-            "excitation {:?}",
-            model.config.excitation.amplitude
-        )),
+        note: Some(format!("excitation {:?}", model.config.excitation.amplitude)),
     }
 }
 
@@ -657,42 +623,28 @@ fn plot(model: &Model, a: &PlotArgs) -> Result<(), Error> {
         ));
     }
     let force = force_of(model, &a.band.force)?;
-    let lf = frequencies(
-        f0 * (1.0 - a.band_fraction),
-        f0 * (1.0 + a.band_fraction),
-        401,
-        false,
-    )?;
+    let lf = frequencies(f0 * (1.0 - a.band_fraction), f0 * (1.0 + a.band_fraction), 401, false)?;
     let mut responses = Vec::with_capacity(lf.len());
     for f in &lf {
         responses.push(model.solve(*f, &force)?);
     }
     let at_f0 = model.solve(f0, &force)?;
-    let note = format!(
-        "{:.1}–{:.1} Hz\n● = {} Hz (excitation)",
-        lf[0],
-        lf[lf.len() - 1],
-        f0
-    );
-    let locus =
-        |title: &str, unit: &str, prefix: &str, get: &dyn Fn(&Response) -> Vector6<C64>| Chart {
-            title: format!("{title} in the complex plane — \"{}\"", model.config.name),
-            x_label: format!("Re [{unit}]"),
-            y_label: format!("Im [{unit}]"),
-            log_x: false,
-            equal_axes: true,
-            series: (0..6)
-                .map(|i| Series {
-                    name: format!("{prefix}{}", i + 1),
-                    points: responses
-                        .iter()
-                        .map(|r| (get(r)[i].re, get(r)[i].im))
-                        .collect(),
-                    marks: vec![(get(&at_f0)[i].re, get(&at_f0)[i].im)],
-                })
-                .collect(),
-            note: Some(note.clone()),
-        };
+    let note = format!("{:.1}–{:.1} Hz\n● = {} Hz (excitation)", lf[0], lf[lf.len() - 1], f0);
+    let locus = |title: &str, unit: &str, prefix: &str, get: &dyn Fn(&Response) -> Vector6<C64>| Chart {
+        title: format!("{title} in the complex plane — \"{}\"", model.config.name),
+        x_label: format!("Re [{unit}]"),
+        y_label: format!("Im [{unit}]"),
+        log_x: false,
+        equal_axes: true,
+        series: (0..6)
+            .map(|i| Series {
+                name: format!("{prefix}{}", i + 1),
+                points: responses.iter().map(|r| (get(r)[i].re, get(r)[i].im)).collect(),
+                marks: vec![(get(&at_f0)[i].re, get(&at_f0)[i].im)],
+            })
+            .collect(),
+        note: Some(note.clone()),
+    };
     files.push((
         "joint-velocity-locus.svg".into(),
         locus(
@@ -705,22 +657,16 @@ fn plot(model: &Model, a: &PlotArgs) -> Result<(), Error> {
     ));
     files.push((
         "joint-force-locus.svg".into(),
-        locus(
-            "Transverse force at the bottom joints (cf. Fig. 4)",
-            "N",
-            "A",
-            &|r| r.joint_force,
-        )
+        locus("Transverse force at the bottom joints (cf. Fig. 4)", "N", "A", &|r| {
+            r.joint_force
+        })
         .render(),
     ));
     files.push((
         "axial-force-locus.svg".into(),
-        locus(
-            "Axial force of the six limbs (cf. Fig. 5)",
-            "N",
-            "limb ",
-            &|r| r.axial_force,
-        )
+        locus("Axial force of the six limbs (cf. Fig. 5)", "N", "limb ", &|r| {
+            r.axial_force
+        })
         .render(),
     ));
     for (name, body) in &files {
@@ -728,11 +674,7 @@ fn plot(model: &Model, a: &PlotArgs) -> Result<(), Error> {
     }
     eprintln!(
         "wrote {} to {}",
-        files
-            .iter()
-            .map(|f| f.0.as_str())
-            .collect::<Vec<_>>()
-            .join(", "),
+        files.iter().map(|f| f.0.as_str()).collect::<Vec<_>>().join(", "),
         a.out_dir.display()
     );
     Ok(())

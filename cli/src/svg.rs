@@ -59,9 +59,7 @@ fn fmt_tick(v: f64, step: f64) -> String {
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
 impl Chart {
@@ -210,13 +208,7 @@ impl Chart {
                     pen_up = true;
                     continue;
                 }
-                let _ = write!(
-                    d,
-                    "{}{:.2},{:.2} ",
-                    if pen_up { "M" } else { "L" },
-                    px(x),
-                    py(y)
-                );
+                let _ = write!(d, "{}{:.2},{:.2} ", if pen_up { "M" } else { "L" }, px(x), py(y));
                 pen_up = false;
             }
             let _ = writeln!(

@@ -28,11 +28,7 @@ fn c(v: &serde_json::Value) -> (f64, f64) {
 #[test]
 fn case_json_is_exactly_the_documented_object_and_balances_power() {
     let out = isolator(&["case", "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
     let obj = v.as_object().unwrap();
     let mut keys: Vec<&str> = obj.keys().map(|k| k.as_str()).collect();
@@ -52,40 +48,18 @@ fn case_json_is_exactly_the_documented_object_and_balances_power() {
         ]
     );
     assert_eq!(v["frequency_hz"].as_f64(), Some(120.0));
-    for k in [
-        "axial_force",
-        "source_velocity",
-        "joint_velocity",
-        "joint_force",
-    ] {
+    for k in ["axial_force", "source_velocity", "joint_velocity", "joint_force"] {
         assert_eq!(v[k].as_array().unwrap().len(), 6, "{k}");
     }
     // P_in = ½ Re(F_Sᴴ v_S) from the printed numbers, F_S = [1,0,1,0,1,0]
-    let vs: Vec<(f64, f64)> = v["source_velocity"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(c)
-        .collect();
+    let vs: Vec<(f64, f64)> = v["source_velocity"].as_array().unwrap().iter().map(c).collect();
     let p_in = 0.5 * (vs[0].0 + vs[2].0 + vs[4].0);
     let printed = v["power_in"].as_f64().unwrap();
-    assert!(
-        (p_in - printed).abs() < 1e-12 * printed.abs(),
-        "{p_in} vs {printed}"
-    );
+    assert!((p_in - printed).abs() < 1e-12 * printed.abs(), "{p_in} vs {printed}");
     // P_out = ½ Re(F_Cᴴ v_C)
     let fc: Vec<(f64, f64)> = v["joint_force"].as_array().unwrap().iter().map(c).collect();
-    let vc: Vec<(f64, f64)> = v["joint_velocity"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(c)
-        .collect();
-    let p_out: f64 = 0.5
-        * fc.iter()
-            .zip(&vc)
-            .map(|(f, v)| f.0 * v.0 + f.1 * v.1)
-            .sum::<f64>();
+    let vc: Vec<(f64, f64)> = v["joint_velocity"].as_array().unwrap().iter().map(c).collect();
+    let p_out: f64 = 0.5 * fc.iter().zip(&vc).map(|(f, v)| f.0 * v.0 + f.1 * v.1).sum::<f64>();
     let printed_out = v["power_out"].as_f64().unwrap();
     assert!((p_out - printed_out).abs() < 1e-12 * printed_out.abs());
     let p_diss = v["power_dissipated"].as_f64().unwrap();
@@ -110,15 +84,7 @@ fn case_options_override_frequency_and_force() {
 fn table_output_names_quantities_and_units() {
     let out = isolator(&["case"]);
     let s = String::from_utf8(out.stdout).unwrap();
-    for w in [
-        "P_in",
-        "P_out",
-        "P_diss",
-        "T_P",
-        "dB",
-        "axial force f [N]",
-        "m/s",
-    ] {
+    for w in ["P_in", "P_out", "P_diss", "T_P", "dB", "axial force f [N]", "m/s"] {
         assert!(s.contains(w), "{w} missing from\n{s}");
     }
 }
@@ -128,20 +94,14 @@ fn bad_inputs_exit_non_zero_with_field_and_line() {
     let d = scratch("bad");
     let preset = String::from_utf8(isolator(&["preset"]).stdout).unwrap();
     let bad = preset.replace("thickness = 0.003", "thickness = -0.003");
-    let line = bad
-        .lines()
-        .position(|l| l.starts_with("thickness"))
-        .unwrap()
-        + 1;
+    let line = bad.lines().position(|l| l.starts_with("thickness")).unwrap() + 1;
     let f = d.join("bad.toml");
     std::fs::write(&f, &bad).unwrap();
     let out = isolator(&["case", "--config", f.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(
-        err.contains(&format!(
-            "bad.toml:{line}: foundation.thickness: must be > 0"
-        )),
+        err.contains(&format!("bad.toml:{line}: foundation.thickness: must be > 0")),
         "{err}"
     );
     for (args, word) in [
@@ -153,10 +113,7 @@ fn bad_inputs_exit_non_zero_with_field_and_line() {
     ] {
         let out = isolator(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}");
-        assert!(
-            String::from_utf8_lossy(&out.stderr).contains(word),
-            "{args:?}"
-        );
+        assert!(String::from_utf8_lossy(&out.stderr).contains(word), "{args:?}");
     }
 }
 
@@ -191,11 +148,7 @@ fn sweep_writes_a_consistent_csv_and_threads_do_not_change_it() {
         "--plot",
         svg.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let out = isolator(&[
         "sweep",
         "--from",
@@ -227,11 +180,7 @@ fn sweep_writes_a_consistent_csv_and_threads_do_not_change_it() {
     assert_eq!(rows[0][0], 1.0);
     assert_eq!(rows[299][0], 150.0);
     for r in &rows {
-        assert!(
-            (r[1] - r[2] - r[3]).abs() < 1e-9 * r[1],
-            "power balance at {} Hz",
-            r[0]
-        );
+        assert!((r[1] - r[2] - r[3]).abs() < 1e-9 * r[1], "power balance at {} Hz", r[0]);
         assert!((r[4] - r[2] / r[1]).abs() < 1e-12 * r[4]);
         assert!((r[5] - 10.0 * r[4].log10()).abs() < 1e-9);
     }
@@ -242,22 +191,10 @@ fn sweep_writes_a_consistent_csv_and_threads_do_not_change_it() {
 fn a_failing_sweep_writes_nothing() {
     let d = scratch("fail");
     let f = d.join("out.csv");
-    let out = isolator(&[
-        "sweep",
-        "--from",
-        "10",
-        "--to",
-        "5",
-        "--csv",
-        f.to_str().unwrap(),
-    ]);
+    let out = isolator(&["sweep", "--from", "10", "--to", "5", "--csv", f.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     assert!(!f.exists());
-    assert_eq!(
-        std::fs::read_dir(&d).unwrap().count(),
-        0,
-        "no temporary left behind"
-    );
+    assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0, "no temporary left behind");
 }
 
 fn well_formed_svg(p: &Path, words: &[&str]) {
@@ -267,9 +204,7 @@ fn well_formed_svg(p: &Path, words: &[&str]) {
     loop {
         match reader.read_event() {
             Ok(quick_xml::events::Event::Eof) => break,
-            Ok(quick_xml::events::Event::Start(_) | quick_xml::events::Event::Empty(_)) => {
-                elements += 1
-            }
+            Ok(quick_xml::events::Event::Start(_) | quick_xml::events::Event::Empty(_)) => elements += 1,
             Ok(_) => {}
             Err(e) => panic!("{}: not well-formed XML: {e}", p.display()),
         }
@@ -283,23 +218,9 @@ fn well_formed_svg(p: &Path, words: &[&str]) {
 #[test]
 fn plot_writes_the_papers_figures() {
     let d = scratch("plot");
-    let out = isolator(&[
-        "plot",
-        "--points",
-        "200",
-        "--log",
-        "--out-dir",
-        d.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    well_formed_svg(
-        &d.join("transmissibility.svg"),
-        &["T_P [dB]", "frequency [Hz]"],
-    );
+    let out = isolator(&["plot", "--points", "200", "--log", "--out-dir", d.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    well_formed_svg(&d.join("transmissibility.svg"), &["T_P [dB]", "frequency [Hz]"]);
     well_formed_svg(&d.join("power.svg"), &["P_in", "P_out", "P_diss"]);
     well_formed_svg(
         &d.join("joint-velocity-locus.svg"),
@@ -325,9 +246,6 @@ fn every_subcommand_has_help() {
     for sub in ["case", "static", "modes", "sweep", "plot", "preset"] {
         let out = isolator(&[sub, "--help"]);
         assert!(out.status.success(), "{sub} --help");
-        assert!(
-            String::from_utf8_lossy(&out.stdout).contains("Usage"),
-            "{sub}"
-        );
+        assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"), "{sub}");
     }
 }

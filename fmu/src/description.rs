@@ -2,15 +2,12 @@
 //! in `modelDescription-template/`) and `documentation/index.html`.
 
 use crate::instance::LOG_CATEGORIES;
-use crate::variables::{
-    Causality, Kind, Out, Slot, Start, Variability, Variable, MODEL_IDENTIFIER, UNITS,
-};
+use crate::variables::{Causality, Kind, Out, Slot, Start, Variability, Variable, MODEL_IDENTIFIER, UNITS};
 use quick_xml::events::{BytesEnd, BytesStart, Event};
 use quick_xml::Writer;
 
 /// What the FMU is, in one sentence (modelDescription's description).
-pub const DESCRIPTION: &str =
-    "Weakly coupled parallel multi-DIM isolator: a rigid cylindrical source on six \
+pub const DESCRIPTION: &str = "Weakly coupled parallel multi-DIM isolator: a rigid cylindrical source on six \
 spring-damper limbs (3-2-1) on a clamped circular plate, integrated exactly for held inputs";
 
 fn start_text(s: &Start) -> Option<String> {
@@ -22,19 +19,12 @@ fn start_text(s: &Start) -> Option<String> {
     }
 }
 
-fn fragment(
-    indent: usize,
-    f: impl FnOnce(&mut Writer<Vec<u8>>) -> std::io::Result<()>,
-) -> Result<String, String> {
+fn fragment(indent: usize, f: impl FnOnce(&mut Writer<Vec<u8>>) -> std::io::Result<()>) -> Result<String, String> {
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     f(&mut w).map_err(|e| e.to_string())?;
     let text = String::from_utf8(w.into_inner()).map_err(|e| e.to_string())?;
     let pad = " ".repeat(indent);
-    Ok(text
-        .lines()
-        .map(|l| format!("{pad}{l}"))
-        .collect::<Vec<_>>()
-        .join("\n"))
+    Ok(text.lines().map(|l| format!("{pad}{l}")).collect::<Vec<_>>().join("\n"))
 }
 
 fn unit_definitions(table: &[Variable]) -> Result<String, String> {
@@ -44,9 +34,7 @@ fn unit_definitions(table: &[Variable]) -> Result<String, String> {
             if !table.iter().any(|v| v.unit == Some(name)) {
                 continue;
             }
-            w.write_event(Event::Start(
-                BytesStart::new("Unit").with_attributes([("name", name)]),
-            ))?;
+            w.write_event(Event::Start(BytesStart::new("Unit").with_attributes([("name", name)])))?;
             let labels = ["kg", "m", "s", "A", "K", "mol", "cd", "rad"];
             let attrs: Vec<(String, String)> = labels
                 .iter()
@@ -70,8 +58,7 @@ fn log_categories() -> Result<String, String> {
         w.write_event(Event::Start(BytesStart::new("LogCategories")))?;
         for (name, description) in LOG_CATEGORIES {
             w.write_event(Event::Empty(
-                BytesStart::new("Category")
-                    .with_attributes([("name", name), ("description", description)]),
+                BytesStart::new("Category").with_attributes([("name", name), ("description", description)]),
             ))?;
         }
         w.write_event(Event::End(BytesEnd::new("LogCategories")))
@@ -91,16 +78,10 @@ fn model_variables(table: &[Variable]) -> Result<String, String> {
                 (Causality::Parameter, _) => ("parameter", "fixed", Some("exact")),
                 (Causality::Input, _) => (
                     "input",
-                    if v.kind == Kind::Real {
-                        "continuous"
-                    } else {
-                        "discrete"
-                    },
+                    if v.kind == Kind::Real { "continuous" } else { "discrete" },
                     None,
                 ),
-                (Causality::Output, Variability::Continuous) => {
-                    ("output", "continuous", Some("calculated"))
-                }
+                (Causality::Output, Variability::Continuous) => ("output", "continuous", Some("calculated")),
                 (Causality::Output, Variability::Fixed) => ("output", "fixed", Some("calculated")),
             };
             let mut sv = BytesStart::new("ScalarVariable");
@@ -164,10 +145,9 @@ fn model_structure(table: &[Variable]) -> Result<String, String> {
                 .collect::<Vec<_>>()
                 .join(" ");
             let idx = index.to_string();
-            w.write_event(Event::Empty(BytesStart::new("Unknown").with_attributes([
-                ("index", idx.as_str()),
-                ("dependencies", deps.as_str()),
-            ])))?;
+            w.write_event(Event::Empty(
+                BytesStart::new("Unknown").with_attributes([("index", idx.as_str()), ("dependencies", deps.as_str())]),
+            ))?;
         }
         w.write_event(Event::End(BytesEnd::new("Outputs")))?;
         w.write_event(Event::Start(BytesStart::new("InitialUnknowns")))?;
@@ -187,12 +167,7 @@ fn escape_attr(s: &str) -> String {
 }
 
 /// The rendered modelDescription.xml.
-pub fn render(
-    template: &str,
-    table: &[Variable],
-    guid: &str,
-    date: &str,
-) -> Result<String, String> {
+pub fn render(template: &str, table: &[Variable], guid: &str, date: &str) -> Result<String, String> {
     let pieces = [
         ("{{modelName}}", escape_attr(MODEL_IDENTIFIER)),
         ("{{modelIdentifier}}", escape_attr(MODEL_IDENTIFIER)),
@@ -224,9 +199,7 @@ pub fn render(
 }
 
 fn html(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
 /// documentation/index.html: what the FMU models, its variables, assumptions.

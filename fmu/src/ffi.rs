@@ -65,10 +65,7 @@ fn with(
             e.status
         }
         Err(p) => {
-            let msg = format!(
-                "{function}: internal error (please report): {}",
-                panic_text(p.as_ref())
-            );
+            let msg = format!("{function}: internal error (please report): {}", panic_text(p.as_ref()));
             let _ = catch_unwind(AssertUnwindSafe(|| {
                 inst.logger.log(fmi2Status::Fatal, "logStatusFatal", &msg)
             }));
@@ -83,36 +80,22 @@ fn ok(_: ()) -> fmi2Status {
 }
 
 /// Slice from a C array, `&[]` for n = 0; error for a null pointer with n > 0.
-unsafe fn slice<'a, T>(
-    p: *const T,
-    n: usize,
-    function: &str,
-    what: &str,
-) -> Result<&'a [T], FmiError> {
+unsafe fn slice<'a, T>(p: *const T, n: usize, function: &str, what: &str) -> Result<&'a [T], FmiError> {
     if n == 0 {
         return Ok(&[]);
     }
     if p.is_null() {
-        return Err(FmiError::error(format!(
-            "{function}: {what} is NULL for {n} values"
-        )));
+        return Err(FmiError::error(format!("{function}: {what} is NULL for {n} values")));
     }
     Ok(std::slice::from_raw_parts(p, n))
 }
 
-unsafe fn slice_mut<'a, T>(
-    p: *mut T,
-    n: usize,
-    function: &str,
-    what: &str,
-) -> Result<&'a mut [T], FmiError> {
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, function: &str, what: &str) -> Result<&'a mut [T], FmiError> {
     if n == 0 {
         return Ok(&mut []);
     }
     if p.is_null() {
-        return Err(FmiError::error(format!(
-            "{function}: {what} is NULL for {n} values"
-        )));
+        return Err(FmiError::error(format!("{function}: {what} is NULL for {n} values")));
     }
     Ok(std::slice::from_raw_parts_mut(p, n))
 }
@@ -155,11 +138,9 @@ fn load_config(resources: Option<&str>) -> Result<IsolatorConfig, String> {
     let Some(uri) = resources.filter(|u| !u.is_empty()) else {
         return Ok(IsolatorConfig::paper());
     };
-    let folder = resource_folder(uri)
-        .ok_or_else(|| format!("fmuResourceLocation \"{uri}\" is not a file: URI"))?;
+    let folder = resource_folder(uri).ok_or_else(|| format!("fmuResourceLocation \"{uri}\" is not a file: URI"))?;
     let file = folder.join("config.toml");
-    IsolatorConfig::from_file(&file)
-        .map_err(|e| format!("cannot read the FMU's configuration: {e}"))
+    IsolatorConfig::from_file(&file).map_err(|e| format!("cannot read the FMU's configuration: {e}"))
 }
 
 #[no_mangle]
@@ -197,7 +178,9 @@ pub unsafe extern "C" fn fmi2Instantiate(
         if fmuType != fmi2CoSimulation {
             return fail(
                 &logger,
-                format!("fmi2Instantiate: fmuType {fmuType} is not fmi2CoSimulation: this FMU only supports co-simulation"),
+                format!(
+                    "fmi2Instantiate: fmuType {fmuType} is not fmi2CoSimulation: this FMU only supports co-simulation"
+                ),
             );
         }
         let Some(guid) = cstr(fmuGUID) else {
@@ -236,8 +219,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
         let cats = slice(categories, nCategories, F, "categories")?;
         let mut names = Vec::with_capacity(cats.len());
         for p in cats {
-            names
-                .push(cstr(*p).ok_or_else(|| FmiError::error(format!("{F}: a category is NULL")))?);
+            names.push(cstr(*p).ok_or_else(|| FmiError::error(format!("{F}: a category is NULL")))?);
         }
         i.logger.set(loggingOn != 0, &names).map(ok)
     })
@@ -350,9 +332,7 @@ pub unsafe extern "C" fn fmi2GetString(
         if nvr == 0 {
             Ok(fmi2Status::OK)
         } else {
-            Err(FmiError::error(
-                "fmi2GetString: this FMU has no String variables",
-            ))
+            Err(FmiError::error("fmi2GetString: this FMU has no String variables"))
         }
     })
 }
@@ -414,9 +394,7 @@ pub unsafe extern "C" fn fmi2SetString(
         if nvr == 0 {
             Ok(fmi2Status::OK)
         } else {
-            Err(FmiError::error(
-                "fmi2SetString: this FMU has no String variables",
-            ))
+            Err(FmiError::error("fmi2SetString: this FMU has no String variables"))
         }
     })
 }
@@ -451,10 +429,7 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, state: fmi2FMUstate) 
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2FreeFMUstate(
-    c: fmi2Component,
-    state: *mut fmi2FMUstate,
-) -> fmi2Status {
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     with(c, "fmi2FreeFMUstate", mask::ANY_LIVE, |_| {
         if !state.is_null() && !(*state).is_null() {
             drop(Box::from_raw((*state) as *mut Snapshot));
@@ -522,8 +497,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
             return Err(FmiError::error(format!("{F}: FMUstate is NULL")));
         }
         let data = slice(bytes as *const u8, size, F, "serializedState")?;
-        let snap = crate::state::deserialize(&guid_for(i), data)
-            .map_err(|e| FmiError::error(format!("{F}: {e}")))?;
+        let snap = crate::state::deserialize(&guid_for(i), data).map_err(|e| FmiError::error(format!("{F}: {e}")))?;
         if (*state).is_null() {
             *state = Box::into_raw(Box::new(snap)) as fmi2FMUstate;
         } else {
@@ -598,11 +572,7 @@ pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetStatus(
-    c: fmi2Component,
-    s: i32,
-    value: *mut fmi2Status,
-) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, s: i32, value: *mut fmi2Status) -> fmi2Status {
     with(c, "fmi2GetStatus", mask::STATUS, |_| {
         if !value.is_null() {
             *value = fmi2Status::OK;
@@ -614,11 +584,7 @@ pub unsafe extern "C" fn fmi2GetStatus(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetRealStatus(
-    c: fmi2Component,
-    s: i32,
-    value: *mut fmi2Real,
-) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: i32, value: *mut fmi2Real) -> fmi2Status {
     const F: &str = "fmi2GetRealStatus";
     with(c, F, mask::STATUS, |i| {
         if s != fmi2LastSuccessfulTime {
@@ -633,22 +599,12 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetIntegerStatus(
-    c: fmi2Component,
-    _s: i32,
-    _value: *mut fmi2Integer,
-) -> fmi2Status {
-    with(c, "fmi2GetIntegerStatus", mask::STATUS, |_| {
-        Ok(fmi2Status::Discard)
-    })
+pub extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, _s: i32, _value: *mut fmi2Integer) -> fmi2Status {
+    with(c, "fmi2GetIntegerStatus", mask::STATUS, |_| Ok(fmi2Status::Discard))
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetBooleanStatus(
-    c: fmi2Component,
-    s: i32,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: i32, value: *mut fmi2Boolean) -> fmi2Status {
     const F: &str = "fmi2GetBooleanStatus";
     with(c, F, mask::STATUS, |i| {
         if s != fmi2Terminated {
@@ -663,14 +619,8 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetStringStatus(
-    c: fmi2Component,
-    _s: i32,
-    _value: *mut fmi2String,
-) -> fmi2Status {
-    with(c, "fmi2GetStringStatus", mask::STATUS, |_| {
-        Ok(fmi2Status::Discard)
-    })
+pub extern "C" fn fmi2GetStringStatus(c: fmi2Component, _s: i32, _value: *mut fmi2String) -> fmi2Status {
+    with(c, "fmi2GetStringStatus", mask::STATUS, |_| Ok(fmi2Status::Discard))
 }
 
 /// The default parameters of an FMU built from `config` (for the packager).
@@ -679,9 +629,7 @@ pub fn defaults(config: &IsolatorConfig) -> Result<Params, isolator_model::Error
 }
 
 /// The variable table of an FMU built from `config` (for the packager).
-pub fn table_for(
-    config: &IsolatorConfig,
-) -> Result<Vec<variables::Variable>, isolator_model::Error> {
+pub fn table_for(config: &IsolatorConfig) -> Result<Vec<variables::Variable>, isolator_model::Error> {
     Ok(variables::table(&defaults(config)?))
 }
 

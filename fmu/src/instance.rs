@@ -4,12 +4,8 @@
 //! maps the result to `fmi2Status`.
 
 use crate::fmi2::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
-use crate::variables::{
-    self, Causality, Kind, Out, Params, Range, Slot, Variable, MODEL_IDENTIFIER,
-};
-use isolator_model::timedomain::{
-    CosineExcitation, Outputs, Stepper, StepperState, TimeDomainModel,
-};
+use crate::variables::{self, Causality, Kind, Out, Params, Range, Slot, Variable, MODEL_IDENTIFIER};
+use isolator_model::timedomain::{CosineExcitation, Outputs, Stepper, StepperState, TimeDomainModel};
 use isolator_model::{Error, IsolatorConfig, Model};
 use std::ffi::CString;
 use std::sync::Arc;
@@ -135,12 +131,7 @@ unsafe impl Send for Logger {}
 
 impl Logger {
     /// Wraps the importer's callback (which may be absent).
-    pub fn new(
-        callback: fmi2CallbackLogger,
-        env: fmi2ComponentEnvironment,
-        name: &str,
-        on: bool,
-    ) -> Self {
+    pub fn new(callback: fmi2CallbackLogger, env: fmi2ComponentEnvironment, name: &str, on: bool) -> Self {
         Logger {
             callback,
             env,
@@ -171,10 +162,7 @@ impl Logger {
     /// failed), other categories when enabled.
     pub fn log(&self, status: fmi2Status, category: &str, message: &str) {
         let Some(cb) = self.callback else { return };
-        let k = LOG_CATEGORIES
-            .iter()
-            .position(|(n, _)| *n == category)
-            .unwrap_or(0);
+        let k = LOG_CATEGORIES.iter().position(|(n, _)| *n == category).unwrap_or(0);
         let all = self.enabled[LOG_CATEGORIES.len() - 1];
         if !(status >= fmi2Status::Error || self.enabled[k] || all) {
             return;
@@ -250,12 +238,7 @@ pub fn guid_of(table: &[Variable]) -> String {
 impl Instance {
     /// A fresh instance with the defaults of `config` (the one in the FMU's
     /// resources); fails if `guid` is not this FMU's.
-    pub fn new(
-        name: &str,
-        guid: &str,
-        config: &IsolatorConfig,
-        logger: Logger,
-    ) -> Result<Self, FmiError> {
+    pub fn new(name: &str, guid: &str, config: &IsolatorConfig, logger: Logger) -> Result<Self, FmiError> {
         let defaults = Params::from_config(config).map_err(|e| {
             FmiError::error(format!(
                 "fmi2Instantiate: the FMU's resources/config.toml cannot be used: {e}"
@@ -296,9 +279,7 @@ impl Instance {
         if self.phase == Phase::Fatal {
             return Err(FmiError {
                 status: fmi2Status::Fatal,
-                message: format!(
-                    "{function}: the instance had a fatal error; only fmi2FreeInstance is allowed"
-                ),
+                message: format!("{function}: the instance had a fatal error; only fmi2FreeInstance is allowed"),
             });
         }
         if mask & self.phase.bit() == 0 {
@@ -389,12 +370,7 @@ impl Instance {
 
     fn fresh_stepper(&mut self, function: &str) -> Result<Stepper, FmiError> {
         let td = self.assemble(function)?;
-        Ok(Stepper::new(
-            td,
-            self.start,
-            self.inputs,
-            self.params.start_steady,
-        ))
+        Ok(Stepper::new(td, self.start, self.inputs, self.params.start_steady))
     }
 
     /// fmi2ExitInitializationMode: assembles the model (once) and starts the stepper.
@@ -423,8 +399,7 @@ impl Instance {
     /// fmi2Terminate.
     pub fn terminate(&mut self) {
         self.phase = Phase::Terminated;
-        self.logger
-            .log(fmi2Status::OK, "logEvents", "fmi2Terminate");
+        self.logger.log(fmi2Status::OK, "logEvents", "fmi2Terminate");
     }
 
     /// fmi2Reset: back to the state after instantiation (default values).
@@ -529,12 +504,7 @@ impl Instance {
     }
 
     fn check_real(function: &str, v: &Variable, x: f64) -> Result<(), FmiError> {
-        let bad = |why: String| {
-            Err(FmiError::error(format!(
-                "{function}: {} = {x}: {why}",
-                v.name
-            )))
-        };
+        let bad = |why: String| Err(FmiError::error(format!("{function}: {} = {x}: {why}", v.name)));
         if !x.is_finite() {
             return bad("must be finite".into());
         }
@@ -633,11 +603,8 @@ impl Instance {
                 }
                 self.terminated = true;
                 self.phase = Phase::Terminated;
-                let msg = format!(
-                    "{F}: step from {now} by {h} passes the stop time {stop}; stopped there"
-                );
-                self.logger
-                    .log(fmi2Status::Discard, "logStatusDiscard", &msg);
+                let msg = format!("{F}: step from {now} by {h} passes the stop time {stop}; stopped there");
+                self.logger.log(fmi2Status::Discard, "logStatusDiscard", &msg);
                 return Ok(fmi2Status::Discard);
             }
         }
@@ -647,10 +614,7 @@ impl Instance {
 
     /// Time of the last completed step.
     pub fn time(&self) -> f64 {
-        self.stepper
-            .as_ref()
-            .map(|s| s.time())
-            .unwrap_or(self.start)
+        self.stepper.as_ref().map(|s| s.time()).unwrap_or(self.start)
     }
 
     /// Whether the stop time was reached.

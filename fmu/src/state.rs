@@ -42,9 +42,7 @@ impl R<'_> {
         Ok(a)
     }
     fn f(&mut self) -> Result<f64, String> {
-        Ok(f64::from_le_bytes(
-            self.take(8)?.try_into().expect("8 bytes"),
-        ))
+        Ok(f64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
     }
     fn fs<const N: usize>(&mut self) -> Result<[f64; N], String> {
         let mut a = [0.0; N];
@@ -54,17 +52,13 @@ impl R<'_> {
         Ok(a)
     }
     fn u(&mut self) -> Result<u64, String> {
-        Ok(u64::from_le_bytes(
-            self.take(8)?.try_into().expect("8 bytes"),
-        ))
+        Ok(u64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
     }
     fn b(&mut self) -> Result<bool, String> {
         Ok(self.take(1)?[0] != 0)
     }
     fn i(&mut self) -> Result<i32, String> {
-        Ok(i32::from_le_bytes(
-            self.take(4)?.try_into().expect("4 bytes"),
-        ))
+        Ok(i32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes")))
     }
 }
 

@@ -3,8 +3,8 @@
 //! `modelDescription.xml` from it.
 
 use isolator_model::config::{
-    DampingModel, Excitation, FoundationConfig, FoundationKind, IsolatorConfig, JointMasses,
-    LimbConfig, PlateConfig, SourceConfig,
+    DampingModel, Excitation, FoundationConfig, FoundationKind, IsolatorConfig, JointMasses, LimbConfig, PlateConfig,
+    SourceConfig,
 };
 use isolator_model::Error;
 use nalgebra::Vector3;
@@ -261,12 +261,10 @@ impl Params {
                 Some(p.clone())
             }
             FoundationKind::Rigid => None,
-            FoundationKind::Tabulated { .. } => {
-                return Err(Error::field(
-                    "foundation.kind",
-                    "a tabulated foundation has no time-domain realisation; the FMU needs \"clamped-plate\" or \"rigid\"",
-                ))
-            }
+            FoundationKind::Tabulated { .. } => return Err(Error::field(
+                "foundation.kind",
+                "a tabulated foundation has no time-domain realisation; the FMU needs \"clamped-plate\" or \"rigid\"",
+            )),
         };
         for (i, l) in cfg.limbs.iter().enumerate() {
             if l.mass > 0.0 {
@@ -491,15 +489,7 @@ impl Builder {
             range,
         });
     }
-    fn real_par(
-        &mut self,
-        name: String,
-        unit: &'static str,
-        description: String,
-        p: &Params,
-        par: Par,
-        range: Range,
-    ) {
+    fn real_par(&mut self, name: String, unit: &'static str, description: String, p: &Params, par: Par, range: Range) {
         self.push(
             name,
             Kind::Real,
@@ -536,7 +526,11 @@ pub fn table(p: &Params) -> Vec<Variable> {
             Some(if k < 3 { "N" } else { "N.m" }),
             format!(
                 "{} of the external wrench on the source at its centre of mass (global axes, z down)",
-                if k < 3 { format!("force {}", XYZ[k]) } else { format!("moment about {}", XYZ[k - 3]) }
+                if k < 3 {
+                    format!("force {}", XYZ[k])
+                } else {
+                    format!("moment about {}", XYZ[k - 3])
+                }
             ),
             Start::Real(0.0),
             Slot::Input(k),
@@ -801,10 +795,7 @@ pub fn table(p: &Params) -> Vec<Variable> {
         b.real_par(
             format!("joint[{}].mass", i + 1),
             "kg",
-            format!(
-                "mass at bottom joint A{} when plate.staticJointMasses is false",
-                i + 1
-            ),
+            format!("mass at bottom joint A{} when plate.staticJointMasses is false", i + 1),
             p,
             Par::JointMass(i),
             Range::NonNegative,
@@ -822,10 +813,7 @@ pub fn table(p: &Params) -> Vec<Variable> {
         b.real_par(
             format!("excitation.{}", WRENCH[k]),
             if k < 3 { "N" } else { "N.m" },
-            format!(
-                "cosine amplitude of {} added to the source inputs",
-                WRENCH[k]
-            ),
+            format!("cosine amplitude of {} added to the source inputs", WRENCH[k]),
             p,
             Par::ExcAmplitude(k),
             Range::Finite,
@@ -846,8 +834,7 @@ pub fn table(p: &Params) -> Vec<Variable> {
 
 /// The variable a config path refers to (for error messages).
 pub fn variable_for_path(path: &str) -> String {
-    let idx =
-        |p: &str| -> Option<usize> { p.split('[').nth(1)?.trim_end_matches(']').parse().ok() };
+    let idx = |p: &str| -> Option<usize> { p.split('[').nth(1)?.trim_end_matches(']').parse().ok() };
     let plate = |k: &str| match k {
         "radius" => "plate.radius",
         "thickness" => "plate.thickness",
@@ -866,17 +853,13 @@ pub fn variable_for_path(path: &str) -> String {
         ("limbs.top_joint", Some(i)) => format!("limb[{}].topJoint", i + 1),
         ("joints.top", Some(j)) => format!("B[{}]", j + 1),
         ("joints.bottom", Some(i)) => format!("A[{}]", i + 1),
-        ("joints" | "joints.top" | "joints.bottom", None) => {
-            "B[1..3], A[1..6] (joint coordinates)".into()
-        }
+        ("joints" | "joints.top" | "joints.bottom", None) => "B[1..3], A[1..6] (joint coordinates)".into(),
         ("foundation.joint_masses", Some(i)) => format!("joint[{}].mass", i + 1),
         ("foundation.joint_masses", None) => "plate.staticJointMasses".into(),
         ("excitation.frequency", _) => "excitation.frequency".into(),
         ("source.centre", _) => "source.c".into(),
         (h, _) if h.starts_with("source.") => h.to_string(),
-        (h, _) if h.starts_with("foundation.") => {
-            plate(h.trim_start_matches("foundation.")).to_string()
-        }
+        (h, _) if h.starts_with("foundation.") => plate(h.trim_start_matches("foundation.")).to_string(),
         _ => path.to_string(),
     }
 }

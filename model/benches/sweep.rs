@@ -35,11 +35,7 @@ fn parts(c: &mut Criterion) {
     c.bench_function("foundation_mobility_10k", |b| {
         b.iter(|| {
             for f in &freqs {
-                black_box(
-                    model
-                        .foundation_mobility(2.0 * std::f64::consts::PI * f)
-                        .unwrap(),
-                );
+                black_box(model.foundation_mobility(2.0 * std::f64::consts::PI * f).unwrap());
             }
         })
     });

@@ -204,10 +204,7 @@ struct RawExcitation {
 
 fn exactly<const N: usize>(path: &str, what: &str, v: &[f64]) -> Result<[f64; N], Error> {
     if v.len() != N {
-        return Err(Error::field(
-            path,
-            format!("expected {N} {what}, got {}", v.len()),
-        ));
+        return Err(Error::field(path, format!("expected {N} {what}, got {}", v.len())));
     }
     let mut out = [0.0; N];
     for (i, x) in v.iter().enumerate() {
@@ -234,17 +231,15 @@ fn points<const N: usize>(path: &str, v: &[Vec<f64>]) -> Result<[Vector3<f64>; N
 impl IsolatorConfig {
     /// The paper preset (MODEL.md §2).
     pub fn paper() -> Self {
-        Self::from_toml_str(PAPER_PRESET_TOML, "paper preset", None)
-            .expect("the embedded paper preset is valid")
+        Self::from_toml_str(PAPER_PRESET_TOML, "paper preset", None).expect("the embedded paper preset is valid")
     }
 
     /// Reads a config file; a tabulated foundation's file is resolved
     /// relative to the config's folder.
     pub fn from_file(path: &Path) -> Result<Self, Error> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            Error::field("", format!("cannot read the file: {e}")).with_origin(&origin)
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::field("", format!("cannot read the file: {e}")).with_origin(&origin))?;
         Self::from_toml_str(&text, &origin, path.parent())
     }
 
@@ -269,11 +264,7 @@ impl IsolatorConfig {
         let s = &raw.source;
         let centre = match &s.centre {
             None => None,
-            Some(v) => Some(Vector3::from(exactly::<3>(
-                "source.centre",
-                "coordinates",
-                v,
-            )?)),
+            Some(v) => Some(Vector3::from(exactly::<3>("source.centre", "coordinates", v)?)),
         };
         let source = SourceConfig {
             radius: positive("source.radius", s.radius)?,
@@ -288,14 +279,10 @@ impl IsolatorConfig {
         if l.top_joint.len() != 6 {
             return Err(Error::field(
                 "limbs.top_joint",
-                format!(
-                    "expected 6 entries (one per limb), got {}",
-                    l.top_joint.len()
-                ),
+                format!("expected 6 entries (one per limb), got {}", l.top_joint.len()),
             ));
         }
-        let stiffness: [f64; 6] =
-            exactly("limbs.stiffness", "entries (one per limb)", &l.stiffness)?;
+        let stiffness: [f64; 6] = exactly("limbs.stiffness", "entries (one per limb)", &l.stiffness)?;
         let damping: [f64; 6] = exactly("limbs.damping", "entries (one per limb)", &l.damping)?;
         let mass: [f64; 6] = match &l.mass {
             None => [0.0; 6],
@@ -334,11 +321,7 @@ impl IsolatorConfig {
                 frequency: positive("excitation.frequency", e.frequency.unwrap_or(120.0))?,
                 amplitude: match &e.amplitude {
                     None => [1.0, 0.0, 1.0, 0.0, 1.0, 0.0],
-                    Some(a) => exactly(
-                        "excitation.amplitude",
-                        "entries [Fx, Fy, Fz, Mx, My, Mz]",
-                        a,
-                    )?,
+                    Some(a) => exactly("excitation.amplitude", "entries [Fx, Fy, Fz, Mx, My, Mz]", a)?,
                 },
             },
         };
@@ -372,11 +355,7 @@ impl IsolatorConfig {
         for (i, p) in self.bottom.iter().enumerate() {
             all.push((format!("joints.bottom[{i}]"), *p));
         }
-        let scale = all
-            .iter()
-            .map(|(_, p)| p.norm())
-            .fold(0.0, f64::max)
-            .max(1e-3);
+        let scale = all.iter().map(|(_, p)| p.norm()).fold(0.0, f64::max).max(1e-3);
         for a in 0..all.len() {
             for b in a + 1..all.len() {
                 if (all[a].1 - all[b].1).norm() <= 1e-9 * scale {
@@ -455,10 +434,7 @@ impl IsolatorConfig {
     }
 }
 
-fn foundation_from_raw(
-    f: &RawFoundation,
-    base_dir: Option<&Path>,
-) -> Result<FoundationConfig, Error> {
+fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<FoundationConfig, Error> {
     const PLATE_KEYS: [&str; 9] = [
         "radius",
         "thickness",
@@ -515,11 +491,7 @@ fn foundation_from_raw(
                 };
                 v.push(non_negative(&format!("foundation.joint_masses[{i}]"), val)?);
             }
-            JointMasses::Given(exactly(
-                "foundation.joint_masses",
-                "masses (one per bottom joint)",
-                &v,
-            )?)
+            JointMasses::Given(exactly("foundation.joint_masses", "masses (one per bottom joint)", &v)?)
         }
         Some(other) => {
             return Err(Error::field(
@@ -557,17 +529,9 @@ fn foundation_from_raw(
         "clamped-plate" => {
             not_for("clamped-plate", &["file"])?;
             let need = |k: &str, v: Option<f64>| -> Result<f64, Error> {
-                v.ok_or_else(|| {
-                    Error::field(
-                        format!("foundation.{k}"),
-                        "missing: kind = \"clamped-plate\" needs it",
-                    )
-                })
+                v.ok_or_else(|| Error::field(format!("foundation.{k}"), "missing: kind = \"clamped-plate\" needs it"))
             };
-            let nu = finite(
-                "foundation.poisson_ratio",
-                need("poisson_ratio", f.poisson_ratio)?,
-            )?;
+            let nu = finite("foundation.poisson_ratio", need("poisson_ratio", f.poisson_ratio)?)?;
             if !(-1.0 < nu && nu < 0.5) {
                 return Err(Error::field(
                     "foundation.poisson_ratio",
@@ -595,10 +559,7 @@ fn foundation_from_raw(
                 radius: positive("foundation.radius", need("radius", f.radius)?)?,
                 thickness: positive("foundation.thickness", need("thickness", f.thickness)?)?,
                 density: positive("foundation.density", need("density", f.density)?)?,
-                youngs_modulus: positive(
-                    "foundation.youngs_modulus",
-                    need("youngs_modulus", f.youngs_modulus)?,
-                )?,
+                youngs_modulus: positive("foundation.youngs_modulus", need("youngs_modulus", f.youngs_modulus)?)?,
                 poisson_ratio: nu,
                 loss_factor: non_negative("foundation.loss_factor", f.loss_factor.unwrap_or(0.0))?,
                 damping_model,
@@ -621,11 +582,7 @@ fn foundation_from_raw(
 
 /// 1-based line of byte offset `pos` in `text`.
 pub(crate) fn line_of(text: &str, pos: usize) -> usize {
-    text[..pos.min(text.len())]
-        .bytes()
-        .filter(|&b| b == b'\n')
-        .count()
-        + 1
+    text[..pos.min(text.len())].bytes().filter(|&b| b == b'\n').count() + 1
 }
 
 /// Adds the line of `e.path` in `text` (if the field is written there) and the origin.

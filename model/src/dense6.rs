@@ -108,9 +108,7 @@ mod tests {
         let mut a: M6 = [[C64::new(0.0, 0.0); 6]; 6];
         let mut seed = 12345u64;
         let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
         };
         for i in 0..6 {
@@ -129,12 +127,7 @@ mod tests {
         let mut lu = a;
         assert!(solve6(&mut lu, &mut b));
         for i in 0..6 {
-            assert!(
-                (b[i][0] - x[i]).norm() < 1e-12,
-                "x[{i}] = {} vs {}",
-                b[i][0],
-                x[i]
-            );
+            assert!((b[i][0] - x[i]).norm() < 1e-12, "x[{i}] = {} vs {}", b[i][0], x[i]);
         }
     }
 

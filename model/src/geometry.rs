@@ -36,11 +36,7 @@ pub struct Geometry {
 impl Geometry {
     /// Builds the lines of Eq. 9–10 and G of Eq. 7; rejects a singular or
     /// badly conditioned G (condition number > [`MAX_CONDITION_NUMBER`]).
-    pub fn new(
-        top: [Vector3<f64>; 3],
-        bottom: [Vector3<f64>; 6],
-        top_joint: [usize; 6],
-    ) -> Result<Self, Error> {
+    pub fn new(top: [Vector3<f64>; 3], bottom: [Vector3<f64>; 6], top_joint: [usize; 6]) -> Result<Self, Error> {
         let mut S = [Vector3::zeros(); 6];
         let mut S0 = [Vector3::zeros(); 6];
         let mut length = [0.0; 6];
@@ -58,11 +54,7 @@ impl Geometry {
         let sv = G.singular_values();
         let smax = sv.max();
         let smin = sv.min();
-        let condition_number = if smin > 0.0 {
-            smax / smin
-        } else {
-            f64::INFINITY
-        };
+        let condition_number = if smin > 0.0 { smax / smin } else { f64::INFINITY };
         if condition_number.is_nan() || condition_number > MAX_CONDITION_NUMBER {
             return Err(Error::field(
                 "joints",

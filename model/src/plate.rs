@@ -34,9 +34,7 @@ pub struct PlateMode {
 pub fn clamped_roots(m: usize, lambda_max: f64) -> Vec<f64> {
     // h(λ) = J_m(λ) + J_{m+1}(λ) I_m(λ)/I_{m+1}(λ) has the roots of
     // J_m I_{m+1} + I_m J_{m+1} (I_{m+1} > 0) and no overflow.
-    let h = |x: f64| {
-        bessel_j(m, x) + bessel_j(m + 1, x) * bessel_i_scaled(m, x) / bessel_i_scaled(m + 1, x)
-    };
+    let h = |x: f64| bessel_j(m, x) + bessel_j(m + 1, x) * bessel_i_scaled(m, x) / bessel_i_scaled(m + 1, x);
     let mut roots = Vec::new();
     let step = 0.05;
     let mut x0 = 0.5_f64.max(m as f64 * 0.5);
@@ -156,10 +154,7 @@ pub fn lowest_modes(p: &PlateConfig, count: usize) -> Vec<PlateMode> {
             }
             m += 1;
         }
-        let total: usize = found
-            .iter()
-            .map(|&(m, _, _)| if m == 0 { 1 } else { 2 })
-            .sum();
+        let total: usize = found.iter().map(|&(m, _, _)| if m == 0 { 1 } else { 2 }).sum();
         if total >= count + 2 {
             break;
         }
@@ -300,13 +295,7 @@ impl ClampedPlate {
         }
         let mut terms: Vec<(f64, [f64; 24])> = Vec::new();
         for (md, ph) in modes.iter().zip(&phi) {
-            let outer: [f64; 24] = std::array::from_fn(|k| {
-                if k < 21 {
-                    ph[UPPER[k].0] * ph[UPPER[k].1]
-                } else {
-                    0.0
-                }
-            });
+            let outer: [f64; 24] = std::array::from_fn(|k| if k < 21 { ph[UPPER[k].0] * ph[UPPER[k].1] } else { 0.0 });
             match terms.last_mut() {
                 // the sin partner of the cos mode just added
                 Some((w, acc)) if md.sin && *w == md.omega => {

@@ -211,12 +211,7 @@ impl Realisation {
         let Minv = Maa
             .clone()
             .cholesky()
-            .ok_or_else(|| {
-                Error::field(
-                    "foundation.joint_masses",
-                    "the mass matrix is not positive definite",
-                )
-            })?
+            .ok_or_else(|| Error::field("foundation.joint_masses", "the mass matrix is not positive definite"))?
             .inverse();
         // state x = [q_a; v_a; q_b]
         let nx = 2 * na + nb;
@@ -232,10 +227,8 @@ impl Realisation {
         let acc_u = &Ba - &Cab * &qb_u;
         A.view_mut((na, 0), (na, na)).copy_from(&(&Minv * acc_qa));
         A.view_mut((na, na), (na, na)).copy_from(&(&Minv * acc_va));
-        A.view_mut((na, 2 * na), (na, nb))
-            .copy_from(&(&Minv * acc_qb));
-        B.view_mut((na, 0), (na, N_INPUTS))
-            .copy_from(&(&Minv * acc_u));
+        A.view_mut((na, 2 * na), (na, nb)).copy_from(&(&Minv * acc_qb));
+        B.view_mut((na, 0), (na, N_INPUTS)).copy_from(&(&Minv * acc_u));
         A.view_mut((2 * na, 0), (nb, na)).copy_from(&qb_qa);
         A.view_mut((2 * na, na), (nb, na)).copy_from(&qb_va);
         A.view_mut((2 * na, 2 * na), (nb, nb)).copy_from(&qb_qb);
@@ -299,14 +292,11 @@ impl Realisation {
         let mut Cy = DMatrix::zeros(N_OUTPUTS, nx);
         let mut Dy = DMatrix::zeros(N_OUTPUTS, N_INPUTS);
         Cy.view_mut((0, 0), (6, nx)).copy_from(&self.Vx.rows(0, 6));
-        Dy.view_mut((0, 0), (6, N_INPUTS))
-            .copy_from(&self.Vu.rows(0, 6));
+        Dy.view_mut((0, 0), (6, N_INPUTS)).copy_from(&self.Vu.rows(0, 6));
         Cy.view_mut((6, 0), (6, nx)).copy_from(&fx);
         Dy.view_mut((6, 0), (6, N_INPUTS)).copy_from(&fu);
-        Cy.view_mut((12, 0), (6, nx))
-            .copy_from(&(&self.Wq * &self.Vx));
-        Dy.view_mut((12, 0), (6, N_INPUTS))
-            .copy_from(&(&self.Wq * &self.Vu));
+        Cy.view_mut((12, 0), (6, nx)).copy_from(&(&self.Wq * &self.Vx));
+        Dy.view_mut((12, 0), (6, N_INPUTS)).copy_from(&(&self.Wq * &self.Vu));
         let dd = DMatrix::from_diagonal(&DVector::from_row_slice(&self.d));
         Cy.view_mut((18, 0), (6, nx)).copy_from(&(&dd * &fx));
         Dy.view_mut((18, 0), (6, N_INPUTS)).copy_from(&(&dd * &fu));
@@ -390,44 +380,29 @@ pub fn plate_with_joint_masses_hz(model: &Model) -> Result<Vec<f64>, Error> {
     // exact static condensation of DOFs without inertia
     let b: Vec<usize> = (0..n).filter(|&i| M[(i, i)] == 0.0).collect();
     let a: Vec<usize> = (0..n).filter(|&i| M[(i, i)] != 0.0).collect();
-    let sub = |X: &DMatrix<f64>, r: &[usize], c: &[usize]| {
-        DMatrix::from_fn(r.len(), c.len(), |i, j| X[(r[i], c[j])])
-    };
+    let sub = |X: &DMatrix<f64>, r: &[usize], c: &[usize]| DMatrix::from_fn(r.len(), c.len(), |i, j| X[(r[i], c[j])]);
     let mut Kc = sub(&K, &a, &a);
     if !b.is_empty() {
-        let kbb_inv = sub(&K, &b, &b).try_inverse().ok_or_else(|| {
-            Error::field("foundation", "singular stiffness at the massless joints")
-        })?;
+        let kbb_inv = sub(&K, &b, &b)
+            .try_inverse()
+            .ok_or_else(|| Error::field("foundation", "singular stiffness at the massless joints"))?;
         Kc -= sub(&K, &a, &b) * kbb_inv * sub(&K, &b, &a);
     }
     let Mc = sub(&M, &a, &a);
-    let chol = Mc.cholesky().ok_or_else(|| {
-        Error::field(
-            "foundation.joint_masses",
-            "the mass matrix is not positive definite",
-        )
-    })?;
-    let linv = chol
-        .l()
-        .try_inverse()
-        .expect("Cholesky factor is invertible");
+    let chol = Mc
+        .cholesky()
+        .ok_or_else(|| Error::field("foundation.joint_masses", "the mass matrix is not positive definite"))?;
+    let linv = chol.l().try_inverse().expect("Cholesky factor is invertible");
     let S = &linv * Kc * linv.transpose();
     let S = (&S + S.transpose()) * 0.5;
     let mut w2: Vec<f64> = S.symmetric_eigenvalues().iter().copied().collect();
     w2.sort_by(f64::total_cmp);
-    Ok(w2
-        .into_iter()
-        .map(|x| x.max(0.0).sqrt() / (2.0 * PI))
-        .collect())
+    Ok(w2.into_iter().map(|x| x.max(0.0).sqrt() / (2.0 * PI)).collect())
 }
 
 /// Complex amplitudes of `[v_S; f; v_C; F_C]` for a source wrench at `f_hz`
 /// from the realisation (for comparison with §4).
-pub fn response_vector(
-    real: &Realisation,
-    f_hz: f64,
-    force: &Vector6<C64>,
-) -> Result<DVector<C64>, Error> {
+pub fn response_vector(real: &Realisation, f_hz: f64, force: &Vector6<C64>) -> Result<DVector<C64>, Error> {
     let h = real.frequency_response(f_hz)?;
     let mut u = DVector::<C64>::zeros(N_INPUTS);
     for k in 0..6 {

@@ -48,10 +48,7 @@ impl From<&Response> for SweepPoint {
 /// logarithmically spaced.
 pub fn frequencies(from: f64, to: f64, points: usize, log: bool) -> Result<Vec<f64>, Error> {
     if !from.is_finite() || from <= 0.0 {
-        return Err(Error::field(
-            "--from",
-            format!("must be finite and > 0 Hz, got {from}"),
-        ));
+        return Err(Error::field("--from", format!("must be finite and > 0 Hz, got {from}")));
     }
     if !to.is_finite() || to < from {
         return Err(Error::field(
@@ -85,12 +82,7 @@ pub fn frequencies(from: f64, to: f64, points: usize, log: bool) -> Result<Vec<f
 
 /// Fills `out[k]` with the response at `freqs[k]` to the source wrench
 /// `force`. Allocation-free; stops at the first error.
-pub fn sweep_into(
-    model: &Model,
-    force: &Vector6<C64>,
-    freqs: &[f64],
-    out: &mut [SweepPoint],
-) -> Result<(), Error> {
+pub fn sweep_into(model: &Model, force: &Vector6<C64>, freqs: &[f64], out: &mut [SweepPoint]) -> Result<(), Error> {
     assert_eq!(freqs.len(), out.len(), "one output slot per frequency");
     for (f, slot) in freqs.iter().zip(out.iter_mut()) {
         let r = model.solve(*f, force)?;

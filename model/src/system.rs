@@ -200,8 +200,7 @@ impl Model {
             JointMasses::None => [0.0; 6],
             JointMasses::Given(m) => m,
             JointMasses::Static => {
-                let m: [f64; 6] =
-                    std::array::from_fn(|i| static_axial_force[i] * d[i] / STANDARD_GRAVITY);
+                let m: [f64; 6] = std::array::from_fn(|i| static_axial_force[i] * d[i] / STANDARD_GRAVITY);
                 if let Some(i) = m.iter().position(|&x| x < 0.0) {
                     return Err(Error::field(
                         "foundation.joint_masses",
@@ -232,17 +231,13 @@ impl Model {
         });
         let foundation = match &config.foundation.kind {
             FoundationKind::Rigid => Foundation::Rigid,
-            FoundationKind::ClampedPlate(p) => {
-                Foundation::Plate(Box::new(ClampedPlate::new(p, &config.bottom)?))
-            }
+            FoundationKind::ClampedPlate(p) => Foundation::Plate(Box::new(ClampedPlate::new(p, &config.bottom)?)),
             FoundationKind::Tabulated { data, .. } => Foundation::Tabulated(data.clone()),
         };
         let Minv = Matrix6::from_diagonal(&source.M.diagonal().map(|m| 1.0 / m));
         let JMinv = J_S * Minv;
         let Q = JMinv * J_S.transpose();
-        let all_massless = limbs
-            .iter()
-            .all(|l: &Limb| l.model == LimbModel::SpringDamper);
+        let all_massless = limbs.iter().all(|l: &Limb| l.model == LimbModel::SpringDamper);
         Ok(Model {
             config: config.clone(),
             geometry,
@@ -306,11 +301,9 @@ impl Model {
         let jc = self.J_S.map(|x| C64::new(x, 0.0));
         let mut a = SMatrix::<C64, 12, 12>::zeros();
         a.fixed_view_mut::<6, 6>(0, 0).copy_from(&ys);
-        a.fixed_view_mut::<6, 6>(0, 6)
-            .copy_from(&(ys * jc.transpose()));
+        a.fixed_view_mut::<6, 6>(0, 6).copy_from(&(ys * jc.transpose()));
         a.fixed_view_mut::<6, 6>(6, 0).copy_from(&(jc * ys));
-        a.fixed_view_mut::<6, 6>(6, 6)
-            .copy_from(&(jc * ys * jc.transpose()));
+        a.fixed_view_mut::<6, 6>(6, 6).copy_from(&(jc * ys * jc.transpose()));
         a
     }
 
@@ -368,11 +361,7 @@ impl Model {
         let f_a = Vector6::from_fn(|i, _| rhs[i][0]);
         let f_top = -f_a;
         // F_C,ax = −Ξ Θ F_S (Eq. 34); Ξ = I for massless limbs
-        let f_bot = if self.all_massless {
-            f_top
-        } else {
-            mat_vec(&xi, &f_top)
-        };
+        let f_bot = if self.all_massless { f_top } else { mat_vec(&xi, &f_top) };
         // v_S = α11 F_S + α12 F_A (Eq. 32)
         let mut gen = *force;
         for k in 0..6 {
@@ -383,26 +372,13 @@ impl Model {
         let v_s = Vector6::from_fn(|k, _| gen[k] * inv_jw / self.source.M[(k, k)]);
         let joint_force = Vector6::from_fn(|i, _| f_bot[i] * d[i]);
         let joint_velocity = mat_vec(gamma, &joint_force); // Eq. 33
-        Ok(self.finish(
-            f_hz,
-            omega,
-            force,
-            v_s,
-            f_top,
-            f_bot,
-            joint_velocity,
-            joint_force,
-        ))
+        Ok(self.finish(f_hz, omega, force, v_s, f_top, f_bot, joint_velocity, joint_force))
     }
 
     /// Rows of Ξ and P for a mix of rod and massless limbs:
     /// rod i: `(γ_ax + β22)_i F_C = β21 F_B1,i`, `P_i = β11 e_i − β12 Ξ_i`
     /// (Eq. 35–36); massless i: `F_C,i = F_B1,i`, `P_i = (γ_ax Ξ)_i + y_i e_i`.
-    fn xi_and_p(
-        &self,
-        omega: f64,
-        gax: &Matrix6<C64>,
-    ) -> Result<(Matrix6<C64>, Matrix6<C64>), Error> {
+    fn xi_and_p(&self, omega: f64, gax: &Matrix6<C64>) -> Result<(Matrix6<C64>, Matrix6<C64>), Error> {
         let mut a = Matrix6::<C64>::zeros();
         let mut b = Matrix6::<C64>::zeros();
         let mut betas = [None; 6];
@@ -422,10 +398,7 @@ impl Model {
                 }
             }
         }
-        let xi = a
-            .lu()
-            .solve(&b)
-            .ok_or_else(|| singular(omega, "Ξ (Eq. 35)"))?;
+        let xi = a.lu().solve(&b).ok_or_else(|| singular(omega, "Ξ (Eq. 35)"))?;
         let gx = gax * xi;
         let mut p = Matrix6::zeros();
         for i in 0..6 {
@@ -484,13 +457,9 @@ impl Model {
         let mut power_dissipated = 0.0;
         for i in 0..6 {
             power_dissipated += match self.limbs[i].model {
-                LimbModel::SpringDamper => {
-                    0.5 * self.limbs[i].damping * elongation_rate[i].norm_sqr()
-                }
+                LimbModel::SpringDamper => 0.5 * self.limbs[i].damping * elongation_rate[i].norm_sqr(),
                 // net power into the rod: F_B1 = f_top at the top, F_B2 = −f_bot at the bottom
-                LimbModel::Rod { .. } => {
-                    0.5 * ((f_top[i].conj() * v_top[i]).re - (f_bot[i].conj() * v_bot[i]).re)
-                }
+                LimbModel::Rod { .. } => 0.5 * ((f_top[i].conj() * v_top[i]).re - (f_bot[i].conj() * v_bot[i]).re),
             };
         }
         let _ = omega;
@@ -524,10 +493,7 @@ impl Model {
         let a21: Matrix6<C64> = alpha.fixed_view::<6, 6>(6, 0).into();
         // Θ = (β12 Ξ − α22 − β11)⁻¹ α21 with β12Ξ − β11 = −P
         let m = -p - a22;
-        let theta = m
-            .lu()
-            .solve(&a21)
-            .ok_or_else(|| singular(omega, "Θ (Eq. 36)"))?;
+        let theta = m.lu().solve(&a21).ok_or_else(|| singular(omega, "Θ (Eq. 36)"))?;
         Ok((xi, theta))
     }
 
@@ -537,12 +503,7 @@ impl Model {
     /// Rod limbs are substructures of their own with rigid interfaces at both
     /// ends; massless limbs are interface flexibilities. `plate_force` is an
     /// external transverse force at the joints (+z), N.
-    pub fn solve_dual(
-        &self,
-        f_hz: f64,
-        force: &Vector6<C64>,
-        plate_force: &Vector6<C64>,
-    ) -> Result<Response, Error> {
+    pub fn solve_dual(&self, f_hz: f64, force: &Vector6<C64>, plate_force: &Vector6<C64>) -> Result<Response, Error> {
         let omega = Self::omega(f_hz)?;
         check_force(force)?;
         check_force(plate_force)?;
@@ -568,16 +529,7 @@ impl Model {
         let f_bot = Vector6::from_fn(|i, _| lambda[dual.bottom_row[i]]);
         // the force the isolator exerts on the plate (external force excluded)
         let joint_force = Vector6::from_fn(|i, _| self.d[i] * f_bot[i]);
-        Ok(self.finish(
-            f_hz,
-            omega,
-            force,
-            v_s,
-            f_top,
-            f_bot,
-            joint_velocity,
-            joint_force,
-        ))
+        Ok(self.finish(f_hz, omega, force, v_s, f_top, f_bot, joint_velocity, joint_force))
     }
 
     /// The coupled mobility of Eq. 37, `[v_S; v_C] = Γ [F_S; F_C]` with F_C

@@ -30,9 +30,8 @@ impl TabulatedMobility {
     /// Reads the CSV file described in the module documentation.
     pub fn from_file(path: &Path) -> Result<Self, Error> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            Error::field("", format!("cannot read the file: {e}")).with_origin(&origin)
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::field("", format!("cannot read the file: {e}")).with_origin(&origin))?;
         Self::parse(&text).map_err(|e| e.with_origin(origin))
     }
 
@@ -78,9 +77,7 @@ impl TabulatedMobility {
             }
             let mut vals = [0.0; 73];
             for (c, s) in cells.iter().enumerate() {
-                let v: f64 = s
-                    .parse()
-                    .map_err(|_| at(c, format!("not a number: \"{s}\"")))?;
+                let v: f64 = s.parse().map_err(|_| at(c, format!("not a number: \"{s}\"")))?;
                 if !v.is_finite() {
                     return Err(at(c, format!("must be finite, got {v}")));
                 }
@@ -117,10 +114,7 @@ impl TabulatedMobility {
                 ),
             ));
         }
-        Ok(TabulatedMobility {
-            frequency,
-            mobility,
-        })
+        Ok(TabulatedMobility { frequency, mobility })
     }
 
     /// Mobility at `f` Hz by linear interpolation of real and imaginary parts.

@@ -128,10 +128,7 @@ fn phi1(s: C64, h: f64) -> C64 {
         return C64::new(h, 0.0) * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x / 24.0)));
     }
     let (a, b) = (x.re, x.im);
-    let em1 = C64::new(
-        a.exp_m1() * b.cos() - 2.0 * (0.5 * b).sin().powi(2),
-        a.exp() * b.sin(),
-    );
+    let em1 = C64::new(a.exp_m1() * b.cos() - 2.0 * (0.5 * b).sin().powi(2), a.exp() * b.sin());
     em1 / s
 }
 
@@ -142,9 +139,10 @@ impl TimeDomainModel {
         let real = Realisation::new(model)?;
         let n = real.n_states();
         let (blocks, T) = real_modal_form(&real.A)?;
-        let Tinv = T.clone().try_inverse().ok_or_else(|| {
-            Error::field("", "the modal basis of the time-domain model is singular")
-        })?;
+        let Tinv = T
+            .clone()
+            .try_inverse()
+            .ok_or_else(|| Error::field("", "the modal basis of the time-domain model is singular"))?;
         let B6 = real.B.columns(0, 6).into_owned();
         let Bz = &Tinv * &B6;
         // output rows in physical state coordinates
@@ -175,11 +173,7 @@ impl TimeDomainModel {
                         AinvB[(offset, j)] = Bz[(offset, j)] / sigma;
                     }
                 }
-                Block::Pair {
-                    offset,
-                    sigma,
-                    omega,
-                } => {
+                Block::Pair { offset, sigma, omega } => {
                     // [[σ, ω], [−ω, σ]]⁻¹ = [[σ, −ω], [ω, σ]] / (σ² + ω²)
                     let r = sigma * sigma + omega * omega;
                     for j in 0..6 {
@@ -296,11 +290,7 @@ impl TimeDomainModel {
                         c_d[offset] = 2.0 * k * s.g_d[offset];
                     }
                 }
-                Block::Pair {
-                    offset,
-                    sigma,
-                    omega,
-                } => {
+                Block::Pair { offset, sigma, omega } => {
                     let es = (sigma * h).exp();
                     let (sn, cs) = (omega * h).sin_cos();
                     e.push([es * cs, es * sn, -es * sn, es * cs]);
@@ -372,10 +362,7 @@ impl TimeDomainModel {
 
     fn stored_energy(&self, y: &[f64; ROWS]) -> f64 {
         (0..6)
-            .map(|i| {
-                0.5 * self.ms[i] * y[R_VS + i] * y[R_VS + i]
-                    + 0.5 * self.k[i] * y[R_E + i] * y[R_E + i]
-            })
+            .map(|i| 0.5 * self.ms[i] * y[R_VS + i] * y[R_VS + i] + 0.5 * self.k[i] * y[R_E + i] * y[R_E + i])
             .sum()
     }
 }
@@ -488,11 +475,7 @@ fn real_modal_form(A: &DMatrix<f64>) -> Result<(Vec<Block>, DMatrix<f64>), Error
     for b in &blocks {
         match *b {
             Block::Real { offset, sigma } => az[(offset, offset)] = sigma,
-            Block::Pair {
-                offset,
-                sigma,
-                omega,
-            } => {
+            Block::Pair { offset, sigma, omega } => {
                 az[(offset, offset)] = sigma;
                 az[(offset, offset + 1)] = omega;
                 az[(offset + 1, offset)] = -omega;
@@ -522,11 +505,7 @@ fn lyapunov(blocks: &[Block], Q: &DMatrix<f64>) -> DMatrix<f64> {
     let mat = |b: &Block| -> (usize, usize, [[f64; 2]; 2]) {
         match *b {
             Block::Real { offset, sigma } => (offset, 1, [[sigma, 0.0], [0.0, 0.0]]),
-            Block::Pair {
-                offset,
-                sigma,
-                omega,
-            } => (offset, 2, [[sigma, omega], [-omega, sigma]]),
+            Block::Pair { offset, sigma, omega } => (offset, 2, [[sigma, omega], [-omega, sigma]]),
         }
     };
     for bi in blocks {
@@ -718,11 +697,7 @@ impl Stepper {
         if s.w.len() != self.model.n {
             return Err(Error::field(
                 "state",
-                format!(
-                    "has {} modal states, this model {}",
-                    s.w.len(),
-                    self.model.n
-                ),
+                format!("has {} modal states, this model {}", s.w.len(), self.model.n),
             ));
         }
         self.state.clone_from(s);
@@ -738,8 +713,7 @@ impl Stepper {
 
     fn current_rows(&self) -> [f64; ROWS] {
         let mut y = [0.0; ROWS];
-        self.model
-            .rows(&self.state.w, &self.state.u, self.rot(), &mut y);
+        self.model.rows(&self.state.w, &self.state.u, self.rot(), &mut y);
         y
     }
 
@@ -784,9 +758,7 @@ impl Stepper {
             self.cache[k].used = self.clock;
             return k;
         }
-        let k = (0..CACHE_SLOTS)
-            .min_by_key(|&k| self.cache[k].used)
-            .expect("slots");
+        let k = (0..CACHE_SLOTS).min_by_key(|&k| self.cache[k].used).expect("slots");
         let fresh = self.model.coefficients(h);
         let slot = &mut self.cache[k];
         slot.h = fresh.h;
@@ -818,8 +790,7 @@ impl Stepper {
             // steady × steady, analytic: ∫ Re(A e^{jΩt}) Re(B e^{jΩt}) dt
             let t1 = st.t + h;
             let two = 2.0 * ex.omega;
-            let osc = (C64::from_polar(1.0, two * t1) - C64::from_polar(1.0, two * st.t))
-                / C64::new(0.0, two);
+            let osc = (C64::from_polar(1.0, two * t1) - C64::from_polar(1.0, two * st.t)) / C64::new(0.0, two);
             let mut av = C64::new(0.0, 0.0); // a·V
             for i in 0..6 {
                 av += ex.Y[R_VS + i] * ex.a[i];
@@ -891,11 +862,7 @@ mod tests {
         let s = C64::new(1e-9, 2e-9);
         let approx = h * (1.0 + s * h * 0.5);
         assert!((phi1(s, h) - approx).norm() < 1e-15 * h);
-        for s in [
-            C64::new(-3.0, 40.0),
-            C64::new(0.5, -7.0),
-            C64::new(-200.0, 0.0),
-        ] {
+        for s in [C64::new(-3.0, 40.0), C64::new(0.5, -7.0), C64::new(-200.0, 0.0)] {
             let exact = ((s * h).exp() - 1.0) / s;
             assert!((phi1(s, h) - exact).norm() < 1e-13 * exact.norm());
         }

@@ -60,10 +60,7 @@ fn unknown_key() {
 
 #[test]
 fn wrong_count() {
-    let (t, l) = edited(
-        "stiffness",
-        "stiffness = [3000.0, 1500.0, 1500.0, 1000.0, 1000.0]",
-    );
+    let (t, l) = edited("stiffness", "stiffness = [3000.0, 1500.0, 1500.0, 1000.0, 1000.0]");
     expect_err(&t, "limbs.stiffness", l, &["expected 6", "got 5"]);
     let (t, l) = edited("top = ", "top = [[0.0, 0.13, -0.37], [-0.112583, -0.065]]");
     expect_err(&t, "joints.top", l, &["expected 3"]);
@@ -107,12 +104,7 @@ fn coincident_joints() {
         "bottom = ",
         "bottom = [[-0.039384, 0.216446, 0.0], [-0.137395, 0.171821, 0.0], [-0.039384, 0.216446, 0.0],",
     );
-    expect_err(
-        &t,
-        "joints.bottom[2]",
-        l,
-        &["coincides with joints.bottom[0]"],
-    );
+    expect_err(&t, "joints.bottom[2]", l, &["coincides with joints.bottom[0]"]);
 }
 
 #[test]
@@ -134,17 +126,8 @@ fn negative_static_joint_masses() {
         "density = 7850.0          # kg/m³",
         "density = 7850.0\ncentre = [0.6, 0.0, -0.459]",
     );
-    let line = t
-        .lines()
-        .position(|x| x.starts_with("joint_masses"))
-        .unwrap()
-        + 1;
-    expect_err(
-        &t,
-        "foundation.joint_masses",
-        line,
-        &["negative mass", "tension"],
-    );
+    let line = t.lines().position(|x| x.starts_with("joint_masses")).unwrap() + 1;
+    expect_err(&t, "foundation.joint_masses", line, &["negative mass", "tension"]);
     // explicit masses make it legal
     let t2 = t.replace(
         "joint_masses = \"static\"",
@@ -171,19 +154,11 @@ fn joints_must_be_on_the_plate() {
 #[test]
 fn foundation_kind_and_its_keys() {
     let (t, l) = edited("kind", "kind = \"granite\"");
-    expect_err(
-        &t,
-        "foundation.kind",
-        l,
-        &["clamped-plate", "rigid", "tabulated"],
-    );
+    expect_err(&t, "foundation.kind", l, &["clamped-plate", "rigid", "tabulated"]);
     let (t, _) = edited("kind", "kind = \"rigid\"");
     let e = build(&t).expect_err("plate keys on a rigid foundation");
     assert_eq!(e.path, "foundation.radius", "{e}");
-    assert!(
-        e.to_string().contains("not used by kind = \"rigid\""),
-        "{e}"
-    );
+    assert!(e.to_string().contains("not used by kind = \"rigid\""), "{e}");
     let (t, l) = edited("damping_model", "damping_model = \"coulomb\"");
     expect_err(&t, "foundation.damping_model", l, &["viscous"]);
     let (t, l) = edited("joint_masses", "joint_masses = \"heavy\"");
@@ -220,38 +195,22 @@ fn tabulated_file_errors_name_line_and_reason() {
     let e = TabulatedMobility::parse(&short).unwrap_err();
     assert_eq!(e.line, Some(2));
     assert!(e.to_string().contains("73"), "{e}");
-    let back = format!(
-        "{}\n{}\n{}\n",
-        table_row(1.0),
-        table_row(3.0),
-        table_row(2.0)
-    );
+    let back = format!("{}\n{}\n{}\n", table_row(1.0), table_row(3.0), table_row(2.0));
     let e = TabulatedMobility::parse(&back).unwrap_err();
     assert_eq!(e.line, Some(3));
     assert!(e.to_string().contains("increase"), "{e}");
-    let nan = format!(
-        "{}\n{}\n",
-        table_row(1.0),
-        table_row(2.0).replacen(",0", ",nan", 1)
-    );
+    let nan = format!("{}\n{}\n", table_row(1.0), table_row(2.0).replacen(",0", ",nan", 1));
     let e = TabulatedMobility::parse(&nan).unwrap_err();
     assert_eq!(e.line, Some(2));
     let one = format!("{}\n", table_row(1.0));
-    assert!(TabulatedMobility::parse(&one)
-        .unwrap_err()
-        .to_string()
-        .contains("two"));
+    assert!(TabulatedMobility::parse(&one).unwrap_err().to_string().contains("two"));
 }
 
 #[test]
 fn tabulated_foundation_out_of_range_and_missing_file() {
     let dir = std::env::temp_dir().join(format!("isolator-cfg-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(
-        dir.join("y.csv"),
-        format!("{}\n{}\n", table_row(1.0), table_row(50.0)),
-    )
-    .unwrap();
+    std::fs::write(dir.join("y.csv"), format!("{}\n{}\n", table_row(1.0), table_row(50.0))).unwrap();
     let text = r#"
 name = "on a measured floor"
 [source]

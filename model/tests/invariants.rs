@@ -20,9 +20,7 @@ fn sequential_and_dual_assembly_agree_for_rod_limbs() {
         let model = Model::new(&with_rods(paper(), masses)).unwrap();
         for f in BAND {
             let seq = model.solve(f, &general_force()).unwrap();
-            let dual = model
-                .solve_dual(f, &general_force(), &Vector6::zeros())
-                .unwrap();
+            let dual = model.solve_dual(f, &general_force(), &Vector6::zeros()).unwrap();
             for (name, a, b) in [
                 ("v_S", seq.source_velocity, dual.source_velocity),
                 ("v_C", seq.joint_velocity, dual.joint_velocity),
@@ -40,10 +38,7 @@ fn sequential_and_dual_assembly_agree_for_rod_limbs() {
             let (xi, theta) = model.xi_theta(f).unwrap();
             let f_a = theta * general_force();
             assert!(rel(&(-f_a), &dual.axial_force) < 1e-9, "Θ at {f} Hz");
-            assert!(
-                rel(&(-(xi * f_a)), &dual.axial_force_bottom) < 1e-9,
-                "Ξ at {f} Hz"
-            );
+            assert!(rel(&(-(xi * f_a)), &dual.axial_force_bottom) < 1e-9, "Ξ at {f} Hz");
         }
     }
 }
@@ -66,8 +61,7 @@ fn rod_tends_to_the_spring_damper_as_its_mass_vanishes() {
             let rod = Model::new(&with_rods(paper(), [m; 6])).unwrap();
             let r = rod.solve(f, &general_force()).unwrap();
             errors.push(
-                rel(&r.joint_velocity, &reference.joint_velocity)
-                    .max(rel(&r.axial_force, &reference.axial_force)),
+                rel(&r.joint_velocity, &reference.joint_velocity).max(rel(&r.axial_force, &reference.axial_force)),
             );
         }
         // first order in the rod mass: each tenfold reduction cuts the error about tenfold
@@ -84,13 +78,8 @@ fn massless_sequential_equals_dual_assembly() {
         let model = Model::new(&cfg).unwrap();
         for f in BAND {
             let a = model.solve(f, &general_force()).unwrap();
-            let b = model
-                .solve_dual(f, &general_force(), &Vector6::zeros())
-                .unwrap();
-            assert!(
-                rel(&a.source_velocity, &b.source_velocity) < 1e-10,
-                "{f} Hz"
-            );
+            let b = model.solve_dual(f, &general_force(), &Vector6::zeros()).unwrap();
+            assert!(rel(&a.source_velocity, &b.source_velocity) < 1e-10, "{f} Hz");
             assert!(rel(&a.axial_force, &b.axial_force) < 1e-10, "{f} Hz");
         }
     }
@@ -121,10 +110,7 @@ fn power_balance_holds_for_every_limb_and_foundation_model() {
                 r.power_out,
                 r.power_dissipated
             );
-            assert!(
-                r.power_out > 0.0 && r.power_dissipated > 0.0,
-                "passive at {f} Hz"
-            );
+            assert!(r.power_out > 0.0 && r.power_dissipated > 0.0, "passive at {f} Hz");
         }
     }
 }
@@ -136,14 +122,8 @@ fn coupled_mobility_is_reciprocal() {
         for f in [1.0, 42.0, 120.0] {
             let g = model.coupled_mobility(f).unwrap();
             let scale = g.iter().map(|z| z.norm()).fold(0.0, f64::max);
-            let asym = (g - g.transpose())
-                .iter()
-                .map(|z| z.norm())
-                .fold(0.0, f64::max);
-            assert!(
-                asym < 1e-12 * scale,
-                "{f} Hz: asymmetry {asym:e} of {scale:e}"
-            );
+            let asym = (g - g.transpose()).iter().map(|z| z.norm()).fold(0.0, f64::max);
+            assert!(asym < 1e-12 * scale, "{f} Hz: asymmetry {asym:e} of {scale:e}");
         }
     }
 }
@@ -176,10 +156,7 @@ fn quasi_static_limit_on_a_rigid_foundation_is_the_axial_force_solution() {
     for f in [1e-3, 1e-4, 1e-5] {
         let r = model.solve(f, &force).unwrap();
         let err = rel(&r.axial_force, &expected.map(|x| C64::new(x, 0.0)));
-        assert!(
-            err < 0.5 * last,
-            "error must fall with frequency: {err} after {last}"
-        );
+        assert!(err < 0.5 * last, "error must fall with frequency: {err} after {last}");
         last = err;
     }
     assert!(last < 1e-6, "f(ω→0) vs G⁻¹W: {last}");
@@ -196,23 +173,13 @@ fn single_dof_limit_gives_the_classic_transmissibility() {
     for f in [0.2, 0.8, 1.0, 1.2, 3.0, 10.0, 50.0] {
         let w = 2.0 * std::f64::consts::PI * f;
         let r = model.solve(f, &fz).unwrap();
-        let transmitted: C64 = r
-            .axial_force
-            .iter()
-            .zip(model.d.iter())
-            .map(|(f, s)| f * *s)
-            .sum();
+        let transmitted: C64 = r.axial_force.iter().zip(model.d.iter()).map(|(f, s)| f * *s).sum();
         let t = transmitted.norm();
-        let classic = ((keq * keq + (ceq * w).powi(2))
-            / ((keq - m * w * w).powi(2) + (ceq * w).powi(2)))
-        .sqrt();
+        let classic = ((keq * keq + (ceq * w).powi(2)) / ((keq - m * w * w).powi(2) + (ceq * w).powi(2))).sqrt();
         assert!(rel_scalar(t, classic) < 1e-9, "{f} Hz: {t} vs {classic}");
         // and the motion is purely vertical
         let v = r.source_velocity;
-        let off = [0, 1, 3, 4, 5]
-            .iter()
-            .map(|&i| v[i].norm())
-            .fold(0.0, f64::max);
+        let off = [0, 1, 3, 4, 5].iter().map(|&i| v[i].norm()).fold(0.0, f64::max);
         assert!(off < 1e-9 * v[2].norm(), "{f} Hz: coupled motion {off:e}");
     }
 }
@@ -241,11 +208,7 @@ fn clamped_plate_eigenvalues_match_leissa() {
     for (k, (m, l2)) in leissa.iter().enumerate() {
         assert_eq!(distinct[k].0, *m, "mode {} nodal diameters", k + 1);
         // Leissa prints five significant digits
-        assert!(
-            rel_scalar(distinct[k].1, *l2) < 1e-4,
-            "λ² {} vs {l2}",
-            distinct[k].1
-        );
+        assert!(rel_scalar(distinct[k].1, *l2) < 1e-4, "λ² {} vs {l2}", distinct[k].1);
     }
 }
 
@@ -275,11 +238,7 @@ fn modes_are_mass_normalised_and_orthogonal() {
     for i in 0..modes.len() {
         for j in 0..modes.len() {
             let expect = if i == j { 1.0 } else { 0.0 };
-            assert!(
-                (gram[i][j] - expect).abs() < 1e-4,
-                "gram[{i}][{j}] = {}",
-                gram[i][j]
-            );
+            assert!((gram[i][j] - expect).abs() < 1e-4, "gram[{i}][{j}] = {}", gram[i][j]);
         }
     }
 }
@@ -292,21 +251,14 @@ fn residual_flexibility_completes_the_static_compliance() {
     let g = plate.static_compliance;
     assert!((total - g).abs().max() < 1e-14 * g.abs().max());
     let ratio = |n: usize| {
-        let p = ClampedPlate::new(
-            &plate_of(&with_plate(paper(), |p| p.modes = n)),
-            &cfg.bottom,
-        )
-        .unwrap();
+        let p = ClampedPlate::new(&plate_of(&with_plate(paper(), |p| p.modes = n)), &cfg.bottom).unwrap();
         p.modal_static_compliance().trace() / p.static_compliance.trace()
     };
     let (r30, r60, r240) = (ratio(30), ratio(60), ratio(240));
     assert!((0.90..0.93).contains(&r30), "30 modes: {r30}");
     assert!((0.94..0.965).contains(&r60), "60 modes: {r60}");
     // the modal sum tends to the exact Green's function
-    assert!(
-        r240 > r60 && 1.0 - r240 < 0.5 * (1.0 - r60),
-        "240 modes: {r240}"
-    );
+    assert!(r240 > r60 && 1.0 - r240 < 0.5 * (1.0 - r60), "240 modes: {r240}");
 }
 
 #[test]
@@ -398,10 +350,7 @@ fn time_domain_realisation_has_the_frequency_response_of_section_4() {
         ("paper", paper()),
         ("massless joints", none),
         ("some massless joints", some_massless),
-        (
-            "no residual",
-            with_plate(paper(), |p| p.residual_flexibility = false),
-        ),
+        ("no residual", with_plate(paper(), |p| p.residual_flexibility = false)),
         ("rigid", rigid(paper())),
     ];
     for (name, cfg) in cases {
@@ -421,11 +370,7 @@ fn time_domain_realisation_has_the_frequency_response_of_section_4() {
                     assert!(a.norm() < 1e-15, "{name}: {what} at {f} Hz should vanish");
                     continue;
                 }
-                assert!(
-                    rel(&a, &b) < 1e-9,
-                    "{name}: {what} at {f} Hz: {}",
-                    rel(&a, &b)
-                );
+                assert!(rel(&a, &b) < 1e-9, "{name}: {what} at {f} Hz: {}", rel(&a, &b));
             }
         }
     }
@@ -446,16 +391,8 @@ fn paper_geometry_reproduces_table_1_lengths() {
     let model = Model::new(&paper()).unwrap();
     let expected = [0.382, 0.440, 0.440, 0.440, 0.382, 0.440];
     for i in 0..6 {
-        assert!(
-            (model.geometry.length[i] - expected[i]).abs() < 1e-6,
-            "l{}",
-            i + 1
-        );
+        assert!((model.geometry.length[i] - expected[i]).abs() < 1e-6, "l{}", i + 1);
         assert!(model.geometry.S[i].z < 0.0, "S_{} points up", i + 1);
-        assert!(
-            model.static_axial_force[i] < 0.0,
-            "limb {} in compression",
-            i + 1
-        );
+        assert!(model.static_axial_force[i] < 0.0, "limb {} in compression", i + 1);
     }
 }

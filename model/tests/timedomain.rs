@@ -69,10 +69,7 @@ fn a_start_from_rest_settles_onto_the_steady_state() {
     let r = model.solve(F0, &paper_force()).unwrap();
     let mut s = Stepper::new(excited(&model), 0.0, [0.0; 6], false);
     let o = s.outputs();
-    assert!(
-        o.source_velocity.iter().all(|v| v.abs() < 1e-15),
-        "starts at rest"
-    );
+    assert!(o.source_velocity.iter().all(|v| v.abs() < 1e-15), "starts at rest");
     assert!(steady_error(&o, &r, 0.0) > 0.5, "not yet steady");
     let h = 5e-3;
     for _ in 0..60_000 {
@@ -106,10 +103,7 @@ fn steady_energies_over_whole_periods_match_the_mobility_powers() {
             o.energy_out,
             r.power_out * t
         );
-        assert!(
-            rel(o.energy_dissipated, r.power_dissipated * t) < 1e-6,
-            "h {h}: E_diss"
-        );
+        assert!(rel(o.energy_dissipated, r.power_dissipated * t) < 1e-6, "h {h}: E_diss");
         assert!(rel(o.energy_in, o.energy_out + o.energy_dissipated) < 1e-6);
         // instantaneous powers average to the harmonic ones: p_in = F_S·v_S at t
         let fs = A.map(|a| a * (2.0 * PI * F0 * t).cos());
@@ -131,13 +125,11 @@ fn dense(model: &Model) -> Dense {
     let n = real.M.nrows();
     let minv = real.M.clone().try_inverse().unwrap();
     let mut a = DMatrix::zeros(2 * n, 2 * n);
-    a.view_mut((0, n), (n, n))
-        .copy_from(&DMatrix::identity(n, n));
+    a.view_mut((0, n), (n, n)).copy_from(&DMatrix::identity(n, n));
     a.view_mut((n, 0), (n, n)).copy_from(&(-&minv * &real.K));
     a.view_mut((n, n), (n, n)).copy_from(&(-&minv * &real.C));
     let mut b = DMatrix::zeros(2 * n, 6);
-    b.view_mut((n, 0), (n, 6))
-        .copy_from(&(&minv * real.Bq.columns(0, 6)));
+    b.view_mut((n, 0), (n, 6)).copy_from(&(&minv * real.Bq.columns(0, 6)));
     Dense { a, b, real }
 }
 
@@ -149,10 +141,7 @@ impl Dense {
         m.view_mut((0, 0), (n, n)).copy_from(&(&self.a * h));
         m.view_mut((0, n), (n, 6)).copy_from(&(&self.b * h));
         let e = m.exp();
-        (
-            e.view((0, 0), (n, n)).into_owned(),
-            e.view((0, n), (n, 6)).into_owned(),
-        )
+        (e.view((0, 0), (n, n)).into_owned(), e.view((0, n), (n, 6)).into_owned())
     }
 
     fn outputs(&self, x: &DVector<f64>) -> ([f64; 6], [f64; 6], [f64; 6], f64) {
@@ -164,12 +153,7 @@ impl Dense {
         let vc = &self.real.Wq * qd;
         let f: [f64; 6] = std::array::from_fn(|i| self.real.k[i] * e[i] + self.real.c[i] * ed[i]);
         let pd = (0..6).map(|i| self.real.c[i] * ed[i] * ed[i]).sum();
-        (
-            std::array::from_fn(|i| qd[i]),
-            f,
-            std::array::from_fn(|i| vc[i]),
-            pd,
-        )
+        (std::array::from_fn(|i| qd[i]), f, std::array::from_fn(|i| vc[i]), pd)
     }
 }
 
@@ -185,9 +169,7 @@ fn held_inputs_give_the_exact_zero_order_hold_solution() {
     let (phi_fine, gam_fine) = d.zoh(h / 64.0);
     let mut seed = 7u64;
     let mut rnd = || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
     };
     let mut worst: f64 = 0.0;
@@ -196,14 +178,7 @@ fn held_inputs_give_the_exact_zero_order_hold_solution() {
     let mut u = [0.0; 6];
     for step in 0..600 {
         if step % 25 == 0 {
-            u = [
-                10.0 * rnd(),
-                10.0 * rnd(),
-                30.0 * rnd(),
-                rnd(),
-                rnd(),
-                rnd(),
-            ];
+            u = [10.0 * rnd(), 10.0 * rnd(), 30.0 * rnd(), rnd(), rnd(), rnd()];
             s.set_input(u);
         }
         let uv = DVector::from_row_slice(&u);
@@ -216,12 +191,8 @@ fn held_inputs_give_the_exact_zero_order_hold_solution() {
             p.push(d.outputs(&xf).3);
         }
         let hs = h / 64.0;
-        e_diss_quadrature += hs / 3.0
-            * (p[0]
-                + p[64]
-                + (1..64)
-                    .map(|k| if k % 2 == 1 { 4.0 } else { 2.0 } * p[k])
-                    .sum::<f64>());
+        e_diss_quadrature +=
+            hs / 3.0 * (p[0] + p[64] + (1..64).map(|k| if k % 2 == 1 { 4.0 } else { 2.0 } * p[k]).sum::<f64>());
         x = &phi * &x + &gam * &uv;
         s.step(h);
         let o = s.outputs();
@@ -276,10 +247,7 @@ fn variable_steps_land_on_the_fixed_step_trajectory() {
             );
         }
         assert!((a.energy_in - b.energy_in).abs() < 1e-9 * a.energy_in.abs().max(1e-30));
-        assert!(
-            (a.energy_dissipated - b.energy_dissipated).abs()
-                < 1e-9 * a.energy_dissipated.abs().max(1e-30)
-        );
+        assert!((a.energy_dissipated - b.energy_dissipated).abs() < 1e-9 * a.energy_dissipated.abs().max(1e-30));
     }
 }
 

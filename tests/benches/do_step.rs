@@ -13,11 +13,7 @@ use std::hint::black_box;
 
 fn excited(i: &Instance) {
     assert_eq!(
-        i.set_real(&[
-            ("excitation.Fx", 1.0),
-            ("excitation.Fz", 1.0),
-            ("excitation.My", 1.0)
-        ]),
+        i.set_real(&[("excitation.Fx", 1.0), ("excitation.Fz", 1.0), ("excitation.My", 1.0)]),
         OK
     );
     assert_eq!(i.set_boolean(&[("excitation.startSteady", true)]), OK);

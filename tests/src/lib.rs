@@ -29,8 +29,7 @@ pub const FATAL: i32 = 4;
 /// `dest` (absolute paths, `..`, drive prefixes) and symbolic links.
 pub fn unpack(fmu: &Path, dest: &Path) -> Result<(), String> {
     let file = std::fs::File::open(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
-    let mut zip = zip::ZipArchive::new(file)
-        .map_err(|e| format!("{}: not a zip archive: {e}", fmu.display()))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: not a zip archive: {e}", fmu.display()))?;
     std::fs::create_dir_all(dest).map_err(|e| e.to_string())?;
     for i in 0..zip.len() {
         let mut entry = zip.by_index(i).map_err(|e| e.to_string())?;
@@ -48,10 +47,7 @@ pub fn unpack(fmu: &Path, dest: &Path) -> Result<(), String> {
             ));
         }
         if entry.is_symlink() {
-            return Err(format!(
-                "{}: entry \"{name}\" is a symbolic link",
-                fmu.display()
-            ));
+            return Err(format!("{}: entry \"{name}\" is a symbolic link", fmu.display()));
         }
         let out = dest.join(rel);
         if entry.is_dir() {
@@ -246,10 +242,7 @@ impl ModelDescription {
 
     /// The variable called `name`.
     pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
-        self.model_variables
-            .variables
-            .iter()
-            .find(|v| v.name == name)
+        self.model_variables.variables.iter().find(|v| v.name == name)
     }
 }
 
@@ -277,8 +270,7 @@ pub struct Functions {
     pub fmi2GetTypesPlatform: unsafe extern "C" fn() -> Str,
     pub fmi2GetVersion: unsafe extern "C" fn() -> Str,
     pub fmi2SetDebugLogging: unsafe extern "C" fn(Component, i32, usize, *const Str) -> i32,
-    pub fmi2Instantiate:
-        unsafe extern "C" fn(Str, i32, Str, Str, *const c_void, i32, i32) -> Component,
+    pub fmi2Instantiate: unsafe extern "C" fn(Str, i32, Str, Str, *const c_void, i32, i32) -> Component,
     pub fmi2FreeInstance: unsafe extern "C" fn(Component),
     pub fmi2SetupExperiment: unsafe extern "C" fn(Component, i32, f64, f64, i32, f64) -> i32,
     pub fmi2EnterInitializationMode: unsafe extern "C" fn(Component) -> i32,
@@ -297,23 +289,12 @@ pub struct Functions {
     pub fmi2SetFMUstate: unsafe extern "C" fn(Component, *mut c_void) -> i32,
     pub fmi2FreeFMUstate: unsafe extern "C" fn(Component, *mut *mut c_void) -> i32,
     pub fmi2SerializedFMUstateSize: unsafe extern "C" fn(Component, *mut c_void, *mut usize) -> i32,
-    pub fmi2SerializeFMUstate:
-        unsafe extern "C" fn(Component, *mut c_void, *mut c_char, usize) -> i32,
-    pub fmi2DeSerializeFMUstate:
-        unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> i32,
-    pub fmi2GetDirectionalDerivative: unsafe extern "C" fn(
-        Component,
-        *const u32,
-        usize,
-        *const u32,
-        usize,
-        *const f64,
-        *mut f64,
-    ) -> i32,
-    pub fmi2SetRealInputDerivatives:
-        unsafe extern "C" fn(Component, *const u32, usize, *const i32, *const f64) -> i32,
-    pub fmi2GetRealOutputDerivatives:
-        unsafe extern "C" fn(Component, *const u32, usize, *const i32, *mut f64) -> i32,
+    pub fmi2SerializeFMUstate: unsafe extern "C" fn(Component, *mut c_void, *mut c_char, usize) -> i32,
+    pub fmi2DeSerializeFMUstate: unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> i32,
+    pub fmi2GetDirectionalDerivative:
+        unsafe extern "C" fn(Component, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> i32,
+    pub fmi2SetRealInputDerivatives: unsafe extern "C" fn(Component, *const u32, usize, *const i32, *const f64) -> i32,
+    pub fmi2GetRealOutputDerivatives: unsafe extern "C" fn(Component, *const u32, usize, *const i32, *mut f64) -> i32,
     pub fmi2DoStep: unsafe extern "C" fn(Component, f64, f64, i32) -> i32,
     pub fmi2CancelStep: unsafe extern "C" fn(Component) -> i32,
     pub fmi2GetStatus: unsafe extern "C" fn(Component, i32, *mut i32) -> i32,
@@ -372,14 +353,7 @@ type Log = Arc<Mutex<Vec<LogMessage>>>;
 /// stable, so this takes the FMU's `"%s"` format and its one argument as
 /// fixed parameters; on x86-64 System V both arrive in the same registers
 /// (rdi … r9) as for the variadic call.
-unsafe extern "C" fn logger(
-    env: *mut c_void,
-    _name: Str,
-    status: i32,
-    category: Str,
-    format: Str,
-    arg: Str,
-) {
+unsafe extern "C" fn logger(env: *mut c_void, _name: Str, status: i32, category: Str, format: Str, arg: Str) {
     if env.is_null() {
         return;
     }
@@ -406,14 +380,12 @@ impl Fmu {
     /// Unpacks `fmu` into `dir` and loads its linux64 binary.
     pub fn load(fmu: &Path, dir: &Path) -> Result<Fmu, String> {
         unpack(fmu, dir)?;
-        let xml =
-            std::fs::read_to_string(dir.join("modelDescription.xml")).map_err(|e| e.to_string())?;
+        let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).map_err(|e| e.to_string())?;
         let md = ModelDescription::parse(&xml)?;
         let id = md.co_simulation.model_identifier.clone();
         let so = dir.join("binaries/linux64").join(format!("{id}.so"));
         // SAFETY: loading the FMU's own binary, as every importer does.
-        let lib = unsafe { libloading::Library::new(&so) }
-            .map_err(|e| format!("{}: {e}", so.display()))?;
+        let lib = unsafe { libloading::Library::new(&so) }.map_err(|e| format!("{}: {e}", so.display()))?;
         let fns = unsafe {
             resolve!(
                 lib,
@@ -471,10 +443,7 @@ impl Fmu {
 
     /// Value reference of `name` (panics with the name if unknown).
     pub fn vr(&self, name: &str) -> u32 {
-        let i = self
-            .by_name
-            .get(name)
-            .unwrap_or_else(|| panic!("no variable {name}"));
+        let i = self.by_name.get(name).unwrap_or_else(|| panic!("no variable {name}"));
         self.md.model_variables.variables[*i].vr
     }
 
@@ -500,10 +469,7 @@ impl Fmu {
         // SAFETY: the variadic pointer type is what fmi2CallbackLogger is;
         // see `logger` for why a fixed-argument function stands in for it.
         let lg: LoggerFn = unsafe {
-            std::mem::transmute::<
-                unsafe extern "C" fn(*mut c_void, Str, i32, Str, Str, Str),
-                LoggerFn,
-            >(logger)
+            std::mem::transmute::<unsafe extern "C" fn(*mut c_void, Str, i32, Str, Str, Str), LoggerFn>(logger)
         };
         let callbacks = Box::new(CallbackFunctions {
             logger: Some(lg),
@@ -520,9 +486,7 @@ impl Fmu {
                 cname.as_ptr(),
                 fmu_type,
                 cguid.as_ptr(),
-                cres.as_ref()
-                    .map(|c| c.as_ptr())
-                    .unwrap_or(std::ptr::null()),
+                cres.as_ref().map(|c| c.as_ptr()).unwrap_or(std::ptr::null()),
                 &*callbacks as *const CallbackFunctions as *const c_void,
                 0,
                 1,
@@ -574,16 +538,7 @@ impl Instance<'_> {
 
     /// fmi2SetupExperiment.
     pub fn setup(&self, start: f64, stop: Option<f64>) -> i32 {
-        unsafe {
-            (self.fmu.fns.fmi2SetupExperiment)(
-                self.c,
-                0,
-                0.0,
-                start,
-                stop.is_some() as i32,
-                stop.unwrap_or(0.0),
-            )
-        }
+        unsafe { (self.fmu.fns.fmi2SetupExperiment)(self.c, 0, 0.0, start, stop.is_some() as i32, stop.unwrap_or(0.0)) }
     }
 
     /// fmi2EnterInitializationMode.
@@ -661,10 +616,7 @@ impl Instance<'_> {
     /// fmi2GetFMUstate into a new state.
     pub fn get_state(&self) -> FmuState {
         let mut s: *mut c_void = std::ptr::null_mut();
-        assert_eq!(
-            unsafe { (self.fmu.fns.fmi2GetFMUstate)(self.c, &mut s) },
-            OK
-        );
+        assert_eq!(unsafe { (self.fmu.fns.fmi2GetFMUstate)(self.c, &mut s) }, OK);
         FmuState(s)
     }
 
@@ -688,9 +640,7 @@ impl Instance<'_> {
             OK
         );
         let mut buf = vec![0u8; n];
-        let st = unsafe {
-            (self.fmu.fns.fmi2SerializeFMUstate)(self.c, s, buf.as_mut_ptr() as *mut c_char, n)
-        };
+        let st = unsafe { (self.fmu.fns.fmi2SerializeFMUstate)(self.c, s, buf.as_mut_ptr() as *mut c_char, n) };
         assert_eq!(st, OK);
         buf
     }
@@ -699,12 +649,7 @@ impl Instance<'_> {
     pub fn deserialize(&self, bytes: &[u8]) -> Result<FmuState, i32> {
         let mut s: *mut c_void = std::ptr::null_mut();
         let st = unsafe {
-            (self.fmu.fns.fmi2DeSerializeFMUstate)(
-                self.c,
-                bytes.as_ptr() as *const c_char,
-                bytes.len(),
-                &mut s,
-            )
+            (self.fmu.fns.fmi2DeSerializeFMUstate)(self.c, bytes.as_ptr() as *const c_char, bytes.len(), &mut s)
         };
         if st == OK {
             Ok(FmuState(s))

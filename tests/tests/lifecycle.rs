@@ -26,11 +26,7 @@ fn full_lifecycle_with_logging_of_events() {
     assert_eq!(i.enter_init(), OK);
     assert_eq!(i.set_real(&[("source.Fz", 10.0)]), OK);
     assert_eq!(i.exit_init(), OK);
-    assert!(
-        i.logged(&["model assembled", "84 states"]),
-        "{:?}",
-        i.take_log()
-    );
+    assert!(i.logged(&["model assembled", "84 states"]), "{:?}", i.take_log());
     let mut t = 0.0;
     for _ in 0..10 {
         assert_eq!(i.do_step(t, 0.01), OK);
@@ -48,11 +44,7 @@ fn full_lifecycle_with_logging_of_events() {
 
 fn illegal(i: &Instance, status: i32, what: &str) {
     assert_eq!(status, ERROR, "{what} must be refused");
-    assert!(
-        i.logged(&["Illegal call sequence"]),
-        "{what}: {:?}",
-        i.take_log()
-    );
+    assert!(i.logged(&["Illegal call sequence"]), "{what}: {:?}", i.take_log());
     i.take_log();
 }
 
@@ -80,16 +72,8 @@ fn illegal_calls_are_refused_with_the_standard_message() {
         i.initialize(0.0);
         i.terminate();
     };
-    check(
-        "DoStep before initialization",
-        &|i| i.do_step(0.0, 0.1),
-        &none,
-    );
-    check(
-        "ExitInitializationMode before Enter",
-        &|i| i.exit_init(),
-        &none,
-    );
+    check("DoStep before initialization", &|i| i.do_step(0.0, 0.1), &none);
+    check("ExitInitializationMode before Enter", &|i| i.exit_init(), &none);
     check(
         "GetReal when instantiated",
         &|i| {
@@ -100,26 +84,14 @@ fn illegal_calls_are_refused_with_the_standard_message() {
     );
     check("Terminate when instantiated", &|i| i.terminate(), &none);
     check("EnterInitializationMode twice", &|i| i.enter_init(), &init);
-    check(
-        "DoStep in initialization mode",
-        &|i| i.do_step(0.0, 0.1),
-        &init,
-    );
+    check("DoStep in initialization mode", &|i| i.do_step(0.0, 0.1), &init);
     check(
         "SetupExperiment after initialization",
         &|i| i.setup(0.0, None),
         &stepping,
     );
-    check(
-        "EnterInitializationMode when stepping",
-        &|i| i.enter_init(),
-        &stepping,
-    );
-    check(
-        "DoStep after Terminate",
-        &|i| i.do_step(0.0, 0.1),
-        &terminated,
-    );
+    check("EnterInitializationMode when stepping", &|i| i.enter_init(), &stepping);
+    check("DoStep after Terminate", &|i| i.do_step(0.0, 0.1), &terminated);
     check(
         "SetReal after Terminate",
         &|i| i.set_real(&[("source.Fx", 1.0)]),
@@ -146,9 +118,7 @@ fn null_components_and_free_null() {
 fn wrong_guid_and_model_exchange_are_refused_at_instantiate() {
     let fmu = load_default("guid");
     let res = fmu.resource_uri();
-    let Err(log) =
-        fmu.instantiate_with("x", "{00000000-0000-0000-0000-000000000000}", 1, Some(&res))
-    else {
+    let Err(log) = fmu.instantiate_with("x", "{00000000-0000-0000-0000-000000000000}", 1, Some(&res)) else {
         panic!("a wrong GUID must give NULL")
     };
     assert!(
@@ -159,10 +129,7 @@ fn wrong_guid_and_model_exchange_are_refused_at_instantiate() {
     let Err(log) = fmu.instantiate_with("x", &fmu.md.guid.clone(), 0, Some(&res)) else {
         panic!("fmi2ModelExchange must give NULL")
     };
-    assert!(
-        log.iter().any(|m| m.message.contains("fmi2CoSimulation")),
-        "{log:?}"
-    );
+    assert!(log.iter().any(|m| m.message.contains("fmi2CoSimulation")), "{log:?}");
     // every accepted spelling of the resource URI
     let dir = fmu.dir.join("resources");
     for uri in [
@@ -171,8 +138,7 @@ fn wrong_guid_and_model_exchange_are_refused_at_instantiate() {
         format!("file://localhost{}/", dir.display()),
     ] {
         assert!(
-            fmu.instantiate_with("x", &fmu.md.guid.clone(), 1, Some(&uri))
-                .is_ok(),
+            fmu.instantiate_with("x", &fmu.md.guid.clone(), 1, Some(&uri)).is_ok(),
             "{uri}"
         );
     }
@@ -192,17 +158,9 @@ fn error_naming(i: &Instance, status: i32, words: &[&str]) {
 fn bad_inputs_get_fmi2error_and_a_message_naming_variable_and_reason() {
     let fmu = load_default("bad");
     let i = fmu.instantiate("bad").unwrap();
-    error_naming(
-        &i,
-        i.set_real(&[("limb[1].k", -3.0)]),
-        &["limb[1].k", "> 0"],
-    );
+    error_naming(&i, i.set_real(&[("limb[1].k", -3.0)]), &["limb[1].k", "> 0"]);
     i.reset();
-    error_naming(
-        &i,
-        i.set_real(&[("plate.thickness", 0.0)]),
-        &["plate.thickness", "> 0"],
-    );
+    error_naming(&i, i.set_real(&[("plate.thickness", 0.0)]), &["plate.thickness", "> 0"]);
     i.reset();
     error_naming(
         &i,
@@ -212,40 +170,24 @@ fn bad_inputs_get_fmi2error_and_a_message_naming_variable_and_reason() {
     i.reset();
     error_naming(&i, i.set_real(&[("plate.nu", 0.5)]), &["plate.nu"]);
     i.reset();
-    error_naming(
-        &i,
-        i.set_integer(&[("plate.nModes", 0)]),
-        &["plate.nModes", "between"],
-    );
+    error_naming(&i, i.set_integer(&[("plate.nModes", 0)]), &["plate.nModes", "between"]);
     i.reset();
-    error_naming(
-        &i,
-        i.set_integer(&[("limb[2].topJoint", 4)]),
-        &["limb[2].topJoint"],
-    );
+    error_naming(&i, i.set_integer(&[("limb[2].topJoint", 4)]), &["limb[2].topJoint"]);
     i.reset();
     // unknown value reference, output set, wrong type
     let mut v = [0.0];
     let s = unsafe { (fmu.fns.fmi2SetReal)(i.c, [99_999u32].as_ptr(), 1, v.as_ptr()) };
     error_naming(&i, s, &["unknown value reference 99999"]);
     i.reset();
-    error_naming(
-        &i,
-        i.set_real(&[("limb[1].f", 1.0)]),
-        &["limb[1].f", "output"],
-    );
+    error_naming(&i, i.set_real(&[("limb[1].f", 1.0)]), &["limb[1].f", "output"]);
     i.reset();
     let mut iv = [0i32];
-    let s = unsafe {
-        (fmu.fns.fmi2GetInteger)(i.c, [fmu.vr("limb[1].k")].as_ptr(), 1, iv.as_mut_ptr())
-    };
+    let s = unsafe { (fmu.fns.fmi2GetInteger)(i.c, [fmu.vr("limb[1].k")].as_ptr(), 1, iv.as_mut_ptr()) };
     // GetInteger is illegal when instantiated, so initialise first
     assert_eq!(s, ERROR);
     i.reset();
     i.initialize(0.0);
-    let s = unsafe {
-        (fmu.fns.fmi2GetInteger)(i.c, [fmu.vr("limb[1].k")].as_ptr(), 1, iv.as_mut_ptr())
-    };
+    let s = unsafe { (fmu.fns.fmi2GetInteger)(i.c, [fmu.vr("limb[1].k")].as_ptr(), 1, iv.as_mut_ptr()) };
     error_naming(&i, s, &["limb[1].k", "not Integer"]);
     i.reset();
     // non-finite input while stepping: refused, the old value kept
@@ -285,35 +227,22 @@ fn model_errors_at_initialization_name_the_parameters() {
     let fmu = load_default("model-errors");
     let i = fmu.instantiate("m").unwrap();
     // all limbs to B1: G singular
-    let all_b1: Vec<(String, i32)> = (1..=6)
-        .map(|k| (format!("limb[{k}].topJoint"), 1))
-        .collect();
+    let all_b1: Vec<(String, i32)> = (1..=6).map(|k| (format!("limb[{k}].topJoint"), 1)).collect();
     let pairs: Vec<(&str, i32)> = all_b1.iter().map(|(n, v)| (n.as_str(), *v)).collect();
     assert_eq!(i.set_integer(&pairs), OK);
     i.setup(0.0, None);
     i.enter_init();
-    error_naming(
-        &i,
-        i.exit_init(),
-        &["joint coordinates", "condition number"],
-    );
+    error_naming(&i, i.exit_init(), &["joint coordinates", "condition number"]);
     assert_eq!(i.reset(), OK);
     // the centre of mass far outside the joints: limbs in tension, negative static joint masses
     assert_eq!(i.set_real(&[("source.c.x", 0.6)]), OK);
     i.setup(0.0, None);
     i.enter_init();
-    error_naming(
-        &i,
-        i.exit_init(),
-        &["plate.staticJointMasses", "negative mass"],
-    );
+    error_naming(&i, i.exit_init(), &["plate.staticJointMasses", "negative mass"]);
     assert_eq!(i.reset(), OK);
     // a massless joint whose limb has no damper
     assert_eq!(i.set_boolean(&[("plate.staticJointMasses", false)]), OK);
-    assert_eq!(
-        i.set_real(&[("joint[2].mass", 0.0), ("limb[2].c", 0.0)]),
-        OK
-    );
+    assert_eq!(i.set_real(&[("joint[2].mass", 0.0), ("limb[2].c", 0.0)]), OK);
     i.setup(0.0, None);
     i.enter_init();
     error_naming(&i, i.exit_init(), &["limb[2].c", "no damper"]);
@@ -366,21 +295,12 @@ fn the_model_description_matches_the_variable_table() {
         };
         let ty = ty.unwrap_or_else(|| panic!("{} has the type of the table", x.name));
         if let Some(u) = &ty.unit {
-            assert!(
-                units.contains(&u.as_str()),
-                "unit {u} of {} is declared",
-                x.name
-            );
+            assert!(units.contains(&u.as_str()), "unit {u} of {} is declared", x.name);
             assert_eq!(Some(u.as_str()), v.unit);
         }
         match (v.causality, x.causality.as_deref(), start) {
             (Causality::Parameter, Some("parameter"), Start::Real(s)) => {
-                assert_eq!(
-                    ty.start.as_deref().unwrap().parse::<f64>().unwrap(),
-                    s,
-                    "{}",
-                    x.name
-                );
+                assert_eq!(ty.start.as_deref().unwrap().parse::<f64>().unwrap(), s, "{}", x.name);
                 assert_eq!(x.variability.as_deref(), Some("fixed"));
             }
             (Causality::Parameter, Some("parameter"), _) => assert!(ty.start.is_some()),
@@ -399,10 +319,7 @@ fn the_model_description_matches_the_variable_table() {
         .map(|(i, _)| i + 1)
         .collect();
     let ms = md.model_structure.outputs.as_ref().unwrap();
-    assert_eq!(
-        ms.unknowns.iter().map(|u| u.index).collect::<Vec<_>>(),
-        outputs
-    );
+    assert_eq!(ms.unknowns.iter().map(|u| u.index).collect::<Vec<_>>(), outputs);
     let inputs: Vec<usize> = vars
         .iter()
         .enumerate()
@@ -425,10 +342,7 @@ fn the_model_description_matches_the_variable_table() {
         }
     }
     let iu = md.model_structure.initial_unknowns.as_ref().unwrap();
-    assert_eq!(
-        iu.unknowns.iter().map(|u| u.index).collect::<Vec<_>>(),
-        outputs
-    );
+    assert_eq!(iu.unknowns.iter().map(|u| u.index).collect::<Vec<_>>(), outputs);
     let cats: Vec<&str> = md
         .log_categories
         .as_ref()
@@ -441,11 +355,9 @@ fn the_model_description_matches_the_variable_table() {
         assert!(cats.contains(&c), "{c}");
     }
     // the archive's documentation and resources
-    assert!(
-        std::fs::read_to_string(fmu.dir.join("documentation/index.html"))
-            .unwrap()
-            .contains("limb[1].f")
-    );
+    assert!(std::fs::read_to_string(fmu.dir.join("documentation/index.html"))
+        .unwrap()
+        .contains("limb[1].f"));
     assert!(IsolatorConfig::from_file(&fmu.dir.join("resources/config.toml")).is_ok());
 }
 
@@ -487,17 +399,10 @@ fn debug_logging_filters_categories() {
     i.reset();
     let cat = std::ffi::CString::new("logEvents").unwrap();
     let cats = [cat.as_ptr()];
-    assert_eq!(
-        unsafe { (fmu.fns.fmi2SetDebugLogging)(i.c, 1, 1, cats.as_ptr()) },
-        OK
-    );
+    assert_eq!(unsafe { (fmu.fns.fmi2SetDebugLogging)(i.c, 1, 1, cats.as_ptr()) }, OK);
     i.take_log();
     i.initialize(0.0);
-    assert!(
-        i.logged(&["simulation starts at t = 0"]),
-        "{:?}",
-        i.take_log()
-    );
+    assert!(i.logged(&["simulation starts at t = 0"]), "{:?}", i.take_log());
     let bad = std::ffi::CString::new("logNonsense").unwrap();
     let cats = [bad.as_ptr()];
     let s = unsafe { (fmu.fns.fmi2SetDebugLogging)(i.c, 1, 1, cats.as_ptr()) };

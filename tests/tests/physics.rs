@@ -57,12 +57,7 @@ fn mobility_amplitudes() -> Vec<C64> {
     let f = Vector6::from_fn(|k, _| C64::new([1.0, 0.0, 1.0, 0.0, 1.0, 0.0][k], 0.0));
     let r = model.solve(F0, &f).unwrap();
     let mut v = Vec::new();
-    for x in [
-        r.source_velocity,
-        r.axial_force,
-        r.joint_velocity,
-        r.joint_force,
-    ] {
+    for x in [r.source_velocity, r.axial_force, r.joint_velocity, r.joint_force] {
         v.extend(x.iter().copied());
     }
     v
@@ -74,12 +69,7 @@ fn steady_120_hz_equals_the_mobility_model_at_every_communication_point() {
     let amp = mobility_amplitudes();
     // scale per group of six (velocities, forces, …)
     let scale: Vec<f64> = (0..4)
-        .map(|g| {
-            amp[6 * g..6 * g + 6]
-                .iter()
-                .map(|z| z.norm())
-                .fold(0.0, f64::max)
-        })
+        .map(|g| amp[6 * g..6 * g + 6].iter().map(|z| z.norm()).fold(0.0, f64::max))
         .collect();
     for h in [1e-5, 1e-4, 1e-3, 5e-3] {
         let i = fmu.instantiate("steady").unwrap();
@@ -147,8 +137,7 @@ impl Exact {
         let n = real.M.nrows();
         let minv = real.M.clone().try_inverse().unwrap();
         let mut m = DMatrix::zeros(2 * n + 6, 2 * n + 6);
-        m.view_mut((0, n), (n, n))
-            .copy_from(&DMatrix::identity(n, n));
+        m.view_mut((0, n), (n, n)).copy_from(&DMatrix::identity(n, n));
         m.view_mut((n, 0), (n, n)).copy_from(&(-&minv * &real.K));
         m.view_mut((n, n), (n, n)).copy_from(&(-&minv * &real.C));
         m.view_mut((n, 2 * n), (n, 6))
@@ -168,9 +157,7 @@ impl Exact {
         let e = &self.real.L * q;
         let ed = &self.real.L * qd;
         let vc = &self.real.Wq * qd;
-        let f: Vec<f64> = (0..6)
-            .map(|i| self.real.k[i] * e[i] + self.real.c[i] * ed[i])
-            .collect();
+        let f: Vec<f64> = (0..6).map(|i| self.real.k[i] * e[i] + self.real.c[i] * ed[i]).collect();
         let mut y: Vec<f64> = (0..6).map(|i| qd[i]).collect();
         y.extend(&f);
         y.extend(vc.iter());
@@ -189,9 +176,7 @@ fn piecewise_constant_inputs_give_the_exact_held_input_solution() {
     let mut x = DVector::zeros(2 * exact.n);
     let mut seed = 11u64;
     let mut rnd = || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
     };
     let names = [
@@ -257,10 +242,7 @@ fn instances_are_independent_interleaved_and_on_two_threads() {
     setup(&b, 5000.0);
     let alone_b = run(&b, 200, 1e-3, 0.0);
     drop(b);
-    assert_ne!(
-        alone_a, alone_b,
-        "different parameters give different results"
-    );
+    assert_ne!(alone_a, alone_b, "different parameters give different results");
     // interleaved
     let a = fmu.instantiate("a").unwrap();
     let b = fmu.instantiate("b").unwrap();
@@ -381,10 +363,7 @@ fn variable_step_sizes_land_on_the_fixed_step_trajectory() {
         let (a, b) = (fixed.get_real(&OUT), var.get_real(&OUT));
         let scale = a.iter().map(|x| x.abs()).fold(0.0, f64::max);
         for (x, y) in a.iter().zip(&b) {
-            assert!(
-                (x - y).abs() < 1e-9 * scale,
-                "after {n} base steps: {x} vs {y}"
-            );
+            assert!((x - y).abs() < 1e-9 * scale, "after {n} base steps: {x} vs {y}");
         }
     }
 }

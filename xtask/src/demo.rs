@@ -34,10 +34,7 @@ pub fn compare(fmu_path: &Path, config: Option<&Path>, out: &Path) -> Result<(),
     }
     let pairs: Vec<(&str, f64)> = starts.iter().map(|(n, v)| (n.as_str(), *v)).collect();
     if inst.set_real(&pairs) != OK || inst.set_boolean(&[("excitation.startSteady", true)]) != OK {
-        return Err(format!(
-            "setting the excitation failed: {:?}",
-            inst.take_log()
-        ));
+        return Err(format!("setting the excitation failed: {:?}", inst.take_log()));
     }
     inst.initialize(0.0);
 
@@ -50,21 +47,11 @@ pub fn compare(fmu_path: &Path, config: Option<&Path>, out: &Path) -> Result<(),
     names.extend((1..=6).map(|i| format!("joint[{i}].F")));
     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
     let mut amps: Vec<C64> = Vec::new();
-    for x in [
-        r.source_velocity,
-        r.axial_force,
-        r.joint_velocity,
-        r.joint_force,
-    ] {
+    for x in [r.source_velocity, r.axial_force, r.joint_velocity, r.joint_force] {
         amps.extend(x.iter().copied());
     }
     let scale: Vec<f64> = (0..4)
-        .map(|g| {
-            amps[6 * g..6 * g + 6]
-                .iter()
-                .map(|z| z.norm())
-                .fold(0.0, f64::max)
-        })
+        .map(|g| amps[6 * g..6 * g + 6].iter().map(|z| z.norm()).fold(0.0, f64::max))
         .collect();
 
     // ten periods at 64 steps per period

@@ -41,9 +41,7 @@ fn root() -> PathBuf {
 }
 
 fn run(cmd: &mut Command) -> Result<(), String> {
-    let status = cmd
-        .status()
-        .map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
+    let status = cmd.status().map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
     if status.success() {
         Ok(())
     } else {
@@ -68,11 +66,7 @@ fn fmu(args: &[String]) -> Result<package::Built, String> {
     let built = package::build(&root(), config.as_deref())?;
     println!(
         "built {} ({} variables, GUID {})",
-        built
-            .fmu
-            .strip_prefix(root())
-            .unwrap_or(&built.fmu)
-            .display(),
+        built.fmu.strip_prefix(root()).unwrap_or(&built.fmu).display(),
         built.variables,
         built.guid
     );
@@ -87,13 +81,9 @@ fn demo(args: &[String]) -> Result<(), String> {
         None => Vec::new(),
     };
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    run(Command::new(&cargo).current_dir(&root).args([
-        "build",
-        "--quiet",
-        "--release",
-        "--package",
-        "isolator-cli",
-    ]))?;
+    run(Command::new(&cargo)
+        .current_dir(&root)
+        .args(["build", "--quiet", "--release", "--package", "isolator-cli"]))?;
     let exe = root.join("target/release/isolator");
     let out = root.join("target/demo");
     std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;

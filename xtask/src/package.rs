@@ -66,63 +66,53 @@ pub struct Built {
 pub fn build(root: &Path, config_path: Option<&Path>) -> Result<Built, String> {
     let preset = root.join("presets/paper.toml");
     let config_path = config_path.map(Path::to_path_buf).unwrap_or(preset);
-    let config_text = std::fs::read_to_string(&config_path)
-        .map_err(|e| format!("cannot read {}: {e}", config_path.display()))?;
-    let config = IsolatorConfig::from_toml_str(
-        &config_text,
-        &config_path.display().to_string(),
-        config_path.parent(),
-    )
-    .map_err(|e| e.to_string())?;
-    let table = table_for(&config).map_err(|e| {
-        format!(
-            "{}: this isolator cannot be an FMU: {e}",
-            config_path.display()
-        )
-    })?;
+    let config_text =
+        std::fs::read_to_string(&config_path).map_err(|e| format!("cannot read {}: {e}", config_path.display()))?;
+    let config = IsolatorConfig::from_toml_str(&config_text, &config_path.display().to_string(), config_path.parent())
+        .map_err(|e| e.to_string())?;
+    let table =
+        table_for(&config).map_err(|e| format!("{}: this isolator cannot be an FMU: {e}", config_path.display()))?;
     let guid = guid_of(&table);
     let template_path = root.join("modelDescription-template/modelDescription.xml.in");
-    let template = std::fs::read_to_string(&template_path)
-        .map_err(|e| format!("cannot read {}: {e}", template_path.display()))?;
+    let template =
+        std::fs::read_to_string(&template_path).map_err(|e| format!("cannot read {}: {e}", template_path.display()))?;
     let xml = description::render(&template, &table, &guid, &generation_date(root))?;
     let docs = description::documentation(&table, &guid, &config.name);
 
+    // Its own target folder, with the machine's paths remapped, so that the
+    // binary does not depend on where the checkout or the registry lives.
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let target = root.join("target/fmu-build");
+    let cargo_home = std::env::var("CARGO_HOME")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| PathBuf::from(std::env::var("HOME").unwrap_or_default()).join(".cargo"));
+    let flags = [
+        format!("--remap-path-prefix={}=/isolator", root.display()),
+        format!("--remap-path-prefix={}=/cargo", cargo_home.display()),
+    ]
+    .join("\u{1f}");
     let status = Command::new(cargo)
         .current_dir(root)
-        .args([
-            "build",
-            "--quiet",
-            "--release",
-            "--package",
-            "isolator-fmu",
-            "--lib",
-        ])
+        .env("CARGO_TARGET_DIR", &target)
+        .env("CARGO_ENCODED_RUSTFLAGS", flags)
+        .env_remove("RUSTFLAGS")
+        .args(["build", "--quiet", "--release", "--package", "isolator-fmu", "--lib"])
         .status()
         .map_err(|e| format!("cannot run cargo: {e}"))?;
     if !status.success() {
         return Err("building the FMU library failed".into());
     }
-    let so = root.join("target/release/libisolator_fmu.so");
+    let so = target.join("release/libisolator_fmu.so");
     let binary = std::fs::read(&so).map_err(|e| format!("cannot read {}: {e}", so.display()))?;
 
     let out_dir = root.join("target/fmu");
-    std::fs::create_dir_all(&out_dir)
-        .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
     let fmu = out_dir.join(format!("{MODEL_IDENTIFIER}.fmu"));
     let entries: Vec<(String, &[u8], u32)> = vec![
         ("modelDescription.xml".into(), xml.as_bytes(), 0o644),
-        (
-            format!("binaries/linux64/{MODEL_IDENTIFIER}.so"),
-            &binary,
-            0o755,
-        ),
+        (format!("binaries/linux64/{MODEL_IDENTIFIER}.so"), &binary, 0o755),
         ("documentation/index.html".into(), docs.as_bytes(), 0o644),
-        (
-            "resources/config.toml".into(),
-            config_text.as_bytes(),
-            0o644,
-        ),
+        ("resources/config.toml".into(), config_text.as_bytes(), 0o644),
     ];
     let mut buf = std::io::Cursor::new(Vec::new());
     {
@@ -132,15 +122,13 @@ pub fn build(root: &Path, config_path: Option<&Path>) -> Result<Built, String> {
                 .compression_method(zip::CompressionMethod::Deflated)
                 .last_modified_time(zip::DateTime::default())
                 .unix_permissions(*mode);
-            z.start_file(name.as_str(), opts)
-                .map_err(|e| e.to_string())?;
+            z.start_file(name.as_str(), opts).map_err(|e| e.to_string())?;
             z.write_all(data).map_err(|e| e.to_string())?;
         }
         z.finish().map_err(|e| e.to_string())?;
     }
     let tmp = out_dir.join(format!(".{MODEL_IDENTIFIER}.fmu.tmp"));
-    std::fs::write(&tmp, buf.into_inner())
-        .map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+    std::fs::write(&tmp, buf.into_inner()).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
     std::fs::rename(&tmp, &fmu).map_err(|e| format!("cannot write {}: {e}", fmu.display()))?;
     std::fs::write(out_dir.join("modelDescription.xml"), &xml).map_err(|e| e.to_string())?;
     Ok(Built {

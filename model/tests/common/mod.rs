@@ -55,11 +55,7 @@ pub fn general_force() -> Vector6<C64> {
 /// max_k |a_k − b_k| / max_k |b_k|
 pub fn rel(a: &Vector6<C64>, b: &Vector6<C64>) -> f64 {
     let scale = b.iter().map(|z| z.norm()).fold(0.0, f64::max);
-    a.iter()
-        .zip(b.iter())
-        .map(|(x, y)| (x - y).norm())
-        .fold(0.0, f64::max)
-        / scale
+    a.iter().zip(b.iter()).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max) / scale
 }
 
 pub fn rel_scalar(a: f64, b: f64) -> f64 {
