@@ -1,0 +1,69 @@
+//! The hot paths allocate nothing: the frequency loop of a sweep and a step
+//! of the time-domain model at a step size seen before (counted by a global
+//! allocator that exists only in this test binary).
+
+use isolator_model::sweep::{frequencies, sweep_into, SweepPoint};
+use isolator_model::timedomain::{CosineExcitation, Stepper, TimeDomainModel};
+use isolator_model::{IsolatorConfig, Model, C64};
+use nalgebra::Vector6;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        System.alloc(layout)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+}
+
+#[global_allocator]
+static A: Counting = Counting;
+
+fn allocations_in(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    f();
+    ALLOCATIONS.load(Ordering::SeqCst) - before
+}
+
+// one test function: the counter is global to the binary
+#[test]
+fn hot_paths_do_not_allocate() {
+    let model = Model::new(&IsolatorConfig::paper()).unwrap();
+    let freqs = frequencies(0.5, 200.0, 2000, true).unwrap();
+    let force = Vector6::from_fn(|k, _| C64::new([1.0, 0.0, 1.0, 0.0, 1.0, 0.0][k], 0.0));
+    let mut out = vec![SweepPoint::default(); freqs.len()];
+    let n = allocations_in(|| sweep_into(&model, &force, &freqs, &mut out).unwrap());
+    assert_eq!(n, 0, "the sweep allocated {n} times for {} frequencies", freqs.len());
+    assert!(out.iter().all(|p| p.power_in > 0.0), "and computed something");
+
+    let td = std::sync::Arc::new(
+        TimeDomainModel::new(
+            &model,
+            Some(CosineExcitation {
+                frequency_hz: 120.0,
+                amplitude: [1.0, 0.0, 1.0, 0.0, 1.0, 0.0],
+            }),
+        )
+        .unwrap(),
+    );
+    let mut s = Stepper::new(td, 0.0, [0.0; 6], true);
+    s.step(1e-3); // first use of this step size fills a cache slot
+    s.step(2e-3);
+    let n = allocations_in(|| {
+        for k in 0..1000 {
+            s.step(if k % 2 == 0 { 1e-3 } else { 2e-3 });
+            if k % 10 == 0 {
+                s.set_input([0.0, 0.0, k as f64, 0.0, 0.0, 0.0]);
+            }
+        }
+        std::hint::black_box(s.outputs());
+    });
+    assert_eq!(n, 0, "stepping allocated {n} times");
+}
