@@ -270,3 +270,46 @@ fn a_restored_state_continues_bit_identically() {
     assert_eq!(a.outputs(), b.outputs());
     assert_eq!(a.state(), b.state());
 }
+
+#[test]
+fn every_realisable_variant_steps_onto_its_mobility_model() {
+    use isolator_model::config::JointMasses;
+    let mut none = paper();
+    none.foundation.joint_masses = JointMasses::None;
+    let mut some = paper();
+    some.foundation.joint_masses = JointMasses::Given([1.0, 0.0, 2.0, 0.0, 0.5, 3.0]);
+    for (name, cfg) in [
+        ("massless joints (first-order states)", none),
+        ("some massless joints", some),
+        ("rigid foundation", rigid(paper())),
+        (
+            "no residual flexibility",
+            with_plate(paper(), |p| p.residual_flexibility = false),
+        ),
+        ("60 modes", with_plate(paper(), |p| p.modes = 60)),
+    ] {
+        let model = Model::new(&cfg).unwrap();
+        let r = model.solve(F0, &paper_force()).unwrap();
+        let mut s = Stepper::new(excited(&model), 0.0, [0.0; 6], true);
+        let mut worst = steady_error(&s.outputs(), &r, 0.0);
+        // ten whole periods at 25 steps per period
+        for _ in 0..250 {
+            s.step(1.0 / (F0 * 25.0));
+            worst = worst.max(steady_error(&s.outputs(), &r, s.time()));
+        }
+        assert!(worst < 1e-6, "{name}: {worst:e}");
+        let o = s.outputs();
+        let t = s.time();
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+        assert!(
+            rel(o.energy_in, r.power_in * t) < 1e-6,
+            "{name}: E_in {} vs {}",
+            o.energy_in,
+            r.power_in * t
+        );
+        assert!(
+            rel(o.energy_dissipated, r.power_dissipated * t) < 1e-6,
+            "{name}: E_diss"
+        );
+    }
+}
