@@ -1,5 +1,6 @@
 //! `isolator`: the multi-DIM isolator's mobility model from the command line.
 
+mod lab;
 mod svg;
 
 use clap::{Args, Parser, Subcommand};
@@ -44,6 +45,12 @@ enum Command {
     /// complex-plane loci of joint velocities, joint forces and axial forces
     /// around the excitation frequency (Figs. 3–5).
     Plot(PlotArgs),
+    /// Simulate the paper's hammer tests on the time-domain model and write
+    /// the recordings (CSV) and an experiment description.
+    VirtualTest(lab::VirtualTestArgs),
+    /// Power flow and power transmissibility from recorded force and
+    /// acceleration (Welch), measured against the model (Figs. 7–8).
+    Experiment(lab::ExperimentArgs),
     /// Print the paper preset's TOML (a starting point for your own config).
     Preset,
 }
@@ -153,6 +160,8 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Modes(a) => modes(&model, &a),
         Command::Sweep(a) => sweep(&model, &a),
         Command::Plot(a) => plot(&model, &a),
+        Command::VirtualTest(a) => lab::virtual_test_cmd(&model, cli.config.as_deref(), &a),
+        Command::Experiment(a) => lab::experiment_cmd(&model, &a),
         Command::Preset => unreachable!("handled above"),
     }
 }
@@ -211,7 +220,7 @@ fn check_freq(name: &str, f: f64) -> Result<f64, Error> {
 
 /// Writes `bytes` to `path` atomically (temporary file, then rename), so an
 /// error never leaves a half-written file.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let name = path.display().to_string();
     let io = |e: std::io::Error| Error::field(name.clone(), format!("cannot write: {e}"));
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {

@@ -215,10 +215,16 @@ impl Chart {
                 o,
                 r#"<path d="{d}" fill="none" stroke="{color}" stroke-width="1.6" clip-path="url(#plot)"/>"#
             );
+            // a marker-only series has many small dots; marks on a curve are few and big
+            let (radius, stroke) = if s.points.is_empty() {
+                (2.2, "none")
+            } else {
+                (4.5, "black")
+            };
             for &(x, y) in &s.marks {
                 let _ = writeln!(
                     o,
-                    r#"<circle cx="{:.2}" cy="{:.2}" r="4.5" fill="{color}" stroke="black"/>"#,
+                    r#"<circle cx="{:.2}" cy="{:.2}" r="{radius}" fill="{color}" stroke="{stroke}"/>"#,
                     px(x),
                     py(y)
                 );

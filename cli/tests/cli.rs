@@ -249,3 +249,89 @@ fn every_subcommand_has_help() {
         assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"), "{sub}");
     }
 }
+
+#[test]
+fn virtual_test_then_experiment_reproduce_the_model() {
+    let d = scratch("lab");
+    let rec = d.join("rec");
+    let out = isolator(&[
+        "virtual-test",
+        "--out-dir",
+        rec.to_str().unwrap(),
+        "--directions",
+        "z,ry",
+        "--duration",
+        "60",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for f in ["z.csv", "ry.csv", "experiment.toml"] {
+        assert!(rec.join(f).exists(), "{f}");
+    }
+    let res = d.join("res");
+    let out = isolator(&[
+        "experiment",
+        rec.join("experiment.toml").to_str().unwrap(),
+        "--out-dir",
+        res.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let table = String::from_utf8(out.stdout).unwrap();
+    assert!(table.contains("bins with coherence ≥ 0.9"), "{table}");
+    for f in [
+        "z-spectra.csv",
+        "ry-power.svg",
+        "ry-transmissibility.svg",
+        "combined-transmissibility.svg",
+    ] {
+        assert!(res.join(f).exists(), "{f}");
+    }
+    well_formed_svg(&res.join("combined-power.svg"), &["P_in measured", "P_out model"]);
+    // the CSV: where the coherence of T_P is ≥ 0.9, measured and model T_P within 1 dB
+    let (header, rows) = read_csv(&res.join("z-spectra.csv"));
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h.starts_with(name))
+            .unwrap_or_else(|| panic!("{name}"))
+    };
+    let (tm, tmod, coh) = (col("T_P measured [dB]"), col("T_P model [dB]"), col("coherence T_P"));
+    let good: Vec<&Vec<f64>> = rows.iter().filter(|r| r[coh] >= 0.9).collect();
+    assert!(good.len() * 2 > rows.len(), "{} of {} bins", good.len(), rows.len());
+    for r in good {
+        assert!(
+            (r[tm] - r[tmod]).abs() < 1.0,
+            "{} Hz: {} vs {} dB",
+            r[0],
+            r[tm],
+            r[tmod]
+        );
+    }
+}
+
+#[test]
+fn experiment_errors_name_the_file_and_line() {
+    let d = scratch("labbad");
+    let desc = d.join("e.toml");
+    std::fs::write(&desc, "[[test]]\ndirection = \"x\"\nfile = \"missing.csv\"\n").unwrap();
+    let out = isolator(&[
+        "experiment",
+        desc.to_str().unwrap(),
+        "--out-dir",
+        d.join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("missing.csv") && err.contains("cannot read"), "{err}");
+    std::fs::write(d.join("x.csv"), "time [s],F [N]\n0,1\n0.1,nan\n").unwrap();
+    std::fs::write(&desc, "[[test]]\ndirection = \"x\"\nfile = \"x.csv\"\n").unwrap();
+    let out = isolator(&[
+        "experiment",
+        desc.to_str().unwrap(),
+        "--out-dir",
+        d.join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("x.csv:3: channel F: must be finite"), "{err}");
+    assert!(!d.join("o").exists(), "nothing written");
+}

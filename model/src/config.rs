@@ -593,38 +593,55 @@ pub(crate) fn attach_line(mut e: Error, text: &str, origin: &str) -> Error {
     e.with_origin(origin)
 }
 
-/// Line of a TOML path like `limbs.stiffness[2]` in `text`, or of the
-/// nearest enclosing field written there.
+/// Line of a TOML path like `limbs.stiffness[2]` or `test[0].file` in
+/// `text`, or of the nearest enclosing field written there.
 pub fn locate(text: &str, path: &str) -> Option<usize> {
+    use toml_edit::{Item, TableLike, Value};
+    enum Node<'a> {
+        Tbl(&'a dyn TableLike),
+        Val(&'a Value),
+        Aot(&'a toml_edit::ArrayOfTables),
+    }
     let doc = toml_edit::Document::parse(text.to_string()).ok()?;
-    let mut segments: Vec<(String, Vec<usize>)> = Vec::new();
+    let mut best: Option<std::ops::Range<usize>> = None;
+    let mut node = Node::Tbl(doc.as_table());
     for part in path.split('.') {
         let mut it = part.split('[');
-        let key = it.next().unwrap_or("").to_string();
-        let idx = it
-            .filter_map(|s| s.trim_end_matches(']').parse::<usize>().ok())
-            .collect();
-        segments.push((key, idx));
-    }
-    let mut best: Option<std::ops::Range<usize>> = None;
-    let mut item: &toml_edit::Item = doc.as_item();
-    for (key, idx) in &segments {
-        let Some(table) = item.as_table_like() else {
+        let key = it.next().unwrap_or("");
+        let idx: Vec<usize> = it.filter_map(|s| s.trim_end_matches(']').parse().ok()).collect();
+        let Node::Tbl(table) = node else { break };
+        let Some((k, item)) = table.get_key_value(key) else {
             break;
         };
-        let Some((k, next)) = table.get_key_value(key) else {
-            break;
+        best = k.span().or_else(|| item.span()).or(best);
+        node = match item {
+            Item::Table(t) => Node::Tbl(t),
+            Item::ArrayOfTables(a) => Node::Aot(a),
+            Item::Value(Value::InlineTable(t)) => Node::Tbl(t),
+            Item::Value(v) => Node::Val(v),
+            Item::None => break,
         };
-        best = k.span().or_else(|| next.span()).or(best);
-        item = next;
-        let mut value = item.as_value();
-        for &i in idx {
-            let Some(v) = value.and_then(|v| v.as_array()).and_then(|a| a.get(i)) else {
-                value = None;
-                break;
+        for i in idx {
+            node = match node {
+                Node::Aot(a) => match a.get(i) {
+                    Some(t) => {
+                        best = t.span().or(best);
+                        Node::Tbl(t)
+                    }
+                    None => break,
+                },
+                Node::Val(Value::Array(a)) => match a.get(i) {
+                    Some(v) => {
+                        best = v.span().or(best);
+                        match v {
+                            Value::InlineTable(t) => Node::Tbl(t),
+                            v => Node::Val(v),
+                        }
+                    }
+                    None => break,
+                },
+                other => other,
             };
-            best = v.span().or(best);
-            value = Some(v);
         }
     }
     best.map(|r| line_of(text, r.start))

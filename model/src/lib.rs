@@ -16,6 +16,8 @@
 //! * [`sweep`] — allocation-free frequency sweeps.
 //! * [`statespace`] — the time-domain realisation (M, C, K; first-order form)
 //!   and the coupled system's modes.
+//! * [`experiment`], [`rig`] — power flow from measured force and
+//!   acceleration (Welch), and a virtual hammer-test rig.
 //! * [`timedomain`] — its exact stepping under held inputs and an internal
 //!   cosine excitation, with exact energies.
 
@@ -26,8 +28,10 @@ pub mod bessel;
 pub mod config;
 mod dense6;
 pub mod error;
+pub mod experiment;
 pub mod geometry;
 pub mod plate;
+pub mod rig;
 pub mod statespace;
 pub mod sweep;
 pub mod system;

@@ -360,6 +360,20 @@ impl TimeDomainModel {
         }
     }
 
+    /// `A_z w`, block by block: the rate of the modal deviation.
+    fn rate(&self, w: &[f64], out: &mut [f64]) {
+        for b in &self.blocks {
+            match *b {
+                Block::Real { offset, sigma } => out[offset] = sigma * w[offset],
+                Block::Pair { offset, sigma, omega } => {
+                    let (a, c) = (w[offset], w[offset + 1]);
+                    out[offset] = sigma * a + omega * c;
+                    out[offset + 1] = -omega * a + sigma * c;
+                }
+            }
+        }
+    }
+
     fn stored_energy(&self, y: &[f64; ROWS]) -> f64 {
         (0..6)
             .map(|i| 0.5 * self.ms[i] * y[R_VS + i] * y[R_VS + i] + 0.5 * self.k[i] * y[R_E + i] * y[R_E + i])
@@ -596,6 +610,22 @@ pub struct Outputs {
     pub energy_dissipated: f64,
 }
 
+/// What sensors on the rig see at one instant: velocities, accelerations
+/// and the forces on the foundation (no energies, so it is cheap).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Sample {
+    /// Source twist at c.
+    pub source_velocity: [f64; 6],
+    /// Its time derivative `[ax, ay, az, αx, αy, αz]`.
+    pub source_acceleration: [f64; 6],
+    /// Transverse joint velocities, m/s.
+    pub joint_velocity: [f64; 6],
+    /// Transverse joint accelerations, m/s².
+    pub joint_acceleration: [f64; 6],
+    /// Transverse forces on the foundation `F_C`, N.
+    pub joint_force: [f64; 6],
+}
+
 /// The evolving state of one simulation (what an FMU state holds).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepperState {
@@ -817,6 +847,37 @@ impl Stepper {
             }
         }
         st.t += h;
+    }
+
+    /// Sensor values at the current time. `rate` is scratch space of
+    /// [`TimeDomainModel::n_states`] entries (no allocation).
+    pub fn sample(&self, rate: &mut [f64]) -> Sample {
+        let m = &self.model;
+        let rot = self.rot();
+        let y = self.current_rows();
+        m.rate(&self.state.w, rate);
+        let mut s = Sample::default();
+        let rs = m.R.as_slice();
+        for (j, rj) in rate.iter().enumerate().take(m.n) {
+            let col = &rs[j * ROWS..(j + 1) * ROWS];
+            for i in 0..6 {
+                s.source_acceleration[i] += col[R_VS + i] * rj;
+                s.joint_acceleration[i] += col[R_VC + i] * rj;
+            }
+        }
+        if let Some(ex) = &m.excitation {
+            let d = C64::new(0.0, ex.omega) * rot;
+            for i in 0..6 {
+                s.source_acceleration[i] += (ex.Y[R_VS + i] * d).re;
+                s.joint_acceleration[i] += (ex.Y[R_VC + i] * d).re;
+            }
+        }
+        for i in 0..6 {
+            s.source_velocity[i] = y[R_VS + i];
+            s.joint_velocity[i] = y[R_VC + i];
+            s.joint_force[i] = m.d[i] * (m.k[i] * y[R_E + i] + m.c[i] * y[R_ED + i]);
+        }
+        s
     }
 
     /// The outputs at the current time (computed on demand, allocation-free).
