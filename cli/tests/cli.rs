@@ -335,3 +335,19 @@ fn experiment_errors_name_the_file_and_line() {
     assert!(err.contains("x.csv:3: channel F: must be finite"), "{err}");
     assert!(!d.join("o").exists(), "nothing written");
 }
+
+#[test]
+fn the_shipped_example_experiment_runs() {
+    let d = scratch("example");
+    let desc = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/hammer-test/experiment.toml");
+    let out = isolator(&[
+        "experiment",
+        desc.to_str().unwrap(),
+        "--out-dir",
+        d.to_str().unwrap(),
+        "--from",
+        "2",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(d.join("z-spectra.csv").exists());
+}
