@@ -6,7 +6,7 @@ use crate::instance::{Phase, Snapshot};
 use crate::variables::Params;
 use isolator_model::timedomain::StepperState;
 
-const MAGIC: &[u8; 8] = b"MDIFMU\x00\x01";
+const MAGIC: &[u8; 8] = b"MDIFMU\x00\x02";
 
 struct W(Vec<u8>);
 
@@ -124,6 +124,9 @@ pub fn serialize(guid: &str, s: &Snapshot) -> Vec<u8> {
         w.f(st.e_in);
         w.f(st.e_diss);
         w.f(st.v_mark);
+        w.f(st.e_out);
+        w.f(st.vo_mark);
+        w.fs(&st.qc_mark);
         w.fs(&st.qs_mark);
         w.f(st.stored0);
     }
@@ -204,6 +207,9 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
             e_in: r.f()?,
             e_diss: r.f()?,
             v_mark: r.f()?,
+            e_out: r.f()?,
+            vo_mark: r.f()?,
+            qc_mark: r.fs::<6>()?,
             qs_mark: r.fs::<6>()?,
             stored0: r.f()?,
         })

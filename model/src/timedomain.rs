@@ -19,8 +19,11 @@
 //!   `V(w_start) − V(w_end)` with `V(w) = wᵀ P w`,
 //!   `A_zᵀ P + P A_z = −R_ėᵀ diag(c) R_ė` (Lyapunov), telescoping over steps
 //!   with the same input; the cross and steady parts as above;
-//! * `energy.out` from the power balance of source and limbs,
-//!   `p_in = d/dt(½ v_Sᵀ M_S v_S + ½ Σ k_i e_i²) + p_diss + p_out`.
+//! * `energy.out = ∫ F_C·v_C dt` alike: a second Lyapunov form for the
+//!   transient part, the static joint load of the held input times the
+//!   joint displacement, cross and steady parts as above. The power balance
+//!   of source and limbs, `p_in = d/dt(½ v_Sᵀ M_S v_S + ½ Σ k_i e_i²) +
+//!   p_diss + p_out`, is then a check, not a definition.
 
 #![allow(non_snake_case)]
 
@@ -52,13 +55,14 @@ pub enum Block {
 }
 
 /// Output rows, in this order, over the modal state: v_S (6), v_C (6),
-/// e (6), ė (6), q_S (6).
-const ROWS: usize = 30;
+/// e (6), ė (6), q_S (6), q_C (6: transverse joint displacements).
+const ROWS: usize = 36;
 const R_VS: usize = 0;
 const R_VC: usize = 6;
 const R_E: usize = 12;
 const R_ED: usize = 18;
 const R_QS: usize = 24;
+const R_QC: usize = 30;
 
 /// Step sizes whose coefficients are kept (least recently used replaced).
 const CACHE_SLOTS: usize = 4;
@@ -86,6 +90,8 @@ pub struct TimeDomainModel {
     RAB: DMatrix<f64>,
     /// Lyapunov matrix of the limbs' dissipation.
     P: DMatrix<f64>,
+    /// Lyapunov matrix of the power into the foundation (transient part).
+    P_out: DMatrix<f64>,
     k: [f64; 6],
     c: [f64; 6],
     d: [f64; 6],
@@ -106,6 +112,10 @@ struct Steady {
     g_in: DVector<f64>,
     /// `Ėᵀ diag(c) R_ė` (cross term of the dissipation).
     g_d: DVector<C64>,
+    /// `V̂_Cᵀ R_F + F̂_Cᵀ R_vC` (cross terms of the power into the foundation).
+    g_out: DVector<C64>,
+    /// Steady amplitudes of the joint forces and velocities.
+    fc: [C64; 6],
 }
 
 /// Coefficients of one step size.
@@ -117,6 +127,8 @@ struct Coefficients {
     /// `∫₀ʰ e^{jΩτ} g_in e^{A_z τ} dτ` and `2 ∫₀ʰ e^{jΩτ} g_d e^{A_z τ} dτ`.
     c_in: DVector<C64>,
     c_d: DVector<C64>,
+    /// `∫₀ʰ e^{jΩτ} g_out e^{A_z τ} dτ`.
+    c_out: DVector<C64>,
     used: u64,
 }
 
@@ -157,6 +169,7 @@ impl TimeDomainModel {
         Rx.rows_mut(R_ED, 6).copy_from(&(&real.L * &real.Vx));
         Rux.rows_mut(R_ED, 6).copy_from(&(&real.L * &Vu6));
         Rx.rows_mut(R_QS, 6).copy_from(&real.Pq.rows(0, 6));
+        Rx.rows_mut(R_QC, 6).copy_from(&(&real.Wq * &real.Pq));
         let R = &Rx * &T;
         // A_z⁻¹ B_z blockwise
         let mut AinvB = DMatrix::zeros(n, 6);
@@ -190,6 +203,13 @@ impl TimeDomainModel {
         let cd = DMatrix::from_diagonal(&DVector::from_row_slice(&c));
         let Q = Red.transpose() * cd * &Red;
         let P = lyapunov(&blocks, &Q);
+        // F_C = D (k e + c ė) over the modal state, and p_out = F_C·v_C
+        let RF = DMatrix::from_fn(6, n, |i, j| {
+            real.d[i] * (real.k[i] * R[(R_E + i, j)] + c[i] * R[(R_ED + i, j)])
+        });
+        let Rvc = R.rows(R_VC, 6).into_owned();
+        let Qo = RF.transpose() * &Rvc;
+        let P_out = lyapunov(&blocks, &((&Qo + Qo.transpose()) * 0.5));
         let ms: [f64; 6] = std::array::from_fn(|k| model.source.M[(k, k)]);
         let excitation = match excitation {
             Some(e) if e.amplitude.iter().any(|&x| x != 0.0) => {
@@ -229,6 +249,10 @@ impl TimeDomainModel {
                 let g_in = R.rows(R_VS, 6).transpose() * &au;
                 let edot = DVector::from_fn(6, |i, _| Y[R_ED + i] * c[i]);
                 let g_d = Red.map(|x| C64::new(x, 0.0)).transpose() * edot;
+                let fc: [C64; 6] = std::array::from_fn(|i| real.d[i] * (real.k[i] * Y[R_E + i] + c[i] * Y[R_ED + i]));
+                let vc = DVector::from_fn(6, |i, _| Y[R_VC + i]);
+                let g_out = RF.map(|x| C64::new(x, 0.0)).transpose() * vc
+                    + Rvc.map(|x| C64::new(x, 0.0)).transpose() * DVector::from_row_slice(&fc);
                 Some(Steady {
                     omega,
                     a: e.amplitude,
@@ -236,6 +260,8 @@ impl TimeDomainModel {
                     Z,
                     g_in: DVector::from_iterator(n, g_in.iter().copied()),
                     g_d,
+                    g_out,
+                    fc,
                 })
             }
             Some(e) => {
@@ -251,6 +277,7 @@ impl TimeDomainModel {
             R,
             RAB,
             P,
+            P_out,
             k: real.k,
             c,
             d: real.d,
@@ -279,6 +306,7 @@ impl TimeDomainModel {
         let mut e = Vec::with_capacity(self.blocks.len());
         let mut c_in = DVector::<C64>::zeros(self.n);
         let mut c_d = DVector::<C64>::zeros(self.n);
+        let mut c_out = DVector::<C64>::zeros(self.n);
         let om = self.excitation.as_ref().map(|s| s.omega).unwrap_or(0.0);
         for b in &self.blocks {
             match *b {
@@ -288,6 +316,7 @@ impl TimeDomainModel {
                         let k = phi1(C64::new(sigma, om), h);
                         c_in[offset] = k * s.g_in[offset];
                         c_d[offset] = 2.0 * k * s.g_d[offset];
+                        c_out[offset] = k * s.g_out[offset];
                     }
                 }
                 Block::Pair { offset, sigma, omega } => {
@@ -307,6 +336,9 @@ impl TimeDomainModel {
                         let (d1, d2) = (s.g_d[offset], s.g_d[offset + 1]);
                         c_d[offset] = 2.0 * (d1 * ci - d2 * cj);
                         c_d[offset + 1] = 2.0 * (d1 * cj + d2 * ci);
+                        let (o1, o2) = (s.g_out[offset], s.g_out[offset + 1]);
+                        c_out[offset] = o1 * ci - o2 * cj;
+                        c_out[offset + 1] = o1 * cj + o2 * ci;
                     }
                 }
             }
@@ -316,23 +348,31 @@ impl TimeDomainModel {
             e,
             c_in,
             c_d,
+            c_out,
             used: 0,
         }
     }
 
     /// `wᵀ P w` over the upper triangle of the symmetric P (allocation-free).
     fn quad(&self, w: &[f64]) -> f64 {
-        let n = self.n;
-        let mut s = 0.0;
-        for j in 0..n {
-            let col = &self.P.as_slice()[j * n..j * n + j];
-            let mut acc = 0.0;
-            for (pij, wi) in col.iter().zip(&w[..j]) {
-                acc += pij * wi;
+        quad_form(&self.P, w)
+    }
+
+    fn quad_out(&self, w: &[f64]) -> f64 {
+        quad_form(&self.P_out, w)
+    }
+
+    /// Joint forces of the held input alone (the static load), `F_u`.
+    fn static_joint_force(&self, u: &[f64; 6]) -> [f64; 6] {
+        std::array::from_fn(|i| {
+            let mut e = 0.0;
+            let mut ed = 0.0;
+            for j in 0..6 {
+                e -= self.RAB[(R_E + i, j)] * u[j];
+                ed -= self.RAB[(R_ED + i, j)] * u[j];
             }
-            s += w[j] * (2.0 * acc + self.P[(j, j)] * w[j]);
-        }
-        s
+            self.d[i] * (self.k[i] * e + self.c[i] * ed)
+        })
     }
 
     /// All output rows at modal deviation `w`, held input `u` and steady
@@ -379,6 +419,21 @@ impl TimeDomainModel {
             .map(|i| 0.5 * self.ms[i] * y[R_VS + i] * y[R_VS + i] + 0.5 * self.k[i] * y[R_E + i] * y[R_E + i])
             .sum()
     }
+}
+
+/// `wᵀ P w` over the upper triangle of a symmetric P (allocation-free).
+fn quad_form(P: &DMatrix<f64>, w: &[f64]) -> f64 {
+    let n = w.len();
+    let mut s = 0.0;
+    for j in 0..n {
+        let col = &P.as_slice()[j * n..j * n + j];
+        let mut acc = 0.0;
+        for (pij, wi) in col.iter().zip(&w[..j]) {
+            acc += pij * wi;
+        }
+        s += w[j] * (2.0 * acc + P[(j, j)] * w[j]);
+    }
+    s
 }
 
 /// Real modal form of A from its real Schur form: eigenvectors of the
@@ -643,6 +698,12 @@ pub struct StepperState {
     pub e_diss: f64,
     /// `V(w)` at the start of the open segment.
     pub v_mark: f64,
+    /// Energy into the foundation, accumulated (open segment's telescoping terms excluded).
+    pub e_out: f64,
+    /// `V_out(w)` at the start of the open segment.
+    pub vo_mark: f64,
+    /// `q_C` at the start of the open segment.
+    pub qc_mark: [f64; 6],
     /// `q_S` at the start of the open segment.
     pub qs_mark: [f64; 6],
     /// Stored energy `½ v_Sᵀ M_S v_S + ½ Σ k e²` at the start.
@@ -678,6 +739,7 @@ impl Stepper {
                 e: vec![[0.0; 4]; model.blocks.len()],
                 c_in: DVector::zeros(n),
                 c_d: DVector::zeros(n),
+                c_out: DVector::zeros(n),
                 used: 0,
             })
             .collect();
@@ -690,6 +752,9 @@ impl Stepper {
                 e_in: 0.0,
                 e_diss: 0.0,
                 v_mark: 0.0,
+                e_out: 0.0,
+                vo_mark: 0.0,
+                qc_mark: [0.0; 6],
                 qs_mark: [0.0; 6],
                 stored0: 0.0,
             },
@@ -753,16 +818,33 @@ impl Stepper {
 
     fn open_segment(&mut self) {
         self.state.v_mark = self.model.quad(&self.state.w);
+        self.state.vo_mark = self.model.quad_out(&self.state.w);
         let y = self.current_rows();
         self.state.qs_mark = std::array::from_fn(|i| y[R_QS + i]);
+        self.state.qc_mark = std::array::from_fn(|i| y[R_QC + i]);
     }
 
     fn close_segment(&mut self) {
-        self.state.e_diss += self.state.v_mark - self.model.quad(&self.state.w);
-        let y = self.current_rows();
+        let (e_in, e_diss, e_out) = self.open_segment_terms(&self.current_rows());
+        self.state.e_in += e_in;
+        self.state.e_diss += e_diss;
+        self.state.e_out += e_out;
+    }
+
+    /// The telescoping energy terms of the open segment (constant input):
+    /// `u·Δq_S` into the source, `V(w_start) − V(w)` dissipated in the
+    /// limbs, `V_out(w_start) − V_out(w) + F_u·Δq_C` into the foundation.
+    fn open_segment_terms(&self, y: &[f64; ROWS]) -> (f64, f64, f64) {
+        let m = &self.model;
+        let st = &self.state;
+        let fu = m.static_joint_force(&st.u);
+        let mut e_in = 0.0;
+        let mut e_out = st.vo_mark - m.quad_out(&st.w);
         for i in 0..6 {
-            self.state.e_in += self.state.u[i] * (y[R_QS + i] - self.state.qs_mark[i]);
+            e_in += st.u[i] * (y[R_QS + i] - st.qs_mark[i]);
+            e_out += fu[i] * (y[R_QC + i] - st.qc_mark[i]);
         }
+        (e_in, st.v_mark - m.quad(&st.w), e_out)
     }
 
     /// Changes the held external wrench from now on.
@@ -795,6 +877,7 @@ impl Stepper {
         slot.e.copy_from_slice(&fresh.e);
         slot.c_in.copy_from(&fresh.c_in);
         slot.c_d.copy_from(&fresh.c_d);
+        slot.c_out.copy_from(&fresh.c_out);
         slot.used = self.clock;
         k
     }
@@ -811,12 +894,15 @@ impl Stepper {
             let rot = C64::from_polar(1.0, ex.omega * st.t);
             let mut ci = C64::new(0.0, 0.0);
             let mut cd = C64::new(0.0, 0.0);
+            let mut co = C64::new(0.0, 0.0);
             for (i, wi) in st.w.iter().enumerate() {
                 ci += c.c_in[i] * *wi;
                 cd += c.c_d[i] * *wi;
+                co += c.c_out[i] * *wi;
             }
             st.e_in += (rot * ci).re;
             st.e_diss += (rot * cd).re;
+            st.e_out += (rot * co).re;
             // steady × steady, analytic: ∫ Re(A e^{jΩt}) Re(B e^{jΩt}) dt
             let t1 = st.t + h;
             let two = 2.0 * ex.omega;
@@ -835,6 +921,14 @@ impl Stepper {
                 sym += self.model.c[i] * y * y;
             }
             st.e_diss += 0.5 * herm * h + 0.5 * (sym * osc).re;
+            let mut fv_h = C64::new(0.0, 0.0); // F̂·V̂*
+            let mut fv_s = C64::new(0.0, 0.0); // F̂·V̂
+            for i in 0..6 {
+                let v = ex.Y[R_VC + i];
+                fv_h += ex.fc[i] * v.conj();
+                fv_s += ex.fc[i] * v;
+            }
+            st.e_out += 0.5 * fv_h.re * h + 0.5 * (fv_s * osc).re;
         }
         for (b, e) in self.model.blocks.iter().zip(&c.e) {
             match *b {
@@ -847,6 +941,13 @@ impl Stepper {
             }
         }
         st.t += h;
+    }
+
+    /// Energy stored in the source and the limbs since the start,
+    /// `Δ(½ v_Sᵀ M_S v_S + ½ Σ k_i e_i²)`: by the power balance of source and
+    /// limbs it equals energy.in − energy.out − energy.diss.
+    pub fn stored_energy_gain(&self) -> f64 {
+        self.stored_energy() - self.state.stored0
     }
 
     /// Sensor values at the current time. `rate` is scratch space of
@@ -900,14 +1001,10 @@ impl Stepper {
         o.power_out = (0..6).map(|i| o.joint_force[i] * o.joint_velocity[i]).sum();
         o.power_dissipated = (0..6).map(|i| m.c[i] * y[R_ED + i] * y[R_ED + i]).sum();
         // the open segment's telescoping terms, closed virtually
-        let mut e_in = self.state.e_in;
-        for i in 0..6 {
-            e_in += self.state.u[i] * (y[R_QS + i] - self.state.qs_mark[i]);
-        }
-        let e_diss = self.state.e_diss + self.state.v_mark - m.quad(&self.state.w);
-        o.energy_in = e_in;
-        o.energy_dissipated = e_diss;
-        o.energy_out = e_in - (m.stored_energy(&y) - self.state.stored0) - e_diss;
+        let (e_in, e_diss, e_out) = self.open_segment_terms(&y);
+        o.energy_in = self.state.e_in + e_in;
+        o.energy_dissipated = self.state.e_diss + e_diss;
+        o.energy_out = self.state.e_out + e_out;
         o
     }
 }

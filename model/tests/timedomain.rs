@@ -144,6 +144,11 @@ impl Dense {
         (e.view((0, 0), (n, n)).into_owned(), e.view((0, n), (n, 6)).into_owned())
     }
 
+    fn p_out(&self, x: &DVector<f64>) -> f64 {
+        let (_, f, vc, _) = self.outputs(x);
+        (0..6).map(|i| self.real.d[i] * f[i] * vc[i]).sum()
+    }
+
     fn outputs(&self, x: &DVector<f64>) -> ([f64; 6], [f64; 6], [f64; 6], f64) {
         let n = self.real.M.nrows();
         let q = x.rows(0, n);
@@ -175,6 +180,7 @@ fn held_inputs_give_the_exact_zero_order_hold_solution() {
     let mut worst: f64 = 0.0;
     let mut scale: f64 = 0.0;
     let mut e_diss_quadrature = 0.0;
+    let mut e_out_quadrature = 0.0;
     let mut u = [0.0; 6];
     for step in 0..600 {
         if step % 25 == 0 {
@@ -185,14 +191,20 @@ fn held_inputs_give_the_exact_zero_order_hold_solution() {
         // composite Simpson on 64 sub-steps for ∫ p_diss (independent check)
         let mut xf = x.clone();
         let mut p = Vec::with_capacity(65);
+        let mut po = Vec::with_capacity(65);
         p.push(d.outputs(&xf).3);
+        po.push(d.p_out(&xf));
         for _ in 0..64 {
             xf = &phi_fine * &xf + &gam_fine * &uv;
             p.push(d.outputs(&xf).3);
+            po.push(d.p_out(&xf));
         }
         let hs = h / 64.0;
-        e_diss_quadrature +=
-            hs / 3.0 * (p[0] + p[64] + (1..64).map(|k| if k % 2 == 1 { 4.0 } else { 2.0 } * p[k]).sum::<f64>());
+        let simpson = |p: &[f64]| {
+            hs / 3.0 * (p[0] + p[64] + (1..64).map(|k| if k % 2 == 1 { 4.0 } else { 2.0 } * p[k]).sum::<f64>())
+        };
+        e_diss_quadrature += simpson(&p);
+        e_out_quadrature += simpson(&po);
         x = &phi * &x + &gam * &uv;
         s.step(h);
         let o = s.outputs();
@@ -215,6 +227,23 @@ fn held_inputs_give_the_exact_zero_order_hold_solution() {
         "E_diss {} vs quadrature {}",
         o.energy_dissipated,
         e_diss_quadrature
+    );
+    // E_out against quadrature; its scale is the work the inputs did
+    assert!(
+        (o.energy_out - e_out_quadrature).abs() < 1e-6 * o.energy_in.abs(),
+        "E_out {} vs quadrature {}",
+        o.energy_out,
+        e_out_quadrature
+    );
+    // and the balance of source and limbs, computed independently
+    let gain = s.stored_energy_gain();
+    assert!(
+        (o.energy_in - o.energy_out - o.energy_dissipated - gain).abs() < 1e-9 * o.energy_in.abs(),
+        "balance: in {} out {} diss {} stored {}",
+        o.energy_in,
+        o.energy_out,
+        o.energy_dissipated,
+        gain
     );
 }
 
