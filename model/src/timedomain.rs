@@ -421,17 +421,25 @@ impl TimeDomainModel {
     }
 }
 
-/// `wᵀ P w` over the upper triangle of a symmetric P (allocation-free).
+/// `wᵀ P w` over the upper triangle of a symmetric P (allocation-free; four
+/// independent partial sums so that the dot products vectorise).
 fn quad_form(P: &DMatrix<f64>, w: &[f64]) -> f64 {
     let n = w.len();
+    let ps = P.as_slice();
     let mut s = 0.0;
     for j in 0..n {
-        let col = &P.as_slice()[j * n..j * n + j];
-        let mut acc = 0.0;
-        for (pij, wi) in col.iter().zip(&w[..j]) {
-            acc += pij * wi;
+        let col = &ps[j * n..j * n + j];
+        let wj = &w[..j];
+        let mut acc = [0.0f64; 4];
+        let (cc, wc) = (col.chunks_exact(4), wj.chunks_exact(4));
+        let tail: f64 = cc.remainder().iter().zip(wc.remainder()).map(|(a, b)| a * b).sum();
+        for (a, b) in cc.zip(wc) {
+            for l in 0..4 {
+                acc[l] += a[l] * b[l];
+            }
         }
-        s += w[j] * (2.0 * acc + P[(j, j)] * w[j]);
+        let dot = (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
+        s += w[j] * (2.0 * dot + ps[j * n + j] * w[j]);
     }
     s
 }
