@@ -394,3 +394,34 @@ fn the_stop_time_is_respected() {
         t += 0.1;
     }
 }
+
+#[test]
+fn initial_outputs_are_available_in_initialization_mode() {
+    // importers read InitialUnknowns between Enter- and ExitInitializationMode
+    let fmu = load_default("init-get");
+    let amp = mobility_amplitudes();
+    let i = fmu.instantiate("init").unwrap();
+    assert_eq!(
+        i.set_real(&[("source.Fz", 0.0)]),
+        OK,
+        "inputs may be set before SetupExperiment"
+    );
+    excite(&i, true);
+    assert_eq!(i.setup(0.0, None), OK);
+    assert_eq!(i.enter_init(), OK);
+    let y = i.get_real(&OUT);
+    let scale: Vec<f64> = (0..4)
+        .map(|g| amp[6 * g..6 * g + 6].iter().map(|z| z.norm()).fold(0.0, f64::max))
+        .collect();
+    for (n, (yv, a)) in y.iter().zip(&amp).enumerate() {
+        assert!((yv - a.re).abs() < 1e-6 * scale[n / 6], "{}: {yv} vs {}", OUT[n], a.re);
+    }
+    // a parameter set in initialization mode is honoured at exit
+    assert_eq!(
+        i.set_real(&[("excitation.Fz", 0.0), ("excitation.Fx", 0.0), ("excitation.My", 0.0)]),
+        OK
+    );
+    assert_eq!(i.exit_init(), OK);
+    let z = i.get_real(&["source.vx", "energy.in"]);
+    assert_eq!(z, vec![0.0, 0.0], "no excitation, at rest");
+}
