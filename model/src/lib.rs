@@ -25,6 +25,7 @@
 #![warn(missing_docs)]
 
 pub mod bessel;
+pub mod components;
 pub mod config;
 mod dense6;
 pub mod error;

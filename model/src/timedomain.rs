@@ -446,7 +446,7 @@ fn quad_form(P: &DMatrix<f64>, w: &[f64]) -> f64 {
 
 /// Real modal form of A from its real Schur form: eigenvectors of the
 /// quasi-triangular factor by back substitution, then `x = Q y`.
-fn real_modal_form(A: &DMatrix<f64>) -> Result<(Vec<Block>, DMatrix<f64>), Error> {
+pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<(Vec<Block>, DMatrix<f64>), Error> {
     let n = A.nrows();
     let (Q, S) = nalgebra::linalg::Schur::new(A.clone()).unpack();
     // diagonal blocks of S

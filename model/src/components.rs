@@ -1,0 +1,340 @@
+//! The isolator split into the three components a system simulator would
+//! connect (FMU.md §1): the mount (six limbs), the rigid source, and the
+//! plate foundation. Each one is integrated exactly for held inputs, and its
+//! causality is chosen so that connecting them makes no algebraic loop:
+//!
+//! * [`RigidSource`]: forces at the three top joints in, their velocities
+//!   out (no feedthrough: velocity is a state);
+//! * [`Mount`]: top- and bottom-joint velocities in, the forces the limbs
+//!   exert there out (the dampers feed velocity straight through to force);
+//! * [`PlateFoundation`]: forces at the six bottom joints in, their
+//!   velocities out (no feedthrough with joint masses).
+//!
+//! Linear about the static equilibrium, small motion, like MODEL.md §5:
+//! the limbs' lines S_i stay fixed.
+
+#![allow(non_snake_case)]
+
+use crate::error::Error;
+use crate::system::{Foundation, LimbModel, Model};
+use crate::timedomain::{real_modal_form, Block};
+use nalgebra::{DMatrix, DVector, Vector3};
+
+/// The six limbs as a two-port between the top joints B1–B3 and the bottom
+/// joints A1–A6 (spherical joints: 3-D velocities in, 3-D forces out).
+#[derive(Debug, Clone)]
+pub struct Mount {
+    s: [Vector3<f64>; 6],
+    top_joint: [usize; 6],
+    k: [f64; 6],
+    c: [f64; 6],
+    /// Limb elongations from the static equilibrium, m (the state).
+    pub elongation: [f64; 6],
+}
+
+/// What the mount puts out for given joint velocities.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MountForces {
+    /// Forces the mount exerts on the top joints, N.
+    pub top: [Vector3<f64>; 3],
+    /// Forces the mount exerts on the bottom joints, N.
+    pub bottom: [Vector3<f64>; 6],
+    /// Axial forces, tension positive, N.
+    pub axial: [f64; 6],
+}
+
+impl Mount {
+    /// The limbs of `model` (massless spring-dampers only).
+    pub fn new(model: &Model) -> Result<Self, Error> {
+        for (i, l) in model.limbs.iter().enumerate() {
+            if let LimbModel::Rod { .. } = l.model {
+                return Err(Error::field(
+                    format!("limbs.mass[{i}]"),
+                    "the mount component needs massless limbs",
+                ));
+            }
+        }
+        Ok(Mount {
+            s: model.geometry.S,
+            top_joint: model.geometry.top_joint,
+            k: std::array::from_fn(|i| model.limbs[i].stiffness),
+            c: std::array::from_fn(|i| model.limbs[i].damping),
+            elongation: [0.0; 6],
+        })
+    }
+
+    /// Elongation rates `ė_i = S_i·(v_B,j(i) − v_A,i)`.
+    pub fn elongation_rates(&self, top: &[Vector3<f64>; 3], bottom: &[Vector3<f64>; 6]) -> [f64; 6] {
+        std::array::from_fn(|i| self.s[i].dot(&(top[self.top_joint[i]] - bottom[i])))
+    }
+
+    /// Forces for the current elongations and the given velocities:
+    /// `f = k e + c ė`; a limb in tension pulls its top joint with −f S and
+    /// its bottom joint with +f S (MODEL.md §1).
+    pub fn forces(&self, top: &[Vector3<f64>; 3], bottom: &[Vector3<f64>; 6]) -> MountForces {
+        let edot = self.elongation_rates(top, bottom);
+        let mut out = MountForces {
+            top: [Vector3::zeros(); 3],
+            bottom: [Vector3::zeros(); 6],
+            axial: [0.0; 6],
+        };
+        for i in 0..6 {
+            let f = self.k[i] * self.elongation[i] + self.c[i] * edot[i];
+            out.axial[i] = f;
+            out.top[self.top_joint[i]] -= self.s[i] * f;
+            out.bottom[i] += self.s[i] * f;
+        }
+        out
+    }
+
+    /// Advances by `h` under held velocities: `e ← e + h ė`, exact.
+    pub fn step(&mut self, h: f64, top: &[Vector3<f64>; 3], bottom: &[Vector3<f64>; 6]) {
+        let edot = self.elongation_rates(top, bottom);
+        for i in 0..6 {
+            self.elongation[i] += h * edot[i];
+        }
+    }
+}
+
+/// The rigid source: a free rigid body at its centre of mass c, driven by
+/// forces at the three top joints and a wrench at c (held over a step) plus
+/// an internal cosine wrench (exact).
+#[derive(Debug, Clone)]
+pub struct RigidSource {
+    mass: [f64; 6],
+    arm: [Vector3<f64>; 3],
+    omega: f64,
+    amplitude: [f64; 6],
+    /// Twist at c `[vx, vy, vz, ωx, ωy, ωz]` (the state).
+    pub twist: [f64; 6],
+    /// Time, s.
+    pub time: f64,
+}
+
+impl RigidSource {
+    /// The source of `model`, with an internal excitation `amplitude·cos(2π f t)`.
+    pub fn new(model: &Model, frequency_hz: f64, amplitude: [f64; 6]) -> Result<Self, Error> {
+        let omega = Model::omega(frequency_hz)?;
+        let c = model.source.centre;
+        Ok(RigidSource {
+            mass: std::array::from_fn(|k| model.source.M[(k, k)]),
+            arm: std::array::from_fn(|j| model.config.top[j] - c),
+            omega,
+            amplitude,
+            twist: [0.0; 6],
+            time: 0.0,
+        })
+    }
+
+    /// Velocities of the three top joints, `v + ω × (B_j − c)`.
+    pub fn joint_velocities(&self) -> [Vector3<f64>; 3] {
+        let v = Vector3::new(self.twist[0], self.twist[1], self.twist[2]);
+        let w = Vector3::new(self.twist[3], self.twist[4], self.twist[5]);
+        std::array::from_fn(|j| v + w.cross(&self.arm[j]))
+    }
+
+    /// Advances by `h`: forces `joint_forces` on the top joints and `wrench`
+    /// at c held, the internal cosine integrated exactly.
+    pub fn step(&mut self, h: f64, joint_forces: &[Vector3<f64>; 3], wrench: &[f64; 6]) {
+        let mut g = *wrench;
+        for j in 0..3 {
+            let m = self.arm[j].cross(&joint_forces[j]);
+            for a in 0..3 {
+                g[a] += joint_forces[j][a];
+                g[3 + a] += m[a];
+            }
+        }
+        let (t0, t1) = (self.time, self.time + h);
+        let cos_integral = ((self.omega * t1).sin() - (self.omega * t0).sin()) / self.omega;
+        for k in 0..6 {
+            self.twist[k] += (h * g[k] + self.amplitude[k] * cos_integral) / self.mass[k];
+        }
+        self.time = t1;
+    }
+}
+
+/// The plate foundation with its joint masses and residual flexibility, as
+/// seen at the six bottom joints: 3-D forces in (the in-plane components go
+/// into the rigid in-plane support), 3-D velocities out (in-plane zero).
+/// Integrated exactly under held forces in real modal form.
+#[derive(Debug, Clone)]
+pub struct PlateFoundation {
+    blocks: Vec<Block>,
+    /// `A_z⁻¹ B_z`.
+    ainvb: DMatrix<f64>,
+    /// Joint velocity rows over the modal state (6 × n).
+    cz: DMatrix<f64>,
+    /// Modal deviation from the equilibrium of the held force.
+    w: DVector<f64>,
+    held: [f64; 6],
+    cache: Option<(f64, Vec<[f64; 4]>)>,
+}
+
+impl PlateFoundation {
+    /// The foundation of `model`: a clamped plate whose joints all carry
+    /// mass (or with no residual flexibility), or a rigid foundation.
+    pub fn new(model: &Model) -> Result<Self, Error> {
+        let Foundation::Plate(p) = &model.foundation else {
+            return Err(Error::field(
+                "foundation.kind",
+                "the plate component needs kind = \"clamped-plate\"",
+            ));
+        };
+        let nm = p.modes.len();
+        let residual = p.config.residual_flexibility;
+        let jm = model.joint_mass;
+        if residual {
+            if let Some(i) = jm.iter().position(|&m| m <= 0.0) {
+                return Err(Error::field(
+                    format!("foundation.joint_masses[{i}]"),
+                    "the plate component alone needs a mass at every joint when the residual flexibility is on \
+                     (a massless joint on the residual spring is algebraic)",
+                ));
+            }
+        }
+        let nj = if residual { 6 } else { 0 };
+        let nq = nm + nj;
+        let mut M = DMatrix::<f64>::zeros(nq, nq);
+        let mut K = DMatrix::<f64>::zeros(nq, nq);
+        let mut C = DMatrix::<f64>::zeros(nq, nq);
+        let mut Bq = DMatrix::<f64>::zeros(nq, 6);
+        let mut Wq = DMatrix::<f64>::zeros(6, nq);
+        let eta = p.config.loss_factor;
+        for (m, md) in p.modes.iter().enumerate() {
+            M[(m, m)] = 1.0;
+            K[(m, m)] = md.omega * md.omega;
+            C[(m, m)] = eta * md.omega;
+        }
+        if residual {
+            let kr = p
+                .residual
+                .try_inverse()
+                .ok_or_else(|| Error::field("foundation.residual_flexibility", "R is singular at these joints"))?;
+            let mut T = DMatrix::<f64>::zeros(6, nq);
+            for i in 0..6 {
+                T[(i, nm + i)] = 1.0;
+                for (m, ph) in p.phi.iter().enumerate() {
+                    T[(i, m)] = -ph[i];
+                }
+                M[(nm + i, nm + i)] = jm[i];
+                Bq[(nm + i, i)] = 1.0;
+                Wq[(i, nm + i)] = 1.0;
+            }
+            K += T.transpose() * DMatrix::from_fn(6, 6, |i, j| kr[(i, j)]) * &T;
+        } else {
+            for i in 0..6 {
+                for (m, ph) in p.phi.iter().enumerate() {
+                    Bq[(m, i)] = ph[i];
+                    Wq[(i, m)] = ph[i];
+                }
+            }
+            M += Wq.transpose() * DMatrix::from_diagonal(&DVector::from_row_slice(&jm)) * &Wq;
+        }
+        let minv = M
+            .clone()
+            .cholesky()
+            .ok_or_else(|| {
+                Error::field(
+                    "foundation.joint_masses",
+                    "the plate's mass matrix is not positive definite",
+                )
+            })?
+            .inverse();
+        let n = 2 * nq;
+        let mut A = DMatrix::<f64>::zeros(n, n);
+        A.view_mut((0, nq), (nq, nq)).copy_from(&DMatrix::identity(nq, nq));
+        A.view_mut((nq, 0), (nq, nq)).copy_from(&(-&minv * &K));
+        A.view_mut((nq, nq), (nq, nq)).copy_from(&(-&minv * &C));
+        let mut B = DMatrix::<f64>::zeros(n, 6);
+        B.view_mut((nq, 0), (nq, 6)).copy_from(&(&minv * &Bq));
+        let mut Cy = DMatrix::<f64>::zeros(6, n);
+        Cy.view_mut((0, nq), (6, nq)).copy_from(&Wq);
+        let (blocks, Tm) = real_modal_form(&A)?;
+        let tinv = Tm
+            .clone()
+            .try_inverse()
+            .ok_or_else(|| Error::field("", "singular modal basis of the plate"))?;
+        let bz = &tinv * &B;
+        let mut ainvb = DMatrix::<f64>::zeros(n, 6);
+        for b in &blocks {
+            match *b {
+                Block::Real { offset, sigma } => {
+                    for j in 0..6 {
+                        ainvb[(offset, j)] = bz[(offset, j)] / sigma;
+                    }
+                }
+                Block::Pair { offset, sigma, omega } => {
+                    let r = sigma * sigma + omega * omega;
+                    for j in 0..6 {
+                        let (b1, b2) = (bz[(offset, j)], bz[(offset + 1, j)]);
+                        ainvb[(offset, j)] = (sigma * b1 - omega * b2) / r;
+                        ainvb[(offset + 1, j)] = (omega * b1 + sigma * b2) / r;
+                    }
+                }
+            }
+        }
+        Ok(PlateFoundation {
+            blocks,
+            ainvb,
+            cz: &Cy * &Tm,
+            w: DVector::zeros(n),
+            held: [0.0; 6],
+            cache: None,
+        })
+    }
+
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.w.len()
+    }
+
+    /// Velocities of the six bottom joints (in-plane components zero).
+    pub fn joint_velocities(&self) -> [Vector3<f64>; 6] {
+        // z = w − A⁻¹B u; the equilibrium has no velocity, so v = C_z w
+        let v = &self.cz * &self.w;
+        std::array::from_fn(|i| Vector3::new(0.0, 0.0, v[i]))
+    }
+
+    /// Advances by `h` under the held forces `forces` on the joints (only
+    /// the transverse components act).
+    pub fn step(&mut self, h: f64, forces: &[Vector3<f64>; 6]) {
+        let u: [f64; 6] = std::array::from_fn(|i| forces[i].z);
+        if u != self.held {
+            for r in 0..self.w.len() {
+                let mut s = 0.0;
+                for j in 0..6 {
+                    s += self.ainvb[(r, j)] * (u[j] - self.held[j]);
+                }
+                self.w[r] += s;
+            }
+            self.held = u;
+        }
+        let fresh = !matches!(&self.cache, Some((hh, _)) if *hh == h);
+        if fresh {
+            let e = self
+                .blocks
+                .iter()
+                .map(|b| match *b {
+                    Block::Real { sigma, .. } => [(sigma * h).exp(), 0.0, 0.0, 0.0],
+                    Block::Pair { sigma, omega, .. } => {
+                        let es = (sigma * h).exp();
+                        let (sn, cs) = (omega * h).sin_cos();
+                        [es * cs, es * sn, -es * sn, es * cs]
+                    }
+                })
+                .collect();
+            self.cache = Some((h, e));
+        }
+        let (_, e) = self.cache.as_ref().expect("filled above");
+        for (b, e) in self.blocks.iter().zip(e) {
+            match *b {
+                Block::Real { offset, .. } => self.w[offset] *= e[0],
+                Block::Pair { offset, .. } => {
+                    let (a, c) = (self.w[offset], self.w[offset + 1]);
+                    self.w[offset] = e[0] * a + e[1] * c;
+                    self.w[offset + 1] = e[2] * a + e[3] * c;
+                }
+            }
+        }
+    }
+}
