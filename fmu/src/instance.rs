@@ -227,7 +227,7 @@ pub struct Instance {
     terminated: bool,
     assembled: Option<Assembled>,
     stepper: Option<Stepper>,
-    cache: Option<Outputs>,
+    cache: Option<(Outputs, bool)>,
 }
 
 /// GUID of the FMU with these defaults: a hash of the variable table.
@@ -415,14 +415,18 @@ impl Instance {
         self.logger.log(fmi2Status::OK, "logEvents", "fmi2Reset");
     }
 
-    fn outputs(&mut self, function: &str) -> Result<Outputs, FmiError> {
-        if let Some(o) = self.cache {
-            return Ok(o);
+    /// The outputs at the current time, cached until the next step or set;
+    /// the energies are computed only when one is asked for.
+    fn outputs(&mut self, function: &str, energies: bool) -> Result<Outputs, FmiError> {
+        if let Some((o, with)) = self.cache {
+            if with || !energies {
+                return Ok(o);
+            }
         }
         let o = match (&mut self.stepper, self.phase) {
             (Some(s), p) if p != Phase::Initialization => {
                 s.set_input(self.inputs);
-                s.outputs()
+                s.outputs_with(energies)
             }
             _ => {
                 // initialization mode: the initial values of the outputs
@@ -431,10 +435,10 @@ impl Instance {
                         "{function}: the outputs are not available: the model was never assembled"
                     )));
                 }
-                self.fresh_stepper(function)?.outputs()
+                self.fresh_stepper(function)?.outputs_with(energies)
             }
         };
-        self.cache = Some(o);
+        self.cache = Some((o, energies));
         Ok(o)
     }
 
@@ -456,12 +460,18 @@ impl Instance {
     /// fmi2GetReal.
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmiError> {
         const F: &str = "fmi2GetReal";
+        let energies = vrs.iter().any(|vr| {
+            matches!(
+                self.table.get(*vr as usize).map(|v| v.slot),
+                Some(Slot::Output(Out::EnergyIn | Out::EnergyOut | Out::EnergyDiss))
+            )
+        });
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
             let slot = self.var(F, *vr, Kind::Real)?.slot;
             *out = match slot {
                 Slot::Input(k) => self.inputs[k],
                 Slot::Param(p) => self.params.real(p),
-                Slot::Output(o) => Self::output_value(&self.outputs(F)?, o),
+                Slot::Output(o) => Self::output_value(&self.outputs(F, energies)?, o),
             };
         }
         Ok(())

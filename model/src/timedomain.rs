@@ -991,6 +991,13 @@ impl Stepper {
 
     /// The outputs at the current time (computed on demand, allocation-free).
     pub fn outputs(&self) -> Outputs {
+        self.outputs_with(true)
+    }
+
+    /// The outputs, with the energies only if `energies` (they are most of
+    /// the cost: two quadratic forms of the modal state); without, the
+    /// energy fields are NaN.
+    pub fn outputs_with(&self, energies: bool) -> Outputs {
         let rot = self.rot();
         let m = &self.model;
         let y = self.current_rows();
@@ -1008,6 +1015,12 @@ impl Stepper {
         o.power_in = (0..6).map(|i| fs[i] * o.source_velocity[i]).sum();
         o.power_out = (0..6).map(|i| o.joint_force[i] * o.joint_velocity[i]).sum();
         o.power_dissipated = (0..6).map(|i| m.c[i] * y[R_ED + i] * y[R_ED + i]).sum();
+        if !energies {
+            o.energy_in = f64::NAN;
+            o.energy_dissipated = f64::NAN;
+            o.energy_out = f64::NAN;
+            return o;
+        }
         // the open segment's telescoping terms, closed virtually
         let (e_in, e_diss, e_out) = self.open_segment_terms(&y);
         o.energy_in = self.state.e_in + e_in;

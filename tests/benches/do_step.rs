@@ -4,6 +4,8 @@
 //! * `do_step` — one fmi2DoStep of the default FMU (84 states, 120 Hz
 //!   internal excitation) at a step size seen before;
 //! * `do_step_and_get_outputs` — the same plus fmi2GetReal of all 30 outputs;
+//! * `do_step_and_get_joint_forces` — the same plus the six forces on the
+//!   foundation (no energies asked for, so none computed);
 //! * `instantiate_to_first_step` — instantiate, initialize (model assembly),
 //!   the first step, free.
 
@@ -52,6 +54,20 @@ fn benches(c: &mut Criterion) {
             t += h;
             j.get_real_vr(&outputs, &mut values);
             black_box(&values);
+        })
+    });
+    // what a system simulation typically reads: the forces on the foundation
+    let forces: Vec<u32> = (1..=6).map(|i| fmu.vr(&format!("joint[{i}].F"))).collect();
+    let mut fv = vec![0.0; 6];
+    let k = fmu.instantiate("bench3").expect("instantiate");
+    excited(&k);
+    let mut t = 0.0;
+    c.bench_function("do_step_and_get_joint_forces", |b| {
+        b.iter(|| {
+            unsafe { (fmu.fns.fmi2DoStep)(k.c, t, h, 1) };
+            t += h;
+            k.get_real_vr(&forces, &mut fv);
+            black_box(&fv);
         })
     });
     c.bench_function("instantiate_to_first_step", |b| {
