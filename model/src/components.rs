@@ -16,8 +16,9 @@
 #![allow(non_snake_case)]
 
 use crate::error::Error;
+use crate::statespace::{plate_matrices, PlateMatrices};
 use crate::system::{Foundation, LimbModel, Model};
-use crate::timedomain::{real_modal_form, Block};
+use crate::timedomain::{advance, block_exponentials, block_solve, real_modal_form, Block};
 use nalgebra::{DMatrix, DVector, Vector3};
 
 /// The six limbs as a two-port between the top joints B1–B3 and the bottom
@@ -180,7 +181,6 @@ impl PlateFoundation {
                 "the plate component needs kind = \"clamped-plate\"",
             ));
         };
-        let nm = p.modes.len();
         let residual = p.config.residual_flexibility;
         let jm = model.joint_mass;
         if residual {
@@ -192,44 +192,8 @@ impl PlateFoundation {
                 ));
             }
         }
-        let nj = if residual { 6 } else { 0 };
-        let nq = nm + nj;
-        let mut M = DMatrix::<f64>::zeros(nq, nq);
-        let mut K = DMatrix::<f64>::zeros(nq, nq);
-        let mut C = DMatrix::<f64>::zeros(nq, nq);
-        let mut Bq = DMatrix::<f64>::zeros(nq, 6);
-        let mut Wq = DMatrix::<f64>::zeros(6, nq);
-        let eta = p.config.loss_factor;
-        for (m, md) in p.modes.iter().enumerate() {
-            M[(m, m)] = 1.0;
-            K[(m, m)] = md.omega * md.omega;
-            C[(m, m)] = eta * md.omega;
-        }
-        if residual {
-            let kr = p
-                .residual
-                .try_inverse()
-                .ok_or_else(|| Error::field("foundation.residual_flexibility", "R is singular at these joints"))?;
-            let mut T = DMatrix::<f64>::zeros(6, nq);
-            for i in 0..6 {
-                T[(i, nm + i)] = 1.0;
-                for (m, ph) in p.phi.iter().enumerate() {
-                    T[(i, m)] = -ph[i];
-                }
-                M[(nm + i, nm + i)] = jm[i];
-                Bq[(nm + i, i)] = 1.0;
-                Wq[(i, nm + i)] = 1.0;
-            }
-            K += T.transpose() * DMatrix::from_fn(6, 6, |i, j| kr[(i, j)]) * &T;
-        } else {
-            for i in 0..6 {
-                for (m, ph) in p.phi.iter().enumerate() {
-                    Bq[(m, i)] = ph[i];
-                    Wq[(i, m)] = ph[i];
-                }
-            }
-            M += Wq.transpose() * DMatrix::from_diagonal(&DVector::from_row_slice(&jm)) * &Wq;
-        }
+        let PlateMatrices { M, K, C, Bq, Wq } = plate_matrices(p, &jm)?;
+        let nq = M.nrows();
         let minv = M
             .clone()
             .cholesky()
@@ -254,25 +218,7 @@ impl PlateFoundation {
             .clone()
             .try_inverse()
             .ok_or_else(|| Error::field("", "singular modal basis of the plate"))?;
-        let bz = &tinv * &B;
-        let mut ainvb = DMatrix::<f64>::zeros(n, 6);
-        for b in &blocks {
-            match *b {
-                Block::Real { offset, sigma } => {
-                    for j in 0..6 {
-                        ainvb[(offset, j)] = bz[(offset, j)] / sigma;
-                    }
-                }
-                Block::Pair { offset, sigma, omega } => {
-                    let r = sigma * sigma + omega * omega;
-                    for j in 0..6 {
-                        let (b1, b2) = (bz[(offset, j)], bz[(offset + 1, j)]);
-                        ainvb[(offset, j)] = (sigma * b1 - omega * b2) / r;
-                        ainvb[(offset + 1, j)] = (omega * b1 + sigma * b2) / r;
-                    }
-                }
-            }
-        }
+        let ainvb = block_solve(&blocks, &(&tinv * &B))?;
         Ok(PlateFoundation {
             blocks,
             ainvb,
@@ -309,32 +255,10 @@ impl PlateFoundation {
             }
             self.held = u;
         }
-        let fresh = !matches!(&self.cache, Some((hh, _)) if *hh == h);
-        if fresh {
-            let e = self
-                .blocks
-                .iter()
-                .map(|b| match *b {
-                    Block::Real { sigma, .. } => [(sigma * h).exp(), 0.0, 0.0, 0.0],
-                    Block::Pair { sigma, omega, .. } => {
-                        let es = (sigma * h).exp();
-                        let (sn, cs) = (omega * h).sin_cos();
-                        [es * cs, es * sn, -es * sn, es * cs]
-                    }
-                })
-                .collect();
-            self.cache = Some((h, e));
+        if !matches!(&self.cache, Some((hh, _)) if *hh == h) {
+            self.cache = Some((h, block_exponentials(&self.blocks, h)));
         }
         let (_, e) = self.cache.as_ref().expect("filled above");
-        for (b, e) in self.blocks.iter().zip(e) {
-            match *b {
-                Block::Real { offset, .. } => self.w[offset] *= e[0],
-                Block::Pair { offset, .. } => {
-                    let (a, c) = (self.w[offset], self.w[offset + 1]);
-                    self.w[offset] = e[0] * a + e[1] * c;
-                    self.w[offset + 1] = e[2] * a + e[3] * c;
-                }
-            }
-        }
+        advance(&self.blocks, e, self.w.as_mut_slice());
     }
 }

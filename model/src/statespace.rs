@@ -120,47 +120,20 @@ impl Realisation {
                 L[(a, b)] = model.J_S[(a, b)];
             }
         }
-        let jm = model.joint_mass;
         if let Some(p) = plate {
-            let eta = p.config.loss_factor;
-            for (m, md) in p.modes.iter().enumerate() {
-                M[(e0 + m, e0 + m)] = 1.0;
-                Kp[(e0 + m, e0 + m)] = md.omega * md.omega;
-                Cp[(e0 + m, e0 + m)] = eta * md.omega;
-            }
-            if n_joint == 6 {
-                // T q = w − Φ_J η; K_R = R⁻¹ between w and Φ_J η
-                let kr = p.residual.try_inverse().ok_or_else(|| {
-                    Error::field(
-                        "foundation.residual_flexibility",
-                        "the residual flexibility R is singular at these joints; switch it off or add modes",
-                    )
-                })?;
-                let mut T = DMatrix::zeros(6, n);
-                for i in 0..6 {
-                    T[(i, w0 + i)] = 1.0;
-                    for (m, ph) in p.phi.iter().enumerate() {
-                        T[(i, e0 + m)] = -ph[i];
-                    }
-                    M[(w0 + i, w0 + i)] = jm[i];
-                    L[(i, w0 + i)] = -d[i];
-                    Wq[(i, w0 + i)] = 1.0;
-                    Bq[(w0 + i, 6 + i)] = 1.0;
+            // the plate with its joint masses over [η; w], placed after q_S;
+            // the limbs pull on the joints: e = J_S q_S − D w (or − D Φ_J η)
+            let pm = plate_matrices(p, &model.joint_mass)?;
+            let np = pm.M.nrows();
+            M.view_mut((e0, e0), (np, np)).copy_from(&pm.M);
+            Kp.view_mut((e0, e0), (np, np)).copy_from(&pm.K);
+            Cp.view_mut((e0, e0), (np, np)).copy_from(&pm.C);
+            Wq.view_mut((0, e0), (6, np)).copy_from(&pm.Wq);
+            Bq.view_mut((e0, 6), (np, 6)).copy_from(&pm.Bq);
+            for i in 0..6 {
+                for j in 0..np {
+                    L[(i, e0 + j)] = -d[i] * pm.Wq[(i, j)];
                 }
-                let krd = DMatrix::from_fn(6, 6, |i, j| kr[(i, j)]);
-                Kp += T.transpose() * krd * &T;
-            } else {
-                // w collapses onto Φ_J η
-                for i in 0..6 {
-                    for (m, ph) in p.phi.iter().enumerate() {
-                        L[(i, e0 + m)] = -d[i] * ph[i];
-                        Wq[(i, e0 + m)] = ph[i];
-                        Bq[(e0 + m, 6 + i)] = ph[i];
-                    }
-                }
-                let wt = Wq.transpose();
-                let mj = DMatrix::from_diagonal(&DVector::from_row_slice(&jm));
-                M += &wt * mj * &Wq;
             }
         }
         let kd = DMatrix::from_diagonal(&DVector::from_row_slice(&k));
@@ -341,27 +314,37 @@ impl Realisation {
     }
 }
 
-/// Undamped natural frequencies (Hz) of the plate with its joint masses and
-/// residual stiffness, limbs removed (massless joint DOFs condensed exactly).
-pub fn plate_with_joint_masses_hz(model: &Model) -> Result<Vec<f64>, Error> {
-    let Foundation::Plate(p) = &model.foundation else {
-        return Ok(Vec::new());
-    };
+/// The plate alone with its joint masses over `[η; w]` (MODEL.md §5; `w`,
+/// the joint DOFs, only with residual flexibility, else they collapse onto
+/// `Φ_J η`): `M = blkdiag(I, diag m)`, `K = diag(ω_n²) + Tᵀ R⁻¹ T`,
+/// `C = diag(η ω_n)`, transverse joint forces `Bq`, joint displacements `Wq`.
+pub(crate) struct PlateMatrices {
+    pub M: DMatrix<f64>,
+    pub K: DMatrix<f64>,
+    pub C: DMatrix<f64>,
+    pub Bq: DMatrix<f64>,
+    pub Wq: DMatrix<f64>,
+}
+
+pub(crate) fn plate_matrices(p: &crate::plate::ClampedPlate, jm: &[f64; 6]) -> Result<PlateMatrices, Error> {
     let nm = p.modes.len();
     let nj = if p.config.residual_flexibility { 6 } else { 0 };
     let n = nm + nj;
     let mut M = DMatrix::<f64>::zeros(n, n);
     let mut K = DMatrix::<f64>::zeros(n, n);
+    let mut C = DMatrix::<f64>::zeros(n, n);
+    let mut Bq = DMatrix::<f64>::zeros(n, 6);
+    let mut Wq = DMatrix::<f64>::zeros(6, n);
     for (m, md) in p.modes.iter().enumerate() {
         M[(m, m)] = 1.0;
         K[(m, m)] = md.omega * md.omega;
+        C[(m, m)] = p.config.loss_factor * md.omega;
     }
-    let jm = model.joint_mass;
     if nj == 6 {
         let kr = p.residual.try_inverse().ok_or_else(|| {
             Error::field(
                 "foundation.residual_flexibility",
-                "the residual flexibility R is singular",
+                "the residual flexibility R is singular at these joints",
             )
         })?;
         let mut T = DMatrix::zeros(6, n);
@@ -371,12 +354,30 @@ pub fn plate_with_joint_masses_hz(model: &Model) -> Result<Vec<f64>, Error> {
                 T[(i, m)] = -ph[i];
             }
             M[(nm + i, nm + i)] = jm[i];
+            Bq[(nm + i, i)] = 1.0;
+            Wq[(i, nm + i)] = 1.0;
         }
         K += T.transpose() * DMatrix::from_fn(6, 6, |i, j| kr[(i, j)]) * &T;
     } else {
-        let W = DMatrix::from_fn(6, nm, |i, m| p.phi[m][i]);
-        M += W.transpose() * DMatrix::from_diagonal(&DVector::from_row_slice(&jm)) * &W;
+        for i in 0..6 {
+            for (m, ph) in p.phi.iter().enumerate() {
+                Bq[(m, i)] = ph[i];
+                Wq[(i, m)] = ph[i];
+            }
+        }
+        M += Wq.transpose() * DMatrix::from_diagonal(&DVector::from_row_slice(jm)) * &Wq;
     }
+    Ok(PlateMatrices { M, K, C, Bq, Wq })
+}
+
+/// Undamped natural frequencies (Hz) of the plate with its joint masses and
+/// residual stiffness, limbs removed (massless joint DOFs condensed exactly).
+pub fn plate_with_joint_masses_hz(model: &Model) -> Result<Vec<f64>, Error> {
+    let Foundation::Plate(p) = &model.foundation else {
+        return Ok(Vec::new());
+    };
+    let PlateMatrices { M, K, .. } = plate_matrices(p, &model.joint_mass)?;
+    let n = M.nrows();
     // exact static condensation of DOFs without inertia
     let b: Vec<usize> = (0..n).filter(|&i| M[(i, i)] == 0.0).collect();
     let a: Vec<usize> = (0..n).filter(|&i| M[(i, i)] != 0.0).collect();

@@ -172,31 +172,7 @@ impl TimeDomainModel {
         Rx.rows_mut(R_QC, 6).copy_from(&(&real.Wq * &real.Pq));
         let R = &Rx * &T;
         // A_z⁻¹ B_z blockwise
-        let mut AinvB = DMatrix::zeros(n, 6);
-        for b in &blocks {
-            match *b {
-                Block::Real { offset, sigma } => {
-                    if sigma == 0.0 {
-                        return Err(Error::field(
-                            "",
-                            "the time-domain model has a zero pole (a free rigid-body motion)",
-                        ));
-                    }
-                    for j in 0..6 {
-                        AinvB[(offset, j)] = Bz[(offset, j)] / sigma;
-                    }
-                }
-                Block::Pair { offset, sigma, omega } => {
-                    // [[σ, ω], [−ω, σ]]⁻¹ = [[σ, −ω], [ω, σ]] / (σ² + ω²)
-                    let r = sigma * sigma + omega * omega;
-                    for j in 0..6 {
-                        let (b1, b2) = (Bz[(offset, j)], Bz[(offset + 1, j)]);
-                        AinvB[(offset, j)] = (sigma * b1 - omega * b2) / r;
-                        AinvB[(offset + 1, j)] = (omega * b1 + sigma * b2) / r;
-                    }
-                }
-            }
-        }
+        let AinvB = block_solve(&blocks, &Bz)?;
         let RAB = &R * &AinvB - &Rux;
         let c: [f64; 6] = real.c;
         let Red = R.rows(R_ED, 6).into_owned();
@@ -303,7 +279,7 @@ impl TimeDomainModel {
     }
 
     fn coefficients(&self, h: f64) -> Coefficients {
-        let mut e = Vec::with_capacity(self.blocks.len());
+        let e = block_exponentials(&self.blocks, h);
         let mut c_in = DVector::<C64>::zeros(self.n);
         let mut c_d = DVector::<C64>::zeros(self.n);
         let mut c_out = DVector::<C64>::zeros(self.n);
@@ -311,7 +287,6 @@ impl TimeDomainModel {
         for b in &self.blocks {
             match *b {
                 Block::Real { offset, sigma } => {
-                    e.push([(sigma * h).exp(), 0.0, 0.0, 0.0]);
                     if let Some(s) = &self.excitation {
                         let k = phi1(C64::new(sigma, om), h);
                         c_in[offset] = k * s.g_in[offset];
@@ -320,9 +295,6 @@ impl TimeDomainModel {
                     }
                 }
                 Block::Pair { offset, sigma, omega } => {
-                    let es = (sigma * h).exp();
-                    let (sn, cs) = (omega * h).sin_cos();
-                    e.push([es * cs, es * sn, -es * sn, es * cs]);
                     if let Some(s) = &self.excitation {
                         // K = cI·I + cJ·J, J = [[0, 1], [−1, 0]]
                         let ip = phi1(C64::new(sigma, om + omega), h);
@@ -418,6 +390,66 @@ impl TimeDomainModel {
         (0..6)
             .map(|i| 0.5 * self.ms[i] * y[R_VS + i] * y[R_VS + i] + 0.5 * self.k[i] * y[R_E + i] * y[R_E + i])
             .sum()
+    }
+}
+
+/// `A_z⁻¹ B` for block-diagonal A_z (`[[σ, ω], [−ω, σ]]⁻¹ = [[σ, −ω], [ω, σ]]/(σ² + ω²)`);
+/// a zero pole (a free rigid-body motion) has no static equilibrium.
+pub(crate) fn block_solve(blocks: &[Block], B: &DMatrix<f64>) -> Result<DMatrix<f64>, Error> {
+    let mut X = DMatrix::zeros(B.nrows(), B.ncols());
+    for b in blocks {
+        match *b {
+            Block::Real { offset, sigma } => {
+                if sigma == 0.0 {
+                    return Err(Error::field(
+                        "",
+                        "the time-domain model has a zero pole (a free rigid-body motion)",
+                    ));
+                }
+                for j in 0..B.ncols() {
+                    X[(offset, j)] = B[(offset, j)] / sigma;
+                }
+            }
+            Block::Pair { offset, sigma, omega } => {
+                let r = sigma * sigma + omega * omega;
+                for j in 0..B.ncols() {
+                    let (b1, b2) = (B[(offset, j)], B[(offset + 1, j)]);
+                    X[(offset, j)] = (sigma * b1 - omega * b2) / r;
+                    X[(offset + 1, j)] = (omega * b1 + sigma * b2) / r;
+                }
+            }
+        }
+    }
+    Ok(X)
+}
+
+/// `e^{A_b h}` per block as `[e11, e12, e21, e22]` (real blocks use e11):
+/// `e^{σh} [[cos ωh, sin ωh], [−sin ωh, cos ωh]]` for a pair.
+pub(crate) fn block_exponentials(blocks: &[Block], h: f64) -> Vec<[f64; 4]> {
+    blocks
+        .iter()
+        .map(|b| match *b {
+            Block::Real { sigma, .. } => [(sigma * h).exp(), 0.0, 0.0, 0.0],
+            Block::Pair { sigma, omega, .. } => {
+                let es = (sigma * h).exp();
+                let (sn, cs) = (omega * h).sin_cos();
+                [es * cs, es * sn, -es * sn, es * cs]
+            }
+        })
+        .collect()
+}
+
+/// `w ← e^{A_z h} w` with the block exponentials `e`.
+pub(crate) fn advance(blocks: &[Block], e: &[[f64; 4]], w: &mut [f64]) {
+    for (b, e) in blocks.iter().zip(e) {
+        match *b {
+            Block::Real { offset, .. } => w[offset] *= e[0],
+            Block::Pair { offset, .. } => {
+                let (w1, w2) = (w[offset], w[offset + 1]);
+                w[offset] = e[0] * w1 + e[1] * w2;
+                w[offset + 1] = e[2] * w1 + e[3] * w2;
+            }
+        }
     }
 }
 
@@ -938,16 +970,7 @@ impl Stepper {
             }
             st.e_out += 0.5 * fv_h.re * h + 0.5 * (fv_s * osc).re;
         }
-        for (b, e) in self.model.blocks.iter().zip(&c.e) {
-            match *b {
-                Block::Real { offset, .. } => st.w[offset] *= e[0],
-                Block::Pair { offset, .. } => {
-                    let (w1, w2) = (st.w[offset], st.w[offset + 1]);
-                    st.w[offset] = e[0] * w1 + e[1] * w2;
-                    st.w[offset + 1] = e[2] * w1 + e[3] * w2;
-                }
-            }
-        }
+        advance(&self.model.blocks, &c.e, &mut st.w);
         st.t += h;
     }
 
