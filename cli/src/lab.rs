@@ -4,9 +4,7 @@
 use crate::svg::{Chart, Series};
 use crate::write_atomic;
 use clap::Args;
-use isolator_model::experiment::{
-    conversion_index, process, Direction, ExperimentSpec, PowerSpectra, Recording, Welch,
-};
+use isolator_model::experiment::{conversion_index, process, Direction, ExperimentSpec, PowerSpectra, Recording};
 use isolator_model::rig::{virtual_test, RigOptions};
 use isolator_model::{Error, IsolatorConfig, Model};
 use std::fmt::Write as _;
@@ -318,7 +316,7 @@ pub fn experiment_cmd(fallback: &Model, a: &ExperimentArgs) -> Result<(), Error>
             &origin,
             t.direction,
             &t.channels,
-            &Welch { ..spec.welch },
+            &spec.welch,
             spec.conversion[conversion_index(t.direction)],
         )?;
         let (n, all, wdb, win) = agreement(&sp, a.from, a.to);

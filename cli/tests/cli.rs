@@ -132,38 +132,28 @@ fn sweep_writes_a_consistent_csv_and_threads_do_not_change_it() {
     let d = scratch("sweep");
     let (a, b) = (d.join("a.csv"), d.join("b.csv"));
     let svg = d.join("t.svg");
-    let out = isolator(&[
-        "sweep",
-        "--from",
-        "1",
-        "--to",
-        "150",
-        "--points",
-        "300",
-        "--log",
-        "--threads",
-        "1",
-        "--csv",
-        a.to_str().unwrap(),
-        "--plot",
-        svg.to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let out = isolator(&[
-        "sweep",
-        "--from",
-        "1",
-        "--to",
-        "150",
-        "--points",
-        "300",
-        "--log",
-        "--threads",
-        "2",
-        "--csv",
-        b.to_str().unwrap(),
-    ]);
-    assert!(out.status.success());
+    let sweep = |threads: &str, csv: &Path, plot: Option<&Path>| {
+        let mut args = vec![
+            "sweep",
+            "--from",
+            "1",
+            "--to",
+            "150",
+            "--points",
+            "300",
+            "--log",
+            "--threads",
+            threads,
+        ];
+        args.extend(["--csv", csv.to_str().unwrap()]);
+        if let Some(p) = plot {
+            args.extend(["--plot", p.to_str().unwrap()]);
+        }
+        let out = isolator(&args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    };
+    sweep("1", &a, Some(&svg));
+    sweep("2", &b, None);
     assert_eq!(
         std::fs::read(&a).unwrap(),
         std::fs::read(&b).unwrap(),

@@ -652,22 +652,23 @@ fn locate_serde_path(text: &str, span: Option<std::ops::Range<usize>>) -> String
     let Some(span) = span else {
         return String::new();
     };
-    // the last [header] above the error's position
+    // the last table header ([name] or [[name]]) above the error's position;
+    // continuation lines of inline arrays also start with '[', so the name
+    // must be a bare dotted key
     let head = &text[..span.start.min(text.len())];
     head.lines()
         .rev()
         .find_map(|l| {
-            let t = l.trim();
-            (t.starts_with('[') && !t.starts_with("[[") && t.ends_with(']')
-                || t.starts_with('[') && t.contains(']') && !t.contains('='))
-            .then(|| {
-                t.trim_start_matches('[')
-                    .split(']')
-                    .next()
-                    .unwrap_or("")
-                    .trim()
-                    .to_string()
-            })
+            let t = l.split('#').next().unwrap_or("").trim();
+            let inner = t.strip_prefix("[[").and_then(|r| r.strip_suffix("]]"));
+            let inner = inner
+                .or_else(|| t.strip_prefix('[').and_then(|r| r.strip_suffix(']')))?
+                .trim();
+            let bare = !inner.is_empty()
+                && inner
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+            bare.then(|| inner.to_string())
         })
         .unwrap_or_default()
 }

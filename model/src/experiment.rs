@@ -363,6 +363,17 @@ impl PowerSpectra {
         let sum =
             |f: &dyn Fn(&PowerSpectra) -> &Vec<f64>| (0..n).map(|k| parts.iter().map(|p| f(p)[k]).sum()).collect();
         let p_in: Vec<f64> = sum(&|p| &p.p_in);
+        let p_out: Vec<f64> = sum(&|p| &p.p_out);
+        // independent tests: standard errors add in quadrature
+        let relative_error = (0..n)
+            .map(|k| {
+                let se = |f: &dyn Fn(&PowerSpectra) -> f64| parts.iter().map(|p| f(p).powi(2)).sum::<f64>().sqrt();
+                (
+                    se(&|p| p.relative_error[k].0 * p.p_in[k]) / p_in[k].abs(),
+                    se(&|p| p.relative_error[k].1 * p.p_out[k]) / p_out[k].abs(),
+                )
+            })
+            .collect();
         // coherence weighted by each test's share of the input power
         let coherence = (0..n)
             .map(|k| {
@@ -381,37 +392,16 @@ impl PowerSpectra {
             df: first.df,
             segments: parts.iter().map(|p| p.segments).sum(),
             p_in,
-            p_out: sum(&|p| &p.p_out),
+            p_out,
             model_p_in: sum(&|p| &p.model_p_in),
             model_p_out: sum(&|p| &p.model_p_out),
             coherence_in,
             coherence,
             g_ff: sum(&|p| &p.g_ff),
-            relative_error: (0..n)
-                .map(|k| {
-                    let (pi, po): (f64, f64) = (sum_at(parts, k, |p| p.p_in[k]), sum_at(parts, k, |p| p.p_out[k]));
-                    let ei = parts
-                        .iter()
-                        .map(|p| (p.relative_error[k].0 * p.p_in[k]).powi(2))
-                        .sum::<f64>()
-                        .sqrt()
-                        / pi.abs();
-                    let eo = parts
-                        .iter()
-                        .map(|p| (p.relative_error[k].1 * p.p_out[k]).powi(2))
-                        .sum::<f64>()
-                        .sqrt()
-                        / po.abs();
-                    (ei, eo)
-                })
-                .collect(),
+            relative_error,
             limb_p_in: None,
         })
     }
-}
-
-fn sum_at(parts: &[PowerSpectra], _k: usize, f: impl Fn(&PowerSpectra) -> f64) -> f64 {
-    parts.iter().map(f).sum()
 }
 
 /// Batches for the standard errors of the power estimates.

@@ -244,3 +244,15 @@ file = "y.csv"
     assert!(e.line.is_some(), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_type_error_inside_a_multi_line_array_names_its_table_and_line() {
+    // the continuation line of `bottom` starts with '[' like a table header
+    let (t, l) = edited(
+        "[0.137395, 0.171821, 0.0]",
+        "          [0.137395, \"north\", 0.0], [0.167756, -0.14233, 0.0], [-0.080104, -0.204898, 0.0]]",
+    );
+    let e = build(&t).expect_err("a string where a coordinate belongs");
+    assert_eq!(e.path, "joints", "{e}");
+    assert_eq!(e.line, Some(l), "{e}");
+}

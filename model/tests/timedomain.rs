@@ -90,26 +90,37 @@ fn steady_energies_over_whole_periods_match_the_mobility_powers() {
         }
         let t = s.time();
         let o = s.outputs();
-        let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
-        assert!(
-            rel(o.energy_in, r.power_in * t) < 1e-6,
-            "h {h}: E_in {} vs {}",
-            o.energy_in,
-            r.power_in * t
-        );
-        assert!(
-            rel(o.energy_out, r.power_out * t) < 1e-6,
-            "h {h}: E_out {} vs {}",
-            o.energy_out,
-            r.power_out * t
-        );
-        assert!(rel(o.energy_dissipated, r.power_dissipated * t) < 1e-6, "h {h}: E_diss");
-        assert!(rel(o.energy_in, o.energy_out + o.energy_dissipated) < 1e-6);
+        assert_harmonic_energies(&o, &r, t, &format!("h {h}"), 1e-6);
         // instantaneous powers average to the harmonic ones: p_in = F_S·v_S at t
         let fs = A.map(|a| a * (2.0 * PI * F0 * t).cos());
         let p: f64 = (0..6).map(|i| fs[i] * o.source_velocity[i]).sum();
         assert!((p - o.power_in).abs() < 1e-12 * r.power_in * 10.0);
     }
+}
+
+/// Over whole periods of the steady state the energies are the harmonic
+/// powers times the time (E_out to `out_tol`: P_out is a small active part
+/// of nearly reactive joint forces, so the models' 1e-9 agreement in
+/// amplitude shows there magnified), and balance.
+fn assert_harmonic_energies(o: &Outputs, r: &Response, t: f64, what: &str, out_tol: f64) {
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    for (name, e, p, tol) in [
+        ("E_in", o.energy_in, r.power_in, 1e-6),
+        ("E_out", o.energy_out, r.power_out, out_tol),
+        ("E_diss", o.energy_dissipated, r.power_dissipated, 1e-6),
+    ] {
+        // nothing flows into a rigid foundation: then absolutely, against E_in
+        let err = if p == 0.0 {
+            e.abs() / (r.power_in * t)
+        } else {
+            rel(e, p * t)
+        };
+        assert!(err < tol, "{what}: {name} {e} vs {}", p * t);
+    }
+    assert!(
+        rel(o.energy_in, o.energy_out + o.energy_dissipated) < 1e-6,
+        "{what}: balance"
+    );
 }
 
 /// Dense first-order form from M, C, K (all joints with mass), independent
@@ -329,16 +340,6 @@ fn every_realisable_variant_steps_onto_its_mobility_model() {
         assert!(worst < 1e-6, "{name}: {worst:e}");
         let o = s.outputs();
         let t = s.time();
-        let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
-        assert!(
-            rel(o.energy_in, r.power_in * t) < 1e-6,
-            "{name}: E_in {} vs {}",
-            o.energy_in,
-            r.power_in * t
-        );
-        assert!(
-            rel(o.energy_dissipated, r.power_dissipated * t) < 1e-6,
-            "{name}: E_diss"
-        );
+        assert_harmonic_energies(&o, &r, t, name, 1e-5);
     }
 }
