@@ -2,13 +2,32 @@
 //! in `modelDescription-template/`) and `documentation/index.html`.
 
 use crate::instance::LOG_CATEGORIES;
-use crate::variables::{Causality, Kind, Out, Slot, Start, Variability, Variable, MODEL_IDENTIFIER, UNITS};
+use crate::variables::{Causality, Kind, ModelKind, Out, Params, Slot, Start, Variability, Variable, UNITS};
 use quick_xml::events::{BytesEnd, BytesStart, Event};
 use quick_xml::Writer;
 
-/// What the FMU is, in one sentence (modelDescription's description).
+/// What the whole-system FMU is, in one sentence (modelDescription's description).
 pub const DESCRIPTION: &str = "Weakly coupled parallel multi-DIM isolator: a rigid cylindrical source on six \
 spring-damper limbs (3-2-1) on a clamped circular plate, integrated exactly for held inputs";
+
+/// What FMU `kind` is, in one sentence.
+pub fn description_of(kind: ModelKind) -> &'static str {
+    match kind {
+        ModelKind::MultiDimIsolator => DESCRIPTION,
+        ModelKind::IsolatorMount => {
+            "The six spring-damper limbs of the multi-DIM isolator as a two-port with spherical joints: joint \
+             velocities in, joint forces out; exact for inputs held or varying linearly over a step"
+        }
+        ModelKind::RigidSource => {
+            "The rigid cylindrical source of the multi-DIM isolator: top-joint forces and an external wrench in, \
+             top-joint velocities and the twist at the centre of mass out; exact for inputs held or linear over a step"
+        }
+        ModelKind::PlateFoundation => {
+            "The clamped circular plate under the multi-DIM isolator, with joint masses and residual flexibility: \
+             forces at the six bottom joints in, their velocities out; exact for inputs held or linear over a step"
+        }
+    }
+}
 
 fn start_text(s: &Start) -> Option<String> {
     match s {
@@ -114,21 +133,39 @@ fn model_variables(table: &[Variable]) -> Result<String, String> {
     })
 }
 
-/// 1-based indices of the variables an output depends on directly
-/// (feedthrough): only `power.in = F_S·v_S` depends on the inputs.
-pub fn dependencies(table: &[Variable], v: &Variable) -> Vec<usize> {
-    match v.slot {
-        Slot::Output(Out::PowerIn) => table
+/// 1-based indices of the inputs an output depends on directly
+/// (feedthrough). `MultiDimIsolator`: only `power.in = F_S·v_S`.
+/// `IsolatorMount`: the damper of limb i feeds the velocities of its two
+/// joints straight into `f_i = k_i e_i + c_i S_i·(v_B − v_A)`, hence into
+/// `limb[i].f`, `bottom[i].F*` and `top[j].F*` of its top joint j (the
+/// topology is fixed when the FMU is built). The source and the plate have
+/// no feedthrough (velocities are states; the plate's joints carry mass).
+pub fn dependencies(kind: ModelKind, p: &Params, table: &[Variable], v: &Variable) -> Vec<usize> {
+    let inputs = |pred: &dyn Fn(usize) -> bool| -> Vec<usize> {
+        table
             .iter()
             .enumerate()
-            .filter(|(_, x)| x.causality == Causality::Input)
+            .filter(|(_, x)| matches!(x.slot, Slot::Input(k) if pred(k)))
             .map(|(i, _)| i + 1)
-            .collect(),
+            .collect()
+    };
+    // mount inputs: top joint j at 3j.., bottom joint i at 9 + 3i..
+    let limb = |i: usize| {
+        let j = (p.top_joint[i].clamp(1, 3) - 1) as usize;
+        move |k: usize| (3 * j..3 * j + 3).contains(&k) || (9 + 3 * i..12 + 3 * i).contains(&k)
+    };
+    match (kind, v.slot) {
+        (ModelKind::MultiDimIsolator, Slot::Output(Out::PowerIn)) => inputs(&|_| true),
+        (ModelKind::IsolatorMount, Slot::Output(Out::AxialForce(i) | Out::BottomForce(i, _))) => inputs(&limb(i)),
+        (ModelKind::IsolatorMount, Slot::Output(Out::TopForce(j, _))) => {
+            let attached: Vec<usize> = (0..6).filter(|&i| p.top_joint[i] as usize == j + 1).collect();
+            inputs(&|k| attached.iter().any(|&i| limb(i)(k)))
+        }
         _ => Vec::new(),
     }
 }
 
-fn model_structure(table: &[Variable]) -> Result<String, String> {
+fn model_structure(kind: ModelKind, p: &Params, table: &[Variable]) -> Result<String, String> {
     let outputs: Vec<(usize, &Variable)> = table
         .iter()
         .enumerate()
@@ -139,7 +176,7 @@ fn model_structure(table: &[Variable]) -> Result<String, String> {
         w.write_event(Event::Start(BytesStart::new("ModelStructure")))?;
         w.write_event(Event::Start(BytesStart::new("Outputs")))?;
         for (index, v) in &outputs {
-            let deps = dependencies(table, v)
+            let deps = dependencies(kind, p, table, v)
                 .iter()
                 .map(|d| d.to_string())
                 .collect::<Vec<_>>()
@@ -166,13 +203,22 @@ fn escape_attr(s: &str) -> String {
     quick_xml::escape::escape(s).into_owned()
 }
 
-/// The rendered modelDescription.xml.
-pub fn render(template: &str, table: &[Variable], guid: &str, date: &str) -> Result<String, String> {
+/// The rendered modelDescription.xml of FMU `kind` with defaults `p`.
+pub fn render(
+    template: &str,
+    kind: ModelKind,
+    p: &Params,
+    table: &[Variable],
+    guid: &str,
+    date: &str,
+) -> Result<String, String> {
+    let id = kind.identifier();
     let pieces = [
-        ("{{modelName}}", escape_attr(MODEL_IDENTIFIER)),
-        ("{{modelIdentifier}}", escape_attr(MODEL_IDENTIFIER)),
+        ("{{modelName}}", escape_attr(id)),
+        ("{{modelIdentifier}}", escape_attr(id)),
         ("{{guid}}", escape_attr(guid)),
-        ("{{description}}", escape_attr(DESCRIPTION)),
+        ("{{description}}", escape_attr(description_of(kind))),
+        ("{{canInterpolateInputs}}", kind.can_interpolate_inputs().to_string()),
         ("{{version}}", escape_attr(env!("CARGO_PKG_VERSION"))),
         ("{{generationDateAndTime}}", escape_attr(date)),
         ("{{stopTime}}", "1.0".to_string()),
@@ -180,7 +226,7 @@ pub fn render(template: &str, table: &[Variable], guid: &str, date: &str) -> Res
         ("{{UnitDefinitions}}", unit_definitions(table)?),
         ("{{LogCategories}}", log_categories()?),
         ("{{ModelVariables}}", model_variables(table)?),
-        ("{{ModelStructure}}", model_structure(table)?),
+        ("{{ModelStructure}}", model_structure(kind, p, table)?),
     ];
     let mut out = template.to_string();
     for (k, v) in pieces {
@@ -202,8 +248,44 @@ fn html(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
+/// What FMU `kind` models, as HTML paragraphs.
+fn models(kind: ModelKind) -> &'static str {
+    match kind {
+        ModelKind::MultiDimIsolator => {
+            r#"<p>A rigid source (solid cylinder) at its centre of mass c stands on six limbs, each a massless spring ∥ damper between a
+top joint B<sub>j</sub> and a bottom joint A<sub>i</sub> (spherical joints: axial forces only). The bottom joints stand on a
+clamped thin circular plate, represented by its lowest modes (Bessel-function shapes, viscous modal damping ζ = η/2), the
+static residual flexibility of the modes left out, and concentrated joint masses (by default the static preload of the
+source's weight). The model is linear about the static equilibrium: gravity is not an input.</p>"#
+        }
+        ModelKind::IsolatorMount => {
+            r#"<p>The six limbs alone, each a massless spring k<sub>i</sub> ∥ damper c<sub>i</sub> on the fixed line S<sub>i</sub> from
+A<sub>i</sub> to its top joint B<sub>j</sub>. Inputs: the 3-D velocities of the three top joints (from the source) and of
+the six bottom joints (from the foundation). The state is the six elongations e<sub>i</sub>, ė<sub>i</sub> = S<sub>i</sub>·(v<sub>B</sub> − v<sub>A</sub>);
+the axial force is f<sub>i</sub> = k<sub>i</sub> e<sub>i</sub> + c<sub>i</sub> ė<sub>i</sub> (tension positive); the mount exerts
+−f<sub>i</sub> S<sub>i</sub> on the top joint and +f<sub>i</sub> S<sub>i</sub> on the bottom joint. Causality: velocities in, forces
+out — the dampers are direct feedthrough, declared in the outputs' dependencies. Connect it to components that take forces
+and give velocities (a mass, a structure with mass at its attachment points) and the system has no algebraic loop.</p>"#
+        }
+        ModelKind::RigidSource => {
+            r#"<p>The source cylinder as a free rigid body at its centre of mass c (mass matrix diag(m, m, m, J<sub>x</sub>, J<sub>y</sub>,
+J<sub>z</sub>)), linear about rest. Inputs: the forces on it at the three top joints B<sub>j</sub> (connect the mount's
+<code>top[j].F*</code>) and an external wrench at c, plus the internal cosine excitation <code>excitation.*</code>,
+integrated exactly. Outputs: the top-joint velocities v + ω × (B<sub>j</sub> − c) (connect to the mount's <code>top[j].v*</code>)
+and the twist at c. No feedthrough: velocities are states.</p>"#
+        }
+        ModelKind::PlateFoundation => {
+            r#"<p>The clamped thin circular plate with a mass at each bottom joint A<sub>i</sub>: its lowest modes, viscous modal damping
+ζ = η/2, and the static residual flexibility of the modes left out (a spring between each joint mass and the modal plate).
+Inputs: the 3-D forces on the plate at the six joints (connect the mount's <code>bottom[i].F*</code>); the in-plane components
+go into the rigid in-plane support. Outputs: the joint velocities (in-plane components are zero). No feedthrough: the joints
+carry mass — every joint needs a positive mass while the residual flexibility is on.</p>"#
+        }
+    }
+}
+
 /// documentation/index.html: what the FMU models, its variables, assumptions.
-pub fn documentation(table: &[Variable], guid: &str, config_name: &str) -> String {
+pub fn documentation(kind: ModelKind, table: &[Variable], guid: &str, config_name: &str) -> String {
     let mut rows = String::new();
     for v in table {
         let start = start_text(&v.start).unwrap_or_default();
@@ -229,31 +311,47 @@ pub fn documentation(table: &[Variable], guid: &str, config_name: &str) -> Strin
 <h1>{id}</h1>
 <p>{desc}. Built from the isolator description <code>{cfg}</code> (in <code>resources/config.toml</code>); GUID <code>{guid}</code>.</p>
 <h2>What it models</h2>
-<p>A rigid source (solid cylinder) at its centre of mass c stands on six limbs, each a massless spring ∥ damper between a
-top joint B<sub>j</sub> and a bottom joint A<sub>i</sub> (spherical joints: axial forces only). The bottom joints stand on a
-clamped thin circular plate, represented by its lowest modes (Bessel-function shapes, viscous modal damping ζ = η/2), the
-static residual flexibility of the modes left out, and concentrated joint masses (by default the static preload of the
-source's weight). The model is linear about the static equilibrium: gravity is not an input.</p>
+{models}
 <h2>Conventions</h2>
 <ul>
 <li>SI units; global frame with z pointing down (along gravity); origin at the centre of the plate's mid-plane.</li>
-<li>Axial forces <code>limb[i].f</code> are positive in tension. <code>joint[i].F</code> is the transverse (+z) force the isolator
-exerts on the plate; <code>joint[i].v</code> the transverse velocity of bottom joint i.</li>
-<li>The inputs <code>source.Fx</code> … <code>source.Mz</code> are a wrench at the source's centre of mass, held constant over each
-communication step (zero-order hold). The internal excitation <code>excitation.*</code> adds
-<code>amplitude·cos(2π f t)</code>, integrated exactly; <code>excitation.startSteady</code> starts on its periodic steady state.</li>
+{conventions}
 </ul>
 <h2>Numerics</h2>
-<p>The linear system is integrated exactly for held inputs (real modal form, one rotation per pole pair per step), for any
-communication step size, which may vary from step to step. Energies are exact integrals of the powers. Parameters are fixed:
-the model is assembled once, in fmi2ExitInitializationMode. FMU states can be stored, restored and serialized.</p>
+{numerics}
 <h2>Variables</h2>
 <table><tr><th>name</th><th>causality</th><th>unit</th><th>type</th><th>start</th><th>description</th></tr>
 {rows}</table>
 </body></html>
 "#,
-        id = MODEL_IDENTIFIER,
-        desc = html(DESCRIPTION),
+        id = kind.identifier(),
+        desc = html(description_of(kind)),
+        models = models(kind),
+        conventions = if kind == ModelKind::MultiDimIsolator {
+            r#"<li>Axial forces <code>limb[i].f</code> are positive in tension. <code>joint[i].F</code> is the transverse (+z) force the isolator
+exerts on the plate; <code>joint[i].v</code> the transverse velocity of bottom joint i.</li>
+<li>The inputs <code>source.Fx</code> … <code>source.Mz</code> are a wrench at the source's centre of mass, held constant over each
+communication step (zero-order hold). The internal excitation <code>excitation.*</code> adds
+<code>amplitude·cos(2π f t)</code>, integrated exactly; <code>excitation.startSteady</code> starts on its periodic steady state.</li>"#
+        } else {
+            r#"<li>Ports are named alike on both sides: the mount's <code>top[j].F*</code> feed the source's <code>top[j].F*</code>, the source's
+<code>top[j].v*</code> feed the mount's <code>top[j].v*</code>; the mount's <code>bottom[i].F*</code> feed the plate's, the plate's
+<code>bottom[i].v*</code> feed the mount's. Forces are what the giving component exerts on the receiving one.</li>
+<li>Inputs are held over a communication step unless the master sets first derivatives with fmi2SetRealInputDerivatives
+(<code>canInterpolateInputs="true"</code>): then they vary linearly over the step, and keep the derivative until it is set
+again. Higher derivative orders are refused.</li>"#
+        },
+        numerics = if kind == ModelKind::MultiDimIsolator {
+            r#"<p>The linear system is integrated exactly for held inputs (real modal form, one rotation per pole pair per step), for any
+communication step size, which may vary from step to step. Energies are exact integrals of the powers. Parameters are fixed:
+the model is assembled once, in fmi2ExitInitializationMode. FMU states can be stored, restored and serialized.</p>"#
+        } else {
+            r#"<p>The component is integrated exactly for inputs that are held or vary linearly over the step, for any communication
+step size, which may vary from step to step. The only error of a co-simulation built from the components is the master's
+coupling: zero-order hold of the exchanged values gives an error of first order in the step, first-order hold (input
+derivatives extrapolated from the last two communication points) second order. Parameters are fixed: the model is assembled
+once, in fmi2ExitInitializationMode. FMU states can be stored, restored and serialized.</p>"#
+        },
         cfg = html(config_name),
         guid = html(guid),
         rows = rows

@@ -8,11 +8,30 @@
 
 use crate::fmi2::*;
 use crate::instance::{guid_of, mask, FmiError, Instance, Logger, Phase, Snapshot};
-use crate::variables::{self, Params};
+use crate::variables::{self, ModelKind, Params};
 use isolator_model::IsolatorConfig;
 use std::ffi::{c_void, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
+
+#[cfg(any(
+    all(feature = "mount", feature = "source"),
+    all(feature = "mount", feature = "plate"),
+    all(feature = "source", feature = "plate")
+))]
+compile_error!("the features mount, source and plate each select one FMU binary: enable at most one");
+
+/// The FMU this binary is: chosen at build time by a cargo feature
+/// (`mount`, `source`, `plate`; none: the whole system).
+pub const KIND: ModelKind = if cfg!(feature = "mount") {
+    ModelKind::IsolatorMount
+} else if cfg!(feature = "source") {
+    ModelKind::RigidSource
+} else if cfg!(feature = "plate") {
+    ModelKind::PlateFoundation
+} else {
+    ModelKind::MultiDimIsolator
+};
 
 fn category(s: fmi2Status) -> &'static str {
     match s {
@@ -164,7 +183,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
     loggingOn: fmi2Boolean,
 ) -> fmi2Component {
     let r = catch_unwind(|| {
-        let name = cstr(instanceName).unwrap_or_else(|| "MultiDimIsolator".into());
+        let name = cstr(instanceName).unwrap_or_else(|| KIND.identifier().into());
         let (cb, env) = if functions.is_null() {
             (None, std::ptr::null_mut())
         } else {
@@ -191,7 +210,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
             Err(e) => return fail(&logger, format!("fmi2Instantiate: {e}")),
         };
         let shown = Logger::new(cb, env, &name, true);
-        match Instance::new(&name, &guid, &cfg, logger) {
+        match Instance::new(KIND, &name, &guid, &cfg, logger) {
             Ok(inst) => Box::into_raw(Box::new(inst)) as fmi2Component,
             Err(e) => fail(&shown, e.message),
         }
@@ -440,7 +459,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, state: *mut fmi2FMUs
 }
 
 fn guid_for(i: &Instance) -> String {
-    guid_of(i.table())
+    guid_of(i.kind(), i.table())
 }
 
 #[no_mangle]
@@ -525,17 +544,19 @@ pub extern "C" fn fmi2GetDirectionalDerivative(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2SetRealInputDerivatives(
+pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *const fmi2Real,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *const fmi2Real,
 ) -> fmi2Status {
-    with(c, "fmi2SetRealInputDerivatives", mask::SET, |_| {
-        Err(FmiError::error(
-            "fmi2SetRealInputDerivatives: inputs are held constant over a step (canInterpolateInputs=\"false\")",
-        ))
+    const F: &str = "fmi2SetRealInputDerivatives";
+    with(c, F, mask::SET, |i| {
+        let vrs = slice(vr, nvr, F, "vr")?;
+        let orders = slice(order, nvr, F, "order")?;
+        let values = slice(value, nvr, F, "value")?;
+        i.set_input_derivatives(vrs, orders, values).map(ok)
     })
 }
 
@@ -623,14 +644,14 @@ pub extern "C" fn fmi2GetStringStatus(c: fmi2Component, _s: i32, _value: *mut fm
     with(c, "fmi2GetStringStatus", mask::STATUS, |_| Ok(fmi2Status::Discard))
 }
 
-/// The default parameters of an FMU built from `config` (for the packager).
-pub fn defaults(config: &IsolatorConfig) -> Result<Params, isolator_model::Error> {
-    Params::from_config(config)
+/// The default parameters of FMU `kind` built from `config` (for the packager).
+pub fn defaults(kind: ModelKind, config: &IsolatorConfig) -> Result<Params, isolator_model::Error> {
+    crate::instance::defaults_of(kind, config)
 }
 
-/// The variable table of an FMU built from `config` (for the packager).
-pub fn table_for(config: &IsolatorConfig) -> Result<Vec<variables::Variable>, isolator_model::Error> {
-    Ok(variables::table(&defaults(config)?))
+/// The variable table of FMU `kind` built from `config` (for the packager).
+pub fn table_for(kind: ModelKind, config: &IsolatorConfig) -> Result<Vec<variables::Variable>, isolator_model::Error> {
+    Ok(variables::table_of(kind, &defaults(kind, config)?))
 }
 
 /// Exported symbol names, for `nm -D` checks.

@@ -3,10 +3,10 @@
 //! `extern "C"` layer (`ffi.rs`) only checks pointers, catches panics and
 //! maps the result to `fmi2Status`.
 
+use crate::engine::{Cached, Engine, EngineState};
 use crate::fmi2::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
-use crate::variables::{self, Causality, Kind, Out, Params, Range, Slot, Variable, MODEL_IDENTIFIER};
-use isolator_model::timedomain::{CosineExcitation, Outputs, Stepper, StepperState, TimeDomainModel};
-use isolator_model::{Error, IsolatorConfig, Model};
+use crate::variables::{self, Causality, Kind, ModelKind, Out, Params, Range, Slot, Variable};
+use isolator_model::{Error, IsolatorConfig};
 use std::ffi::CString;
 use std::sync::Arc;
 
@@ -185,10 +185,10 @@ impl Logger {
     }
 }
 
-/// The assembled model of one parameter set.
+/// The assembled model of one parameter set, at rest (restarted from it).
 struct Assembled {
     params: Params,
-    model: Arc<TimeDomainModel>,
+    engine: Engine,
 }
 
 /// A snapshot for fmi2GetFMUstate / serialization.
@@ -199,15 +199,17 @@ pub struct Snapshot {
     /// Parameters.
     pub params: Params,
     /// Inputs.
-    pub inputs: [f64; 6],
+    pub inputs: Vec<f64>,
+    /// Input derivatives (first order).
+    pub rates: Vec<f64>,
     /// Start and stop time.
     pub start: f64,
     /// Stop time, if defined.
     pub stop: Option<f64>,
     /// Whether the stop time was reached.
     pub terminated: bool,
-    /// The stepper, after initialization.
-    pub stepper: Option<StepperState>,
+    /// The engine's state, after initialization.
+    pub stepper: Option<EngineState>,
 }
 
 /// One instance.
@@ -218,47 +220,75 @@ pub struct Instance {
     pub logger: Logger,
     /// Current phase.
     pub phase: Phase,
+    kind: ModelKind,
     table: Arc<Vec<Variable>>,
     defaults: Params,
     params: Params,
-    inputs: [f64; 6],
+    inputs: Vec<f64>,
+    rates: Vec<f64>,
     start: f64,
     stop: Option<f64>,
     terminated: bool,
     assembled: Option<Assembled>,
-    stepper: Option<Stepper>,
-    cache: Option<(Outputs, bool)>,
+    stepper: Option<Engine>,
+    cache: Option<Cached>,
 }
 
-/// GUID of the FMU with these defaults: a hash of the variable table.
-pub fn guid_of(table: &[Variable]) -> String {
-    crate::guid::guid(MODEL_IDENTIFIER, table)
+/// GUID of the FMU `kind` with this table: a hash of the variable table.
+pub fn guid_of(kind: ModelKind, table: &[Variable]) -> String {
+    crate::guid::guid(kind.identifier(), table)
+}
+
+/// The default parameters of FMU `kind` built from `config`: the
+/// components take the config's values too, with the joint masses made
+/// explicit for the plate (its own parameters, not the source's preload).
+pub fn defaults_of(kind: ModelKind, config: &IsolatorConfig) -> Result<Params, Error> {
+    let mut p = Params::from_config(config)?;
+    if kind == ModelKind::PlateFoundation {
+        if p.rigid {
+            return Err(Error::field(
+                "foundation.kind",
+                "the PlateFoundation FMU needs kind = \"clamped-plate\"",
+            ));
+        }
+        p.static_joint_masses = false;
+    }
+    Ok(p)
 }
 
 impl Instance {
-    /// A fresh instance with the defaults of `config` (the one in the FMU's
-    /// resources); fails if `guid` is not this FMU's.
-    pub fn new(name: &str, guid: &str, config: &IsolatorConfig, logger: Logger) -> Result<Self, FmiError> {
-        let defaults = Params::from_config(config).map_err(|e| {
+    /// A fresh instance of FMU `kind` with the defaults of `config` (the
+    /// one in the FMU's resources); fails if `guid` is not this FMU's.
+    pub fn new(
+        kind: ModelKind,
+        name: &str,
+        guid: &str,
+        config: &IsolatorConfig,
+        logger: Logger,
+    ) -> Result<Self, FmiError> {
+        let id = kind.identifier();
+        let defaults = defaults_of(kind, config).map_err(|e| {
             FmiError::error(format!(
                 "fmi2Instantiate: the FMU's resources/config.toml cannot be used: {e}"
             ))
         })?;
-        let table = Arc::new(variables::table(&defaults));
-        let own = guid_of(&table);
+        let table = Arc::new(variables::table_of(kind, &defaults));
+        let own = guid_of(kind, &table);
         if guid != own {
             return Err(FmiError::error(format!(
-                "fmi2Instantiate: Wrong GUID {guid}: this FMU ({MODEL_IDENTIFIER}) has {own}"
+                "fmi2Instantiate: Wrong GUID {guid}: this FMU ({id}) has {own}"
             )));
         }
         let inst = Instance {
             name: name.to_string(),
             logger,
             phase: Phase::Instantiated,
+            kind,
             table,
             params: defaults.clone(),
             defaults,
-            inputs: [0.0; 6],
+            inputs: vec![0.0; kind.n_inputs()],
+            rates: vec![0.0; kind.n_inputs()],
             start: 0.0,
             stop: None,
             terminated: false,
@@ -269,7 +299,7 @@ impl Instance {
         inst.logger.log(
             fmi2Status::OK,
             "logEvents",
-            &format!("fmi2Instantiate: {MODEL_IDENTIFIER} instance \"{name}\""),
+            &format!("fmi2Instantiate: {id} instance \"{name}\""),
         );
         Ok(inst)
     }
@@ -329,48 +359,35 @@ impl Instance {
         self.phase = Phase::Initialization;
     }
 
-    fn assemble(&mut self, function: &str) -> Result<Arc<TimeDomainModel>, FmiError> {
-        if let Some(a) = &self.assembled {
-            if a.params == self.params {
-                return Ok(a.model.clone());
-            }
+    fn assemble(&mut self, function: &str) -> Result<&Engine, FmiError> {
+        let fresh = !matches!(&self.assembled, Some(a) if a.params == self.params);
+        if fresh {
+            let wrap = |e: Error| {
+                FmiError::error(format!(
+                    "{function}: parameter {}: {}",
+                    variables::variable_for_path(&e.path),
+                    e.reason
+                ))
+            };
+            let (engine, log) =
+                Engine::new(self.kind, &self.params, &self.name, self.start, &self.inputs).map_err(wrap)?;
+            self.logger.log(
+                fmi2Status::OK,
+                "logEvents",
+                &format!("{function}: model assembled: {log}"),
+            );
+            self.assembled = Some(Assembled {
+                params: self.params.clone(),
+                engine,
+            });
         }
-        let p = &self.params;
-        let cfg = p.to_config(&self.name);
-        let wrap = |e: Error| {
-            FmiError::error(format!(
-                "{function}: parameter {}: {}",
-                variables::variable_for_path(&e.path),
-                e.reason
-            ))
-        };
-        cfg.validate().map_err(wrap)?;
-        let model = Model::new(&cfg).map_err(wrap)?;
-        let excitation = Some(CosineExcitation {
-            frequency_hz: p.exc_frequency,
-            amplitude: p.exc_amplitude,
-        });
-        let td = Arc::new(TimeDomainModel::new(&model, excitation).map_err(wrap)?);
-        self.logger.log(
-            fmi2Status::OK,
-            "logEvents",
-            &format!(
-                "{function}: model assembled: {} states, {} plate modes, G condition number {:.3}",
-                td.n_states(),
-                model.plate_mode_count(),
-                model.geometry.condition_number
-            ),
-        );
-        self.assembled = Some(Assembled {
-            params: self.params.clone(),
-            model: td.clone(),
-        });
-        Ok(td)
+        Ok(&self.assembled.as_ref().expect("assembled above").engine)
     }
 
-    fn fresh_stepper(&mut self, function: &str) -> Result<Stepper, FmiError> {
-        let td = self.assemble(function)?;
-        Ok(Stepper::new(td, self.start, self.inputs, self.params.start_steady))
+    fn fresh_stepper(&mut self, function: &str) -> Result<Engine, FmiError> {
+        let (start, steady) = (self.start, self.params.start_steady);
+        let inputs = self.inputs.clone();
+        Ok(self.assemble(function)?.restarted(start, &inputs, steady))
     }
 
     /// fmi2ExitInitializationMode: assembles the model (once) and starts the stepper.
@@ -406,7 +423,8 @@ impl Instance {
     pub fn reset(&mut self) {
         self.phase = Phase::Instantiated;
         self.params = self.defaults.clone();
-        self.inputs = [0.0; 6];
+        self.inputs.fill(0.0);
+        self.rates.fill(0.0);
         self.start = 0.0;
         self.stop = None;
         self.terminated = false;
@@ -417,17 +435,14 @@ impl Instance {
 
     /// The outputs at the current time, cached until the next step or set;
     /// the energies are computed only when one is asked for.
-    fn outputs(&mut self, function: &str, energies: bool) -> Result<Outputs, FmiError> {
-        if let Some((o, with)) = self.cache {
-            if with || !energies {
-                return Ok(o);
-            }
+    fn outputs(&mut self, function: &str, energies: bool) -> Result<Cached, FmiError> {
+        match self.cache {
+            Some(Cached::Isolator(_, false)) if energies => {}
+            Some(c) => return Ok(c),
+            None => {}
         }
         let o = match (&mut self.stepper, self.phase) {
-            (Some(s), p) if p != Phase::Initialization => {
-                s.set_input(self.inputs);
-                s.outputs_with(energies)
-            }
+            (Some(s), p) if p != Phase::Initialization => s.outputs(&self.inputs, energies),
             _ => {
                 // initialization mode: the initial values of the outputs
                 if self.phase != Phase::Initialization {
@@ -435,26 +450,12 @@ impl Instance {
                         "{function}: the outputs are not available: the model was never assembled"
                     )));
                 }
-                self.fresh_stepper(function)?.outputs_with(energies)
+                let inputs = self.inputs.clone();
+                self.fresh_stepper(function)?.outputs(&inputs, energies)
             }
         };
-        self.cache = Some((o, energies));
+        self.cache = Some(o);
         Ok(o)
-    }
-
-    fn output_value(o: &Outputs, which: Out) -> f64 {
-        match which {
-            Out::SourceVelocity(k) => o.source_velocity[k],
-            Out::AxialForce(i) => o.axial_force[i],
-            Out::JointVelocity(i) => o.joint_velocity[i],
-            Out::JointForce(i) => o.joint_force[i],
-            Out::PowerIn => o.power_in,
-            Out::PowerOut => o.power_out,
-            Out::PowerDiss => o.power_dissipated,
-            Out::EnergyIn => o.energy_in,
-            Out::EnergyOut => o.energy_out,
-            Out::EnergyDiss => o.energy_dissipated,
-        }
     }
 
     /// fmi2GetReal.
@@ -471,7 +472,7 @@ impl Instance {
             *out = match slot {
                 Slot::Input(k) => self.inputs[k],
                 Slot::Param(p) => self.params.real(p),
-                Slot::Output(o) => Self::output_value(&self.outputs(F, energies)?, o),
+                Slot::Output(o) => self.outputs(F, energies)?.value(o),
             };
         }
         Ok(())
@@ -602,14 +603,13 @@ impl Instance {
                 "{F}: currentCommunicationPoint {t} is not the FMU's time {now}"
             )));
         }
-        stepper.set_input(self.inputs);
         self.cache = None;
         if let Some(stop) = self.stop {
             let ttol = (1e-9 * stop.abs()).max(1e-6 * h);
             if now + h > stop + ttol {
                 let rest = stop - now;
                 if rest > 0.0 {
-                    stepper.step(rest);
+                    stepper.step(rest, &self.inputs, &self.rates);
                 }
                 self.terminated = true;
                 self.phase = Phase::Terminated;
@@ -618,7 +618,7 @@ impl Instance {
                 return Ok(fmi2Status::Discard);
             }
         }
-        stepper.step(h);
+        stepper.step(h, &self.inputs, &self.rates);
         Ok(fmi2Status::OK)
     }
 
@@ -637,19 +637,28 @@ impl Instance {
         Snapshot {
             phase: self.phase,
             params: self.params.clone(),
-            inputs: self.inputs,
+            inputs: self.inputs.clone(),
+            rates: self.rates.clone(),
             start: self.start,
             stop: self.stop,
             terminated: self.terminated,
-            stepper: self.stepper.as_ref().map(|s| s.state().clone()),
+            stepper: self.stepper.as_ref().map(|s| s.state()),
         }
     }
 
     /// fmi2SetFMUstate.
     pub fn restore(&mut self, s: &Snapshot) -> Result<(), FmiError> {
         const F: &str = "fmi2SetFMUstate";
+        if s.inputs.len() != self.inputs.len() || s.rates.len() != self.rates.len() {
+            return Err(FmiError::error(format!(
+                "{F}: the state has {} inputs, this FMU has {}",
+                s.inputs.len(),
+                self.inputs.len()
+            )));
+        }
         self.params = s.params.clone();
-        self.inputs = s.inputs;
+        self.inputs.copy_from_slice(&s.inputs);
+        self.rates.copy_from_slice(&s.rates);
         self.start = s.start;
         self.stop = s.stop;
         self.terminated = s.terminated;
@@ -674,5 +683,48 @@ impl Instance {
     /// The variable table.
     pub fn table(&self) -> &[Variable] {
         &self.table
+    }
+
+    /// Which FMU this is.
+    pub fn kind(&self) -> ModelKind {
+        self.kind
+    }
+
+    /// fmi2SetRealInputDerivatives: first derivatives of Real inputs, used
+    /// over the following steps (first-order hold) until set again. Higher
+    /// orders are refused: the components interpolate linearly.
+    pub fn set_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), FmiError> {
+        const F: &str = "fmi2SetRealInputDerivatives";
+        if !self.kind.can_interpolate_inputs() {
+            return Err(FmiError::error(format!(
+                "{F}: inputs are held constant over a step (canInterpolateInputs=\"false\")"
+            )));
+        }
+        for ((vr, order), x) in vrs.iter().zip(orders).zip(values) {
+            let v = self.var(F, *vr, Kind::Real)?;
+            if v.causality != Causality::Input {
+                return Err(FmiError::error(format!("{F}: {} is not an input", v.name)));
+            }
+            if *order != 1 {
+                return Err(FmiError::error(format!(
+                    "{F}: derivative of order {order} of {}: this FMU interpolates its inputs linearly and takes \
+                     first derivatives only",
+                    v.name
+                )));
+            }
+            if !x.is_finite() {
+                return Err(FmiError::error(format!(
+                    "{F}: derivative of {} = {x}: must be finite",
+                    v.name
+                )));
+            }
+        }
+        for (vr, x) in vrs.iter().zip(values) {
+            if let Slot::Input(k) = self.table[*vr as usize].slot {
+                self.rates[k] = *x;
+            }
+        }
+        self.cache = None;
+        Ok(())
     }
 }

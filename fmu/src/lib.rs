@@ -13,6 +13,7 @@
 //!   [`state`] — serialized FMU states.
 
 pub mod description;
+pub mod engine;
 pub mod ffi;
 mod fmi2;
 pub mod guid;

@@ -2,11 +2,12 @@
 //! magic, the GUID it belongs to, and every field of the snapshot, so a
 //! restored state continues bit-identically.
 
+use crate::engine::EngineState;
 use crate::instance::{Phase, Snapshot};
 use crate::variables::Params;
 use isolator_model::timedomain::StepperState;
 
-const MAGIC: &[u8; 8] = b"MDIFMU\x00\x02";
+const MAGIC: &[u8; 8] = b"MDIFMU\x00\x03";
 
 struct W(Vec<u8>);
 
@@ -50,6 +51,9 @@ impl R<'_> {
             *v = self.f()?;
         }
         Ok(a)
+    }
+    fn vec(&mut self, n: usize) -> Result<Vec<f64>, String> {
+        (0..n).map(|_| self.f()).collect()
     }
     fn u(&mut self) -> Result<u64, String> {
         Ok(u64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
@@ -109,26 +113,37 @@ pub fn serialize(guid: &str, s: &Snapshot) -> Vec<u8> {
     w.f(p.exc_frequency);
     w.fs(&p.exc_amplitude);
     w.b(p.start_steady);
+    w.u(s.inputs.len() as u64);
     w.fs(&s.inputs);
+    w.fs(&s.rates);
     w.f(s.start);
     w.b(s.stop.is_some());
     w.f(s.stop.unwrap_or(0.0));
     w.b(s.terminated);
-    w.b(s.stepper.is_some());
-    if let Some(st) = &s.stepper {
-        w.f(st.t);
-        w.f(st.t0);
-        w.u(st.w.len() as u64);
-        w.fs(&st.w);
-        w.fs(&st.u);
-        w.f(st.e_in);
-        w.f(st.e_diss);
-        w.f(st.v_mark);
-        w.f(st.e_out);
-        w.f(st.vo_mark);
-        w.fs(&st.qc_mark);
-        w.fs(&st.qs_mark);
-        w.f(st.stored0);
+    match &s.stepper {
+        None => w.0.push(0),
+        Some(EngineState::Component { t, x }) => {
+            w.0.push(2);
+            w.f(*t);
+            w.u(x.len() as u64);
+            w.fs(x);
+        }
+        Some(EngineState::Isolator(st)) => {
+            w.0.push(1);
+            w.f(st.t);
+            w.f(st.t0);
+            w.u(st.w.len() as u64);
+            w.fs(&st.w);
+            w.fs(&st.u);
+            w.f(st.e_in);
+            w.f(st.e_diss);
+            w.f(st.v_mark);
+            w.f(st.e_out);
+            w.f(st.vo_mark);
+            w.fs(&st.qc_mark);
+            w.fs(&st.qs_mark);
+            w.f(st.stored0);
+        }
     }
     w.0
 }
@@ -183,12 +198,25 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
         exc_amplitude: r.fs::<6>()?,
         start_steady: r.b()?,
     };
-    let inputs = r.fs::<6>()?;
+    let n_inputs = r.u()? as usize;
+    if n_inputs > 64 {
+        return Err("the serialized state is corrupt (number of inputs)".into());
+    }
+    let inputs = r.vec(n_inputs)?;
+    let rates = r.vec(n_inputs)?;
     let start = r.f()?;
     let has_stop = r.b()?;
     let stop_value = r.f()?;
     let terminated = r.b()?;
-    let stepper = if r.b()? {
+    let tag = r.take(1)?[0];
+    let stepper = if tag == 2 {
+        let t = r.f()?;
+        let n = r.u()? as usize;
+        if n > 100_000 {
+            return Err("the serialized state is corrupt (state size)".into());
+        }
+        Some(EngineState::Component { t, x: r.vec(n)? })
+    } else if tag == 1 {
         let t = r.f()?;
         let t0 = r.f()?;
         let n = r.u()? as usize;
@@ -199,7 +227,7 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
         for v in w.iter_mut() {
             *v = r.f()?;
         }
-        Some(StepperState {
+        Some(EngineState::Isolator(StepperState {
             t,
             t0,
             w,
@@ -212,9 +240,11 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
             qc_mark: r.fs::<6>()?,
             qs_mark: r.fs::<6>()?,
             stored0: r.f()?,
-        })
-    } else {
+        }))
+    } else if tag == 0 {
         None
+    } else {
+        return Err(format!("the serialized state is corrupt (engine tag {tag})"));
     };
     if !r.0.is_empty() {
         return Err(format!(
@@ -226,6 +256,7 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
         phase,
         params,
         inputs,
+        rates,
         start,
         stop: has_stop.then_some(stop_value),
         terminated,

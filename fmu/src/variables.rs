@@ -1,6 +1,7 @@
-//! The variable table of `MultiDimIsolator`, listed once (FMU.md §2): the
-//! binary resolves value references through it, and the xtask renders
-//! `modelDescription.xml` from it.
+//! The variable tables of the four FMUs (FMU.md §1–§2), each listed once:
+//! the binary resolves value references through them, and the xtask
+//! renders `modelDescription.xml` from them. All four share one parameter
+//! set ([`Params`]); each table exposes the part its model uses.
 
 use isolator_model::config::{
     DampingModel, Excitation, FoundationConfig, FoundationKind, IsolatorConfig, JointMasses, LimbConfig, PlateConfig,
@@ -9,8 +10,61 @@ use isolator_model::config::{
 use isolator_model::Error;
 use nalgebra::Vector3;
 
-/// The model identifier (and the shared library's file stem).
+/// The model identifier of the whole system (the default build).
 pub const MODEL_IDENTIFIER: &str = "MultiDimIsolator";
+
+/// Which of the four FMUs (FMU.md §1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ModelKind {
+    /// The whole system: source on the six limbs on the plate (MODEL.md §5).
+    MultiDimIsolator,
+    /// The six limbs alone: joint velocities in, joint forces out.
+    IsolatorMount,
+    /// The rigid source: top-joint forces and a wrench in, velocities out.
+    RigidSource,
+    /// The clamped plate with joint masses: joint forces in, velocities out.
+    PlateFoundation,
+}
+
+impl ModelKind {
+    /// All four, in the order the xtask builds them.
+    pub const ALL: [ModelKind; 4] = [
+        ModelKind::MultiDimIsolator,
+        ModelKind::IsolatorMount,
+        ModelKind::RigidSource,
+        ModelKind::PlateFoundation,
+    ];
+
+    /// The modelIdentifier (and the shared library's file stem).
+    pub fn identifier(self) -> &'static str {
+        match self {
+            ModelKind::MultiDimIsolator => "MultiDimIsolator",
+            ModelKind::IsolatorMount => "IsolatorMount",
+            ModelKind::RigidSource => "RigidSource",
+            ModelKind::PlateFoundation => "PlateFoundation",
+        }
+    }
+
+    /// The kind with this modelIdentifier.
+    pub fn from_identifier(id: &str) -> Option<ModelKind> {
+        ModelKind::ALL.into_iter().find(|k| k.identifier() == id)
+    }
+
+    /// Number of Real inputs.
+    pub fn n_inputs(self) -> usize {
+        match self {
+            ModelKind::MultiDimIsolator => 6,
+            ModelKind::IsolatorMount => 27,
+            ModelKind::RigidSource => 15,
+            ModelKind::PlateFoundation => 18,
+        }
+    }
+
+    /// Whether the FMU uses first input derivatives (first-order hold).
+    pub fn can_interpolate_inputs(self) -> bool {
+        self != ModelKind::MultiDimIsolator
+    }
+}
 
 /// FMI causality.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -79,6 +133,14 @@ pub enum Out {
     EnergyOut,
     /// `energy.diss`.
     EnergyDiss,
+    /// Mount: `top[j].Fx|Fy|Fz`, force the mount exerts on top joint j.
+    TopForce(usize, usize),
+    /// Mount: `bottom[i].Fx|Fy|Fz`, force the mount exerts on bottom joint i.
+    BottomForce(usize, usize),
+    /// Source: `top[j].vx|vy|vz`, velocity of top joint j.
+    TopVelocity(usize, usize),
+    /// Plate: `bottom[i].vx|vy|vz`, velocity of bottom joint i.
+    BottomVelocity(usize, usize),
 }
 
 /// Parameter fields.
@@ -135,7 +197,10 @@ pub enum Par {
 /// Where a variable's value lives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Slot {
-    /// Input k of the source wrench.
+    /// Input k of the model's input vector (its order:
+    /// `MultiDimIsolator` the source wrench; `IsolatorMount` top-joint then
+    /// bottom-joint velocities; `RigidSource` top-joint forces then the
+    /// wrench; `PlateFoundation` bottom-joint forces — x, y, z per joint).
     Input(usize),
     /// An output.
     Output(Out),
@@ -515,323 +580,532 @@ impl Builder {
     }
 }
 
-/// The table with the defaults of `p`.
+/// The table of `MultiDimIsolator` with the defaults of `p`.
 pub fn table(p: &Params) -> Vec<Variable> {
+    table_of(ModelKind::MultiDimIsolator, p)
+}
+
+/// The table of `kind` with the defaults of `p`.
+pub fn table_of(kind: ModelKind, p: &Params) -> Vec<Variable> {
     let mut b = Builder { vars: Vec::new() };
-    for k in 0..6 {
-        b.push(
-            format!("source.{}", WRENCH[k]),
+    match kind {
+        ModelKind::MultiDimIsolator => {
+            b.wrench_inputs(0);
+            b.twist_outputs();
+            b.axial_outputs();
+            b.joint_outputs();
+            b.power_outputs();
+            b.limb_params(p, true);
+            b.top_coordinates(p);
+            b.bottom_coordinates(p);
+            b.source_params(p);
+            b.plate_params(p, true);
+            b.excitation_params(p, true);
+        }
+        ModelKind::IsolatorMount => {
+            for j in 0..3 {
+                for a in 0..3 {
+                    b.input(
+                        format!("top[{}].v{}", j + 1, XYZ[a]),
+                        "m/s",
+                        format!("velocity {} of top joint B{} (on the source)", XYZ[a], j + 1),
+                        3 * j + a,
+                    );
+                }
+            }
+            for i in 0..6 {
+                for a in 0..3 {
+                    b.input(
+                        format!("bottom[{}].v{}", i + 1, XYZ[a]),
+                        "m/s",
+                        format!("velocity {} of bottom joint A{} (on the foundation)", XYZ[a], i + 1),
+                        9 + 3 * i + a,
+                    );
+                }
+            }
+            for j in 0..3 {
+                for a in 0..3 {
+                    b.out(
+                        format!("top[{}].F{}", j + 1, XYZ[a]),
+                        "N",
+                        format!(
+                            "force {} the mount exerts on the source at top joint B{}",
+                            XYZ[a],
+                            j + 1
+                        ),
+                        Out::TopForce(j, a),
+                    );
+                }
+            }
+            for i in 0..6 {
+                for a in 0..3 {
+                    b.out(
+                        format!("bottom[{}].F{}", i + 1, XYZ[a]),
+                        "N",
+                        format!(
+                            "force {} the mount exerts on the foundation at bottom joint A{}",
+                            XYZ[a],
+                            i + 1
+                        ),
+                        Out::BottomForce(i, a),
+                    );
+                }
+            }
+            b.axial_outputs();
+            b.limb_params(p, false);
+            b.top_coordinates(p);
+            b.bottom_coordinates(p);
+        }
+        ModelKind::RigidSource => {
+            for j in 0..3 {
+                for a in 0..3 {
+                    b.input(
+                        format!("top[{}].F{}", j + 1, XYZ[a]),
+                        "N",
+                        format!(
+                            "force {} on the source at top joint B{} (from the mount)",
+                            XYZ[a],
+                            j + 1
+                        ),
+                        3 * j + a,
+                    );
+                }
+            }
+            b.wrench_inputs(9);
+            for j in 0..3 {
+                for a in 0..3 {
+                    b.out(
+                        format!("top[{}].v{}", j + 1, XYZ[a]),
+                        "m/s",
+                        format!("velocity {} of top joint B{}", XYZ[a], j + 1),
+                        Out::TopVelocity(j, a),
+                    );
+                }
+            }
+            b.twist_outputs();
+            b.top_coordinates(p);
+            b.source_params(p);
+            b.excitation_params(p, false);
+        }
+        ModelKind::PlateFoundation => {
+            for i in 0..6 {
+                for a in 0..3 {
+                    b.input(
+                        format!("bottom[{}].F{}", i + 1, XYZ[a]),
+                        "N",
+                        format!(
+                            "force {} on the plate at bottom joint A{}{}",
+                            XYZ[a],
+                            i + 1,
+                            if a < 2 {
+                                " (in-plane: taken by the rigid in-plane support)"
+                            } else {
+                                " (transverse, +z down)"
+                            }
+                        ),
+                        3 * i + a,
+                    );
+                }
+            }
+            for i in 0..6 {
+                for a in 0..3 {
+                    b.out(
+                        format!("bottom[{}].v{}", i + 1, XYZ[a]),
+                        "m/s",
+                        format!(
+                            "velocity {} of bottom joint A{}{}",
+                            XYZ[a],
+                            i + 1,
+                            if a < 2 {
+                                " (in-plane: always 0)"
+                            } else {
+                                " (transverse, +z down)"
+                            }
+                        ),
+                        Out::BottomVelocity(i, a),
+                    );
+                }
+            }
+            b.bottom_coordinates(p);
+            b.plate_params(p, false);
+        }
+    }
+    b.vars
+}
+
+impl Builder {
+    fn input(&mut self, name: String, unit: &'static str, description: String, k: usize) {
+        self.push(
+            name,
             Kind::Real,
             Causality::Input,
-            Some(if k < 3 { "N" } else { "N.m" }),
-            format!(
-                "{} of the external wrench on the source at its centre of mass (global axes, z down)",
-                if k < 3 {
-                    format!("force {}", XYZ[k])
-                } else {
-                    format!("moment about {}", XYZ[k - 3])
-                }
-            ),
+            Some(unit),
+            description,
             Start::Real(0.0),
             Slot::Input(k),
             Range::Finite,
         );
     }
-    for k in 0..6 {
-        b.out(
-            format!("source.{}", TWIST[k]),
-            if k < 3 { "m/s" } else { "rad/s" },
-            format!(
-                "{} of the source at its centre of mass",
-                if k < 3 {
-                    format!("velocity along {}", XYZ[k])
-                } else {
-                    format!("angular velocity about {}", XYZ[k - 3])
-                }
+
+    fn wrench_inputs(&mut self, first: usize) {
+        for k in 0..6 {
+            self.input(
+                format!("source.{}", WRENCH[k]),
+                if k < 3 { "N" } else { "N.m" },
+                format!(
+                    "{} of the external wrench on the source at its centre of mass (global axes, z down)",
+                    if k < 3 {
+                        format!("force {}", XYZ[k])
+                    } else {
+                        format!("moment about {}", XYZ[k - 3])
+                    }
+                ),
+                first + k,
+            );
+        }
+    }
+
+    fn twist_outputs(&mut self) {
+        for k in 0..6 {
+            self.out(
+                format!("source.{}", TWIST[k]),
+                if k < 3 { "m/s" } else { "rad/s" },
+                format!(
+                    "{} of the source at its centre of mass",
+                    if k < 3 {
+                        format!("velocity along {}", XYZ[k])
+                    } else {
+                        format!("angular velocity about {}", XYZ[k - 3])
+                    }
+                ),
+                Out::SourceVelocity(k),
+            );
+        }
+    }
+
+    fn axial_outputs(&mut self) {
+        for i in 0..6 {
+            self.out(
+                format!("limb[{}].f", i + 1),
+                "N",
+                format!("axial force of limb {}, tension positive", i + 1),
+                Out::AxialForce(i),
+            );
+        }
+    }
+    fn joint_outputs(&mut self) {
+        for i in 0..6 {
+            self.out(
+                format!("joint[{}].v", i + 1),
+                "m/s",
+                format!("transverse velocity (+z, down) of bottom joint A{}", i + 1),
+                Out::JointVelocity(i),
+            );
+        }
+        for i in 0..6 {
+            self.out(
+                format!("joint[{}].F", i + 1),
+                "N",
+                format!(
+                    "transverse force (+z) the isolator exerts on the foundation at A{}",
+                    i + 1
+                ),
+                Out::JointForce(i),
+            );
+        }
+    }
+
+    fn power_outputs(&mut self) {
+        let rows: [(&str, &'static str, &str, Out); 6] = [
+            (
+                "power.in",
+                "W",
+                "instantaneous power into the source, F_S·v_S",
+                Out::PowerIn,
             ),
-            Out::SourceVelocity(k),
-        );
-    }
-    for i in 0..6 {
-        b.out(
-            format!("limb[{}].f", i + 1),
-            "N",
-            format!("axial force of limb {}, tension positive", i + 1),
-            Out::AxialForce(i),
-        );
-    }
-    for i in 0..6 {
-        b.out(
-            format!("joint[{}].v", i + 1),
-            "m/s",
-            format!("transverse velocity (+z, down) of bottom joint A{}", i + 1),
-            Out::JointVelocity(i),
-        );
-    }
-    for i in 0..6 {
-        b.out(
-            format!("joint[{}].F", i + 1),
-            "N",
-            format!(
-                "transverse force (+z) the isolator exerts on the foundation at A{}",
-                i + 1
+            (
+                "power.out",
+                "W",
+                "instantaneous power into the foundation, F_C·v_C",
+                Out::PowerOut,
             ),
-            Out::JointForce(i),
-        );
+            (
+                "power.diss",
+                "W",
+                "instantaneous power dissipated in the limbs, Σ c_i ė_i²",
+                Out::PowerDiss,
+            ),
+            (
+                "energy.in",
+                "J",
+                "energy into the source since the start",
+                Out::EnergyIn,
+            ),
+            (
+                "energy.out",
+                "J",
+                "energy into the foundation since the start",
+                Out::EnergyOut,
+            ),
+            (
+                "energy.diss",
+                "J",
+                "energy dissipated in the limbs since the start",
+                Out::EnergyDiss,
+            ),
+        ];
+        for (name, unit, description, o) in rows {
+            self.out(name.into(), unit, description.into(), o);
+        }
     }
-    b.out(
-        "power.in".into(),
-        "W",
-        "instantaneous power into the source, F_S·v_S".into(),
-        Out::PowerIn,
-    );
-    b.out(
-        "power.out".into(),
-        "W",
-        "instantaneous power into the foundation, F_C·v_C".into(),
-        Out::PowerOut,
-    );
-    b.out(
-        "power.diss".into(),
-        "W",
-        "instantaneous power dissipated in the limbs, Σ c_i ė_i²".into(),
-        Out::PowerDiss,
-    );
-    b.out(
-        "energy.in".into(),
-        "J",
-        "energy into the source since the start".into(),
-        Out::EnergyIn,
-    );
-    b.out(
-        "energy.out".into(),
-        "J",
-        "energy into the foundation since the start".into(),
-        Out::EnergyOut,
-    );
-    b.out(
-        "energy.diss".into(),
-        "J",
-        "energy dissipated in the limbs since the start".into(),
-        Out::EnergyDiss,
-    );
-    for i in 0..6 {
-        b.real_par(
-            format!("limb[{}].k", i + 1),
-            "N/m",
-            format!("axial stiffness of limb {}", i + 1),
-            p,
-            Par::K(i),
-            Range::Positive,
-        );
-        b.real_par(
-            format!("limb[{}].c", i + 1),
-            "N.s/m",
-            format!("axial damping of limb {}", i + 1),
-            p,
-            Par::C(i),
-            Range::NonNegative,
-        );
+
+    /// `limb[i].k`, `limb[i].c`, and (when the topology is a parameter)
+    /// `limb[i].topJoint`.
+    fn limb_params(&mut self, p: &Params, top_joint: bool) {
+        for i in 0..6 {
+            self.real_par(
+                format!("limb[{}].k", i + 1),
+                "N/m",
+                format!("axial stiffness of limb {}", i + 1),
+                p,
+                Par::K(i),
+                Range::Positive,
+            );
+            self.real_par(
+                format!("limb[{}].c", i + 1),
+                "N.s/m",
+                format!("axial damping of limb {}", i + 1),
+                p,
+                Par::C(i),
+                Range::NonNegative,
+            );
+        }
+        if !top_joint {
+            return;
+        }
+        for i in 0..6 {
+            self.push(
+                format!("limb[{}].topJoint", i + 1),
+                Kind::Integer,
+                Causality::Parameter,
+                None,
+                format!("top joint (1–3) limb {} runs to", i + 1),
+                Start::Integer(p.top_joint[i]),
+                Slot::Param(Par::TopJoint(i)),
+                Range::Int(1, 3),
+            );
+        }
     }
-    for i in 0..6 {
-        b.push(
-            format!("limb[{}].topJoint", i + 1),
+
+    fn top_coordinates(&mut self, p: &Params) {
+        for j in 0..3 {
+            for a in 0..3 {
+                self.real_par(
+                    format!("B[{}].{}", j + 1, XYZ[a]),
+                    "m",
+                    format!("{} of top joint B{}", XYZ[a], j + 1),
+                    p,
+                    Par::Top(j, a),
+                    Range::Finite,
+                );
+            }
+        }
+    }
+
+    fn bottom_coordinates(&mut self, p: &Params) {
+        for i in 0..6 {
+            for a in 0..3 {
+                self.real_par(
+                    format!("A[{}].{}", i + 1, XYZ[a]),
+                    "m",
+                    format!("{} of bottom joint A{} (z must be 0)", XYZ[a], i + 1),
+                    p,
+                    Par::Bottom(i, a),
+                    Range::Finite,
+                );
+            }
+        }
+    }
+
+    fn source_params(&mut self, p: &Params) {
+        let rows = [
+            (
+                "source.radius",
+                "m",
+                "radius of the cylindrical source",
+                Par::SourceRadius,
+            ),
+            (
+                "source.height",
+                "m",
+                "height of the cylindrical source",
+                Par::SourceHeight,
+            ),
+            ("source.density", "kg/m3", "density of the source", Par::SourceDensity),
+        ];
+        for (name, unit, description, par) in rows {
+            self.real_par(name.into(), unit, description.into(), p, par, Range::Positive);
+        }
+        for a in 0..3 {
+            self.real_par(
+                format!("source.c.{}", XYZ[a]),
+                "m",
+                format!("{} of the source's centre of mass", XYZ[a]),
+                p,
+                Par::Centre(a),
+                Range::Finite,
+            );
+        }
+    }
+
+    /// The plate; `system` adds the choices only the whole system has
+    /// (a rigid foundation, joint masses from the static preload).
+    fn plate_params(&mut self, p: &Params, system: bool) {
+        if system {
+            self.push(
+                "foundation.rigid".into(),
+                Kind::Boolean,
+                Causality::Parameter,
+                None,
+                "rigid foundation instead of the clamped plate".into(),
+                Start::Boolean(p.rigid),
+                Slot::Param(Par::Rigid),
+                Range::Any,
+            );
+        }
+        let rows = [
+            (
+                "plate.radius",
+                "m",
+                "radius of the clamped circular plate",
+                Par::PlateRadius,
+                Range::Positive,
+            ),
+            (
+                "plate.thickness",
+                "m",
+                "plate thickness",
+                Par::PlateThickness,
+                Range::Positive,
+            ),
+            (
+                "plate.density",
+                "kg/m3",
+                "plate density",
+                Par::PlateDensity,
+                Range::Positive,
+            ),
+            (
+                "plate.E",
+                "Pa",
+                "Young's modulus of the plate",
+                Par::PlateE,
+                Range::Positive,
+            ),
+            (
+                "plate.nu",
+                "1",
+                "Poisson's ratio of the plate",
+                Par::PlateNu,
+                Range::Open(-1.0, 0.5),
+            ),
+            (
+                "plate.eta",
+                "1",
+                "loss factor of the plate (viscous modal damping ζ = η/2)",
+                Par::PlateEta,
+                Range::NonNegative,
+            ),
+        ];
+        for (name, unit, description, par, range) in rows {
+            self.real_par(name.into(), unit, description.into(), p, par, range);
+        }
+        self.push(
+            "plate.nModes".into(),
             Kind::Integer,
             Causality::Parameter,
             None,
-            format!("top joint (1–3) limb {} runs to", i + 1),
-            Start::Integer(p.top_joint[i]),
-            Slot::Param(Par::TopJoint(i)),
-            Range::Int(1, 3),
+            "plate modes kept (a degenerate pair is never split)".into(),
+            Start::Integer(p.n_modes),
+            Slot::Param(Par::NModes),
+            Range::Int(1, 400),
         );
-    }
-    for j in 0..3 {
-        for a in 0..3 {
-            b.real_par(
-                format!("B[{}].{}", j + 1, XYZ[a]),
-                "m",
-                format!("{} of top joint B{}", XYZ[a], j + 1),
+        self.push(
+            "plate.residualFlexibility".into(),
+            Kind::Boolean,
+            Causality::Parameter,
+            None,
+            "add the static residual flexibility of the modes left out".into(),
+            Start::Boolean(p.residual),
+            Slot::Param(Par::Residual),
+            Range::Any,
+        );
+        if system {
+            self.push(
+                "plate.staticJointMasses".into(),
+                Kind::Boolean,
+                Causality::Parameter,
+                None,
+                "joint masses from the static preload m_i = f_i S_iz / g (else joint[i].mass)".into(),
+                Start::Boolean(p.static_joint_masses),
+                Slot::Param(Par::StaticJointMasses),
+                Range::Any,
+            );
+        }
+        for i in 0..6 {
+            self.real_par(
+                format!("joint[{}].mass", i + 1),
+                "kg",
+                if system {
+                    format!("mass at bottom joint A{} when plate.staticJointMasses is false", i + 1)
+                } else {
+                    format!(
+                        "mass at bottom joint A{} (default: its share of the source's static load, f_i S_iz / g)",
+                        i + 1
+                    )
+                },
                 p,
-                Par::Top(j, a),
-                Range::Finite,
+                Par::JointMass(i),
+                Range::NonNegative,
             );
         }
     }
-    for i in 0..6 {
-        for a in 0..3 {
-            b.real_par(
-                format!("A[{}].{}", i + 1, XYZ[a]),
-                "m",
-                format!("{} of bottom joint A{} (z must be 0)", XYZ[a], i + 1),
-                p,
-                Par::Bottom(i, a),
-                Range::Finite,
-            );
-        }
-    }
-    b.real_par(
-        "source.radius".into(),
-        "m",
-        "radius of the cylindrical source".into(),
-        p,
-        Par::SourceRadius,
-        Range::Positive,
-    );
-    b.real_par(
-        "source.height".into(),
-        "m",
-        "height of the cylindrical source".into(),
-        p,
-        Par::SourceHeight,
-        Range::Positive,
-    );
-    b.real_par(
-        "source.density".into(),
-        "kg/m3",
-        "density of the source".into(),
-        p,
-        Par::SourceDensity,
-        Range::Positive,
-    );
-    for a in 0..3 {
-        b.real_par(
-            format!("source.c.{}", XYZ[a]),
-            "m",
-            format!("{} of the source's centre of mass", XYZ[a]),
-            p,
-            Par::Centre(a),
-            Range::Finite,
-        );
-    }
-    b.push(
-        "foundation.rigid".into(),
-        Kind::Boolean,
-        Causality::Parameter,
-        None,
-        "rigid foundation instead of the clamped plate".into(),
-        Start::Boolean(p.rigid),
-        Slot::Param(Par::Rigid),
-        Range::Any,
-    );
-    b.real_par(
-        "plate.radius".into(),
-        "m",
-        "radius of the clamped circular plate".into(),
-        p,
-        Par::PlateRadius,
-        Range::Positive,
-    );
-    b.real_par(
-        "plate.thickness".into(),
-        "m",
-        "plate thickness".into(),
-        p,
-        Par::PlateThickness,
-        Range::Positive,
-    );
-    b.real_par(
-        "plate.density".into(),
-        "kg/m3",
-        "plate density".into(),
-        p,
-        Par::PlateDensity,
-        Range::Positive,
-    );
-    b.real_par(
-        "plate.E".into(),
-        "Pa",
-        "Young's modulus of the plate".into(),
-        p,
-        Par::PlateE,
-        Range::Positive,
-    );
-    b.real_par(
-        "plate.nu".into(),
-        "1",
-        "Poisson's ratio of the plate".into(),
-        p,
-        Par::PlateNu,
-        Range::Open(-1.0, 0.5),
-    );
-    b.real_par(
-        "plate.eta".into(),
-        "1",
-        "loss factor of the plate (viscous modal damping ζ = η/2)".into(),
-        p,
-        Par::PlateEta,
-        Range::NonNegative,
-    );
-    b.push(
-        "plate.nModes".into(),
-        Kind::Integer,
-        Causality::Parameter,
-        None,
-        "plate modes kept (a degenerate pair is never split)".into(),
-        Start::Integer(p.n_modes),
-        Slot::Param(Par::NModes),
-        Range::Int(1, 400),
-    );
-    b.push(
-        "plate.residualFlexibility".into(),
-        Kind::Boolean,
-        Causality::Parameter,
-        None,
-        "add the static residual flexibility of the modes left out".into(),
-        Start::Boolean(p.residual),
-        Slot::Param(Par::Residual),
-        Range::Any,
-    );
-    b.push(
-        "plate.staticJointMasses".into(),
-        Kind::Boolean,
-        Causality::Parameter,
-        None,
-        "joint masses from the static preload m_i = f_i S_iz / g (else joint[i].mass)".into(),
-        Start::Boolean(p.static_joint_masses),
-        Slot::Param(Par::StaticJointMasses),
-        Range::Any,
-    );
-    for i in 0..6 {
-        b.real_par(
-            format!("joint[{}].mass", i + 1),
-            "kg",
-            format!("mass at bottom joint A{} when plate.staticJointMasses is false", i + 1),
-            p,
-            Par::JointMass(i),
-            Range::NonNegative,
-        );
-    }
-    b.real_par(
-        "excitation.frequency".into(),
-        "Hz",
-        "frequency of the internal cosine excitation".into(),
-        p,
-        Par::ExcFrequency,
-        Range::Positive,
-    );
-    for k in 0..6 {
-        b.real_par(
-            format!("excitation.{}", WRENCH[k]),
-            if k < 3 { "N" } else { "N.m" },
-            format!("cosine amplitude of {} added to the source inputs", WRENCH[k]),
-            p,
-            Par::ExcAmplitude(k),
-            Range::Finite,
-        );
-    }
-    b.push(
-        "excitation.startSteady".into(),
-        Kind::Boolean,
-        Causality::Parameter,
-        None,
-        "start at the periodic steady state of the internal excitation".into(),
-        Start::Boolean(p.start_steady),
-        Slot::Param(Par::StartSteady),
-        Range::Any,
-    );
-    b.vars
-}
 
+    /// The internal cosine excitation; `steady` adds `excitation.startSteady`
+    /// (only the whole system knows its own steady state).
+    fn excitation_params(&mut self, p: &Params, steady: bool) {
+        self.real_par(
+            "excitation.frequency".into(),
+            "Hz",
+            "frequency of the internal cosine excitation".into(),
+            p,
+            Par::ExcFrequency,
+            Range::Positive,
+        );
+        for k in 0..6 {
+            self.real_par(
+                format!("excitation.{}", WRENCH[k]),
+                if k < 3 { "N" } else { "N.m" },
+                format!("cosine amplitude of {} added to the source inputs", WRENCH[k]),
+                p,
+                Par::ExcAmplitude(k),
+                Range::Finite,
+            );
+        }
+        if steady {
+            self.push(
+                "excitation.startSteady".into(),
+                Kind::Boolean,
+                Causality::Parameter,
+                None,
+                "start at the periodic steady state of the internal excitation".into(),
+                Start::Boolean(p.start_steady),
+                Slot::Param(Par::StartSteady),
+                Range::Any,
+            );
+        }
+    }
+}
 /// The variable a config path refers to (for error messages).
 pub fn variable_for_path(path: &str) -> String {
     let idx = |p: &str| -> Option<usize> { p.split('[').nth(1)?.trim_end_matches(']').parse().ok() };

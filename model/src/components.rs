@@ -90,10 +90,47 @@ impl Mount {
 
     /// Advances by `h` under held velocities: `e ← e + h ė`, exact.
     pub fn step(&mut self, h: f64, top: &[Vector3<f64>; 3], bottom: &[Vector3<f64>; 6]) {
+        let zero3 = [Vector3::zeros(); 3];
+        let zero6 = [Vector3::zeros(); 6];
+        self.step_ramp(h, top, bottom, &zero3, &zero6);
+    }
+
+    /// Advances by `h` under velocities that vary linearly over the step,
+    /// `v(τ) = v + v̇ τ` (first-order hold, from the master's input
+    /// derivatives): `e ← e + h ė + ½ h² ë`, exact.
+    pub fn step_ramp(
+        &mut self,
+        h: f64,
+        top: &[Vector3<f64>; 3],
+        bottom: &[Vector3<f64>; 6],
+        top_rate: &[Vector3<f64>; 3],
+        bottom_rate: &[Vector3<f64>; 6],
+    ) {
         let edot = self.elongation_rates(top, bottom);
+        let eddot = self.elongation_rates(top_rate, bottom_rate);
         for i in 0..6 {
-            self.elongation[i] += h * edot[i];
+            self.elongation[i] += h * edot[i] + 0.5 * h * h * eddot[i];
         }
+    }
+
+    /// Limb stiffness k_i, N/m.
+    pub fn stiffness(&self, i: usize) -> f64 {
+        self.k[i]
+    }
+
+    /// Limb damping c_i, N·s/m.
+    pub fn damping(&self, i: usize) -> f64 {
+        self.c[i]
+    }
+
+    /// Unit vector S_i of limb i (from A_i towards B_j).
+    pub fn direction(&self, i: usize) -> Vector3<f64> {
+        self.s[i]
+    }
+
+    /// Top joint (0-based) of limb i.
+    pub fn top_joint(&self, i: usize) -> usize {
+        self.top_joint[i]
     }
 }
 
@@ -137,6 +174,11 @@ impl RigidSource {
     /// Advances by `h`: forces `joint_forces` on the top joints and `wrench`
     /// at c held, the internal cosine integrated exactly.
     pub fn step(&mut self, h: f64, joint_forces: &[Vector3<f64>; 3], wrench: &[f64; 6]) {
+        self.step_ramp(h, joint_forces, wrench, &[Vector3::zeros(); 3], &[0.0; 6]);
+    }
+
+    /// The wrench at c of forces at the top joints plus a wrench at c.
+    fn resultant(&self, joint_forces: &[Vector3<f64>; 3], wrench: &[f64; 6]) -> [f64; 6] {
         let mut g = *wrench;
         for j in 0..3 {
             let m = self.arm[j].cross(&joint_forces[j]);
@@ -145,12 +187,34 @@ impl RigidSource {
                 g[3 + a] += m[a];
             }
         }
+        g
+    }
+
+    /// Advances by `h` under forces and wrench varying linearly over the
+    /// step, `F(τ) = F + Ḟ τ` (first-order hold), exactly:
+    /// `M Δt = h g + ½ h² ġ + a (sin ω t₁ − sin ω t₀)/ω` (Newton–Euler
+    /// about c, linearised: no gyroscopic term at rest).
+    pub fn step_ramp(
+        &mut self,
+        h: f64,
+        joint_forces: &[Vector3<f64>; 3],
+        wrench: &[f64; 6],
+        joint_force_rates: &[Vector3<f64>; 3],
+        wrench_rate: &[f64; 6],
+    ) {
+        let g = self.resultant(joint_forces, wrench);
+        let gdot = self.resultant(joint_force_rates, wrench_rate);
         let (t0, t1) = (self.time, self.time + h);
         let cos_integral = ((self.omega * t1).sin() - (self.omega * t0).sin()) / self.omega;
         for k in 0..6 {
-            self.twist[k] += (h * g[k] + self.amplitude[k] * cos_integral) / self.mass[k];
+            self.twist[k] += (h * g[k] + 0.5 * h * h * gdot[k] + self.amplitude[k] * cos_integral) / self.mass[k];
         }
         self.time = t1;
+    }
+
+    /// The diagonal of the source's mass matrix at c `[m, m, m, Jx, Jy, Jz]`.
+    pub fn mass(&self) -> [f64; 6] {
+        self.mass
     }
 }
 
@@ -163,11 +227,19 @@ pub struct PlateFoundation {
     blocks: Vec<Block>,
     /// `A_z⁻¹ B_z`.
     ainvb: DMatrix<f64>,
+    /// `A_z⁻² B_z`.
+    a2b: DMatrix<f64>,
     /// Joint velocity rows over the modal state (6 × n).
     cz: DMatrix<f64>,
-    /// Modal deviation from the equilibrium of the held force.
+    /// `C_z A_z⁻² B_z` (6 × 6).
+    cz_a2b: [[f64; 6]; 6],
+    /// The state shifted by the particular solution of the current input
+    /// ramp, `w = z + A⁻¹B u(t) + A⁻²B u̇`, which obeys `ẇ = A w`.
     w: DVector<f64>,
+    /// Transverse joint forces at the current time, N.
     held: [f64; 6],
+    /// Their rate over the last step, N/s.
+    held_rate: [f64; 6],
     cache: Option<(f64, Vec<[f64; 4]>)>,
 }
 
@@ -219,14 +291,43 @@ impl PlateFoundation {
             .try_inverse()
             .ok_or_else(|| Error::field("", "singular modal basis of the plate"))?;
         let ainvb = block_solve(&blocks, &(&tinv * &B))?;
+        let a2b = block_solve(&blocks, &ainvb)?;
+        let cz = &Cy * &Tm;
+        let prod = &cz * &a2b;
         Ok(PlateFoundation {
             blocks,
             ainvb,
-            cz: &Cy * &Tm,
+            a2b,
+            cz,
+            cz_a2b: std::array::from_fn(|i| std::array::from_fn(|j| prod[(i, j)])),
             w: DVector::zeros(n),
             held: [0.0; 6],
+            held_rate: [0.0; 6],
             cache: None,
         })
+    }
+
+    /// The state `(w, held force, held rate)` for storing an FMU state.
+    pub fn state(&self) -> (Vec<f64>, [f64; 6], [f64; 6]) {
+        (self.w.as_slice().to_vec(), self.held, self.held_rate)
+    }
+
+    /// Restores a state from [`PlateFoundation::state`].
+    pub fn set_state(&mut self, w: &[f64], held: [f64; 6], held_rate: [f64; 6]) -> Result<(), Error> {
+        if w.len() != self.w.len() {
+            return Err(Error::field(
+                "",
+                format!(
+                    "the state has {} plate states, this plate has {}",
+                    w.len(),
+                    self.w.len()
+                ),
+            ));
+        }
+        self.w.as_mut_slice().copy_from_slice(w);
+        self.held = held;
+        self.held_rate = held_rate;
+        Ok(())
     }
 
     /// Number of states.
@@ -236,29 +337,52 @@ impl PlateFoundation {
 
     /// Velocities of the six bottom joints (in-plane components zero).
     pub fn joint_velocities(&self) -> [Vector3<f64>; 6] {
-        // z = w − A⁻¹B u; the equilibrium has no velocity, so v = C_z w
-        let v = &self.cz * &self.w;
-        std::array::from_fn(|i| Vector3::new(0.0, 0.0, v[i]))
+        // z = w − A⁻¹B u − A⁻²B u̇; the static part A⁻¹B u has no velocity
+        std::array::from_fn(|i| {
+            let mut v = 0.0;
+            for (r, w) in self.w.iter().enumerate() {
+                v += self.cz[(i, r)] * w;
+            }
+            for j in 0..6 {
+                v -= self.cz_a2b[i][j] * self.held_rate[j];
+            }
+            Vector3::new(0.0, 0.0, v)
+        })
     }
 
     /// Advances by `h` under the held forces `forces` on the joints (only
     /// the transverse components act).
     pub fn step(&mut self, h: f64, forces: &[Vector3<f64>; 6]) {
+        self.step_ramp(h, forces, &[Vector3::zeros(); 6]);
+    }
+
+    /// Advances by `h` under forces varying linearly over the step,
+    /// `F(τ) = F + Ḟ τ` (first-order hold), exactly: the particular
+    /// solution of `ż = A z + B u(τ)` is `−A⁻¹B u(τ) − A⁻²B u̇`, so the
+    /// shifted state `w` jumps by `A⁻¹B Δu + A⁻²B Δu̇` where the input
+    /// changes and otherwise rotates block by block.
+    pub fn step_ramp(&mut self, h: f64, forces: &[Vector3<f64>; 6], rates: &[Vector3<f64>; 6]) {
         let u: [f64; 6] = std::array::from_fn(|i| forces[i].z);
-        if u != self.held {
+        let du: [f64; 6] = std::array::from_fn(|i| rates[i].z);
+        if u != self.held || du != self.held_rate {
             for r in 0..self.w.len() {
                 let mut s = 0.0;
                 for j in 0..6 {
-                    s += self.ainvb[(r, j)] * (u[j] - self.held[j]);
+                    s += self.ainvb[(r, j)] * (u[j] - self.held[j]) + self.a2b[(r, j)] * (du[j] - self.held_rate[j]);
                 }
                 self.w[r] += s;
             }
             self.held = u;
+            self.held_rate = du;
         }
         if !matches!(&self.cache, Some((hh, _)) if *hh == h) {
             self.cache = Some((h, block_exponentials(&self.blocks, h)));
         }
         let (_, e) = self.cache.as_ref().expect("filled above");
         advance(&self.blocks, e, self.w.as_mut_slice());
+        // the input at the end of the step
+        for j in 0..6 {
+            self.held[j] += h * self.held_rate[j];
+        }
     }
 }

@@ -23,6 +23,8 @@ pub const ERROR: i32 = 3;
 /// fmi2Fatal.
 pub const FATAL: i32 = 4;
 
+pub mod cosim;
+
 // ------------------------------------------------------------ unpacking
 
 /// Extracts `fmu` into `dest`; refuses any entry whose path would leave
@@ -235,6 +237,26 @@ pub struct Unknown {
 }
 
 impl ModelDescription {
+    /// Whether any output depends directly on an input (direct
+    /// feedthrough): an output with an absent `dependencies` attribute
+    /// depends on everything; a listed index that is an input counts.
+    pub fn has_feedthrough(&self) -> bool {
+        let vars = &self.model_variables.variables;
+        let Some(outputs) = &self.model_structure.outputs else {
+            return false;
+        };
+        outputs.unknowns.iter().any(|u| match &u.dependencies {
+            None => true,
+            Some(d) => d.split_whitespace().any(|i| {
+                i.parse::<usize>()
+                    .ok()
+                    .and_then(|i| vars.get(i.wrapping_sub(1)))
+                    .map(|v| v.causality.as_deref() == Some("input"))
+                    .unwrap_or(false)
+            }),
+        })
+    }
+
     /// Parses modelDescription.xml.
     pub fn parse(xml: &str) -> Result<Self, String> {
         quick_xml::de::from_str(xml).map_err(|e| format!("modelDescription.xml: {e}"))
@@ -581,6 +603,25 @@ impl Instance<'_> {
     /// fmi2GetReal by value references.
     pub fn get_real_vr(&self, vrs: &[u32], v: &mut [f64]) -> i32 {
         unsafe { (self.fmu.fns.fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) }
+    }
+
+    /// fmi2SetRealInputDerivatives by value references.
+    pub fn set_input_derivatives_vr(&self, vrs: &[u32], orders: &[i32], v: &[f64]) -> i32 {
+        assert!(vrs.len() == orders.len() && vrs.len() == v.len());
+        unsafe {
+            (self.fmu.fns.fmi2SetRealInputDerivatives)(self.c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), v.as_ptr())
+        }
+    }
+
+    /// fmi2SetInteger by value references.
+    pub fn set_integer_vr(&self, vrs: &[u32], v: &[i32]) -> i32 {
+        unsafe { (self.fmu.fns.fmi2SetInteger)(self.c, vrs.as_ptr(), vrs.len(), v.as_ptr()) }
+    }
+
+    /// fmi2SetBoolean by value references.
+    pub fn set_boolean_vr(&self, vrs: &[u32], v: &[bool]) -> i32 {
+        let b: Vec<i32> = v.iter().map(|x| *x as i32).collect();
+        unsafe { (self.fmu.fns.fmi2SetBoolean)(self.c, vrs.as_ptr(), vrs.len(), b.as_ptr()) }
     }
 
     /// Sets Real variables by name.

@@ -262,7 +262,10 @@ fn the_model_description_matches_the_variable_table() {
     assert_eq!(md.co_simulation.variable_step, Some(true));
     assert_eq!(md.co_simulation.get_set_state, Some(true));
     assert_eq!(md.co_simulation.serialize_state, Some(true));
-    assert_eq!(md.guid, isolator_fmu::instance::guid_of(&t));
+    assert_eq!(
+        md.guid,
+        isolator_fmu::instance::guid_of(isolator_fmu::variables::ModelKind::MultiDimIsolator, &t)
+    );
     let date = md.generation_date.as_deref().unwrap();
     assert!(
         date.len() == 20 && date.ends_with('Z') && &date[10..11] == "T",

@@ -1,12 +1,17 @@
 //! `cargo xtask <task>`: the project's build and demo tasks.
 //!
-//! * `fmu [--config F]` — builds `target/fmu/MultiDimIsolator.fmu`.
+//! * `fmu [--config F]` — builds the four FMUs and `IsolatorSystem.ssp` in
+//!   `target/fmu/`.
+//! * `cosim` — co-simulates the three component FMUs with the harness
+//!   master and prints the convergence table against `MultiDimIsolator`.
 //! * `demo` — the README's main job on the built-in paper preset: builds the
 //!   `isolator` tool, runs the paper's 120 Hz case, and writes the sweep CSV
 //!   and the figures to `target/demo/`.
 
+mod cosim;
 mod demo;
 mod package;
+mod ssp;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -16,9 +21,10 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("demo") => demo(&args[1..]),
         Some("fmu") => fmu(&args[1..]).map(|_| ()),
+        Some("cosim") => cosim(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             println!(
-                "usage: cargo xtask <task>\n\n  fmu [--config FILE]    build target/fmu/MultiDimIsolator.fmu (defaults: that isolator, else the paper preset)\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/"
+                "usage: cargo xtask <task>\n\n  fmu [--config FILE]    build the four FMUs and IsolatorSystem.ssp in target/fmu/ (defaults: that isolator, else the paper preset)\n  cosim                  co-simulate RigidSource + IsolatorMount + PlateFoundation and compare with MultiDimIsolator\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/"
             );
             Ok(())
         }
@@ -64,13 +70,25 @@ fn config_arg(args: &[String]) -> Result<Option<PathBuf>, String> {
 fn fmu(args: &[String]) -> Result<package::Built, String> {
     let config = config_arg(args)?;
     let built = package::build(&root(), config.as_deref())?;
-    println!(
-        "built {} ({} variables, GUID {})",
-        built.fmu.strip_prefix(root()).unwrap_or(&built.fmu).display(),
-        built.variables,
-        built.guid
-    );
-    Ok(built)
+    for b in &built {
+        println!(
+            "built {} ({} variables, GUID {})",
+            b.fmu.strip_prefix(root()).unwrap_or(&b.fmu).display(),
+            b.variables,
+            b.guid
+        );
+    }
+    println!("built target/fmu/IsolatorSystem.ssp (RigidSource, IsolatorMount, PlateFoundation)");
+    built
+        .into_iter()
+        .find(|b| b.kind == isolator_fmu::variables::ModelKind::MultiDimIsolator)
+        .ok_or_else(|| "MultiDimIsolator was not built".to_string())
+}
+
+fn cosim(args: &[String]) -> Result<(), String> {
+    let built = fmu(args)?;
+    let dir = built.fmu.parent().ok_or("no target/fmu")?.to_path_buf();
+    cosim::table(&dir)
 }
 
 fn demo(args: &[String]) -> Result<(), String> {

@@ -1,13 +1,16 @@
-//! `cargo xtask fmu`: builds `target/fmu/MultiDimIsolator.fmu` from the
-//! variable table (plain Rust data, the library is never loaded), the
-//! template in `modelDescription-template/`, the compiled cdylib and the
-//! config. Reproducible: fixed entry order, timestamps and permissions, and a
-//! generation date from SOURCE_DATE_EPOCH or the last commit.
+//! `cargo xtask fmu`: builds the four FMUs in `target/fmu/` (FMU.md §1) from
+//! their variable tables (plain Rust data, the library is never loaded), the
+//! template in `modelDescription-template/`, the compiled cdylibs (one per
+//! modelIdentifier, selected by a cargo feature) and the config, then the
+//! SSP `IsolatorSystem.ssp` wiring the three components. Reproducible: fixed
+//! entry order, timestamps and permissions, and a generation date from
+//! SOURCE_DATE_EPOCH or the last commit.
 
+use crate::ssp;
 use isolator_fmu::description;
-use isolator_fmu::ffi::table_for;
+use isolator_fmu::ffi::{defaults, table_for};
 use isolator_fmu::instance::guid_of;
-use isolator_fmu::variables::MODEL_IDENTIFIER;
+use isolator_fmu::variables::ModelKind;
 use isolator_model::IsolatorConfig;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -55,29 +58,84 @@ fn generation_date(root: &Path) -> String {
     iso8601(git.unwrap_or(1_767_225_600)) // 2026-01-01
 }
 
-/// What `build` produced.
+/// One FMU `build` produced.
 pub struct Built {
+    pub kind: ModelKind,
     pub fmu: PathBuf,
     pub guid: String,
     pub variables: usize,
 }
 
-/// Builds the cdylib and packs the FMU for `config_path` (default: the paper preset).
-pub fn build(root: &Path, config_path: Option<&Path>) -> Result<Built, String> {
+/// Zip archive bytes of `entries` (name, data, Unix mode), reproducibly.
+pub fn zip_bytes(entries: &[(String, &[u8], u32)]) -> Result<Vec<u8>, String> {
+    let mut buf = std::io::Cursor::new(Vec::new());
+    {
+        let mut z = zip::ZipWriter::new(&mut buf);
+        for (name, data, mode) in entries {
+            let opts = SimpleFileOptions::default()
+                .compression_method(zip::CompressionMethod::Deflated)
+                .last_modified_time(zip::DateTime::default())
+                .unix_permissions(*mode);
+            z.start_file(name.as_str(), opts).map_err(|e| e.to_string())?;
+            z.write_all(data).map_err(|e| e.to_string())?;
+        }
+        z.finish().map_err(|e| e.to_string())?;
+    }
+    Ok(buf.into_inner())
+}
+
+/// Writes `bytes` to `path` through a temporary file (never half-written).
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    std::fs::write(&tmp, bytes).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// Builds the four FMUs and the SSP for `config_path` (default: the paper
+/// preset); returns the FMUs, the whole system's first.
+pub fn build(root: &Path, config_path: Option<&Path>) -> Result<Vec<Built>, String> {
     let preset = root.join("presets/paper.toml");
     let config_path = config_path.map(Path::to_path_buf).unwrap_or(preset);
     let config_text =
         std::fs::read_to_string(&config_path).map_err(|e| format!("cannot read {}: {e}", config_path.display()))?;
     let config = IsolatorConfig::from_toml_str(&config_text, &config_path.display().to_string(), config_path.parent())
         .map_err(|e| e.to_string())?;
-    let table =
-        table_for(&config).map_err(|e| format!("{}: this isolator cannot be an FMU: {e}", config_path.display()))?;
-    let guid = guid_of(&table);
     let template_path = root.join("modelDescription-template/modelDescription.xml.in");
     let template =
         std::fs::read_to_string(&template_path).map_err(|e| format!("cannot read {}: {e}", template_path.display()))?;
-    let xml = description::render(&template, &table, &guid, &generation_date(root))?;
-    let docs = description::documentation(&table, &guid, &config.name);
+    let date = generation_date(root);
+    let out_dir = root.join("target/fmu");
+    std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    let mut built = Vec::new();
+    let mut archives = Vec::new();
+    for kind in ModelKind::ALL {
+        let (b, bytes) = build_one(root, kind, &config, &config_text, &config_path, &template, &date)?;
+        built.push(b);
+        archives.push((kind, bytes));
+    }
+    let ssp_bytes = ssp::archive(&config, &archives, &date)?;
+    write_atomically(&out_dir.join("IsolatorSystem.ssp"), &ssp_bytes)?;
+    Ok(built)
+}
+
+/// Compiles the cdylib of `kind` and packs its FMU; returns it and the bytes.
+fn build_one(
+    root: &Path,
+    kind: ModelKind,
+    config: &IsolatorConfig,
+    config_text: &str,
+    config_path: &Path,
+    template: &str,
+    date: &str,
+) -> Result<(Built, Vec<u8>), String> {
+    let id = kind.identifier();
+    let table = table_for(kind, config)
+        .map_err(|e| format!("{}: this isolator cannot be the FMU {id}: {e}", config_path.display()))?;
+    let params = defaults(kind, config).map_err(|e| e.to_string())?;
+    let guid = guid_of(kind, &table);
+    let xml = description::render(template, kind, &params, &table, &guid, date)?;
+    let docs = description::documentation(kind, &table, &guid, &config.name);
 
     // Its own target folder, with the machine's paths remapped, so that the
     // binary does not depend on where the checkout or the registry lives.
@@ -97,45 +155,42 @@ pub fn build(root: &Path, config_path: Option<&Path>) -> Result<Built, String> {
         .env("CARGO_ENCODED_RUSTFLAGS", flags)
         .env_remove("RUSTFLAGS")
         .args(["build", "--quiet", "--release", "--package", "isolator-fmu", "--lib"])
+        .args(match kind {
+            ModelKind::MultiDimIsolator => vec![],
+            ModelKind::IsolatorMount => vec!["--features", "mount"],
+            ModelKind::RigidSource => vec!["--features", "source"],
+            ModelKind::PlateFoundation => vec!["--features", "plate"],
+        })
         .status()
         .map_err(|e| format!("cannot run cargo: {e}"))?;
     if !status.success() {
-        return Err("building the FMU library failed".into());
+        return Err(format!("building the library of {id} failed"));
     }
     let so = target.join("release/libisolator_fmu.so");
     let binary = std::fs::read(&so).map_err(|e| format!("cannot read {}: {e}", so.display()))?;
 
     let out_dir = root.join("target/fmu");
-    std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
-    let fmu = out_dir.join(format!("{MODEL_IDENTIFIER}.fmu"));
+    let fmu = out_dir.join(format!("{id}.fmu"));
     let entries: Vec<(String, &[u8], u32)> = vec![
         ("modelDescription.xml".into(), xml.as_bytes(), 0o644),
-        (format!("binaries/linux64/{MODEL_IDENTIFIER}.so"), &binary, 0o755),
+        (format!("binaries/linux64/{id}.so"), &binary, 0o755),
         ("documentation/index.html".into(), docs.as_bytes(), 0o644),
         ("resources/config.toml".into(), config_text.as_bytes(), 0o644),
     ];
-    let mut buf = std::io::Cursor::new(Vec::new());
-    {
-        let mut z = zip::ZipWriter::new(&mut buf);
-        for (name, data, mode) in &entries {
-            let opts = SimpleFileOptions::default()
-                .compression_method(zip::CompressionMethod::Deflated)
-                .last_modified_time(zip::DateTime::default())
-                .unix_permissions(*mode);
-            z.start_file(name.as_str(), opts).map_err(|e| e.to_string())?;
-            z.write_all(data).map_err(|e| e.to_string())?;
-        }
-        z.finish().map_err(|e| e.to_string())?;
+    let bytes = zip_bytes(&entries)?;
+    write_atomically(&fmu, &bytes)?;
+    if kind == ModelKind::MultiDimIsolator {
+        std::fs::write(out_dir.join("modelDescription.xml"), &xml).map_err(|e| e.to_string())?;
     }
-    let tmp = out_dir.join(format!(".{MODEL_IDENTIFIER}.fmu.tmp"));
-    std::fs::write(&tmp, buf.into_inner()).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, &fmu).map_err(|e| format!("cannot write {}: {e}", fmu.display()))?;
-    std::fs::write(out_dir.join("modelDescription.xml"), &xml).map_err(|e| e.to_string())?;
-    Ok(Built {
-        fmu,
-        guid,
-        variables: table.len(),
-    })
+    Ok((
+        Built {
+            kind,
+            fmu,
+            guid,
+            variables: table.len(),
+        },
+        bytes,
+    ))
 }
 
 #[cfg(test)]

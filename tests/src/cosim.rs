@@ -1,0 +1,699 @@
+//! A fixed-step co-simulation master, as a system simulator has one: reads
+//! an SSP (System Structure and Parameterization 1.0) file, loads its
+//! component FMUs through the harness, applies the system's parameter set
+//! and couples the components through the SSD's named connections.
+//!
+//! * Coupling: Jacobi (every component steps on the others' outputs at t)
+//!   or Gauss–Seidel (in the SSD's element order, each component sees the
+//!   outputs already advanced to t + h).
+//! * Hold: zero-order (inputs constant over the step) or, for components
+//!   with `canInterpolateInputs`, first-order: the master hands over first
+//!   derivatives with `fmi2SetRealInputDerivatives` — extrapolated from the
+//!   last two communication points for values not yet advanced, the exact
+//!   slope of the step for values already advanced (Gauss–Seidel).
+//! * At each communication point the master makes the outputs consistent:
+//!   components with direct feedthrough (from their ModelStructure) get the
+//!   current inputs again and are read after the others.
+
+use crate::{unpack, Fmu, Instance, OK};
+use quick_xml::events::Event;
+use std::path::{Path, PathBuf};
+
+/// A parameter value from the SSD's parameter set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ParamValue {
+    /// `<ssv:Real>`.
+    Real(f64),
+    /// `<ssv:Integer>`.
+    Integer(i32),
+    /// `<ssv:Boolean>`.
+    Boolean(bool),
+}
+
+/// `<ssd:Component>`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SspComponent {
+    /// Element name.
+    pub name: String,
+    /// The FMU inside the SSP (`resources/….fmu`).
+    pub source: String,
+}
+
+/// `<ssd:Connection>`: from an element's output (or a system input) to an
+/// element's input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Connection {
+    /// Start element, `None` for the system itself.
+    pub from: Option<String>,
+    /// Start connector.
+    pub from_connector: String,
+    /// End element.
+    pub to: String,
+    /// End connector.
+    pub to_connector: String,
+}
+
+/// An unpacked SSP.
+#[derive(Debug, Clone)]
+pub struct Ssp {
+    /// Extraction folder.
+    pub dir: PathBuf,
+    /// System name.
+    pub name: String,
+    /// Components, in the SSD's order.
+    pub components: Vec<SspComponent>,
+    /// Connections.
+    pub connections: Vec<Connection>,
+    /// The system's parameter set, names relative to the system (`mount.limb[1].k`).
+    pub parameters: Vec<(String, ParamValue)>,
+    /// The system's input connectors.
+    pub system_inputs: Vec<String>,
+}
+
+fn attr(e: &quick_xml::events::BytesStart, key: &str) -> Result<Option<String>, String> {
+    for a in e.attributes() {
+        let a = a.map_err(|e| e.to_string())?;
+        let local = a.key.local_name();
+        let name: &str = local.as_ref();
+        if name == key {
+            let v = a
+                .normalized_value(quick_xml::XmlVersion::Explicit1_0)
+                .map_err(|e| e.to_string())?;
+            return Ok(Some(v.into_owned()));
+        }
+    }
+    Ok(None)
+}
+
+impl Ssp {
+    /// Unpacks `ssp` into `dir` and reads its SystemStructure.ssd.
+    pub fn load(ssp: &Path, dir: &Path) -> Result<Ssp, String> {
+        unpack(ssp, dir)?;
+        let text = std::fs::read_to_string(dir.join("SystemStructure.ssd"))
+            .map_err(|e| format!("{}: no SystemStructure.ssd: {e}", ssp.display()))?;
+        let mut ssp = Ssp::parse(&text)?;
+        ssp.dir = dir.to_path_buf();
+        Ok(ssp)
+    }
+
+    /// Reads an SSD's text.
+    pub fn parse(text: &str) -> Result<Ssp, String> {
+        let mut reader = quick_xml::Reader::from_str(text);
+        let mut stack: Vec<String> = Vec::new();
+        let mut out = Ssp {
+            dir: PathBuf::new(),
+            name: String::new(),
+            components: Vec::new(),
+            connections: Vec::new(),
+            parameters: Vec::new(),
+            system_inputs: Vec::new(),
+        };
+        let mut parameter: Option<String> = None;
+        loop {
+            let ev = reader.read_event().map_err(|e| format!("SystemStructure.ssd: {e}"))?;
+            let (e, empty) = match &ev {
+                Event::Start(e) => (e.clone(), false),
+                Event::Empty(e) => (e.clone(), true),
+                Event::End(_) => {
+                    stack.pop();
+                    continue;
+                }
+                Event::Eof => break,
+                _ => continue,
+            };
+            let local: String = AsRef::<str>::as_ref(&e.local_name()).to_string();
+            let parent = |k: usize| {
+                stack
+                    .len()
+                    .checked_sub(k)
+                    .and_then(|i| stack.get(i))
+                    .map(String::as_str)
+            };
+            match local.as_str() {
+                "System" if out.name.is_empty() => out.name = attr(&e, "name")?.unwrap_or_default(),
+                "Component" => out.components.push(SspComponent {
+                    name: attr(&e, "name")?.ok_or("a Component without a name")?,
+                    source: attr(&e, "source")?.ok_or("a Component without a source")?,
+                }),
+                "Connector"
+                    if parent(1) == Some("Connectors")
+                        && parent(2) == Some("System")
+                        && attr(&e, "kind")?.as_deref() == Some("input") =>
+                {
+                    out.system_inputs.push(attr(&e, "name")?.unwrap_or_default());
+                }
+                "Connection" => out.connections.push(Connection {
+                    from: attr(&e, "startElement")?,
+                    from_connector: attr(&e, "startConnector")?.ok_or("a Connection without startConnector")?,
+                    to: attr(&e, "endElement")?.ok_or("a Connection to the system's outside is not supported")?,
+                    to_connector: attr(&e, "endConnector")?.ok_or("a Connection without endConnector")?,
+                }),
+                "Parameter" => parameter = attr(&e, "name")?,
+                "Real" | "Integer" | "Boolean" if parent(1) == Some("Parameter") => {
+                    let name = parameter.clone().ok_or("a parameter value outside a Parameter")?;
+                    let v = attr(&e, "value")?.ok_or_else(|| format!("parameter {name} has no value"))?;
+                    let bad = || format!("parameter {name}: cannot read \"{v}\"");
+                    let value = match local.as_str() {
+                        "Real" => ParamValue::Real(v.parse().map_err(|_| bad())?),
+                        "Integer" => ParamValue::Integer(v.parse().map_err(|_| bad())?),
+                        _ => ParamValue::Boolean(v == "true" || v == "1"),
+                    };
+                    out.parameters.push((name, value));
+                }
+                _ => {}
+            }
+            if !empty {
+                stack.push(local);
+            }
+        }
+        Ok(out)
+    }
+
+    /// Loads every component's FMU (extracted under the SSP's folder).
+    pub fn load_fmus(&self) -> Result<Vec<Fmu>, String> {
+        self.components
+            .iter()
+            .map(|c| {
+                let fmu = self.dir.join(&c.source);
+                Fmu::load(&fmu, &self.dir.join("unpacked").join(&c.name)).map_err(|e| format!("{}: {e}", c.name))
+            })
+            .collect()
+    }
+}
+
+/// How the components exchange values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Coupling {
+    /// All components step from the values at t.
+    Jacobi,
+    /// Components step in order, each on the latest values.
+    GaussSeidel,
+}
+
+/// How inputs behave over a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Hold {
+    /// Held constant.
+    Zero,
+    /// Linear, with derivatives given to components that interpolate.
+    FirstOrder,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Source {
+    Output(usize, usize),
+    System(usize),
+}
+
+/// A system input: a function of time.
+pub type Signal = Box<dyn Fn(f64) -> f64>;
+
+/// A running co-simulation.
+pub struct Master<'a> {
+    names: Vec<String>,
+    inst: Vec<Instance<'a>>,
+    out_names: Vec<Vec<String>>,
+    out_vrs: Vec<Vec<u32>>,
+    outs: Vec<Vec<f64>>,
+    at_t: Vec<Vec<f64>>,
+    prev: Vec<Vec<f64>>,
+    prev_h: f64,
+    in_vrs: Vec<Vec<u32>>,
+    in_src: Vec<Vec<Source>>,
+    ins: Vec<Vec<f64>>,
+    rates: Vec<Vec<f64>>,
+    orders: Vec<Vec<i32>>,
+    feedthrough: Vec<bool>,
+    interpolates: Vec<bool>,
+    signals: Vec<Signal>,
+    t: f64,
+    /// The coupling.
+    pub coupling: Coupling,
+    /// The hold.
+    pub hold: Hold,
+}
+
+fn check(status: i32, what: &str, i: &Instance) -> Result<(), String> {
+    if status == OK {
+        Ok(())
+    } else {
+        Err(format!("{what} returned {status}: {:?}", i.take_log()))
+    }
+}
+
+impl<'a> Master<'a> {
+    /// Instantiates the components of `ssp` (`fmus` from [`Ssp::load_fmus`]),
+    /// applies its parameter set and then `overrides` (`element.variable`),
+    /// initializes at `start` and makes the outputs consistent. System inputs
+    /// not in `signals` are 0.
+    pub fn new(
+        ssp: &Ssp,
+        fmus: &'a [Fmu],
+        coupling: Coupling,
+        hold: Hold,
+        start: f64,
+        overrides: &[(&str, ParamValue)],
+        mut signals: Vec<(String, Signal)>,
+    ) -> Result<Master<'a>, String> {
+        let n = ssp.components.len();
+        let mut inst = Vec::with_capacity(n);
+        for (c, fmu) in ssp.components.iter().zip(fmus) {
+            let i = fmu
+                .instantiate(&c.name)
+                .map_err(|log| format!("{}: fmi2Instantiate failed: {log:?}", c.name))?;
+            check(i.setup(start, None), &format!("{}: fmi2SetupExperiment", c.name), &i)?;
+            check(i.enter_init(), &format!("{}: fmi2EnterInitializationMode", c.name), &i)?;
+            let params = ssp
+                .parameters
+                .iter()
+                .map(|(k, v)| (k.as_str(), *v))
+                .chain(overrides.iter().copied());
+            for (full, value) in params {
+                let Some(var) = full.strip_prefix(&format!("{}.", c.name)) else {
+                    continue;
+                };
+                let vr = fmu
+                    .md
+                    .variable(var)
+                    .ok_or_else(|| format!("parameter {full}: {} has no variable {var}", c.name))?
+                    .vr;
+                let s = match value {
+                    ParamValue::Real(x) => i.set_real_vr(&[vr], &[x]),
+                    ParamValue::Integer(x) => i.set_integer_vr(&[vr], &[x]),
+                    ParamValue::Boolean(x) => i.set_boolean_vr(&[vr], &[x]),
+                };
+                check(s, &format!("setting {full}"), &i)?;
+            }
+            inst.push(i);
+        }
+        let index = |name: &str| ssp.components.iter().position(|c| c.name == name);
+        let mut out_names = Vec::new();
+        let mut out_vrs = Vec::new();
+        for fmu in fmus {
+            let outs: Vec<_> = fmu
+                .md
+                .model_variables
+                .variables
+                .iter()
+                .filter(|v| v.causality.as_deref() == Some("output"))
+                .collect();
+            out_names.push(outs.iter().map(|v| v.name.clone()).collect::<Vec<_>>());
+            out_vrs.push(outs.iter().map(|v| v.vr).collect::<Vec<_>>());
+        }
+        let mut in_vrs = vec![Vec::new(); n];
+        let mut in_src = vec![Vec::new(); n];
+        let mut sys_names: Vec<String> = Vec::new();
+        for c in &ssp.connections {
+            let to = index(&c.to).ok_or_else(|| format!("connection to unknown element {}", c.to))?;
+            let var = fmus[to]
+                .md
+                .variable(&c.to_connector)
+                .ok_or_else(|| format!("{} has no variable {}", c.to, c.to_connector))?;
+            if var.causality.as_deref() != Some("input") {
+                return Err(format!("{}.{} is not an input", c.to, c.to_connector));
+            }
+            let src = match &c.from {
+                Some(f) => {
+                    let from = index(f).ok_or_else(|| format!("connection from unknown element {f}"))?;
+                    let k = out_names[from]
+                        .iter()
+                        .position(|x| *x == c.from_connector)
+                        .ok_or_else(|| format!("{f}.{} is not an output", c.from_connector))?;
+                    Source::Output(from, k)
+                }
+                None => {
+                    let k = match sys_names.iter().position(|x| *x == c.from_connector) {
+                        Some(k) => k,
+                        None => {
+                            sys_names.push(c.from_connector.clone());
+                            sys_names.len() - 1
+                        }
+                    };
+                    Source::System(k)
+                }
+            };
+            in_vrs[to].push(var.vr);
+            in_src[to].push(src);
+        }
+        let mut sigs: Vec<Signal> = Vec::new();
+        for name in &sys_names {
+            match signals.iter().position(|(n, _)| n == name) {
+                Some(k) => sigs.push(signals.remove(k).1),
+                None => sigs.push(Box::new(|_| 0.0)),
+            }
+        }
+        if let Some((n, _)) = signals.first() {
+            return Err(format!("no system input {n} is connected"));
+        }
+        let outs: Vec<Vec<f64>> = out_vrs.iter().map(|v| vec![0.0; v.len()]).collect();
+        let ins: Vec<Vec<f64>> = in_vrs.iter().map(|v| vec![0.0; v.len()]).collect();
+        let mut m = Master {
+            names: ssp.components.iter().map(|c| c.name.clone()).collect(),
+            feedthrough: fmus.iter().map(|f| f.md.has_feedthrough()).collect(),
+            interpolates: fmus
+                .iter()
+                .map(|f| f.md.co_simulation.interpolate_inputs == Some(true))
+                .collect(),
+            inst,
+            out_names,
+            out_vrs,
+            at_t: outs.clone(),
+            prev: outs.clone(),
+            outs,
+            prev_h: 0.0,
+            rates: ins.clone(),
+            orders: in_vrs.iter().map(|v| vec![1; v.len()]).collect(),
+            ins,
+            in_vrs,
+            in_src,
+            signals: sigs,
+            t: start,
+            coupling,
+            hold,
+        };
+        for (k, i) in m.inst.iter().enumerate() {
+            check(i.exit_init(), &format!("{}: fmi2ExitInitializationMode", m.names[k]), i)?;
+        }
+        m.exchange()?;
+        Ok(m)
+    }
+
+    fn value(&self, s: Source, t: f64, outs: &[Vec<f64>]) -> f64 {
+        match s {
+            Source::Output(c, k) => outs[c][k],
+            Source::System(k) => (self.signals[k])(t),
+        }
+    }
+
+    /// Sets component `c`'s inputs from the current outputs at time `t`.
+    fn set_inputs_from(&mut self, c: usize, t: f64) -> Result<(), String> {
+        for k in 0..self.in_src[c].len() {
+            let s = self.in_src[c][k];
+            self.ins[c][k] = self.value(s, t, &self.outs);
+        }
+        check(
+            self.inst[c].set_real_vr(&self.in_vrs[c], &self.ins[c]),
+            &format!("{}: fmi2SetReal", self.names[c]),
+            &self.inst[c],
+        )
+    }
+
+    fn read(&mut self, c: usize) -> Result<(), String> {
+        let s = self.inst[c].get_real_vr(&self.out_vrs[c], &mut self.outs[c]);
+        check(s, &format!("{}: fmi2GetReal", self.names[c]), &self.inst[c])
+    }
+
+    /// Consistent outputs at the current time: components without
+    /// feedthrough first, then the others on current inputs.
+    fn exchange(&mut self) -> Result<(), String> {
+        for c in 0..self.inst.len() {
+            if !self.feedthrough[c] {
+                self.read(c)?;
+            }
+        }
+        for c in 0..self.inst.len() {
+            if self.feedthrough[c] {
+                self.set_inputs_from(c, self.t)?;
+                self.read(c)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// One communication step of size `h`.
+    pub fn step(&mut self, h: f64) -> Result<(), String> {
+        let t = self.t;
+        for c in 0..self.outs.len() {
+            self.at_t[c].copy_from_slice(&self.outs[c]);
+        }
+        let mut advanced = vec![false; self.inst.len()];
+        for c in 0..self.inst.len() {
+            // values at t (Jacobi, or not yet advanced), or at t + h
+            for k in 0..self.in_src[c].len() {
+                let s = self.in_src[c][k];
+                let (value, rate) = match (s, self.coupling, self.hold) {
+                    (Source::Output(src, j), Coupling::GaussSeidel, hold) if advanced[src] => {
+                        let (a, b) = (self.at_t[src][j], self.outs[src][j]);
+                        match hold {
+                            Hold::Zero => (b, 0.0),
+                            Hold::FirstOrder => (a, (b - a) / h),
+                        }
+                    }
+                    (Source::Output(src, j), _, Hold::FirstOrder) if self.prev_h > 0.0 => {
+                        let a = self.at_t[src][j];
+                        (a, (a - self.prev[src][j]) / self.prev_h)
+                    }
+                    (Source::System(j), _, Hold::FirstOrder) => {
+                        let f = &self.signals[j];
+                        (f(t), (f(t + h) - f(t)) / h)
+                    }
+                    (s, _, _) => (self.value(s, t, &self.at_t), 0.0),
+                };
+                self.ins[c][k] = value;
+                self.rates[c][k] = rate;
+            }
+            let i = &self.inst[c];
+            check(
+                i.set_real_vr(&self.in_vrs[c], &self.ins[c]),
+                &format!("{}: fmi2SetReal", self.names[c]),
+                i,
+            )?;
+            if self.hold == Hold::FirstOrder && self.interpolates[c] {
+                check(
+                    i.set_input_derivatives_vr(&self.in_vrs[c], &self.orders[c], &self.rates[c]),
+                    &format!("{}: fmi2SetRealInputDerivatives", self.names[c]),
+                    i,
+                )?;
+            }
+            check(i.do_step(t, h), &format!("{}: fmi2DoStep at t = {t}", self.names[c]), i)?;
+            if self.coupling == Coupling::GaussSeidel {
+                if self.feedthrough[c] {
+                    // its outputs at t + h need its inputs at t + h: the
+                    // end of the hold it just stepped with
+                    for k in 0..self.ins[c].len() {
+                        self.ins[c][k] += h * self.rates[c][k];
+                    }
+                    let i = &self.inst[c];
+                    check(
+                        i.set_real_vr(&self.in_vrs[c], &self.ins[c]),
+                        &format!("{}: fmi2SetReal", self.names[c]),
+                        i,
+                    )?;
+                }
+                self.read(c)?;
+                advanced[c] = true;
+            }
+        }
+        for c in 0..self.outs.len() {
+            self.prev[c].copy_from_slice(&self.at_t[c]);
+        }
+        self.prev_h = h;
+        self.t = t + h;
+        self.exchange()
+    }
+
+    /// Current time.
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Where output `variable` of `element` sits, for [`Master::output`].
+    pub fn locate(&self, element: &str, variable: &str) -> Result<(usize, usize), String> {
+        let c = self
+            .names
+            .iter()
+            .position(|n| n == element)
+            .ok_or_else(|| format!("no element {element}"))?;
+        let k = self.out_names[c]
+            .iter()
+            .position(|n| n == variable)
+            .ok_or_else(|| format!("{element} has no output {variable}"))?;
+        Ok((c, k))
+    }
+
+    /// The value of an output located by [`Master::locate`], at the current time.
+    pub fn output(&self, at: (usize, usize)) -> f64 {
+        self.outs[at.0][at.1]
+    }
+
+    /// The instance of `element`.
+    pub fn instance(&self, element: &str) -> Option<&Instance<'a>> {
+        self.names.iter().position(|n| n == element).map(|c| &self.inst[c])
+    }
+}
+
+/// What the co-simulated system is compared on (each over the six joints
+/// or limbs where it has six members).
+pub const GROUPS: [&str; 5] = [
+    "bottom-joint forces F_C",
+    "bottom-joint velocities v_C",
+    "axial forces f",
+    "power in",
+    "power out",
+];
+
+/// How closely a co-simulation of the isolator SSP follows the monolithic
+/// FMU: per group of [`GROUPS`], `max |x_cosim − x_mono| / max |x_mono|`
+/// over the communication points of the last `window` seconds.
+#[derive(Debug, Clone, Copy)]
+pub struct Agreement {
+    /// Communication step, s.
+    pub h: f64,
+    /// Coupling.
+    pub coupling: Coupling,
+    /// Hold.
+    pub hold: Hold,
+    /// Relative errors, in the order of [`GROUPS`].
+    pub errors: [f64; 5],
+    /// The largest of them.
+    pub worst: f64,
+}
+
+/// A Real parameter of the SSP's parameter set.
+pub fn real_parameter(ssp: &Ssp, name: &str) -> Result<f64, String> {
+    match ssp.parameters.iter().find(|(n, _)| n == name) {
+        Some((_, ParamValue::Real(x))) => Ok(*x),
+        _ => Err(format!("the SSP's parameter set has no Real {name}")),
+    }
+}
+
+/// The monolithic FMU's time histories of the [`GROUPS`] (6, 6, 6, 1, 1
+/// values per communication point) from rest (or, with `steady`, on the
+/// periodic steady state), under the SSP's internal excitation, at the
+/// communication points `k h` with `k h ≥ t_end − window`.
+pub fn monolithic(
+    ssp: &Ssp,
+    mono: &Fmu,
+    h: f64,
+    t_end: f64,
+    window: f64,
+    steady: bool,
+) -> Result<Vec<[f64; 20]>, String> {
+    let i = mono
+        .instantiate("monolithic")
+        .map_err(|l| format!("MultiDimIsolator: {l:?}"))?;
+    check(i.setup(0.0, None), "MultiDimIsolator: fmi2SetupExperiment", &i)?;
+    check(i.enter_init(), "MultiDimIsolator: fmi2EnterInitializationMode", &i)?;
+    let mut pairs = vec![(
+        mono.vr("excitation.frequency"),
+        real_parameter(ssp, "source.excitation.frequency")?,
+    )];
+    for w in ["Fx", "Fy", "Fz", "Mx", "My", "Mz"] {
+        pairs.push((
+            mono.vr(&format!("excitation.{w}")),
+            real_parameter(ssp, &format!("source.excitation.{w}"))?,
+        ));
+    }
+    let (vrs, vals): (Vec<u32>, Vec<f64>) = pairs.into_iter().unzip();
+    check(i.set_real_vr(&vrs, &vals), "MultiDimIsolator: excitation", &i)?;
+    check(
+        i.set_boolean_vr(&[mono.vr("excitation.startSteady")], &[steady]),
+        "MultiDimIsolator: excitation.startSteady",
+        &i,
+    )?;
+    check(i.exit_init(), "MultiDimIsolator: fmi2ExitInitializationMode", &i)?;
+    let mut names: Vec<String> = Vec::new();
+    for g in ["joint[{}].F", "joint[{}].v", "limb[{}].f"] {
+        for k in 1..=6 {
+            names.push(g.replace("{}", &k.to_string()));
+        }
+    }
+    names.push("power.in".into());
+    names.push("power.out".into());
+    let vrs: Vec<u32> = names.iter().map(|n| mono.vr(n)).collect();
+    let steps = (t_end / h).round() as usize;
+    let first = ((t_end - window) / h).ceil().max(0.0) as usize;
+    let mut rows = Vec::new();
+    for k in 0..=steps {
+        if k >= first {
+            let mut row = [0.0; 20];
+            check(i.get_real_vr(&vrs, &mut row), "MultiDimIsolator: fmi2GetReal", &i)?;
+            rows.push(row);
+        }
+        if k < steps {
+            check(i.do_step(k as f64 * h, h), "MultiDimIsolator: fmi2DoStep", &i)?;
+        }
+    }
+    Ok(rows)
+}
+
+/// Relative distance per group of two histories from [`monolithic`].
+pub fn distance(a: &[[f64; 20]], b: &[[f64; 20]]) -> [f64; 5] {
+    let mut diff = [0.0f64; 5];
+    let mut scale = [0.0f64; 5];
+    for (x, y) in a.iter().zip(b) {
+        for idx in 0..20 {
+            let g = group_of(idx);
+            diff[g] = diff[g].max((x[idx] - y[idx]).abs());
+            scale[g] = scale[g].max(y[idx].abs());
+        }
+    }
+    std::array::from_fn(|g| diff[g] / scale[g])
+}
+
+fn group_of(idx: usize) -> usize {
+    match idx {
+        0..=17 => idx / 6,
+        18 => 3,
+        _ => 4,
+    }
+}
+
+/// Co-simulates the SSP from rest to `t_end` at step `h` and compares it
+/// with `reference` (from [`monolithic`] with the same `h`, `t_end`, `window`).
+pub fn agreement(
+    ssp: &Ssp,
+    fmus: &[Fmu],
+    reference: &[[f64; 20]],
+    h: f64,
+    coupling: Coupling,
+    hold: Hold,
+    t_end: f64,
+) -> Result<Agreement, String> {
+    let mut m = Master::new(ssp, fmus, coupling, hold, 0.0, &[], Vec::new())?;
+    let mut at = Vec::new();
+    for i in 1..=6 {
+        at.push(m.locate("mount", &format!("bottom[{i}].Fz"))?);
+    }
+    for i in 1..=6 {
+        at.push(m.locate("plate", &format!("bottom[{i}].vz"))?);
+    }
+    for i in 1..=6 {
+        at.push(m.locate("mount", &format!("limb[{i}].f"))?);
+    }
+    let twist: Vec<(usize, usize)> = ["vx", "vy", "vz", "wx", "wy", "wz"]
+        .iter()
+        .map(|w| m.locate("source", &format!("source.{w}")))
+        .collect::<Result<_, _>>()?;
+    let omega = 2.0 * std::f64::consts::PI * real_parameter(ssp, "source.excitation.frequency")?;
+    let amp: Vec<f64> = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"]
+        .iter()
+        .map(|w| real_parameter(ssp, &format!("source.excitation.{w}")))
+        .collect::<Result<_, _>>()?;
+    let steps = (t_end / h).round() as usize;
+    let first = steps + 1 - reference.len();
+    let mut rows = Vec::with_capacity(reference.len());
+    for k in 0..=steps {
+        if k >= first {
+            let t = k as f64 * h;
+            let mut row = [0.0; 20];
+            for (r, a) in row.iter_mut().zip(&at) {
+                *r = m.output(*a);
+            }
+            row[18] = (0..6).map(|j| amp[j] * (omega * t).cos() * m.output(twist[j])).sum();
+            row[19] = (0..6).map(|j| row[j] * row[6 + j]).sum();
+            rows.push(row);
+        }
+        if k < steps {
+            m.step(h)?;
+        }
+    }
+    let errors = distance(&rows, reference);
+    Ok(Agreement {
+        h,
+        coupling,
+        hold,
+        errors,
+        worst: errors.iter().copied().fold(0.0, f64::max),
+    })
+}

@@ -1,0 +1,75 @@
+//! `cargo xtask cosim`: the SSP system (RigidSource + IsolatorMount +
+//! PlateFoundation) co-simulated by the harness master against the
+//! monolithic `MultiDimIsolator`, at the paper's 120 Hz case, for several
+//! communication steps, couplings and holds; prints the convergence table
+//! with the observed order of convergence.
+
+use fmi_harness::cosim::{agreement, distance, monolithic, Coupling, Hold, Ssp, GROUPS};
+use fmi_harness::Fmu;
+use std::path::Path;
+
+/// Simulated time, s: the transient from rest has decayed well below the
+/// co-simulation errors by then (the table says by how much).
+pub const T_END: f64 = 2.0;
+/// Comparison window, s: the last two periods of 120 Hz.
+pub const WINDOW: f64 = 2.0 / 120.0;
+/// Communication steps, s.
+pub const STEPS: [f64; 4] = [1e-3, 1e-4, 1e-5, 1e-6];
+
+pub fn table(dir: &Path) -> Result<(), String> {
+    let scratch = std::env::temp_dir().join(format!("isolator-cosim-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&scratch);
+    let ssp = Ssp::load(&dir.join("IsolatorSystem.ssp"), &scratch.join("ssp"))?;
+    let fmus = ssp.load_fmus()?;
+    let mono = Fmu::load(&dir.join("MultiDimIsolator.fmu"), &scratch.join("mono"))?;
+    println!(
+        "\nco-simulation of IsolatorSystem.ssp ({}) against MultiDimIsolator, from rest to t = {T_END} s;",
+        ssp.components
+            .iter()
+            .map(|c| c.name.as_str())
+            .collect::<Vec<_>>()
+            .join(" + ")
+    );
+    println!("relative error max|x_cosim − x_mono| / max|x_mono| over the last two periods of 120 Hz\n");
+    let h0 = STEPS[1];
+    let rest = monolithic(&ssp, &mono, h0, T_END, WINDOW, false)?;
+    let steady = monolithic(&ssp, &mono, h0, T_END, WINDOW, true)?;
+    let d = distance(&rest, &steady);
+    println!(
+        "monolithic from rest vs its periodic steady state at t = {T_END} s: {:.1e} (forces), {:.1e} (velocities)\n",
+        d[0], d[1]
+    );
+    print!("{:<13} {:<6} {:>8}", "coupling", "hold", "h [s]");
+    for g in GROUPS {
+        print!(" {:>12}", g.split(' ').next_back().unwrap_or(g));
+    }
+    println!(" {:>7}", "order");
+    for hold in [Hold::Zero, Hold::FirstOrder] {
+        for coupling in [Coupling::Jacobi, Coupling::GaussSeidel] {
+            let mut last: Option<(f64, f64)> = None;
+            for h in STEPS {
+                if h < 1e-5 && hold == Hold::FirstOrder {
+                    continue;
+                }
+                let reference = monolithic(&ssp, &mono, h, T_END, WINDOW, false)?;
+                let a = agreement(&ssp, &fmus, &reference, h, coupling, hold, T_END)?;
+                print!(
+                    "{:<13} {:<6} {:>8.0e}",
+                    format!("{coupling:?}"),
+                    if hold == Hold::Zero { "ZOH" } else { "FOH" },
+                    h
+                );
+                for e in a.errors {
+                    print!(" {e:>12.2e}");
+                }
+                match last {
+                    Some((h1, e1)) => println!(" {:>7.2}", (e1 / a.worst).ln() / (h1 / h).ln()),
+                    None => println!(" {:>7}", "–"),
+                }
+                last = Some((h, a.worst));
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&scratch);
+    Ok(())
+}
