@@ -522,6 +522,15 @@ impl<'a> Master<'a> {
     }
 }
 
+/// Simulated time of the comparison, s: the transient from rest has
+/// decayed to about 1e-5 of the steady amplitude by then (both the
+/// co-simulation and the monolithic run start from rest, so the comparison
+/// does not depend on it).
+pub const T_END: f64 = 2.0;
+
+/// Comparison window, s: the last two periods of the paper's 120 Hz.
+pub const WINDOW: f64 = 2.0 / 120.0;
+
 /// What the co-simulated system is compared on (each over the six joints
 /// or limbs where it has six members).
 pub const GROUPS: [&str; 5] = [

@@ -715,6 +715,23 @@ pub fn default_fmu_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/fmu/MultiDimIsolator.fmu")
 }
 
+/// `target/fmu/<file>` of this workspace (`cargo xtask fmu` builds the four
+/// FMUs and `IsolatorSystem.ssp` there).
+pub fn built(file: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/fmu").join(file)
+}
+
+/// Loads `target/fmu/<model_identifier>.fmu` into a fresh folder.
+pub fn load_built(model_identifier: &str, tag: &str) -> Fmu {
+    let p = built(&format!("{model_identifier}.fmu"));
+    assert!(
+        p.exists(),
+        "{} is missing: build it with `cargo xtask fmu` (scripts/test-all does)",
+        p.display()
+    );
+    Fmu::load(&p, &scratch_dir(tag)).unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// A fresh extraction folder under the system's temporary folder.
 pub fn scratch_dir(tag: &str) -> PathBuf {
     use std::sync::atomic::{AtomicUsize, Ordering};

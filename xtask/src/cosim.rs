@@ -4,15 +4,10 @@
 //! communication steps, couplings and holds; prints the convergence table
 //! with the observed order of convergence.
 
-use fmi_harness::cosim::{agreement, distance, monolithic, Coupling, Hold, Ssp, GROUPS};
+use fmi_harness::cosim::{agreement, distance, monolithic, Coupling, Hold, Ssp, GROUPS, T_END, WINDOW};
 use fmi_harness::Fmu;
 use std::path::Path;
 
-/// Simulated time, s: the transient from rest has decayed well below the
-/// co-simulation errors by then (the table says by how much).
-pub const T_END: f64 = 2.0;
-/// Comparison window, s: the last two periods of 120 Hz.
-pub const WINDOW: f64 = 2.0 / 120.0;
 /// Communication steps, s.
 pub const STEPS: [f64; 4] = [1e-3, 1e-4, 1e-5, 1e-6];
 
