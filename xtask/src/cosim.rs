@@ -6,12 +6,18 @@
 
 use fmi_harness::cosim::{agreement, distance, monolithic, Coupling, Hold, Ssp, GROUPS, T_END, WINDOW};
 use fmi_harness::Fmu;
+use std::fmt::Write as _;
 use std::path::Path;
+
+#[path = "../../cli/src/svg.rs"]
+#[allow(dead_code)]
+mod svg;
 
 /// Communication steps, s.
 pub const STEPS: [f64; 4] = [1e-3, 1e-4, 1e-5, 1e-6];
 
-pub fn table(dir: &Path) -> Result<(), String> {
+/// Prints the table; writes it as CSV and a figure to `out`.
+pub fn table(dir: &Path, out: &Path) -> Result<(), String> {
     let scratch = std::env::temp_dir().join(format!("isolator-cosim-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&scratch);
     let ssp = Ssp::load(&dir.join("IsolatorSystem.ssp"), &scratch.join("ssp"))?;
@@ -39,9 +45,16 @@ pub fn table(dir: &Path) -> Result<(), String> {
         print!(" {:>12}", g.split(' ').next_back().unwrap_or(g));
     }
     println!(" {:>7}", "order");
+    let mut csv = String::from("coupling,hold,h_s");
+    for g in GROUPS {
+        let _ = write!(csv, ",{}", g.replace(' ', "_"));
+    }
+    csv.push('\n');
+    let mut series = Vec::new();
     for hold in [Hold::Zero, Hold::FirstOrder] {
         for coupling in [Coupling::Jacobi, Coupling::GaussSeidel] {
             let mut last: Option<(f64, f64)> = None;
+            let mut points = Vec::new();
             for h in STEPS {
                 if h < 1e-5 && hold == Hold::FirstOrder {
                     continue;
@@ -62,9 +75,46 @@ pub fn table(dir: &Path) -> Result<(), String> {
                     None => println!(" {:>7}", "–"),
                 }
                 last = Some((h, a.worst));
+                let _ = write!(csv, "{coupling:?},{hold:?},{h:e}");
+                for e in a.errors {
+                    let _ = write!(csv, ",{e:e}");
+                }
+                csv.push('\n');
+                points.push((h, a.worst.log10()));
             }
+            series.push(svg::Series {
+                name: format!(
+                    "{} {}",
+                    if coupling == Coupling::Jacobi {
+                        "Jacobi"
+                    } else {
+                        "G–Seidel"
+                    },
+                    if hold == Hold::Zero { "ZOH" } else { "FOH" }
+                ),
+                points,
+                marks: Vec::new(),
+            });
         }
     }
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    std::fs::write(out.join("convergence.csv"), csv).map_err(|e| e.to_string())?;
+    let chart = svg::Chart {
+        title: "Co-simulated IsolatorSystem.ssp against MultiDimIsolator, 120 Hz".into(),
+        x_label: "communication step h [s]".into(),
+        y_label: "log10 of the largest relative error".into(),
+        log_x: true,
+        equal_axes: false,
+        series,
+        note: Some("last 2 periods of 2 s".into()),
+    };
+    std::fs::write(out.join("convergence.svg"), chart.render()).map_err(|e| e.to_string())?;
+    println!(
+        "\norder: observed between successive steps, of the largest error; table and figure in {}",
+        out.strip_prefix(dir.parent().and_then(|p| p.parent()).unwrap_or(dir))
+            .unwrap_or(out)
+            .display()
+    );
     let _ = std::fs::remove_dir_all(&scratch);
     Ok(())
 }

@@ -88,7 +88,7 @@ fn fmu(args: &[String]) -> Result<package::Built, String> {
 fn cosim(args: &[String]) -> Result<(), String> {
     let built = fmu(args)?;
     let dir = built.fmu.parent().ok_or("no target/fmu")?.to_path_buf();
-    cosim::table(&dir)
+    cosim::table(&dir, &root().join("target/cosim"))
 }
 
 fn demo(args: &[String]) -> Result<(), String> {
