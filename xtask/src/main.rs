@@ -106,7 +106,7 @@ fn demo(args: &[String]) -> Result<(), String> {
     let out = root.join("target/demo");
     std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
 
-    println!("== 1. the FMU ==\n");
+    println!("== 1. the FMUs and the SSP ==\n");
     let built = fmu(args)?;
     println!("\n== 2. the harmonic case through the FMU and through the mobility model ==\n");
     demo::compare(&built.fmu, config_path.as_deref(), &out)?;
