@@ -219,6 +219,10 @@ pub fn render(
         ("{{guid}}", escape_attr(guid)),
         ("{{description}}", escape_attr(description_of(kind))),
         ("{{canInterpolateInputs}}", kind.can_interpolate_inputs().to_string()),
+        (
+            "{{maxOutputDerivativeOrder}}",
+            kind.max_output_derivative_order().to_string(),
+        ),
         ("{{version}}", escape_attr(env!("CARGO_PKG_VERSION"))),
         ("{{generationDateAndTime}}", escape_attr(date)),
         ("{{stopTime}}", "1.0".to_string()),
@@ -339,7 +343,10 @@ communication step (zero-order hold). The internal excitation <code>excitation.*
 <code>bottom[i].v*</code> feed the mount's. Forces are what the giving component exerts on the receiving one.</li>
 <li>Inputs are held over a communication step unless the master sets first derivatives with fmi2SetRealInputDerivatives
 (<code>canInterpolateInputs="true"</code>): then they vary linearly over the step, and keep the derivative until it is set
-again. Higher derivative orders are refused.</li>"#
+again. Higher derivative orders are refused.</li>
+<li>fmi2GetRealOutputDerivatives gives the exact first derivatives of the outputs now (<code>maxOutputDerivativeOrder="1"</code>):
+the joint accelerations of the source and the plate under the inputs set now, the mount's force rates k ė + c ë under the
+input derivatives set now. A master can hand them to the connected component as its input derivatives.</li>"#
         },
         numerics = if kind == ModelKind::MultiDimIsolator {
             r#"<p>The linear system is integrated exactly for held inputs (real modal form, one rotation per pole pair per step), for any

@@ -203,6 +203,26 @@ impl Engine {
         }
     }
 
+    /// First time derivatives of the outputs now, for inputs `u` changing
+    /// at `du` (the components only; `None` for the whole system).
+    pub fn output_derivatives(&self, u: &[f64], du: &[f64]) -> Option<Cached> {
+        match self {
+            Engine::Isolator(_) => None,
+            Engine::Mount { mount, .. } => Some(Cached::Mount(mount.force_rates(
+                &vec3s::<3>(&u[..9]),
+                &vec3s::<6>(&u[9..27]),
+                &vec3s::<3>(&du[..9]),
+                &vec3s::<6>(&du[9..27]),
+            ))),
+            Engine::Source(s) => {
+                let w: [f64; 6] = std::array::from_fn(|k| u[9 + k]);
+                let (twist_rate, joints) = s.accelerations(&vec3s::<3>(&u[..9]), &w);
+                Some(Cached::Source(joints, twist_rate))
+            }
+            Engine::Plate { plate, .. } => Some(Cached::Plate(plate.joint_accelerations(&vec3s::<6>(u)))),
+        }
+    }
+
     /// Advances by `h` under inputs `u` with rates `du` over the step.
     pub fn step(&mut self, h: f64, u: &[f64], du: &[f64]) {
         match self {

@@ -561,17 +561,19 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetRealOutputDerivatives(
+pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *mut fmi2Real,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *mut fmi2Real,
 ) -> fmi2Status {
-    with(c, "fmi2GetRealOutputDerivatives", mask::DERIVATIVES, |_| {
-        Err(FmiError::error(
-            "fmi2GetRealOutputDerivatives: not provided (maxOutputDerivativeOrder=\"0\")",
-        ))
+    const F: &str = "fmi2GetRealOutputDerivatives";
+    with(c, F, mask::DERIVATIVES, |i| {
+        let vrs = slice(vr, nvr, F, "vr")?;
+        let orders = slice(order, nvr, F, "order")?;
+        let values = slice_mut(value, nvr, F, "value")?;
+        i.get_output_derivatives(vrs, orders, values).map(ok)
     })
 }
 

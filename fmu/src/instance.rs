@@ -690,6 +690,51 @@ impl Instance {
         self.kind
     }
 
+    /// fmi2GetRealOutputDerivatives: first time derivatives of outputs at
+    /// the current time, for the inputs and input derivatives set now
+    /// (exact: accelerations of the source and the plate's joints, the
+    /// mount's force rates `k ė + c ë`).
+    pub fn get_output_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &mut [f64]) -> Result<(), FmiError> {
+        const F: &str = "fmi2GetRealOutputDerivatives";
+        let max = self.kind.max_output_derivative_order() as i32;
+        if max == 0 {
+            return Err(FmiError::error(format!(
+                "{F}: not provided (maxOutputDerivativeOrder=\"0\")"
+            )));
+        }
+        for (vr, order) in vrs.iter().zip(orders) {
+            let v = self.var(F, *vr, Kind::Real)?;
+            if v.causality != Causality::Output {
+                return Err(FmiError::error(format!("{F}: {} is not an output", v.name)));
+            }
+            if !(1..=max).contains(order) {
+                return Err(FmiError::error(format!(
+                    "{F}: derivative of order {order} of {}: this FMU gives orders 1 to {max}",
+                    v.name
+                )));
+            }
+        }
+        let derivatives = match (&self.stepper, self.phase) {
+            (Some(e), p) if p != Phase::Initialization => e.output_derivatives(&self.inputs, &self.rates),
+            _ => {
+                if self.phase != Phase::Initialization {
+                    return Err(FmiError::error(format!(
+                        "{F}: the outputs are not available: the model was never assembled"
+                    )));
+                }
+                let (inputs, rates) = (self.inputs.clone(), self.rates.clone());
+                self.fresh_stepper(F)?.output_derivatives(&inputs, &rates)
+            }
+        };
+        let d = derivatives.ok_or_else(|| FmiError::error(format!("{F}: not provided by this model")))?;
+        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
+            if let Slot::Output(o) = self.table[*vr as usize].slot {
+                *out = d.value(o);
+            }
+        }
+        Ok(())
+    }
+
     /// fmi2SetRealInputDerivatives: first derivatives of Real inputs, used
     /// over the following steps (first-order hold) until set again. Higher
     /// orders are refused: the components interpolate linearly.

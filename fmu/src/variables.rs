@@ -64,6 +64,15 @@ impl ModelKind {
     pub fn can_interpolate_inputs(self) -> bool {
         self != ModelKind::MultiDimIsolator
     }
+
+    /// Highest order of output derivatives the FMU gives
+    /// (fmi2GetRealOutputDerivatives).
+    pub fn max_output_derivative_order(self) -> u32 {
+        match self {
+            ModelKind::MultiDimIsolator => 0,
+            _ => 1,
+        }
+    }
 }
 
 /// FMI causality.

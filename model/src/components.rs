@@ -113,6 +113,31 @@ impl Mount {
         }
     }
 
+    /// Time derivatives of [`Mount::forces`] for velocities changing at
+    /// `top_rate`, `bottom_rate`: `ḟ = k ė + c ë`.
+    pub fn force_rates(
+        &self,
+        top: &[Vector3<f64>; 3],
+        bottom: &[Vector3<f64>; 6],
+        top_rate: &[Vector3<f64>; 3],
+        bottom_rate: &[Vector3<f64>; 6],
+    ) -> MountForces {
+        let edot = self.elongation_rates(top, bottom);
+        let eddot = self.elongation_rates(top_rate, bottom_rate);
+        let mut out = MountForces {
+            top: [Vector3::zeros(); 3],
+            bottom: [Vector3::zeros(); 6],
+            axial: [0.0; 6],
+        };
+        for i in 0..6 {
+            let fdot = self.k[i] * edot[i] + self.c[i] * eddot[i];
+            out.axial[i] = fdot;
+            out.top[self.top_joint[i]] -= self.s[i] * fdot;
+            out.bottom[i] += self.s[i] * fdot;
+        }
+        out
+    }
+
     /// Limb stiffness k_i, N/m.
     pub fn stiffness(&self, i: usize) -> f64 {
         self.k[i]
@@ -212,6 +237,18 @@ impl RigidSource {
         self.time = t1;
     }
 
+    /// Accelerations at the current time under the forces and wrench
+    /// acting now (plus the internal cosine): the twist rate
+    /// `M⁻¹ (g + a cos ωt)` and the top joints' `a + α × (B_j − c)`.
+    pub fn accelerations(&self, joint_forces: &[Vector3<f64>; 3], wrench: &[f64; 6]) -> ([f64; 6], [Vector3<f64>; 3]) {
+        let g = self.resultant(joint_forces, wrench);
+        let c = (self.omega * self.time).cos();
+        let rate: [f64; 6] = std::array::from_fn(|k| (g[k] + self.amplitude[k] * c) / self.mass[k]);
+        let a = Vector3::new(rate[0], rate[1], rate[2]);
+        let alpha = Vector3::new(rate[3], rate[4], rate[5]);
+        (rate, std::array::from_fn(|j| a + alpha.cross(&self.arm[j])))
+    }
+
     /// The diagonal of the source's mass matrix at c `[m, m, m, Jx, Jy, Jz]`.
     pub fn mass(&self) -> [f64; 6] {
         self.mass
@@ -233,6 +270,8 @@ pub struct PlateFoundation {
     cz: DMatrix<f64>,
     /// `C_z A_z⁻² B_z` (6 × 6).
     cz_a2b: [[f64; 6]; 6],
+    /// `C_z B_z` (6 × 6): how a force accelerates the joints at once.
+    cz_b: [[f64; 6]; 6],
     /// The state shifted by the particular solution of the current input
     /// ramp, `w = z + A⁻¹B u(t) + A⁻²B u̇`, which obeys `ẇ = A w`.
     w: DVector<f64>,
@@ -294,12 +333,14 @@ impl PlateFoundation {
         let a2b = block_solve(&blocks, &ainvb)?;
         let cz = &Cy * &Tm;
         let prod = &cz * &a2b;
+        let czb = &cz * &(&tinv * &B);
         Ok(PlateFoundation {
             blocks,
             ainvb,
             a2b,
             cz,
             cz_a2b: std::array::from_fn(|i| std::array::from_fn(|j| prod[(i, j)])),
+            cz_b: std::array::from_fn(|i| std::array::from_fn(|j| czb[(i, j)])),
             w: DVector::zeros(n),
             held: [0.0; 6],
             held_rate: [0.0; 6],
@@ -347,6 +388,29 @@ impl PlateFoundation {
                 v -= self.cz_a2b[i][j] * self.held_rate[j];
             }
             Vector3::new(0.0, 0.0, v)
+        })
+    }
+
+    /// Accelerations of the six bottom joints now, under the forces acting
+    /// now: `v̇ = C_z ż = C_z A_z w + C_z B_z (u − u_held)` (the static part
+    /// has no velocity, so `C_z A_z⁻¹ B_z = 0` and the ramp term drops out).
+    pub fn joint_accelerations(&self, forces: &[Vector3<f64>; 6]) -> [Vector3<f64>; 6] {
+        std::array::from_fn(|i| {
+            let mut a = 0.0;
+            for b in &self.blocks {
+                match *b {
+                    Block::Real { offset, sigma } => a += self.cz[(i, offset)] * sigma * self.w[offset],
+                    Block::Pair { offset, sigma, omega } => {
+                        let (w1, w2) = (self.w[offset], self.w[offset + 1]);
+                        a += self.cz[(i, offset)] * (sigma * w1 + omega * w2)
+                            + self.cz[(i, offset + 1)] * (-omega * w1 + sigma * w2);
+                    }
+                }
+            }
+            for j in 0..6 {
+                a += self.cz_b[i][j] * (forces[j].z - self.held[j]);
+            }
+            Vector3::new(0.0, 0.0, a)
         })
     }
 

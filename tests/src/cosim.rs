@@ -10,7 +10,10 @@
 //!   with `canInterpolateInputs`, first-order: the master hands over first
 //!   derivatives with `fmi2SetRealInputDerivatives` — extrapolated from the
 //!   last two communication points for values not yet advanced, the exact
-//!   slope of the step for values already advanced (Gauss–Seidel).
+//!   slope of the step for values already advanced (Gauss–Seidel) — or, with
+//!   [`Hold::OutputDerivatives`], the giving component's own output
+//!   derivatives at t (`fmi2GetRealOutputDerivatives`) for values not yet
+//!   advanced.
 //! * At each communication point the master makes the outputs consistent:
 //!   components with direct feedthrough (from their ModelStructure) get the
 //!   current inputs again and are read after the others.
@@ -197,6 +200,9 @@ pub enum Hold {
     Zero,
     /// Linear, with derivatives given to components that interpolate.
     FirstOrder,
+    /// Linear, the derivatives being the giving components' output
+    /// derivatives (where they provide them; else as [`Hold::FirstOrder`]).
+    OutputDerivatives,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -225,6 +231,9 @@ pub struct Master<'a> {
     orders: Vec<Vec<i32>>,
     feedthrough: Vec<bool>,
     interpolates: Vec<bool>,
+    derivatives: Vec<bool>,
+    douts: Vec<Vec<f64>>,
+    out_orders: Vec<Vec<i32>>,
     signals: Vec<Signal>,
     t: f64,
     /// The coupling.
@@ -354,6 +363,12 @@ impl<'a> Master<'a> {
                 .iter()
                 .map(|f| f.md.co_simulation.interpolate_inputs == Some(true))
                 .collect(),
+            derivatives: fmus
+                .iter()
+                .map(|f| f.md.co_simulation.max_output_derivative_order.unwrap_or(0) >= 1)
+                .collect(),
+            douts: outs.clone(),
+            out_orders: out_vrs.iter().map(|v| vec![1; v.len()]).collect(),
             inst,
             out_names,
             out_vrs,
@@ -417,6 +432,40 @@ impl<'a> Master<'a> {
                 self.read(c)?;
             }
         }
+        if self.hold == Hold::OutputDerivatives {
+            self.exchange_derivatives()?;
+        }
+        Ok(())
+    }
+
+    /// Output derivatives at the current time: components without
+    /// feedthrough first; components with feedthrough after their input
+    /// derivatives are set from those.
+    fn exchange_derivatives(&mut self) -> Result<(), String> {
+        for pass in [false, true] {
+            for c in 0..self.inst.len() {
+                if self.feedthrough[c] != pass || !self.derivatives[c] {
+                    continue;
+                }
+                if pass && self.interpolates[c] {
+                    for k in 0..self.in_src[c].len() {
+                        self.rates[c][k] = match self.in_src[c][k] {
+                            Source::Output(src, j) if self.derivatives[src] => self.douts[src][j],
+                            _ => 0.0,
+                        };
+                    }
+                    let i = &self.inst[c];
+                    check(
+                        i.set_input_derivatives_vr(&self.in_vrs[c], &self.orders[c], &self.rates[c]),
+                        &format!("{}: fmi2SetRealInputDerivatives", self.names[c]),
+                        i,
+                    )?;
+                }
+                let i = &self.inst[c];
+                let s = i.get_output_derivatives_vr(&self.out_vrs[c], &self.out_orders[c], &mut self.douts[c]);
+                check(s, &format!("{}: fmi2GetRealOutputDerivatives", self.names[c]), i)?;
+            }
+        }
         Ok(())
     }
 
@@ -436,14 +485,17 @@ impl<'a> Master<'a> {
                         let (a, b) = (self.at_t[src][j], self.outs[src][j]);
                         match hold {
                             Hold::Zero => (b, 0.0),
-                            Hold::FirstOrder => (a, (b - a) / h),
+                            _ => (a, (b - a) / h),
                         }
                     }
-                    (Source::Output(src, j), _, Hold::FirstOrder) if self.prev_h > 0.0 => {
+                    (Source::Output(src, j), _, Hold::OutputDerivatives) if self.derivatives[src] => {
+                        (self.at_t[src][j], self.douts[src][j])
+                    }
+                    (Source::Output(src, j), _, Hold::FirstOrder | Hold::OutputDerivatives) if self.prev_h > 0.0 => {
                         let a = self.at_t[src][j];
                         (a, (a - self.prev[src][j]) / self.prev_h)
                     }
-                    (Source::System(j), _, Hold::FirstOrder) => {
+                    (Source::System(j), _, Hold::FirstOrder | Hold::OutputDerivatives) => {
                         let f = &self.signals[j];
                         (f(t), (f(t + h) - f(t)) / h)
                     }
@@ -458,7 +510,7 @@ impl<'a> Master<'a> {
                 &format!("{}: fmi2SetReal", self.names[c]),
                 i,
             )?;
-            if self.hold == Hold::FirstOrder && self.interpolates[c] {
+            if self.hold != Hold::Zero && self.interpolates[c] {
                 check(
                     i.set_input_derivatives_vr(&self.in_vrs[c], &self.orders[c], &self.rates[c]),
                     &format!("{}: fmi2SetRealInputDerivatives", self.names[c]),

@@ -121,6 +121,9 @@ pub struct CoSimulation {
     /// canInterpolateInputs.
     #[serde(rename = "@canInterpolateInputs")]
     pub interpolate_inputs: Option<bool>,
+    /// maxOutputDerivativeOrder.
+    #[serde(rename = "@maxOutputDerivativeOrder")]
+    pub max_output_derivative_order: Option<u32>,
 }
 
 /// `<UnitDefinitions>`.
@@ -610,6 +613,20 @@ impl Instance<'_> {
         assert!(vrs.len() == orders.len() && vrs.len() == v.len());
         unsafe {
             (self.fmu.fns.fmi2SetRealInputDerivatives)(self.c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), v.as_ptr())
+        }
+    }
+
+    /// fmi2GetRealOutputDerivatives by value references.
+    pub fn get_output_derivatives_vr(&self, vrs: &[u32], orders: &[i32], v: &mut [f64]) -> i32 {
+        assert!(vrs.len() == orders.len() && vrs.len() == v.len());
+        unsafe {
+            (self.fmu.fns.fmi2GetRealOutputDerivatives)(
+                self.c,
+                vrs.as_ptr(),
+                vrs.len(),
+                orders.as_ptr(),
+                v.as_mut_ptr(),
+            )
         }
     }
 

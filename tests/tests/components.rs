@@ -499,3 +499,113 @@ fn the_plate_follows_the_foundation_mobility_of_the_frequency_domain_model() {
     }
     assert!(worst <= 5e-4 * scale, "max deviation {worst:e} of {scale:e} m/s");
 }
+
+#[test]
+fn output_derivatives_are_the_time_derivatives_of_the_outputs() {
+    // inputs ramping u(t) = u₀ + r t (rates handed over as input
+    // derivatives), run to T − δ, then compare fmi2GetRealOutputDerivatives
+    // at T with the central difference of the outputs over T ± δ
+    for kind in COMPONENTS {
+        let id = kind.identifier();
+        let fmu = load_built(id, "dy");
+        assert_eq!(fmu.md.co_simulation.max_output_derivative_order, Some(1), "{id}");
+        let i = fmu.instantiate("dy").unwrap();
+        if kind == ModelKind::RigidSource {
+            assert_eq!(i.set_real(&[("excitation.Fz", 2.0), ("excitation.Mx", 0.3)]), OK);
+        }
+        i.initialize(0.0);
+        let ins = inputs(&fmu);
+        let vrs: Vec<u32> = ins.iter().map(|n| fmu.vr(n)).collect();
+        let outs = outputs(&fmu);
+        let ovrs: Vec<u32> = outs.iter().map(|n| fmu.vr(n)).collect();
+        let scale_in = match kind {
+            ModelKind::IsolatorMount => 1e-3,
+            _ => 1.0,
+        };
+        let u0: Vec<f64> = (0..vrs.len())
+            .map(|k| scale_in * ((k as f64 * 0.7).sin() + 0.2))
+            .collect();
+        let r: Vec<f64> = (0..vrs.len())
+            .map(|k| scale_in * 40.0 * (k as f64 * 1.3).cos())
+            .collect();
+        let at = |t: f64| -> Vec<f64> { u0.iter().zip(&r).map(|(a, b)| a + b * t).collect() };
+        let ones = vec![1; vrs.len()];
+        let set = |t: f64| {
+            assert_eq!(i.set_real_vr(&vrs, &at(t)), OK);
+            assert_eq!(i.set_input_derivatives_vr(&vrs, &ones, &r), OK);
+        };
+        let (h, delta) = (1e-4, 1e-7);
+        let mut t = 0.0;
+        for _ in 0..100 {
+            set(t);
+            assert_eq!(i.do_step(t, h), OK);
+            t += h;
+        }
+        let mut y = [vec![0.0; ovrs.len()], vec![0.0; ovrs.len()]];
+        let mut dy = vec![0.0; ovrs.len()];
+        set(t);
+        assert_eq!(i.get_real_vr(&ovrs, &mut y[0]), OK);
+        assert_eq!(i.do_step(t, delta), OK);
+        set(t + delta);
+        assert_eq!(i.get_output_derivatives_vr(&ovrs, &vec![1; ovrs.len()], &mut dy), OK);
+        assert_eq!(i.do_step(t + delta, delta), OK);
+        set(t + 2.0 * delta);
+        assert_eq!(i.get_real_vr(&ovrs, &mut y[1]), OK);
+        let scale = dy.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        assert!(scale > 0.0, "{id}: derivatives are not all zero");
+        for (k, name) in outs.iter().enumerate() {
+            let fd = (y[1][k] - y[0][k]) / (2.0 * delta);
+            assert!(
+                (dy[k] - fd).abs() <= 1e-5 * scale,
+                "{id} {name}: {} vs central difference {fd}",
+                dy[k]
+            );
+        }
+        // after a jump of the inputs the derivatives are the right-hand ones
+        // (the plate's joints feel a force change as acceleration at once):
+        // one-sided difference (−3y₀ + 4y₁ − y₂)/(2δ)
+        let t2 = t + 2.0 * delta;
+        let jumped = |t: f64| -> Vec<f64> {
+            at(t)
+                .iter()
+                .enumerate()
+                .map(|(k, x)| x + scale_in * (1.0 + k as f64 % 3.0))
+                .collect()
+        };
+        let mut z = [vec![0.0; ovrs.len()], vec![0.0; ovrs.len()], vec![0.0; ovrs.len()]];
+        for (n, zn) in z.iter_mut().enumerate() {
+            let tn = t2 + n as f64 * delta;
+            assert_eq!(i.set_real_vr(&vrs, &jumped(tn)), OK);
+            assert_eq!(i.set_input_derivatives_vr(&vrs, &ones, &r), OK);
+            if n == 0 {
+                assert_eq!(i.get_output_derivatives_vr(&ovrs, &vec![1; ovrs.len()], &mut dy), OK);
+            }
+            assert_eq!(i.get_real_vr(&ovrs, zn), OK);
+            assert_eq!(i.do_step(tn, delta), OK);
+        }
+        let scale = dy.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        for (k, name) in outs.iter().enumerate() {
+            let fd = (-3.0 * z[0][k] + 4.0 * z[1][k] - z[2][k]) / (2.0 * delta);
+            assert!(
+                (dy[k] - fd).abs() <= 1e-5 * scale,
+                "{id} {name} after a jump: {} vs one-sided difference {fd}",
+                dy[k]
+            );
+        }
+        // bad requests name the variable and the reason
+        let vr_in = [vrs[0]];
+        let mut one = [0.0];
+        error_naming(
+            &i,
+            i.get_output_derivatives_vr(&[ovrs[0]], &[2], &mut one),
+            &[outs[0].as_str(), "order 2"],
+        );
+        i.reset();
+        i.initialize(0.0);
+        error_naming(
+            &i,
+            i.get_output_derivatives_vr(&vr_in, &[1], &mut one),
+            &[ins[0].as_str(), "not an output"],
+        );
+    }
+}

@@ -16,6 +16,14 @@ mod svg;
 /// Communication steps, s.
 pub const STEPS: [f64; 4] = [1e-3, 1e-4, 1e-5, 1e-6];
 
+fn label(hold: Hold) -> &'static str {
+    match hold {
+        Hold::Zero => "ZOH",
+        Hold::FirstOrder => "FOH",
+        Hold::OutputDerivatives => "FOH-d",
+    }
+}
+
 /// Prints the table; writes it as CSV and a figure to `out`.
 pub fn table(dir: &Path, out: &Path) -> Result<(), String> {
     let scratch = std::env::temp_dir().join(format!("isolator-cosim-{}", std::process::id()));
@@ -31,7 +39,9 @@ pub fn table(dir: &Path, out: &Path) -> Result<(), String> {
             .collect::<Vec<_>>()
             .join(" + ")
     );
-    println!("relative error max|x_cosim − x_mono| / max|x_mono| over the last two periods of 120 Hz\n");
+    println!("relative error max|x_cosim − x_mono| / max|x_mono| over the last two periods of 120 Hz;");
+    println!("ZOH inputs held; FOH input derivatives from the last two points (Gauss–Seidel: the step's slope");
+    println!("of values already advanced); FOH-d input derivatives = the giving FMU's output derivatives\n");
     let h0 = STEPS[1];
     let rest = monolithic(&ssp, &mono, h0, T_END, WINDOW, false)?;
     let steady = monolithic(&ssp, &mono, h0, T_END, WINDOW, true)?;
@@ -51,22 +61,17 @@ pub fn table(dir: &Path, out: &Path) -> Result<(), String> {
     }
     csv.push('\n');
     let mut series = Vec::new();
-    for hold in [Hold::Zero, Hold::FirstOrder] {
+    for hold in [Hold::Zero, Hold::FirstOrder, Hold::OutputDerivatives] {
         for coupling in [Coupling::Jacobi, Coupling::GaussSeidel] {
             let mut last: Option<(f64, f64)> = None;
             let mut points = Vec::new();
             for h in STEPS {
-                if h < 1e-5 && hold == Hold::FirstOrder {
+                if h < 1e-5 && hold != Hold::Zero {
                     continue;
                 }
                 let reference = monolithic(&ssp, &mono, h, T_END, WINDOW, false)?;
                 let a = agreement(&ssp, &fmus, &reference, h, coupling, hold, T_END)?;
-                print!(
-                    "{:<13} {:<6} {:>8.0e}",
-                    format!("{coupling:?}"),
-                    if hold == Hold::Zero { "ZOH" } else { "FOH" },
-                    h
-                );
+                print!("{:<13} {:<6} {:>8.0e}", format!("{coupling:?}"), label(hold), h);
                 for e in a.errors {
                     print!(" {e:>12.2e}");
                 }
