@@ -1,7 +1,8 @@
 //! The SSP system co-simulated by the harness master against the
 //! monolithic FMU at the paper's 120 Hz case: zero-order hold converges at
 //! first order and agrees to ≤ 1 % at h = 1e-5 s; the first-order hold the
-//! components accept (input derivatives) buys second order. And the SSP
+//! components accept (input derivatives, extrapolated or from the giving
+//! components' output derivatives) buys second order. And the SSP
 //! itself: every input connected exactly once, every connector and
 //! parameter a variable of its FMU.
 
@@ -110,6 +111,28 @@ fn first_order_hold_with_input_derivatives_buys_second_order() {
             assert!((1.8..2.3).contains(p), "{coupling:?} {}: order {p}", GROUPS[g]);
         }
         assert!(fine.worst <= 1e-4, "{coupling:?} at 1e-5 s: {:?}", fine.errors);
+    }
+}
+
+#[test]
+fn the_components_output_derivatives_as_input_derivatives_give_second_order_too() {
+    // the master hands each component the giving FMU's exact output
+    // derivatives (fmi2GetRealOutputDerivatives) instead of extrapolating
+    // from the history: second order, and smaller than extrapolation
+    let s = setup("dy");
+    for coupling in [Coupling::Jacobi, Coupling::GaussSeidel] {
+        let coarse = run(&s, 1e-4, coupling, Hold::OutputDerivatives);
+        let fine = run(&s, 1e-5, coupling, Hold::OutputDerivatives);
+        for (g, p) in orders(&coarse, &fine).iter().enumerate() {
+            assert!((1.8..2.3).contains(p), "{coupling:?} {}: order {p}", GROUPS[g]);
+        }
+        let extrapolated = run(&s, 1e-4, coupling, Hold::FirstOrder);
+        assert!(
+            coarse.errors[0] < extrapolated.errors[0],
+            "{coupling:?}: forces {:e} with output derivatives, {:e} extrapolated",
+            coarse.errors[0],
+            extrapolated.errors[0]
+        );
     }
 }
 
