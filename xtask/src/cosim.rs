@@ -95,7 +95,7 @@ pub fn table(dir: &Path, out: &Path) -> Result<(), String> {
                     } else {
                         "G–Seidel"
                     },
-                    if hold == Hold::Zero { "ZOH" } else { "FOH" }
+                    label(hold)
                 ),
                 points,
                 marks: Vec::new(),
