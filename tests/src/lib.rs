@@ -260,6 +260,16 @@ impl ModelDescription {
         })
     }
 
+    /// Names of the variables with `causality` ("input", "output", …), in order.
+    pub fn names_with(&self, causality: &str) -> Vec<String> {
+        self.model_variables
+            .variables
+            .iter()
+            .filter(|v| v.causality.as_deref() == Some(causality))
+            .map(|v| v.name.clone())
+            .collect()
+    }
+
     /// Parses modelDescription.xml.
     pub fn parse(xml: &str) -> Result<Self, String> {
         quick_xml::de::from_str(xml).map_err(|e| format!("modelDescription.xml: {e}"))
@@ -550,6 +560,18 @@ impl Instance<'_> {
     /// Messages logged so far (and clears them).
     pub fn take_log(&self) -> Vec<LogMessage> {
         std::mem::take(&mut *self.log.lock().expect("log"))
+    }
+
+    /// Asserts that `status` is fmi2Error and that a logged message holds
+    /// all of `words` (the variable and the reason); clears the log.
+    pub fn assert_error_naming(&self, status: i32, words: &[&str]) {
+        assert_eq!(status, ERROR, "{words:?}");
+        assert!(
+            self.logged(words),
+            "expected a message with {words:?}, got {:?}",
+            self.take_log()
+        );
+        self.take_log();
     }
 
     /// Whether some message so far contains all of `words`.

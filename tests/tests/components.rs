@@ -21,33 +21,15 @@ const COMPONENTS: [ModelKind; 3] = [
 const XYZ: [&str; 3] = ["x", "y", "z"];
 
 fn error_naming(i: &Instance, status: i32, words: &[&str]) {
-    assert_eq!(status, ERROR, "{words:?}");
-    assert!(
-        i.logged(words),
-        "expected a message with {words:?}, got {:?}",
-        i.take_log()
-    );
-    i.take_log();
+    i.assert_error_naming(status, words);
 }
 
 fn inputs(fmu: &Fmu) -> Vec<String> {
-    fmu.md
-        .model_variables
-        .variables
-        .iter()
-        .filter(|v| v.causality.as_deref() == Some("input"))
-        .map(|v| v.name.clone())
-        .collect()
+    fmu.md.names_with("input")
 }
 
 fn outputs(fmu: &Fmu) -> Vec<String> {
-    fmu.md
-        .model_variables
-        .variables
-        .iter()
-        .filter(|v| v.causality.as_deref() == Some("output"))
-        .map(|v| v.name.clone())
-        .collect()
+    fmu.md.names_with("output")
 }
 
 #[test]

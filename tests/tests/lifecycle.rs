@@ -145,13 +145,7 @@ fn wrong_guid_and_model_exchange_are_refused_at_instantiate() {
 }
 
 fn error_naming(i: &Instance, status: i32, words: &[&str]) {
-    assert_eq!(status, ERROR, "{words:?}");
-    assert!(
-        i.logged(words),
-        "expected a message with {words:?}, got {:?}",
-        i.take_log()
-    );
-    i.take_log();
+    i.assert_error_naming(status, words);
 }
 
 #[test]
