@@ -232,6 +232,7 @@ pub struct Master<'a> {
     feedthrough: Vec<bool>,
     interpolates: Vec<bool>,
     derivatives: Vec<bool>,
+    advanced: Vec<bool>,
     douts: Vec<Vec<f64>>,
     out_orders: Vec<Vec<i32>>,
     signals: Vec<Signal>,
@@ -367,6 +368,7 @@ impl<'a> Master<'a> {
                 .iter()
                 .map(|f| f.md.co_simulation.max_output_derivative_order.unwrap_or(0) >= 1)
                 .collect(),
+            advanced: vec![false; n],
             douts: outs.clone(),
             out_orders: out_vrs.iter().map(|v| vec![1; v.len()]).collect(),
             inst,
@@ -475,13 +477,13 @@ impl<'a> Master<'a> {
         for c in 0..self.outs.len() {
             self.at_t[c].copy_from_slice(&self.outs[c]);
         }
-        let mut advanced = vec![false; self.inst.len()];
+        self.advanced.fill(false);
         for c in 0..self.inst.len() {
             // values at t (Jacobi, or not yet advanced), or at t + h
             for k in 0..self.in_src[c].len() {
                 let s = self.in_src[c][k];
                 let (value, rate) = match (s, self.coupling, self.hold) {
-                    (Source::Output(src, j), Coupling::GaussSeidel, hold) if advanced[src] => {
+                    (Source::Output(src, j), Coupling::GaussSeidel, hold) if self.advanced[src] => {
                         let (a, b) = (self.at_t[src][j], self.outs[src][j]);
                         match hold {
                             Hold::Zero => (b, 0.0),
@@ -533,7 +535,7 @@ impl<'a> Master<'a> {
                     )?;
                 }
                 self.read(c)?;
-                advanced[c] = true;
+                self.advanced[c] = true;
             }
         }
         for c in 0..self.outs.len() {
