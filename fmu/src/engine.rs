@@ -95,6 +95,16 @@ fn vec3s<const N: usize>(u: &[f64]) -> [Vector3<f64>; N] {
     std::array::from_fn(|j| Vector3::new(u[3 * j], u[3 * j + 1], u[3 * j + 2]))
 }
 
+/// The mount's input vector (or its rates) as top- and bottom-joint vectors.
+fn mount_ports(u: &[f64]) -> ([Vector3<f64>; 3], [Vector3<f64>; 6]) {
+    (vec3s::<3>(&u[..9]), vec3s::<6>(&u[9..27]))
+}
+
+/// The source's input vector (or its rates) as top-joint forces and wrench.
+fn source_ports(u: &[f64]) -> ([Vector3<f64>; 3], [f64; 6]) {
+    (vec3s::<3>(&u[..9]), std::array::from_fn(|k| u[9 + k]))
+}
+
 impl Engine {
     /// Assembles the model of `kind` for `params` (its config named
     /// `name`), starting at `t0` with inputs `u`; returns a line for the
@@ -197,7 +207,10 @@ impl Engine {
                 s.set_input(std::array::from_fn(|k| u[k]));
                 Cached::Isolator(s.outputs_with(energies), energies)
             }
-            Engine::Mount { mount, .. } => Cached::Mount(mount.forces(&vec3s::<3>(&u[..9]), &vec3s::<6>(&u[9..27]))),
+            Engine::Mount { mount, .. } => {
+                let (top, bottom) = mount_ports(u);
+                Cached::Mount(mount.forces(&top, &bottom))
+            }
             Engine::Source(s) => Cached::Source(s.joint_velocities(), s.twist),
             Engine::Plate { plate, .. } => Cached::Plate(plate.joint_velocities()),
         }
@@ -208,15 +221,13 @@ impl Engine {
     pub fn output_derivatives(&self, u: &[f64], du: &[f64]) -> Option<Cached> {
         match self {
             Engine::Isolator(_) => None,
-            Engine::Mount { mount, .. } => Some(Cached::Mount(mount.force_rates(
-                &vec3s::<3>(&u[..9]),
-                &vec3s::<6>(&u[9..27]),
-                &vec3s::<3>(&du[..9]),
-                &vec3s::<6>(&du[9..27]),
-            ))),
+            Engine::Mount { mount, .. } => {
+                let ((top, bottom), (top_rate, bottom_rate)) = (mount_ports(u), mount_ports(du));
+                Some(Cached::Mount(mount.force_rates(&top, &bottom, &top_rate, &bottom_rate)))
+            }
             Engine::Source(s) => {
-                let w: [f64; 6] = std::array::from_fn(|k| u[9 + k]);
-                let (twist_rate, joints) = s.accelerations(&vec3s::<3>(&u[..9]), &w);
+                let (forces, wrench) = source_ports(u);
+                let (twist_rate, joints) = s.accelerations(&forces, &wrench);
                 Some(Cached::Source(joints, twist_rate))
             }
             Engine::Plate { plate, .. } => Some(Cached::Plate(plate.joint_accelerations(&vec3s::<6>(u)))),
@@ -231,19 +242,13 @@ impl Engine {
                 s.step(h);
             }
             Engine::Mount { mount, t } => {
-                mount.step_ramp(
-                    h,
-                    &vec3s::<3>(&u[..9]),
-                    &vec3s::<6>(&u[9..27]),
-                    &vec3s::<3>(&du[..9]),
-                    &vec3s::<6>(&du[9..27]),
-                );
+                let ((top, bottom), (top_rate, bottom_rate)) = (mount_ports(u), mount_ports(du));
+                mount.step_ramp(h, &top, &bottom, &top_rate, &bottom_rate);
                 *t += h;
             }
             Engine::Source(s) => {
-                let w: [f64; 6] = std::array::from_fn(|k| u[9 + k]);
-                let dw: [f64; 6] = std::array::from_fn(|k| du[9 + k]);
-                s.step_ramp(h, &vec3s::<3>(&u[..9]), &w, &vec3s::<3>(&du[..9]), &dw);
+                let ((forces, wrench), (force_rates, wrench_rate)) = (source_ports(u), source_ports(du));
+                s.step_ramp(h, &forces, &wrench, &force_rates, &wrench_rate);
             }
             Engine::Plate { plate, t } => {
                 plate.step_ramp(h, &vec3s::<6>(u), &vec3s::<6>(du));

@@ -366,7 +366,7 @@ impl Instance {
                 FmiError::error(format!(
                     "{function}: parameter {}: {}",
                     variables::variable_for_path(&e.path),
-                    e.reason
+                    variables::reason_in_fmu_names(&e.reason)
                 ))
             };
             let (engine, log) =

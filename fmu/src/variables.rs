@@ -1115,6 +1115,30 @@ impl Builder {
         }
     }
 }
+/// `reason` with the config paths it quotes (`joints.bottom[1]`,
+/// `limbs.stiffness[0]`, …) written as the FMU's variable names, so that a
+/// message names only what the importer can see.
+pub fn reason_in_fmu_names(reason: &str) -> String {
+    let mut out = String::with_capacity(reason.len());
+    let mut rest = reason;
+    while let Some(p) = ["joints.", "limbs.", "foundation.", "source."]
+        .iter()
+        .filter_map(|h| rest.find(h))
+        .min()
+    {
+        out.push_str(&rest[..p]);
+        let tail = &rest[p..];
+        let end = tail
+            .find(|c: char| !(c.is_ascii_alphanumeric() || "._[]".contains(c)))
+            .unwrap_or(tail.len());
+        let path = tail[..end].trim_end_matches('.');
+        out.push_str(&variable_for_path(path));
+        rest = &tail[path.len()..];
+    }
+    out.push_str(rest);
+    out
+}
+
 /// The variable a config path refers to (for error messages).
 pub fn variable_for_path(path: &str) -> String {
     let idx = |p: &str| -> Option<usize> { p.split('[').nth(1)?.trim_end_matches(']').parse().ok() };

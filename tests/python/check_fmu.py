@@ -17,18 +17,14 @@ import numpy as np
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
+from checks import Checks
+
 TOL = 1e-6
 
 
 def main() -> int:
     fmu, exe = sys.argv[1], sys.argv[2]
-    failed = passed = 0
-
-    def check(ok: bool, what: str) -> None:
-        nonlocal failed, passed
-        print(("ok   " if ok else "FAIL ") + what)
-        passed += ok
-        failed += not ok
+    check = Checks()
 
     problems = validate_fmu(fmu)
     for p in problems:
@@ -79,8 +75,7 @@ def main() -> int:
         rel_bal = abs(e_in - e_out - e_diss) / e_in
         check(rel_in <= TOL and rel_bal <= TOL, f"energies over {periods} periods: E_in vs P_in*t {rel_in:.1e}, balance {rel_bal:.1e}")
 
-    print(f"{passed} passed, {failed} failed")
-    return 0 if failed == 0 else 1
+    return check.summary()
 
 
 if __name__ == "__main__":

@@ -45,6 +45,8 @@ from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import read_ssd
 from fmpy.validation import validate_fmu
 
+from checks import Checks
+
 SCRATCH: list[pathlib.Path] = []
 T_END = 2.0
 WINDOW = 2.0 / 120.0
@@ -110,15 +112,24 @@ def container(ssp: str, ssd, step: float) -> str:
     return str(out)
 
 
+def group_errors(res, t, ref, groups) -> dict[str, float]:
+    """Per group, max |x − x_ref| / max |x_ref| over the comparison window,
+    the rows of `res` taken at times `t` and `ref` interpolated there."""
+    keep = t >= T_END - WINDOW - 1e-12
+    errors = {}
+    for g, (cs, mo) in groups.items():
+        worst = scale = 0.0
+        for a, b in zip(cs, mo):
+            want = np.interp(t[keep], ref["time"], ref[b])
+            worst = max(worst, float(np.max(np.abs(res[a][keep] - want))))
+            scale = max(scale, float(np.max(np.abs(want))))
+        errors[g] = worst / scale
+    return errors
+
+
 def main() -> int:
     ssp, mono = sys.argv[1], sys.argv[2]
-    failed = passed = 0
-
-    def check(ok: bool, what: str) -> None:
-        nonlocal failed, passed
-        print(("ok   " if ok else "FAIL ") + what)
-        passed += ok
-        failed += not ok
+    check = Checks()
 
     ssd = read_ssd(ssp, validate=True)
     names = [e.name for e in ssd.system.elements]
@@ -135,10 +146,9 @@ def main() -> int:
         "bottom-joint velocities": ([f"plate.bottom[{i}].vz" for i in range(1, 7)], [f"joint[{i}].v" for i in range(1, 7)]),
         "axial forces": ([f"mount.limb[{i}].f" for i in range(1, 7)], [f"limb[{i}].f" for i in range(1, 7)]),
     }
-    errors = {}
-    for h in [1e-4, 5e-5]:
-        res = simulate_ssp(ssp, stop_time=T_END, step_size=h, parameter_set=params)
-        ref = simulate_fmu(
+    steps = [1e-4, 5e-5]
+    refs = {
+        h: simulate_fmu(
             mono,
             stop_time=T_END,
             step_size=h,
@@ -146,17 +156,15 @@ def main() -> int:
             start_values=start,
             output=[n for g in groups.values() for n in g[1]],
         )
+        for h in steps
+    }
+    errors = {}
+    for h in steps:
+        res = simulate_ssp(ssp, stop_time=T_END, step_size=h, parameter_set=params)
         row = {}
         for label, shift in ALIGNMENTS.items():
-            t_ssp = res["time"] + shift * h
-            keep = t_ssp >= T_END - WINDOW - 1e-12
-            for g, (cs, mo) in groups.items():
-                worst = scale = 0.0
-                for a, b in zip(cs, mo):
-                    want = np.interp(t_ssp[keep], ref["time"], ref[b])
-                    worst = max(worst, float(np.max(np.abs(res[a][keep] - want))))
-                    scale = max(scale, float(np.max(np.abs(want))))
-                row[(label, g)] = worst / scale
+            for g, e in group_errors(res, res["time"] + shift * h, refs[h], groups).items():
+                row[(label, g)] = e
         errors[h] = row
         for label in ALIGNMENTS:
             print(f"     h = {h:.0e} s, {label}: " + ", ".join(f"{g} {row[(label, g)]:.2e}" for g in groups))
@@ -169,31 +177,20 @@ def main() -> int:
 
     # the same system as an fmpy container FMU
     cerr = {}
-    for h in [1e-4, 5e-5]:
+    for h in steps:
         fmu = container(ssp, ssd, h)
         problems = validate_fmu(fmu)
-        if h == 1e-4:
+        if h == steps[0]:
             check(not problems, f"the container FMU passes validate_fmu ({len(problems)} problems)")
         res = simulate_fmu(fmu, stop_time=T_END, step_size=h, output_interval=h, start_values={"source." + k: v for k, v in start.items()})
-        ref = simulate_fmu(mono, stop_time=T_END, step_size=h, output_interval=h, start_values=start, output=[n for g in groups.values() for n in g[1]])
-        keep = res["time"] >= T_END - WINDOW - 1e-12
-        row = {}
-        for g, (cs, mo) in groups.items():
-            worst = scale = 0.0
-            for a, b in zip(cs, mo):
-                want = np.interp(res["time"][keep], ref["time"], ref[b])
-                worst = max(worst, float(np.max(np.abs(res[a][keep] - want))))
-                scale = max(scale, float(np.max(np.abs(want))))
-            row[g] = worst / scale
-        cerr[h] = row
-        print(f"     container, h = {h:.0e} s: " + ", ".join(f"{g} {e:.2e}" for g, e in row.items()))
+        cerr[h] = group_errors(res, res["time"], refs[h], groups)
+        print(f"     container, h = {h:.0e} s: " + ", ".join(f"{g} {e:.2e}" for g, e in cerr[h].items()))
     for g in groups:
         order = math.log(cerr[1e-4][g] / cerr[5e-5][g]) / math.log(2.0)
         check(0.8 < order < 1.3, f"the container converges at first order in {g}: observed order {order:.2f}")
     for g in ["bottom-joint forces", "axial forces"]:
         check(cerr[5e-5][g] < 0.01, f"the container at h = 5e-5 s: {g} within 1 % ({cerr[5e-5][g]:.2e})")
-    print(f"{passed} passed, {failed} failed")
-    return 1 if failed else 0
+    return check.summary()
 
 
 if __name__ == "__main__":

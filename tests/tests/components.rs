@@ -227,7 +227,8 @@ fn model_errors_at_initialization_name_the_parameter() {
     // the mount: two limbs on one line make G singular
     let mount = load_built("IsolatorMount", "init");
     let i = mount.instantiate("init").unwrap();
-    // A3 onto A2: limbs 2 and 3 both run to B2, so they become one line
+    // A3 onto A2: limbs 2 and 3 would run on one line; the message names
+    // both joints by their FMU variables
     let cfg = IsolatorConfig::paper();
     assert_eq!(cfg.limbs[2].top_joint, cfg.limbs[1].top_joint);
     assert_eq!(
@@ -236,7 +237,11 @@ fn model_errors_at_initialization_name_the_parameter() {
     );
     i.setup(0.0, None);
     i.enter_init();
-    error_naming(&i, i.exit_init(), &["fmi2ExitInitializationMode", "parameter"]);
+    error_naming(
+        &i,
+        i.exit_init(),
+        &["fmi2ExitInitializationMode", "A[3]", "coincides with A[2]"],
+    );
 }
 
 #[test]
