@@ -297,19 +297,12 @@ impl<'a> Master<'a> {
             inst.push(i);
         }
         let index = |name: &str| ssp.components.iter().position(|c| c.name == name);
-        let mut out_names = Vec::new();
-        let mut out_vrs = Vec::new();
-        for fmu in fmus {
-            let outs: Vec<_> = fmu
-                .md
-                .model_variables
-                .variables
-                .iter()
-                .filter(|v| v.causality.as_deref() == Some("output"))
-                .collect();
-            out_names.push(outs.iter().map(|v| v.name.clone()).collect::<Vec<_>>());
-            out_vrs.push(outs.iter().map(|v| v.vr).collect::<Vec<_>>());
-        }
+        let out_names: Vec<Vec<String>> = fmus.iter().map(|f| f.md.names_with("output")).collect();
+        let out_vrs: Vec<Vec<u32>> = fmus
+            .iter()
+            .zip(&out_names)
+            .map(|(f, names)| names.iter().map(|name| f.vr(name)).collect())
+            .collect();
         let mut in_vrs = vec![Vec::new(); n];
         let mut in_src = vec![Vec::new(); n];
         let mut sys_names: Vec<String> = Vec::new();
