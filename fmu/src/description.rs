@@ -288,8 +288,35 @@ carry mass — every joint needs a positive mass while the residual flexibility 
     }
 }
 
-/// documentation/index.html: what the FMU models, its variables, assumptions.
-pub fn documentation(kind: ModelKind, table: &[Variable], guid: &str, config_name: &str) -> String {
+/// What each FMI 2.0 platform folder holds, for the documentation.
+fn platform_text(folder: &str) -> &'static str {
+    match folder {
+        "linux64" => "x86-64 Linux",
+        "win64" => "x86-64 Windows 10 or later (only DLLs that ship with Windows; no runtime DLLs beside it)",
+        "darwin64" => "macOS (a universal binary: Intel and Apple silicon); built and checked (architectures, exports, imports from libSystem only) but not run by the project's tests",
+        _ => "",
+    }
+}
+
+/// documentation/index.html: what the FMU models, its variables, assumptions,
+/// and the `platforms` it carries binaries for, as (folder, what the binary
+/// needs).
+pub fn documentation(
+    kind: ModelKind,
+    table: &[Variable],
+    guid: &str,
+    config_name: &str,
+    platforms: &[(&str, &str)],
+) -> String {
+    let mut binaries = String::new();
+    for (folder, needs) in platforms {
+        binaries.push_str(&format!(
+            "<tr><td><code>binaries/{}/</code></td><td>{}</td><td>{}</td></tr>\n",
+            html(folder),
+            html(platform_text(folder)),
+            html(needs)
+        ));
+    }
     let mut rows = String::new();
     for v in table {
         let start = start_text(&v.start).unwrap_or_default();
@@ -323,6 +350,10 @@ pub fn documentation(kind: ModelKind, table: &[Variable], guid: &str, config_nam
 </ul>
 <h2>Numerics</h2>
 {numerics}
+<h2>Platforms</h2>
+<p>This FMU carries binaries for exactly these platforms (one library each, the same physics and the same numbers):</p>
+<table><tr><th>folder</th><th>platform</th><th>the binary</th></tr>
+{binaries}</table>
 <h2>Variables</h2>
 <table><tr><th>name</th><th>causality</th><th>unit</th><th>type</th><th>start</th><th>description</th></tr>
 {rows}</table>
@@ -361,6 +392,7 @@ once, in fmi2ExitInitializationMode. FMU states can be stored, restored and seri
         },
         cfg = html(config_name),
         guid = html(guid),
+        binaries = binaries,
         rows = rows
     )
 }

@@ -12,7 +12,6 @@ use crate::variables::{self, ModelKind, Params};
 use isolator_model::IsolatorConfig;
 use std::ffi::{c_void, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::PathBuf;
 
 #[cfg(any(
     all(feature = "mount", feature = "source"),
@@ -127,37 +126,14 @@ unsafe fn cstr(p: fmi2String) -> Option<String> {
     }
 }
 
-/// Folder of a `fmuResourceLocation` URI: `file:///p`, `file:/p`,
-/// `file://localhost/p`, percent-decoded, trailing slash optional.
-pub fn resource_folder(uri: &str) -> Option<PathBuf> {
-    let rest = uri
-        .strip_prefix("file://localhost/")
-        .map(|r| format!("/{r}"))
-        .or_else(|| uri.strip_prefix("file:///").map(|r| format!("/{r}")))
-        .or_else(|| uri.strip_prefix("file:/").map(|r| format!("/{r}")))?;
-    let bytes = rest.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        if bytes[i] == b'%' && i + 3 <= bytes.len() {
-            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).ok()?;
-            out.push(u8::from_str_radix(hex, 16).ok()?);
-            i += 3;
-        } else {
-            out.push(bytes[i]);
-            i += 1;
-        }
-    }
-    Some(PathBuf::from(String::from_utf8(out).ok()?))
-}
-
 /// The config the FMU was built from (resources/config.toml), or the paper
 /// preset when the importer gives no resource location.
 fn load_config(resources: Option<&str>) -> Result<IsolatorConfig, String> {
     let Some(uri) = resources.filter(|u| !u.is_empty()) else {
         return Ok(IsolatorConfig::paper());
     };
-    let folder = resource_folder(uri).ok_or_else(|| format!("fmuResourceLocation \"{uri}\" is not a file: URI"))?;
+    let folder = crate::location::resource_folder(uri)
+        .map_err(|why| format!("fmuResourceLocation \"{uri}\" cannot be opened: {why}"))?;
     let file = folder.join("config.toml");
     IsolatorConfig::from_file(&file).map_err(|e| format!("cannot read the FMU's configuration: {e}"))
 }

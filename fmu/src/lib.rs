@@ -10,7 +10,8 @@
 //! * `ffi` — the 34 `extern "C"` functions, a thin shim around [`instance`];
 //! * [`description`] — modelDescription.xml and documentation from the table
 //!   (used by `cargo xtask fmu`); [`guid`] — the content-derived GUID;
-//!   [`state`] — serialized FMU states.
+//!   [`state`] — serialized FMU states; [`location`] — the resource
+//!   URI as a POSIX or Windows folder.
 
 pub mod description;
 pub mod engine;
@@ -18,6 +19,7 @@ pub mod ffi;
 mod fmi2;
 pub mod guid;
 pub mod instance;
+pub mod location;
 pub mod state;
 pub mod variables;
 

@@ -23,7 +23,58 @@ pub const ERROR: i32 = 3;
 /// fmi2Fatal.
 pub const FATAL: i32 = 4;
 
+pub mod binaries;
 pub mod cosim;
+
+/// The FMI 2.0 platform folder of the binaries this harness loads: the
+/// platform it runs on (`binaries/<PLATFORM>/<modelIdentifier>.<EXTENSION>`).
+pub const PLATFORM: &str = if cfg!(windows) {
+    "win64"
+} else if cfg!(target_os = "macos") {
+    "darwin64"
+} else {
+    "linux64"
+};
+
+/// The file extension of a shared library on this platform.
+pub const EXTENSION: &str = if cfg!(windows) {
+    "dll"
+} else if cfg!(target_os = "macos") {
+    "dylib"
+} else {
+    "so"
+};
+
+/// The `file:` URI of an absolute `path`, as an importer on this platform
+/// builds it (RFC 8089): `file:///opt/x`, `file:///C:/Sim/x`,
+/// `file://server/share/x`, every byte outside the unreserved characters
+/// percent-encoded (spaces, `%`, `#`, non-ASCII as UTF-8).
+pub fn file_uri(path: &Path) -> String {
+    let text = path.to_string_lossy().into_owned();
+    let (prefix, rest) = if cfg!(windows) {
+        let t = text
+            .strip_prefix(r"\\?\UNC\")
+            .map(|r| format!(r"\\{r}"))
+            .unwrap_or(text.clone());
+        let t = t.strip_prefix(r"\\?\").map(str::to_string).unwrap_or(t);
+        let t = t.replace('\\', "/");
+        match t.strip_prefix("//") {
+            Some(unc) => ("file://", unc.to_string()),
+            None => ("file:///", t),
+        }
+    } else {
+        ("file://", text)
+    };
+    let mut uri = String::from(prefix);
+    for b in rest.bytes() {
+        if b.is_ascii_alphanumeric() || b"-._~/:".contains(&b) {
+            uri.push(b as char);
+        } else {
+            uri.push_str(&format!("%{b:02X}"));
+        }
+    }
+    uri
+}
 
 // ------------------------------------------------------------ unpacking
 
@@ -412,13 +463,14 @@ unsafe extern "C" fn logger(env: *mut c_void, _name: Str, status: i32, category:
 }
 
 impl Fmu {
-    /// Unpacks `fmu` into `dir` and loads its linux64 binary.
+    /// Unpacks `fmu` into `dir` and loads its binary for this platform
+    /// ([`PLATFORM`]).
     pub fn load(fmu: &Path, dir: &Path) -> Result<Fmu, String> {
         unpack(fmu, dir)?;
         let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).map_err(|e| e.to_string())?;
         let md = ModelDescription::parse(&xml)?;
         let id = md.co_simulation.model_identifier.clone();
-        let so = dir.join("binaries/linux64").join(format!("{id}.so"));
+        let so = dir.join("binaries").join(PLATFORM).join(format!("{id}.{EXTENSION}"));
         // SAFETY: loading the FMU's own binary, as every importer does.
         let lib = unsafe { libloading::Library::new(&so) }.map_err(|e| format!("{}: {e}", so.display()))?;
         let fns = unsafe {
@@ -482,9 +534,9 @@ impl Fmu {
         self.md.model_variables.variables[*i].vr
     }
 
-    /// `file://` URI of the resources folder.
+    /// `file:` URI of the resources folder ([`file_uri`]).
     pub fn resource_uri(&self) -> String {
-        format!("file://{}/resources/", self.dir.display())
+        format!("{}/", file_uri(&self.dir.join("resources")))
     }
 
     /// fmi2Instantiate with the model description's GUID.

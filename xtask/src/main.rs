@@ -1,7 +1,9 @@
 //! `cargo xtask <task>`: the project's build and demo tasks.
 //!
-//! * `fmu [--config F]` — builds the four FMUs and `IsolatorSystem.ssp` in
-//!   `target/fmu/`.
+//! * `fmu [--config F] [--platforms P,…]` — builds the four FMUs and
+//!   `IsolatorSystem.ssp` in `target/fmu/`, with binaries for linux64,
+//!   win64 and darwin64 when the cross tools are installed
+//!   (`scripts/cross-env`), else for linux64 alone.
 //! * `cosim` — co-simulates the three component FMUs with the harness
 //!   master and prints the convergence table against `MultiDimIsolator`.
 //! * `demo` — the README's main job on the built-in paper preset: builds the
@@ -11,6 +13,7 @@
 mod cosim;
 mod demo;
 mod package;
+mod platforms;
 mod ssp;
 
 use std::path::{Path, PathBuf};
@@ -24,7 +27,7 @@ fn main() -> ExitCode {
         Some("cosim") => cosim(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             println!(
-                "usage: cargo xtask <task>\n\n  fmu [--config FILE]    build the four FMUs and IsolatorSystem.ssp in target/fmu/ (defaults: that isolator, else the paper preset)\n  cosim                  co-simulate RigidSource + IsolatorMount + PlateFoundation and compare with MultiDimIsolator\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/"
+                "usage: cargo xtask <task>\n\n  fmu [--config FILE] [--platforms linux64,win64,darwin64|all]\n                         build the four FMUs and IsolatorSystem.ssp in target/fmu/ (defaults: that isolator, else the paper preset;\n                         every platform when scripts/cross-env has installed the cross tools, else linux64 alone)\n  cosim                  co-simulate RigidSource + IsolatorMount + PlateFoundation and compare with MultiDimIsolator\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/"
             );
             Ok(())
         }
@@ -55,30 +58,69 @@ fn run(cmd: &mut Command) -> Result<(), String> {
     }
 }
 
-fn config_arg(args: &[String]) -> Result<Option<PathBuf>, String> {
+/// The options of `fmu`, `cosim` and `demo`: `--config FILE` and
+/// `--platforms LIST` (`None`: every platform the tools can build).
+struct Options {
+    config: Option<PathBuf>,
+    platforms: Option<Vec<platforms::Platform>>,
+}
+
+fn options(args: &[String]) -> Result<Options, String> {
     let mut it = args.iter();
-    let mut config = None;
+    let mut o = Options {
+        config: None,
+        platforms: None,
+    };
     while let Some(a) = it.next() {
         match a.as_str() {
-            "--config" => config = Some(PathBuf::from(it.next().ok_or("--config needs a file")?)),
+            "--config" => o.config = Some(PathBuf::from(it.next().ok_or("--config needs a file")?)),
+            "--platforms" => {
+                let list = it.next().ok_or("--platforms needs a list such as linux64,win64")?;
+                o.platforms = Some(if list == "all" {
+                    platforms::Platform::ALL.to_vec()
+                } else {
+                    list.split(',')
+                        .map(|p| platforms::Platform::parse(p.trim()))
+                        .collect::<Result<_, _>>()?
+                });
+            }
             other => return Err(format!("unknown option \"{other}\"")),
         }
     }
-    Ok(config)
+    Ok(o)
+}
+
+fn config_arg(args: &[String]) -> Result<Option<PathBuf>, String> {
+    Ok(options(args)?.config)
 }
 
 fn fmu(args: &[String]) -> Result<package::Built, String> {
-    let config = config_arg(args)?;
-    let built = package::build(&root(), config.as_deref())?;
+    let o = options(args)?;
+    let root = root();
+    let cross = platforms::Cross::find(&root);
+    let (platforms, note) = platforms::choose(o.platforms.as_deref(), cross.as_ref())?;
+    let targets = package::Targets {
+        cross: cross.filter(|c| platforms.iter().all(|p| c.missing(*p).is_empty())),
+        platforms,
+    };
+    let built = package::build(&root, o.config.as_deref(), &targets)?;
     for b in &built {
         println!(
             "built {} ({} variables, GUID {})",
-            b.fmu.strip_prefix(root()).unwrap_or(&b.fmu).display(),
+            b.fmu.strip_prefix(&root).unwrap_or(&b.fmu).display(),
             b.variables,
             b.guid
         );
     }
     println!("built target/fmu/IsolatorSystem.ssp (RigidSource, IsolatorMount, PlateFoundation)");
+    if let Some(b) = built.first() {
+        for (p, summary) in &b.platforms {
+            println!("  binaries/{}: {summary}", p.folder());
+        }
+    }
+    if let Some(n) = note {
+        println!("{n}");
+    }
     built
         .into_iter()
         .find(|b| b.kind == isolator_fmu::variables::ModelKind::MultiDimIsolator)

@@ -6,9 +6,11 @@
 //! entry order, timestamps and permissions, and a generation date from
 //! SOURCE_DATE_EPOCH or the last commit.
 
+use crate::platforms::{self, Cross, Platform};
 use crate::ssp;
+use fmi_harness::binaries;
 use isolator_fmu::description;
-use isolator_fmu::ffi::{defaults, table_for};
+use isolator_fmu::ffi::{defaults, table_for, EXPORTED};
 use isolator_fmu::instance::guid_of;
 use isolator_fmu::variables::ModelKind;
 use isolator_model::IsolatorConfig;
@@ -40,12 +42,13 @@ pub fn iso8601(epoch: i64) -> String {
     )
 }
 
-fn generation_date(root: &Path) -> String {
+/// The build's time: SOURCE_DATE_EPOCH, else the last commit's, as Unix time.
+fn generation_epoch(root: &Path) -> i64 {
     if let Some(e) = std::env::var("SOURCE_DATE_EPOCH")
         .ok()
         .and_then(|s| s.trim().parse::<i64>().ok())
     {
-        return iso8601(e);
+        return e;
     }
     let git = Command::new("git")
         .current_dir(root)
@@ -55,7 +58,7 @@ fn generation_date(root: &Path) -> String {
         .filter(|o| o.status.success())
         .and_then(|o| String::from_utf8(o.stdout).ok())
         .and_then(|s| s.trim().parse::<i64>().ok());
-    iso8601(git.unwrap_or(1_767_225_600)) // 2026-01-01
+    git.unwrap_or(1_767_225_600) // 2026-01-01
 }
 
 /// One FMU `build` produced.
@@ -64,6 +67,14 @@ pub struct Built {
     pub fmu: PathBuf,
     pub guid: String,
     pub variables: usize,
+    /// The platforms it carries, each with what its binary needs.
+    pub platforms: Vec<(Platform, String)>,
+}
+
+/// What to build: the platforms, and the cross tools if they are used.
+pub struct Targets {
+    pub platforms: Vec<Platform>,
+    pub cross: Option<Cross>,
 }
 
 /// Zip archive bytes of `entries` (name, data, Unix mode), reproducibly.
@@ -93,8 +104,9 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), String> {
 }
 
 /// Builds the four FMUs and the SSP for `config_path` (default: the paper
-/// preset); returns the FMUs, the whole system's first.
-pub fn build(root: &Path, config_path: Option<&Path>) -> Result<Vec<Built>, String> {
+/// preset) with binaries for `targets`; returns the FMUs, the whole
+/// system's first.
+pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets) -> Result<Vec<Built>, String> {
     let preset = root.join("presets/paper.toml");
     let config_path = config_path.map(Path::to_path_buf).unwrap_or(preset);
     let config_text =
@@ -104,13 +116,23 @@ pub fn build(root: &Path, config_path: Option<&Path>) -> Result<Vec<Built>, Stri
     let template_path = root.join("modelDescription-template/modelDescription.xml.in");
     let template =
         std::fs::read_to_string(&template_path).map_err(|e| format!("cannot read {}: {e}", template_path.display()))?;
-    let date = generation_date(root);
+    let epoch = generation_epoch(root);
+    let date = iso8601(epoch);
     let out_dir = root.join("target/fmu");
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
     let mut built = Vec::new();
     let mut archives = Vec::new();
     for kind in ModelKind::ALL {
-        let (b, bytes) = build_one(root, kind, &config, &config_text, &config_path, &template, &date)?;
+        let (b, bytes) = build_one(
+            root,
+            kind,
+            &config,
+            &config_text,
+            &config_path,
+            &template,
+            (&date, epoch),
+            targets,
+        )?;
         built.push(b);
         archives.push((kind, bytes));
     }
@@ -120,6 +142,7 @@ pub fn build(root: &Path, config_path: Option<&Path>) -> Result<Vec<Built>, Stri
 }
 
 /// Compiles the cdylib of `kind` and packs its FMU; returns it and the bytes.
+#[allow(clippy::too_many_arguments)]
 fn build_one(
     root: &Path,
     kind: ModelKind,
@@ -127,7 +150,8 @@ fn build_one(
     config_text: &str,
     config_path: &Path,
     template: &str,
-    date: &str,
+    (date, epoch): (&str, i64),
+    targets: &Targets,
 ) -> Result<(Built, Vec<u8>), String> {
     let id = kind.identifier();
     let table = table_for(kind, config)
@@ -135,11 +159,9 @@ fn build_one(
     let params = defaults(kind, config).map_err(|e| e.to_string())?;
     let guid = guid_of(kind, &table);
     let xml = description::render(template, kind, &params, &table, &guid, date)?;
-    let docs = description::documentation(kind, &table, &guid, &config.name);
 
     // Its own target folder, with the machine's paths remapped, so that the
     // binary does not depend on where the checkout or the registry lives.
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let target = root.join("target/fmu-build");
     let cargo_home = std::env::var("CARGO_HOME")
         .map(PathBuf::from)
@@ -149,34 +171,40 @@ fn build_one(
         format!("--remap-path-prefix={}=/cargo", cargo_home.display()),
     ]
     .join("\u{1f}");
-    let status = Command::new(cargo)
-        .current_dir(root)
-        .env("CARGO_TARGET_DIR", &target)
-        .env("CARGO_ENCODED_RUSTFLAGS", flags)
-        .env_remove("RUSTFLAGS")
-        .args(["build", "--quiet", "--release", "--package", "isolator-fmu", "--lib"])
-        .args(match kind {
-            ModelKind::MultiDimIsolator => vec![],
-            ModelKind::IsolatorMount => vec!["--features", "mount"],
-            ModelKind::RigidSource => vec!["--features", "source"],
-            ModelKind::PlateFoundation => vec!["--features", "plate"],
-        })
-        .status()
-        .map_err(|e| format!("cannot run cargo: {e}"))?;
-    if !status.success() {
-        return Err(format!("building the library of {id} failed"));
+    let features: &[&str] = match kind {
+        ModelKind::MultiDimIsolator => &[],
+        ModelKind::IsolatorMount => &["mount"],
+        ModelKind::RigidSource => &["source"],
+        ModelKind::PlateFoundation => &["plate"],
+    };
+    let mut binaries = Vec::new();
+    let mut platforms = Vec::new();
+    for &platform in &targets.platforms {
+        let lib = platforms::build_library(root, &target, &flags, platform, targets.cross.as_ref(), features)?;
+        let mut binary = std::fs::read(&lib).map_err(|e| format!("cannot read {}: {e}", lib.display()))?;
+        platforms::stamp(platform, &mut binary, epoch)?;
+        // never pack a binary an importer could not load
+        let floor = (platform == Platform::Linux64 && targets.cross.is_some()).then_some(platforms::GLIBC_FLOOR);
+        let summary = binaries::check(platform.folder(), &binary, &EXPORTED, floor)
+            .map_err(|e| format!("{id}: the {} binary is not fit to ship: {e}", platform.folder()))?;
+        platforms.push((platform, summary));
+        binaries.push((platform, binary));
     }
-    let so = target.join("release/libisolator_fmu.so");
-    let binary = std::fs::read(&so).map_err(|e| format!("cannot read {}: {e}", so.display()))?;
+    let listed: Vec<(&str, &str)> = platforms.iter().map(|(p, s)| (p.folder(), s.as_str())).collect();
+    let docs = description::documentation(kind, &table, &guid, &config.name, &listed);
 
     let out_dir = root.join("target/fmu");
     let fmu = out_dir.join(format!("{id}.fmu"));
-    let entries: Vec<(String, &[u8], u32)> = vec![
-        ("modelDescription.xml".into(), xml.as_bytes(), 0o644),
-        (format!("binaries/linux64/{id}.so"), &binary, 0o755),
-        ("documentation/index.html".into(), docs.as_bytes(), 0o644),
-        ("resources/config.toml".into(), config_text.as_bytes(), 0o644),
-    ];
+    let mut entries: Vec<(String, &[u8], u32)> = vec![("modelDescription.xml".into(), xml.as_bytes(), 0o644)];
+    for (platform, binary) in &binaries {
+        entries.push((
+            format!("binaries/{}/{id}.{}", platform.folder(), platform.extension()),
+            binary,
+            0o755,
+        ));
+    }
+    entries.push(("documentation/index.html".into(), docs.as_bytes(), 0o644));
+    entries.push(("resources/config.toml".into(), config_text.as_bytes(), 0o644));
     let bytes = zip_bytes(&entries)?;
     write_atomically(&fmu, &bytes)?;
     if kind == ModelKind::MultiDimIsolator {
@@ -188,6 +216,7 @@ fn build_one(
             fmu,
             guid,
             variables: table.len(),
+            platforms,
         },
         bytes,
     ))
