@@ -15,6 +15,7 @@
 //! `I_n(x) = (1/π)∫₀^π e^{x cos θ} cos nθ dθ`, evaluated by the trapezoidal
 //! rule, which converges exponentially for these periodic integrands.
 
+use crate::portable;
 /// Start index of the backward recurrence: far enough above both `n` and `x`
 /// that the truncation error is below round-off.
 fn start_index(n: usize, x: f64) -> usize {
@@ -75,7 +76,7 @@ pub fn bessel_i_scaled(n: usize, x: f64) -> f64 {
         return if n == 0 { 1.0 } else { 0.0 };
     }
     if x < 1e-6 {
-        return small_arg_series(n, x, 1.0) * (-x).exp();
+        return small_arg_series(n, x, 1.0) * portable::exp(-x);
     }
     let start = start_index(n, x);
     let two_over_x = 2.0 / x;
@@ -107,7 +108,7 @@ pub fn bessel_i_scaled(n: usize, x: f64) -> f64 {
 
 /// Modified Bessel function of the first kind `I_n(x)` (overflows past x ≈ 700).
 pub fn bessel_i(n: usize, x: f64) -> f64 {
-    bessel_i_scaled(n, x) * x.abs().exp()
+    bessel_i_scaled(n, x) * portable::exp(x.abs())
 }
 
 /// First two terms of `Σ_k (sign·x²/4)^k / (k!(n+k)!) · (x/2)^n`.
@@ -131,7 +132,7 @@ mod tests {
         let mut s = 0.0;
         for k in 0..m {
             let th = 2.0 * PI * (k as f64) / m as f64;
-            s += ((n as f64) * th - x * th.sin()).cos();
+            s += portable::cos((n as f64) * th - x * portable::sin(th));
         }
         s / m as f64
     }
@@ -141,7 +142,7 @@ mod tests {
         let mut s = 0.0;
         for k in 0..m {
             let th = 2.0 * PI * (k as f64) / m as f64;
-            s += (x * (th.cos() - 1.0)).exp() * ((n as f64) * th).cos();
+            s += portable::exp(x * (portable::cos(th) - 1.0)) * portable::cos((n as f64) * th);
         }
         s / m as f64
     }
@@ -161,7 +162,7 @@ mod tests {
     /// Power series `Σ (x/2)^{2k+n}/(k!(k+n)!)` scaled by e^{-x}: positive
     /// terms, so relatively exact for moderate x.
     fn i_scaled_series(n: usize, x: f64) -> f64 {
-        let mut term = (-x).exp();
+        let mut term = portable::exp(-x);
         for k in 1..=n {
             term *= 0.5 * x / k as f64;
         }

@@ -16,6 +16,7 @@
 #![allow(non_snake_case)]
 
 use crate::error::Error;
+use crate::portable;
 use crate::statespace::{plate_matrices, PlateMatrices};
 use crate::system::{Foundation, LimbModel, Model};
 use crate::timedomain::{advance, block_exponentials, block_solve, real_modal_form, Block};
@@ -230,7 +231,7 @@ impl RigidSource {
         let g = self.resultant(joint_forces, wrench);
         let gdot = self.resultant(joint_force_rates, wrench_rate);
         let (t0, t1) = (self.time, self.time + h);
-        let cos_integral = ((self.omega * t1).sin() - (self.omega * t0).sin()) / self.omega;
+        let cos_integral = (portable::sin(self.omega * t1) - portable::sin(self.omega * t0)) / self.omega;
         for k in 0..6 {
             self.twist[k] += (h * g[k] + 0.5 * h * h * gdot[k] + self.amplitude[k] * cos_integral) / self.mass[k];
         }
@@ -242,7 +243,7 @@ impl RigidSource {
     /// `M⁻¹ (g + a cos ωt)` and the top joints' `a + α × (B_j − c)`.
     pub fn accelerations(&self, joint_forces: &[Vector3<f64>; 3], wrench: &[f64; 6]) -> ([f64; 6], [Vector3<f64>; 3]) {
         let g = self.resultant(joint_forces, wrench);
-        let c = (self.omega * self.time).cos();
+        let c = portable::cos(self.omega * self.time);
         let rate: [f64; 6] = std::array::from_fn(|k| (g[k] + self.amplitude[k] * c) / self.mass[k]);
         let a = Vector3::new(rate[0], rate[1], rate[2]);
         let alpha = Vector3::new(rate[3], rate[4], rate[5]);

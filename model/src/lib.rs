@@ -32,6 +32,7 @@ pub mod error;
 pub mod experiment;
 pub mod geometry;
 pub mod plate;
+pub mod portable;
 pub mod rig;
 pub mod statespace;
 pub mod sweep;

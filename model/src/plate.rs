@@ -7,6 +7,7 @@
 use crate::bessel::{bessel_i_scaled, bessel_j};
 use crate::config::{DampingModel, PlateConfig};
 use crate::error::Error;
+use crate::portable;
 use crate::C64;
 use nalgebra::{Matrix6, Vector3};
 use std::f64::consts::PI;
@@ -79,7 +80,7 @@ pub fn clamped_roots(m: usize, lambda_max: f64) -> Vec<f64> {
 /// Radial shape `J_m(λρ) − (J_m(λ)/I_m(λ)) I_m(λρ)` at `ρ = r/a ∈ [0, 1]`.
 pub fn radial_shape(m: usize, lambda: f64, rho: f64) -> f64 {
     let x = lambda * rho;
-    let ratio = bessel_i_scaled(m, x) / bessel_i_scaled(m, lambda) * (x - lambda).exp();
+    let ratio = bessel_i_scaled(m, x) / bessel_i_scaled(m, lambda) * portable::exp(x - lambda);
     bessel_j(m, x) - bessel_j(m, lambda) * ratio
 }
 
@@ -88,7 +89,7 @@ fn gauss_legendre_01(n: usize) -> Vec<(f64, f64)> {
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
         // Newton on P_n from the Chebyshev-like initial guess
-        let mut x = (PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+        let mut x = portable::cos(PI * (i as f64 + 0.75) / (n as f64 + 0.5));
         let mut dp = 1.0;
         for _ in 0..100 {
             let (mut p0, mut p1) = (1.0, x);
@@ -198,11 +199,11 @@ impl PlateMode {
         if r >= radius {
             return 0.0;
         }
-        let th = y.atan2(x);
+        let th = portable::atan2(y, x);
         let ang = if self.sin {
-            (self.m as f64 * th).sin()
+            portable::sin(self.m as f64 * th)
         } else {
-            (self.m as f64 * th).cos()
+            portable::cos(self.m as f64 * th)
         };
         self.scale * radial_shape(self.m, self.lambda, r / radius) * ang
     }
@@ -220,7 +221,7 @@ pub fn static_green(a: f64, D: f64, p: &Vector3<f64>, q: &Vector3<f64>) -> f64 {
         0.0
     } else {
         let den = (C64::new(a2, 0.0) - z * zeta.conj()).norm_sqr();
-        d2 * (a2 * d2 / den).ln()
+        d2 * portable::ln(a2 * d2 / den)
     };
     (log_term + (a2 - z.norm_sqr()) * (a2 - zeta.norm_sqr()) / a2) / (16.0 * PI * D)
 }

@@ -299,9 +299,9 @@ impl Realisation {
         let ev = self.A.clone().complex_eigenvalues();
         let mut out: Vec<Pole> = ev
             .iter()
-            .filter(|s| s.im >= -1e-9 * s.norm().max(1.0))
+            .filter(|s| s.im >= -1e-9 * crate::portable::norm(**s).max(1.0))
             .map(|&s| {
-                let w = s.norm();
+                let w = crate::portable::norm(s);
                 Pole {
                     s,
                     frequency_hz: w / (2.0 * PI),

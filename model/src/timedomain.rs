@@ -28,6 +28,7 @@
 #![allow(non_snake_case)]
 
 use crate::error::Error;
+use crate::portable;
 use crate::statespace::Realisation;
 use crate::system::Model;
 use crate::C64;
@@ -135,12 +136,15 @@ struct Coefficients {
 /// `(e^{s h} − 1)/s`, accurate also for |s h| ≪ 1.
 fn phi1(s: C64, h: f64) -> C64 {
     let x = s * h;
-    if x.norm() < 1e-5 {
+    if portable::norm(x) < 1e-5 {
         // series: h (1 + x/2 + x²/6 + x³/24)
         return C64::new(h, 0.0) * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x / 24.0)));
     }
     let (a, b) = (x.re, x.im);
-    let em1 = C64::new(a.exp_m1() * b.cos() - 2.0 * (0.5 * b).sin().powi(2), a.exp() * b.sin());
+    let em1 = C64::new(
+        portable::exp_m1(a) * portable::cos(b) - 2.0 * portable::sin(0.5 * b).powi(2),
+        portable::exp(a) * portable::sin(b),
+    );
     em1 / s
 }
 
@@ -429,10 +433,10 @@ pub(crate) fn block_exponentials(blocks: &[Block], h: f64) -> Vec<[f64; 4]> {
     blocks
         .iter()
         .map(|b| match *b {
-            Block::Real { sigma, .. } => [(sigma * h).exp(), 0.0, 0.0, 0.0],
+            Block::Real { sigma, .. } => [portable::exp(sigma * h), 0.0, 0.0, 0.0],
             Block::Pair { sigma, omega, .. } => {
-                let es = (sigma * h).exp();
-                let (sn, cs) = (omega * h).sin_cos();
+                let es = portable::exp(sigma * h);
+                let (sn, cs) = portable::sin_cos(omega * h);
                 [es * cs, es * sn, -es * sn, es * cs]
             }
         })
@@ -531,7 +535,7 @@ pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<(Vec<Block>, DMatrix<f
             }
             if sz == 1 {
                 let mut piv = C64::new(S[(j, j)], 0.0) - lambda;
-                if piv.norm() < small {
+                if portable::norm(piv) < small {
                     piv = C64::new(small, 0.0);
                 }
                 y[j] = -r1 / piv;
@@ -541,14 +545,14 @@ pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<(Vec<Block>, DMatrix<f
                 let c = C64::new(S[(j + 1, j)], 0.0);
                 let d = C64::new(S[(j + 1, j + 1)], 0.0) - lambda;
                 let mut det = a * d - b * c;
-                if det.norm() < small * small {
+                if portable::norm(det) < small * small {
                     det = C64::new(small * small, 0.0);
                 }
                 y[j] = (-r1 * d + b * r2) / det;
                 y[j + 1] = (-a * r2 + c * r1) / det;
             }
             // keep the magnitudes bounded
-            let m = y.iter().map(|z| z.norm()).fold(0.0, f64::max);
+            let m = y.iter().map(|z| portable::norm(*z)).fold(0.0, f64::max);
             if m > 1e100 {
                 y /= C64::new(m, 0.0);
             }

@@ -1,3 +1,4 @@
+#![cfg(unix)] // dlopen and the C compiler of the build machine; on Windows the harness tests drive the DLL
 //! The FMU driven by a C importer (tests/c/importer.c) as system simulators
 //! are written: dlopen, a genuinely C-variadic logger formatting with
 //! vsnprintf, the standard call sequence. Its 120 Hz steady outputs must

@@ -130,18 +130,7 @@ fn wrong_guid_and_model_exchange_are_refused_at_instantiate() {
         panic!("fmi2ModelExchange must give NULL")
     };
     assert!(log.iter().any(|m| m.message.contains("fmi2CoSimulation")), "{log:?}");
-    // every accepted spelling of the resource URI
-    let dir = fmu.dir.join("resources");
-    for uri in [
-        format!("file://{}", dir.display()),
-        format!("file:{}/", dir.display()),
-        format!("file://localhost{}/", dir.display()),
-    ] {
-        assert!(
-            fmu.instantiate_with("x", &fmu.md.guid.clone(), 1, Some(&uri)).is_ok(),
-            "{uri}"
-        );
-    }
+    // the spellings of the resource location: tests/tests/resources.rs
 }
 
 fn error_naming(i: &Instance, status: i32, words: &[&str]) {
