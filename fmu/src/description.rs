@@ -291,9 +291,9 @@ carry mass — every joint needs a positive mass while the residual flexibility 
 /// What each FMI 2.0 platform folder holds, for the documentation.
 fn platform_text(folder: &str) -> &'static str {
     match folder {
-        "linux64" => "x86-64 Linux",
-        "win64" => "x86-64 Windows 10 or later (only DLLs that ship with Windows; no runtime DLLs beside it)",
-        "darwin64" => "macOS (a universal binary: Intel and Apple silicon); built and checked (architectures, exports, imports from libSystem only) but not run by the project's tests",
+        "linux64" => "x86-64 Linux with any glibc at least as new as the newest symbol version the binary needs",
+        "win64" => "x86-64 Windows 10 and later (only DLLs that ship with Windows; no runtime DLLs beside it)",
+        "darwin64" => "macOS 11 and later (a universal binary: Intel and Apple silicon); built and checked (architectures, exports, imports from libSystem only) but not run by the project's tests",
         _ => "",
     }
 }

@@ -1,6 +1,6 @@
 /* A minimal FMI 2.0 co-simulation importer in C, as system simulators are
- * written: dlopen the FMU's binary, a C-variadic logger that formats with
- * vsnprintf, the standard call sequence. It runs the internal 120 Hz
+ * written: dlopen (LoadLibrary on Windows) the FMU's binary, a C-variadic
+ * logger that formats with vsnprintf, the standard call sequence. It runs the internal 120 Hz
  * excitation from its steady state and prints, per communication point,
  * "t limb[1].f joint[4].v power.in"; then it checks that a bad input is
  * refused through the logger and that the instance is reset cleanly.
@@ -10,7 +10,15 @@
  *                 <vr excitation.startSteady> <vr source.Fz>
  * exit status 0 when every call returned what the standard says.
  */
+#ifdef _WIN32
+#include <windows.h>
+#define PLATFORM "win64"
+#define EXT "dll"
+#else
 #include <dlfcn.h>
+#define PLATFORM "linux64"
+#define EXT "so"
+#endif
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -51,8 +59,13 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     fprintf(stderr, "[%s] %s: %s\n", category, name, last_message);
 }
 
+#ifdef _WIN32
+#define SYMBOL(lib, name) ((void *)GetProcAddress((HMODULE)(lib), name))
+#else
+#define SYMBOL(lib, name) dlsym(lib, name)
+#endif
 #define LOAD(name)                                                                   \
-    name##_t name = (name##_t)dlsym(lib, #name);                                     \
+    name##_t name = (name##_t)SYMBOL(lib, #name);                                    \
     if (!name) {                                                                     \
         fprintf(stderr, "missing %s\n", #name);                                      \
         return 2;                                                                    \
@@ -76,14 +89,38 @@ int main(int argc, char **argv) {
         fprintf(stderr, "usage: see the source\n");
         return 2;
     }
-    char path[4096], uri[4200];
-    snprintf(path, sizeof path, "%s/binaries/linux64/MultiDimIsolator.so", argv[1]);
-    snprintf(uri, sizeof uri, "file://%s/resources", argv[1]);
+    char path[4096], uri[13000];
+    snprintf(path, sizeof path, "%s/binaries/" PLATFORM "/MultiDimIsolator." EXT, argv[1]);
+    /* the resources folder as a file: URI, as importers build it:
+     * file:///C:/dir/resources on Windows, file:///dir/resources elsewhere,
+     * every byte outside the unreserved characters percent-encoded */
+    {
+        char folder[4200];
+        snprintf(folder, sizeof folder, "%s/resources", argv[1]);
+        size_t n = 0;
+        n += (size_t)snprintf(uri, sizeof uri, folder[0] == '/' ? "file://" : "file:///");
+        for (const unsigned char *p = (const unsigned char *)folder; *p && n + 4 < sizeof uri; p++) {
+            unsigned char ch = *p == '\\' ? '/' : *p;
+            if ((ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || strchr("-._~/:", ch))
+                uri[n++] = (char)ch;
+            else
+                n += (size_t)snprintf(uri + n, sizeof uri - n, "%%%02X", ch);
+        }
+        uri[n] = 0;
+    }
+#ifdef _WIN32
+    void *lib = (void *)LoadLibraryA(path);
+    if (!lib) {
+        fprintf(stderr, "LoadLibrary %s: error %lu\n", path, (unsigned long)GetLastError());
+        return 2;
+    }
+#else
     void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!lib) {
         fprintf(stderr, "dlopen: %s\n", dlerror());
         return 2;
     }
+#endif
     LOAD(fmi2Instantiate) LOAD(fmi2FreeInstance) LOAD(fmi2SetupExperiment) LOAD(fmi2EnterInitializationMode)
     LOAD(fmi2ExitInitializationMode) LOAD(fmi2Terminate) LOAD(fmi2Reset) LOAD(fmi2SetReal) LOAD(fmi2GetReal)
     LOAD(fmi2SetBoolean) LOAD(fmi2DoStep)
@@ -119,6 +156,10 @@ int main(int argc, char **argv) {
     if (fmi2EnterInitializationMode(c) != fmi2OK || fmi2ExitInitializationMode(c) != fmi2OK) return 14;
     if (fmi2DoStep(c, 0.0, h, 1) != fmi2OK || fmi2Terminate(c) != fmi2OK) return 15;
     fmi2FreeInstance(c);
+#ifdef _WIN32
+    FreeLibrary((HMODULE)lib);
+#else
     dlclose(lib);
+#endif
     return 0;
 }

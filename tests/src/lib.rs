@@ -438,7 +438,9 @@ type Log = Arc<Mutex<Vec<LogMessage>>>;
 /// The harness's logger. Rust cannot define C-variadic functions on
 /// stable, so this takes the FMU's `"%s"` format and its one argument as
 /// fixed parameters; on x86-64 System V both arrive in the same registers
-/// (rdi … r9) as for the variadic call.
+/// (rdi … r9) as for the variadic call, and in the Windows x64 convention
+/// the first four in rcx … r9 and the last two in the same stack slots.
+/// The C importer test (tests/c/importer.c) has a genuinely variadic one.
 unsafe extern "C" fn logger(env: *mut c_void, _name: Str, status: i32, category: Str, format: Str, arg: Str) {
     if env.is_null() {
         return;

@@ -1,7 +1,9 @@
-#![cfg(unix)] // dlopen and the C compiler of the build machine; on Windows the harness tests drive the DLL
 //! The FMU driven by a C importer (tests/c/importer.c) as system simulators
-//! are written: dlopen, a genuinely C-variadic logger formatting with
-//! vsnprintf, the standard call sequence. Its 120 Hz steady outputs must
+//! are written: dlopen (LoadLibrary on Windows), a genuinely C-variadic
+//! logger formatting with vsnprintf, the standard call sequence. On Linux
+//! the test compiles it with the C compiler (`$CC`, else `cc`); on Windows
+//! it runs the importer.exe that `$ISOLATOR_C_IMPORTER` names
+//! (scripts/test-windows compiles it for x86_64-windows-gnu). Its 120 Hz steady outputs must
 //! equal the mobility model, and a bad input must come back through the
 //! variadic logger.
 
@@ -15,16 +17,23 @@ use std::process::Command;
 fn a_c_importer_with_a_variadic_logger_runs_the_fmu() {
     let fmu = load_default("c-importer");
     let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("c/importer.c");
-    let exe = fmu.dir.join("importer");
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let build = Command::new(&cc)
-        .args(["-O1", "-Wall", "-Wextra", "-Werror", "-o"])
-        .arg(&exe)
-        .arg(&src)
-        .arg("-ldl")
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run the C compiler {cc}: {e}"));
-    assert!(build.status.success(), "{}", String::from_utf8_lossy(&build.stderr));
+    let exe = match std::env::var_os("ISOLATOR_C_IMPORTER") {
+        Some(p) => std::path::PathBuf::from(p),
+        None if cfg!(windows) => panic!("set ISOLATOR_C_IMPORTER to tests/c/importer.c compiled for Windows"),
+        None => {
+            let exe = fmu.dir.join("importer");
+            let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+            let build = Command::new(&cc)
+                .args(["-O1", "-Wall", "-Wextra", "-Werror", "-o"])
+                .arg(&exe)
+                .arg(&src)
+                .arg("-ldl")
+                .output()
+                .unwrap_or_else(|e| panic!("cannot run the C compiler {cc}: {e}"));
+            assert!(build.status.success(), "{}", String::from_utf8_lossy(&build.stderr));
+            exe
+        }
+    };
     let vr = |n: &str| fmu.vr(n).to_string();
     let out = Command::new(&exe)
         .arg(&fmu.dir)

@@ -20,6 +20,9 @@ use std::process::Command;
 /// tools (the manylinux2014 floor).
 pub const GLIBC_FLOOR: (u32, u32) = (2, 17);
 
+/// The oldest macOS the darwin64 binary loads on.
+pub const MACOS_FLOOR: &str = "11.0";
+
 /// An FMI 2.0 platform.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Platform {
@@ -144,6 +147,11 @@ pub fn choose(
 ) -> Result<(Vec<Platform>, Option<String>), String> {
     const HOW: &str = "run scripts/cross-env (rustup targets, zig and cargo-zigbuild into target/cross, Wine)";
     let usable = |p: Platform| cross.is_some_and(|c| c.missing(p).is_empty());
+    if cross.is_none() && !cfg!(all(target_os = "linux", target_arch = "x86_64")) {
+        return Err(format!(
+            "without the cross tools only an x86-64 Linux machine can build the FMU binaries; {HOW}"
+        ));
+    }
     match requested {
         None if Platform::ALL.iter().all(|p| usable(*p)) => Ok((Platform::ALL.to_vec(), None)),
         None => Ok((
@@ -192,6 +200,11 @@ pub fn build_library(
             cmd.env("PATH", std::env::join_paths(paths).map_err(|e| e.to_string())?)
                 .env("CARGO", &cargo)
                 .args(["zigbuild", "--target", platform.zig_target()]);
+            if platform == Platform::Darwin64 {
+                // macOS 11, the first with Apple silicon, for both slices
+                // (zig's own default would be its newest, 13.0)
+                cmd.env("MACOSX_DEPLOYMENT_TARGET", MACOS_FLOOR);
+            }
         }
         None => {
             cmd = Command::new(&cargo);
