@@ -199,6 +199,16 @@ impl Engine {
         }
     }
 
+    /// Sets the time to `t` (the master's communication point) without
+    /// changing the state: the internal excitation's phase follows it.
+    pub fn set_time(&mut self, t: f64) {
+        match self {
+            Engine::Isolator(s) => s.set_time(t),
+            Engine::Mount { t: own, .. } | Engine::Plate { t: own, .. } => *own = t,
+            Engine::Source(s) => s.time = t,
+        }
+    }
+
     /// The outputs at the current time for inputs `u` (energies only where
     /// asked for: they cost more than the rest).
     pub fn outputs(&mut self, u: &[f64], energies: bool) -> Cached {

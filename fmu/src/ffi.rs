@@ -7,7 +7,7 @@
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use crate::fmi2::*;
-use crate::instance::{guid_of, mask, FmiError, Instance, Logger, Phase, Snapshot};
+use crate::instance::{guid_of, mask, FmiError, Instance, Logger, Phase};
 use crate::variables::{self, ModelKind, Params};
 use isolator_model::IsolatorConfig;
 use std::ffi::{c_void, CStr};
@@ -403,9 +403,9 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, state: *mut fmi2FMUst
         }
         let snap = i.snapshot();
         if (*state).is_null() {
-            *state = Box::into_raw(Box::new(snap)) as fmi2FMUstate;
+            *state = i.new_state(snap) as fmi2FMUstate;
         } else {
-            *((*state) as *mut Snapshot) = snap;
+            *i.state_at(*state, F)? = snap;
         }
         Ok(fmi2Status::OK)
     })
@@ -415,19 +415,16 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, state: *mut fmi2FMUst
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
     const F: &str = "fmi2SetFMUstate";
     with(c, F, mask::ANY_LIVE, |i| {
-        if state.is_null() {
-            return Err(FmiError::error(format!("{F}: FMUstate is NULL")));
-        }
-        let snap = (*(state as *const Snapshot)).clone();
+        let snap = i.state_at(state, F)?.clone();
         i.restore(&snap).map(ok)
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    with(c, "fmi2FreeFMUstate", mask::ANY_LIVE, |_| {
+    with(c, "fmi2FreeFMUstate", mask::ANY_LIVE, |i| {
         if !state.is_null() && !(*state).is_null() {
-            drop(Box::from_raw((*state) as *mut Snapshot));
+            i.free_state(*state)?;
             *state = std::ptr::null_mut();
         }
         Ok(fmi2Status::OK)
@@ -446,10 +443,10 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
 ) -> fmi2Status {
     const F: &str = "fmi2SerializedFMUstateSize";
     with(c, F, mask::ANY_LIVE, |i| {
-        if state.is_null() || size.is_null() {
-            return Err(FmiError::error(format!("{F}: FMUstate or size is NULL")));
+        if size.is_null() {
+            return Err(FmiError::error(format!("{F}: size is NULL")));
         }
-        *size = crate::state::serialize(&guid_for(i), &*(state as *const Snapshot)).len();
+        *size = crate::state::serialize(&guid_for(i), i.state_at(state, F)?).len();
         Ok(fmi2Status::OK)
     })
 }
@@ -463,18 +460,17 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
 ) -> fmi2Status {
     const F: &str = "fmi2SerializeFMUstate";
     with(c, F, mask::ANY_LIVE, |i| {
-        if state.is_null() {
-            return Err(FmiError::error(format!("{F}: FMUstate is NULL")));
-        }
-        let data = crate::state::serialize(&guid_for(i), &*(state as *const Snapshot));
-        if data.len() != size {
+        let data = crate::state::serialize(&guid_for(i), i.state_at(state, F)?);
+        // a larger buffer is fine (the state's length is in its header)
+        if size < data.len() {
             return Err(FmiError::error(format!(
                 "{F}: the buffer has {size} bytes, the state needs {} (fmi2SerializedFMUstateSize)",
                 data.len()
             )));
         }
         let out = slice_mut(bytes as *mut u8, size, F, "serializedState")?;
-        out.copy_from_slice(&data);
+        out[..data.len()].copy_from_slice(&data);
+        out[data.len()..].fill(0);
         Ok(fmi2Status::OK)
     })
 }
@@ -494,9 +490,9 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
         let data = slice(bytes as *const u8, size, F, "serializedState")?;
         let snap = crate::state::deserialize(&guid_for(i), data).map_err(|e| FmiError::error(format!("{F}: {e}")))?;
         if (*state).is_null() {
-            *state = Box::into_raw(Box::new(snap)) as fmi2FMUstate;
+            *state = i.new_state(snap) as fmi2FMUstate;
         } else {
-            *((*state) as *mut Snapshot) = snap;
+            *i.state_at(*state, F)? = snap;
         }
         Ok(fmi2Status::OK)
     })
@@ -545,7 +541,7 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     value: *mut fmi2Real,
 ) -> fmi2Status {
     const F: &str = "fmi2GetRealOutputDerivatives";
-    with(c, F, mask::DERIVATIVES, |i| {
+    with(c, F, mask::OUTPUT_DERIVATIVES, |i| {
         let vrs = slice(vr, nvr, F, "vr")?;
         let orders = slice(order, nvr, F, "order")?;
         let values = slice_mut(value, nvr, F, "value")?;

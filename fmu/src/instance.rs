@@ -19,9 +19,11 @@ pub enum Phase {
     Initialization,
     /// Ready for fmi2DoStep.
     StepComplete,
-    /// A step failed (not used by this exact integrator; kept for the masks).
+    /// fmi2DoStep returned fmi2Discard: the step reached the stop time.
+    /// Get*, the status queries, fmi2Terminate, fmi2Reset and
+    /// fmi2FreeInstance remain legal (FMI 2.0 §4.2.4).
     StepFailed,
-    /// After fmi2Terminate, or at the stop time.
+    /// After fmi2Terminate.
     Terminated,
     /// After an fmi2Error.
     Error,
@@ -80,8 +82,10 @@ pub mod mask {
     pub const DO_STEP: u32 = of(&[StepComplete]);
     /// Get*Status.
     pub const STATUS: u32 = of(&[StepComplete, StepFailed, Terminated]);
-    /// GetRealOutputDerivatives, GetDirectionalDerivative.
+    /// GetDirectionalDerivative.
     pub const DERIVATIVES: u32 = of(&[Initialization, StepComplete, StepFailed, Terminated, Error]);
+    /// GetRealOutputDerivatives: not in initialization mode (FMI 2.0 §4.2.4).
+    pub const OUTPUT_DERIVATIVES: u32 = of(&[StepComplete, StepFailed, Terminated, Error]);
 }
 
 /// An error to report: status and message (the message names the function,
@@ -232,6 +236,20 @@ pub struct Instance {
     assembled: Option<Assembled>,
     stepper: Option<Engine>,
     cache: Option<Cached>,
+    /// The FMU states handed to the importer and not yet freed (addresses of
+    /// boxed [`Snapshot`]s): only these are accepted back, and those the
+    /// importer never freed are freed with the instance.
+    states: Vec<usize>,
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        for p in self.states.drain(..) {
+            // SAFETY: every address in `states` is a Box<Snapshot> this
+            // instance leaked in `new_state` and nobody freed since.
+            drop(unsafe { Box::from_raw(p as *mut Snapshot) });
+        }
+    }
 }
 
 /// GUID of the FMU `kind` with this table: a hash of the variable table.
@@ -295,6 +313,7 @@ impl Instance {
             assembled: None,
             stepper: None,
             cache: None,
+            states: Vec::new(),
         };
         inst.logger.log(
             fmi2Status::OK,
@@ -527,6 +546,45 @@ impl Instance {
         }
     }
 
+    fn check_integer(function: &str, v: &Variable, x: i32) -> Result<(), FmiError> {
+        match v.range {
+            Range::Int(a, b) if !(a..=b).contains(&x) => Err(FmiError::error(format!(
+                "{function}: {} = {x}: must be between {a} and {b}",
+                v.name
+            ))),
+            _ => Ok(()),
+        }
+    }
+
+    /// Checks every parameter and input of `s` as if the importer had set
+    /// it (a restored state is trusted no more than a set value).
+    fn check_snapshot(&self, function: &str, s: &Snapshot) -> Result<(), FmiError> {
+        for v in self.table.iter() {
+            match (v.slot, v.kind) {
+                (Slot::Param(p), Kind::Real) => Self::check_real(function, v, s.params.real(p))?,
+                (Slot::Param(p), Kind::Integer) => Self::check_integer(function, v, s.params.integer(p))?,
+                (Slot::Input(k), _) => {
+                    Self::check_real(function, v, s.inputs[k])?;
+                    if !s.rates[k].is_finite() {
+                        return Err(FmiError::error(format!(
+                            "{function}: the derivative of {} = {}: must be finite",
+                            v.name, s.rates[k]
+                        )));
+                    }
+                }
+                _ => {}
+            }
+        }
+        for (what, x) in [("start time", s.start), ("stop time", s.stop.unwrap_or(0.0))] {
+            if !x.is_finite() {
+                return Err(FmiError::error(format!(
+                    "{function}: the state's {what} {x} is not finite"
+                )));
+            }
+        }
+        Ok(())
+    }
+
     /// fmi2SetReal: all values are checked before any is stored.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmiError> {
         const F: &str = "fmi2SetReal";
@@ -552,14 +610,7 @@ impl Instance {
         for (vr, x) in vrs.iter().zip(values) {
             let v = self.var(F, *vr, Kind::Integer)?;
             self.settable(F, v)?;
-            if let Range::Int(a, b) = v.range {
-                if !(a..=b).contains(x) {
-                    return Err(FmiError::error(format!(
-                        "{F}: {} = {x}: must be between {a} and {b}",
-                        v.name
-                    )));
-                }
-            }
+            Self::check_integer(F, v, *x)?;
         }
         for (vr, x) in vrs.iter().zip(values) {
             if let Slot::Param(p) = self.table[*vr as usize].slot {
@@ -596,13 +647,23 @@ impl Instance {
             )));
         }
         let stepper = self.stepper.as_mut().expect("StepComplete has a stepper");
-        let now = stepper.time();
-        let tol = (1e-9 * now.abs()).max(1e-6 * h).max(1e-14);
-        if !t.is_finite() || (t - now).abs() > tol {
+        let own = stepper.time();
+        // The master's communication point is the time: the FMU's own (the
+        // last point plus the last step) may differ from it only by the
+        // master's rounding, a tolerance that does not grow with h.
+        let tol = 1e-9 * own.abs().max(t.abs()) + 1e-12;
+        if !t.is_finite() || (t - own).abs() > tol {
             return Err(FmiError::error(format!(
-                "{F}: currentCommunicationPoint {t} is not the FMU's time {now}"
+                "{F}: currentCommunicationPoint {t} is not the FMU's time {own}"
             )));
         }
+        if !(t + h).is_finite() {
+            return Err(FmiError::error(format!(
+                "{F}: currentCommunicationPoint + communicationStepSize = {t} + {h} overflows"
+            )));
+        }
+        stepper.set_time(t);
+        let now = t;
         self.cache = None;
         if let Some(stop) = self.stop {
             let ttol = (1e-9 * stop.abs()).max(1e-6 * h);
@@ -612,7 +673,7 @@ impl Instance {
                     stepper.step(rest, &self.inputs, &self.rates);
                 }
                 self.terminated = true;
-                self.phase = Phase::Terminated;
+                self.phase = Phase::StepFailed;
                 let msg = format!("{F}: step from {now} by {h} passes the stop time {stop}; stopped there");
                 self.logger.log(fmi2Status::Discard, "logStatusDiscard", &msg);
                 return Ok(fmi2Status::Discard);
@@ -630,6 +691,34 @@ impl Instance {
     /// Whether the stop time was reached.
     pub fn terminated(&self) -> bool {
         self.terminated
+    }
+
+    /// A new FMU state holding `snap`, owned by this instance until
+    /// [`Instance::free_state`] or the instance is freed.
+    pub fn new_state(&mut self, snap: Snapshot) -> *mut Snapshot {
+        let p = Box::into_raw(Box::new(snap));
+        self.states.push(p as usize);
+        p
+    }
+
+    /// The FMU state at `p`, if this instance made it and it was not freed.
+    pub fn state_at(&mut self, p: *mut std::ffi::c_void, function: &str) -> Result<&mut Snapshot, FmiError> {
+        if p.is_null() || !self.states.contains(&(p as usize)) {
+            return Err(FmiError::error(format!(
+                "{function}: the FMUstate {p:?} is not a live FMU state of this instance"
+            )));
+        }
+        // SAFETY: registered, so a live Box<Snapshot> of this instance.
+        Ok(unsafe { &mut *(p as *mut Snapshot) })
+    }
+
+    /// Frees the FMU state at `p` (fmi2FreeFMUstate).
+    pub fn free_state(&mut self, p: *mut std::ffi::c_void) -> Result<(), FmiError> {
+        self.state_at(p, "fmi2FreeFMUstate")?;
+        self.states.retain(|q| *q != p as usize);
+        // SAFETY: it was registered (checked above) and is now unregistered.
+        drop(unsafe { Box::from_raw(p as *mut Snapshot) });
+        Ok(())
     }
 
     /// fmi2GetFMUstate.
@@ -656,6 +745,7 @@ impl Instance {
                 self.inputs.len()
             )));
         }
+        self.check_snapshot(F, s)?;
         self.params = s.params.clone();
         self.inputs.copy_from_slice(&s.inputs);
         self.rates.copy_from_slice(&s.rates);

@@ -1,13 +1,23 @@
 //! Serialized FMU states: a versioned little-endian byte layout with a
-//! magic, the GUID it belongs to, and every field of the snapshot, so a
-//! restored state continues bit-identically.
+//! magic, the GUID it belongs to, every field of the snapshot, so a
+//! restored state continues bit-identically, and a 64-bit FNV-1a checksum
+//! of all of it at the end, so that a damaged state is refused rather than
+//! restored (every restored value is then also checked as if the importer
+//! had set it, in `Instance::restore`).
 
 use crate::engine::EngineState;
 use crate::instance::{Phase, Snapshot};
 use crate::variables::Params;
 use isolator_model::timedomain::StepperState;
 
-const MAGIC: &[u8; 8] = b"MDIFMU\x00\x03";
+const MAGIC: &[u8; 8] = b"MDIFMU\x00\x04";
+
+/// FNV-1a, 64 bits: every single-bit change of the input changes it.
+fn checksum(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
 
 struct W(Vec<u8>);
 
@@ -87,6 +97,7 @@ fn phase_of(c: u64) -> Result<Phase, String> {
 pub fn serialize(guid: &str, s: &Snapshot) -> Vec<u8> {
     let mut w = W(Vec::with_capacity(4096));
     w.0.extend_from_slice(MAGIC);
+    w.u(0); // the length of what follows, filled in at the end
     w.u(guid.len() as u64);
     w.0.extend_from_slice(guid.as_bytes());
     w.u(phase_code(s.phase));
@@ -145,15 +156,36 @@ pub fn serialize(guid: &str, s: &Snapshot) -> Vec<u8> {
             w.f(st.stored0);
         }
     }
+    let n = w.0.len() as u64;
+    w.0[8..16].copy_from_slice(&n.to_le_bytes());
+    let sum = checksum(&w.0);
+    w.u(sum);
     w.0
 }
 
 /// A snapshot from bytes made by [`serialize`] for the FMU with `guid`.
 pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
-    let mut r = R(bytes);
-    if r.take(8)? != MAGIC {
+    if bytes.len() < 16 || &bytes[..8] != MAGIC {
         return Err("not a serialized state of this FMU (bad magic or version)".into());
     }
+    // the state's own length (the buffer may be longer, zero-padded)
+    let body_len = u64::from_le_bytes(bytes[8..16].try_into().expect("8 bytes"));
+    let body_len = usize::try_from(body_len).unwrap_or(usize::MAX);
+    if body_len < 24 || body_len.checked_add(8).is_none_or(|end| end > bytes.len()) {
+        return Err("the serialized state is truncated or its length is corrupt".into());
+    }
+    let (body, rest) = bytes.split_at(body_len);
+    let sum = u64::from_le_bytes(rest[..8].try_into().expect("8 bytes"));
+    if checksum(body) != sum {
+        return Err("the serialized state is corrupt (checksum mismatch)".into());
+    }
+    if rest[8..].iter().any(|b| *b != 0) {
+        return Err(format!(
+            "the serialized state has {} unexpected trailing bytes",
+            rest.len() - 8
+        ));
+    }
+    let mut r = R(&body[16..]);
     let n = r.u()? as usize;
     if n > 256 {
         return Err("not a serialized state of this FMU (bad GUID length)".into());
@@ -262,4 +294,72 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
         terminated,
         stepper,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::instance::{guid_of, Instance, Logger};
+    use crate::variables::{table_of, ModelKind};
+    use isolator_model::IsolatorConfig;
+
+    fn instance() -> (Instance, String) {
+        let cfg = IsolatorConfig::paper();
+        let kind = ModelKind::MultiDimIsolator;
+        let p = crate::instance::defaults_of(kind, &cfg).unwrap();
+        let guid = guid_of(kind, &table_of(kind, &p));
+        let logger = Logger::new(None, std::ptr::null_mut(), "t", false);
+        (Instance::new(kind, "t", &guid, &cfg, logger).unwrap(), guid)
+    }
+
+    #[test]
+    fn every_bit_flip_and_truncation_is_refused() {
+        let (i, guid) = instance();
+        let bytes = serialize(&guid, &i.snapshot());
+        assert!(deserialize(&guid, &bytes).is_ok());
+        for bit in 0..bytes.len() * 8 {
+            let mut b = bytes.clone();
+            b[bit / 8] ^= 1 << (bit % 8);
+            assert!(deserialize(&guid, &b).is_err(), "bit {bit} flipped was accepted");
+        }
+        for n in 0..bytes.len() {
+            assert!(deserialize(&guid, &bytes[..n]).is_err(), "truncated to {n}");
+        }
+        // zero padding is fine, anything else after the state is not
+        let mut padded = bytes.clone();
+        padded.extend_from_slice(&[0; 64]);
+        assert!(deserialize(&guid, &padded).is_ok());
+        padded.push(1);
+        assert!(deserialize(&guid, &padded).unwrap_err().contains("trailing"));
+        // a state of another FMU
+        assert!(deserialize("{other}", &bytes).unwrap_err().contains("GUID"));
+    }
+
+    #[test]
+    fn a_well_formed_state_with_values_out_of_range_is_refused_promptly() {
+        let (mut i, guid) = instance();
+        let mut snap = i.snapshot();
+        // what a flipped bit in plate.nModes would ask for: thousands of modes
+        snap.params.n_modes = 1 << 20;
+        let bytes = serialize(&guid, &snap);
+        let back = deserialize(&guid, &bytes).unwrap();
+        let e = i.restore(&back).unwrap_err();
+        assert!(
+            e.message.contains("plate.nModes") && e.message.contains("between"),
+            "{}",
+            e.message
+        );
+        let mut snap = i.snapshot();
+        snap.params.k[2] = -1.0;
+        let e = i.restore(&snap).unwrap_err();
+        assert!(e.message.contains("limb[3].k"), "{}", e.message);
+        let mut snap = i.snapshot();
+        snap.inputs[0] = f64::NAN;
+        let e = i.restore(&snap).unwrap_err();
+        assert!(
+            e.message.contains("source.Fx") && e.message.contains("finite"),
+            "{}",
+            e.message
+        );
+    }
 }

@@ -821,6 +821,13 @@ impl Stepper {
         self.state.t
     }
 
+    /// Sets the current time to `t` without changing the state (an
+    /// importer's communication point; the excitation's phase is computed
+    /// from the time, never accumulated).
+    pub fn set_time(&mut self, t: f64) {
+        self.state.t = t;
+    }
+
     /// The held external wrench.
     pub fn input(&self) -> [f64; 6] {
         self.state.u

@@ -78,14 +78,29 @@ pub fn file_uri(path: &Path) -> String {
 
 // ------------------------------------------------------------ unpacking
 
-/// Extracts `fmu` into `dest`; refuses any entry whose path would leave
-/// `dest` (absolute paths, `..`, drive prefixes) and symbolic links.
+/// The largest entry [`unpack`] inflates (an FMU's binaries are a few MB).
+pub const MAX_ENTRY_BYTES: u64 = 256 << 20;
+/// The largest total [`unpack`] inflates.
+pub const MAX_TOTAL_BYTES: u64 = 1 << 30;
+
+/// Extracts `fmu` into `dest` with the default limits ([`unpack_limited`]).
 pub fn unpack(fmu: &Path, dest: &Path) -> Result<(), String> {
+    unpack_limited(fmu, dest, MAX_ENTRY_BYTES, MAX_TOTAL_BYTES)
+}
+
+/// Extracts `fmu` into `dest`, all or nothing: every entry is checked
+/// before anything is written — no path that would leave `dest` (absolute
+/// paths, `..`, drive prefixes, backslashes), no symbolic link, no entry
+/// larger than `max_entry` bytes, at most `max_total` in all — and the
+/// sizes are enforced while inflating too (a header may lie). On any error
+/// the files written so far are removed again.
+pub fn unpack_limited(fmu: &Path, dest: &Path, max_entry: u64, max_total: u64) -> Result<(), String> {
     let file = std::fs::File::open(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
     let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: not a zip archive: {e}", fmu.display()))?;
-    std::fs::create_dir_all(dest).map_err(|e| e.to_string())?;
+    let mut plan = Vec::new();
+    let mut total = 0u64;
     for i in 0..zip.len() {
-        let mut entry = zip.by_index(i).map_err(|e| e.to_string())?;
+        let entry = zip.by_index(i).map_err(|e| e.to_string())?;
         let name = entry.name().map_err(|e| e.to_string())?.to_string();
         let rel = Path::new(&name);
         let safe = !name.is_empty()
@@ -102,19 +117,62 @@ pub fn unpack(fmu: &Path, dest: &Path) -> Result<(), String> {
         if entry.is_symlink() {
             return Err(format!("{}: entry \"{name}\" is a symbolic link", fmu.display()));
         }
-        let out = dest.join(rel);
-        if entry.is_dir() {
-            std::fs::create_dir_all(&out).map_err(|e| e.to_string())?;
-            continue;
+        if entry.size() > max_entry {
+            return Err(format!(
+                "{}: entry \"{name}\" inflates to {} bytes, more than {max_entry}",
+                fmu.display(),
+                entry.size()
+            ));
         }
-        if let Some(p) = out.parent() {
-            std::fs::create_dir_all(p).map_err(|e| e.to_string())?;
+        total += entry.size();
+        if total > max_total {
+            return Err(format!(
+                "{}: the entries inflate to more than {max_total} bytes",
+                fmu.display()
+            ));
         }
-        let mut data = Vec::new();
-        entry.read_to_end(&mut data).map_err(|e| e.to_string())?;
-        std::fs::write(&out, data).map_err(|e| e.to_string())?;
+        plan.push((i, rel.to_path_buf(), entry.is_dir()));
     }
-    Ok(())
+    let existed = dest.exists();
+    let mut written: Vec<PathBuf> = Vec::new();
+    let result = (|| -> Result<(), String> {
+        std::fs::create_dir_all(dest).map_err(|e| e.to_string())?;
+        for (i, rel, is_dir) in plan {
+            let out = dest.join(&rel);
+            if is_dir {
+                std::fs::create_dir_all(&out).map_err(|e| e.to_string())?;
+                continue;
+            }
+            if let Some(p) = out.parent() {
+                std::fs::create_dir_all(p).map_err(|e| e.to_string())?;
+            }
+            let entry = zip.by_index(i).map_err(|e| e.to_string())?;
+            let mut data = Vec::new();
+            entry
+                .take(max_entry + 1)
+                .read_to_end(&mut data)
+                .map_err(|e| format!("{}: {}: {e}", fmu.display(), rel.display()))?;
+            if data.len() as u64 > max_entry {
+                return Err(format!(
+                    "{}: entry \"{}\" inflates to more than {max_entry} bytes (its header says less)",
+                    fmu.display(),
+                    rel.display()
+                ));
+            }
+            written.push(out.clone());
+            std::fs::write(&out, data).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    })();
+    if result.is_err() {
+        for f in &written {
+            let _ = std::fs::remove_file(f);
+        }
+        if !existed {
+            let _ = std::fs::remove_dir_all(dest);
+        }
+    }
+    result
 }
 
 // ------------------------------------------------------ model description
@@ -777,6 +835,11 @@ impl Instance<'_> {
         let st = unsafe { (self.fmu.fns.fmi2SerializeFMUstate)(self.c, s, buf.as_mut_ptr() as *mut c_char, n) };
         assert_eq!(st, OK);
         buf
+    }
+
+    /// fmi2SerializeFMUstate into `buf`, whatever its size; the status.
+    pub fn serialize_into(&self, state: FmuState, buf: &mut [u8]) -> i32 {
+        unsafe { (self.fmu.fns.fmi2SerializeFMUstate)(self.c, state.0, buf.as_mut_ptr() as *mut c_char, buf.len()) }
     }
 
     /// Deserializes bytes into a new state.

@@ -367,6 +367,56 @@ fn unpacking_refuses_paths_that_leave_the_folder() {
 }
 
 #[test]
+fn unpacking_is_bounded_and_all_or_nothing() {
+    use std::io::Write;
+    let dir = scratch_dir("bomb");
+    std::fs::create_dir_all(&dir).unwrap();
+    let write_zip = |path: &std::path::Path, entries: &[(&str, usize)]| {
+        let mut z = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
+        for (name, n) in entries {
+            z.start_file(*name, zip::write::SimpleFileOptions::default()).unwrap();
+            z.write_all(&vec![0u8; *n]).unwrap();
+        }
+        z.finish().unwrap();
+    };
+    // a bomb: 8 MiB of zeros deflate to a few kB
+    let bomb = dir.join("bomb.fmu");
+    write_zip(
+        &bomb,
+        &[("modelDescription.xml", 10), ("binaries/linux64/x.so", 8 << 20)],
+    );
+    assert!(std::fs::metadata(&bomb).unwrap().len() < 100_000);
+    let out = dir.join("out");
+    let err = unpack_limited(&bomb, &out, 1 << 20, 4 << 20).unwrap_err();
+    assert!(err.contains("x.so") && err.contains("more than 1048576"), "{err}");
+    assert!(!out.exists(), "nothing may be written before the refusal");
+    // the total bound
+    let many = dir.join("many.fmu");
+    write_zip(&many, &[("a", 600 << 10), ("b", 600 << 10), ("c", 600 << 10)]);
+    let err = unpack_limited(&many, &out, 1 << 20, 1 << 20).unwrap_err();
+    assert!(err.contains("more than 1048576 bytes"), "{err}");
+    assert!(!out.exists());
+    // an entry refused after good ones leaves none of them behind
+    let mixed = dir.join("mixed.fmu");
+    {
+        let mut z = zip::ZipWriter::new(std::fs::File::create(&mixed).unwrap());
+        z.start_file("modelDescription.xml", zip::write::SimpleFileOptions::default())
+            .unwrap();
+        z.write_all(b"<x/>").unwrap();
+        z.start_file("../escape.txt", zip::write::SimpleFileOptions::default())
+            .unwrap();
+        z.write_all(b"x").unwrap();
+        z.finish().unwrap();
+    }
+    assert!(unpack(&mixed, &out).is_err());
+    assert!(!out.exists() && !dir.join("escape.txt").exists());
+    // and within the limits it extracts
+    unpack_limited(&many, &out, 1 << 20, 4 << 20).unwrap();
+    assert_eq!(std::fs::metadata(out.join("b")).unwrap().len(), 600 << 10);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn debug_logging_filters_categories() {
     let fmu = load_default("logging");
     let i = fmu.instantiate("log").unwrap();

@@ -1,0 +1,209 @@
+//! Corners an importer or a long run reaches: the stop time leaves the
+//! instance in *stepFailed* (where fmi2Terminate is legal), output
+//! derivatives are not available in initialization mode, a communication
+//! point that is not the FMU's time is refused whatever the step size, the
+//! time follows the master's communication points (no drift over 10⁷
+//! steps), and FMU states are the instance's own: a freed or foreign
+//! pointer is refused, a larger serialization buffer is accepted.
+
+use fmi_harness::*;
+use isolator_model::{IsolatorConfig, Model, C64};
+use nalgebra::Vector6;
+use std::f64::consts::PI;
+
+const ALL: [&str; 4] = ["MultiDimIsolator", "IsolatorMount", "RigidSource", "PlateFoundation"];
+
+#[test]
+fn after_the_stop_time_discard_terminate_and_the_queries_are_legal() {
+    for id in ALL {
+        let fmu = load_built(id, "stepfailed");
+        let i = fmu.instantiate("stepfailed").unwrap();
+        assert_eq!(i.setup(0.0, Some(0.0105)), OK);
+        assert_eq!(i.enter_init(), OK);
+        assert_eq!(i.exit_init(), OK);
+        let mut t = 0.0;
+        let mut last = OK;
+        for k in 0..11 {
+            t = k as f64 * 1e-3;
+            last = i.do_step(t, 1e-3);
+            if last != OK {
+                break;
+            }
+        }
+        assert_eq!(last, DISCARD, "{id}: the step past the stop time");
+        assert!((t - 0.010).abs() < 1e-15, "{id}: discarded at {t}");
+        // stepFailed: the status queries and Get* answer …
+        let (mut term, mut time) = (0, 0.0);
+        unsafe {
+            assert_eq!((fmu.fns.fmi2GetBooleanStatus)(i.c, 3, &mut term), OK, "{id}");
+            assert_eq!((fmu.fns.fmi2GetRealStatus)(i.c, 2, &mut time), OK, "{id}");
+        }
+        assert_eq!(term, 1, "{id}: fmi2Terminated");
+        assert!((time - 0.0105).abs() < 1e-15, "{id}: stopped at {time}");
+        let out = fmu.md.names_with("output");
+        assert!(i.get_real(&[out[0].as_str()])[0].is_finite(), "{id}");
+        // … no further step …
+        i.assert_error_naming(i.do_step(0.0105, 1e-3), &["fmi2DoStep", "Illegal call sequence"]);
+        // … (that error put it into the error state; start over to terminate)
+        let j = fmu.instantiate("stepfailed2").unwrap();
+        assert_eq!(j.setup(0.0, Some(0.0105)), OK);
+        assert_eq!(j.enter_init(), OK);
+        assert_eq!(j.exit_init(), OK);
+        for k in 0..10 {
+            assert_eq!(j.do_step(k as f64 * 1e-3, 1e-3), OK);
+        }
+        assert_eq!(j.do_step(0.010, 1e-3), DISCARD);
+        // … and fmi2Terminate is legal (fmpy's terminate() after a Discard)
+        assert_eq!(j.terminate(), OK, "{id}: {:?}", j.take_log());
+        assert_eq!(j.reset(), OK, "{id}");
+    }
+}
+
+#[test]
+fn output_derivatives_are_refused_in_initialization_mode() {
+    for id in ["IsolatorMount", "RigidSource", "PlateFoundation"] {
+        let fmu = load_built(id, "derinit");
+        let i = fmu.instantiate("derinit").unwrap();
+        let out = fmu.md.names_with("output");
+        let vr = [fmu.vr(&out[0])];
+        let mut v = [0.0];
+        assert_eq!(i.setup(0.0, None), OK);
+        assert_eq!(i.enter_init(), OK);
+        i.assert_error_naming(
+            i.get_output_derivatives_vr(&vr, &[1], &mut v),
+            &["fmi2GetRealOutputDerivatives", "Illegal call sequence"],
+        );
+        let j = fmu.instantiate("derinit2").unwrap();
+        j.initialize(0.0);
+        assert_eq!(j.get_output_derivatives_vr(&vr, &[1], &mut v), OK, "{id}");
+        assert!(v[0].is_finite());
+    }
+}
+
+#[test]
+fn a_communication_point_off_the_fmus_time_is_refused_whatever_the_step() {
+    for id in ALL {
+        let fmu = load_built(id, "commpoint");
+        for (t, h) in [(123.0, 1e308), (0.5e-6, 1.0), (1e-9, 1e3), (-1e-6, 1e-3)] {
+            let i = fmu.instantiate("commpoint").unwrap();
+            i.initialize(0.0);
+            i.assert_error_naming(i.do_step(t, h), &["currentCommunicationPoint", "is not the FMU's time"]);
+        }
+        // rounding of the master's own sums is not an error
+        let i = fmu.instantiate("commpoint").unwrap();
+        i.initialize(0.0);
+        assert_eq!(i.do_step(1e-17, 1e-3), OK, "{id}");
+        assert_eq!(i.do_step(1e-3 * (1.0 + 1e-12), 1e-3), OK, "{id}");
+    }
+}
+
+/// The largest difference of the axial forces and joint velocities from
+/// the periodic 120 Hz solution at the master's time, relative to each
+/// group's largest amplitude, over the first and over the last 1000 of `n`
+/// steps of `h` from the steady state.
+fn drift_over(n: usize, h: f64) -> (f64, f64) {
+    let fmu = load_default("drift");
+    let i = fmu.instantiate("drift").unwrap();
+    assert_eq!(
+        i.set_real(&[
+            ("excitation.frequency", 120.0),
+            ("excitation.Fx", 1.0),
+            ("excitation.Fz", 1.0),
+            ("excitation.My", 1.0)
+        ]),
+        OK
+    );
+    assert_eq!(i.set_boolean(&[("excitation.startSteady", true)]), OK);
+    i.initialize(0.0);
+    let model = Model::new(&IsolatorConfig::paper()).unwrap();
+    let f = Vector6::from_fn(|k, _| C64::new([1.0, 0.0, 1.0, 0.0, 1.0, 0.0][k], 0.0));
+    let r = model.solve(120.0, &f).unwrap();
+    let mut names = Vec::new();
+    let mut amps = Vec::new();
+    let mut scales = Vec::new();
+    for (group, x) in [("limb[{}].f", r.axial_force), ("joint[{}].v", r.joint_velocity)] {
+        let scale = x.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        for k in 0..6 {
+            names.push(group.replace("{}", &(k + 1).to_string()));
+            amps.push(x[k]);
+            scales.push(scale);
+        }
+    }
+    let vrs: Vec<u32> = names.iter().map(|n| fmu.vr(n)).collect();
+    let mut y = vec![0.0; vrs.len()];
+    let (mut early, mut late): (f64, f64) = (0.0, 0.0);
+    for k in 0..n {
+        // the master's communication points, one rounding each
+        let t = k as f64 * h;
+        assert_eq!(i.do_step(t, h), OK, "step {k}");
+        let (first, last) = (k < 1000, k + 1000 >= n);
+        if first || last {
+            let t1 = (k + 1) as f64 * h;
+            assert_eq!(i.get_real_vr(&vrs, &mut y), OK);
+            let rot = C64::from_polar(1.0, 2.0 * PI * 120.0 * t1);
+            for ((v, a), s) in y.iter().zip(&amps).zip(&scales) {
+                let e = (v - (a * rot).re).abs() / s;
+                if first {
+                    early = early.max(e);
+                }
+                if last {
+                    late = late.max(e);
+                }
+            }
+        }
+    }
+    (early, late)
+}
+
+#[test]
+fn ten_million_steps_stay_on_the_periodic_solution() {
+    // 10⁷ steps of 0.1 ms: 1000 s; time accumulated by t += h was 1.8e-7 s
+    // off by then, 1.35e-4 of the amplitude; following the master's
+    // communication points it stays where it started
+    let (early, late) = drift_over(10_000_000, 1e-4);
+    println!("first 1000 steps: {early:.2e}, last 1000 of 1e7: {late:.2e} of the amplitude");
+    // the level is the realisation's own accuracy at 120 Hz (2.5e-8 of the
+    // amplitude, set by the conditioning of its modal basis); what must not
+    // happen is growth
+    assert!(late < 5e-8, "{late:e}");
+    assert!(late < 1.05 * early + 1e-12, "grows from {early:e} to {late:e}");
+}
+
+#[test]
+fn fmu_states_are_the_instances_own() {
+    for id in ALL {
+        let fmu = load_built(id, "states");
+        let i = fmu.instantiate("states").unwrap();
+        i.initialize(0.0);
+        let s = i.get_state();
+        assert_eq!(i.set_state(s), OK, "{id}");
+        // a larger buffer than needed serializes, and the whole buffer
+        // deserializes to the same state
+        let exact = i.serialize(s);
+        let mut big = vec![0xAAu8; exact.len() + 100];
+        assert_eq!(i.serialize_into(s, &mut big), OK, "{id}: {:?}", i.take_log());
+        // too small a buffer is refused with the size needed
+        let mut small = vec![0u8; exact.len() - 1];
+        i.assert_error_naming(i.serialize_into(s, &mut small), &["fmi2SerializeFMUstate", "needs"]);
+        assert_eq!(&big[..exact.len()], exact.as_slice());
+        let back = i
+            .deserialize(&big)
+            .unwrap_or_else(|e| panic!("{id}: {e} {:?}", i.take_log()));
+        assert_eq!(i.serialize(back), exact, "{id}");
+        assert_eq!(i.free_state(back), OK);
+        // a freed state, and one of another instance, are refused
+        assert_eq!(i.free_state(s), OK);
+        i.assert_error_naming(i.set_state(s), &["fmi2SetFMUstate", "not a live FMU state"]);
+        let j = fmu.instantiate("other").unwrap();
+        j.initialize(0.0);
+        let theirs = j.get_state();
+        let k = fmu.instantiate("third").unwrap();
+        k.initialize(0.0);
+        k.assert_error_naming(k.set_state(theirs), &["fmi2SetFMUstate", "not a live FMU state"]);
+        // states never freed by the importer go with the instance (valgrind
+        // in scripts/test-all checks there is no leak)
+        for _ in 0..20 {
+            j.get_state();
+        }
+    }
+}
