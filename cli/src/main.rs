@@ -223,6 +223,16 @@ fn check_freq(name: &str, f: f64) -> Result<f64, Error> {
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let name = path.display().to_string();
     let io = |e: std::io::Error| Error::field(name.clone(), format!("cannot write: {e}"));
+    // a device or pipe (/dev/stdout, /dev/full, a FIFO) is written directly,
+    // never replaced by a renamed file; its write errors are reported
+    let special = std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir());
+    if special {
+        return std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .and_then(|mut f| f.write_all(bytes).and_then(|_| f.flush()))
+            .map_err(io);
+    }
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io)?;
     }

@@ -341,3 +341,66 @@ fn the_shipped_example_experiment_runs() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(d.join("z-spectra.csv").exists());
 }
+
+#[test]
+fn limits_and_write_errors_are_reported_not_suffered() {
+    // a sweep too large to hold is refused, naming the option
+    let d = scratch("limits");
+    let csv = d.join("never.csv");
+    let out = isolator(&[
+        "sweep",
+        "--from",
+        "1",
+        "--to",
+        "100",
+        "--points",
+        "1000000000",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--points") && err.contains("at most"), "{err}");
+    assert!(!csv.exists());
+    // a config that never ends is refused promptly
+    #[cfg(unix)]
+    {
+        let out = isolator(&["case", "--config", "/dev/zero"]);
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("/dev/zero") && err.contains("larger than"), "{err}");
+    }
+    // an encoding error names its position
+    let d = scratch("utf8");
+    let f = d.join("latin1.toml");
+    std::fs::write(&f, b"name = \"ok\"\nnote = \"na\xefve\"\n").unwrap();
+    let out = isolator(&["case", "--config", f.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("latin1.toml") && err.contains("line 2, column 11"),
+        "{err}"
+    );
+    // a full device: the CSV is not silently lost
+    #[cfg(target_os = "linux")]
+    {
+        let out = isolator(&[
+            "sweep",
+            "--from",
+            "1",
+            "--to",
+            "10",
+            "--points",
+            "50",
+            "--csv",
+            "/dev/full",
+        ]);
+        assert_ne!(out.status.code(), Some(0), "writing to /dev/full must fail");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("cannot write"), "{err}");
+        assert!(
+            std::fs::metadata("/dev/full").is_ok_and(|m| !m.is_file()),
+            "/dev/full was replaced"
+        );
+    }
+}

@@ -228,6 +228,30 @@ fn points<const N: usize>(path: &str, v: &[Vec<f64>]) -> Result<[Vector3<f64>; N
     Ok(out)
 }
 
+/// The largest isolator description read (a real one is a few kB).
+pub const MAX_CONFIG_BYTES: u64 = 16 << 20;
+
+/// The text of `path`, at most `max` bytes (a device such as /dev/zero, or a
+/// wrong file, is refused instead of read without bound), as UTF-8; an
+/// encoding error names its line and column.
+pub fn read_text(path: &Path, max: u64) -> Result<String, String> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(|e| format!("cannot read the file: {e}"))?;
+    let mut bytes = Vec::new();
+    file.take(max + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| format!("cannot read the file: {e}"))?;
+    if bytes.len() as u64 > max {
+        return Err(format!("the file is larger than {max} bytes; is it the right file?"));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        let line = good.iter().filter(|b| **b == b'\n').count() + 1;
+        let col = good.iter().rev().take_while(|b| **b != b'\n').count() + 1;
+        format!("not UTF-8 text: invalid byte at line {line}, column {col}")
+    })
+}
+
 impl IsolatorConfig {
     /// The paper preset (MODEL.md §2).
     pub fn paper() -> Self {
@@ -238,8 +262,7 @@ impl IsolatorConfig {
     /// relative to the config's folder.
     pub fn from_file(path: &Path) -> Result<Self, Error> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::field("", format!("cannot read the file: {e}")).with_origin(&origin))?;
+        let text = read_text(path, MAX_CONFIG_BYTES).map_err(|e| Error::field("", e).with_origin(&origin))?;
         Self::from_toml_str(&text, &origin, path.parent())
     }
 

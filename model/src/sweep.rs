@@ -44,6 +44,9 @@ impl From<&Response> for SweepPoint {
     }
 }
 
+/// The most frequencies one sweep computes (about 2 GB of results).
+pub const MAX_POINTS: usize = 10_000_000;
+
 /// `points` frequencies from `from` to `to` Hz inclusive, linearly or
 /// logarithmically spaced.
 pub fn frequencies(from: f64, to: f64, points: usize, log: bool) -> Result<Vec<f64>, Error> {
@@ -60,6 +63,12 @@ pub fn frequencies(from: f64, to: f64, points: usize, log: bool) -> Result<Vec<f
         return Err(Error::field(
             "--points",
             format!("must be ≥ 2 for a band (or 1 with --from = --to), got {points}"),
+        ));
+    }
+    if points > MAX_POINTS {
+        return Err(Error::field(
+            "--points",
+            format!("at most {MAX_POINTS} frequencies in one sweep, got {points} (split the band)"),
         ));
     }
     if points == 1 {
