@@ -287,6 +287,17 @@ fn case(model: &Model, a: &CaseArgs) -> Result<(), Error> {
     let f = check_freq("--freq", a.freq.unwrap_or(model.config.excitation.frequency))?;
     let force = force_of(model, &a.force)?;
     let r = model.solve(f, &force)?;
+    let all = r
+        .force
+        .iter()
+        .chain(&r.source_velocity)
+        .chain(&r.axial_force)
+        .chain(&r.joint_velocity)
+        .chain(&r.joint_force);
+    let scalars = [r.power_in, r.power_out, r.power_dissipated, r.transmissibility];
+    if all.flat_map(|z| [z.re, z.im]).chain(scalars).any(|x| !x.is_finite()) {
+        return Err(overflow(a.force.is_some()));
+    }
     if a.json {
         println!(
             "{}",
@@ -507,7 +518,38 @@ fn run_sweep(model: &Model, band: &BandArgs) -> Result<Vec<SweepPoint>, Error> {
     if let Some(pb) = progress {
         pb.finish_and_clear();
     }
+    let finite = |p: &SweepPoint| {
+        [p.power_in, p.power_out, p.power_dissipated, p.transmissibility]
+            .iter()
+            .chain(&p.axial_force)
+            .chain(&p.joint_velocity)
+            .chain(&p.joint_force)
+            .all(|x| x.is_finite())
+    };
+    if let Some(p) = out.iter().find(|p| !finite(p)) {
+        let e = overflow(band.force.is_some());
+        return Err(Error::field(
+            &e.path,
+            format!("at {} Hz: {}", p.frequency_hz, e.reason),
+        ));
+    }
     Ok(out)
+}
+
+/// The error for a result that left double precision, naming what the user
+/// gave that is too large.
+fn overflow(force_given: bool) -> Error {
+    if force_given {
+        Error::field(
+            "--force",
+            "the results overflow double precision: the force is too large",
+        )
+    } else {
+        Error::field(
+            "excitation.amplitude",
+            "the results overflow double precision: the excitation (or a stiffness, damping or mass) is too large",
+        )
+    }
 }
 
 fn sweep_csv(points: &[SweepPoint]) -> String {

@@ -362,6 +362,12 @@ fn limits_and_write_errors_are_reported_not_suffered() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--points") && err.contains("at most"), "{err}");
     assert!(!csv.exists());
+    // results that overflow are an error naming the input, never null
+    let out = isolator(&["case", "--json", "--force", "1e308,0,1e308,0,0,0"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--force") && err.contains("overflow"), "{err}");
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("null"));
     // a config that never ends is refused promptly
     #[cfg(unix)]
     {

@@ -491,10 +491,37 @@ impl Instance {
             *out = match slot {
                 Slot::Input(k) => self.inputs[k],
                 Slot::Param(p) => self.params.real(p),
-                Slot::Output(o) => self.outputs(F, energies)?.value(o),
+                Slot::Output(o) => {
+                    let x = self.outputs(F, energies)?.value(o);
+                    if !x.is_finite() {
+                        return Err(self.overflow(F, *vr, x));
+                    }
+                    x
+                }
             };
         }
         Ok(())
+    }
+
+    /// The error for an output that left double precision: names it and the
+    /// largest input, the usual cause.
+    fn overflow(&self, function: &str, vr: u32, x: f64) -> FmiError {
+        let name = &self.table[vr as usize].name;
+        let largest = self
+            .table
+            .iter()
+            .filter_map(|v| match v.slot {
+                Slot::Input(k) => Some((v.name.as_str(), self.inputs[k])),
+                _ => None,
+            })
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
+        let cause = match largest {
+            Some((n, u)) if u != 0.0 => format!("; the largest input is {n} = {u:e}"),
+            _ => String::new(),
+        };
+        FmiError::error(format!(
+            "{function}: {name} = {x}: the result overflows double precision (inputs or parameters too large){cause}"
+        ))
     }
 
     /// fmi2GetInteger.

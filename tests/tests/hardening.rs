@@ -207,3 +207,17 @@ fn fmu_states_are_the_instances_own() {
         }
     }
 }
+
+#[test]
+fn an_output_that_overflows_is_an_error_naming_it_and_the_input() {
+    let fmu = load_default("overflow");
+    let i = fmu.instantiate("overflow").unwrap();
+    i.initialize(0.0);
+    assert_eq!(i.set_real(&[("source.Fz", 1e308)]), OK);
+    assert_eq!(i.do_step(0.0, 1e-3), OK);
+    let mut y = [0.0];
+    i.assert_error_naming(
+        i.get_real_vr(&[fmu.vr("power.in")], &mut y),
+        &["power.in", "overflows double precision", "source.Fz = 1e308"],
+    );
+}
