@@ -528,10 +528,7 @@ fn run_sweep(model: &Model, band: &BandArgs) -> Result<Vec<SweepPoint>, Error> {
     };
     if let Some(p) = out.iter().find(|p| !finite(p)) {
         let e = overflow(band.force.is_some());
-        return Err(Error::field(
-            &e.path,
-            format!("at {} Hz: {}", p.frequency_hz, e.reason),
-        ));
+        return Err(Error::field(&e.path, format!("at {} Hz: {}", p.frequency_hz, e.reason)));
     }
     Ok(out)
 }
