@@ -252,6 +252,21 @@ impl Drop for Instance {
     }
 }
 
+/// The error of a model that cannot be assembled from these parameters:
+/// the parameter it is about in the FMU's names, or, for a property of the
+/// parameters as a whole (no single one to blame), the reason alone.
+pub fn assembly_error(function: &str, e: &Error) -> FmiError {
+    let reason = variables::reason_in_fmu_names(&e.reason);
+    if e.path.is_empty() {
+        FmiError::error(format!("{function}: {reason}"))
+    } else {
+        FmiError::error(format!(
+            "{function}: parameter {}: {reason}",
+            variables::variable_for_path(&e.path)
+        ))
+    }
+}
+
 /// GUID of the FMU `kind` with this table: a hash of the variable table.
 pub fn guid_of(kind: ModelKind, table: &[Variable]) -> String {
     crate::guid::guid(kind.identifier(), table)
@@ -381,13 +396,7 @@ impl Instance {
     fn assemble(&mut self, function: &str) -> Result<&Engine, FmiError> {
         let fresh = !matches!(&self.assembled, Some(a) if a.params == self.params);
         if fresh {
-            let wrap = |e: Error| {
-                FmiError::error(format!(
-                    "{function}: parameter {}: {}",
-                    variables::variable_for_path(&e.path),
-                    variables::reason_in_fmu_names(&e.reason)
-                ))
-            };
+            let wrap = |e: Error| assembly_error(function, &e);
             let (engine, log) =
                 Engine::new(self.kind, &self.params, &self.name, self.start, &self.inputs).map_err(wrap)?;
             self.logger.log(
@@ -888,5 +897,28 @@ impl Instance {
         }
         self.cache = None;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::assembly_error;
+    use isolator_model::Error;
+
+    #[test]
+    fn assembly_errors_name_the_parameter_or_none() {
+        let e = assembly_error(
+            "fmi2ExitInitializationMode",
+            &Error::field("limbs.stiffness[2]", "must be > 0"),
+        );
+        assert_eq!(
+            e.message,
+            "fmi2ExitInitializationMode: parameter limb[3].k: must be > 0"
+        );
+        let e = assembly_error(
+            "fmi2ExitInitializationMode",
+            &Error::field("", "repeated or defective poles"),
+        );
+        assert_eq!(e.message, "fmi2ExitInitializationMode: repeated or defective poles");
     }
 }

@@ -604,7 +604,8 @@ pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<(Vec<Block>, DMatrix<f
             "",
             format!(
                 "the time-domain model has no well-conditioned modal basis (residual {resid:.1e}, \
-                 condition number {cond:.1e}): repeated or defective poles"
+                 condition number {cond:.1e}): repeated or defective poles, as a mirror-symmetric mount can \
+                 give; the frequency-domain model (isolator case, sweep) is not affected"
             ),
         ));
     }
