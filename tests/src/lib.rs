@@ -26,6 +26,25 @@ pub const FATAL: i32 = 4;
 pub mod binaries;
 pub mod cosim;
 
+/// The states of an FMI 2.0 co-simulation instance that an importer can
+/// bring it into (§4.2.4; stepInProgress and stepCanceled need asynchronous
+/// steps, fatal a broken FMU), as the tests' own oracle of the state table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// After fmi2Instantiate or fmi2Reset.
+    Instantiated,
+    /// Between fmi2EnterInitializationMode and fmi2ExitInitializationMode.
+    Initialization,
+    /// Ready for fmi2DoStep.
+    StepComplete,
+    /// fmi2DoStep returned fmi2Discard.
+    StepFailed,
+    /// After fmi2Terminate.
+    Terminated,
+    /// After an fmi2Error.
+    Error,
+}
+
 /// The FMI 2.0 platform folder of the binaries this harness loads: the
 /// platform it runs on (`binaries/<PLATFORM>/<modelIdentifier>.<EXTENSION>`).
 pub const PLATFORM: &str = if cfg!(windows) {

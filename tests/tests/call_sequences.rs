@@ -8,15 +8,6 @@
 
 use fmi_harness::*;
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Phase {
-    Instantiated,
-    Initialization,
-    StepComplete,
-    StepFailed,
-    Terminated,
-    Error,
-}
 use Phase::*;
 
 /// What the oracle knows of a stored FMU state.

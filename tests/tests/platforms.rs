@@ -147,39 +147,11 @@ fn records_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/platform-records")
 }
 
-const OUT: [&str; 27] = [
-    "source.vx",
-    "source.vy",
-    "source.vz",
-    "source.wx",
-    "source.wy",
-    "source.wz",
-    "limb[1].f",
-    "limb[2].f",
-    "limb[3].f",
-    "limb[4].f",
-    "limb[5].f",
-    "limb[6].f",
-    "joint[1].v",
-    "joint[2].v",
-    "joint[3].v",
-    "joint[4].v",
-    "joint[5].v",
-    "joint[6].v",
-    "joint[1].F",
-    "joint[2].F",
-    "joint[3].F",
-    "joint[4].F",
-    "joint[5].F",
-    "joint[6].F",
-    "power.in",
-    "power.out",
-    "energy.diss",
-];
-
-/// The 120 Hz case from rest, 400 steps of 1 ms: every output at every
-/// communication point.
+/// The 120 Hz case from rest, 400 steps of 1 ms: every output of the model
+/// description at every communication point.
 fn run_120_hz(fmu: &Fmu) -> Vec<Vec<f64>> {
+    let outputs = fmu.md.names_with("output");
+    let names: Vec<&str> = outputs.iter().map(String::as_str).collect();
     let i = fmu.instantiate("platforms").unwrap();
     assert_eq!(
         i.set_real(&[
@@ -195,7 +167,7 @@ fn run_120_hz(fmu: &Fmu) -> Vec<Vec<f64>> {
     let mut rows = Vec::new();
     for k in 0..400 {
         assert_eq!(i.do_step(k as f64 * 1e-3, 1e-3), OK);
-        rows.push(i.get_real(&OUT));
+        rows.push(i.get_real(&names));
     }
     rows
 }
@@ -252,7 +224,7 @@ fn the_120_hz_case_gives_the_same_numbers_on_every_platform() {
         assert_eq!(their_rows.len(), rows.len());
         // per output, relative to its largest magnitude over the run
         let mut worst: f64 = 0.0;
-        for k in 0..OUT.len() {
+        for k in 0..rows[0].len() {
             let scale = rows.iter().map(|r| r[k].abs()).fold(0.0, f64::max).max(1e-300);
             for (a, b) in rows.iter().zip(&their_rows) {
                 worst = worst.max((a[k] - b[k]).abs() / scale);

@@ -10,15 +10,6 @@ use fmi_harness::*;
 use std::ffi::{c_char, c_void};
 use std::ptr::{null, null_mut};
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Phase {
-    Instantiated,
-    Initialization,
-    StepComplete,
-    StepFailed,
-    Terminated,
-    Error,
-}
 use Phase::*;
 
 const PHASES: [Phase; 6] = [
