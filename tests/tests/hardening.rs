@@ -221,3 +221,60 @@ fn an_output_that_overflows_is_an_error_naming_it_and_the_input() {
         &["power.in", "overflows double precision", "source.Fz = 1e308"],
     );
 }
+
+#[test]
+fn corrupted_serialized_states_are_refused_through_the_c_api() {
+    // a state with the stepper inside: every byte of it is covered
+    for id in ALL {
+        let fmu = load_built(id, "corrupt");
+        let i = fmu.instantiate("corrupt").unwrap();
+        i.initialize(0.0);
+        for k in 0..20 {
+            assert_eq!(i.do_step(k as f64 * 1e-3, 1e-3), OK);
+        }
+        let s = i.get_state();
+        let bytes = i.serialize(s);
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        for _ in 0..500 {
+            let mut b = bytes.clone();
+            let bit = (next() % (8 * b.len() as u64)) as usize;
+            b[bit / 8] ^= 1 << (bit % 8);
+            assert!(i.deserialize(&b).is_err(), "{id}: bit {bit} flipped was accepted");
+            i.take_log();
+        }
+        for n in [0, 1, 8, 16, bytes.len() / 2, bytes.len() - 8, bytes.len() - 1] {
+            assert!(i.deserialize(&bytes[..n]).is_err(), "{id}: truncated to {n}");
+            i.take_log();
+        }
+        // another FMU's state
+        let other = load_built(
+            if id == "IsolatorMount" {
+                "RigidSource"
+            } else {
+                "IsolatorMount"
+            },
+            "corrupt2",
+        );
+        let j = other.instantiate("other").unwrap();
+        j.initialize(0.0);
+        let foreign = j.serialize(j.get_state());
+        assert!(i.deserialize(&foreign).is_err(), "{id} took another FMU's state");
+        i.take_log();
+        let back = i.deserialize(&bytes).unwrap();
+        assert_eq!(i.set_state(back), OK, "{id}");
+    }
+}
+
+#[test]
+#[ignore = "soak: 10^8 steps, about half a minute; run with --ignored"]
+fn a_hundred_million_steps_stay_on_the_periodic_solution() {
+    let (early, late) = drift_over(100_000_000, 1e-4);
+    println!("first 1000 steps: {early:.2e}, last 1000 of 1e8: {late:.2e} of the amplitude");
+    assert!(late < 1.05 * early + 1e-12, "grows from {early:e} to {late:e}");
+}
