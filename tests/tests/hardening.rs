@@ -166,7 +166,7 @@ fn ten_million_steps_stay_on_the_periodic_solution() {
     // amplitude, set by the conditioning of its modal basis); what must not
     // happen is growth
     assert!(late < 5e-8, "{late:e}");
-    assert!(late < 1.05 * early + 1e-12, "grows from {early:e} to {late:e}");
+    assert!(late < early + time_resolution(1e3), "grows from {early:e} to {late:e}");
 }
 
 #[test]
@@ -276,5 +276,12 @@ fn corrupted_serialized_states_are_refused_through_the_c_api() {
 fn a_hundred_million_steps_stay_on_the_periodic_solution() {
     let (early, late) = drift_over(100_000_000, 1e-4);
     println!("first 1000 steps: {early:.2e}, last 1000 of 1e8: {late:.2e} of the amplitude");
-    assert!(late < 1.05 * early + 1e-12, "grows from {early:e} to {late:e}");
+    assert!(late < early + time_resolution(1e4), "grows from {early:e} to {late:e}");
+}
+
+/// What double-precision time itself allows at `t` seconds: the phase of
+/// the 120 Hz cosine is known to ω·ε·t (the master's points and the
+/// reference alike), a few times over.
+fn time_resolution(t: f64) -> f64 {
+    4.0 * 2.0 * PI * 120.0 * f64::EPSILON * t
 }
