@@ -131,6 +131,15 @@ struct PlotArgs {
 }
 
 fn main() -> ExitCode {
+    // Output piped into a program that stops reading (`isolator sweep … | head`)
+    // ends this one quietly, as for every Unix tool, instead of a panic of
+    // println! on the broken pipe: Rust ignores SIGPIPE by default.
+    #[cfg(unix)]
+    // SAFETY: restoring a signal's default disposition at the start of
+    // main, before any thread exists, has no other effect.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,

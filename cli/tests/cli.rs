@@ -410,3 +410,22 @@ fn limits_and_write_errors_are_reported_not_suffered() {
         );
     }
 }
+
+#[cfg(unix)]
+#[test]
+fn a_reader_that_stops_early_ends_the_command_quietly() {
+    use std::process::{Command, Stdio};
+    for args in [vec!["preset"], vec!["case"], vec!["case", "--json"]] {
+        // the reader is gone before the command writes (as `… | head -0`)
+        let mut child = Command::new(env!("CARGO_BIN_EXE_isolator"))
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let result = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&result.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
