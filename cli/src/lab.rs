@@ -1,5 +1,5 @@
 //! `isolator virtual-test` and `isolator experiment`: the paper's hammer
-//! tests, simulated and processed (MODEL.md §7).
+//! tests, simulated and processed (docs/model.md §7).
 
 use crate::svg::{Chart, Series};
 use crate::write_atomic;

@@ -1,4 +1,4 @@
-//! The variable tables of the four FMUs (FMU.md §1–§2), each listed once:
+//! The variable tables of the four FMUs (docs/fmus.md §1–§2), each listed once:
 //! the binary resolves value references through them, and the xtask
 //! renders `modelDescription.xml` from them. All four share one parameter
 //! set ([`Params`]); each table exposes the part its model uses.
@@ -13,10 +13,10 @@ use nalgebra::Vector3;
 /// The model identifier of the whole system (the default build).
 pub const MODEL_IDENTIFIER: &str = "MultiDimIsolator";
 
-/// Which of the four FMUs (FMU.md §1).
+/// Which of the four FMUs (docs/fmus.md §1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ModelKind {
-    /// The whole system: source on the six limbs on the plate (MODEL.md §5).
+    /// The whole system: source on the six limbs on the plate (docs/model.md §5).
     MultiDimIsolator,
     /// The six limbs alone: joint velocities in, joint forces out.
     IsolatorMount,
@@ -321,7 +321,7 @@ pub struct Params {
 
 impl Params {
     /// The parameters of a config. The internal excitation's amplitudes
-    /// default to 0 (FMU.md §2) and its frequency to the config's; the centre
+    /// default to 0 (docs/fmus.md §2) and its frequency to the config's; the centre
     /// of mass and the joint masses are made explicit.
     pub fn from_config(cfg: &IsolatorConfig) -> Result<Self, Error> {
         let plate = match &cfg.foundation.kind {

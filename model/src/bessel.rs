@@ -1,4 +1,4 @@
-//! Bessel functions of integer order for the clamped-plate modes (MODEL.md §3).
+//! Bessel functions of integer order for the clamped-plate modes (docs/model.md §3).
 //!
 //! Both functions use Miller's backward recurrence, which is stable for the
 //! minimal solutions `J_n` and `I_n` and accurate to a few ulps for every order

@@ -1,5 +1,5 @@
 //! The isolator split into the three components a system simulator would
-//! connect (FMU.md §1): the mount (six limbs), the rigid source, and the
+//! connect (docs/fmus.md §1): the mount (six limbs), the rigid source, and the
 //! plate foundation. Each one is integrated exactly for held inputs, and its
 //! causality is chosen so that connecting them makes no algebraic loop:
 //!
@@ -10,7 +10,7 @@
 //! * [`PlateFoundation`]: forces at the six bottom joints in, their
 //!   velocities out (no feedthrough with joint masses).
 //!
-//! Linear about the static equilibrium, small motion, like MODEL.md §5:
+//! Linear about the static equilibrium, small motion, like docs/model.md §5:
 //! the limbs' lines S_i stay fixed.
 
 #![allow(non_snake_case)]
@@ -72,7 +72,7 @@ impl Mount {
 
     /// Forces for the current elongations and the given velocities:
     /// `f = k e + c ė`; a limb in tension pulls its top joint with −f S and
-    /// its bottom joint with +f S (MODEL.md §1).
+    /// its bottom joint with +f S (docs/model.md §1).
     pub fn forces(&self, top: &[Vector3<f64>; 3], bottom: &[Vector3<f64>; 6]) -> MountForces {
         let edot = self.elongation_rates(top, bottom);
         let mut out = MountForces {

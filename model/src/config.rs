@@ -1,4 +1,4 @@
-//! Isolator descriptions as data: the TOML schema (MODEL.md §2), its
+//! Isolator descriptions as data: the TOML schema (docs/model.md §2), its
 //! validation, and the paper preset embedded from `presets/paper.toml`.
 //!
 //! Every error names the field as a TOML path and, when the description came
@@ -10,10 +10,10 @@ use nalgebra::Vector3;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
-/// The paper preset (MODEL.md §2), as shipped in `presets/paper.toml`.
+/// The paper preset (docs/model.md §2), as shipped in `presets/paper.toml`.
 pub const PAPER_PRESET_TOML: &str = include_str!("../../presets/paper.toml");
 
-/// Standard gravity used for the static preload (MODEL.md §2), m/s².
+/// Standard gravity used for the static preload (docs/model.md §2), m/s².
 pub const STANDARD_GRAVITY: f64 = 9.80665;
 
 /// Solid cylinder source standing on the plane of the top joints.
@@ -26,7 +26,7 @@ pub struct SourceConfig {
     /// Density, kg/m³.
     pub density: f64,
     /// Centre of mass c, m; `None` puts it on the z axis, half a height above
-    /// the plane of the top joints (MODEL.md §2).
+    /// the plane of the top joints (docs/model.md §2).
     pub centre: Option<Vector3<f64>>,
 }
 
@@ -43,7 +43,7 @@ pub struct LimbConfig {
     pub mass: f64,
 }
 
-/// How the plate's modal damping is modelled (MODEL.md §3).
+/// How the plate's modal damping is modelled (docs/model.md §3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DampingModel {
     /// `d_n = ω_n² − ω² + j η ω_n ω` (ζ = η/2); realisable in the time domain.
@@ -91,7 +91,7 @@ pub struct PlateConfig {
 pub enum FoundationKind {
     /// γ = 0.
     Rigid,
-    /// Clamped thin circular plate (MODEL.md §3).
+    /// Clamped thin circular plate (docs/model.md §3).
     ClampedPlate(PlateConfig),
     /// A 6×6 joint mobility read from a CSV file, interpolated in frequency.
     Tabulated {
@@ -253,7 +253,7 @@ pub fn read_text(path: &Path, max: u64) -> Result<String, String> {
 }
 
 impl IsolatorConfig {
-    /// The paper preset (MODEL.md §2).
+    /// The paper preset (docs/model.md §2).
     pub fn paper() -> Self {
         Self::from_toml_str(PAPER_PRESET_TOML, "paper preset", None).expect("the embedded paper preset is valid")
     }

@@ -1,4 +1,4 @@
-//! The paper's experiment (§4, MODEL.md §7): input and transmitted power
+//! The paper's experiment (§4, docs/model.md §7): input and transmitted power
 //! flow and the power transmissibility from recorded force and acceleration,
 //! by Welch's method, beside the model's prediction for the same forces.
 //!

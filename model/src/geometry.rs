@@ -93,7 +93,7 @@ impl Geometry {
     }
 
     /// `J_S[i] = [S_iᵀ, ((B_j − c) × S_i)ᵀ]`: axial velocity at the top of
-    /// limb i per twist of the source at `c` (MODEL.md §3, Eq. 22); it is Gᵀ
+    /// limb i per twist of the source at `c` (docs/model.md §3, Eq. 22); it is Gᵀ
     /// with the moments taken about c.
     pub fn plucker_about(&self, c: &Vector3<f64>) -> Matrix6<f64> {
         let mut J = Matrix6::zeros();
@@ -109,7 +109,7 @@ impl Geometry {
     }
 
     /// `D = diag(S_iz)`: axial force/velocity at the bottom of limb i per
-    /// transverse (z) component at joint i (MODEL.md §3).
+    /// transverse (z) component at joint i (docs/model.md §3).
     pub fn d_vector(&self) -> [f64; 6] {
         std::array::from_fn(|i| self.S[i].z)
     }

@@ -4,7 +4,7 @@
 //! "Mobility matrix of a weakly coupled parallel multi-DIM isolator based on
 //! axial force solution": a rigid source on six spring-damper limbs (3-2-1)
 //! on a clamped circular plate. Conventions, preset and formulations follow
-//! the project's `MODEL.md`: SI units, z down, axial forces positive in
+//! the project's `docs/model.md`: SI units, z down, axial forces positive in
 //! tension, complex amplitudes with e^{jωt}.
 //!
 //! * [`config`] — the TOML description and its validation.

@@ -1,4 +1,4 @@
-//! The clamped thin circular plate (MODEL.md §3, paper Eq. 28): Bessel-function
+//! The clamped thin circular plate (docs/model.md §3, paper Eq. 28): Bessel-function
 //! modes, the exact static Green's function, and the residual flexibility of
 //! the modes left out.
 
@@ -210,7 +210,7 @@ impl PlateMode {
 }
 
 /// Static transverse compliance between points p and q of the clamped
-/// circular plate of radius a (its Green's function, MODEL.md §3):
+/// circular plate of radius a (its Green's function, docs/model.md §3):
 /// `[|z−ζ|² ln(a²|z−ζ|²/|a² − zζ̄|²) + (a² − |z|²)(a² − |ζ|²)/a²] / 16πD`.
 pub fn static_green(a: f64, D: f64, p: &Vector3<f64>, q: &Vector3<f64>) -> f64 {
     let z = C64::new(p.x, p.y);
@@ -332,7 +332,7 @@ impl ClampedPlate {
         s
     }
 
-    /// Bare-plate transverse mobility at the joints (MODEL.md §3):
+    /// Bare-plate transverse mobility at the joints (docs/model.md §3):
     /// `γ_b(ω) = jω [Σ_n φ_n φ_nᵀ / d_n(ω) + R]`, written into `out`.
     /// Allocation-free.
     pub fn mobility_into(&self, omega: f64, out: &mut Matrix6<C64>) {

@@ -1,4 +1,4 @@
-//! The time-domain realisation of the same system (MODEL.md §5): M, C, K
+//! The time-domain realisation of the same system (docs/model.md §5): M, C, K
 //! over `q = [q_S; η; w]`, the first-order form with massless joint DOFs
 //! eliminated exactly, its frequency response (which equals §4's), and the
 //! natural frequencies and damping ratios of the plate and the coupled
@@ -24,7 +24,7 @@ pub const N_OUTPUTS: usize = 24;
 /// `ẋ = A x + B u`, `q = Pq x`, `q̇ = Vx x + Vu u`.
 #[derive(Debug, Clone)]
 pub struct Realisation {
-    /// Mass matrix over q (MODEL.md §5).
+    /// Mass matrix over q (docs/model.md §5).
     pub M: DMatrix<f64>,
     /// Damping matrix over q.
     pub C: DMatrix<f64>,
@@ -70,7 +70,7 @@ pub struct Pole {
 }
 
 impl Realisation {
-    /// Builds M, C, K of MODEL.md §5 and the first-order form. Rejects what
+    /// Builds M, C, K of docs/model.md §5 and the first-order form. Rejects what
     /// has no finite-dimensional LTI realisation: rod limbs, a tabulated
     /// foundation, hysteretic plate damping, and a massless joint whose limb
     /// has no damper (its DOF would be algebraic).
@@ -252,7 +252,7 @@ impl Realisation {
     }
 
     /// Output matrices of `y = Cy x + Dy u`, y = [v_S; f; v_C; F_C]
-    /// (MODEL.md §5: `f = diag(k) e + diag(c) ė`, `v_C = ẇ`, `F_C = D f`).
+    /// (docs/model.md §5: `f = diag(k) e + diag(c) ė`, `v_C = ẇ`, `F_C = D f`).
     pub fn output_matrices(&self) -> (DMatrix<f64>, DMatrix<f64>) {
         let nx = self.n_states();
         let kd = DMatrix::from_diagonal(&DVector::from_row_slice(&self.k));
@@ -314,7 +314,7 @@ impl Realisation {
     }
 }
 
-/// The plate alone with its joint masses over `[η; w]` (MODEL.md §5; `w`,
+/// The plate alone with its joint masses over `[η; w]` (docs/model.md §5; `w`,
 /// the joint DOFs, only with residual flexibility, else they collapse onto
 /// `Φ_J η`): `M = blkdiag(I, diag m)`, `K = diag(ω_n²) + Tᵀ R⁻¹ T`,
 /// `C = diag(η ω_n)`, transverse joint forces `Bq`, joint displacements `Wq`.

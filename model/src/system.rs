@@ -1,5 +1,5 @@
 //! The assembled isolator: source (α, Eq. 22), limbs (β, Eq. 27),
-//! foundation (γ, Eq. 28), their coupling (Eq. 29–37, MODEL.md §4) and the
+//! foundation (γ, Eq. 28), their coupling (Eq. 29–37, docs/model.md §4) and the
 //! power flows (Eq. 38–39).
 
 #![allow(non_snake_case)]
@@ -16,7 +16,7 @@ use std::f64::consts::PI;
 
 const J: C64 = C64::new(0.0, 1.0);
 
-/// Rigid source: a solid cylinder, axis along z (MODEL.md §2).
+/// Rigid source: a solid cylinder, axis along z (docs/model.md §2).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Source {
     /// Mass m = ρπr²h, kg.
@@ -56,7 +56,7 @@ impl Source {
     }
 }
 
-/// Limb model (MODEL.md §3).
+/// Limb model (docs/model.md §3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum LimbModel {
     /// Massless spring ∥ damper: impedance `z = c + k/(jω)`.
@@ -81,7 +81,7 @@ pub struct Limb {
 
 impl Limb {
     /// Interface flexibility (mobility) of the massless limb,
-    /// `y = jω/(k + jωc) = 1/z` (MODEL.md §3).
+    /// `y = jω/(k + jωc) = 1/z` (docs/model.md §3).
     pub fn flexibility(&self, omega: f64) -> C64 {
         J * omega / C64::new(self.stiffness, omega * self.damping)
     }
@@ -113,7 +113,7 @@ pub enum Foundation {
     Tabulated(TabulatedMobility),
 }
 
-/// Complex amplitudes and powers of one harmonic case (MODEL.md §1 signs,
+/// Complex amplitudes and powers of one harmonic case (docs/model.md §1 signs,
 /// e^{jωt}, SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Response {
@@ -165,7 +165,7 @@ pub struct Model {
     pub limbs: [Limb; 6],
     /// The foundation.
     pub foundation: Foundation,
-    /// `J_S` (MODEL.md §3).
+    /// `J_S` (docs/model.md §3).
     pub J_S: Matrix6<f64>,
     /// `diag(D) = S_iz`.
     pub d: [f64; 6],
@@ -265,7 +265,7 @@ impl Model {
         Ok(2.0 * PI * f_hz)
     }
 
-    /// Foundation mobility at the joints, transverse (Eq. 28, MODEL.md §3):
+    /// Foundation mobility at the joints, transverse (Eq. 28, docs/model.md §3):
     /// the bare foundation's γ_b with the joint masses added as impedances,
     /// `γ = (γ_b⁻¹ + jω diag m)⁻¹`, evaluated as `(I + jω γ_b diag m)⁻¹ γ_b`
     /// (no inverse of γ_b, so a rigid foundation gives γ = 0). Allocation-free.
@@ -294,7 +294,7 @@ impl Model {
         Ok(Matrix6::from_fn(|i, j| x[i][j]))
     }
 
-    /// Source mobility in axial coordinates (Eq. 22, MODEL.md §3):
+    /// Source mobility in axial coordinates (Eq. 22, docs/model.md §3):
     /// `α = [[Y_S, Y_S J_Sᵀ], [J_S Y_S, J_S Y_S J_Sᵀ]]`.
     pub fn alpha(&self, omega: f64) -> SMatrix<C64, 12, 12> {
         let ys = self.source.mobility(omega);
@@ -308,7 +308,7 @@ impl Model {
     }
 
     /// The harmonic response to a source wrench `force` at `f_hz`
-    /// (MODEL.md §4, the sequential formulation of Eq. 29–36, generalised to
+    /// (docs/model.md §4, the sequential formulation of Eq. 29–36, generalised to
     /// massless limbs). Allocation-free: this is the sweep's hot path.
     pub fn solve(&self, f_hz: f64, force: &Vector6<C64>) -> Result<Response, Error> {
         let omega = Self::omega(f_hz)?;
@@ -480,7 +480,7 @@ impl Model {
     }
 
     /// The paper's sequential formulation, literally (Eq. 29–36 in axial
-    /// coordinates, MODEL.md §4.1), returning (Ξ, Θ) with
+    /// coordinates, docs/model.md §4.1), returning (Ξ, Θ) with
     /// `F_C,ax = −Ξ Θ F_S` and `F_A = Θ F_S`. For massless limbs the limit
     /// β → spring-damper is used (Ξ = I, `β11 − β12 Ξ → −(γ_ax + diag y)`).
     pub fn xi_theta(&self, f_hz: f64) -> Result<(Matrix6<C64>, Matrix6<C64>), Error> {
@@ -497,7 +497,7 @@ impl Model {
         Ok((xi, theta))
     }
 
-    /// Dual assembly with the limbs as interface (LM-FBS, MODEL.md §4.2):
+    /// Dual assembly with the limbs as interface (LM-FBS, docs/model.md §4.2):
     /// `Y = blkdiag(Y_S, γ, β_rods)`, signed Boolean/geometric `Bm`,
     /// `λ = (Bm Y Bmᵀ + diag y)⁻¹ Bm Y F_ext`, `u = Y (F_ext − Bmᵀ λ)`.
     /// Rod limbs are substructures of their own with rigid interfaces at both
@@ -535,7 +535,7 @@ impl Model {
     /// The coupled mobility of Eq. 37, `[v_S; v_C] = Γ [F_S; F_C]` with F_C
     /// here an external transverse force on the plate at the joints:
     /// `Γ = Y − Y Bmᵀ (Bm Y Bmᵀ + diag y)⁻¹ Bm Y` restricted to the source
-    /// and joint DOFs (MODEL.md §4.2).
+    /// and joint DOFs (docs/model.md §4.2).
     pub fn coupled_mobility(&self, f_hz: f64) -> Result<SMatrix<C64, 12, 12>, Error> {
         let omega = Self::omega(f_hz)?;
         let gamma = self.foundation_mobility(omega)?;

@@ -1,6 +1,6 @@
 //! A foundation given as a table: the 6×6 transverse mobility at the bottom
 //! joints against frequency (measured, or from a finite-element model),
-//! interpolated linearly in frequency (MODEL.md §3, "tabulated").
+//! interpolated linearly in frequency (docs/model.md §3, "tabulated").
 //!
 //! File format (CSV, `#` starts a comment line, an optional header line):
 //! one row per frequency, strictly increasing, 73 columns:

@@ -1,4 +1,4 @@
-//! Exact time stepping of the realisation of MODEL.md §5 under held inputs
+//! Exact time stepping of the realisation of docs/model.md §5 under held inputs
 //! and an internal cosine excitation.
 //!
 //! The first-order system `ẋ = A x + B u` (u: the source wrench F_S) is
@@ -685,7 +685,7 @@ fn solve_small(a: &mut [[f64; 4]; 4], b: &mut [f64; 4], m: usize) -> [f64; 4] {
     x
 }
 
-/// The instantaneous outputs of MODEL.md §5 / FMU.md §2.
+/// The instantaneous outputs of docs/model.md §5 / docs/fmus.md §2.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Outputs {
     /// Source twist at c `[vx, vy, vz, ωx, ωy, ωz]`.

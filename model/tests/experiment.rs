@@ -1,4 +1,4 @@
-//! MODEL.md §7: processing a virtual hammer test of the paper preset
+//! docs/model.md §7: processing a virtual hammer test of the paper preset
 //! recovers the model's power flow and transmissibility; noise shows in the
 //! coherence; a pure tone gives the harmonic powers; bad recordings and
 //! descriptions are refused with file, line and channel.

@@ -1,4 +1,4 @@
-//! MODEL.md §6: the invariants every implementation must pass (those that
+//! docs/model.md §6: the invariants every implementation must pass (those that
 //! need no time stepping), each with an explicit tolerance.
 
 mod common;

@@ -1,5 +1,5 @@
 //! The exact stepper against the mobility model and against an independent
-//! dense zero-order-hold solution built here from M, C, K (MODEL.md §5–§6).
+//! dense zero-order-hold solution built here from M, C, K (docs/model.md §5–§6).
 
 mod common;
 

@@ -1,6 +1,6 @@
 """Runs `isolator case --json` on the paper preset and on other configs of
 the same schema and compares every number with the independent numpy/scipy
-implementation in reference_model.py (tolerance 1e-6 relative, MODEL.md).
+implementation in reference_model.py (tolerance 1e-6 relative, docs/model.md).
 
 usage: python check_cli.py path/to/isolator
 """

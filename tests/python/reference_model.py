@@ -1,10 +1,10 @@
-"""An independent implementation of the isolator model of MODEL.md (§2-§4),
+"""An independent implementation of the isolator model of docs/model.md (§2-§4),
 written from the spec with numpy and scipy (scipy.special Bessel functions,
 brentq roots, adaptive quadrature for the mode normalisation, the dual
 assembly with rod limbs as substructures). It shares no code with the Rust
 crate; the validation compares the two.
 
-Conventions (MODEL.md §1): SI units, z down, axial force positive in tension,
+Conventions (docs/model.md §1): SI units, z down, axial force positive in tension,
 complex amplitudes with exp(j w t).
 """
 
@@ -203,7 +203,7 @@ class Isolator:
         zc = np.sqrt(ks * self.ml[i])
         return -1j / (zc * np.sin(kl)) * np.array([[np.cos(kl), 1.0], [1.0, np.cos(kl)]])
 
-    # --- dual assembly (MODEL.md §4.2) ----------------------------------
+    # --- dual assembly (docs/model.md §4.2) ----------------------------------
     def solve(self, f_hz, FS):
         w = 2 * math.pi * f_hz
         rods = [i for i in range(6) if self.ml[i] > 0]

@@ -684,7 +684,7 @@ pub struct Instance<'a> {
     _callbacks: Box<CallbackFunctions>,
 }
 
-// An instance may be moved to another thread (FMU.md §3), never shared.
+// An instance may be moved to another thread (docs/fmus.md §3), never shared.
 unsafe impl Send for Instance<'_> {}
 
 impl Instance<'_> {

@@ -446,7 +446,7 @@ fn the_source_obeys_newton_euler_under_ramps_and_its_internal_cosine() {
 fn the_plate_follows_the_foundation_mobility_of_the_frequency_domain_model() {
     // cosine forces at A1 and A4 from rest; after the transient the joint
     // velocities are Re[γ F e^{jωt}] with γ from Model::foundation_mobility
-    // (modal sum, residual flexibility and joint masses, MODEL.md §3). The
+    // (modal sum, residual flexibility and joint masses, docs/model.md §3). The
     // plate alone has only its modal damping ζ = η/2 = 0.01, and its lowest
     // mode, loaded by the joint masses, is at a few hertz: 32 s bring the
     // transient below the O((ωh)²) ≈ 2e-4 of the first-order hold of the

@@ -1,4 +1,4 @@
-//! `cargo xtask fmu`: builds the four FMUs in `target/fmu/` (FMU.md §1) from
+//! `cargo xtask fmu`: builds the four FMUs in `target/fmu/` (docs/fmus.md §1) from
 //! their variable tables (plain Rust data, the library is never loaded), the
 //! template in `modelDescription-template/`, the compiled cdylibs (one per
 //! modelIdentifier, selected by a cargo feature) and the config, then the
