@@ -60,3 +60,10 @@ pub fn atan2(y: f64, x: f64) -> f64 {
 pub fn norm(z: C64) -> f64 {
     libm::hypot(z.re, z.im)
 }
+
+/// e^{jx} = cos x + j sin x (the phase of the internal excitation).
+#[inline]
+pub fn cis(x: f64) -> C64 {
+    let (s, c) = libm::sincos(x);
+    C64::new(c, s)
+}

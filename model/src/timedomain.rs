@@ -771,7 +771,7 @@ impl Stepper {
         let n = model.n;
         let mut w = DVector::<f64>::zeros(n);
         if let (Some(s), false) = (&model.excitation, steady) {
-            let rot = C64::from_polar(1.0, s.omega * t0);
+            let rot = portable::cis(s.omega * t0);
             for i in 0..n {
                 w[i] = -(s.Z[i] * rot).re;
             }
@@ -853,7 +853,7 @@ impl Stepper {
 
     fn rot(&self) -> C64 {
         match &self.model.excitation {
-            Some(s) => C64::from_polar(1.0, s.omega * self.state.t),
+            Some(s) => portable::cis(s.omega * self.state.t),
             None => C64::new(1.0, 0.0),
         }
     }
@@ -943,7 +943,7 @@ impl Stepper {
         let st = &mut self.state;
         if let Some(ex) = &self.model.excitation {
             // cross terms against the transient, with the phase of the step start
-            let rot = C64::from_polar(1.0, ex.omega * st.t);
+            let rot = portable::cis(ex.omega * st.t);
             let mut ci = C64::new(0.0, 0.0);
             let mut cd = C64::new(0.0, 0.0);
             let mut co = C64::new(0.0, 0.0);
@@ -958,7 +958,7 @@ impl Stepper {
             // steady × steady, analytic: ∫ Re(A e^{jΩt}) Re(B e^{jΩt}) dt
             let t1 = st.t + h;
             let two = 2.0 * ex.omega;
-            let osc = (C64::from_polar(1.0, two * t1) - C64::from_polar(1.0, two * st.t)) / C64::new(0.0, two);
+            let osc = (portable::cis(two * t1) - portable::cis(two * st.t)) / C64::new(0.0, two);
             let mut av = C64::new(0.0, 0.0); // a·V
             for i in 0..6 {
                 av += ex.Y[R_VS + i] * ex.a[i];

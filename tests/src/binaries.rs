@@ -5,7 +5,7 @@
 //! machine can load the binary, so the packager and the tests both ask it.
 
 use object::read::macho::{FatArch, MachOFatFile32, MachOFatFile64};
-use object::{Architecture, BinaryFormat, Object, ObjectSymbol};
+use object::{Architecture, BinaryFormat, Object};
 use std::collections::BTreeSet;
 
 /// One architecture slice of a binary.
@@ -65,16 +65,6 @@ fn slice(data: &[u8]) -> Result<Slice, String> {
             _ => name,
         };
         exports.insert(name);
-    }
-    if format == BinaryFormat::Elf {
-        // an ELF library's exports are its defined global dynamic symbols
-        for s in file.dynamic_symbols() {
-            if s.is_definition() && s.is_global() {
-                if let Ok(n) = s.name() {
-                    exports.insert(n.to_string());
-                }
-            }
-        }
     }
     let mut imports = Vec::new();
     let mut libraries = BTreeSet::new();
@@ -201,7 +191,7 @@ pub fn check(platform: &str, data: &[u8], exports: &[&str], glibc_floor: Option<
             .iter()
             .filter(|l| match platform {
                 "win64" => !ships_with_windows(l),
-                "darwin64" => !ships_with_macos(l) && !l.starts_with("@rpath/"),
+                "darwin64" => !ships_with_macos(l),
                 _ => false,
             })
             .collect();

@@ -154,12 +154,21 @@ pub fn choose(
     }
     match requested {
         None if Platform::ALL.iter().all(|p| usable(*p)) => Ok((Platform::ALL.to_vec(), None)),
-        None => Ok((
-            vec![Platform::Linux64],
-            Some(format!(
-                "note: cross tools not found: built linux64 only, for this machine's glibc; {HOW}, then cargo xtask fmu, for win64, darwin64 and the glibc 2.17 floor"
-            )),
-        )),
+        None => {
+            let what = match cross {
+                None => "cross tools not found: built linux64 only, for this machine's glibc".to_string(),
+                Some(c) => {
+                    let missing: Vec<&str> = Platform::ALL.iter().flat_map(|p| c.missing(*p)).collect();
+                    format!("rustup targets {} missing: built linux64 only", missing.join(", "))
+                }
+            };
+            Ok((
+                vec![Platform::Linux64],
+                Some(format!(
+                    "note: {what}; {HOW}, then cargo xtask fmu, for win64, darwin64 and the glibc 2.17 floor"
+                )),
+            ))
+        }
         Some(list) => {
             for p in list {
                 if *p != Platform::Linux64 && !usable(*p) {
