@@ -70,6 +70,14 @@ impl Mount {
         std::array::from_fn(|i| self.s[i].dot(&(top[self.top_joint[i]] - bottom[i])))
     }
 
+    /// Forces for elongations `e` (instead of the state) and the given
+    /// velocities (the same law as [`Mount::forces`]).
+    pub fn forces_at(&self, e: &[f64; 6], top: &[Vector3<f64>; 3], bottom: &[Vector3<f64>; 6]) -> MountForces {
+        let mut m = self.clone();
+        m.elongation = *e;
+        m.forces(top, bottom)
+    }
+
     /// Forces for the current elongations and the given velocities:
     /// `f = k e + c ė`; a limb in tension pulls its top joint with −f S and
     /// its bottom joint with +f S (docs/model.md §1).
@@ -250,6 +258,25 @@ impl RigidSource {
         (rate, std::array::from_fn(|j| a + alpha.cross(&self.arm[j])))
     }
 
+    /// The twist rate the forces and wrench alone cause, `M⁻¹ g` (no
+    /// internal excitation): the source's input Jacobian applied to them.
+    pub fn forced_acceleration(&self, joint_forces: &[Vector3<f64>; 3], wrench: &[f64; 6]) -> [f64; 6] {
+        let g = self.resultant(joint_forces, wrench);
+        std::array::from_fn(|k| g[k] / self.mass[k])
+    }
+
+    /// Velocities of the three top joints for a given twist at c.
+    pub fn joint_velocities_of(&self, twist: &[f64; 6]) -> [Vector3<f64>; 3] {
+        let v = Vector3::new(twist[0], twist[1], twist[2]);
+        let w = Vector3::new(twist[3], twist[4], twist[5]);
+        std::array::from_fn(|j| v + w.cross(&self.arm[j]))
+    }
+
+    /// The internal excitation's angular frequency Ω, rad/s.
+    pub fn omega(&self) -> f64 {
+        self.omega
+    }
+
     /// The diagonal of the source's mass matrix at c `[m, m, m, Jx, Jy, Jz]`.
     pub fn mass(&self) -> [f64; 6] {
         self.mass
@@ -267,6 +294,8 @@ pub struct PlateFoundation {
     ainvb: DMatrix<f64>,
     /// `A_z⁻² B_z`.
     a2b: DMatrix<f64>,
+    /// `B_z` (modal input matrix of the transverse joint forces).
+    bz: DMatrix<f64>,
     /// Joint velocity rows over the modal state (6 × n).
     cz: DMatrix<f64>,
     /// `C_z A_z⁻² B_z` (6 × 6).
@@ -330,7 +359,8 @@ impl PlateFoundation {
             .clone()
             .try_inverse()
             .ok_or_else(|| Error::field("", "singular modal basis of the plate"))?;
-        let ainvb = block_solve(&blocks, &(&tinv * &B))?;
+        let bz = &tinv * &B;
+        let ainvb = block_solve(&blocks, &bz)?;
         let a2b = block_solve(&blocks, &ainvb)?;
         let cz = &Cy * &Tm;
         let prod = &cz * &a2b;
@@ -339,6 +369,7 @@ impl PlateFoundation {
             blocks,
             ainvb,
             a2b,
+            bz,
             cz,
             cz_a2b: std::array::from_fn(|i| std::array::from_fn(|j| prod[(i, j)])),
             cz_b: std::array::from_fn(|i| std::array::from_fn(|j| czb[(i, j)])),
@@ -449,5 +480,75 @@ impl PlateFoundation {
         for j in 0..6 {
             self.held[j] += h * self.held_rate[j];
         }
+    }
+}
+
+/// The plate in total modal coordinates `z` (`ż = A_z z + B_z F`, joint
+/// velocities `C_z z`), for Model Exchange and Jacobians.
+impl PlateFoundation {
+    /// The total modal state `z = w − A_z⁻¹B_z F − A_z⁻²B_z Ḟ` now.
+    pub fn total_state(&self, z: &mut [f64]) {
+        for (r, zr) in z.iter_mut().enumerate().take(self.w.len()) {
+            let mut s = self.w[r];
+            for j in 0..6 {
+                s -= self.ainvb[(r, j)] * self.held[j] + self.a2b[(r, j)] * self.held_rate[j];
+            }
+            *zr = s;
+        }
+    }
+
+    /// Takes the total modal state `z` under transverse forces `f` (held
+    /// from now on, no ramp).
+    pub fn load_total_state(&mut self, z: &[f64], f: [f64; 6]) {
+        for r in 0..self.w.len() {
+            let mut s = z[r];
+            for j in 0..6 {
+                s += self.ainvb[(r, j)] * f[j];
+            }
+            self.w[r] = s;
+        }
+        self.held = f;
+        self.held_rate = [0.0; 6];
+    }
+
+    /// `ż = A_z z + B_z f` for transverse joint forces `f`.
+    pub fn modal_rate(&self, z: &[f64], f: &[f64; 6], out: &mut [f64]) {
+        for b in &self.blocks {
+            match *b {
+                Block::Real { offset, sigma } => out[offset] = sigma * z[offset],
+                Block::Pair { offset, sigma, omega } => {
+                    let (a, c) = (z[offset], z[offset + 1]);
+                    out[offset] = sigma * a + omega * c;
+                    out[offset + 1] = -omega * a + sigma * c;
+                }
+            }
+        }
+        for j in 0..6 {
+            if f[j] != 0.0 {
+                for (r, o) in out.iter_mut().enumerate() {
+                    *o += self.bz[(r, j)] * f[j];
+                }
+            }
+        }
+    }
+
+    /// Transverse joint velocities `C_z z`.
+    pub fn velocities_of(&self, z: &[f64]) -> [f64; 6] {
+        std::array::from_fn(|i| (0..z.len()).map(|r| self.cz[(i, r)] * z[r]).sum())
+    }
+
+    /// A scale of each modal coordinate: its largest static response to a
+    /// unit joint force (1 where that vanishes).
+    pub fn nominals(&self) -> Vec<f64> {
+        (0..self.w.len())
+            .map(|r| {
+                let s = (0..6).fold(0.0f64, |m, j| m.max(self.ainvb[(r, j)].abs()));
+                if s > 0.0 && s.is_finite() {
+                    s
+                } else {
+                    1.0
+                }
+            })
+            .collect()
     }
 }

@@ -27,6 +27,7 @@
 pub mod bessel;
 pub mod components;
 pub mod config;
+pub mod dynamics;
 mod dense6;
 pub mod error;
 pub mod experiment;

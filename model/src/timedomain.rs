@@ -99,6 +99,16 @@ pub struct TimeDomainModel {
     ms: [f64; 6],
     excitation: Option<Steady>,
     t_matrix: DMatrix<f64>,
+    /// `B_z = T⁻¹ B` (modal input matrix of the source wrench).
+    Bz: DMatrix<f64>,
+    /// Feedthrough of the output rows, `y = R z + Ru u`.
+    Ru: DMatrix<f64>,
+    /// A scale of each modal coordinate (docs/fmus.md §5).
+    nominal: Vec<f64>,
+    /// Row-major rows v_S, F_C, ė, v_C (24 × n) over z and their feedthrough
+    /// (24 × 6): what the three powers need, laid out for speed.
+    power_rows: Vec<f64>,
+    power_feed: Vec<f64>,
 }
 
 #[derive(Debug, Clone)]
@@ -250,6 +260,27 @@ impl TimeDomainModel {
             }
             None => None,
         };
+        let nominal = modal_nominals(&AinvB, excitation.as_ref().map(|e| &e.Z));
+        // v_S, F_C = d (k e + c ė), ė, v_C over z, row-major
+        let prow = |r: usize, j: usize, M: &DMatrix<f64>| -> f64 {
+            match r {
+                0..=5 => M[(R_VS + r, j)],
+                6..=11 => {
+                    let i = r - 6;
+                    real.d[i] * (real.k[i] * M[(R_E + i, j)] + c[i] * M[(R_ED + i, j)])
+                }
+                12..=17 => M[(R_ED + r - 12, j)],
+                _ => M[(R_VC + r - 18, j)],
+            }
+        };
+        let power_rows: Vec<f64> = (0..24)
+            .flat_map(|r| (0..n).map(move |j| (r, j)))
+            .map(|(r, j)| prow(r, j, &R))
+            .collect();
+        let power_feed: Vec<f64> = (0..24)
+            .flat_map(|r| (0..6).map(move |j| (r, j)))
+            .map(|(r, j)| prow(r, j, &Rux))
+            .collect();
         Ok(TimeDomainModel {
             n,
             blocks,
@@ -262,8 +293,13 @@ impl TimeDomainModel {
             c,
             d: real.d,
             ms,
+            nominal,
             excitation,
             t_matrix: T,
+            Bz,
+            Ru: Rux,
+            power_rows,
+            power_feed,
         })
     }
 
@@ -1062,6 +1098,197 @@ impl Stepper {
         o.energy_dissipated = self.state.e_diss + e_diss;
         o.energy_out = self.state.e_out + e_out;
         o
+    }
+}
+
+/// The scale of each modal coordinate: the largest of its static response
+/// to a unit input and its steady amplitude under the internal excitation
+/// (1 where both vanish), for an integrator's absolute tolerances.
+fn modal_nominals(AinvB: &DMatrix<f64>, steady: Option<&DVector<C64>>) -> Vec<f64> {
+    (0..AinvB.nrows())
+        .map(|i| {
+            let mut s = AinvB.row(i).iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            if let Some(Z) = steady {
+                s = s.max(portable::norm(Z[i]));
+            }
+            if s > 0.0 && s.is_finite() {
+                s
+            } else {
+                1.0
+            }
+        })
+        .collect()
+}
+
+/// The realisation in total modal coordinates `z` (`x = T z`), for Model
+/// Exchange and Jacobians: `ż = A_z z + B_z F_S(t)`, output rows
+/// `y = R z + Ru F_S(t)`, `F_S(t) = u + a cos Ωt` (docs/model.md §5).
+impl TimeDomainModel {
+    /// The total source wrench `u + a cos Ωt` at time `t`.
+    pub fn total_wrench(&self, u: &[f64; 6], t: f64) -> [f64; 6] {
+        match &self.excitation {
+            Some(ex) => {
+                let c = portable::cos(ex.omega * t);
+                std::array::from_fn(|i| u[i] + ex.a[i] * c)
+            }
+            None => *u,
+        }
+    }
+
+    /// `d/dt` of the internal excitation at `t`, `−a Ω sin Ωt`.
+    pub fn excitation_rate(&self, t: f64) -> [f64; 6] {
+        match &self.excitation {
+            Some(ex) => {
+                let s = portable::sin(ex.omega * t);
+                std::array::from_fn(|i| -ex.a[i] * ex.omega * s)
+            }
+            None => [0.0; 6],
+        }
+    }
+
+    /// `ż = A_z z + B_z f` for the total wrench `f`.
+    pub fn modal_rate(&self, z: &[f64], f: &[f64; 6], out: &mut [f64]) {
+        self.rate(z, out);
+        let bz = self.Bz.as_slice();
+        for j in 0..6 {
+            if f[j] != 0.0 {
+                let col = &bz[j * self.n..(j + 1) * self.n];
+                for (o, b) in out.iter_mut().zip(col) {
+                    *o += b * f[j];
+                }
+            }
+        }
+    }
+
+    /// The output rows `R z + Ru f` for the total wrench `f`, in the
+    /// order v_S, v_C, e, ė, q_S, q_C (6 each).
+    pub fn total_rows(&self, z: &[f64], f: &[f64; 6], out: &mut [f64; ROWS]) {
+        *out = [0.0; ROWS];
+        let rs = self.R.as_slice();
+        for (j, zj) in z.iter().enumerate() {
+            if *zj != 0.0 {
+                let col = &rs[j * ROWS..(j + 1) * ROWS];
+                for r in 0..ROWS {
+                    out[r] += col[r] * zj;
+                }
+            }
+        }
+        for j in 0..6 {
+            if f[j] != 0.0 {
+                for r in 0..ROWS {
+                    out[r] += self.Ru[(r, j)] * f[j];
+                }
+            }
+        }
+    }
+
+    /// The three powers `[p_in, p_out, p_diss]` at total modal state `z`
+    /// under the total wrench `f` (docs/model.md §5): `F_S·v_S`, `F_C·v_C`,
+    /// `Σ c_i ė_i²`. Allocation-free; 24 dot products of length n.
+    pub fn powers(&self, z: &[f64], f: &[f64; 6]) -> [f64; 3] {
+        let n = self.n;
+        let mut r = [0.0f64; 24];
+        for (k, rk) in r.iter_mut().enumerate() {
+            let row = &self.power_rows[k * n..(k + 1) * n];
+            let mut acc = [0.0f64; 4];
+            let (rc, zc) = (row.chunks_exact(4), z[..n].chunks_exact(4));
+            let (rr, zr) = (rc.remainder(), zc.remainder());
+            for (a, b) in rc.zip(zc) {
+                for l in 0..4 {
+                    acc[l] += a[l] * b[l];
+                }
+            }
+            let mut s = acc[0] + acc[1] + acc[2] + acc[3];
+            for (a, b) in rr.iter().zip(zr) {
+                s += a * b;
+            }
+            let feed = &self.power_feed[k * 6..(k + 1) * 6];
+            for j in 0..6 {
+                s += feed[j] * f[j];
+            }
+            *rk = s;
+        }
+        let mut p = [0.0; 3];
+        for i in 0..6 {
+            p[0] += f[i] * r[i];
+            p[1] += r[6 + i] * r[18 + i];
+            p[2] += self.c[i] * r[12 + i] * r[12 + i];
+        }
+        p
+    }
+
+    /// Scales of the modal coordinates (see `modal_nominals`).
+    pub fn nominals(&self) -> &[f64] {
+        &self.nominal
+    }
+
+    /// Limb stiffnesses, dampings and `S_iz` the rows combine with.
+    pub fn limb_constants(&self) -> ([f64; 6], [f64; 6], [f64; 6]) {
+        (self.k, self.c, self.d)
+    }
+
+    /// The mean power of the internal excitation's steady state, W (0
+    /// without excitation).
+    pub fn steady_power(&self) -> f64 {
+        match &self.excitation {
+            Some(ex) => 0.5 * (0..6).map(|i| (ex.Y[R_VS + i] * ex.a[i]).re).sum::<f64>(),
+            None => 0.0,
+        }
+    }
+}
+
+/// Row offsets of [`TimeDomainModel::total_rows`]: v_S, v_C, e, ė, q_S, q_C.
+pub const ROW_OFFSETS: [usize; 6] = [R_VS, R_VC, R_E, R_ED, R_QS, R_QC];
+
+/// Number of output rows of [`TimeDomainModel::total_rows`].
+pub const N_ROWS: usize = ROWS;
+
+impl Stepper {
+    /// The total modal state `z = w − A_z⁻¹B_z u + Re(Z e^{jΩt})` now.
+    pub fn total_state(&self, z: &mut [f64]) {
+        let m = &self.model;
+        let rot = self.rot();
+        for i in 0..m.n {
+            let mut s = self.state.w[i];
+            for j in 0..6 {
+                s -= m.AinvB[(i, j)] * self.state.u[j];
+            }
+            if let Some(ex) = &m.excitation {
+                s += (ex.Z[i] * rot).re;
+            }
+            z[i] = s;
+        }
+    }
+
+    /// Takes the total modal state `z`, held wrench `u` and the energies
+    /// `[in, out, diss]` accumulated so far (the inverse of
+    /// [`Stepper::total_state`] and [`Stepper::outputs`]'s energies).
+    pub fn load_total_state(&mut self, z: &[f64], u: [f64; 6], energies: [f64; 3]) -> Result<(), Error> {
+        let m = self.model.clone();
+        if z.len() != m.n {
+            return Err(Error::field(
+                "state",
+                format!("has {} modal states, this model {}", z.len(), m.n),
+            ));
+        }
+        let rot = self.rot();
+        for i in 0..m.n {
+            let mut s = z[i];
+            for j in 0..6 {
+                s += m.AinvB[(i, j)] * u[j];
+            }
+            if let Some(ex) = &m.excitation {
+                s -= (ex.Z[i] * rot).re;
+            }
+            self.state.w[i] = s;
+        }
+        self.state.u = u;
+        self.open_segment();
+        // right after a segment opens its telescoping terms vanish
+        self.state.e_in = energies[0];
+        self.state.e_out = energies[1];
+        self.state.e_diss = energies[2];
+        Ok(())
     }
 }
 

@@ -1,0 +1,779 @@
+//! One contract for the four time-domain models the FMUs export
+//! (docs/fmus.md §1, §5): the whole isolator and its three components.
+//!
+//! Every one is a linear time-invariant system with an optional internal
+//! cosine excitation,
+//!
+//! ```text
+//! ẋ = A x + B u + b(t),      y = C x + D u + d(t)      (docs/model.md §5)
+//! ```
+//!
+//! (the whole isolator adds three powers, quadratic in x and u, and their
+//! integrals, the energies). [`Dynamics`] gives both ways of running it:
+//! co-simulation (`step`, exact for inputs held or varying linearly over
+//! the step) and model exchange (`states`, `set_states`, `derivatives`:
+//! the importer integrates). Both work on one object and may be mixed: the
+//! representation follows the last call. Jacobians are exact
+//! ([`Dynamics::directional`]: `A δx + B δu`, `C δx + D δu`).
+//!
+//! Inputs, outputs and states are slices; their layouts are the constants
+//! of [`layout`].
+
+use crate::components::{Mount, PlateFoundation, RigidSource};
+use crate::error::Error;
+use crate::system::Model;
+use crate::timedomain::{CosineExcitation, Stepper, StepperState, TimeDomainModel, N_ROWS, ROW_OFFSETS};
+use nalgebra::Vector3;
+use std::sync::Arc;
+
+/// Where each input, output and state lives in the slices.
+pub mod layout {
+    /// Whole isolator, outputs: source twist `v_S` (6).
+    pub const SYS_TWIST: usize = 0;
+    /// Axial forces `f` (6).
+    pub const SYS_AXIAL: usize = 6;
+    /// Transverse joint velocities `v_C` (6).
+    pub const SYS_JOINT_V: usize = 12;
+    /// Transverse joint forces `F_C` (6).
+    pub const SYS_JOINT_F: usize = 18;
+    /// Powers in, out, dissipated (3).
+    pub const SYS_POWER: usize = 24;
+    /// Energies in, out, dissipated (3): the costly outputs.
+    pub const SYS_ENERGY: usize = 27;
+    /// Number of outputs of the whole isolator.
+    pub const SYS_OUTPUTS: usize = 30;
+    /// Mount outputs: forces on the top joints (3 × xyz).
+    pub const MOUNT_TOP_F: usize = 0;
+    /// Forces on the bottom joints (6 × xyz).
+    pub const MOUNT_BOTTOM_F: usize = 9;
+    /// Axial forces (6).
+    pub const MOUNT_AXIAL: usize = 27;
+    /// Number of mount outputs.
+    pub const MOUNT_OUTPUTS: usize = 33;
+    /// Source outputs: top-joint velocities (3 × xyz).
+    pub const SOURCE_TOP_V: usize = 0;
+    /// The twist at c (6).
+    pub const SOURCE_TWIST: usize = 9;
+    /// Number of source outputs.
+    pub const SOURCE_OUTPUTS: usize = 15;
+    /// Plate outputs: bottom-joint velocities (6 × xyz).
+    pub const PLATE_OUTPUTS: usize = 18;
+}
+
+/// What a model stores in an FMU state.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Saved {
+    /// The whole system's stepper.
+    Isolator(StepperState),
+    /// A component: time and its state vector.
+    Component {
+        /// Time, s.
+        t: f64,
+        /// Mount: the six elongations; source: the twist; plate: the modal
+        /// state, then the held forces and their rates.
+        x: Vec<f64>,
+    },
+}
+
+/// A linear time-domain model run by an FMU, in co-simulation or model
+/// exchange (see the module documentation).
+pub trait Dynamics: Send {
+    /// Number of inputs.
+    fn n_inputs(&self) -> usize;
+    /// Number of outputs.
+    fn n_outputs(&self) -> usize;
+    /// Outputs `0..n_cheap_outputs()` cost O(n) together; the rest (the
+    /// energies) more, and are computed only when asked for.
+    fn n_cheap_outputs(&self) -> usize {
+        self.n_outputs()
+    }
+    /// Number of continuous states (model exchange).
+    fn n_states(&self) -> usize;
+    /// Whether [`Dynamics::step`] uses the input rates (first-order hold).
+    fn interpolates_inputs(&self) -> bool;
+    /// Time, s.
+    fn time(&self) -> f64;
+    /// Sets the time without changing the state.
+    fn set_time(&mut self, t: f64);
+    /// Outputs now for inputs `u` (all of them if `all`, else the costly
+    /// ones are NaN).
+    fn outputs(&mut self, u: &[f64], y: &mut [f64], all: bool);
+    /// First time derivatives of the outputs now, for inputs `u` changing
+    /// at `du`.
+    fn output_rates(&mut self, u: &[f64], du: &[f64], dy: &mut [f64]);
+    /// Advances by `h` under inputs `u + du τ`, exactly.
+    fn step(&mut self, h: f64, u: &[f64], du: &[f64]);
+    /// The continuous state now (inputs `u` held).
+    fn states(&mut self, u: &[f64], x: &mut [f64]);
+    /// Takes the continuous state `x` (inputs `u`).
+    fn set_states(&mut self, u: &[f64], x: &[f64]);
+    /// `ẋ` now for inputs `u`.
+    fn derivatives(&mut self, u: &[f64], dx: &mut [f64]);
+    /// A positive scale of each state (for absolute tolerances).
+    fn nominals(&self, x: &mut [f64]);
+    /// The exact directional derivatives at the current point: for a
+    /// change `dx` of the state and `du` of the inputs, the change of the
+    /// state derivative `d_rate` and of the outputs `d_y`.
+    fn directional(&mut self, u: &[f64], dx: &[f64], du: &[f64], d_rate: &mut [f64], d_y: &mut [f64]);
+    /// The state to store.
+    fn save(&mut self) -> Saved;
+    /// Restores a stored state.
+    fn restore(&mut self, s: &Saved) -> Result<(), Error>;
+    /// Back to rest at `t0` with inputs `u` (or, where the model knows it,
+    /// on the internal excitation's steady state if `steady`).
+    fn restart(&mut self, t0: f64, u: &[f64], steady: bool);
+    /// A copy.
+    fn boxed(&self) -> Box<dyn Dynamics>;
+}
+
+fn vec3s<const N: usize>(u: &[f64]) -> [Vector3<f64>; N] {
+    std::array::from_fn(|j| Vector3::new(u[3 * j], u[3 * j + 1], u[3 * j + 2]))
+}
+
+fn put3(y: &mut [f64], at: usize, v: &[Vector3<f64>]) {
+    for (j, x) in v.iter().enumerate() {
+        y[at + 3 * j..at + 3 * j + 3].copy_from_slice(x.as_slice());
+    }
+}
+
+fn wrong_state(n: usize, want: usize) -> Error {
+    Error::field("", format!("the stored state has {n} values, this model needs {want}"))
+}
+
+// ---------------------------------------------------------------- isolator
+
+/// The whole isolator (docs/model.md §5): the source wrench in; twist,
+/// axial forces, joint velocities and forces, powers and energies out.
+/// Continuous states: the total modal coordinates `z` (`x = T z`), then
+/// the three energies (whose derivatives are the powers).
+#[derive(Clone)]
+pub struct IsolatorDynamics {
+    stepper: Stepper,
+    /// Model-exchange representation `(z, energies)`, authoritative while set.
+    cont: Option<(Vec<f64>, [f64; 3])>,
+    scratch: Vec<f64>,
+}
+
+impl IsolatorDynamics {
+    /// The isolator of `model` with the internal excitation, at rest at `t0`.
+    pub fn new(model: &Model, excitation: CosineExcitation, t0: f64) -> Result<Self, Error> {
+        let td = Arc::new(TimeDomainModel::new(model, Some(excitation))?);
+        let n = td.n_states();
+        Ok(IsolatorDynamics {
+            stepper: Stepper::new(td, t0, [0.0; 6], false),
+            cont: None,
+            scratch: vec![0.0; 2 * n],
+        })
+    }
+
+    /// The time-domain model it runs.
+    pub fn model(&self) -> &Arc<TimeDomainModel> {
+        self.stepper.model()
+    }
+
+    fn m(&self) -> usize {
+        self.stepper.model().n_states()
+    }
+
+    /// The total modal state into `self.scratch[..n]`.
+    fn load_z(&mut self) {
+        let n = self.m();
+        match &self.cont {
+            Some((z, _)) => self.scratch[..n].copy_from_slice(z),
+            None => {
+                let (z, _) = self.scratch.split_at_mut(n);
+                self.stepper.total_state(z);
+            }
+        }
+    }
+
+    fn flush(&mut self, u: [f64; 6]) {
+        if let Some((z, e)) = self.cont.take() {
+            self.stepper
+                .load_total_state(&z, u, e)
+                .expect("a state of the model's own size");
+        }
+    }
+
+    /// Outputs of rows `r` (and the powers) for the total wrench `f`.
+    fn fill_outputs(&self, r: &[f64; N_ROWS], f: &[f64; 6], y: &mut [f64]) {
+        use layout::*;
+        let [vs, vc, e, ed, _, _] = ROW_OFFSETS;
+        let (k, c, d) = self.model().limb_constants();
+        for i in 0..6 {
+            y[SYS_TWIST + i] = r[vs + i];
+            y[SYS_JOINT_V + i] = r[vc + i];
+            let fi = k[i] * r[e + i] + c[i] * r[ed + i];
+            y[SYS_AXIAL + i] = fi;
+            y[SYS_JOINT_F + i] = d[i] * fi;
+        }
+        let mut p = [0.0; 3];
+        for i in 0..6 {
+            p[0] += f[i] * y[SYS_TWIST + i];
+            p[1] += y[SYS_JOINT_F + i] * y[SYS_JOINT_V + i];
+            p[2] += c[i] * r[ed + i] * r[ed + i];
+        }
+        y[SYS_POWER..SYS_POWER + 3].copy_from_slice(&p);
+    }
+}
+
+fn six(u: &[f64]) -> [f64; 6] {
+    std::array::from_fn(|k| u[k])
+}
+
+impl Dynamics for IsolatorDynamics {
+    fn n_inputs(&self) -> usize {
+        6
+    }
+    fn n_outputs(&self) -> usize {
+        layout::SYS_OUTPUTS
+    }
+    fn n_cheap_outputs(&self) -> usize {
+        layout::SYS_ENERGY
+    }
+    fn n_states(&self) -> usize {
+        self.m() + 3
+    }
+    fn interpolates_inputs(&self) -> bool {
+        false
+    }
+    fn time(&self) -> f64 {
+        self.stepper.time()
+    }
+    fn set_time(&mut self, t: f64) {
+        self.stepper.set_time(t);
+    }
+
+    fn outputs(&mut self, u: &[f64], y: &mut [f64], all: bool) {
+        use layout::*;
+        let u = six(u);
+        if let Some((z, e)) = &self.cont {
+            let f = self.model().total_wrench(&u, self.time());
+            let mut r = [0.0; N_ROWS];
+            self.model().total_rows(z, &f, &mut r);
+            self.fill_outputs(&r, &f, y);
+            y[SYS_ENERGY..SYS_ENERGY + 3].copy_from_slice(e);
+            return;
+        }
+        self.stepper.set_input(u);
+        let o = self.stepper.outputs_with(all);
+        y[SYS_TWIST..SYS_TWIST + 6].copy_from_slice(&o.source_velocity);
+        y[SYS_AXIAL..SYS_AXIAL + 6].copy_from_slice(&o.axial_force);
+        y[SYS_JOINT_V..SYS_JOINT_V + 6].copy_from_slice(&o.joint_velocity);
+        y[SYS_JOINT_F..SYS_JOINT_F + 6].copy_from_slice(&o.joint_force);
+        y[SYS_POWER..SYS_POWER + 3].copy_from_slice(&[o.power_in, o.power_out, o.power_dissipated]);
+        y[SYS_ENERGY..SYS_ENERGY + 3].copy_from_slice(&[o.energy_in, o.energy_out, o.energy_dissipated]);
+    }
+
+    /// `ẏ` from `ż = A_z z + B_z f` and `ḟ = u̇ − a Ω sin Ωt`: the linear
+    /// outputs' rows `R ż + Ru ḟ`, the powers by the product rule, the
+    /// energies' rates are the powers.
+    fn output_rates(&mut self, u: &[f64], du: &[f64], dy: &mut [f64]) {
+        use layout::*;
+        let n = self.m();
+        self.load_z();
+        let t = self.time();
+        let m = self.model().clone();
+        let u = six(u);
+        let f = m.total_wrench(&u, t);
+        let rate = m.excitation_rate(t);
+        let fd: [f64; 6] = std::array::from_fn(|k| du[k] + rate[k]);
+        let (z, zd) = self.scratch.split_at_mut(n);
+        m.modal_rate(z, &f, zd);
+        let (mut r, mut rd) = ([0.0; N_ROWS], [0.0; N_ROWS]);
+        m.total_rows(z, &f, &mut r);
+        m.total_rows(zd, &fd, &mut rd);
+        let mut y = [0.0; SYS_OUTPUTS];
+        self.fill_outputs(&r, &f, &mut y);
+        self.fill_outputs(&rd, &fd, dy);
+        let ed = ROW_OFFSETS[3];
+        let (_, c, _) = m.limb_constants();
+        let (mut pin, mut pout, mut pd) = (0.0, 0.0, 0.0);
+        for i in 0..6 {
+            pin += fd[i] * y[SYS_TWIST + i] + f[i] * dy[SYS_TWIST + i];
+            pout += dy[SYS_JOINT_F + i] * y[SYS_JOINT_V + i] + y[SYS_JOINT_F + i] * dy[SYS_JOINT_V + i];
+            pd += 2.0 * c[i] * r[ed + i] * rd[ed + i];
+        }
+        dy[SYS_POWER..SYS_POWER + 3].copy_from_slice(&[pin, pout, pd]);
+        dy[SYS_ENERGY..SYS_ENERGY + 3].copy_from_slice(&y[SYS_POWER..SYS_POWER + 3]);
+    }
+
+    fn step(&mut self, h: f64, u: &[f64], _du: &[f64]) {
+        let u = six(u);
+        self.flush(u);
+        self.stepper.set_input(u);
+        self.stepper.step(h);
+    }
+
+    fn states(&mut self, u: &[f64], x: &mut [f64]) {
+        let n = self.m();
+        match &self.cont {
+            Some((z, e)) => {
+                x[..n].copy_from_slice(z);
+                x[n..n + 3].copy_from_slice(e);
+            }
+            None => {
+                self.stepper.set_input(six(u));
+                self.stepper.total_state(&mut x[..n]);
+                let o = self.stepper.outputs();
+                x[n..n + 3].copy_from_slice(&[o.energy_in, o.energy_out, o.energy_dissipated]);
+            }
+        }
+    }
+
+    fn set_states(&mut self, _u: &[f64], x: &[f64]) {
+        let n = self.m();
+        match &mut self.cont {
+            Some((z, e)) => {
+                z.copy_from_slice(&x[..n]);
+                e.copy_from_slice(&x[n..n + 3]);
+            }
+            None => self.cont = Some((x[..n].to_vec(), [x[n], x[n + 1], x[n + 2]])),
+        }
+    }
+
+    /// `ż = A_z z + B_z (u + a cos Ωt)`, then the powers as the energies'
+    /// rates.
+    fn derivatives(&mut self, u: &[f64], dx: &mut [f64]) {
+        let n = self.m();
+        if self.cont.is_none() {
+            self.load_z();
+        }
+        let m = self.stepper.model();
+        let f = m.total_wrench(&six(u), self.stepper.time());
+        let z = match &self.cont {
+            Some((z, _)) => &z[..],
+            None => &self.scratch[..n],
+        };
+        m.modal_rate(z, &f, &mut dx[..n]);
+        let p = m.powers(z, &f);
+        dx[n..n + 3].copy_from_slice(&p);
+    }
+
+    fn nominals(&self, x: &mut [f64]) {
+        let n = self.m();
+        x[..n].copy_from_slice(self.model().nominals());
+        let e = self.model().steady_power().abs();
+        let e = if e > 0.0 && e.is_finite() { e } else { 1e-6 };
+        x[n..n + 3].fill(e);
+    }
+
+    fn directional(&mut self, u: &[f64], dx: &[f64], du: &[f64], d_rate: &mut [f64], d_y: &mut [f64]) {
+        use layout::*;
+        let n = self.m();
+        self.load_z();
+        let m = self.model().clone();
+        let f = m.total_wrench(&six(u), self.time());
+        let df = six(du);
+        let (mut r, mut dr) = ([0.0; N_ROWS], [0.0; N_ROWS]);
+        m.total_rows(&self.scratch[..n], &f, &mut r);
+        m.total_rows(&dx[..n], &df, &mut dr);
+        m.modal_rate(&dx[..n], &df, &mut d_rate[..n]);
+        let mut y = [0.0; SYS_OUTPUTS];
+        self.fill_outputs(&r, &f, &mut y);
+        self.fill_outputs(&dr, &df, d_y);
+        let ed = ROW_OFFSETS[3];
+        let (_, c, _) = m.limb_constants();
+        let (mut pin, mut pout, mut pd) = (0.0, 0.0, 0.0);
+        for i in 0..6 {
+            pin += df[i] * y[SYS_TWIST + i] + f[i] * d_y[SYS_TWIST + i];
+            pout += d_y[SYS_JOINT_F + i] * y[SYS_JOINT_V + i] + y[SYS_JOINT_F + i] * d_y[SYS_JOINT_V + i];
+            pd += 2.0 * c[i] * r[ed + i] * dr[ed + i];
+        }
+        let p = [pin, pout, pd];
+        d_y[SYS_POWER..SYS_POWER + 3].copy_from_slice(&p);
+        d_y[SYS_ENERGY..SYS_ENERGY + 3].copy_from_slice(&dx[n..n + 3]);
+        d_rate[n..n + 3].copy_from_slice(&p);
+    }
+
+    fn save(&mut self) -> Saved {
+        let u = self.stepper.input();
+        self.flush(u);
+        Saved::Isolator(self.stepper.state().clone())
+    }
+
+    fn restore(&mut self, s: &Saved) -> Result<(), Error> {
+        match s {
+            Saved::Isolator(st) => {
+                self.cont = None;
+                self.stepper.set_state(st)
+            }
+            _ => Err(Error::field("", "the stored state belongs to another kind of model")),
+        }
+    }
+
+    fn restart(&mut self, t0: f64, u: &[f64], steady: bool) {
+        self.cont = None;
+        self.stepper = Stepper::new(self.stepper.model().clone(), t0, six(u), steady);
+    }
+
+    fn boxed(&self) -> Box<dyn Dynamics> {
+        Box::new(self.clone())
+    }
+}
+
+// ------------------------------------------------------------------- mount
+
+/// The six limbs (docs/fmus.md §1): top- then bottom-joint velocities in
+/// (27), forces on the top and bottom joints and the axial forces out
+/// (33). States: the six elongations, `ė_i = S_i·(v_B − v_A)`.
+#[derive(Clone)]
+pub struct MountDynamics {
+    /// The limbs and their elongations.
+    pub mount: Mount,
+    /// Time, s.
+    pub t: f64,
+}
+
+fn mount_ports(u: &[f64]) -> ([Vector3<f64>; 3], [Vector3<f64>; 6]) {
+    (vec3s::<3>(&u[..9]), vec3s::<6>(&u[9..27]))
+}
+
+fn put_mount(f: &crate::components::MountForces, y: &mut [f64]) {
+    put3(y, layout::MOUNT_TOP_F, &f.top);
+    put3(y, layout::MOUNT_BOTTOM_F, &f.bottom);
+    y[layout::MOUNT_AXIAL..layout::MOUNT_AXIAL + 6].copy_from_slice(&f.axial);
+}
+
+impl Dynamics for MountDynamics {
+    fn n_inputs(&self) -> usize {
+        27
+    }
+    fn n_outputs(&self) -> usize {
+        layout::MOUNT_OUTPUTS
+    }
+    fn n_states(&self) -> usize {
+        6
+    }
+    fn interpolates_inputs(&self) -> bool {
+        true
+    }
+    fn time(&self) -> f64 {
+        self.t
+    }
+    fn set_time(&mut self, t: f64) {
+        self.t = t;
+    }
+    fn outputs(&mut self, u: &[f64], y: &mut [f64], _all: bool) {
+        let (top, bottom) = mount_ports(u);
+        put_mount(&self.mount.forces(&top, &bottom), y);
+    }
+    fn output_rates(&mut self, u: &[f64], du: &[f64], dy: &mut [f64]) {
+        let ((top, bottom), (tr, br)) = (mount_ports(u), mount_ports(du));
+        put_mount(&self.mount.force_rates(&top, &bottom, &tr, &br), dy);
+    }
+    fn step(&mut self, h: f64, u: &[f64], du: &[f64]) {
+        let ((top, bottom), (tr, br)) = (mount_ports(u), mount_ports(du));
+        self.mount.step_ramp(h, &top, &bottom, &tr, &br);
+        self.t += h;
+    }
+    fn states(&mut self, _u: &[f64], x: &mut [f64]) {
+        x[..6].copy_from_slice(&self.mount.elongation);
+    }
+    fn set_states(&mut self, _u: &[f64], x: &[f64]) {
+        self.mount.elongation.copy_from_slice(&x[..6]);
+    }
+    fn derivatives(&mut self, u: &[f64], dx: &mut [f64]) {
+        let (top, bottom) = mount_ports(u);
+        dx[..6].copy_from_slice(&self.mount.elongation_rates(&top, &bottom));
+    }
+    /// The static elongation under 1 N, `1/k_i`.
+    fn nominals(&self, x: &mut [f64]) {
+        for (i, xi) in x.iter_mut().enumerate().take(6) {
+            *xi = 1.0 / self.mount.stiffness(i);
+        }
+    }
+    fn directional(&mut self, _u: &[f64], dx: &[f64], du: &[f64], d_rate: &mut [f64], d_y: &mut [f64]) {
+        let (top, bottom) = mount_ports(du);
+        d_rate[..6].copy_from_slice(&self.mount.elongation_rates(&top, &bottom));
+        put_mount(&self.mount.forces_at(&six(dx), &top, &bottom), d_y);
+    }
+    fn save(&mut self) -> Saved {
+        Saved::Component {
+            t: self.t,
+            x: self.mount.elongation.to_vec(),
+        }
+    }
+    fn restore(&mut self, s: &Saved) -> Result<(), Error> {
+        match s {
+            Saved::Component { t, x } if x.len() == 6 => {
+                self.mount.elongation.copy_from_slice(x);
+                self.t = *t;
+                Ok(())
+            }
+            Saved::Component { x, .. } => Err(wrong_state(x.len(), 6)),
+            _ => Err(Error::field("", "the stored state belongs to another kind of model")),
+        }
+    }
+    fn restart(&mut self, t0: f64, _u: &[f64], _steady: bool) {
+        self.mount.elongation = [0.0; 6];
+        self.t = t0;
+    }
+    fn boxed(&self) -> Box<dyn Dynamics> {
+        Box::new(self.clone())
+    }
+}
+
+// ------------------------------------------------------------------ source
+
+/// The rigid source (docs/fmus.md §1): top-joint forces (9) and a wrench at
+/// c (6) in; top-joint velocities (9) and the twist (6) out. States: the
+/// twist, `M ṫ = g(u) + a cos Ωt`.
+#[derive(Clone)]
+pub struct SourceDynamics(pub RigidSource);
+
+fn source_ports(u: &[f64]) -> ([Vector3<f64>; 3], [f64; 6]) {
+    (vec3s::<3>(&u[..9]), std::array::from_fn(|k| u[9 + k]))
+}
+
+fn put_source(joints: &[Vector3<f64>; 3], twist: &[f64; 6], y: &mut [f64]) {
+    put3(y, layout::SOURCE_TOP_V, joints);
+    y[layout::SOURCE_TWIST..layout::SOURCE_TWIST + 6].copy_from_slice(twist);
+}
+
+impl Dynamics for SourceDynamics {
+    fn n_inputs(&self) -> usize {
+        15
+    }
+    fn n_outputs(&self) -> usize {
+        layout::SOURCE_OUTPUTS
+    }
+    fn n_states(&self) -> usize {
+        6
+    }
+    fn interpolates_inputs(&self) -> bool {
+        true
+    }
+    fn time(&self) -> f64 {
+        self.0.time
+    }
+    fn set_time(&mut self, t: f64) {
+        self.0.time = t;
+    }
+    fn outputs(&mut self, _u: &[f64], y: &mut [f64], _all: bool) {
+        put_source(&self.0.joint_velocities(), &self.0.twist, y);
+    }
+    fn output_rates(&mut self, u: &[f64], _du: &[f64], dy: &mut [f64]) {
+        let (forces, wrench) = source_ports(u);
+        let (rate, joints) = self.0.accelerations(&forces, &wrench);
+        put_source(&joints, &rate, dy);
+    }
+    fn step(&mut self, h: f64, u: &[f64], du: &[f64]) {
+        let ((f, w), (fr, wr)) = (source_ports(u), source_ports(du));
+        self.0.step_ramp(h, &f, &w, &fr, &wr);
+    }
+    fn states(&mut self, _u: &[f64], x: &mut [f64]) {
+        x[..6].copy_from_slice(&self.0.twist);
+    }
+    fn set_states(&mut self, _u: &[f64], x: &[f64]) {
+        self.0.twist.copy_from_slice(&x[..6]);
+    }
+    fn derivatives(&mut self, u: &[f64], dx: &mut [f64]) {
+        let (forces, wrench) = source_ports(u);
+        dx[..6].copy_from_slice(&self.0.accelerations(&forces, &wrench).0);
+    }
+    /// The velocity amplitude 1 N (1 N·m) gives at the excitation
+    /// frequency, `1/(m_k Ω)`.
+    fn nominals(&self, x: &mut [f64]) {
+        let m = self.0.mass();
+        for k in 0..6 {
+            x[k] = 1.0 / (m[k] * self.0.omega());
+        }
+    }
+    fn directional(&mut self, _u: &[f64], dx: &[f64], du: &[f64], d_rate: &mut [f64], d_y: &mut [f64]) {
+        let (forces, wrench) = source_ports(du);
+        d_rate[..6].copy_from_slice(&self.0.forced_acceleration(&forces, &wrench));
+        let twist = six(dx);
+        put_source(&self.0.joint_velocities_of(&twist), &twist, d_y);
+    }
+    fn save(&mut self) -> Saved {
+        Saved::Component {
+            t: self.0.time,
+            x: self.0.twist.to_vec(),
+        }
+    }
+    fn restore(&mut self, s: &Saved) -> Result<(), Error> {
+        match s {
+            Saved::Component { t, x } if x.len() == 6 => {
+                self.0.twist.copy_from_slice(x);
+                self.0.time = *t;
+                Ok(())
+            }
+            Saved::Component { x, .. } => Err(wrong_state(x.len(), 6)),
+            _ => Err(Error::field("", "the stored state belongs to another kind of model")),
+        }
+    }
+    fn restart(&mut self, t0: f64, _u: &[f64], _steady: bool) {
+        self.0.twist = [0.0; 6];
+        self.0.time = t0;
+    }
+    fn boxed(&self) -> Box<dyn Dynamics> {
+        Box::new(self.clone())
+    }
+}
+
+// ------------------------------------------------------------------- plate
+
+/// The plate with joint masses (docs/fmus.md §1): bottom-joint forces in
+/// (18, only the transverse ones act), bottom-joint velocities out (18,
+/// in-plane zero). States: the plate's total modal coordinates.
+#[derive(Clone)]
+pub struct PlateDynamics {
+    plate: Box<PlateFoundation>,
+    t: f64,
+    /// Model-exchange representation `z`, authoritative while set.
+    cont: Option<Vec<f64>>,
+    scratch: Vec<f64>,
+}
+
+fn transverse(u: &[f64]) -> [f64; 6] {
+    std::array::from_fn(|i| u[3 * i + 2])
+}
+
+fn put_plate(v: &[f64; 6], y: &mut [f64]) {
+    for i in 0..6 {
+        y[3 * i] = 0.0;
+        y[3 * i + 1] = 0.0;
+        y[3 * i + 2] = v[i];
+    }
+}
+
+impl PlateDynamics {
+    /// The plate of `model`, at rest at `t0`.
+    pub fn new(model: &Model, t0: f64) -> Result<Self, Error> {
+        let plate = PlateFoundation::new(model)?;
+        let n = plate.n_states();
+        Ok(PlateDynamics {
+            plate: Box::new(plate),
+            t: t0,
+            cont: None,
+            scratch: vec![0.0; 2 * n],
+        })
+    }
+
+    fn flush(&mut self, u: &[f64]) {
+        if let Some(z) = self.cont.take() {
+            self.plate.load_total_state(&z, transverse(u));
+        }
+    }
+
+    fn load_z(&mut self) {
+        let n = self.plate.n_states();
+        match &self.cont {
+            Some(z) => self.scratch[..n].copy_from_slice(z),
+            None => self.plate.total_state(&mut self.scratch[..n]),
+        }
+    }
+}
+
+impl Dynamics for PlateDynamics {
+    fn n_inputs(&self) -> usize {
+        18
+    }
+    fn n_outputs(&self) -> usize {
+        layout::PLATE_OUTPUTS
+    }
+    fn n_states(&self) -> usize {
+        self.plate.n_states()
+    }
+    fn interpolates_inputs(&self) -> bool {
+        true
+    }
+    fn time(&self) -> f64 {
+        self.t
+    }
+    fn set_time(&mut self, t: f64) {
+        self.t = t;
+    }
+    fn outputs(&mut self, _u: &[f64], y: &mut [f64], _all: bool) {
+        let v = match &self.cont {
+            Some(z) => self.plate.velocities_of(z),
+            None => std::array::from_fn(|i| self.plate.joint_velocities()[i].z),
+        };
+        put_plate(&v, y);
+    }
+    fn output_rates(&mut self, u: &[f64], _du: &[f64], dy: &mut [f64]) {
+        let a = match &self.cont {
+            Some(z) => {
+                let n = z.len();
+                let (_, zd) = self.scratch.split_at_mut(n);
+                self.plate.modal_rate(z, &transverse(u), zd);
+                self.plate.velocities_of(zd)
+            }
+            None => std::array::from_fn(|i| self.plate.joint_accelerations(&vec3s::<6>(u))[i].z),
+        };
+        put_plate(&a, dy);
+    }
+    fn step(&mut self, h: f64, u: &[f64], du: &[f64]) {
+        self.flush(u);
+        self.plate.step_ramp(h, &vec3s::<6>(u), &vec3s::<6>(du));
+        self.t += h;
+    }
+    fn states(&mut self, _u: &[f64], x: &mut [f64]) {
+        let n = self.plate.n_states();
+        self.load_z();
+        x[..n].copy_from_slice(&self.scratch[..n]);
+    }
+    fn set_states(&mut self, _u: &[f64], x: &[f64]) {
+        let n = self.plate.n_states();
+        match &mut self.cont {
+            Some(z) => z.copy_from_slice(&x[..n]),
+            None => self.cont = Some(x[..n].to_vec()),
+        }
+    }
+    fn derivatives(&mut self, u: &[f64], dx: &mut [f64]) {
+        let n = self.plate.n_states();
+        self.load_z();
+        self.plate.modal_rate(&self.scratch[..n], &transverse(u), &mut dx[..n]);
+    }
+    fn nominals(&self, x: &mut [f64]) {
+        let n = self.plate.n_states();
+        x[..n].copy_from_slice(&self.plate.nominals());
+    }
+    fn directional(&mut self, _u: &[f64], dx: &[f64], du: &[f64], d_rate: &mut [f64], d_y: &mut [f64]) {
+        let n = self.plate.n_states();
+        self.plate.modal_rate(&dx[..n], &transverse(du), &mut d_rate[..n]);
+        put_plate(&self.plate.velocities_of(&dx[..n]), d_y);
+    }
+    fn save(&mut self) -> Saved {
+        let held = {
+            let (_, h, _) = self.plate.state();
+            h
+        };
+        if let Some(z) = self.cont.take() {
+            self.plate.load_total_state(&z, held);
+        }
+        let (mut x, held, rate) = self.plate.state();
+        x.extend_from_slice(&held);
+        x.extend_from_slice(&rate);
+        Saved::Component { t: self.t, x }
+    }
+    fn restore(&mut self, s: &Saved) -> Result<(), Error> {
+        let n = self.plate.n_states();
+        match s {
+            Saved::Component { t, x } if x.len() == n + 12 => {
+                self.plate.set_state(
+                    &x[..n],
+                    std::array::from_fn(|k| x[n + k]),
+                    std::array::from_fn(|k| x[n + 6 + k]),
+                )?;
+                self.cont = None;
+                self.t = *t;
+                Ok(())
+            }
+            Saved::Component { x, .. } => Err(wrong_state(x.len(), n + 12)),
+            _ => Err(Error::field("", "the stored state belongs to another kind of model")),
+        }
+    }
+    fn restart(&mut self, t0: f64, _u: &[f64], _steady: bool) {
+        let n = self.plate.n_states();
+        self.plate
+            .set_state(&vec![0.0; n], [0.0; 6], [0.0; 6])
+            .expect("a state of the plate's own size");
+        self.cont = None;
+        self.t = t0;
+    }
+    fn boxed(&self) -> Box<dyn Dynamics> {
+        Box::new(self.clone())
+    }
+}

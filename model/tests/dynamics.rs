@@ -1,0 +1,269 @@
+//! The one contract of the four time-domain models (model/src/dynamics.rs):
+//! exact Jacobians (against central differences and against the
+//! realisation's frequency response), model exchange against co-simulation,
+//! and the representation switch.
+
+use isolator_model::components::{Mount, RigidSource};
+use isolator_model::dynamics::{Dynamics, IsolatorDynamics, MountDynamics, PlateDynamics, SourceDynamics};
+use isolator_model::statespace::Realisation;
+use isolator_model::timedomain::CosineExcitation;
+use isolator_model::{IsolatorConfig, Model};
+use nalgebra::DMatrix;
+use num_complex::Complex64 as C64;
+
+/// A deterministic pseudo-random sequence in [−1, 1).
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+    fn vec(&mut self, n: usize, scale: &[f64]) -> Vec<f64> {
+        (0..n).map(|i| self.next() * scale[i % scale.len()]).collect()
+    }
+}
+
+const EXCITATION: CosineExcitation = CosineExcitation {
+    frequency_hz: 120.0,
+    amplitude: [0.4, -0.3, 1.0, 0.02, -0.01, 0.005],
+};
+
+fn all_four() -> Vec<(&'static str, Box<dyn Dynamics>)> {
+    let model = Model::new(&IsolatorConfig::paper()).expect("paper preset");
+    vec![
+        (
+            "isolator",
+            Box::new(IsolatorDynamics::new(&model, EXCITATION, 0.0).unwrap()) as Box<dyn Dynamics>,
+        ),
+        (
+            "mount",
+            Box::new(MountDynamics {
+                mount: Mount::new(&model).unwrap(),
+                t: 0.0,
+            }),
+        ),
+        (
+            "source",
+            Box::new(SourceDynamics(
+                RigidSource::new(&model, 120.0, EXCITATION.amplitude).unwrap(),
+            )),
+        ),
+        ("plate", Box::new(PlateDynamics::new(&model, 0.0).unwrap())),
+    ]
+}
+
+/// A random state of realistic size and random inputs.
+fn random_point(d: &mut dyn Dynamics, rng: &mut Lcg) -> (Vec<f64>, Vec<f64>) {
+    let n = d.n_states();
+    let mut nominal = vec![0.0; n];
+    d.nominals(&mut nominal);
+    let x = rng.vec(n, &nominal);
+    let u = rng.vec(d.n_inputs(), &[1.0, 0.5, 2.0]);
+    (x, u)
+}
+
+fn eval(d: &mut dyn Dynamics, u: &[f64], x: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    d.set_states(u, x);
+    let mut dx = vec![0.0; d.n_states()];
+    let mut y = vec![0.0; d.n_outputs()];
+    d.derivatives(u, &mut dx);
+    d.outputs(u, &mut y, true);
+    (dx, y)
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+/// The directional derivatives equal central differences of the
+/// derivatives and outputs (exact for a system at most quadratic, up to
+/// rounding), at random points, in random directions.
+#[test]
+fn directional_derivatives_match_central_differences() {
+    let mut rng = Lcg(7);
+    for (name, mut d) in all_four() {
+        d.set_time(0.0123);
+        for _ in 0..5 {
+            let (x, u) = random_point(d.as_mut(), &mut rng);
+            let n = d.n_states();
+            let mut nominal = vec![0.0; n];
+            d.nominals(&mut nominal);
+            let dx = rng.vec(n, &nominal);
+            let du = rng.vec(d.n_inputs(), &[1.0]);
+            d.set_states(&u, &x);
+            let mut jr = vec![0.0; n];
+            let mut jy = vec![0.0; d.n_outputs()];
+            d.directional(&u, &dx, &du, &mut jr, &mut jy);
+            let eps = 1e-3;
+            let shift = |s: f64, a: &[f64], b: &[f64]| -> Vec<f64> { a.iter().zip(b).map(|(p, q)| p + s * q).collect() };
+            let (rp, yp) = eval(d.as_mut(), &shift(eps, &u, &du), &shift(eps, &x, &dx));
+            let (rm, ym) = eval(d.as_mut(), &shift(-eps, &u, &du), &shift(-eps, &x, &dx));
+            let fr: Vec<f64> = rp.iter().zip(&rm).map(|(p, m)| (p - m) / (2.0 * eps)).collect();
+            let fy: Vec<f64> = yp.iter().zip(&ym).map(|(p, m)| (p - m) / (2.0 * eps)).collect();
+            let er: Vec<f64> = fr.iter().zip(&jr).map(|(a, b)| a - b).collect();
+            let ey: Vec<f64> = fy.iter().zip(&jy).map(|(a, b)| a - b).collect();
+            let (sr, sy) = (max_abs(&jr).max(max_abs(&fr)), max_abs(&jy).max(max_abs(&fy)));
+            assert!(max_abs(&er) <= 1e-8 * sr, "{name}: state rates off by {:e} of {sr:e}", max_abs(&er));
+            assert!(max_abs(&ey) <= 1e-8 * sy, "{name}: outputs off by {:e} of {sy:e}", max_abs(&ey));
+        }
+    }
+}
+
+/// The Jacobians A, B, C, D read through `directional` are a realisation
+/// of the same system: `C (jΩ − A)⁻¹ B + D` from twist and joint outputs
+/// to the source wrench equals the physical realisation's frequency
+/// response (docs/model.md §5) — invariant under the modal change of
+/// coordinates.
+#[test]
+fn jacobians_give_the_realisations_frequency_response() {
+    let cfg = IsolatorConfig::paper();
+    let model = Model::new(&cfg).unwrap();
+    let mut d = IsolatorDynamics::new(&model, EXCITATION, 0.0).unwrap();
+    let n = d.n_states() - 3; // the modal part; the energies are not a realisation's states
+    let (ni, no) = (d.n_inputs(), d.n_outputs());
+    let u = vec![0.0; ni];
+    let x0 = vec![0.0; n + 3];
+    d.set_states(&u, &x0);
+    let mut a = DMatrix::<f64>::zeros(n, n);
+    let mut c = DMatrix::<f64>::zeros(24, n);
+    let mut b = DMatrix::<f64>::zeros(n, ni);
+    let mut dm = DMatrix::<f64>::zeros(24, ni);
+    let (mut jr, mut jy) = (vec![0.0; n + 3], vec![0.0; no]);
+    for k in 0..n {
+        let mut dx = vec![0.0; n + 3];
+        dx[k] = 1.0;
+        d.directional(&u, &dx, &vec![0.0; ni], &mut jr, &mut jy);
+        for i in 0..n {
+            a[(i, k)] = jr[i];
+        }
+        for i in 0..24 {
+            c[(i, k)] = jy[i];
+        }
+    }
+    for k in 0..ni {
+        let mut du = vec![0.0; ni];
+        du[k] = 1.0;
+        d.directional(&u, &vec![0.0; n + 3], &du, &mut jr, &mut jy);
+        for i in 0..n {
+            b[(i, k)] = jr[i];
+        }
+        for i in 0..24 {
+            dm[(i, k)] = jy[i];
+        }
+    }
+    let real = Realisation::new(&model).unwrap();
+    for f_hz in [3.0, 40.0, 120.0] {
+        let om = 2.0 * std::f64::consts::PI * f_hz;
+        let mut sys = a.map(|v| C64::new(-v, 0.0));
+        for i in 0..n {
+            sys[(i, i)] += C64::new(0.0, om);
+        }
+        let x = sys.lu().solve(&b.map(|v| C64::new(v, 0.0))).unwrap();
+        let ours = c.map(|v| C64::new(v, 0.0)) * x + dm.map(|v| C64::new(v, 0.0));
+        let theirs = real.frequency_response(f_hz).unwrap();
+        // both output orders are v_S, f, v_C, F_C; the wrench is input 0..6
+        let mut worst = 0.0f64;
+        let mut scale = 0.0f64;
+        for i in 0..24 {
+            for j in 0..6 {
+                worst = worst.max((ours[(i, j)] - theirs[(i, j)]).norm());
+                scale = scale.max(theirs[(i, j)].norm());
+            }
+        }
+        assert!(worst <= 1e-8 * scale, "{f_hz} Hz: {worst:e} of {scale:e}");
+    }
+}
+
+/// Model exchange against co-simulation: integrating `derivatives` from
+/// the states the exact stepper reaches (classical Runge–Kutta, small step)
+/// arrives where the stepper does, states and outputs, for held inputs.
+#[test]
+fn model_exchange_follows_the_exact_stepper() {
+    let mut rng = Lcg(11);
+    for (name, mut cs) in all_four() {
+        let ni = cs.n_inputs();
+        let u = rng.vec(ni, &[1.0, 0.5, 2.0]);
+        let zero = vec![0.0; ni];
+        cs.restart(0.0, &u, false);
+        for _ in 0..20 {
+            cs.step(1e-3, &u, &zero);
+        }
+        let n = cs.n_states();
+        let mut x = vec![0.0; n];
+        cs.states(&u, &mut x);
+        let mut me = cs.boxed();
+        me.set_states(&u, &x);
+        let (t0, t1) = (cs.time(), cs.time() + 0.01);
+        for _ in 0..10 {
+            cs.step(1e-3, &u, &zero);
+        }
+        let steps = 4000;
+        let h = (t1 - t0) / steps as f64;
+        let f = |d: &mut Box<dyn Dynamics>, t: f64, x: &[f64]| -> Vec<f64> {
+            d.set_time(t);
+            d.set_states(&u, x);
+            let mut dx = vec![0.0; n];
+            d.derivatives(&u, &mut dx);
+            dx
+        };
+        let axpy = |a: &[f64], s: f64, b: &[f64]| -> Vec<f64> { a.iter().zip(b).map(|(p, q)| p + s * q).collect() };
+        for k in 0..steps {
+            let t = t0 + k as f64 * h;
+            let k1 = f(&mut me, t, &x);
+            let k2 = f(&mut me, t + h / 2.0, &axpy(&x, h / 2.0, &k1));
+            let k3 = f(&mut me, t + h / 2.0, &axpy(&x, h / 2.0, &k2));
+            let k4 = f(&mut me, t + h, &axpy(&x, h, &k3));
+            for i in 0..n {
+                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+        }
+        me.set_time(t1);
+        me.set_states(&u, &x);
+        let mut xc = vec![0.0; n];
+        cs.states(&u, &mut xc);
+        let no = cs.n_outputs();
+        let (mut ym, mut yc) = (vec![0.0; no], vec![0.0; no]);
+        me.outputs(&u, &mut ym, true);
+        cs.outputs(&u, &mut yc, true);
+        let dxs: Vec<f64> = x.iter().zip(&xc).map(|(a, b)| a - b).collect();
+        let dys: Vec<f64> = ym.iter().zip(&yc).map(|(a, b)| a - b).collect();
+        assert!(max_abs(&dxs) <= 1e-7 * max_abs(&xc), "{name}: states off by {:e} of {:e}", max_abs(&dxs), max_abs(&xc));
+        assert!(max_abs(&dys) <= 1e-7 * max_abs(&yc), "{name}: outputs off by {:e} of {:e}", max_abs(&dys), max_abs(&yc));
+    }
+}
+
+/// Reading the state and handing it back changes nothing: the outputs of
+/// the model-exchange representation equal the stepper's, and stepping on
+/// from it equals stepping on without the detour.
+#[test]
+fn the_representation_switch_is_invisible() {
+    let mut rng = Lcg(3);
+    for (name, mut a) in all_four() {
+        let ni = a.n_inputs();
+        let u = rng.vec(ni, &[1.0, 0.5, 2.0]);
+        let du = vec![0.0; ni];
+        a.restart(0.0, &u, true);
+        for _ in 0..7 {
+            a.step(1.3e-3, &u, &du);
+        }
+        let mut b = a.boxed();
+        let mut x = vec![0.0; a.n_states()];
+        b.states(&u, &mut x);
+        b.set_states(&u, &x);
+        let no = a.n_outputs();
+        let (mut ya, mut yb) = (vec![0.0; no], vec![0.0; no]);
+        a.outputs(&u, &mut ya, true);
+        b.outputs(&u, &mut yb, true);
+        let scale = max_abs(&ya);
+        let diff: Vec<f64> = ya.iter().zip(&yb).map(|(p, q)| p - q).collect();
+        assert!(max_abs(&diff) <= 1e-11 * scale, "{name}: outputs differ by {:e}", max_abs(&diff));
+        for _ in 0..5 {
+            a.step(2e-3, &u, &du);
+            b.step(2e-3, &u, &du);
+        }
+        a.outputs(&u, &mut ya, true);
+        b.outputs(&u, &mut yb, true);
+        let diff: Vec<f64> = ya.iter().zip(&yb).map(|(p, q)| p - q).collect();
+        assert!(max_abs(&diff) <= 1e-11 * max_abs(&ya), "{name}: after steps {:e}", max_abs(&diff));
+    }
+}
