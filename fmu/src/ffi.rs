@@ -1,5 +1,5 @@
-//! The 34 FMI 2.0 co-simulation functions, exported unprefixed from the
-//! cdylib. Every function is the same thin shim: null checks →
+//! The 44 FMI 2.0 functions (common, co-simulation and model exchange),
+//! exported unprefixed from the cdylib. Every function is the same thin shim: null checks →
 //! `catch_unwind` → "is this call legal in this state" → a safe
 //! [`Instance`] method returning `Result` → `fmi2Status`, the error text going
 //! to the importer's logger. No panic crosses the C boundary.
@@ -7,8 +7,8 @@
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use crate::fmi2::*;
-use crate::instance::{guid_of, mask, FmiError, Instance, Logger, Phase};
-use crate::variables::{self, ModelKind, Params};
+use crate::instance::{guid_of, mask, FmiError, Instance, Interface, Logger, Phase};
+use crate::variables::ModelKind;
 use isolator_model::IsolatorConfig;
 use std::ffi::{c_void, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -170,14 +170,18 @@ pub unsafe extern "C" fn fmi2Instantiate(
             logger.log(fmi2Status::Error, "logStatusError", &msg);
             std::ptr::null_mut::<c_void>()
         };
-        if fmuType != fmi2CoSimulation {
-            return fail(
-                &logger,
-                format!(
-                    "fmi2Instantiate: fmuType {fmuType} is not fmi2CoSimulation: this FMU only supports co-simulation"
-                ),
-            );
-        }
+        let interface = match fmuType {
+            t if t == fmi2ModelExchange => Interface::ModelExchange,
+            t if t == fmi2CoSimulation => Interface::CoSimulation,
+            _ => {
+                return fail(
+                    &logger,
+                    format!(
+                        "fmi2Instantiate: fmuType {fmuType} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)"
+                    ),
+                )
+            }
+        };
         let Some(guid) = cstr(fmuGUID) else {
             return fail(&logger, "fmi2Instantiate: Wrong GUID (NULL)".into());
         };
@@ -186,7 +190,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
             Err(e) => return fail(&logger, format!("fmi2Instantiate: {e}")),
         };
         let shown = Logger::new(cb, env, &name, true);
-        match Instance::new(KIND, &name, &guid, &cfg, logger) {
+        match Instance::new_for(interface, KIND, &name, &guid, &cfg, logger) {
             Ok(inst) => Box::into_raw(Box::new(inst)) as fmi2Component,
             Err(e) => fail(&shown, e.message),
         }
@@ -499,19 +503,156 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetDirectionalDerivative(
+pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: fmi2Component,
-    _vUnknown: *const fmi2ValueReference,
-    _nUnknown: usize,
-    _vKnown: *const fmi2ValueReference,
-    _nKnown: usize,
-    _dvKnown: *const fmi2Real,
-    _dvUnknown: *mut fmi2Real,
+    vUnknown: *const fmi2ValueReference,
+    nUnknown: usize,
+    vKnown: *const fmi2ValueReference,
+    nKnown: usize,
+    dvKnown: *const fmi2Real,
+    dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
-    with(c, "fmi2GetDirectionalDerivative", mask::DERIVATIVES, |_| {
-        Err(FmiError::error(
-            "fmi2GetDirectionalDerivative: not provided by this FMU (providesDirectionalDerivative=\"false\")",
-        ))
+    const F: &str = "fmi2GetDirectionalDerivative";
+    with(c, F, mask::DERIVATIVES, |i| {
+        let unknown = slice(vUnknown, nUnknown, F, "vUnknown_ref")?;
+        let known = slice(vKnown, nKnown, F, "vKnown_ref")?;
+        let seeds = slice(dvKnown, nKnown, F, "dvKnown")?;
+        let out = slice_mut(dvUnknown, nUnknown, F, "dvUnknown")?;
+        let d = i.directional_derivative(unknown, known, seeds)?;
+        out.copy_from_slice(&d);
+        Ok(fmi2Status::OK)
+    })
+}
+
+/// Runs `f` on a model-exchange instance (a clear error for a
+/// co-simulation one).
+fn with_me(
+    c: fmi2Component,
+    function: &str,
+    allowed: u32,
+    f: impl FnOnce(&mut Instance) -> Result<fmi2Status, FmiError>,
+) -> fmi2Status {
+    with(c, function, allowed, |i| {
+        if i.interface() != Interface::ModelExchange {
+            return Err(FmiError::error(format!(
+                "{function}: a model-exchange function; this instance is for co-simulation"
+            )));
+        }
+        f(i)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+    with_me(c, "fmi2EnterEventMode", mask::ENTER_EVENT, |i| {
+        i.enter(Phase::EventMode);
+        Ok(fmi2Status::OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, info: *mut fmi2EventInfo) -> fmi2Status {
+    const F: &str = "fmi2NewDiscreteStates";
+    with_me(c, F, mask::EVENT, |_| {
+        if info.is_null() {
+            return Err(FmiError::error(format!("{F}: fmi2EventInfo is NULL")));
+        }
+        // no discrete states, no time or state events: nothing ever changes here
+        *info = fmi2EventInfo {
+            newDiscreteStatesNeeded: fmi2False,
+            terminateSimulation: fmi2False,
+            nominalsOfContinuousStatesChanged: fmi2False,
+            valuesOfContinuousStatesChanged: fmi2False,
+            nextEventTimeDefined: fmi2False,
+            nextEventTime: 0.0,
+        };
+        Ok(fmi2Status::OK)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+    with_me(c, "fmi2EnterContinuousTimeMode", mask::EVENT, |i| {
+        i.enter(Phase::ContinuousTime);
+        Ok(fmi2Status::OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+    c: fmi2Component,
+    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+    enterEventMode: *mut fmi2Boolean,
+    terminateSimulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    const F: &str = "fmi2CompletedIntegratorStep";
+    with_me(c, F, mask::CONTINUOUS, |_| {
+        if enterEventMode.is_null() || terminateSimulation.is_null() {
+            return Err(FmiError::error(format!(
+                "{F}: enterEventMode or terminateSimulation is NULL"
+            )));
+        }
+        *enterEventMode = fmi2False;
+        *terminateSimulation = fmi2False;
+        Ok(fmi2Status::OK)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+    with_me(c, "fmi2SetTime", mask::SET_TIME, |i| i.set_time(time).map(ok))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetContinuousStates(c: fmi2Component, x: *const fmi2Real, nx: usize) -> fmi2Status {
+    const F: &str = "fmi2SetContinuousStates";
+    with_me(c, F, mask::CONTINUOUS, |i| {
+        let x = slice(x, nx, F, "x")?;
+        i.set_continuous_states(x).map(ok)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetDerivatives(c: fmi2Component, derivatives: *mut fmi2Real, nx: usize) -> fmi2Status {
+    const F: &str = "fmi2GetDerivatives";
+    with_me(c, F, mask::STATES, |i| {
+        let dx = slice_mut(derivatives, nx, F, "derivatives")?;
+        i.get_derivatives(dx).map(ok)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetEventIndicators(c: fmi2Component, _eventIndicators: *mut fmi2Real, ni: usize) -> fmi2Status {
+    const F: &str = "fmi2GetEventIndicators";
+    with_me(c, F, mask::STATES, |_| {
+        if ni != 0 {
+            return Err(FmiError::error(format!(
+                "{F}: ni = {ni} but this FMU has no event indicators"
+            )));
+        }
+        Ok(fmi2Status::OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetContinuousStates(c: fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2Status {
+    const F: &str = "fmi2GetContinuousStates";
+    with_me(c, F, mask::STATES, |i| {
+        let x = slice_mut(x, nx, F, "x")?;
+        i.get_continuous_states(x).map(ok)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+    c: fmi2Component,
+    x: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    const F: &str = "fmi2GetNominalsOfContinuousStates";
+    with_me(c, F, mask::NOMINALS, |i| {
+        let x = slice_mut(x, nx, F, "x_nominal")?;
+        i.get_nominals(x).map(ok)
     })
 }
 
@@ -618,50 +759,4 @@ pub extern "C" fn fmi2GetStringStatus(c: fmi2Component, _s: i32, _value: *mut fm
     with(c, "fmi2GetStringStatus", mask::STATUS, |_| Ok(fmi2Status::Discard))
 }
 
-/// The default parameters of FMU `kind` built from `config` (for the packager).
-pub fn defaults(kind: ModelKind, config: &IsolatorConfig) -> Result<Params, isolator_model::Error> {
-    crate::instance::defaults_of(kind, config)
-}
-
-/// The variable table of FMU `kind` built from `config` (for the packager).
-pub fn table_for(kind: ModelKind, config: &IsolatorConfig) -> Result<Vec<variables::Variable>, isolator_model::Error> {
-    Ok(variables::table_of(kind, &defaults(kind, config)?))
-}
-
-/// Exported symbol names, for `nm -D` checks.
-pub const EXPORTED: [&str; 34] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
+pub use fmu_schema::api::EXPORTED;

@@ -1,16 +1,26 @@
-//! One FMU instance: the FMI 2.0 co-simulation state machine, parameters,
-//! inputs and the exact stepper, as safe methods returning `Result`. The
-//! `extern "C"` layer (`ffi.rs`) only checks pointers, catches panics and
-//! maps the result to `fmi2Status`.
+//! One FMU instance: the FMI 2.0 co-simulation and model-exchange state
+//! machines, parameters, inputs and the model, as safe methods returning
+//! `Result`. The `extern "C"` layer (`ffi.rs`) only checks pointers, catches
+//! panics and maps the result to `fmi2Status`.
 
-use crate::engine::{Cached, Engine, EngineState};
+use crate::engine::{Engine, EngineState};
 use crate::fmi2::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
-use crate::variables::{self, Causality, Kind, ModelKind, Out, Params, Range, Slot, Variable};
+use crate::variables::{self, Causality, Kind, ModelKind, Params, Range, Slot, Variable};
 use isolator_model::{Error, IsolatorConfig};
 use std::ffi::CString;
 use std::sync::Arc;
 
-/// States of the co-simulation state machine (FMI 2.0 §4.2.4).
+/// Which interface an instance was instantiated for (`fmuType`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    /// fmi2ModelExchange: the importer integrates the states.
+    ModelExchange,
+    /// fmi2CoSimulation: the FMU steps itself.
+    CoSimulation,
+}
+
+/// States of the co-simulation (FMI 2.0 §4.2.4) and model-exchange
+/// (§3.2.3) state machines.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Phase {
     /// After fmi2Instantiate or fmi2Reset.
@@ -29,6 +39,10 @@ pub enum Phase {
     Error,
     /// After an fmi2Fatal.
     Fatal,
+    /// Model exchange: event mode (after initialization, fmi2EnterEventMode).
+    EventMode,
+    /// Model exchange: continuous-time mode (the importer integrates).
+    ContinuousTime,
 }
 
 impl Phase {
@@ -51,20 +65,13 @@ pub mod mask {
         m
     }
     /// SetDebugLogging.
-    pub const DEBUG_LOGGING: u32 = of(&[
-        Instantiated,
-        Initialization,
-        StepComplete,
-        StepFailed,
-        Terminated,
-        Error,
-    ]);
+    pub const DEBUG_LOGGING: u32 = ANY_LIVE;
     /// SetupExperiment, EnterInitializationMode.
     pub const INSTANTIATED: u32 = of(&[Instantiated]);
     /// ExitInitializationMode.
     pub const INITIALIZATION: u32 = of(&[Initialization]);
     /// Terminate.
-    pub const TERMINATE: u32 = of(&[StepComplete, StepFailed]);
+    pub const TERMINATE: u32 = of(&[StepComplete, StepFailed, EventMode, ContinuousTime]);
     /// Reset, the FMU-state functions.
     pub const ANY_LIVE: u32 = of(&[
         Instantiated,
@@ -73,17 +80,56 @@ pub mod mask {
         StepFailed,
         Terminated,
         Error,
+        EventMode,
+        ContinuousTime,
     ]);
     /// Get*.
-    pub const GET: u32 = of(&[Initialization, StepComplete, StepFailed, Terminated, Error]);
+    pub const GET: u32 = of(&[
+        Initialization,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+        EventMode,
+        ContinuousTime,
+    ]);
     /// Set*.
-    pub const SET: u32 = of(&[Instantiated, Initialization, StepComplete]);
+    pub const SET: u32 = of(&[Instantiated, Initialization, StepComplete, EventMode, ContinuousTime]);
+    /// SetRealInputDerivatives (co-simulation only).
+    pub const SET_CS: u32 = of(&[Instantiated, Initialization, StepComplete]);
+    /// EnterEventMode.
+    pub const ENTER_EVENT: u32 = of(&[EventMode, ContinuousTime]);
+    /// NewDiscreteStates, EnterContinuousTimeMode.
+    pub const EVENT: u32 = of(&[EventMode]);
+    /// CompletedIntegratorStep, SetContinuousStates.
+    pub const CONTINUOUS: u32 = of(&[ContinuousTime]);
+    /// SetTime.
+    pub const SET_TIME: u32 = of(&[EventMode, ContinuousTime]);
+    /// GetDerivatives, GetEventIndicators, GetContinuousStates.
+    pub const STATES: u32 = of(&[Initialization, EventMode, ContinuousTime, Terminated, Error]);
+    /// GetNominalsOfContinuousStates.
+    pub const NOMINALS: u32 = of(&[
+        Instantiated,
+        Initialization,
+        EventMode,
+        ContinuousTime,
+        Terminated,
+        Error,
+    ]);
     /// DoStep.
     pub const DO_STEP: u32 = of(&[StepComplete]);
     /// Get*Status.
     pub const STATUS: u32 = of(&[StepComplete, StepFailed, Terminated]);
     /// GetDirectionalDerivative.
-    pub const DERIVATIVES: u32 = of(&[Initialization, StepComplete, StepFailed, Terminated, Error]);
+    pub const DERIVATIVES: u32 = of(&[
+        Initialization,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+        EventMode,
+        ContinuousTime,
+    ]);
     /// GetRealOutputDerivatives: not in initialization mode (FMI 2.0 §4.2.4).
     pub const OUTPUT_DERIVATIVES: u32 = of(&[StepComplete, StepFailed, Terminated, Error]);
 }
@@ -108,18 +154,7 @@ impl FmiError {
     }
 }
 
-/// Log categories, as declared in modelDescription.xml.
-pub const LOG_CATEGORIES: [(&str, &str); 6] = [
-    (
-        "logEvents",
-        "lifecycle events: instantiation, initialization, model assembly, termination",
-    ),
-    ("logStatusWarning", "messages with status fmi2Warning"),
-    ("logStatusDiscard", "messages with status fmi2Discard"),
-    ("logStatusError", "messages with status fmi2Error"),
-    ("logStatusFatal", "messages with status fmi2Fatal"),
-    ("logAll", "all messages"),
-];
+pub use fmu_schema::api::LOG_CATEGORIES;
 
 /// The importer's logger callback and its environment.
 pub struct Logger {
@@ -225,6 +260,9 @@ pub struct Instance {
     /// Current phase.
     pub phase: Phase,
     kind: ModelKind,
+    interface: Interface,
+    /// Continuous states the model description declares.
+    n_states: usize,
     table: Arc<Vec<Variable>>,
     defaults: Params,
     params: Params,
@@ -235,7 +273,8 @@ pub struct Instance {
     terminated: bool,
     assembled: Option<Assembled>,
     stepper: Option<Engine>,
-    cache: Option<Cached>,
+    /// Outputs of the current instant (and whether the costly ones are in).
+    cache: Option<(Vec<f64>, bool)>,
     /// The FMU states handed to the importer and not yet freed (addresses of
     /// boxed [`Snapshot`]s): only these are accepted back, and those the
     /// importer never freed are freed with the instance.
@@ -267,31 +306,12 @@ pub fn assembly_error(function: &str, e: &Error) -> FmiError {
     }
 }
 
-/// GUID of the FMU `kind` with this table: a hash of the variable table.
-pub fn guid_of(kind: ModelKind, table: &[Variable]) -> String {
-    crate::guid::guid(kind.identifier(), table)
-}
-
-/// The default parameters of FMU `kind` built from `config`: the
-/// components take the config's values too, with the joint masses made
-/// explicit for the plate (its own parameters, not the source's preload).
-pub fn defaults_of(kind: ModelKind, config: &IsolatorConfig) -> Result<Params, Error> {
-    let mut p = Params::from_config(config)?;
-    if kind == ModelKind::PlateFoundation {
-        if p.rigid {
-            return Err(Error::field(
-                "foundation.kind",
-                "the PlateFoundation FMU needs kind = \"clamped-plate\"",
-            ));
-        }
-        p.static_joint_masses = false;
-    }
-    Ok(p)
-}
+pub use fmu_schema::variables::{defaults_of, guid_of};
 
 impl Instance {
-    /// A fresh instance of FMU `kind` with the defaults of `config` (the
-    /// one in the FMU's resources); fails if `guid` is not this FMU's.
+    /// A fresh co-simulation instance of FMU `kind` with the defaults of
+    /// `config` (the one in the FMU's resources); fails if `guid` is not
+    /// this FMU's.
     pub fn new(
         kind: ModelKind,
         name: &str,
@@ -299,13 +319,27 @@ impl Instance {
         config: &IsolatorConfig,
         logger: Logger,
     ) -> Result<Self, FmiError> {
+        Self::new_for(Interface::CoSimulation, kind, name, guid, config, logger)
+    }
+
+    /// A fresh instance for `interface` (see [`Instance::new`]).
+    pub fn new_for(
+        interface: Interface,
+        kind: ModelKind,
+        name: &str,
+        guid: &str,
+        config: &IsolatorConfig,
+        logger: Logger,
+    ) -> Result<Self, FmiError> {
         let id = kind.identifier();
-        let defaults = defaults_of(kind, config).map_err(|e| {
+        let unusable = |e: Error| {
             FmiError::error(format!(
                 "fmi2Instantiate: the FMU's resources/config.toml cannot be used: {e}"
             ))
-        })?;
-        let table = Arc::new(variables::table_of(kind, &defaults));
+        };
+        let defaults = defaults_of(kind, config).map_err(unusable)?;
+        let n_states = variables::state_count(kind, &defaults).map_err(unusable)?;
+        let table = Arc::new(variables::table_of(kind, &defaults, n_states));
         let own = guid_of(kind, &table);
         if guid != own {
             return Err(FmiError::error(format!(
@@ -317,6 +351,8 @@ impl Instance {
             logger,
             phase: Phase::Instantiated,
             kind,
+            interface,
+            n_states,
             table,
             params: defaults.clone(),
             defaults,
@@ -333,7 +369,7 @@ impl Instance {
         inst.logger.log(
             fmi2Status::OK,
             "logEvents",
-            &format!("fmi2Instantiate: {id} instance \"{name}\""),
+            &format!("fmi2Instantiate: {id} instance \"{name}\" ({interface:?})"),
         );
         Ok(inst)
     }
@@ -418,9 +454,22 @@ impl Instance {
         Ok(self.assemble(function)?.restarted(start, &inputs, steady))
     }
 
-    /// fmi2ExitInitializationMode: assembles the model (once) and starts the stepper.
+    /// fmi2ExitInitializationMode: assembles the model (once) and starts
+    /// it (co-simulation: ready to step; model exchange: in event mode,
+    /// with exactly the states the model description declares).
     pub fn exit_initialization(&mut self) -> Result<(), FmiError> {
-        let s = self.fresh_stepper("fmi2ExitInitializationMode")?;
+        const F: &str = "fmi2ExitInitializationMode";
+        let s = self.fresh_stepper(F)?;
+        let n = s.dynamics.n_states();
+        if self.interface == Interface::ModelExchange && n != self.n_states {
+            return Err(FmiError::error(format!(
+                "{F}: these parameters give the model {n} continuous states, but this FMU declares {} \
+                 (plate.nModes, plate.residualFlexibility, foundation.rigid and zero joint masses change the \
+                 count); a model-exchange instance cannot change it: package an FMU from a config with these \
+                 values, or use co-simulation",
+                self.n_states
+            )));
+        }
         self.logger.log(
             fmi2Status::OK,
             "logEvents",
@@ -437,7 +486,10 @@ impl Instance {
         self.stepper = Some(s);
         self.cache = None;
         self.terminated = false;
-        self.phase = Phase::StepComplete;
+        self.phase = match self.interface {
+            Interface::CoSimulation => Phase::StepComplete,
+            Interface::ModelExchange => Phase::EventMode,
+        };
         Ok(())
     }
 
@@ -461,55 +513,111 @@ impl Instance {
         self.logger.log(fmi2Status::OK, "logEvents", "fmi2Reset");
     }
 
-    /// The outputs at the current time, cached until the next step or set;
-    /// the energies are computed only when one is asked for.
-    fn outputs(&mut self, function: &str, energies: bool) -> Result<Cached, FmiError> {
-        match self.cache {
-            Some(Cached::Isolator(_, false)) if energies => {}
-            Some(c) => return Ok(c),
-            None => {}
+    /// The engine for reading values now: the running one, or in
+    /// initialization mode a fresh one (the initial values).
+    fn current(&mut self, function: &str) -> Result<&mut Engine, FmiError> {
+        if self.phase == Phase::Initialization {
+            let fresh = self.fresh_stepper(function)?;
+            self.stepper = Some(fresh);
         }
-        let o = match (&mut self.stepper, self.phase) {
-            (Some(s), p) if p != Phase::Initialization => s.outputs(&self.inputs, energies),
-            _ => {
-                // initialization mode: the initial values of the outputs
-                if self.phase != Phase::Initialization {
-                    return Err(FmiError::error(format!(
-                        "{function}: the outputs are not available: the model was never assembled"
-                    )));
-                }
-                let inputs = self.inputs.clone();
-                self.fresh_stepper(function)?.outputs(&inputs, energies)
-            }
+        self.stepper.as_mut().ok_or_else(|| {
+            FmiError::error(format!(
+                "{function}: the values are not available: the model was never assembled"
+            ))
+        })
+    }
+
+    /// The outputs at the current time, cached until the next step or set;
+    /// the costly ones (energies) are computed only when one is asked for.
+    fn outputs(&mut self, function: &str, all: bool) -> Result<&[f64], FmiError> {
+        let fresh = match &self.cache {
+            Some((_, had_all)) => all && !had_all,
+            None => true,
         };
-        self.cache = Some(o);
-        Ok(o)
+        if fresh {
+            let inputs = self.inputs.clone();
+            let n = self.kind.n_outputs();
+            let e = self.current(function)?;
+            let mut y = vec![0.0; n];
+            e.dynamics.outputs(&inputs, &mut y, all);
+            self.cache = Some((y, all));
+        }
+        Ok(&self.cache.as_ref().expect("filled above").0)
+    }
+
+    /// The continuous states now.
+    fn state_vector(&mut self, function: &str) -> Result<Vec<f64>, FmiError> {
+        let inputs = self.inputs.clone();
+        let n = self.n_states;
+        let e = self.current(function)?;
+        if e.dynamics.n_states() != n {
+            return Err(FmiError::error(format!(
+                "{function}: the model has {} continuous states with these parameters, the model description {n}",
+                e.dynamics.n_states()
+            )));
+        }
+        let mut x = vec![0.0; n];
+        e.dynamics.states(&inputs, &mut x);
+        Ok(x)
+    }
+
+    /// The state derivatives now.
+    fn derivative_vector(&mut self, function: &str) -> Result<Vec<f64>, FmiError> {
+        let inputs = self.inputs.clone();
+        let n = self.n_states;
+        let e = self.current(function)?;
+        if e.dynamics.n_states() != n {
+            return Err(FmiError::error(format!(
+                "{function}: the model has {} continuous states with these parameters, the model description {n}",
+                e.dynamics.n_states()
+            )));
+        }
+        let mut dx = vec![0.0; n];
+        e.dynamics.derivatives(&inputs, &mut dx);
+        Ok(dx)
     }
 
     /// fmi2GetReal.
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmiError> {
         const F: &str = "fmi2GetReal";
-        let energies = vrs.iter().any(|vr| {
-            matches!(
-                self.table.get(*vr as usize).map(|v| v.slot),
-                Some(Slot::Output(Out::EnergyIn | Out::EnergyOut | Out::EnergyDiss))
-            )
-        });
+        let cheap = self.kind_cheap_outputs();
+        let all = vrs
+            .iter()
+            .any(|vr| matches!(self.table.get(*vr as usize).map(|v| v.slot), Some(Slot::Output(k)) if k >= cheap));
+        let (mut x, mut dx) = (None, None);
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
             let slot = self.var(F, *vr, Kind::Real)?.slot;
-            *out = match slot {
+            let value = match slot {
                 Slot::Input(k) => self.inputs[k],
-                Slot::Param(p) => self.params.real(p),
-                Slot::Output(o) => {
-                    let x = self.outputs(F, energies)?.value(o);
-                    if !x.is_finite() {
-                        return Err(self.overflow(F, *vr, x));
+                Slot::Param(p) => p.real(&self.params),
+                Slot::Output(k) => self.outputs(F, all)?[k],
+                Slot::State(k) => {
+                    if x.is_none() {
+                        x = Some(self.state_vector(F)?);
                     }
-                    x
+                    x.as_ref().expect("filled above")[k]
+                }
+                Slot::Derivative(k) => {
+                    if dx.is_none() {
+                        dx = Some(self.derivative_vector(F)?);
+                    }
+                    dx.as_ref().expect("filled above")[k]
                 }
             };
+            if !value.is_finite() {
+                return Err(self.overflow(F, *vr, value));
+            }
+            *out = value;
         }
         Ok(())
+    }
+
+    /// Outputs from this index on are the costly ones.
+    fn kind_cheap_outputs(&self) -> usize {
+        match self.kind {
+            ModelKind::MultiDimIsolator => isolator_model::dynamics::layout::SYS_ENERGY,
+            k => k.n_outputs(),
+        }
     }
 
     /// The error for an output that left double precision: names it and the
@@ -539,7 +647,7 @@ impl Instance {
             let Slot::Param(p) = self.var("fmi2GetInteger", *vr, Kind::Integer)?.slot else {
                 unreachable!("Integer variables are parameters")
             };
-            *out = self.params.integer(p);
+            *out = p.integer(&self.params);
         }
         Ok(())
     }
@@ -550,7 +658,7 @@ impl Instance {
             let Slot::Param(p) = self.var("fmi2GetBoolean", *vr, Kind::Boolean)?.slot else {
                 unreachable!("Boolean variables are parameters")
             };
-            *out = self.params.boolean(p);
+            *out = p.boolean(&self.params);
         }
         Ok(())
     }
@@ -561,10 +669,21 @@ impl Instance {
                 "{function}: {} is an output and cannot be set",
                 v.name
             ))),
-            (Causality::Parameter, Phase::StepComplete) => Err(FmiError::error(format!(
-                "{function}: {} is a fixed parameter and cannot be set after initialization",
-                v.name
+            (Causality::Local, _) => Err(FmiError::error(format!(
+                "{function}: {} is computed by the model and cannot be set{}",
+                v.name,
+                if v.state.is_some() {
+                    " (continuous states are set with fmi2SetContinuousStates)"
+                } else {
+                    ""
+                }
             ))),
+            (Causality::Parameter, Phase::StepComplete | Phase::EventMode | Phase::ContinuousTime) => {
+                Err(FmiError::error(format!(
+                    "{function}: {} is a fixed parameter and cannot be set after initialization",
+                    v.name
+                )))
+            }
             _ => Ok(()),
         }
     }
@@ -597,8 +716,8 @@ impl Instance {
     fn check_snapshot(&self, function: &str, s: &Snapshot) -> Result<(), FmiError> {
         for v in self.table.iter() {
             match (v.slot, v.kind) {
-                (Slot::Param(p), Kind::Real) => Self::check_real(function, v, s.params.real(p))?,
-                (Slot::Param(p), Kind::Integer) => Self::check_integer(function, v, s.params.integer(p))?,
+                (Slot::Param(p), Kind::Real) => Self::check_real(function, v, p.real(&s.params))?,
+                (Slot::Param(p), Kind::Integer) => Self::check_integer(function, v, p.integer(&s.params))?,
                 (Slot::Input(k), _) => {
                     Self::check_real(function, v, s.inputs[k])?;
                     if !s.rates[k].is_finite() {
@@ -632,8 +751,8 @@ impl Instance {
         for (vr, x) in vrs.iter().zip(values) {
             match self.table[*vr as usize].slot {
                 Slot::Input(k) => self.inputs[k] = *x,
-                Slot::Param(p) => self.params.set_real(p, *x),
-                Slot::Output(_) => unreachable!("checked above"),
+                Slot::Param(p) => p.set_real(&mut self.params, *x),
+                _ => unreachable!("checked above"),
             }
         }
         self.cache = None;
@@ -650,7 +769,7 @@ impl Instance {
         }
         for (vr, x) in vrs.iter().zip(values) {
             if let Slot::Param(p) = self.table[*vr as usize].slot {
-                self.params.set_integer(p, *x);
+                p.set_integer(&mut self.params, *x);
             }
         }
         self.cache = None;
@@ -666,7 +785,7 @@ impl Instance {
         }
         for (vr, x) in vrs.iter().zip(values) {
             if let Slot::Param(p) = self.table[*vr as usize].slot {
-                self.params.set_boolean(p, *x);
+                p.set_boolean(&mut self.params, *x);
             }
         }
         self.cache = None;
@@ -706,7 +825,7 @@ impl Instance {
             if now + h > stop + ttol {
                 let rest = stop - now;
                 if rest > 0.0 {
-                    stepper.step(rest, &self.inputs, &self.rates);
+                    stepper.dynamics.step(rest, &self.inputs, &self.rates);
                 }
                 self.terminated = true;
                 self.phase = Phase::StepFailed;
@@ -715,7 +834,7 @@ impl Instance {
                 return Ok(fmi2Status::Discard);
             }
         }
-        stepper.step(h, &self.inputs, &self.rates);
+        stepper.dynamics.step(h, &self.inputs, &self.rates);
         Ok(fmi2Status::OK)
     }
 
@@ -758,7 +877,7 @@ impl Instance {
     }
 
     /// fmi2GetFMUstate.
-    pub fn snapshot(&self) -> Snapshot {
+    pub fn snapshot(&mut self) -> Snapshot {
         Snapshot {
             phase: self.phase,
             params: self.params.clone(),
@@ -767,7 +886,7 @@ impl Instance {
             start: self.start,
             stop: self.stop,
             terminated: self.terminated,
-            stepper: self.stepper.as_ref().map(|s| s.state()),
+            stepper: self.stepper.as_mut().map(|s| s.state()),
         }
     }
 
@@ -782,6 +901,16 @@ impl Instance {
             )));
         }
         self.check_snapshot(F, s)?;
+        let foreign = match self.interface {
+            Interface::CoSimulation => matches!(s.phase, Phase::EventMode | Phase::ContinuousTime),
+            Interface::ModelExchange => matches!(s.phase, Phase::StepComplete | Phase::StepFailed),
+        };
+        if foreign {
+            return Err(FmiError::error(format!(
+                "{F}: the state was taken in {:?} of the other interface; this instance is {:?}",
+                s.phase, self.interface
+            )));
+        }
         self.params = s.params.clone();
         self.inputs.copy_from_slice(&s.inputs);
         self.rates.copy_from_slice(&s.rates);
@@ -818,16 +947,10 @@ impl Instance {
 
     /// fmi2GetRealOutputDerivatives: first time derivatives of outputs at
     /// the current time, for the inputs and input derivatives set now
-    /// (exact: accelerations of the source and the plate's joints, the
-    /// mount's force rates `k ė + c ë`).
+    /// (exact: `ẏ = C ẋ + D u̇` and the product rule for the powers).
     pub fn get_output_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &mut [f64]) -> Result<(), FmiError> {
         const F: &str = "fmi2GetRealOutputDerivatives";
         let max = self.kind.max_output_derivative_order() as i32;
-        if max == 0 {
-            return Err(FmiError::error(format!(
-                "{F}: not provided (maxOutputDerivativeOrder=\"0\")"
-            )));
-        }
         for (vr, order) in vrs.iter().zip(orders) {
             let v = self.var(F, *vr, Kind::Real)?;
             if v.causality != Causality::Output {
@@ -840,23 +963,202 @@ impl Instance {
                 )));
             }
         }
-        let derivatives = match (&self.stepper, self.phase) {
-            (Some(e), p) if p != Phase::Initialization => e.output_derivatives(&self.inputs, &self.rates),
-            _ => {
-                if self.phase != Phase::Initialization {
-                    return Err(FmiError::error(format!(
-                        "{F}: the outputs are not available: the model was never assembled"
-                    )));
-                }
-                let (inputs, rates) = (self.inputs.clone(), self.rates.clone());
-                self.fresh_stepper(F)?.output_derivatives(&inputs, &rates)
-            }
-        };
-        let d = derivatives.ok_or_else(|| FmiError::error(format!("{F}: not provided by this model")))?;
+        let (inputs, rates) = (self.inputs.clone(), self.rates.clone());
+        let n = self.kind.n_outputs();
+        let e = self.current(F)?;
+        let mut dy = vec![0.0; n];
+        e.dynamics.output_rates(&inputs, &rates, &mut dy);
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
-            if let Slot::Output(o) = self.table[*vr as usize].slot {
-                *out = d.value(o);
+            if let Slot::Output(k) = self.table[*vr as usize].slot {
+                *out = dy[k];
             }
+        }
+        Ok(())
+    }
+
+    /// fmi2GetDirectionalDerivative: `δ(unknowns) = J δ(knowns)` at the
+    /// current point, exact. Knowns are inputs and continuous states;
+    /// unknowns are outputs, state derivatives and states.
+    pub fn directional_derivative(
+        &mut self,
+        unknown: &[u32],
+        known: &[u32],
+        dv_known: &[f64],
+    ) -> Result<Vec<f64>, FmiError> {
+        const F: &str = "fmi2GetDirectionalDerivative";
+        let n = self.n_states;
+        let mut dx = vec![0.0; n];
+        let mut du = vec![0.0; self.inputs.len()];
+        for (vr, d) in known.iter().zip(dv_known) {
+            let v = self.var(F, *vr, Kind::Real)?;
+            if !d.is_finite() {
+                return Err(FmiError::error(format!(
+                    "{F}: the seed of {} = {d}: must be finite",
+                    v.name
+                )));
+            }
+            match (v.slot, v.state) {
+                (Slot::Input(k), _) => du[k] += d,
+                (_, Some(k)) => dx[k] += d,
+                _ => {
+                    return Err(FmiError::error(format!(
+                        "{F}: {} is not a known of this FMU (knowns are the inputs and the continuous states)",
+                        v.name
+                    )))
+                }
+            }
+        }
+        for vr in unknown {
+            let v = self.var(F, *vr, Kind::Real)?;
+            if !matches!(v.slot, Slot::Output(_) | Slot::Derivative(_) | Slot::State(_)) {
+                return Err(FmiError::error(format!(
+                    "{F}: {} is not an unknown of this FMU (unknowns are outputs, states and state derivatives)",
+                    v.name
+                )));
+            }
+        }
+        let inputs = self.inputs.clone();
+        let ny = self.kind.n_outputs();
+        let e = self.current(F)?;
+        if e.dynamics.n_states() != n {
+            return Err(FmiError::error(format!(
+                "{F}: the model has {} continuous states with these parameters, the model description {n}",
+                e.dynamics.n_states()
+            )));
+        }
+        let (mut d_rate, mut d_y) = (vec![0.0; n], vec![0.0; ny]);
+        e.dynamics.directional(&inputs, &dx, &du, &mut d_rate, &mut d_y);
+        Ok(unknown
+            .iter()
+            .map(|vr| match self.table[*vr as usize].slot {
+                Slot::Output(k) => d_y[k],
+                Slot::Derivative(k) => d_rate[k],
+                Slot::State(k) => dx[k],
+                _ => unreachable!("checked above"),
+            })
+            .collect())
+    }
+
+    /// Which interface this instance was made for.
+    pub fn interface(&self) -> Interface {
+        self.interface
+    }
+
+    /// Number of continuous states (model exchange).
+    pub fn n_states(&self) -> usize {
+        self.n_states
+    }
+
+    fn running(&mut self) -> &mut Engine {
+        self.stepper
+            .as_mut()
+            .expect("event and continuous-time mode have a model")
+    }
+
+    /// fmi2EnterEventMode, fmi2EnterContinuousTimeMode.
+    pub fn enter(&mut self, phase: Phase) {
+        self.phase = phase;
+    }
+
+    /// fmi2SetTime (model exchange): the model has no time events, so any
+    /// finite time is accepted (the importer may also step back, e.g. to
+    /// retry an integration step).
+    pub fn set_time(&mut self, t: f64) -> Result<(), FmiError> {
+        if !t.is_finite() {
+            return Err(FmiError::error(format!("fmi2SetTime: time must be finite, got {t}")));
+        }
+        self.running().set_time(t);
+        self.cache = None;
+        Ok(())
+    }
+
+    /// fmi2SetContinuousStates: all values checked before any is taken.
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), FmiError> {
+        const F: &str = "fmi2SetContinuousStates";
+        if x.len() != self.n_states {
+            return Err(FmiError::error(format!(
+                "{F}: nx = {} but this FMU has {} continuous states",
+                x.len(),
+                self.n_states
+            )));
+        }
+        if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+            let name = self
+                .table
+                .iter()
+                .find(|v| v.state == Some(k))
+                .map(|v| v.name.clone())
+                .unwrap_or_default();
+            return Err(FmiError::error(format!("{F}: {name} = {}: must be finite", x[k])));
+        }
+        let inputs = self.inputs.clone();
+        self.running().dynamics.set_states(&inputs, x);
+        self.cache = None;
+        Ok(())
+    }
+
+    /// fmi2GetContinuousStates.
+    pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Result<(), FmiError> {
+        const F: &str = "fmi2GetContinuousStates";
+        self.check_nx(F, x.len())?;
+        x.copy_from_slice(&self.state_vector(F)?);
+        Ok(())
+    }
+
+    /// fmi2GetDerivatives.
+    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Result<(), FmiError> {
+        const F: &str = "fmi2GetDerivatives";
+        self.check_nx(F, dx.len())?;
+        let inputs = &self.inputs;
+        match (&mut self.stepper, self.phase) {
+            (Some(e), p) if p != Phase::Initialization && e.dynamics.n_states() == dx.len() => {
+                e.dynamics.derivatives(inputs, dx);
+            }
+            _ => dx.copy_from_slice(&self.derivative_vector(F)?),
+        }
+        if let Some(k) = dx.iter().position(|v| !v.is_finite()) {
+            let vr = self
+                .table
+                .iter()
+                .find(|v| v.derivative == Some(k))
+                .map(|v| v.vr)
+                .unwrap_or(0);
+            return Err(self.overflow(F, vr, dx[k]));
+        }
+        Ok(())
+    }
+
+    /// fmi2GetNominalsOfContinuousStates: the scale of each state (the
+    /// static response to a unit input, or the steady amplitude of the
+    /// internal excitation, whichever is larger; docs/fmus.md §5).
+    pub fn get_nominals(&mut self, x: &mut [f64]) -> Result<(), FmiError> {
+        const F: &str = "fmi2GetNominalsOfContinuousStates";
+        self.check_nx(F, x.len())?;
+        if self.phase == Phase::Instantiated {
+            let fresh = self.fresh_stepper(F)?;
+            if fresh.dynamics.n_states() == x.len() {
+                fresh.dynamics.nominals(x);
+            } else {
+                x.fill(1.0);
+            }
+            return Ok(());
+        }
+        let n = x.len();
+        let e = self.current(F)?;
+        if e.dynamics.n_states() != n {
+            x.fill(1.0);
+        } else {
+            e.dynamics.nominals(x);
+        }
+        Ok(())
+    }
+
+    fn check_nx(&self, function: &str, nx: usize) -> Result<(), FmiError> {
+        if nx != self.n_states {
+            return Err(FmiError::error(format!(
+                "{function}: nx = {nx} but this FMU has {} continuous states",
+                self.n_states
+            )));
         }
         Ok(())
     }
@@ -866,6 +1168,11 @@ impl Instance {
     /// orders are refused: the components interpolate linearly.
     pub fn set_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), FmiError> {
         const F: &str = "fmi2SetRealInputDerivatives";
+        if self.interface == Interface::ModelExchange {
+            return Err(FmiError::error(format!(
+                "{F}: a co-simulation function; this instance is for model exchange"
+            )));
+        }
         if !self.kind.can_interpolate_inputs() {
             return Err(FmiError::error(format!(
                 "{F}: inputs are held constant over a step (canInterpolateInputs=\"false\")"

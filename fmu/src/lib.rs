@@ -1,26 +1,28 @@
 //! # isolator-fmu
 //!
-//! The isolator of `isolator-model` as an FMI 2.0 co-simulation FMU,
-//! `MultiDimIsolator`. Layers:
+//! The isolator of `isolator-model` as FMI 2.0 FMUs (co-simulation and
+//! model exchange in one binary): `MultiDimIsolator` and its three
+//! components. Layers:
 //!
-//! * [`variables`] — the variable table, listed once: names, value
-//!   references, causalities, units, descriptions, defaults, ranges;
-//! * [`instance`] — one instance as safe Rust: the state machine,
-//!   parameters, inputs, the exact stepper ([`isolator_model::timedomain`]);
-//! * `ffi` — the 34 `extern "C"` functions, a thin shim around [`instance`];
-//! * [`description`] — modelDescription.xml and documentation from the table
-//!   (used by `cargo xtask fmu`); [`guid`] — the content-derived GUID;
-//!   [`state`] — serialized FMU states; [`location`] — the resource
-//!   URI as a POSIX or Windows folder.
+//! * `fmu_schema` (re-exported as [`variables`], [`guid`]) — the variable
+//!   tables, declared once, shared with the packager;
+//! * [`engine`] — the model behind an instance, one
+//!   [`isolator_model::dynamics::Dynamics`] per FMU;
+//! * [`instance`] — one instance as safe Rust: the state machines,
+//!   parameters, inputs, model exchange and co-simulation;
+//! * `ffi` — the 44 `extern "C"` functions, a thin shim around [`instance`];
+//! * [`state`] — serialized FMU states; [`location`] — the resource URI as
+//!   a POSIX or Windows folder.
+//!
+//! What an importer reads (modelDescription.xml, documentation) is rendered
+//! by the packager (`cargo xtask fmu`) from the same tables.
 
-pub mod description;
 pub mod engine;
 pub mod ffi;
 mod fmi2;
-pub mod guid;
 pub mod instance;
 pub mod location;
 pub mod state;
-pub mod variables;
 
 pub use fmi2::fmi2Status;
+pub use fmu_schema::{guid, variables};

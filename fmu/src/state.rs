@@ -89,6 +89,8 @@ fn phase_of(c: u64) -> Result<Phase, String> {
         4 => Phase::Terminated,
         5 => Phase::Error,
         6 => Phase::Fatal,
+        7 => Phase::EventMode,
+        8 => Phase::ContinuousTime,
         _ => return Err(format!("unknown state-machine phase {c}")),
     })
 }
@@ -300,21 +302,21 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
 mod tests {
     use super::*;
     use crate::instance::{guid_of, Instance, Logger};
-    use crate::variables::{table_of, ModelKind};
+    use crate::variables::{table_for, ModelKind};
     use isolator_model::IsolatorConfig;
 
     fn instance() -> (Instance, String) {
         let cfg = IsolatorConfig::paper();
         let kind = ModelKind::MultiDimIsolator;
-        let p = crate::instance::defaults_of(kind, &cfg).unwrap();
-        let guid = guid_of(kind, &table_of(kind, &p));
+        let (_, table) = table_for(kind, &cfg).unwrap();
+        let guid = guid_of(kind, &table);
         let logger = Logger::new(None, std::ptr::null_mut(), "t", false);
         (Instance::new(kind, "t", &guid, &cfg, logger).unwrap(), guid)
     }
 
     #[test]
     fn every_bit_flip_and_truncation_is_refused() {
-        let (i, guid) = instance();
+        let (mut i, guid) = instance();
         let bytes = serialize(&guid, &i.snapshot());
         assert!(deserialize(&guid, &bytes).is_ok());
         for bit in 0..bytes.len() * 8 {

@@ -126,6 +126,42 @@ pub trait Dynamics: Send {
     fn boxed(&self) -> Box<dyn Dynamics>;
 }
 
+/// Which of the four models (and FMUs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Which {
+    /// The whole isolator.
+    Isolator,
+    /// The six limbs.
+    Mount,
+    /// The rigid source.
+    Source,
+    /// The plate with joint masses.
+    Plate,
+}
+
+/// The number of continuous states the model `which` of `model` has, without
+/// assembling it: the isolator `2 (6 + modes + joints) − massless joints`
+/// (docs/model.md §5: the massless joint DOFs are first order) plus the
+/// three energies; the plate `2 (modes + joints)`; mount and source 6
+/// (joints: 6 with the residual flexibility, else 0).
+pub fn state_count(which: Which, model: &Model) -> usize {
+    let (modes, residual) = match &model.foundation {
+        crate::system::Foundation::Plate(p) => (p.modes.len(), p.config.residual_flexibility),
+        _ => (0, false),
+    };
+    let joints = if residual { 6 } else { 0 };
+    let massless = if residual {
+        model.joint_mass.iter().filter(|&&m| m == 0.0).count()
+    } else {
+        0
+    };
+    match which {
+        Which::Isolator => 2 * (6 + modes + joints) - massless + 3,
+        Which::Plate => 2 * (modes + joints),
+        Which::Mount | Which::Source => 6,
+    }
+}
+
 fn vec3s<const N: usize>(u: &[f64]) -> [Vector3<f64>; N] {
     std::array::from_fn(|j| Vector3::new(u[3 * j], u[3 * j + 1], u[3 * j + 2]))
 }

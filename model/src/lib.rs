@@ -27,8 +27,8 @@
 pub mod bessel;
 pub mod components;
 pub mod config;
-pub mod dynamics;
 mod dense6;
+pub mod dynamics;
 pub mod error;
 pub mod experiment;
 pub mod geometry;

@@ -15,7 +15,10 @@ use num_complex::Complex64 as C64;
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
     fn vec(&mut self, n: usize, scale: &[f64]) -> Vec<f64> {
@@ -95,7 +98,8 @@ fn directional_derivatives_match_central_differences() {
             let mut jy = vec![0.0; d.n_outputs()];
             d.directional(&u, &dx, &du, &mut jr, &mut jy);
             let eps = 1e-3;
-            let shift = |s: f64, a: &[f64], b: &[f64]| -> Vec<f64> { a.iter().zip(b).map(|(p, q)| p + s * q).collect() };
+            let shift =
+                |s: f64, a: &[f64], b: &[f64]| -> Vec<f64> { a.iter().zip(b).map(|(p, q)| p + s * q).collect() };
             let (rp, yp) = eval(d.as_mut(), &shift(eps, &u, &du), &shift(eps, &x, &dx));
             let (rm, ym) = eval(d.as_mut(), &shift(-eps, &u, &du), &shift(-eps, &x, &dx));
             let fr: Vec<f64> = rp.iter().zip(&rm).map(|(p, m)| (p - m) / (2.0 * eps)).collect();
@@ -103,8 +107,16 @@ fn directional_derivatives_match_central_differences() {
             let er: Vec<f64> = fr.iter().zip(&jr).map(|(a, b)| a - b).collect();
             let ey: Vec<f64> = fy.iter().zip(&jy).map(|(a, b)| a - b).collect();
             let (sr, sy) = (max_abs(&jr).max(max_abs(&fr)), max_abs(&jy).max(max_abs(&fy)));
-            assert!(max_abs(&er) <= 1e-8 * sr, "{name}: state rates off by {:e} of {sr:e}", max_abs(&er));
-            assert!(max_abs(&ey) <= 1e-8 * sy, "{name}: outputs off by {:e} of {sy:e}", max_abs(&ey));
+            assert!(
+                max_abs(&er) <= 1e-8 * sr,
+                "{name}: state rates off by {:e} of {sr:e}",
+                max_abs(&er)
+            );
+            assert!(
+                max_abs(&ey) <= 1e-8 * sy,
+                "{name}: outputs off by {:e} of {sy:e}",
+                max_abs(&ey)
+            );
         }
     }
 }
@@ -227,8 +239,18 @@ fn model_exchange_follows_the_exact_stepper() {
         cs.outputs(&u, &mut yc, true);
         let dxs: Vec<f64> = x.iter().zip(&xc).map(|(a, b)| a - b).collect();
         let dys: Vec<f64> = ym.iter().zip(&yc).map(|(a, b)| a - b).collect();
-        assert!(max_abs(&dxs) <= 1e-7 * max_abs(&xc), "{name}: states off by {:e} of {:e}", max_abs(&dxs), max_abs(&xc));
-        assert!(max_abs(&dys) <= 1e-7 * max_abs(&yc), "{name}: outputs off by {:e} of {:e}", max_abs(&dys), max_abs(&yc));
+        assert!(
+            max_abs(&dxs) <= 1e-7 * max_abs(&xc),
+            "{name}: states off by {:e} of {:e}",
+            max_abs(&dxs),
+            max_abs(&xc)
+        );
+        assert!(
+            max_abs(&dys) <= 1e-7 * max_abs(&yc),
+            "{name}: outputs off by {:e} of {:e}",
+            max_abs(&dys),
+            max_abs(&yc)
+        );
     }
 }
 
@@ -256,7 +278,11 @@ fn the_representation_switch_is_invisible() {
         b.outputs(&u, &mut yb, true);
         let scale = max_abs(&ya);
         let diff: Vec<f64> = ya.iter().zip(&yb).map(|(p, q)| p - q).collect();
-        assert!(max_abs(&diff) <= 1e-11 * scale, "{name}: outputs differ by {:e}", max_abs(&diff));
+        assert!(
+            max_abs(&diff) <= 1e-11 * scale,
+            "{name}: outputs differ by {:e}",
+            max_abs(&diff)
+        );
         for _ in 0..5 {
             a.step(2e-3, &u, &du);
             b.step(2e-3, &u, &du);
@@ -264,6 +290,50 @@ fn the_representation_switch_is_invisible() {
         a.outputs(&u, &mut ya, true);
         b.outputs(&u, &mut yb, true);
         let diff: Vec<f64> = ya.iter().zip(&yb).map(|(p, q)| p - q).collect();
-        assert!(max_abs(&diff) <= 1e-11 * max_abs(&ya), "{name}: after steps {:e}", max_abs(&diff));
+        assert!(
+            max_abs(&diff) <= 1e-11 * max_abs(&ya),
+            "{name}: after steps {:e}",
+            max_abs(&diff)
+        );
+    }
+}
+
+/// The state count known before assembly equals the assembled model's, for
+/// plates with and without residual flexibility, joint masses static,
+/// given or partly zero, and a rigid foundation.
+#[test]
+fn the_state_count_is_known_before_assembly() {
+    use isolator_model::config::{FoundationKind, JointMasses};
+    use isolator_model::dynamics::{state_count, Which};
+    let mut cases = Vec::new();
+    for modes in [1usize, 7, 30] {
+        for residual in [false, true] {
+            for masses in [JointMasses::Static, JointMasses::Given([1.0, 0.0, 2.0, 0.0, 0.0, 3.0])] {
+                let mut cfg = IsolatorConfig::paper();
+                if let FoundationKind::ClampedPlate(p) = &mut cfg.foundation.kind {
+                    p.modes = modes;
+                    p.residual_flexibility = residual;
+                }
+                cfg.foundation.joint_masses = masses;
+                cases.push(cfg);
+            }
+        }
+    }
+    let mut rigid = IsolatorConfig::paper();
+    rigid.foundation.kind = FoundationKind::Rigid;
+    rigid.foundation.joint_masses = JointMasses::None;
+    cases.push(rigid);
+    for cfg in cases {
+        let model = Model::new(&cfg).unwrap();
+        let d = IsolatorDynamics::new(&model, EXCITATION, 0.0).unwrap();
+        assert_eq!(
+            state_count(Which::Isolator, &model),
+            d.n_states(),
+            "{:?}",
+            cfg.foundation
+        );
+        if let Ok(p) = PlateDynamics::new(&model, 0.0) {
+            assert_eq!(state_count(Which::Plate, &model), p.n_states(), "{:?}", cfg.foundation);
+        }
     }
 }

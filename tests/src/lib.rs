@@ -1,7 +1,7 @@
-//! A loader harness for FMI 2.0 co-simulation FMUs: unpacks an `.fmu`
-//! safely, reads its modelDescription.xml, resolves variables by name, loads
-//! the binary and drives it exactly as an importer does — through the 34 C
-//! functions only.
+//! A loader harness for FMI 2.0 FMUs (co-simulation and model exchange):
+//! unpacks an `.fmu` safely, reads its modelDescription.xml, resolves
+//! variables by name, loads the binary and drives it exactly as an importer
+//! does — through the 44 C functions only.
 
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
@@ -22,6 +22,13 @@ pub const DISCARD: i32 = 2;
 pub const ERROR: i32 = 3;
 /// fmi2Fatal.
 pub const FATAL: i32 = 4;
+
+/// fmuType fmi2ModelExchange.
+pub const MODEL_EXCHANGE: i32 = 0;
+/// fmuType fmi2CoSimulation.
+pub const CO_SIMULATION: i32 = 1;
+
+pub mod integrate;
 
 pub mod binaries;
 pub mod cosim;
@@ -214,6 +221,9 @@ pub struct ModelDescription {
     /// variableNamingConvention.
     #[serde(rename = "@variableNamingConvention")]
     pub naming: Option<String>,
+    /// `<ModelExchange>`.
+    #[serde(rename = "ModelExchange")]
+    pub model_exchange: Option<ModelExchange>,
     /// `<CoSimulation>`.
     #[serde(rename = "CoSimulation")]
     pub co_simulation: CoSimulation,
@@ -252,6 +262,20 @@ pub struct CoSimulation {
     /// maxOutputDerivativeOrder.
     #[serde(rename = "@maxOutputDerivativeOrder")]
     pub max_output_derivative_order: Option<u32>,
+}
+
+/// `<ModelExchange>`.
+#[derive(Debug, Deserialize)]
+pub struct ModelExchange {
+    /// modelIdentifier.
+    #[serde(rename = "@modelIdentifier")]
+    pub model_identifier: String,
+    /// providesDirectionalDerivative.
+    #[serde(rename = "@providesDirectionalDerivative")]
+    pub directional_derivative: Option<bool>,
+    /// completedIntegratorStepNotNeeded.
+    #[serde(rename = "@completedIntegratorStepNotNeeded")]
+    pub completed_step_not_needed: Option<bool>,
 }
 
 /// `<UnitDefinitions>`.
@@ -335,6 +359,9 @@ pub struct TypeAttrs {
     /// start.
     #[serde(rename = "@start")]
     pub start: Option<String>,
+    /// derivative (1-based index of the state this is the derivative of).
+    #[serde(rename = "@derivative")]
+    pub derivative: Option<usize>,
 }
 
 /// `<ModelStructure>`.
@@ -343,6 +370,9 @@ pub struct ModelStructure {
     /// `<Outputs>`.
     #[serde(rename = "Outputs")]
     pub outputs: Option<Unknowns>,
+    /// `<Derivatives>`.
+    #[serde(rename = "Derivatives")]
+    pub derivatives: Option<Unknowns>,
     /// `<InitialUnknowns>`.
     #[serde(rename = "InitialUnknowns")]
     pub initial_unknowns: Option<Unknowns>,
@@ -386,6 +416,29 @@ impl ModelDescription {
                     .unwrap_or(false)
             }),
         })
+    }
+
+    /// The continuous states, in the order of fmi2GetContinuousStates: the
+    /// variables the `Derivatives` list's entries are derivatives of.
+    pub fn states(&self) -> Vec<&ScalarVariable> {
+        let vars = &self.model_variables.variables;
+        self.model_structure
+            .derivatives
+            .as_ref()
+            .map(|d| {
+                d.unknowns
+                    .iter()
+                    .map(|u| {
+                        let of = vars[u.index - 1]
+                            .real
+                            .as_ref()
+                            .and_then(|r| r.derivative)
+                            .expect("a Derivatives entry has a derivative attribute");
+                        &vars[of - 1]
+                    })
+                    .collect()
+            })
+            .unwrap_or_default()
     }
 
     /// Names of the variables with `causality` ("input", "output", …), in order.
@@ -458,6 +511,16 @@ pub struct Functions {
         unsafe extern "C" fn(Component, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> i32,
     pub fmi2SetRealInputDerivatives: unsafe extern "C" fn(Component, *const u32, usize, *const i32, *const f64) -> i32,
     pub fmi2GetRealOutputDerivatives: unsafe extern "C" fn(Component, *const u32, usize, *const i32, *mut f64) -> i32,
+    pub fmi2EnterEventMode: unsafe extern "C" fn(Component) -> i32,
+    pub fmi2NewDiscreteStates: unsafe extern "C" fn(Component, *mut EventInfo) -> i32,
+    pub fmi2EnterContinuousTimeMode: unsafe extern "C" fn(Component) -> i32,
+    pub fmi2CompletedIntegratorStep: unsafe extern "C" fn(Component, i32, *mut i32, *mut i32) -> i32,
+    pub fmi2SetTime: unsafe extern "C" fn(Component, f64) -> i32,
+    pub fmi2SetContinuousStates: unsafe extern "C" fn(Component, *const f64, usize) -> i32,
+    pub fmi2GetDerivatives: unsafe extern "C" fn(Component, *mut f64, usize) -> i32,
+    pub fmi2GetEventIndicators: unsafe extern "C" fn(Component, *mut f64, usize) -> i32,
+    pub fmi2GetContinuousStates: unsafe extern "C" fn(Component, *mut f64, usize) -> i32,
+    pub fmi2GetNominalsOfContinuousStates: unsafe extern "C" fn(Component, *mut f64, usize) -> i32,
     pub fmi2DoStep: unsafe extern "C" fn(Component, f64, f64, i32) -> i32,
     pub fmi2CancelStep: unsafe extern "C" fn(Component) -> i32,
     pub fmi2GetStatus: unsafe extern "C" fn(Component, i32, *mut i32) -> i32,
@@ -465,6 +528,19 @@ pub struct Functions {
     pub fmi2GetIntegerStatus: unsafe extern "C" fn(Component, i32, *mut i32) -> i32,
     pub fmi2GetBooleanStatus: unsafe extern "C" fn(Component, i32, *mut i32) -> i32,
     pub fmi2GetStringStatus: unsafe extern "C" fn(Component, i32, *mut Str) -> i32,
+}
+
+/// fmi2EventInfo.
+#[repr(C)]
+#[derive(Debug, Default, Clone, Copy)]
+#[allow(missing_docs)]
+pub struct EventInfo {
+    pub new_discrete_states_needed: i32,
+    pub terminate_simulation: i32,
+    pub nominals_changed: i32,
+    pub values_changed: i32,
+    pub next_event_time_defined: i32,
+    pub next_event_time: f64,
 }
 
 /// One exported function of `lib`, typed by the caller.
@@ -582,6 +658,16 @@ impl Fmu {
                 fmi2GetDirectionalDerivative,
                 fmi2SetRealInputDerivatives,
                 fmi2GetRealOutputDerivatives,
+                fmi2EnterEventMode,
+                fmi2NewDiscreteStates,
+                fmi2EnterContinuousTimeMode,
+                fmi2CompletedIntegratorStep,
+                fmi2SetTime,
+                fmi2SetContinuousStates,
+                fmi2GetDerivatives,
+                fmi2GetEventIndicators,
+                fmi2GetContinuousStates,
+                fmi2GetNominalsOfContinuousStates,
                 fmi2DoStep,
                 fmi2CancelStep,
                 fmi2GetStatus,
@@ -618,9 +704,19 @@ impl Fmu {
         format!("{}/", file_uri(&self.dir.join("resources")))
     }
 
-    /// fmi2Instantiate with the model description's GUID.
+    /// fmi2Instantiate (co-simulation) with the model description's GUID.
     pub fn instantiate(&self, name: &str) -> Result<Instance<'_>, Vec<LogMessage>> {
-        self.instantiate_with(name, &self.md.guid.clone(), 1, Some(&self.resource_uri()))
+        self.instantiate_with(name, &self.md.guid.clone(), CO_SIMULATION, Some(&self.resource_uri()))
+    }
+
+    /// fmi2Instantiate for model exchange with the model description's GUID.
+    pub fn instantiate_me(&self, name: &str) -> Result<Instance<'_>, Vec<LogMessage>> {
+        self.instantiate_with(name, &self.md.guid.clone(), MODEL_EXCHANGE, Some(&self.resource_uri()))
+    }
+
+    /// Number of continuous states (the model description's `Derivatives`).
+    pub fn n_states(&self) -> usize {
+        self.md.states().len()
     }
 
     /// fmi2Instantiate with a given GUID, fmuType and resource location.
@@ -872,6 +968,90 @@ impl Instance<'_> {
         } else {
             Err(st)
         }
+    }
+}
+
+/// Model exchange and directional derivatives.
+impl Instance<'_> {
+    /// fmi2EnterEventMode.
+    pub fn enter_event_mode(&self) -> i32 {
+        unsafe { (self.fmu.fns.fmi2EnterEventMode)(self.c) }
+    }
+
+    /// fmi2NewDiscreteStates.
+    pub fn new_discrete_states(&self) -> (i32, EventInfo) {
+        let mut info = EventInfo::default();
+        let s = unsafe { (self.fmu.fns.fmi2NewDiscreteStates)(self.c, &mut info) };
+        (s, info)
+    }
+
+    /// fmi2EnterContinuousTimeMode.
+    pub fn enter_continuous_time_mode(&self) -> i32 {
+        unsafe { (self.fmu.fns.fmi2EnterContinuousTimeMode)(self.c) }
+    }
+
+    /// fmi2CompletedIntegratorStep: (status, enterEventMode, terminateSimulation).
+    pub fn completed_integrator_step(&self) -> (i32, bool, bool) {
+        let (mut e, mut t) = (7, 7);
+        let s = unsafe { (self.fmu.fns.fmi2CompletedIntegratorStep)(self.c, 1, &mut e, &mut t) };
+        (s, e != 0, t != 0)
+    }
+
+    /// fmi2SetTime.
+    pub fn set_time(&self, t: f64) -> i32 {
+        unsafe { (self.fmu.fns.fmi2SetTime)(self.c, t) }
+    }
+
+    /// fmi2SetContinuousStates.
+    pub fn set_states(&self, x: &[f64]) -> i32 {
+        unsafe { (self.fmu.fns.fmi2SetContinuousStates)(self.c, x.as_ptr(), x.len()) }
+    }
+
+    /// fmi2GetContinuousStates.
+    pub fn get_states(&self, x: &mut [f64]) -> i32 {
+        unsafe { (self.fmu.fns.fmi2GetContinuousStates)(self.c, x.as_mut_ptr(), x.len()) }
+    }
+
+    /// fmi2GetDerivatives.
+    pub fn get_derivatives(&self, dx: &mut [f64]) -> i32 {
+        unsafe { (self.fmu.fns.fmi2GetDerivatives)(self.c, dx.as_mut_ptr(), dx.len()) }
+    }
+
+    /// fmi2GetEventIndicators.
+    pub fn get_event_indicators(&self, z: &mut [f64]) -> i32 {
+        unsafe { (self.fmu.fns.fmi2GetEventIndicators)(self.c, z.as_mut_ptr(), z.len()) }
+    }
+
+    /// fmi2GetNominalsOfContinuousStates.
+    pub fn get_nominals(&self, x: &mut [f64]) -> i32 {
+        unsafe { (self.fmu.fns.fmi2GetNominalsOfContinuousStates)(self.c, x.as_mut_ptr(), x.len()) }
+    }
+
+    /// fmi2GetDirectionalDerivative by value references.
+    pub fn directional_vr(&self, unknown: &[u32], known: &[u32], seed: &[f64], out: &mut [f64]) -> i32 {
+        assert!(known.len() == seed.len() && unknown.len() == out.len());
+        unsafe {
+            (self.fmu.fns.fmi2GetDirectionalDerivative)(
+                self.c,
+                unknown.as_ptr(),
+                unknown.len(),
+                known.as_ptr(),
+                known.len(),
+                seed.as_ptr(),
+                out.as_mut_ptr(),
+            )
+        }
+    }
+
+    /// Model exchange initialization as an importer does it: setup, enter
+    /// and exit initialization, the event iteration, then continuous-time
+    /// mode; panics on failure.
+    pub fn initialize_me(&self, start: f64) {
+        self.initialize(start);
+        let (s, info) = self.new_discrete_states();
+        assert_eq!(s, OK, "{:?}", self.take_log());
+        assert_eq!(info.new_discrete_states_needed, 0);
+        assert_eq!(self.enter_continuous_time_mode(), OK, "{:?}", self.take_log());
     }
 }
 

@@ -6,8 +6,8 @@
 //! mobility from the frequency-domain model.
 
 use fmi_harness::*;
-use isolator_fmu::instance::{defaults_of, guid_of};
-use isolator_fmu::variables::{table_of, ModelKind};
+use isolator_fmu::instance::guid_of;
+use isolator_fmu::variables::{table_for, ModelKind};
 use isolator_model::{IsolatorConfig, Model, C64};
 use nalgebra::Vector3;
 use std::f64::consts::PI;
@@ -38,8 +38,7 @@ fn each_component_has_the_model_description_of_its_table() {
     for kind in COMPONENTS {
         let id = kind.identifier();
         let fmu = load_built(id, "md");
-        let p = defaults_of(kind, &cfg).unwrap();
-        let t = table_of(kind, &p);
+        let (_, t) = table_for(kind, &cfg).unwrap();
         assert_eq!(fmu.md.co_simulation.model_identifier, id);
         assert_eq!(fmu.md.model_name, id);
         assert_eq!(fmu.md.guid, guid_of(kind, &t), "{id}");
@@ -56,7 +55,7 @@ fn each_component_has_the_model_description_of_its_table() {
         }
         // the binary refuses another component's GUID
         for other in COMPONENTS.iter().filter(|k| **k != kind) {
-            let g = guid_of(*other, &table_of(*other, &defaults_of(*other, &cfg).unwrap()));
+            let g = guid_of(*other, &table_for(*other, &cfg).unwrap().1);
             assert!(
                 fmu.instantiate_with("x", &g, 1, Some(&fmu.resource_uri())).is_err(),
                 "{id} took {g}"
@@ -100,6 +99,7 @@ fn dependencies_tell_the_truth_about_feedthrough() {
             .iter()
             .map(|a| format!("top[{j}].v{a}"))
             .chain(XYZ.iter().map(|a| format!("bottom[{}].v{a}", i + 1)))
+            .chain([format!("x[{}]", i + 1)]) // its elongation, the state
             .collect();
         want.sort();
         assert_eq!(dependencies(&mount, &format!("limb[{}].f", i + 1)), want);
@@ -111,6 +111,7 @@ fn dependencies_tell_the_truth_about_feedthrough() {
         let mut want: Vec<String> = XYZ.iter().map(|a| format!("top[{}].v{a}", j + 1)).collect();
         for i in (0..6).filter(|&i| cfg.limbs[i].top_joint == j) {
             want.extend(XYZ.iter().map(|a| format!("bottom[{}].v{a}", i + 1)));
+            want.push(format!("x[{}]", i + 1));
         }
         want.sort();
         assert_eq!(dependencies(&mount, &format!("top[{}].Fz", j + 1)), want);
@@ -130,8 +131,13 @@ fn dependencies_tell_the_truth_about_feedthrough() {
     ] {
         let fmu = load_built(id, "deps");
         assert!(!fmu.md.has_feedthrough(), "{id}");
+        // outputs depend on states only (velocities are states or C x)
         for o in outputs(&fmu) {
-            assert!(dependencies(&fmu, &o).is_empty(), "{id}: {o}");
+            let inputs = fmu.md.names_with("input");
+            assert!(dependencies(&fmu, &o).iter().all(|d| !inputs.contains(d)), "{id}: {o}");
+            // (the plate's in-plane velocities are identically zero)
+            let in_plane = id == "PlateFoundation" && !o.ends_with("vz");
+            assert_eq!(dependencies(&fmu, &o).is_empty(), in_plane, "{id}: {o}");
         }
         let i = fmu.instantiate("deps").unwrap();
         i.initialize(0.0);
@@ -205,12 +211,12 @@ fn lifecycle_and_bad_input_of_each_component() {
         }
         assert!(i.get_real(&[output.as_str()])[0].is_finite());
         assert_eq!(i.terminate(), OK);
-        // wrong GUID and model exchange are refused
+        // a wrong GUID and an unknown fmuType are refused
         assert!(fmu
             .instantiate_with("x", "{nope}", 1, Some(&fmu.resource_uri()))
             .is_err());
         assert!(fmu
-            .instantiate_with("x", &fmu.md.guid.clone(), 0, Some(&fmu.resource_uri()))
+            .instantiate_with("x", &fmu.md.guid.clone(), 2, Some(&fmu.resource_uri()))
             .is_err());
     }
 }

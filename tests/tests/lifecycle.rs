@@ -3,19 +3,19 @@
 //! against the variable table.
 
 use fmi_harness::*;
-use isolator_fmu::variables::{table, Causality, Kind, Params, Start};
+use isolator_fmu::variables::{table_for, Causality, Kind, ModelKind, Start};
 use isolator_model::IsolatorConfig;
 use std::ptr::null_mut;
 
 #[test]
 fn every_fmi2_function_is_exported_and_identifies_itself() {
     let fmu = load_default("exports");
-    // Fmu::load resolved all 34 symbols or failed
+    // Fmu::load resolved all 44 symbols or failed
     let p = unsafe { std::ffi::CStr::from_ptr((fmu.fns.fmi2GetTypesPlatform)()) };
     assert_eq!(p.to_str().unwrap(), "default");
     let v = unsafe { std::ffi::CStr::from_ptr((fmu.fns.fmi2GetVersion)()) };
     assert_eq!(v.to_str().unwrap(), "2.0");
-    assert_eq!(isolator_fmu::ffi::EXPORTED.len(), 34);
+    assert_eq!(isolator_fmu::ffi::EXPORTED.len(), 44);
 }
 
 #[test]
@@ -115,7 +115,7 @@ fn null_components_and_free_null() {
 }
 
 #[test]
-fn wrong_guid_and_model_exchange_are_refused_at_instantiate() {
+fn a_wrong_guid_or_fmu_type_is_refused_at_instantiate() {
     let fmu = load_default("guid");
     let res = fmu.resource_uri();
     let Err(log) = fmu.instantiate_with("x", "{00000000-0000-0000-0000-000000000000}", 1, Some(&res)) else {
@@ -126,10 +126,18 @@ fn wrong_guid_and_model_exchange_are_refused_at_instantiate() {
             .any(|m| m.message.contains("Wrong GUID") && m.status == ERROR),
         "{log:?}"
     );
-    let Err(log) = fmu.instantiate_with("x", &fmu.md.guid.clone(), 0, Some(&res)) else {
-        panic!("fmi2ModelExchange must give NULL")
+    let Err(log) = fmu.instantiate_with("x", &fmu.md.guid.clone(), 2, Some(&res)) else {
+        panic!("an fmuType that is neither interface must give NULL")
     };
-    assert!(log.iter().any(|m| m.message.contains("fmi2CoSimulation")), "{log:?}");
+    assert!(
+        log.iter()
+            .any(|m| m.message.contains("fmi2ModelExchange") && m.message.contains("fmuType 2")),
+        "{log:?}"
+    );
+    // both interfaces instantiate
+    for t in [MODEL_EXCHANGE, CO_SIMULATION] {
+        assert!(fmu.instantiate_with("x", &fmu.md.guid.clone(), t, Some(&res)).is_ok());
+    }
     // the spellings of the resource location: tests/tests/resources.rs
 }
 
@@ -236,8 +244,7 @@ fn model_errors_at_initialization_name_the_parameters() {
 #[test]
 fn the_model_description_matches_the_variable_table() {
     let fmu = load_default("md");
-    let params = Params::from_config(&IsolatorConfig::paper()).unwrap();
-    let t = table(&params);
+    let (_, t) = table_for(ModelKind::MultiDimIsolator, &IsolatorConfig::paper()).unwrap();
     let md = &fmu.md;
     assert_eq!(md.fmi_version, "2.0");
     assert_eq!(md.naming.as_deref(), Some("structured"));
@@ -247,7 +254,7 @@ fn the_model_description_matches_the_variable_table() {
     assert_eq!(md.co_simulation.serialize_state, Some(true));
     assert_eq!(
         md.guid,
-        isolator_fmu::instance::guid_of(isolator_fmu::variables::ModelKind::MultiDimIsolator, &t)
+        isolator_fmu::instance::guid_of(ModelKind::MultiDimIsolator, &t)
     );
     let date = md.generation_date.as_deref().unwrap();
     assert!(
@@ -294,6 +301,10 @@ fn the_model_description_matches_the_variable_table() {
                 assert!(ty.start.is_some(), "inputs carry a start")
             }
             (Causality::Output, Some("output"), _) => assert!(ty.start.is_none()),
+            (Causality::Local, Some("local"), _) => {
+                assert!(ty.start.is_none());
+                assert_eq!(x.initial.as_deref(), Some("calculated"));
+            }
             other => panic!("{}: {other:?}", x.name),
         }
     }
@@ -314,12 +325,14 @@ fn the_model_description_matches_the_variable_table() {
         .collect();
     for u in &ms.unknowns {
         let name = &vars[u.index - 1].name;
+        // the direct feedthrough (the state dependencies: tests/tests/model_exchange.rs)
         let deps: Vec<usize> = u
             .dependencies
             .as_deref()
             .expect("dependencies written")
             .split_whitespace()
             .map(|d| d.parse().unwrap())
+            .filter(|d| inputs.contains(d))
             .collect();
         if name == "power.in" {
             assert_eq!(deps, inputs, "power.in = F_S·v_S feeds through");
@@ -327,8 +340,15 @@ fn the_model_description_matches_the_variable_table() {
             assert!(deps.is_empty(), "{name} has no direct feedthrough");
         }
     }
+    // the initial unknowns: outputs, states and derivatives (all calculated), sorted
     let iu = md.model_structure.initial_unknowns.as_ref().unwrap();
-    assert_eq!(iu.unknowns.iter().map(|u| u.index).collect::<Vec<_>>(), outputs);
+    let calculated: Vec<usize> = vars
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| matches!(v.causality.as_deref(), Some("output" | "local")))
+        .map(|(i, _)| i + 1)
+        .collect();
+    assert_eq!(iu.unknowns.iter().map(|u| u.index).collect::<Vec<_>>(), calculated);
     let cats: Vec<&str> = md
         .log_categories
         .as_ref()

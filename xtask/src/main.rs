@@ -12,6 +12,7 @@
 
 mod cosim;
 mod demo;
+mod description;
 mod package;
 mod platforms;
 mod ssp;
@@ -123,7 +124,7 @@ fn fmu(args: &[String]) -> Result<package::Built, String> {
     }
     built
         .into_iter()
-        .find(|b| b.kind == isolator_fmu::variables::ModelKind::MultiDimIsolator)
+        .find(|b| b.kind == fmu_schema::variables::ModelKind::MultiDimIsolator)
         .ok_or_else(|| "MultiDimIsolator was not built".to_string())
 }
 

@@ -6,13 +6,12 @@
 //! entry order, timestamps and permissions, and a generation date from
 //! SOURCE_DATE_EPOCH or the last commit.
 
+use crate::description;
 use crate::platforms::{self, Cross, Platform};
 use crate::ssp;
 use fmi_harness::binaries;
-use isolator_fmu::description;
-use isolator_fmu::ffi::{defaults, table_for, EXPORTED};
-use isolator_fmu::instance::guid_of;
-use isolator_fmu::variables::ModelKind;
+use fmu_schema::api::EXPORTED;
+use fmu_schema::variables::{guid_of, table_for, ModelKind};
 use isolator_model::IsolatorConfig;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -154,9 +153,8 @@ fn build_one(
     targets: &Targets,
 ) -> Result<(Built, Vec<u8>), String> {
     let id = kind.identifier();
-    let table = table_for(kind, config)
+    let (params, table) = table_for(kind, config)
         .map_err(|e| format!("{}: this isolator cannot be the FMU {id}: {e}", config_path.display()))?;
-    let params = defaults(kind, config).map_err(|e| e.to_string())?;
     let guid = guid_of(kind, &table);
     let xml = description::render(template, kind, &params, &table, &guid, date)?;
 

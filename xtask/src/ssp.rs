@@ -5,8 +5,7 @@
 //! wrench `source.Fx` … `source.Mz` is also a system-level input.
 
 use crate::package::zip_bytes;
-use isolator_fmu::ffi::table_for;
-use isolator_fmu::variables::{Causality, Kind, ModelKind, Slot, Start, Variable, UNITS};
+use fmu_schema::variables::{table_for, Causality, Kind, ModelKind, Slot, Start, Variable, UNITS};
 use isolator_model::IsolatorConfig;
 use quick_xml::escape::escape;
 
@@ -49,7 +48,8 @@ fn connector(v: &Variable, pad: &str) -> String {
     let kind = match v.causality {
         Causality::Input => "input",
         Causality::Output => "output",
-        Causality::Parameter => "parameter",
+        // states and their derivatives are not connectors (filtered out)
+        Causality::Parameter | Causality::Local => "parameter",
     };
     let unit = v.unit.map(|u| format!(" unit=\"{}\"", escape(u))).unwrap_or_default();
     format!(
@@ -81,7 +81,7 @@ fn parameter(element: &str, v: &Variable) -> Option<String> {
 pub fn ssd(config: &IsolatorConfig, date: &str) -> Result<String, String> {
     let mut tables = Vec::new();
     for (name, kind) in COMPONENTS {
-        let mut table = table_for(kind, config).map_err(|e| e.to_string())?;
+        let (_, mut table) = table_for(kind, config).map_err(|e| e.to_string())?;
         // the system's parameter set carries the config's excitation (the
         // FMU's own default amplitude is 0)
         if kind == ModelKind::RigidSource {
@@ -144,7 +144,10 @@ description=\"{}\" generationTool=\"isolator xtask {}\" generationDateAndTime=\"
             "      <ssd:Component name=\"{name}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{}.fmu\">\n        <ssd:Connectors>\n",
             kind.identifier()
         ));
-        for v in table.iter().filter(|v| v.causality != Causality::Parameter) {
+        for v in table
+            .iter()
+            .filter(|v| matches!(v.causality, Causality::Input | Causality::Output))
+        {
             s.push_str(&connector(v, "          "));
         }
         s.push_str("        </ssd:Connectors>\n      </ssd:Component>\n");

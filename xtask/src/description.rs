@@ -1,8 +1,11 @@
 //! Renders `modelDescription.xml` (from the variable table and the template
-//! in `modelDescription-template/`) and `documentation/index.html`.
+//! in `modelDescription-template/`) and `documentation/index.html`. The
+//! model structure (which output and which state derivative depends on
+//! which input and state) is read off the assembled model's exact
+//! Jacobian.
 
-use crate::instance::LOG_CATEGORIES;
-use crate::variables::{Causality, Kind, ModelKind, Out, Params, Slot, Start, Variability, Variable, UNITS};
+use fmu_schema::api::LOG_CATEGORIES;
+use fmu_schema::variables::{assemble, Causality, Kind, ModelKind, Params, Slot, Start, Variability, Variable, UNITS};
 use quick_xml::events::{BytesEnd, BytesStart, Event};
 use quick_xml::Writer;
 
@@ -102,6 +105,7 @@ fn model_variables(table: &[Variable]) -> Result<String, String> {
                 ),
                 (Causality::Output, Variability::Continuous) => ("output", "continuous", Some("calculated")),
                 (Causality::Output, Variability::Fixed) => ("output", "fixed", Some("calculated")),
+                (Causality::Local, _) => ("local", "continuous", Some("calculated")),
             };
             let mut sv = BytesStart::new("ScalarVariable");
             sv.push_attribute(("name", v.name.as_str()));
@@ -122,6 +126,13 @@ fn model_variables(table: &[Variable]) -> Result<String, String> {
             if let Some(u) = v.unit {
                 t.push_attribute(("unit", u));
             }
+            let of_state = v
+                .derivative
+                .and_then(|k| table.iter().position(|w| w.state == Some(k)))
+                .map(|i| (i + 1).to_string());
+            if let Some(i) = &of_state {
+                t.push_attribute(("derivative", i.as_str()));
+            }
             let start = start_text(&v.start);
             if let Some(s) = &start {
                 t.push_attribute(("start", s.as_str()));
@@ -133,68 +144,119 @@ fn model_variables(table: &[Variable]) -> Result<String, String> {
     })
 }
 
-/// 1-based indices of the inputs an output depends on directly
-/// (feedthrough). `MultiDimIsolator`: only `power.in = F_S·v_S`.
-/// `IsolatorMount`: the damper of limb i feeds the velocities of its two
-/// joints straight into `f_i = k_i e_i + c_i S_i·(v_B − v_A)`, hence into
-/// `limb[i].f`, `bottom[i].F*` and `top[j].F*` of its top joint j (the
-/// topology is fixed when the FMU is built). The source and the plate have
-/// no feedthrough (velocities are states; the plate's joints carry mass).
-pub fn dependencies(kind: ModelKind, p: &Params, table: &[Variable], v: &Variable) -> Vec<usize> {
-    let inputs = |pred: &dyn Fn(usize) -> bool| -> Vec<usize> {
-        table
-            .iter()
-            .enumerate()
-            .filter(|(_, x)| matches!(x.slot, Slot::Input(k) if pred(k)))
-            .map(|(i, _)| i + 1)
-            .collect()
-    };
-    // mount inputs: top joint j at 3j.., bottom joint i at 9 + 3i..
-    let limb = |i: usize| {
-        let j = (p.top_joint[i].clamp(1, 3) - 1) as usize;
-        move |k: usize| (3 * j..3 * j + 3).contains(&k) || (9 + 3 * i..12 + 3 * i).contains(&k)
-    };
-    match (kind, v.slot) {
-        (ModelKind::MultiDimIsolator, Slot::Output(Out::PowerIn)) => inputs(&|_| true),
-        (ModelKind::IsolatorMount, Slot::Output(Out::AxialForce(i) | Out::BottomForce(i, _))) => inputs(&limb(i)),
-        (ModelKind::IsolatorMount, Slot::Output(Out::TopForce(j, _))) => {
-            let attached: Vec<usize> = (0..6).filter(|&i| p.top_joint[i] as usize == j + 1).collect();
-            inputs(&|k| attached.iter().any(|&i| limb(i)(k)))
-        }
-        _ => Vec::new(),
+/// Which knowns (inputs and continuous states, as 1-based variable
+/// indices) each output and each state derivative depends on.
+pub struct Structure {
+    /// (variable index of the output, its dependencies).
+    pub outputs: Vec<(usize, Vec<usize>)>,
+    /// (variable index of the derivative, its dependencies), in state order.
+    pub derivatives: Vec<(usize, Vec<usize>)>,
+}
+
+type Column = (usize, Vec<f64>, Vec<f64>);
+
+/// The model structure of FMU `kind` with defaults `p`: the nonzero
+/// pattern of its exact Jacobian `[A B; C D]` (and of the powers' gradients)
+/// at a generic point — pseudo-random states, inputs and time, so that no
+/// entry vanishes by accident of the point. The system is linear (the
+/// powers quadratic), so the pattern is the same everywhere.
+pub fn structure(kind: ModelKind, p: &Params, table: &[Variable]) -> Result<Structure, String> {
+    let (mut d, _) = assemble(kind, p, "structure", 0.0).map_err(|e| e.to_string())?;
+    let (n, ni, no) = (d.n_states(), d.n_inputs(), d.n_outputs());
+    let declared = table.iter().filter(|v| v.state.is_some()).count();
+    if declared != n {
+        return Err(format!(
+            "{}: the table declares {declared} states, the model has {n}",
+            kind.identifier()
+        ));
     }
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        0.5 + (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut nominal = vec![0.0; n];
+    d.nominals(&mut nominal);
+    let x: Vec<f64> = nominal.iter().map(|s| s * next()).collect();
+    let u: Vec<f64> = (0..ni).map(|_| next()).collect();
+    d.set_time(0.0137 * next());
+    d.set_states(&u, &x);
+    let index_of = |pred: &dyn Fn(&Variable) -> bool| table.iter().position(pred).map(|i| i + 1);
+    // columns of the Jacobian, one per known: (its variable index, the
+    // change of the state derivatives, the change of the outputs)
+    let mut knowns: Vec<Column> = Vec::new();
+    for k in 0..ni {
+        let mut du = vec![0.0; ni];
+        du[k] = 1.0;
+        let (mut dr, mut dy) = (vec![0.0; n], vec![0.0; no]);
+        d.directional(&u, &vec![0.0; n], &du, &mut dr, &mut dy);
+        let i = index_of(&|v| matches!(v.slot, Slot::Input(j) if j == k)).ok_or("an input without a variable")?;
+        knowns.push((i, dr, dy));
+    }
+    for k in 0..n {
+        let mut dx = vec![0.0; n];
+        dx[k] = 1.0;
+        let (mut dr, mut dy) = (vec![0.0; n], vec![0.0; no]);
+        d.directional(&u, &dx, &vec![0.0; ni], &mut dr, &mut dy);
+        let i = index_of(&|v| v.state == Some(k)).ok_or("a state without a variable")?;
+        knowns.push((i, dr, dy));
+    }
+    knowns.sort_by_key(|k| k.0);
+    let deps =
+        |f: &dyn Fn(&Column) -> f64| -> Vec<usize> { knowns.iter().filter(|k| f(k) != 0.0).map(|k| k.0).collect() };
+    let mut outputs = Vec::new();
+    let mut derivatives = Vec::new();
+    for (i, v) in table.iter().enumerate() {
+        if let (Causality::Output, Slot::Output(j)) = (v.causality, v.slot) {
+            outputs.push((i + 1, deps(&|k| k.2[j])));
+        }
+    }
+    for k in 0..n {
+        let i = index_of(&|v| v.derivative == Some(k)).ok_or("a state without a derivative")?;
+        derivatives.push((i, deps(&|c| c.1[k])));
+    }
+    Ok(Structure { outputs, derivatives })
+}
+
+fn unknowns(w: &mut Writer<Vec<u8>>, tag: &str, rows: &[(usize, Option<&[usize]>)]) -> std::io::Result<()> {
+    w.write_event(Event::Start(BytesStart::new(tag)))?;
+    for (index, deps) in rows {
+        let idx = index.to_string();
+        let mut u = BytesStart::new("Unknown");
+        u.push_attribute(("index", idx.as_str()));
+        let text;
+        if let Some(d) = deps {
+            text = d.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" ");
+            u.push_attribute(("dependencies", text.as_str()));
+        }
+        w.write_event(Event::Empty(u))?;
+    }
+    w.write_event(Event::End(BytesEnd::new(tag)))
 }
 
 fn model_structure(kind: ModelKind, p: &Params, table: &[Variable]) -> Result<String, String> {
-    let outputs: Vec<(usize, &Variable)> = table
+    let st = structure(kind, p, table)?;
+    // the initial unknowns: every output and every state and derivative
+    // (all are calculated), in index order; dependencies left to the
+    // default (all knowns)
+    let mut initial: Vec<usize> = table
         .iter()
         .enumerate()
-        .filter(|(_, v)| v.causality == Causality::Output)
-        .map(|(i, v)| (i + 1, v))
+        .filter(|(_, v)| matches!(v.causality, Causality::Output | Causality::Local))
+        .map(|(i, _)| i + 1)
         .collect();
+    initial.sort_unstable();
     fragment(2, |w| {
         w.write_event(Event::Start(BytesStart::new("ModelStructure")))?;
-        w.write_event(Event::Start(BytesStart::new("Outputs")))?;
-        for (index, v) in &outputs {
-            let deps = dependencies(kind, p, table, v)
-                .iter()
-                .map(|d| d.to_string())
-                .collect::<Vec<_>>()
-                .join(" ");
-            let idx = index.to_string();
-            w.write_event(Event::Empty(
-                BytesStart::new("Unknown").with_attributes([("index", idx.as_str()), ("dependencies", deps.as_str())]),
-            ))?;
-        }
-        w.write_event(Event::End(BytesEnd::new("Outputs")))?;
-        w.write_event(Event::Start(BytesStart::new("InitialUnknowns")))?;
-        for (index, _) in &outputs {
-            let idx = index.to_string();
-            w.write_event(Event::Empty(
-                BytesStart::new("Unknown").with_attributes([("index", idx.as_str())]),
-            ))?;
-        }
-        w.write_event(Event::End(BytesEnd::new("InitialUnknowns")))?;
+        let rows: Vec<(usize, Option<&[usize]>)> = st.outputs.iter().map(|(i, d)| (*i, Some(d.as_slice()))).collect();
+        unknowns(w, "Outputs", &rows)?;
+        let rows: Vec<(usize, Option<&[usize]>)> =
+            st.derivatives.iter().map(|(i, d)| (*i, Some(d.as_slice()))).collect();
+        unknowns(w, "Derivatives", &rows)?;
+        let rows: Vec<(usize, Option<&[usize]>)> = initial.iter().map(|i| (*i, None)).collect();
+        unknowns(w, "InitialUnknowns", &rows)?;
         w.write_event(Event::End(BytesEnd::new("ModelStructure")))
     })
 }
