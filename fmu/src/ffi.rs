@@ -532,12 +532,14 @@ fn with_me(
     allowed: u32,
     f: impl FnOnce(&mut Instance) -> Result<fmi2Status, FmiError>,
 ) -> fmi2Status {
-    with(c, function, allowed, |i| {
+    // the interface first: a clearer message than the phase's
+    with(c, function, u32::MAX, |i| {
         if i.interface() != Interface::ModelExchange {
             return Err(FmiError::error(format!(
                 "{function}: a model-exchange function; this instance is for co-simulation"
             )));
         }
+        i.allowed(function, allowed)?;
         f(i)
     })
 }
