@@ -1,6 +1,6 @@
 //! What makes the FMUs load on other machines, checked on the archives
 //! themselves: every binary of every platform (linux64, win64, darwin64)
-//! exports the 34 fmi2 functions, imports only what the operating system
+//! exports the 44 fmi2 functions, imports only what the operating system
 //! ships (glibc ≤ 2.17 on Linux, Windows 10's own DLLs, libSystem on macOS),
 //! and the documentation lists exactly the platforms carried; the same case
 //! gives the same numbers on every platform this test runs on.
