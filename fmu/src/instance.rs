@@ -749,12 +749,20 @@ impl Instance {
             Self::check_real(F, v, *x)?;
         }
         for (vr, x) in vrs.iter().zip(values) {
-            match self.table[*vr as usize].slot {
+            let v = &self.table[*vr as usize];
+            match v.slot {
                 Slot::Input(k) => self.inputs[k] = *x,
-                Slot::Param(p) => p.set_real(&mut self.params, *x),
+                Slot::Param(p) => {
+                    p.set_real(&mut self.params, *x);
+                    // setting the centre of mass gives it
+                    if v.config == Some(("source.centre", None)) {
+                        self.params.centre_given = true;
+                    }
+                }
                 _ => unreachable!("checked above"),
             }
         }
+        self.params.derive();
         self.cache = None;
         Ok(())
     }
@@ -788,6 +796,7 @@ impl Instance {
                 p.set_boolean(&mut self.params, *x);
             }
         }
+        self.params.derive();
         self.cache = None;
         Ok(())
     }
@@ -1091,8 +1100,8 @@ impl Instance {
                 .unwrap_or_default();
             return Err(FmiError::error(format!("{F}: {name} = {}: must be finite", x[k])));
         }
-        let inputs = self.inputs.clone();
-        self.running().dynamics.set_states(&inputs, x);
+        let e = self.stepper.as_mut().expect("continuous-time mode has a model");
+        e.dynamics.set_states(&self.inputs, x);
         self.cache = None;
         Ok(())
     }

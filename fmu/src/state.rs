@@ -10,7 +10,7 @@ use crate::instance::{Phase, Snapshot};
 use crate::variables::Params;
 use isolator_model::timedomain::StepperState;
 
-const MAGIC: &[u8; 8] = b"MDIFMU\x00\x04";
+const MAGIC: &[u8; 8] = b"MDIFMU\x00\x05";
 
 /// FNV-1a, 64 bits: every single-bit change of the input changes it.
 fn checksum(bytes: &[u8]) -> u64 {
@@ -117,6 +117,7 @@ pub fn serialize(guid: &str, s: &Snapshot) -> Vec<u8> {
     }
     w.fs(&p.source);
     w.fs(&p.centre);
+    w.b(p.centre_given);
     w.b(p.rigid);
     w.fs(&p.plate);
     w.i(p.n_modes);
@@ -222,6 +223,7 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
         bottom,
         source: r.fs::<3>()?,
         centre: r.fs::<3>()?,
+        centre_given: r.b()?,
         rigid: r.b()?,
         plate: r.fs::<6>()?,
         n_modes: r.i()?,

@@ -38,10 +38,28 @@ pub mod layout {
     pub const SYS_JOINT_F: usize = 18;
     /// Powers in, out, dissipated (3).
     pub const SYS_POWER: usize = 24;
-    /// Energies in, out, dissipated (3): the costly outputs.
-    pub const SYS_ENERGY: usize = 27;
+    /// Source displacement at c `[x, y, z, rx, ry, rz]` (6).
+    pub const SYS_DISPLACEMENT: usize = 27;
+    /// Limb elongations from the static equilibrium (6).
+    pub const SYS_ELONGATION: usize = 33;
+    /// Their rates (6).
+    pub const SYS_ELONGATION_RATE: usize = 39;
+    /// Transverse joint displacements (6).
+    pub const SYS_JOINT_W: usize = 45;
+    /// In-plane joint forces on the foundation `Fx, Fy` per joint (12).
+    pub const SYS_JOINT_F_INPLANE: usize = 51;
+    /// The resultant wrench on the foundation about the plate centre (6).
+    pub const SYS_RESULTANT: usize = 63;
+    /// Energy stored in the source and the limbs (1).
+    pub const SYS_STORED: usize = 69;
+    /// Energies in, out, dissipated (3): the costly outputs from here on.
+    pub const SYS_ENERGY: usize = 70;
+    /// Source acceleration at c (6).
+    pub const SYS_ACCEL: usize = 73;
+    /// Transverse joint accelerations (6).
+    pub const SYS_JOINT_A: usize = 79;
     /// Number of outputs of the whole isolator.
-    pub const SYS_OUTPUTS: usize = 30;
+    pub const SYS_OUTPUTS: usize = 85;
     /// Mount outputs: forces on the top joints (3 × xyz).
     pub const MOUNT_TOP_F: usize = 0;
     /// Forces on the bottom joints (6 × xyz).
@@ -185,6 +203,10 @@ fn wrong_state(n: usize, want: usize) -> Error {
 #[derive(Clone)]
 pub struct IsolatorDynamics {
     stepper: Stepper,
+    /// Limb directions S_i and bottom joints A_i (for the joint forces'
+    /// in-plane parts and the resultant on the foundation).
+    s: [Vector3<f64>; 6],
+    a: [Vector3<f64>; 6],
     /// Model-exchange representation `(z, energies)`, authoritative while set.
     cont: Option<(Vec<f64>, [f64; 3])>,
     scratch: Vec<f64>,
@@ -197,6 +219,8 @@ impl IsolatorDynamics {
         let n = td.n_states();
         Ok(IsolatorDynamics {
             stepper: Stepper::new(td, t0, [0.0; 6], false),
+            s: model.geometry.S,
+            a: model.config.bottom,
             cont: None,
             scratch: vec![0.0; 2 * n],
         })
@@ -231,25 +255,80 @@ impl IsolatorDynamics {
         }
     }
 
-    /// Outputs of rows `r` (and the powers) for the total wrench `f`.
-    fn fill_outputs(&self, r: &[f64; N_ROWS], f: &[f64; 6], y: &mut [f64]) {
+    /// The outputs linear in the rows `r` (all but the powers, the stored
+    /// energy, the energies and the accelerations): docs/model.md §5,
+    /// `f = k e + c ė`, `F_C = S_z f`, the force on the foundation at A_i
+    /// `f_i S_i`, its resultant `Σ f_i S_i` and moment `Σ A_i × f_i S_i`
+    /// about the plate centre.
+    fn fill_linear(&self, r: &[f64; N_ROWS], y: &mut [f64]) {
         use layout::*;
-        let [vs, vc, e, ed, _, _] = ROW_OFFSETS;
+        let [vs, vc, e, ed, qs, qc] = ROW_OFFSETS;
         let (k, c, d) = self.model().limb_constants();
+        let mut force = Vector3::zeros();
+        let mut moment = Vector3::zeros();
         for i in 0..6 {
             y[SYS_TWIST + i] = r[vs + i];
             y[SYS_JOINT_V + i] = r[vc + i];
             let fi = k[i] * r[e + i] + c[i] * r[ed + i];
             y[SYS_AXIAL + i] = fi;
             y[SYS_JOINT_F + i] = d[i] * fi;
+            y[SYS_DISPLACEMENT + i] = r[qs + i];
+            y[SYS_ELONGATION + i] = r[e + i];
+            y[SYS_ELONGATION_RATE + i] = r[ed + i];
+            y[SYS_JOINT_W + i] = r[qc + i];
+            let fv = self.s[i] * fi;
+            y[SYS_JOINT_F_INPLANE + 2 * i] = fv.x;
+            y[SYS_JOINT_F_INPLANE + 2 * i + 1] = fv.y;
+            force += fv;
+            moment += self.a[i].cross(&fv);
         }
-        let mut p = [0.0; 3];
+        y[SYS_RESULTANT..SYS_RESULTANT + 3].copy_from_slice(force.as_slice());
+        y[SYS_RESULTANT + 3..SYS_RESULTANT + 6].copy_from_slice(moment.as_slice());
+    }
+
+    /// The quadratic outputs at rows `r` and total wrench `f`: the powers
+    /// `F_S·v_S`, `F_C·v_C`, `Σ c ė²` and the stored energy
+    /// `½ v_Sᵀ M_S v_S + ½ Σ k e²`.
+    fn quadratic(&self, r: &[f64; N_ROWS], f: &[f64; 6]) -> ([f64; 3], f64) {
+        let [vs, vc, e, ed, _, _] = ROW_OFFSETS;
+        let (k, c, d) = self.model().limb_constants();
+        let ms = self.model().source_mass();
+        let (mut p, mut stored) = ([0.0; 3], 0.0);
         for i in 0..6 {
-            p[0] += f[i] * y[SYS_TWIST + i];
-            p[1] += y[SYS_JOINT_F + i] * y[SYS_JOINT_V + i];
+            let fc = d[i] * (k[i] * r[e + i] + c[i] * r[ed + i]);
+            p[0] += f[i] * r[vs + i];
+            p[1] += fc * r[vc + i];
             p[2] += c[i] * r[ed + i] * r[ed + i];
+            stored += 0.5 * ms[i] * r[vs + i] * r[vs + i] + 0.5 * k[i] * r[e + i] * r[e + i];
         }
-        y[SYS_POWER..SYS_POWER + 3].copy_from_slice(&p);
+        (p, stored)
+    }
+
+    /// The changes of the quadratic outputs for a change `dr` of the rows
+    /// and `df` of the wrench at `(r, f)`: the product rule.
+    fn quadratic_change(&self, r: &[f64; N_ROWS], f: &[f64; 6], dr: &[f64; N_ROWS], df: &[f64; 6]) -> ([f64; 3], f64) {
+        let [vs, vc, e, ed, _, _] = ROW_OFFSETS;
+        let (k, c, d) = self.model().limb_constants();
+        let ms = self.model().source_mass();
+        let (mut p, mut stored) = ([0.0; 3], 0.0);
+        for i in 0..6 {
+            let fc = d[i] * (k[i] * r[e + i] + c[i] * r[ed + i]);
+            let dfc = d[i] * (k[i] * dr[e + i] + c[i] * dr[ed + i]);
+            p[0] += df[i] * r[vs + i] + f[i] * dr[vs + i];
+            p[1] += dfc * r[vc + i] + fc * dr[vc + i];
+            p[2] += 2.0 * c[i] * r[ed + i] * dr[ed + i];
+            stored += ms[i] * r[vs + i] * dr[vs + i] + k[i] * r[e + i] * dr[e + i];
+        }
+        (p, stored)
+    }
+
+    /// The accelerations at `z` under `f` changing at `fd`
+    /// ([`TimeDomainModel::accelerations`]) into `y`.
+    fn accelerations(&self, z: &[f64], f: &[f64; 6], fd: &[f64; 6], y: &mut [f64]) {
+        use layout::*;
+        let (a_s, a_c) = self.model().accelerations(z, f, fd);
+        y[SYS_ACCEL..SYS_ACCEL + 6].copy_from_slice(&a_s);
+        y[SYS_JOINT_A..SYS_JOINT_A + 6].copy_from_slice(&a_c);
     }
 }
 
@@ -283,27 +362,46 @@ impl Dynamics for IsolatorDynamics {
     fn outputs(&mut self, u: &[f64], y: &mut [f64], all: bool) {
         use layout::*;
         let u = six(u);
-        if let Some((z, e)) = &self.cont {
-            let f = self.model().total_wrench(&u, self.time());
-            let mut r = [0.0; N_ROWS];
-            self.model().total_rows(z, &f, &mut r);
-            self.fill_outputs(&r, &f, y);
-            y[SYS_ENERGY..SYS_ENERGY + 3].copy_from_slice(e);
+        let n = self.m();
+        let t = self.time();
+        let m = self.model().clone();
+        let f = m.total_wrench(&u, t);
+        let r = match &self.cont {
+            Some((z, _)) => {
+                let mut r = [0.0; N_ROWS];
+                m.total_rows(z, &f, &mut r);
+                r
+            }
+            None => {
+                self.stepper.set_input(u);
+                self.stepper.rows()
+            }
+        };
+        self.fill_linear(&r, y);
+        let (p, stored) = self.quadratic(&r, &f);
+        y[SYS_POWER..SYS_POWER + 3].copy_from_slice(&p);
+        y[SYS_STORED] = stored;
+        if !all {
+            y[SYS_ENERGY..SYS_OUTPUTS].fill(f64::NAN);
             return;
         }
-        self.stepper.set_input(u);
-        let o = self.stepper.outputs_with(all);
-        y[SYS_TWIST..SYS_TWIST + 6].copy_from_slice(&o.source_velocity);
-        y[SYS_AXIAL..SYS_AXIAL + 6].copy_from_slice(&o.axial_force);
-        y[SYS_JOINT_V..SYS_JOINT_V + 6].copy_from_slice(&o.joint_velocity);
-        y[SYS_JOINT_F..SYS_JOINT_F + 6].copy_from_slice(&o.joint_force);
-        y[SYS_POWER..SYS_POWER + 3].copy_from_slice(&[o.power_in, o.power_out, o.power_dissipated]);
-        y[SYS_ENERGY..SYS_ENERGY + 3].copy_from_slice(&[o.energy_in, o.energy_out, o.energy_dissipated]);
+        let e = match &self.cont {
+            Some((_, e)) => *e,
+            None => {
+                let o = self.stepper.outputs_with(true);
+                [o.energy_in, o.energy_out, o.energy_dissipated]
+            }
+        };
+        y[SYS_ENERGY..SYS_ENERGY + 3].copy_from_slice(&e);
+        // accelerations under the inputs held now
+        self.load_z();
+        self.accelerations(&self.scratch[..n], &f, &m.excitation_rate(t), y);
     }
 
     /// `ẏ` from `ż = A_z z + B_z f` and `ḟ = u̇ − a Ω sin Ωt`: the linear
-    /// outputs' rows `R ż + Ru ḟ`, the powers by the product rule, the
-    /// energies' rates are the powers.
+    /// outputs' rows `R ż + Ru ḟ`, the quadratic ones by the product rule,
+    /// the energies' rates are the powers, the accelerations' rates from
+    /// `z̈ = A_z ż + B_z ḟ`, `f̈ = −a Ω² cos Ωt`.
     fn output_rates(&mut self, u: &[f64], du: &[f64], dy: &mut [f64]) {
         use layout::*;
         let n = self.m();
@@ -319,19 +417,14 @@ impl Dynamics for IsolatorDynamics {
         let (mut r, mut rd) = ([0.0; N_ROWS], [0.0; N_ROWS]);
         m.total_rows(z, &f, &mut r);
         m.total_rows(zd, &fd, &mut rd);
-        let mut y = [0.0; SYS_OUTPUTS];
-        self.fill_outputs(&r, &f, &mut y);
-        self.fill_outputs(&rd, &fd, dy);
-        let ed = ROW_OFFSETS[3];
-        let (_, c, _) = m.limb_constants();
-        let (mut pin, mut pout, mut pd) = (0.0, 0.0, 0.0);
-        for i in 0..6 {
-            pin += fd[i] * y[SYS_TWIST + i] + f[i] * dy[SYS_TWIST + i];
-            pout += dy[SYS_JOINT_F + i] * y[SYS_JOINT_V + i] + y[SYS_JOINT_F + i] * dy[SYS_JOINT_V + i];
-            pd += 2.0 * c[i] * r[ed + i] * rd[ed + i];
-        }
-        dy[SYS_POWER..SYS_POWER + 3].copy_from_slice(&[pin, pout, pd]);
-        dy[SYS_ENERGY..SYS_ENERGY + 3].copy_from_slice(&y[SYS_POWER..SYS_POWER + 3]);
+        self.fill_linear(&rd, dy);
+        let (p, _) = self.quadratic(&r, &f);
+        let (dp, dstored) = self.quadratic_change(&r, &f, &rd, &fd);
+        dy[SYS_POWER..SYS_POWER + 3].copy_from_slice(&dp);
+        dy[SYS_STORED] = dstored;
+        dy[SYS_ENERGY..SYS_ENERGY + 3].copy_from_slice(&p);
+        let fdd = m.excitation_acceleration(t);
+        self.accelerations(&self.scratch[n..2 * n], &fd, &fdd, dy);
     }
 
     fn step(&mut self, h: f64, u: &[f64], _du: &[f64]) {
@@ -405,21 +498,14 @@ impl Dynamics for IsolatorDynamics {
         m.total_rows(&self.scratch[..n], &f, &mut r);
         m.total_rows(&dx[..n], &df, &mut dr);
         m.modal_rate(&dx[..n], &df, &mut d_rate[..n]);
-        let mut y = [0.0; SYS_OUTPUTS];
-        self.fill_outputs(&r, &f, &mut y);
-        self.fill_outputs(&dr, &df, d_y);
-        let ed = ROW_OFFSETS[3];
-        let (_, c, _) = m.limb_constants();
-        let (mut pin, mut pout, mut pd) = (0.0, 0.0, 0.0);
-        for i in 0..6 {
-            pin += df[i] * y[SYS_TWIST + i] + f[i] * d_y[SYS_TWIST + i];
-            pout += d_y[SYS_JOINT_F + i] * y[SYS_JOINT_V + i] + y[SYS_JOINT_F + i] * d_y[SYS_JOINT_V + i];
-            pd += 2.0 * c[i] * r[ed + i] * dr[ed + i];
-        }
-        let p = [pin, pout, pd];
-        d_y[SYS_POWER..SYS_POWER + 3].copy_from_slice(&p);
+        self.fill_linear(&dr, d_y);
+        let (dp, dstored) = self.quadratic_change(&r, &f, &dr, &df);
+        d_y[SYS_POWER..SYS_POWER + 3].copy_from_slice(&dp);
+        d_y[SYS_STORED] = dstored;
         d_y[SYS_ENERGY..SYS_ENERGY + 3].copy_from_slice(&dx[n..n + 3]);
-        d_rate[n..n + 3].copy_from_slice(&p);
+        // the accelerations' change: R_v A_z δz + V_x B δf (ḟ is not a known)
+        self.accelerations(&dx[..n], &df, &[0.0; 6], d_y);
+        d_rate[n..n + 3].copy_from_slice(&dp);
     }
 
     fn save(&mut self) -> Saved {

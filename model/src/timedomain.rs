@@ -109,6 +109,10 @@ pub struct TimeDomainModel {
     /// (24 × 6): what the three powers need, laid out for speed.
     power_rows: Vec<f64>,
     power_feed: Vec<f64>,
+    /// How the source wrench accelerates the source (rows 0..6) and the
+    /// joints (6..12) at once, from the physical realisation (`V_x B`:
+    /// exact zeros stay zeros, unlike `R B_z` through the modal basis).
+    acc_feed: [[f64; 6]; 12],
 }
 
 #[derive(Debug, Clone)]
@@ -281,6 +285,10 @@ impl TimeDomainModel {
             .flat_map(|r| (0..6).map(move |j| (r, j)))
             .map(|(r, j)| prow(r, j, &Rux))
             .collect();
+        let vxb = &real.Vx * &B6;
+        let wvxb = &real.Wq * &vxb;
+        let acc_feed: [[f64; 6]; 12] =
+            std::array::from_fn(|r| std::array::from_fn(|j| if r < 6 { vxb[(r, j)] } else { wvxb[(r - 6, j)] }));
         Ok(TimeDomainModel {
             n,
             blocks,
@@ -300,6 +308,7 @@ impl TimeDomainModel {
             Ru: Rux,
             power_rows,
             power_feed,
+            acc_feed,
         })
     }
 
@@ -894,6 +903,12 @@ impl Stepper {
         }
     }
 
+    /// The output rows now (v_S, v_C, e, ė, q_S, q_C; see
+    /// [`ROW_OFFSETS`]) for the held input.
+    pub fn rows(&self) -> [f64; ROWS] {
+        self.current_rows()
+    }
+
     fn current_rows(&self) -> [f64; ROWS] {
         let mut y = [0.0; ROWS];
         self.model.rows(&self.state.w, &self.state.u, self.rot(), &mut y);
@@ -1217,9 +1232,48 @@ impl TimeDomainModel {
         p
     }
 
+    /// The accelerations of the source at c and of the joints
+    /// (transverse), `R_v ż + Ru_v ḟ` with `ż = A_z z + B_z f`, the
+    /// direct part `R_v B_z f` taken from the physical realisation
+    /// (`V_x B f`, docs/model.md §5). For the rates of the accelerations pass
+    /// `(ż, ḟ, f̈)` for `(z, f, ḟ)`.
+    pub fn accelerations(&self, z: &[f64], f: &[f64; 6], fd: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
+        let mut zd = vec![0.0; self.n];
+        self.rate(z, &mut zd);
+        let mut r = [0.0; ROWS];
+        self.total_rows(&zd, fd, &mut r);
+        let mut a_s = [0.0; 6];
+        let mut a_c = [0.0; 6];
+        for i in 0..6 {
+            a_s[i] = r[R_VS + i];
+            a_c[i] = r[R_VC + i];
+            for j in 0..6 {
+                a_s[i] += self.acc_feed[i][j] * f[j];
+                a_c[i] += self.acc_feed[6 + i][j] * f[j];
+            }
+        }
+        (a_s, a_c)
+    }
+
     /// Scales of the modal coordinates (see `modal_nominals`).
     pub fn nominals(&self) -> &[f64] {
         &self.nominal
+    }
+
+    /// The diagonal of the source's mass matrix `[m, m, m, Jx, Jy, Jz]`.
+    pub fn source_mass(&self) -> [f64; 6] {
+        self.ms
+    }
+
+    /// `d²/dt²` of the internal excitation at `t`, `−a Ω² cos Ωt`.
+    pub fn excitation_acceleration(&self, t: f64) -> [f64; 6] {
+        match &self.excitation {
+            Some(ex) => {
+                let c = portable::cos(ex.omega * t);
+                std::array::from_fn(|i| -ex.a[i] * ex.omega * ex.omega * c)
+            }
+            None => [0.0; 6],
+        }
     }
 
     /// Limb stiffnesses, dampings and `S_iz` the rows combine with.

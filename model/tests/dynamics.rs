@@ -337,3 +337,68 @@ fn the_state_count_is_known_before_assembly() {
         }
     }
 }
+
+/// The isolator's outputs hang together as physics says: displacements
+/// integrate to velocities and velocities to accelerations (central
+/// differences in time of the exact trajectory), elongations to their
+/// rates, the stored energy closes the power balance
+/// `E_stored = E_in − E_out − E_diss`, the resultant on the foundation is
+/// the sum of the joint forces, its transverse components are `F_C`.
+#[test]
+fn the_isolators_outputs_are_consistent() {
+    use isolator_model::dynamics::layout::*;
+    let model = Model::new(&IsolatorConfig::paper()).unwrap();
+    let mut d = IsolatorDynamics::new(&model, EXCITATION, 0.0).unwrap();
+    let u = [0.3, -0.2, 0.5, 0.01, 0.02, -0.01];
+    let zero = [0.0; 6];
+    d.restart(0.0, &u, false);
+    let h = 1e-6;
+    let read = |d: &mut IsolatorDynamics| {
+        let mut y = vec![0.0; SYS_OUTPUTS];
+        d.outputs(&u, &mut y, true);
+        y
+    };
+    for _ in 0..3 {
+        for _ in 0..37 {
+            d.step(1e-3, &u, &zero);
+        }
+        let y0 = read(&mut d);
+        d.step(h, &u, &zero);
+        let y1 = read(&mut d);
+        d.step(h, &u, &zero);
+        let y2 = read(&mut d);
+        let rate = |k: usize| (y2[k] - y0[k]) / (2.0 * h);
+        let pairs = [
+            (SYS_DISPLACEMENT, SYS_TWIST, "q_S / v_S"),
+            (SYS_TWIST, SYS_ACCEL, "v_S / a_S"),
+            (SYS_ELONGATION, SYS_ELONGATION_RATE, "e / ė"),
+            (SYS_JOINT_W, SYS_JOINT_V, "w / v_C"),
+            (SYS_JOINT_V, SYS_JOINT_A, "v_C / a_C"),
+        ];
+        for (of, is, what) in pairs {
+            let scale = (0..6).fold(0.0f64, |m, i| m.max(y1[is + i].abs()));
+            for i in 0..6 {
+                let err = (rate(of + i) - y1[is + i]).abs();
+                assert!(err <= 1e-5 * scale, "{what} [{i}]: {err:e} of {scale:e}");
+            }
+        }
+        let balance = y1[SYS_ENERGY] - y1[SYS_ENERGY + 1] - y1[SYS_ENERGY + 2];
+        let stored_gain = y1[SYS_STORED]; // the start is at rest: nothing stored then
+        assert!(
+            (balance - stored_gain).abs() <= 1e-7 * y1[SYS_ENERGY].abs(),
+            "stored {stored_gain:e} vs balance {balance:e}"
+        );
+        let fz: f64 = (0..6).map(|i| y1[SYS_JOINT_F + i]).sum();
+        assert!((y1[SYS_RESULTANT + 2] - fz).abs() <= 1e-12 * fz.abs().max(1e-12));
+        let fx: f64 = (0..6).map(|i| y1[SYS_JOINT_F_INPLANE + 2 * i]).sum();
+        assert!((y1[SYS_RESULTANT] - fx).abs() <= 1e-12 * fx.abs().max(1e-12));
+        // moment about the plate centre: Σ A_i × F_i, here its z part
+        let mz: f64 = (0..6)
+            .map(|i| {
+                let a = model.config.bottom[i];
+                a.x * y1[SYS_JOINT_F_INPLANE + 2 * i + 1] - a.y * y1[SYS_JOINT_F_INPLANE + 2 * i]
+            })
+            .sum();
+        assert!((y1[SYS_RESULTANT + 5] - mz).abs() <= 1e-12 * mz.abs().max(1e-12));
+    }
+}

@@ -301,7 +301,10 @@ pub struct Variable {
 }
 
 /// Unit names and their SI base-unit exponents (kg, m, s, A, K, mol, cd, rad).
-pub const UNITS: [(&str, [i32; 8]); 15] = [
+pub const UNITS: [(&str, [i32; 8]); 18] = [
+    ("rad", [0, 0, 0, 0, 0, 0, 0, 1]),
+    ("m/s2", [0, 1, -2, 0, 0, 0, 0, 0]),
+    ("rad/s2", [0, 0, -2, 0, 0, 0, 0, 1]),
     ("N", [1, 1, -2, 0, 0, 0, 0, 0]),
     ("N.m", [1, 2, -2, 0, 0, 0, 0, 0]),
     ("m", [0, 1, 0, 0, 0, 0, 0, 0]),
@@ -317,6 +320,20 @@ pub const UNITS: [(&str, [i32; 8]); 15] = [
     ("Pa", [1, -1, -2, 0, 0, 0, 0, 0]),
     ("1", [0, 0, 0, 0, 0, 0, 0, 0]),
     ("s", [0, 0, 1, 0, 0, 0, 0, 0]),
+];
+
+/// The unit engineers read a quantity in: (unit, display unit, factor),
+/// `display = factor · value` (FMI 2.0 DisplayUnit).
+pub const DISPLAY_UNITS: [(&str, &str, f64); 9] = [
+    ("m", "mm", 1e3),
+    ("m/s", "mm/s", 1e3),
+    ("m/s2", "mm/s2", 1e3),
+    ("rad", "deg", 180.0 / std::f64::consts::PI),
+    ("rad/s", "deg/s", 180.0 / std::f64::consts::PI),
+    ("rad/s2", "deg/s2", 180.0 / std::f64::consts::PI),
+    ("N/m", "N/mm", 1e-3),
+    ("Pa", "GPa", 1e-9),
+    ("kg/m3", "g/cm3", 1e-3),
 ];
 
 const XYZ: [&str; 3] = ["x", "y", "z"];
@@ -342,6 +359,9 @@ pub struct Params {
     pub source: [f64; 3],
     /// Source centre of mass.
     pub centre: [f64; 3],
+    /// Whether the centre of mass is given; if not it is derived from the
+    /// geometry, `(0, 0, B1.z − height/2)`, and follows it.
+    pub centre_given: bool,
     /// Rigid foundation instead of the plate.
     pub rigid: bool,
     /// Plate radius, thickness, density, E, ν, η.
@@ -412,6 +432,7 @@ impl Params {
             bottom: std::array::from_fn(|i| v(&cfg.bottom[i])),
             source: [cfg.source.radius, cfg.source.height, cfg.source.density],
             centre: v(&model.source.centre),
+            centre_given: cfg.source.centre.is_some(),
             rigid: matches!(cfg.foundation.kind, FoundationKind::Rigid),
             plate: [
                 p.radius,
@@ -429,6 +450,15 @@ impl Params {
             exc_amplitude: [0.0; 6],
             start_steady: false,
         })
+    }
+
+    /// Brings the derived values up to date: the centre of mass, unless
+    /// given, is `(0, 0, B1.z − height/2)` (the cylinder stands on the
+    /// plane of its top joints, docs/model.md §2).
+    pub fn derive(&mut self) {
+        if !self.centre_given {
+            self.centre = [0.0, 0.0, self.top[0][2] - 0.5 * self.source[1]];
+        }
     }
 
     /// The isolator these parameters describe.
@@ -455,7 +485,7 @@ impl Params {
                 radius: self.source[0],
                 height: self.source[1],
                 density: self.source[2],
-                centre: Some(v(&self.centre)),
+                centre: self.centre_given.then(|| v(&self.centre)),
             },
             top: std::array::from_fn(|j| v(&self.top[j])),
             bottom: std::array::from_fn(|i| v(&self.bottom[i])),
@@ -650,6 +680,7 @@ pub fn table_of(kind: ModelKind, p: &Params, n_states: usize) -> Vec<Variable> {
             b.axial_outputs(layout::SYS_AXIAL);
             b.joint_outputs();
             let (powers, energies) = b.power_outputs();
+            b.motion_outputs();
             b.limb_params(true);
             b.top_coordinates();
             b.bottom_coordinates();
@@ -950,6 +981,110 @@ impl Builder<'_> {
         ([vr[0], vr[1], vr[2]], [vr[3], vr[4], vr[5]])
     }
 
+    /// What an NVH engineer reads besides velocities and forces: the
+    /// source's displacement and acceleration, the limbs' dynamic
+    /// elongations, the joints' displacement, acceleration and in-plane
+    /// forces, the resultant on the foundation, the stored energy.
+    fn motion_outputs(&mut self) {
+        let comp = |k: usize| {
+            if k < 3 {
+                format!("along {}", XYZ[k])
+            } else {
+                format!("about {}", XYZ[k - 3])
+            }
+        };
+        const DISP: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+        const ACC: [&str; 6] = ["ax", "ay", "az", "alphax", "alphay", "alphaz"];
+        for k in 0..6 {
+            self.out(
+                format!("source.{}", DISP[k]),
+                if k < 3 { "m" } else { "rad" },
+                format!(
+                    "{} of the source's centre of mass {} from the static equilibrium",
+                    if k < 3 { "displacement" } else { "rotation" },
+                    comp(k)
+                ),
+                layout::SYS_DISPLACEMENT + k,
+            );
+        }
+        for k in 0..6 {
+            self.out(
+                format!("source.{}", ACC[k]),
+                if k < 3 { "m/s2" } else { "rad/s2" },
+                format!(
+                    "{} of the source's centre of mass {}",
+                    if k < 3 { "acceleration" } else { "angular acceleration" },
+                    comp(k)
+                ),
+                layout::SYS_ACCEL + k,
+            );
+        }
+        for i in 0..6 {
+            self.out(
+                format!("limb[{}].e", i + 1),
+                "m",
+                format!(
+                    "dynamic elongation of limb {} from the static equilibrium (its deflection; rattle space)",
+                    i + 1
+                ),
+                layout::SYS_ELONGATION + i,
+            );
+            self.out(
+                format!("limb[{}].de", i + 1),
+                "m/s",
+                format!("elongation rate of limb {}", i + 1),
+                layout::SYS_ELONGATION_RATE + i,
+            );
+        }
+        for i in 0..6 {
+            self.out(
+                format!("joint[{}].w", i + 1),
+                "m",
+                format!("transverse displacement (+z, down) of bottom joint A{}", i + 1),
+                layout::SYS_JOINT_W + i,
+            );
+            self.out(
+                format!("joint[{}].a", i + 1),
+                "m/s2",
+                format!("transverse acceleration (+z, down) of bottom joint A{}", i + 1),
+                layout::SYS_JOINT_A + i,
+            );
+            for a in 0..2 {
+                self.out(
+                    format!("joint[{}].F{}", i + 1, XYZ[a]),
+                    "N",
+                    format!(
+                        "in-plane force {} the isolator exerts on the foundation at A{} (into the plate's in-plane \
+                         support)",
+                        XYZ[a],
+                        i + 1
+                    ),
+                    layout::SYS_JOINT_F_INPLANE + 2 * i + a,
+                );
+            }
+        }
+        for k in 0..6 {
+            self.out(
+                format!("foundation.{}", WRENCH[k]),
+                if k < 3 { "N" } else { "N.m" },
+                format!(
+                    "{} {} of the resultant the isolator transmits into the foundation, about the plate centre",
+                    if k < 3 { "force" } else { "moment" },
+                    comp(k)
+                ),
+                layout::SYS_RESULTANT + k,
+            );
+        }
+        self.out(
+            "energy.stored".into(),
+            "J",
+            "energy stored in the source and the limbs, ½ v_Sᵀ M_S v_S + ½ Σ k_i e_i² (= energy.in − energy.out − \
+             energy.diss from rest)"
+                .into(),
+            layout::SYS_STORED,
+        );
+    }
+
     /// `limb[i].k`, `limb[i].c`, and (when the topology is a parameter)
     /// `limb[i].topJoint`.
     fn limb_params(&mut self, top_joint: bool) {
@@ -1048,12 +1183,26 @@ impl Builder<'_> {
             self.param(
                 format!("source.c.{}", XYZ[a]),
                 Some("m"),
-                format!("{} of the source's centre of mass", XYZ[a]),
+                format!(
+                    "{} of the source's centre of mass; unless given, derived from the geometry, c = (0, 0, B[1].z − \
+                     height/2), and following it (setting any of source.c.* gives it)",
+                    XYZ[a]
+                ),
                 field!(Real, |i| centre[i])(a),
                 Range::Finite,
                 Some(("source.centre", None)),
             );
         }
+        self.param(
+            "source.centreGiven".into(),
+            None,
+            "the centre of mass source.c.* is given (true) or derived from the geometry (false); setting \
+             source.c.* makes it true"
+                .into(),
+            field!(Boolean, |i| centre_given)(0),
+            Range::Any,
+            Some(("source.centre", None)),
+        );
     }
 
     /// The plate; `system` adds the choices only the whole system has

@@ -6,6 +6,10 @@
 //! * `do_step_and_get_outputs` — the same plus fmi2GetReal of all 30 outputs;
 //! * `do_step_and_get_joint_forces` — the same plus the six forces on the
 //!   foundation (no energies asked for, so none computed);
+//! * `me_set_states_and_get_derivatives` — model exchange: fmi2SetTime,
+//!   fmi2SetContinuousStates and fmi2GetDerivatives (87 states), one
+//!   right-hand side of the importer's integrator;
+//! * `me_jacobian_column` — one column of ∂ẋ/∂x by fmi2GetDirectionalDerivative;
 //! * `instantiate_to_first_step` — instantiate, initialize (model assembly),
 //!   the first step, free.
 
@@ -68,6 +72,38 @@ fn benches(c: &mut Criterion) {
             t += h;
             k.get_real_vr(&forces, &mut fv);
             black_box(&fv);
+        })
+    });
+    // model exchange: one derivative evaluation as an integrator makes it
+    let m = fmu.instantiate_me("bench-me").expect("instantiate");
+    assert_eq!(
+        m.set_real(&[("excitation.Fx", 1.0), ("excitation.Fz", 1.0), ("excitation.My", 1.0)]),
+        OK
+    );
+    m.initialize_me(0.0);
+    let n = fmu.n_states();
+    let mut x = vec![0.0; n];
+    assert_eq!(m.get_states(&mut x), OK);
+    let mut dx = vec![0.0; n];
+    let mut t = 0.0;
+    c.bench_function("me_set_states_and_get_derivatives", |b| {
+        b.iter(|| {
+            unsafe {
+                (fmu.fns.fmi2SetTime)(m.c, t);
+                (fmu.fns.fmi2SetContinuousStates)(m.c, x.as_ptr(), n);
+                (fmu.fns.fmi2GetDerivatives)(m.c, dx.as_mut_ptr(), n);
+            }
+            t += 1e-6;
+            black_box(&dx);
+        })
+    });
+    let states: Vec<u32> = fmu.md.states().iter().map(|v| v.vr).collect();
+    let ders = fmi_harness::integrate::derivative_vrs(&m);
+    let mut col = vec![0.0; n];
+    c.bench_function("me_jacobian_column", |b| {
+        b.iter(|| {
+            m.directional_vr(&ders, &states[..1], &[1.0], &mut col);
+            black_box(&col);
         })
     });
     c.bench_function("instantiate_to_first_step", |b| {

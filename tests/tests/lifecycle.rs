@@ -336,6 +336,9 @@ fn the_model_description_matches_the_variable_table() {
             .collect();
         if name == "power.in" {
             assert_eq!(deps, inputs, "power.in = F_S·v_S feeds through");
+        } else if name.starts_with("source.a") {
+            // M_S a_S = F_S + J_Sᵀ f: the wrench accelerates the source at once
+            assert!(!deps.is_empty(), "{name} feeds through");
         } else {
             assert!(deps.is_empty(), "{name} has no direct feedthrough");
         }

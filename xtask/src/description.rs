@@ -5,7 +5,9 @@
 //! Jacobian.
 
 use fmu_schema::api::LOG_CATEGORIES;
-use fmu_schema::variables::{assemble, Causality, Kind, ModelKind, Params, Slot, Start, Variability, Variable, UNITS};
+use fmu_schema::variables::{
+    assemble, Causality, Kind, ModelKind, Params, Range, Slot, Start, Variability, Variable, DISPLAY_UNITS, UNITS,
+};
 use quick_xml::events::{BytesEnd, BytesStart, Event};
 use quick_xml::Writer;
 
@@ -69,6 +71,14 @@ fn unit_definitions(table: &[Variable]) -> Result<String, String> {
                 b.push_attribute((k.as_str(), v.as_str()));
             }
             w.write_event(Event::Empty(b))?;
+            for (unit, display, factor) in DISPLAY_UNITS {
+                if unit == name {
+                    let f = format!("{factor:?}");
+                    w.write_event(Event::Empty(
+                        BytesStart::new("DisplayUnit").with_attributes([("name", display), ("factor", f.as_str())]),
+                    ))?;
+                }
+            }
             w.write_event(Event::End(BytesEnd::new("Unit")))?;
         }
         w.write_event(Event::End(BytesEnd::new("UnitDefinitions")))
@@ -125,6 +135,23 @@ fn model_variables(table: &[Variable]) -> Result<String, String> {
             let mut t = BytesStart::new(tag);
             if let Some(u) = v.unit {
                 t.push_attribute(("unit", u));
+                if let Some((_, display, _)) = DISPLAY_UNITS.iter().find(|d| d.0 == u) {
+                    t.push_attribute(("displayUnit", *display));
+                }
+            }
+            // the ranges the FMU enforces (FMI bounds are inclusive: a
+            // positive quantity shows min="0" and is refused at 0 itself)
+            let (min, max) = match v.range {
+                Range::Positive | Range::NonNegative => (Some("0".to_string()), None),
+                Range::Open(a, b) => (Some(format!("{a:?}")), Some(format!("{b:?}"))),
+                Range::Int(a, b) => (Some(a.to_string()), Some(b.to_string())),
+                Range::Finite | Range::Any => (None, None),
+            };
+            if let Some(m) = &min {
+                t.push_attribute(("min", m.as_str()));
+            }
+            if let Some(m) = &max {
+                t.push_attribute(("max", m.as_str()));
             }
             let of_state = v
                 .derivative
