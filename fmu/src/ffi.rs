@@ -555,16 +555,18 @@ pub extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
 #[no_mangle]
 pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, info: *mut fmi2EventInfo) -> fmi2Status {
     const F: &str = "fmi2NewDiscreteStates";
-    with_me(c, F, mask::EVENT, |_| {
+    with_me(c, F, mask::EVENT, |i| {
         if info.is_null() {
             return Err(FmiError::error(format!("{F}: fmi2EventInfo is NULL")));
         }
-        // no discrete states, no time or state events: nothing ever changes here
+        // no discrete states, no time or state events; the states' values
+        // and nominals change only when a tunable parameter was set
+        let changed = if i.take_states_changed() { fmi2True } else { fmi2False };
         *info = fmi2EventInfo {
             newDiscreteStatesNeeded: fmi2False,
             terminateSimulation: fmi2False,
-            nominalsOfContinuousStatesChanged: fmi2False,
-            valuesOfContinuousStatesChanged: fmi2False,
+            nominalsOfContinuousStatesChanged: changed,
+            valuesOfContinuousStatesChanged: changed,
             nextEventTimeDefined: fmi2False,
             nextEventTime: 0.0,
         };

@@ -5,7 +5,7 @@
 
 use crate::engine::{Engine, EngineState};
 use crate::fmi2::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
-use crate::variables::{self, Causality, Kind, ModelKind, Params, Range, Slot, Variable};
+use crate::variables::{self, Causality, Kind, ModelKind, Params, Range, Slot, Variability, Variable};
 use isolator_model::{Error, IsolatorConfig};
 use std::ffi::CString;
 use std::sync::Arc;
@@ -275,6 +275,9 @@ pub struct Instance {
     stepper: Option<Engine>,
     /// Outputs of the current instant (and whether the costly ones are in).
     cache: Option<(Vec<f64>, bool)>,
+    /// A retune changed the continuous states' coordinates since the last
+    /// fmi2NewDiscreteStates.
+    states_changed: bool,
     /// The FMU states handed to the importer and not yet freed (addresses of
     /// boxed [`Snapshot`]s): only these are accepted back, and those the
     /// importer never freed are freed with the instance.
@@ -364,6 +367,7 @@ impl Instance {
             assembled: None,
             stepper: None,
             cache: None,
+            states_changed: false,
             states: Vec::new(),
         };
         inst.logger.log(
@@ -678,6 +682,15 @@ impl Instance {
                     ""
                 }
             ))),
+            (Causality::Parameter, Phase::StepComplete | Phase::EventMode) if v.variability == Variability::Tunable => {
+                Ok(())
+            }
+            (Causality::Parameter, Phase::ContinuousTime) if v.variability == Variability::Tunable => {
+                Err(FmiError::error(format!(
+                    "{function}: {} is tunable at events only: call fmi2EnterEventMode first",
+                    v.name
+                )))
+            }
             (Causality::Parameter, Phase::StepComplete | Phase::EventMode | Phase::ContinuousTime) => {
                 Err(FmiError::error(format!(
                     "{function}: {} is a fixed parameter and cannot be set after initialization",
@@ -748,6 +761,7 @@ impl Instance {
             self.settable(F, v)?;
             Self::check_real(F, v, *x)?;
         }
+        let before = self.params.clone();
         for (vr, x) in vrs.iter().zip(values) {
             let v = &self.table[*vr as usize];
             match v.slot {
@@ -764,7 +778,42 @@ impl Instance {
         }
         self.params.derive();
         self.cache = None;
+        if self.params != before && matches!(self.phase, Phase::StepComplete | Phase::EventMode) {
+            if let Err(e) = self.retune(F) {
+                self.params = before;
+                return Err(e);
+            }
+        }
         Ok(())
+    }
+
+    /// A tunable parameter changed while running: the model is assembled
+    /// for the new values and takes over the state in physical
+    /// coordinates at the current time (docs/fmus.md §5); on failure
+    /// nothing changes.
+    fn retune(&mut self, function: &str) -> Result<(), FmiError> {
+        let inputs = self.inputs.clone();
+        let old = self.stepper.as_mut().expect("a running instance has a model");
+        let t = old.time();
+        let x = old.dynamics.physical_state(&inputs);
+        let mut fresh = self.fresh_stepper(function)?;
+        fresh.set_time(t);
+        fresh.dynamics.set_physical_state(&inputs, &x);
+        self.stepper = Some(fresh);
+        self.states_changed = true;
+        self.cache = None;
+        self.logger.log(
+            fmi2Status::OK,
+            "logEvents",
+            &format!("{function}: tunable parameters changed at t = {t}; the state carries over"),
+        );
+        Ok(())
+    }
+
+    /// Whether the continuous states' values (and nominals) changed since
+    /// the last call (fmi2NewDiscreteStates reports it), and clears it.
+    pub fn take_states_changed(&mut self) -> bool {
+        std::mem::take(&mut self.states_changed)
     }
 
     /// fmi2SetInteger.

@@ -129,6 +129,20 @@ pub trait Dynamics: Send {
     fn derivatives(&mut self, u: &[f64], dx: &mut [f64]);
     /// A positive scale of each state (for absolute tolerances).
     fn nominals(&self, x: &mut [f64]);
+    /// The state in coordinates that mean the same for every parameter
+    /// value (physical: displacements, velocities, energies), so that a
+    /// model assembled with other parameters can take it over
+    /// ([`Dynamics::set_physical_state`]).
+    fn physical_state(&mut self, u: &[f64]) -> Vec<f64> {
+        let mut x = vec![0.0; self.n_states()];
+        self.states(u, &mut x);
+        x
+    }
+    /// Takes a state from [`Dynamics::physical_state`] (of this model with
+    /// other parameter values).
+    fn set_physical_state(&mut self, u: &[f64], x: &[f64]) {
+        self.set_states(u, x);
+    }
     /// The exact directional derivatives at the current point: for a
     /// change `dx` of the state and `du` of the inputs, the change of the
     /// state derivative `d_rate` and of the outputs `d_y`.
@@ -477,6 +491,24 @@ impl Dynamics for IsolatorDynamics {
         m.modal_rate(z, &f, &mut dx[..n]);
         let p = m.powers(z, &f);
         dx[n..n + 3].copy_from_slice(&p);
+    }
+
+    /// `[T z; energies]`: the modal coordinates depend on the parameters,
+    /// the physical state `[q_a; v_a; q_b]` does not.
+    fn physical_state(&mut self, u: &[f64]) -> Vec<f64> {
+        let n = self.m();
+        let mut x = vec![0.0; n + 3];
+        self.states(u, &mut x);
+        let mut p = self.model().to_physical(&x[..n]);
+        p.extend_from_slice(&x[n..]);
+        p
+    }
+
+    fn set_physical_state(&mut self, u: &[f64], x: &[f64]) {
+        let n = self.m();
+        let mut z = self.model().from_physical(&x[..n]);
+        z.extend_from_slice(&x[n..n + 3]);
+        self.set_states(u, &z);
     }
 
     fn nominals(&self, x: &mut [f64]) {

@@ -99,6 +99,8 @@ pub struct TimeDomainModel {
     ms: [f64; 6],
     excitation: Option<Steady>,
     t_matrix: DMatrix<f64>,
+    /// `T⁻¹`.
+    t_inverse: DMatrix<f64>,
     /// `B_z = T⁻¹ B` (modal input matrix of the source wrench).
     Bz: DMatrix<f64>,
     /// Feedthrough of the output rows, `y = R z + Ru u`.
@@ -304,6 +306,7 @@ impl TimeDomainModel {
             nominal,
             excitation,
             t_matrix: T,
+            t_inverse: Tinv,
             Bz,
             Ru: Rux,
             power_rows,
@@ -1253,6 +1256,17 @@ impl TimeDomainModel {
             }
         }
         (a_s, a_c)
+    }
+
+    /// The physical first-order state `x = T z` (docs/model.md §5:
+    /// `[q_a; v_a; q_b]`) of the total modal state `z`.
+    pub fn to_physical(&self, z: &[f64]) -> Vec<f64> {
+        (&self.t_matrix * DVector::from_column_slice(z)).as_slice().to_vec()
+    }
+
+    /// The total modal state `z = T⁻¹ x` of the physical state `x`.
+    pub fn from_physical(&self, x: &[f64]) -> Vec<f64> {
+        (&self.t_inverse * DVector::from_column_slice(x)).as_slice().to_vec()
     }
 
     /// Scales of the modal coordinates (see `modal_nominals`).

@@ -107,6 +107,10 @@ pub enum Causality {
 pub enum Variability {
     /// Fixed after initialization.
     Fixed,
+    /// A parameter that may change between steps (co-simulation) or at an
+    /// event (model exchange): the model is re-assembled and the state
+    /// carried over.
+    Tunable,
     /// Continuous-time real.
     Continuous,
 }
@@ -298,6 +302,19 @@ pub struct Variable {
     pub state: Option<usize>,
     /// The continuous state this variable is the derivative of, if any.
     pub derivative: Option<usize>,
+}
+
+/// The parameters a user may change during a run (`variability="tunable"`):
+/// the excitation and the limbs' stiffness and damping; geometry and plate
+/// stay fixed.
+pub fn is_tunable(config: Option<(&'static str, Option<usize>)>) -> bool {
+    matches!(
+        config,
+        Some((
+            "excitation.frequency" | "excitation.amplitude" | "limbs.stiffness" | "limbs.damping",
+            _
+        ))
+    )
 }
 
 /// Unit names and their SI base-unit exponents (kg, m, s, A, K, mol, cd, rad).
@@ -533,6 +550,7 @@ struct Builder<'p> {
 impl Builder<'_> {
     fn push(&mut self, r: Row) -> usize {
         let variability = match r.causality {
+            Causality::Parameter if is_tunable(r.config) => Variability::Tunable,
             Causality::Parameter => Variability::Fixed,
             _ if r.kind == Kind::Real => Variability::Continuous,
             _ => Variability::Fixed,

@@ -906,6 +906,15 @@ impl Instance<'_> {
         out
     }
 
+    /// Reads one Boolean variable by name (panics on a non-OK status).
+    pub fn get_boolean_named(&self, name: &str) -> bool {
+        let vr = [self.fmu.vr(name)];
+        let mut v = [0i32];
+        let s = unsafe { (self.fmu.fns.fmi2GetBoolean)(self.c, vr.as_ptr(), 1, v.as_mut_ptr()) };
+        assert_eq!(s, OK, "fmi2GetBoolean {name}: {:?}", self.take_log());
+        v[0] != 0
+    }
+
     /// Sets Integer variables by name.
     pub fn set_integer(&self, pairs: &[(&str, i32)]) -> i32 {
         let vrs: Vec<u32> = pairs.iter().map(|(n, _)| self.fmu.vr(n)).collect();

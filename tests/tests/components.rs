@@ -202,7 +202,19 @@ fn lifecycle_and_bad_input_of_each_component() {
         error_naming(&i, i.set_real(&[(par, bad)]), &[par, why]);
         i.reset();
         i.initialize(0.0);
-        error_naming(&i, i.set_real(&[(par, 1.0)]), &[par, "fixed parameter"]);
+        // after initialization: a fixed parameter is refused, a tunable one
+        // (the mount's k) is taken, range-checked as before
+        let fixed = match kind {
+            ModelKind::IsolatorMount => "B[1].x",
+            _ => par,
+        };
+        error_naming(&i, i.set_real(&[(fixed, 1.0)]), &[fixed, "fixed parameter"]);
+        if kind == ModelKind::IsolatorMount {
+            i.reset();
+            i.initialize(0.0);
+            assert_eq!(i.set_real(&[(par, 1500.0)]), OK);
+            error_naming(&i, i.set_real(&[(par, bad)]), &[par, why]);
+        }
         i.reset();
         // a full run, with terminate
         i.initialize(0.0);

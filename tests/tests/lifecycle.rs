@@ -199,8 +199,8 @@ fn bad_inputs_get_fmi2error_and_a_message_naming_variable_and_reason() {
     i.initialize(0.0);
     error_naming(
         &i,
-        i.set_real(&[("limb[3].c", 100.0)]),
-        &["limb[3].c", "fixed parameter", "after initialization"],
+        i.set_real(&[("plate.thickness", 0.004)]),
+        &["plate.thickness", "fixed parameter", "after initialization"],
     );
     i.reset();
     // a bad step size and a wrong communication point
@@ -294,7 +294,12 @@ fn the_model_description_matches_the_variable_table() {
         match (v.causality, x.causality.as_deref(), start) {
             (Causality::Parameter, Some("parameter"), Start::Real(s)) => {
                 assert_eq!(ty.start.as_deref().unwrap().parse::<f64>().unwrap(), s, "{}", x.name);
-                assert_eq!(x.variability.as_deref(), Some("fixed"));
+                // the excitation and the limbs' k and c are tunable, the rest fixed
+                let tunable = x.name.starts_with("excitation.") && x.name != "excitation.startSteady"
+                    || x.name.ends_with("].k")
+                    || x.name.ends_with("].c");
+                let want = if tunable { "tunable" } else { "fixed" };
+                assert_eq!(x.variability.as_deref(), Some(want), "{}", x.name);
             }
             (Causality::Parameter, Some("parameter"), _) => assert!(ty.start.is_some()),
             (Causality::Input, Some("input"), _) => {
@@ -452,8 +457,8 @@ fn debug_logging_filters_categories() {
     i.initialize(0.0);
     assert!(!i.logged(&["simulation starts"]), "logging off");
     // errors still are: they say why a call failed
-    assert_eq!(i.set_real(&[("limb[1].k", 1.0)]), ERROR);
-    assert!(i.logged(&["limb[1].k"]));
+    assert_eq!(i.set_real(&[("source.height", 1.0)]), ERROR);
+    assert!(i.logged(&["source.height"]));
     // logEvents alone on
     i.reset();
     let cat = std::ffi::CString::new("logEvents").unwrap();

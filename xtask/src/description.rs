@@ -107,6 +107,7 @@ fn model_variables(table: &[Variable]) -> Result<String, String> {
             ))))?;
             let vr = v.vr.to_string();
             let (causality, variability, initial) = match (v.causality, v.variability) {
+                (Causality::Parameter, Variability::Tunable) => ("parameter", "tunable", Some("exact")),
                 (Causality::Parameter, _) => ("parameter", "fixed", Some("exact")),
                 (Causality::Input, _) => (
                     "input",
@@ -114,7 +115,7 @@ fn model_variables(table: &[Variable]) -> Result<String, String> {
                     None,
                 ),
                 (Causality::Output, Variability::Continuous) => ("output", "continuous", Some("calculated")),
-                (Causality::Output, Variability::Fixed) => ("output", "fixed", Some("calculated")),
+                (Causality::Output, _) => ("output", "fixed", Some("calculated")),
                 (Causality::Local, _) => ("local", "continuous", Some("calculated")),
             };
             let mut sv = BytesStart::new("ScalarVariable");
