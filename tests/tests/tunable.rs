@@ -273,7 +273,7 @@ fn the_centre_of_mass_is_derived_unless_given() {
     assert_eq!(i.set_real(&[("source.c.z", -0.5)]), OK);
     assert_eq!(i.set_real(&[("source.height", 0.2)]), OK);
     assert_eq!(i.get_real(&["source.c.z"])[0], -0.5);
-    assert_eq!(i.get_boolean_named("source.centreGiven"), true);
+    assert!(i.get_boolean_named("source.centreGiven"));
     assert_eq!(i.exit_init(), OK, "{:?}", i.take_log());
     assert_eq!(i.do_step(0.0, 1e-3), OK);
 }
