@@ -93,8 +93,8 @@ def container(ssp: str, ssd, step: float) -> str:
     md.initialUnknowns = list(md.outputs)
     connections = []
     for c in ssd.system.connections:
-        if c.startElement is None:
-            continue  # the system inputs stay 0: the excitation is internal
+        if c.startElement is None or c.endElement is None:
+            continue  # the system inputs stay 0 (the excitation is internal); system outputs are read inside
         (a, av), (b, bv) = comps[c.startElement], comps[c.endElement]
         sv, ev = copy.copy(av[c.startConnector]), copy.copy(bv[c.endConnector])
         sv.type = ev.type = "Float64"
@@ -134,6 +134,13 @@ def main() -> int:
     ssd = read_ssd(ssp, validate=True)
     names = [e.name for e in ssd.system.elements]
     check(names == ["source", "mount", "plate"], f"read_ssd(validate=True): elements {names}")
+    outs = [c for c in ssd.system.connectors if c.kind == "output"]
+    fed = {c.endConnector: c for c in ssd.system.connections if c.endElement is None}
+    wired = all(o.name in fed and fed[o.name].startElement in names for o in outs)
+    check(
+        len(outs) == 24 and wired,
+        f"{len(outs)} system output connectors (twist, axial forces, joint velocities and forces), each fed by a component",
+    )
     params = ssd.system.parameterBindings[0].parameterValues[0]
     values = {p.name: p.value for p in params.parameters}
     check(float(values["source.excitation.frequency"]) == 120.0, f"parameter set '{params.name}' carries the 120 Hz case ({len(values)} parameters)")

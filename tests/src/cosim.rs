@@ -71,6 +71,8 @@ pub struct Ssp {
     pub parameters: Vec<(String, ParamValue)>,
     /// The system's input connectors.
     pub system_inputs: Vec<String>,
+    /// The system's output connectors: (name, component, its output).
+    pub system_outputs: Vec<(String, String, String)>,
 }
 
 fn attr(e: &quick_xml::events::BytesStart, key: &str) -> Result<Option<String>, String> {
@@ -110,6 +112,7 @@ impl Ssp {
             connections: Vec::new(),
             parameters: Vec::new(),
             system_inputs: Vec::new(),
+            system_outputs: Vec::new(),
         };
         let mut parameter: Option<String> = None;
         loop {
@@ -145,12 +148,25 @@ impl Ssp {
                 {
                     out.system_inputs.push(attr(&e, "name")?.unwrap_or_default());
                 }
-                "Connection" => out.connections.push(Connection {
-                    from: attr(&e, "startElement")?,
-                    from_connector: attr(&e, "startConnector")?.ok_or("a Connection without startConnector")?,
-                    to: attr(&e, "endElement")?.ok_or("a Connection to the system's outside is not supported")?,
-                    to_connector: attr(&e, "endConnector")?.ok_or("a Connection without endConnector")?,
-                }),
+                "Connection" => {
+                    let from = attr(&e, "startElement")?;
+                    let from_connector = attr(&e, "startConnector")?.ok_or("a Connection without startConnector")?;
+                    let to_connector = attr(&e, "endConnector")?.ok_or("a Connection without endConnector")?;
+                    match attr(&e, "endElement")? {
+                        Some(to) => out.connections.push(Connection {
+                            from,
+                            from_connector,
+                            to,
+                            to_connector,
+                        }),
+                        // to the system's output connector
+                        None => out.system_outputs.push((
+                            to_connector,
+                            from.ok_or("a Connection from the system straight to the system")?,
+                            from_connector,
+                        )),
+                    }
+                }
                 "Parameter" => parameter = attr(&e, "name")?,
                 "Real" | "Integer" | "Boolean" if parent(1) == Some("Parameter") => {
                     let name = parameter.clone().ok_or("a parameter value outside a Parameter")?;

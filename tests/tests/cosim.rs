@@ -177,3 +177,26 @@ fn a_system_input_drives_the_source_like_the_monolithic_input() {
     assert!((0.8..1.3).contains(&order), "order {order} from {errs:?}");
     assert!(errs[1] < 0.01, "{errs:?}");
 }
+
+/// The system's output connectors: named as `MultiDimIsolator`'s outputs,
+/// each fed by an output of a component with the same unit.
+#[test]
+fn the_system_outputs_are_multidimisolators_and_fed_by_the_components() {
+    let s = setup("sysout");
+    assert_eq!(s.ssp.system_outputs.len(), 24, "{:?}", s.ssp.system_outputs);
+    let mono = &s.mono.md;
+    for (name, element, from) in &s.ssp.system_outputs {
+        let k = s.ssp.components.iter().position(|c| &c.name == element).unwrap();
+        let v = s.fmus[k]
+            .md
+            .variable(from)
+            .unwrap_or_else(|| panic!("{element} has no {from}"));
+        assert_eq!(v.causality.as_deref(), Some("output"), "{element}.{from}");
+        let m = mono
+            .variable(name)
+            .unwrap_or_else(|| panic!("MultiDimIsolator has no {name}"));
+        assert_eq!(m.causality.as_deref(), Some("output"));
+        let unit = |x: &ScalarVariable| x.real.as_ref().and_then(|r| r.unit.clone());
+        assert_eq!(unit(v), unit(m), "{name}");
+    }
+}

@@ -2,7 +2,10 @@
 //! three component FMUs wired into the paper's system, with the config's
 //! values as the system's parameter set. Every input and output of every
 //! component is a connector, so a master records them all; the excitation
-//! wrench `source.Fx` … `source.Mz` is also a system-level input.
+//! wrench `source.Fx` … `source.Mz` is also a system-level input, and the
+//! system has output connectors named as `MultiDimIsolator`'s outputs
+//! (source twist, axial forces, joint velocities and forces) for tools that
+//! expose a system by its own connectors only.
 
 use crate::package::zip_bytes;
 use fmu_schema::variables::{table_for, Causality, Kind, ModelKind, Slot, Start, Variable, UNITS};
@@ -19,6 +22,26 @@ pub const COMPONENTS: [(&str, ModelKind); 3] = [
 /// One connection: from element (`None`: the system), from connector, to
 /// element, to connector.
 pub type Link = (Option<String>, String, String, String);
+
+/// The system's outputs: (system connector, component, its output), named
+/// as `MultiDimIsolator`'s, so the SSP and the whole-system FMU can be
+/// compared name by name.
+pub fn system_outputs() -> Vec<(String, &'static str, String)> {
+    let mut out = Vec::new();
+    for t in ["vx", "vy", "vz", "wx", "wy", "wz"] {
+        out.push((format!("source.{t}"), "source", format!("source.{t}")));
+    }
+    for i in 1..=6 {
+        out.push((format!("limb[{i}].f"), "mount", format!("limb[{i}].f")));
+    }
+    for i in 1..=6 {
+        out.push((format!("joint[{i}].v"), "plate", format!("bottom[{i}].vz")));
+    }
+    for i in 1..=6 {
+        out.push((format!("joint[{i}].F"), "mount", format!("bottom[{i}].Fz")));
+    }
+    out
+}
 
 /// The connections `(from element, from connector, to element, to connector)`:
 /// every input of every component gets exactly one, by equal port names
@@ -124,6 +147,20 @@ description=\"{}\" generationTool=\"isolator xtask {}\" generationDateAndTime=\"
     {
         s.push_str(&connector(v, "      "));
     }
+    let find = |element: &str, name: &str| -> Result<&Variable, String> {
+        tables
+            .iter()
+            .find(|(e, _)| *e == element)
+            .and_then(|(_, t)| t.iter().find(|v| v.name == name && v.causality == Causality::Output))
+            .ok_or_else(|| format!("{element} has no output {name}"))
+    };
+    let outputs = system_outputs();
+    for (name, element, from) in &outputs {
+        let mut v = find(element, from)?.clone();
+        v.name = name.clone();
+        v.description = format!("{} ({element}.{from})", v.description);
+        s.push_str(&connector(&v, "      "));
+    }
     s.push_str("    </ssd:Connectors>\n");
     s.push_str(&format!(
         "    <ssd:ParameterBindings>\n      <ssd:ParameterBinding>\n        <ssd:ParameterValues>\n          \
@@ -159,6 +196,13 @@ description=\"{}\" generationTool=\"isolator xtask {}\" generationDateAndTime=\"
             "      <ssd:Connection{start} startConnector=\"{}\" endElement=\"{to}\" endConnector=\"{}\"/>\n",
             escape(&fc),
             escape(&tc)
+        ));
+    }
+    for (name, element, from) in &outputs {
+        s.push_str(&format!(
+            "      <ssd:Connection startElement=\"{element}\" startConnector=\"{}\" endConnector=\"{}\"/>\n",
+            escape(from),
+            escape(name)
         ));
     }
     s.push_str("    </ssd:Connections>\n  </ssd:System>\n  <ssd:Units>\n");
