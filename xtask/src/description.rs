@@ -440,6 +440,8 @@ pub fn documentation(
 </ul>
 <h2>Numerics</h2>
 {numerics}
+<h2>Model exchange</h2>
+{me}
 <h2>Platforms</h2>
 <p>This FMU carries binaries for exactly these platforms (one library each, the same physics and the same numbers):</p>
 <table><tr><th>folder</th><th>platform</th><th>the binary</th></tr>
@@ -471,15 +473,21 @@ input derivatives set now. A master can hand them to the connected component as 
         },
         numerics = if kind == ModelKind::MultiDimIsolator {
             r#"<p>The linear system is integrated exactly for held inputs (real modal form, one rotation per pole pair per step), for any
-communication step size, which may vary from step to step. Energies are exact integrals of the powers. Parameters are fixed:
-the model is assembled once, in fmi2ExitInitializationMode. FMU states can be stored, restored and serialized.</p>"#
+communication step size, which may vary from step to step. Energies are exact integrals of the powers. The model is assembled
+in fmi2ExitInitializationMode; the tunable parameters (the excitation, each limb's k and c) may change between steps, and the
+state carries over in physical coordinates. FMU states can be stored, restored and serialized.</p>"#
         } else {
             r#"<p>The component is integrated exactly for inputs that are held or vary linearly over the step, for any communication
 step size, which may vary from step to step. The only error of a co-simulation built from the components is the master's
 coupling: zero-order hold of the exchanged values gives an error of first order in the step, first-order hold (input
-derivatives extrapolated from the last two communication points) second order. Parameters are fixed: the model is assembled
-once, in fmi2ExitInitializationMode. FMU states can be stored, restored and serialized.</p>"#
+derivatives extrapolated from the last two communication points) second order. The model is assembled in
+fmi2ExitInitializationMode; tunable parameters may change between steps, the state carrying over. FMU states can be stored,
+restored and serialized.</p>"#
         },
+        me = r#"<p>The same binary is a model-exchange FMU: the continuous states <code>x[k]</code> (the modal coordinates of the
+realisation, the limbs' elongations or the source's twist), their derivatives, no event indicators; exact Jacobians through
+fmi2GetDirectionalDerivative; tunable parameters set in event mode. A model-exchange instance keeps the number of states its
+model description declares.</p>"#,
         cfg = html(config_name),
         guid = html(guid),
         binaries = binaries,
