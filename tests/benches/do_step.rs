@@ -10,6 +10,8 @@
 //!   fmi2SetContinuousStates and fmi2GetDerivatives (87 states), one
 //!   right-hand side of the importer's integrator;
 //! * `me_jacobian_column` — one column of ∂ẋ/∂x by fmi2GetDirectionalDerivative;
+//! * `retune_limb_stiffness` — fmi2SetReal of a tunable `limb[2].k` between
+//!   steps: the model re-assembled, the state carried over;
 //! * `instantiate_to_first_step` — instantiate, initialize (model assembly),
 //!   the first step, free.
 
@@ -104,6 +106,17 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             m.directional_vr(&ders, &states[..1], &[1.0], &mut col);
             black_box(&col);
+        })
+    });
+    // a tunable stiffness changed between steps: re-assembly and state carry-over
+    let r = fmu.instantiate("bench-retune").expect("instantiate");
+    excited(&r);
+    assert_eq!(r.do_step(0.0, h), OK);
+    let mut k = 1000.0;
+    c.bench_function("retune_limb_stiffness", |b| {
+        b.iter(|| {
+            k += 1.0;
+            assert_eq!(r.set_real(&[("limb[2].k", k)]), OK);
         })
     });
     c.bench_function("instantiate_to_first_step", |b| {
