@@ -120,16 +120,8 @@ pub mod mask {
     pub const DO_STEP: u32 = of(&[StepComplete]);
     /// Get*Status.
     pub const STATUS: u32 = of(&[StepComplete, StepFailed, Terminated]);
-    /// GetDirectionalDerivative.
-    pub const DERIVATIVES: u32 = of(&[
-        Initialization,
-        StepComplete,
-        StepFailed,
-        Terminated,
-        Error,
-        EventMode,
-        ContinuousTime,
-    ]);
+    /// GetDirectionalDerivative: wherever values can be read.
+    pub const DERIVATIVES: u32 = GET;
     /// GetRealOutputDerivatives: not in initialization mode (FMI 2.0 §4.2.4).
     pub const OUTPUT_DERIVATIVES: u32 = of(&[StepComplete, StepFailed, Terminated, Error]);
 }
@@ -551,22 +543,21 @@ impl Instance {
 
     /// The continuous states now.
     fn state_vector(&mut self, function: &str) -> Result<Vec<f64>, FmiError> {
-        let inputs = self.inputs.clone();
-        let n = self.n_states;
-        let e = self.current(function)?;
-        if e.dynamics.n_states() != n {
-            return Err(FmiError::error(format!(
-                "{function}: the model has {} continuous states with these parameters, the model description {n}",
-                e.dynamics.n_states()
-            )));
-        }
-        let mut x = vec![0.0; n];
-        e.dynamics.states(&inputs, &mut x);
-        Ok(x)
+        self.vector(function, |d, u, x| d.states(u, x))
     }
 
     /// The state derivatives now.
     fn derivative_vector(&mut self, function: &str) -> Result<Vec<f64>, FmiError> {
+        self.vector(function, |d, u, dx| d.derivatives(u, dx))
+    }
+
+    /// A vector of the state's length filled by `fill` from the model now,
+    /// if the model has the number of states the description declares.
+    fn vector(
+        &mut self,
+        function: &str,
+        fill: impl FnOnce(&mut dyn isolator_model::dynamics::Dynamics, &[f64], &mut [f64]),
+    ) -> Result<Vec<f64>, FmiError> {
         let inputs = self.inputs.clone();
         let n = self.n_states;
         let e = self.current(function)?;
@@ -576,9 +567,9 @@ impl Instance {
                 e.dynamics.n_states()
             )));
         }
-        let mut dx = vec![0.0; n];
-        e.dynamics.derivatives(&inputs, &mut dx);
-        Ok(dx)
+        let mut v = vec![0.0; n];
+        fill(e.dynamics.as_mut(), &inputs, &mut v);
+        Ok(v)
     }
 
     /// fmi2GetReal.

@@ -9,15 +9,13 @@ usage: python check_fmu.py path/to/MultiDimIsolator.fmu path/to/isolator
 from __future__ import annotations
 
 import json
-import math
 import subprocess
 import sys
 
-import numpy as np
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from checks import Checks
+from checks import Checks, steady_error, steady_groups
 
 TOL = 1e-6
 
@@ -35,12 +33,7 @@ def main() -> int:
     check(md.coSimulation is not None and md.coSimulation.modelIdentifier == "MultiDimIsolator", "read_model_description(validate=True)")
 
     case = json.loads(subprocess.run([exe, "case", "--json"], check=True, capture_output=True, text=True).stdout)
-    groups = {
-        "source": (["source.vx", "source.vy", "source.vz", "source.wx", "source.wy", "source.wz"], case["source_velocity"]),
-        "limb": ([f"limb[{i}].f" for i in range(1, 7)], case["axial_force"]),
-        "joint.v": ([f"joint[{i}].v" for i in range(1, 7)], case["joint_velocity"]),
-        "joint.F": ([f"joint[{i}].F" for i in range(1, 7)], case["joint_force"]),
-    }
+    groups = steady_groups(case)
     names = [n for g in groups.values() for n in g[0]] + ["energy.in", "energy.out", "energy.diss"]
     f0 = case["frequency_hz"]
     for step in [1e-4, 1e-3]:
@@ -61,13 +54,7 @@ def main() -> int:
             validate=True,
         )
         t = res["time"]
-        rot = np.exp(1j * 2 * math.pi * f0 * t)
-        worst = 0.0
-        for cols, amps in groups.values():
-            x = np.array([complex(re, im) for re, im in amps])
-            scale = np.max(np.abs(x))
-            for name, a in zip(cols, x):
-                worst = max(worst, float(np.max(np.abs(res[name] - np.real(a * rot))) / scale))
+        worst = steady_error(res, groups, f0)
         check(worst <= TOL, f"simulate_fmu, output interval {step} s, {len(t)} points: max rel. difference {worst:.2e}")
         T = t[-1]
         e_in, e_out, e_diss = res["energy.in"][-1], res["energy.out"][-1], res["energy.diss"][-1]

@@ -11,7 +11,6 @@ usage: python check_me.py path/to/fmu/folder path/to/isolator
 from __future__ import annotations
 
 import json
-import math
 import os
 import subprocess
 import sys
@@ -19,7 +18,7 @@ import sys
 import numpy as np
 from fmpy import read_model_description, simulate_fmu
 
-from checks import Checks
+from checks import Checks, steady_error, steady_groups
 
 TOL = 1e-6
 IDS = ["MultiDimIsolator", "IsolatorMount", "RigidSource", "PlateFoundation"]
@@ -62,12 +61,7 @@ def main() -> int:
     # the paper's 120 Hz case as model exchange
     fmu = os.path.join(folder, "MultiDimIsolator.fmu")
     case = json.loads(subprocess.run([exe, "case", "--json"], check=True, capture_output=True, text=True).stdout)
-    groups = {
-        "source": (["source.vx", "source.vy", "source.vz", "source.wx", "source.wy", "source.wz"], case["source_velocity"]),
-        "limb": ([f"limb[{i}].f" for i in range(1, 7)], case["axial_force"]),
-        "joint.v": ([f"joint[{i}].v" for i in range(1, 7)], case["joint_velocity"]),
-        "joint.F": ([f"joint[{i}].F" for i in range(1, 7)], case["joint_force"]),
-    }
+    groups = steady_groups(case)
     f0 = case["frequency_hz"]
     res = simulate_fmu(
         fmu,
@@ -87,13 +81,7 @@ def main() -> int:
         validate=True,
     )
     t = res["time"]
-    rot = np.exp(1j * 2 * math.pi * f0 * t)
-    worst = 0.0
-    for cols, amps in groups.values():
-        x = np.array([complex(re, im) for re, im in amps])
-        scale = np.max(np.abs(x))
-        for name, a in zip(cols, x):
-            worst = max(worst, float(np.max(np.abs(res[name] - np.real(a * rot))) / scale))
+    worst = steady_error(res, groups, f0)
     check(worst <= TOL, f"MultiDimIsolator as model exchange at {f0} Hz, {len(t)} points: max rel. difference {worst:.2e}")
     T = t[-1]
     rel_in = abs(res["energy.in"][-1] - case["power_in"] * T) / (case["power_in"] * T)

@@ -3,10 +3,12 @@
 //! M, C, K, energies, independent instances, reset, serialized states,
 //! variable steps, the stop time.
 
+mod common;
+
+use common::Exact;
 use fmi_harness::*;
-use isolator_model::statespace::Realisation;
 use isolator_model::{IsolatorConfig, Model, C64};
-use nalgebra::{DMatrix, DVector, Vector6};
+use nalgebra::{DVector, Vector6};
 use std::f64::consts::PI;
 
 const F0: f64 = 120.0;
@@ -120,57 +122,21 @@ fn steady_energies_balance_and_match_the_harmonic_power() {
     assert!(rel(e[2], r.power_dissipated * t) < 1e-6);
 }
 
-/// The exact held-input solution from M, C, K: x' = A x + B u with
-/// A = [[0, I], [−M⁻¹K, −M⁻¹C]], by the matrix exponential of the augmented
-/// system (no modal form, no massless-joint elimination).
-struct Exact {
-    n: usize,
-    phi: DMatrix<f64>,
-    gam: DMatrix<f64>,
-    real: Realisation,
-}
-
-impl Exact {
-    fn new(h: f64) -> Exact {
-        let model = Model::new(&IsolatorConfig::paper()).unwrap();
-        let real = Realisation::new(&model).unwrap();
-        let n = real.M.nrows();
-        let minv = real.M.clone().try_inverse().unwrap();
-        let mut m = DMatrix::zeros(2 * n + 6, 2 * n + 6);
-        m.view_mut((0, n), (n, n)).copy_from(&DMatrix::identity(n, n));
-        m.view_mut((n, 0), (n, n)).copy_from(&(-&minv * &real.K));
-        m.view_mut((n, n), (n, n)).copy_from(&(-&minv * &real.C));
-        m.view_mut((n, 2 * n), (n, 6))
-            .copy_from(&(&minv * real.Bq.columns(0, 6)));
-        let e = (m * h).exp();
-        Exact {
-            n,
-            phi: e.view((0, 0), (2 * n, 2 * n)).into_owned(),
-            gam: e.view((0, 2 * n), (2 * n, 6)).into_owned(),
-            real,
-        }
-    }
-
-    fn outputs(&self, x: &DVector<f64>) -> Vec<f64> {
-        let n = self.n;
-        let (q, qd) = (x.rows(0, n), x.rows(n, n));
-        let e = &self.real.L * q;
-        let ed = &self.real.L * qd;
-        let vc = &self.real.Wq * qd;
-        let f: Vec<f64> = (0..6).map(|i| self.real.k[i] * e[i] + self.real.c[i] * ed[i]).collect();
-        let mut y: Vec<f64> = (0..6).map(|i| qd[i]).collect();
-        y.extend(&f);
-        y.extend(vc.iter());
-        y.extend((0..6).map(|i| self.real.d[i] * f[i]));
-        y
-    }
+/// The 24 outputs of OUT from the exact solution's state.
+fn exact_outputs(exact: &Exact, x: &DVector<f64>) -> Vec<f64> {
+    let v = exact.values(x);
+    let mut y: Vec<f64> = v.qd[..6].to_vec();
+    y.extend(&v.f);
+    y.extend(&v.vc);
+    y.extend(&v.fc);
+    y
 }
 
 #[test]
 fn piecewise_constant_inputs_give_the_exact_held_input_solution() {
     let fmu = load_default("held");
     let h = 2e-3;
-    let exact = Exact::new(h);
+    let exact = Exact::new(&IsolatorConfig::paper(), h);
     let i = fmu.instantiate("held").unwrap();
     i.initialize(0.0);
     let mut x = DVector::zeros(2 * exact.n);
@@ -205,8 +171,8 @@ fn piecewise_constant_inputs_give_the_exact_held_input_solution() {
         }
         assert_eq!(i.do_step(t, h), OK);
         t = (k + 1) as f64 * h;
-        x = &exact.phi * &x + &exact.gam * DVector::from_row_slice(&u);
-        let want = exact.outputs(&x);
+        x = exact.step(&x, &u);
+        let want = exact_outputs(&exact, &x);
         let got = i.get_real(&OUT);
         for (g, w) in got.iter().zip(&want) {
             worst = worst.max((g - w).abs());

@@ -5,11 +5,13 @@
 //! change obeys superposition; model exchange reports the new states at the
 //! event and then follows co-simulation.
 
+mod common;
+
+use common::Exact;
 use fmi_harness::integrate::Gauss2;
 use fmi_harness::*;
-use isolator_model::statespace::Realisation;
-use isolator_model::{IsolatorConfig, Model};
-use nalgebra::{DMatrix, DVector};
+use isolator_model::IsolatorConfig;
+use nalgebra::DVector;
 
 const OUT: [&str; 12] = [
     "source.vx",
@@ -26,63 +28,12 @@ const OUT: [&str; 12] = [
     "limb[2].e",
 ];
 
-/// The exact held-input step over `h` of `M q̈ + C q̇ + K q = B u` in
-/// second-order coordinates (q, q̇), by the matrix exponential of the
-/// augmented system, and the outputs of OUT.
-struct Exact {
-    n: usize,
-    phi: DMatrix<f64>,
-    gam: DMatrix<f64>,
-    real: Realisation,
-}
-
-impl Exact {
-    fn new(cfg: &IsolatorConfig, h: f64) -> Exact {
-        let real = Realisation::new(&Model::new(cfg).unwrap()).unwrap();
-        let n = real.M.nrows();
-        let minv = real.M.clone().try_inverse().unwrap();
-        let mut m = DMatrix::zeros(2 * n + 6, 2 * n + 6);
-        m.view_mut((0, n), (n, n)).copy_from(&DMatrix::identity(n, n));
-        m.view_mut((n, 0), (n, n)).copy_from(&(-&minv * &real.K));
-        m.view_mut((n, n), (n, n)).copy_from(&(-&minv * &real.C));
-        m.view_mut((n, 2 * n), (n, 6))
-            .copy_from(&(&minv * real.Bq.columns(0, 6)));
-        let e = (m * h).exp();
-        Exact {
-            n,
-            phi: e.view((0, 0), (2 * n, 2 * n)).into_owned(),
-            gam: e.view((0, 2 * n), (2 * n, 6)).into_owned(),
-            real,
-        }
-    }
-
-    fn step(&self, x: &DVector<f64>, u: &[f64; 6]) -> DVector<f64> {
-        &self.phi * x + &self.gam * DVector::from_row_slice(u)
-    }
-
-    fn outputs(&self, x: &DVector<f64>) -> Vec<f64> {
-        let n = self.n;
-        let r = &self.real;
-        let (q, qd) = (x.rows(0, n), x.rows(n, n));
-        let e = &r.L * q;
-        let ed = &r.L * qd;
-        let vc = &r.Wq * qd;
-        let f: Vec<f64> = (0..6).map(|i| r.k[i] * e[i] + r.c[i] * ed[i]).collect();
-        vec![
-            qd[0],
-            qd[2],
-            qd[4],
-            f[0],
-            f[2],
-            f[5],
-            vc[1],
-            vc[4],
-            r.d[0] * f[0],
-            r.d[3] * f[3],
-            q[2],
-            e[1],
-        ]
-    }
+/// The outputs of OUT from the exact solution's state.
+fn exact_outputs(exact: &Exact, x: &DVector<f64>) -> Vec<f64> {
+    let v = exact.values(x);
+    vec![
+        v.qd[0], v.qd[2], v.qd[4], v.f[0], v.f[2], v.f[5], v.vc[1], v.vc[4], v.fc[0], v.fc[3], v.q[2], v.e[1],
+    ]
 }
 
 fn worst(got: &[f64], want: &[f64]) -> (f64, f64) {
@@ -139,7 +90,7 @@ fn a_mid_run_change_of_k_and_c_equals_the_exact_solution_from_that_state() {
         }
         assert_eq!(i.do_step(k as f64 * h, h), OK);
         x = if k < 80 { e0.step(&x, &u) } else { e1.step(&x, &u) };
-        let want = if k < 80 { e0.outputs(&x) } else { e1.outputs(&x) };
+        let want = exact_outputs(if k < 80 { &e0 } else { &e1 }, &x);
         let (a, b) = worst(&i.get_real(&OUT), &want);
         w = w.max(a);
         s = s.max(b);
