@@ -127,15 +127,23 @@ unsafe fn cstr(p: fmi2String) -> Option<String> {
 }
 
 /// The config the FMU was built from (resources/config.toml), or the paper
-/// preset when the importer gives no resource location.
-fn load_config(resources: Option<&str>) -> Result<IsolatorConfig, String> {
+/// preset when the importer gives no resource location; and whether
+/// resources/defaults.toml asks for the config's excitation as the default.
+fn load_config(resources: Option<&str>) -> Result<(IsolatorConfig, bool), String> {
     let Some(uri) = resources.filter(|u| !u.is_empty()) else {
-        return Ok(IsolatorConfig::paper());
+        return Ok((IsolatorConfig::paper(), false));
     };
     let folder = crate::location::resource_folder(uri)
         .map_err(|why| format!("fmuResourceLocation \"{uri}\" cannot be opened: {why}"))?;
     let file = folder.join("config.toml");
-    IsolatorConfig::from_file(&file).map_err(|e| format!("cannot read the FMU's configuration: {e}"))
+    let config = IsolatorConfig::from_file(&file).map_err(|e| format!("cannot read the FMU's configuration: {e}"))?;
+    let defaults = folder.join(crate::variables::EXCITED_RESOURCE);
+    let excited = match std::fs::read_to_string(&defaults) {
+        Ok(text) => crate::variables::parse_defaults(&text)?,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => false,
+        Err(e) => return Err(format!("cannot read {}: {e}", defaults.display())),
+    };
+    Ok((config, excited))
 }
 
 #[no_mangle]
@@ -190,7 +198,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
             Err(e) => return fail(&logger, format!("fmi2Instantiate: {e}")),
         };
         let shown = Logger::new(cb, env, &name, true);
-        match Instance::new_for(interface, KIND, &name, &guid, &cfg, logger) {
+        match Instance::new_for(interface, KIND, &name, &guid, (&cfg.0, cfg.1), logger) {
             Ok(inst) => Box::into_raw(Box::new(inst)) as fmi2Component,
             Err(e) => fail(&shown, e.message),
         }

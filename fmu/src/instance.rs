@@ -314,16 +314,17 @@ impl Instance {
         config: &IsolatorConfig,
         logger: Logger,
     ) -> Result<Self, FmiError> {
-        Self::new_for(Interface::CoSimulation, kind, name, guid, config, logger)
+        Self::new_for(Interface::CoSimulation, kind, name, guid, (config, false), logger)
     }
 
-    /// A fresh instance for `interface` (see [`Instance::new`]).
+    /// A fresh instance for `interface` (see [`Instance::new`]); with
+    /// `excited` the internal excitation defaults to the config's.
     pub fn new_for(
         interface: Interface,
         kind: ModelKind,
         name: &str,
         guid: &str,
-        config: &IsolatorConfig,
+        (config, excited): (&IsolatorConfig, bool),
         logger: Logger,
     ) -> Result<Self, FmiError> {
         let id = kind.identifier();
@@ -332,7 +333,7 @@ impl Instance {
                 "fmi2Instantiate: the FMU's resources/config.toml cannot be used: {e}"
             ))
         };
-        let defaults = defaults_of(kind, config).map_err(unusable)?;
+        let defaults = variables::defaults_with(kind, config, excited).map_err(unusable)?;
         let n_states = variables::state_count(kind, &defaults).map_err(unusable)?;
         let table = Arc::new(variables::table_of(kind, &defaults, n_states));
         let own = guid_of(kind, &table);

@@ -1448,7 +1448,45 @@ pub fn state_count(kind: ModelKind, p: &Params) -> Result<usize, Error> {
 /// components take the config's values too, with the joint masses made
 /// explicit for the plate (its own parameters, not the source's preload).
 pub fn defaults_of(kind: ModelKind, config: &IsolatorConfig) -> Result<Params, Error> {
+    defaults_with(kind, config, false)
+}
+
+/// The resource that makes an FMU's internal excitation default to its
+/// config's amplitudes (instead of 0): for SSP tools that ignore parameter
+/// sets (docs/fmus.md §4).
+pub const EXCITED_RESOURCE: &str = "defaults.toml";
+
+/// What [`EXCITED_RESOURCE`] holds.
+pub const EXCITED_CONTENT: &str = "excitation = \"config\"";
+
+/// Whether the text of a `resources/defaults.toml` asks for the config's
+/// excitation; an error naming the line for anything else.
+pub fn parse_defaults(text: &str) -> Result<bool, String> {
+    let mut excited = false;
+    for (n, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        if line.split_whitespace().collect::<String>() == EXCITED_CONTENT.split_whitespace().collect::<String>() {
+            excited = true;
+        } else {
+            return Err(format!(
+                "resources/{EXCITED_RESOURCE} line {}: \"{line}\" is not understood; the one setting is {EXCITED_CONTENT}",
+                n + 1
+            ));
+        }
+    }
+    Ok(excited)
+}
+
+/// [`defaults_of`], with the internal excitation's amplitudes the config's
+/// if `excitation_from_config`.
+pub fn defaults_with(kind: ModelKind, config: &IsolatorConfig, excitation_from_config: bool) -> Result<Params, Error> {
     let mut p = Params::from_config(config)?;
+    if excitation_from_config {
+        p.exc_amplitude = config.excitation.amplitude;
+    }
     if kind == ModelKind::PlateFoundation {
         if p.rigid {
             return Err(Error::field(
@@ -1463,7 +1501,12 @@ pub fn defaults_of(kind: ModelKind, config: &IsolatorConfig) -> Result<Params, E
 
 /// The defaults and the variable table of FMU `kind` built from `config`.
 pub fn table_for(kind: ModelKind, config: &IsolatorConfig) -> Result<(Params, Vec<Variable>), Error> {
-    let p = defaults_of(kind, config)?;
+    table_with(kind, config, false)
+}
+
+/// [`table_for`] with the excitation from the config if `excited`.
+pub fn table_with(kind: ModelKind, config: &IsolatorConfig, excited: bool) -> Result<(Params, Vec<Variable>), Error> {
+    let p = defaults_with(kind, config, excited)?;
     let n = state_count(kind, &p)?;
     let t = table_of(kind, &p, n);
     Ok((p, t))

@@ -182,6 +182,24 @@ def main() -> int:
         e = errors[5e-5][("as labelled", g)]
         check(e < 0.01, f"simulate_ssp at h = 5e-5 s, as labelled: {g} within 1 % ({e:.2e})")
 
+    # the excited variant without any parameter set: the same run
+    excited = str(pathlib.Path(ssp).with_name("IsolatorSystemExcited.ssp"))
+    check(read_ssd(excited, validate=True).system.name == "IsolatorSystemExcited", "read_ssd(validate=True) of IsolatorSystemExcited.ssp")
+    h = steps[0]
+    short = 0.05
+    with_set = simulate_ssp(ssp, stop_time=short, step_size=h, parameter_set=params)
+    without = simulate_ssp(excited, stop_time=short, step_size=h)
+    worst = max(float(np.max(np.abs(without[n] - with_set[n]))) / max(float(np.max(np.abs(with_set[n]))), 1e-300) for g in groups.values() for n in g[0])
+    names_all = [n for g in groups.values() for n in g[0]]
+    moving = max(float(np.max(np.abs(without[n]))) for n in names_all)
+    plain = simulate_ssp(ssp, stop_time=short, step_size=h)
+    still = max(float(np.max(np.abs(plain[n]))) for n in names_all)
+    check(
+        worst <= 1e-12 and moving > 0 and still == 0,
+        f"IsolatorSystemExcited.ssp with no parameter set runs the parameter set's case: {worst:.1e} "
+        f"(forces up to {moving:.2e}; IsolatorSystem.ssp without its set stays at rest: {still:.1e})",
+    )
+
     # the same system as an fmpy container FMU
     cerr = {}
     for h in steps:

@@ -129,3 +129,46 @@ fn a_location_that_cannot_be_opened_is_refused_with_the_reason() {
         );
     }
 }
+
+/// `resources/defaults.toml` in the excited SSP's source FMU: its own
+/// defaults carry the config's excitation (a GUID of its own); a file that
+/// says anything else is refused at instantiation, naming the file, the
+/// line and the one setting there is.
+#[test]
+fn the_excited_sources_defaults_and_a_bad_defaults_file() {
+    let ssp = fmi_harness::cosim::Ssp::load(&built("IsolatorSystemExcited.ssp"), &scratch_dir("excited")).unwrap();
+    let k = ssp.components.iter().position(|c| c.name == "source").unwrap();
+    let fmus = ssp.load_fmus().unwrap();
+    let source = &fmus[k];
+    let plain = load_built("RigidSource", "plain");
+    assert_ne!(source.md.guid, plain.md.guid);
+    let cfg = isolator_model::IsolatorConfig::paper();
+    for (w, a) in ["Fx", "Fy", "Fz", "Mx", "My", "Mz"]
+        .iter()
+        .zip(cfg.excitation.amplitude)
+    {
+        let start = |f: &Fmu| -> f64 {
+            let v = f.md.variable(&format!("excitation.{w}")).unwrap();
+            v.real.as_ref().unwrap().start.as_deref().unwrap().parse().unwrap()
+        };
+        assert_eq!(start(source), a, "excitation.{w}");
+        assert_eq!(start(&plain), 0.0, "excitation.{w} of the plain FMU");
+    }
+    let i = source.instantiate("excited").unwrap();
+    i.initialize(0.0);
+    assert_eq!(i.get_real(&["excitation.Fz"])[0], cfg.excitation.amplitude[2]);
+    drop(i);
+    std::fs::write(
+        source.dir.join("resources/defaults.toml"),
+        "# ok\nexcitation = \"zero\"\n",
+    )
+    .unwrap();
+    let Err(log) = source.instantiate("bad") else {
+        panic!("a defaults.toml with an unknown setting must give NULL")
+    };
+    assert!(
+        log.iter()
+            .any(|m| m.message.contains("defaults.toml line 2") && m.message.contains("excitation = \"config\"")),
+        "{log:?}"
+    );
+}

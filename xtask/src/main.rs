@@ -28,7 +28,7 @@ fn main() -> ExitCode {
         Some("cosim") => cosim(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             println!(
-                "usage: cargo xtask <task>\n\n  fmu [--config FILE] [--platforms linux64,win64,darwin64|all]\n                         build the four FMUs and IsolatorSystem.ssp in target/fmu/ (defaults: that isolator, else the paper preset;\n                         every platform when scripts/cross-env has installed the cross tools, else linux64 alone)\n  cosim                  co-simulate RigidSource + IsolatorMount + PlateFoundation and compare with MultiDimIsolator\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/"
+                "usage: cargo xtask <task>\n\n  fmu [--config FILE] [--platforms linux64,win64,darwin64|all]\n                         build the four FMUs, IsolatorSystem.ssp and IsolatorSystemExcited.ssp in target/fmu/ (defaults: that isolator, else the paper preset;\n                         every platform when scripts/cross-env has installed the cross tools, else linux64 alone)\n  cosim                  co-simulate RigidSource + IsolatorMount + PlateFoundation and compare with MultiDimIsolator\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/"
             );
             Ok(())
         }
@@ -114,6 +114,7 @@ fn fmu(args: &[String]) -> Result<package::Built, String> {
         );
     }
     println!("built target/fmu/IsolatorSystem.ssp (RigidSource, IsolatorMount, PlateFoundation)");
+    println!("built target/fmu/IsolatorSystemExcited.ssp (the same, the excitation in the source FMU's own defaults)");
     if let Some(b) = built.first() {
         for (p, summary) in &b.platforms {
             println!("  binaries/{}: {summary}", p.folder());

@@ -11,7 +11,7 @@ use crate::platforms::{self, Cross, Platform};
 use crate::ssp;
 use fmi_harness::binaries;
 use fmu_schema::api::EXPORTED;
-use fmu_schema::variables::{guid_of, table_for, ModelKind};
+use fmu_schema::variables::{guid_of, table_with, ModelKind, EXCITED_CONTENT, EXCITED_RESOURCE};
 use isolator_model::IsolatorConfig;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -121,8 +121,9 @@ pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets) -> Resu
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
     let mut built = Vec::new();
     let mut archives = Vec::new();
+    let mut source_binaries = None;
     for kind in ModelKind::ALL {
-        let (b, bytes) = build_one(
+        let (b, bytes, compiled) = build_one(
             root,
             kind,
             &config,
@@ -134,13 +135,37 @@ pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets) -> Resu
         )?;
         built.push(b);
         archives.push((kind, bytes));
+        if kind == ModelKind::RigidSource {
+            source_binaries = Some(compiled);
+        }
     }
-    let ssp_bytes = ssp::archive(&config, &archives, &date)?;
+    let ssp_bytes = ssp::archive(&config, &archives, &date, false)?;
     write_atomically(&out_dir.join("IsolatorSystem.ssp"), &ssp_bytes)?;
+    // the same system for tools that ignore parameter sets: the source's
+    // own defaults carry the config's excitation
+    let compiled = source_binaries.ok_or("RigidSource was not built")?;
+    let (_, excited) = pack(
+        ModelKind::RigidSource,
+        (&config, &config_text, &config_path),
+        &template,
+        &date,
+        &compiled,
+        true,
+        None,
+    )?;
+    for a in archives.iter_mut().filter(|a| a.0 == ModelKind::RigidSource) {
+        a.1 = excited.clone();
+    }
+    let ssp_bytes = ssp::archive(&config, &archives, &date, true)?;
+    write_atomically(&out_dir.join("IsolatorSystemExcited.ssp"), &ssp_bytes)?;
     Ok(built)
 }
 
-/// Compiles the cdylib of `kind` and packs its FMU; returns it and the bytes.
+/// The binaries of one FMU: per platform, the bytes and what they need.
+type Compiled = Vec<(Platform, Vec<u8>, String)>;
+
+/// Compiles the cdylib of `kind` and packs its FMU; returns it and the bytes
+/// (and the binaries, for variants of the same FMU).
 #[allow(clippy::too_many_arguments)]
 fn build_one(
     root: &Path,
@@ -151,13 +176,24 @@ fn build_one(
     template: &str,
     (date, epoch): (&str, i64),
     targets: &Targets,
-) -> Result<(Built, Vec<u8>), String> {
-    let id = kind.identifier();
-    let (params, table) = table_for(kind, config)
-        .map_err(|e| format!("{}: this isolator cannot be the FMU {id}: {e}", config_path.display()))?;
-    let guid = guid_of(kind, &table);
-    let xml = description::render(template, kind, &params, &table, &guid, date)?;
+) -> Result<(Built, Vec<u8>, Compiled), String> {
+    let compiled = compile(root, kind, epoch, targets)?;
+    let fmu = root.join("target/fmu").join(format!("{}.fmu", kind.identifier()));
+    let (built, bytes) = pack(
+        kind,
+        (config, config_text, config_path),
+        template,
+        date,
+        &compiled,
+        false,
+        Some(&fmu),
+    )?;
+    Ok((built, bytes, compiled))
+}
 
+/// The binaries of `kind` for every platform of `targets`, each checked.
+fn compile(root: &Path, kind: ModelKind, epoch: i64, targets: &Targets) -> Result<Compiled, String> {
+    let id = kind.identifier();
     // Its own target folder, with the machine's paths remapped, so that the
     // binary does not depend on where the checkout or the registry lives.
     let target = root.join("target/fmu-build");
@@ -175,8 +211,7 @@ fn build_one(
         ModelKind::RigidSource => &["source"],
         ModelKind::PlateFoundation => &["plate"],
     };
-    let mut binaries = Vec::new();
-    let mut platforms = Vec::new();
+    let mut out = Vec::new();
     for &platform in &targets.platforms {
         let lib = platforms::build_library(root, &target, &flags, platform, targets.cross.as_ref(), features)?;
         let mut binary = std::fs::read(&lib).map_err(|e| format!("cannot read {}: {e}", lib.display()))?;
@@ -185,16 +220,33 @@ fn build_one(
         let floor = (platform == Platform::Linux64 && targets.cross.is_some()).then_some(platforms::GLIBC_FLOOR);
         let summary = binaries::check(platform.folder(), &binary, &EXPORTED, floor)
             .map_err(|e| format!("{id}: the {} binary is not fit to ship: {e}", platform.folder()))?;
-        platforms.push((platform, summary));
-        binaries.push((platform, binary));
+        out.push((platform, binary, summary));
     }
+    Ok(out)
+}
+
+/// Packs the FMU `kind` from its binaries; with `excited` its internal
+/// excitation defaults to the config's (resources/defaults.toml). Writes
+/// it to `write` if given; returns it and the bytes.
+fn pack(
+    kind: ModelKind,
+    (config, config_text, config_path): (&IsolatorConfig, &str, &Path),
+    template: &str,
+    date: &str,
+    compiled: &Compiled,
+    excited: bool,
+    write: Option<&Path>,
+) -> Result<(Built, Vec<u8>), String> {
+    let id = kind.identifier();
+    let (params, table) = table_with(kind, config, excited)
+        .map_err(|e| format!("{}: this isolator cannot be the FMU {id}: {e}", config_path.display()))?;
+    let guid = guid_of(kind, &table);
+    let xml = description::render(template, kind, &params, &table, &guid, date)?;
+    let platforms: Vec<(Platform, String)> = compiled.iter().map(|(p, _, s)| (*p, s.clone())).collect();
     let listed: Vec<(&str, &str)> = platforms.iter().map(|(p, s)| (p.folder(), s.as_str())).collect();
     let docs = description::documentation(kind, &table, &guid, &config.name, &listed);
-
-    let out_dir = root.join("target/fmu");
-    let fmu = out_dir.join(format!("{id}.fmu"));
     let mut entries: Vec<(String, &[u8], u32)> = vec![("modelDescription.xml".into(), xml.as_bytes(), 0o644)];
-    for (platform, binary) in &binaries {
+    for (platform, binary, _) in compiled {
         entries.push((
             format!("binaries/{}/{id}.{}", platform.folder(), platform.extension()),
             binary,
@@ -203,11 +255,24 @@ fn build_one(
     }
     entries.push(("documentation/index.html".into(), docs.as_bytes(), 0o644));
     entries.push(("resources/config.toml".into(), config_text.as_bytes(), 0o644));
-    let bytes = zip_bytes(&entries)?;
-    write_atomically(&fmu, &bytes)?;
-    if kind == ModelKind::MultiDimIsolator {
-        std::fs::write(out_dir.join("modelDescription.xml"), &xml).map_err(|e| e.to_string())?;
+    let defaults = format!(
+        "# the internal excitation's amplitudes default to the config's ([excitation] amplitude)\n{EXCITED_CONTENT}\n"
+    );
+    if excited {
+        entries.push((format!("resources/{EXCITED_RESOURCE}"), defaults.as_bytes(), 0o644));
     }
+    let bytes = zip_bytes(&entries)?;
+    let fmu = match write {
+        Some(path) => {
+            write_atomically(path, &bytes)?;
+            if kind == ModelKind::MultiDimIsolator {
+                let md = path.with_file_name("modelDescription.xml");
+                std::fs::write(md, &xml).map_err(|e| e.to_string())?;
+            }
+            path.to_path_buf()
+        }
+        None => PathBuf::new(),
+    };
     Ok((
         Built {
             kind,

@@ -5,10 +5,13 @@
 //! wrench `source.Fx` … `source.Mz` is also a system-level input, and the
 //! system has output connectors named as `MultiDimIsolator`'s outputs
 //! (source twist, axial forces, joint velocities and forces) for tools that
-//! expose a system by its own connectors only.
+//! expose a system by its own connectors only. `IsolatorSystemExcited.ssp`
+//! is the same system for tools that ignore parameter sets: its source FMU
+//! (same binary, its own GUID) defaults to the config's excitation, from a
+//! `resources/defaults.toml`.
 
 use crate::package::zip_bytes;
-use fmu_schema::variables::{table_for, Causality, Kind, ModelKind, Slot, Start, Variable, UNITS};
+use fmu_schema::variables::{table_with, Causality, Kind, ModelKind, Slot, Start, Variable, UNITS};
 use isolator_model::IsolatorConfig;
 use quick_xml::escape::escape;
 
@@ -100,11 +103,13 @@ fn parameter(element: &str, v: &Variable) -> Option<String> {
     ))
 }
 
-/// SystemStructure.ssd for `config`.
-pub fn ssd(config: &IsolatorConfig, date: &str) -> Result<String, String> {
+/// SystemStructure.ssd for `config`; `excited`: the variant whose source
+/// FMU defaults to the config's excitation (named `IsolatorSystemExcited`).
+pub fn ssd(config: &IsolatorConfig, date: &str, excited: bool) -> Result<String, String> {
     let mut tables = Vec::new();
     for (name, kind) in COMPONENTS {
-        let (_, mut table) = table_for(kind, config).map_err(|e| e.to_string())?;
+        let (_, mut table) =
+            table_with(kind, config, excited && kind == ModelKind::RigidSource).map_err(|e| e.to_string())?;
         // the system's parameter set carries the config's excitation (the
         // FMU's own default amplitude is 0)
         if kind == ModelKind::RigidSource {
@@ -126,20 +131,30 @@ pub fn ssd(config: &IsolatorConfig, date: &str) -> Result<String, String> {
         }
         tables.push((name, table));
     }
+    let system = if excited {
+        "IsolatorSystemExcited"
+    } else {
+        "IsolatorSystem"
+    };
     let mut s = String::new();
     s.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     s.push_str(&format!(
         "<ssd:SystemStructureDescription xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
 xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
-xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" version=\"1.0\" name=\"IsolatorSystem\" \
+xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" version=\"1.0\" name=\"{system}\" \
 description=\"{}\" generationTool=\"isolator xtask {}\" generationDateAndTime=\"{date}\">\n",
         escape(format!(
-            "The multi-DIM isolator ({}) as three FMUs: RigidSource on IsolatorMount on PlateFoundation",
-            config.name
+            "The multi-DIM isolator ({}) as three FMUs: RigidSource on IsolatorMount on PlateFoundation{}",
+            config.name,
+            if excited {
+                "; the source FMU's own defaults carry the excitation of the parameter set"
+            } else {
+                ""
+            }
         )),
         env!("CARGO_PKG_VERSION")
     ));
-    s.push_str("  <ssd:System name=\"IsolatorSystem\">\n    <ssd:Connectors>\n");
+    s.push_str(&format!("  <ssd:System name=\"{system}\">\n    <ssd:Connectors>\n"));
     let source_table = &tables[0].1;
     for v in source_table
         .iter()
@@ -227,8 +242,13 @@ description=\"{}\" generationTool=\"isolator xtask {}\" generationDateAndTime=\"
 }
 
 /// The SSP archive: the SSD and the three component FMUs (from `archives`).
-pub fn archive(config: &IsolatorConfig, archives: &[(ModelKind, Vec<u8>)], date: &str) -> Result<Vec<u8>, String> {
-    let text = ssd(config, date)?;
+pub fn archive(
+    config: &IsolatorConfig,
+    archives: &[(ModelKind, Vec<u8>)],
+    date: &str,
+    excited: bool,
+) -> Result<Vec<u8>, String> {
+    let text = ssd(config, date, excited)?;
     let mut entries: Vec<(String, &[u8], u32)> = vec![("SystemStructure.ssd".into(), text.as_bytes(), 0o644)];
     for (_, kind) in COMPONENTS {
         let (_, bytes) = archives
