@@ -266,7 +266,9 @@ pub struct Instance {
     assembled: Option<Assembled>,
     stepper: Option<Engine>,
     /// Outputs of the current instant (and whether the costly ones are in).
-    cache: Option<(Vec<f64>, bool)>,
+    cache: Option<bool>,
+    /// The outputs' buffer (valid while `cache` is set).
+    y: Vec<f64>,
     /// A retune changed the continuous states' coordinates since the last
     /// fmi2NewDiscreteStates.
     states_changed: bool,
@@ -360,6 +362,7 @@ impl Instance {
             assembled: None,
             stepper: None,
             cache: None,
+            y: vec![0.0; kind.n_outputs()],
             states_changed: false,
             states: Vec::new(),
         };
@@ -527,19 +530,17 @@ impl Instance {
     /// The outputs at the current time, cached until the next step or set;
     /// the costly ones (energies) are computed only when one is asked for.
     fn outputs(&mut self, function: &str, all: bool) -> Result<&[f64], FmiError> {
-        let fresh = match &self.cache {
-            Some((_, had_all)) => all && !had_all,
+        let fresh = match self.cache {
+            Some(had_all) => all && !had_all,
             None => true,
         };
         if fresh {
-            let inputs = self.inputs.clone();
-            let n = self.kind.n_outputs();
-            let e = self.current(function)?;
-            let mut y = vec![0.0; n];
-            e.dynamics.outputs(&inputs, &mut y, all);
-            self.cache = Some((y, all));
+            self.current(function)?;
+            let e = self.stepper.as_mut().expect("current() made one");
+            e.dynamics.outputs(&self.inputs, &mut self.y, all);
+            self.cache = Some(all);
         }
-        Ok(&self.cache.as_ref().expect("filled above").0)
+        Ok(&self.y)
     }
 
     /// The continuous states now.

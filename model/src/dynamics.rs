@@ -223,6 +223,8 @@ pub struct IsolatorDynamics {
     a: [Vector3<f64>; 6],
     /// Model-exchange representation `(z, energies)`, authoritative while set.
     cont: Option<(Vec<f64>, [f64; 3])>,
+    /// The buffer of `cont` while it is not set (no allocation per switch).
+    spare: Vec<f64>,
     scratch: Vec<f64>,
 }
 
@@ -236,6 +238,7 @@ impl IsolatorDynamics {
             s: model.geometry.S,
             a: model.config.bottom,
             cont: None,
+            spare: Vec::with_capacity(n),
             scratch: vec![0.0; 2 * n],
         })
     }
@@ -266,6 +269,7 @@ impl IsolatorDynamics {
             self.stepper
                 .load_total_state(&z, u, e)
                 .expect("a state of the model's own size");
+            self.spare = z;
         }
     }
 
@@ -401,10 +405,7 @@ impl Dynamics for IsolatorDynamics {
         }
         let e = match &self.cont {
             Some((_, e)) => *e,
-            None => {
-                let o = self.stepper.outputs_with(true);
-                [o.energy_in, o.energy_out, o.energy_dissipated]
-            }
+            None => self.stepper.energies_at(&r),
         };
         y[SYS_ENERGY..SYS_ENERGY + 3].copy_from_slice(&e);
         // accelerations under the inputs held now
@@ -471,7 +472,12 @@ impl Dynamics for IsolatorDynamics {
                 z.copy_from_slice(&x[..n]);
                 e.copy_from_slice(&x[n..n + 3]);
             }
-            None => self.cont = Some((x[..n].to_vec(), [x[n], x[n + 1], x[n + 2]])),
+            None => {
+                let mut z = std::mem::take(&mut self.spare);
+                z.clear();
+                z.extend_from_slice(&x[..n]);
+                self.cont = Some((z, [x[n], x[n + 1], x[n + 2]]));
+            }
         }
     }
 

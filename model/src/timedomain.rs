@@ -906,6 +906,18 @@ impl Stepper {
         }
     }
 
+    /// The energies `[in, out, diss]` now, given the output rows now
+    /// ([`Stepper::rows`]): what [`Stepper::outputs`] gives, without
+    /// computing the rows twice.
+    pub fn energies_at(&self, rows: &[f64; ROWS]) -> [f64; 3] {
+        let (e_in, e_diss, e_out) = self.open_segment_terms(rows);
+        [
+            self.state.e_in + e_in,
+            self.state.e_out + e_out,
+            self.state.e_diss + e_diss,
+        ]
+    }
+
     /// The output rows now (v_S, v_C, e, ė, q_S, q_C; see
     /// [`ROW_OFFSETS`]) for the held input.
     pub fn rows(&self) -> [f64; ROWS] {
@@ -1241,18 +1253,35 @@ impl TimeDomainModel {
     /// (`V_x B f`, docs/model.md §5). For the rates of the accelerations pass
     /// `(ż, ḟ, f̈)` for `(z, f, ḟ)`.
     pub fn accelerations(&self, z: &[f64], f: &[f64; 6], fd: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
-        let mut zd = vec![0.0; self.n];
-        self.rate(z, &mut zd);
-        let mut r = [0.0; ROWS];
-        self.total_rows(&zd, fd, &mut r);
+        // R_v A_z z, block by block, on the twelve velocity rows only
+        // (allocation-free)
+        let rs = self.R.as_slice();
+        let mut a = [0.0f64; 12];
+        let mut add = |j: usize, rate: f64| {
+            let col = &rs[j * ROWS..(j + 1) * ROWS];
+            for i in 0..6 {
+                a[i] += col[R_VS + i] * rate;
+                a[6 + i] += col[R_VC + i] * rate;
+            }
+        };
+        for b in &self.blocks {
+            match *b {
+                Block::Real { offset, sigma } => add(offset, sigma * z[offset]),
+                Block::Pair { offset, sigma, omega } => {
+                    let (p, q) = (z[offset], z[offset + 1]);
+                    add(offset, sigma * p + omega * q);
+                    add(offset + 1, -omega * p + sigma * q);
+                }
+            }
+        }
         let mut a_s = [0.0; 6];
         let mut a_c = [0.0; 6];
         for i in 0..6 {
-            a_s[i] = r[R_VS + i];
-            a_c[i] = r[R_VC + i];
+            a_s[i] = a[i];
+            a_c[i] = a[6 + i];
             for j in 0..6 {
-                a_s[i] += self.acc_feed[i][j] * f[j];
-                a_c[i] += self.acc_feed[6 + i][j] * f[j];
+                a_s[i] += self.acc_feed[i][j] * f[j] + self.Ru[(R_VS + i, j)] * fd[j];
+                a_c[i] += self.acc_feed[6 + i][j] * f[j] + self.Ru[(R_VC + i, j)] * fd[j];
             }
         }
         (a_s, a_c)

@@ -66,4 +66,36 @@ fn hot_paths_do_not_allocate() {
         std::hint::black_box(s.outputs());
     });
     assert_eq!(n, 0, "stepping allocated {n} times");
+
+    // the FMU's paths through the one contract: a step and every output
+    // (co-simulation), a right-hand side and a Jacobian column (model
+    // exchange), once the buffers exist
+    use isolator_model::dynamics::{layout::SYS_OUTPUTS, Dynamics, IsolatorDynamics};
+    let excitation = CosineExcitation {
+        frequency_hz: 120.0,
+        amplitude: [1.0, 0.0, 1.0, 0.0, 1.0, 0.0],
+    };
+    let mut d = IsolatorDynamics::new(&model, excitation, 0.0).unwrap();
+    let nx = d.n_states();
+    let (u, du) = ([0.0, 0.0, 3.0, 0.0, 0.0, 0.0], [0.0; 6]);
+    let mut y = vec![0.0; SYS_OUTPUTS];
+    let (mut x, mut dx, mut seed) = (vec![0.0; nx], vec![0.0; nx], vec![0.0; nx]);
+    seed[0] = 1.0;
+    d.step(1e-3, &u, &du);
+    d.states(&u, &mut x);
+    d.set_states(&u, &x);
+    d.step(1e-3, &u, &du);
+    let n = allocations_in(|| {
+        for _ in 0..100 {
+            d.step(1e-3, &u, &du);
+            d.outputs(&u, &mut y, true);
+        }
+        for _ in 0..100 {
+            d.set_states(&u, &x);
+            d.derivatives(&u, &mut dx);
+            d.directional(&u, &seed, &du, &mut dx, &mut y);
+        }
+    });
+    assert_eq!(n, 0, "the FMU's paths allocated {n} times");
+    assert!(y.iter().all(|v| v.is_finite()));
 }
