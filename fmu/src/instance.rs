@@ -303,7 +303,8 @@ pub fn assembly_error(function: &str, e: &Error) -> FmiError {
     }
 }
 
-pub use fmu_schema::variables::{defaults_of, guid_of};
+pub use fmu_schema::guid::guid_of;
+pub use fmu_schema::variables::defaults_of;
 
 impl Instance {
     /// A fresh co-simulation instance of FMU `kind` with the defaults of

@@ -3,7 +3,7 @@
 //! same inputs give the same FMU and any change of the interface or of the
 //! defaults gives a new GUID.
 
-use crate::variables::{Start, Variable};
+use crate::variables::{ModelKind, Start, Variable};
 
 /// FNV-1a, 64 bit, from a given offset basis.
 fn fnv1a(bytes: &[u8], basis: u64) -> u64 {
@@ -53,4 +53,9 @@ pub fn guid(model_identifier: &str, table: &[Variable]) -> String {
         b >> 48,
         b & 0xffff_ffff_ffff
     )
+}
+
+/// GUID of the FMU `kind` with this table.
+pub fn guid_of(kind: ModelKind, table: &[Variable]) -> String {
+    guid(kind.identifier(), table)
 }

@@ -1512,11 +1512,6 @@ pub fn table_with(kind: ModelKind, config: &IsolatorConfig, excited: bool) -> Re
     Ok((p, t))
 }
 
-/// GUID of the FMU `kind` with this table: a hash of the variable table.
-pub fn guid_of(kind: ModelKind, table: &[Variable]) -> String {
-    crate::guid::guid(kind.identifier(), table)
-}
-
 /// Assembles the model of FMU `kind` for `params` (its config named
 /// `name`) at rest at `t0`; returns a line for the log as well.
 pub fn assemble(

@@ -10,6 +10,7 @@
 //!   `isolator` tool, runs the paper's 120 Hz case, and writes the sweep CSV
 //!   and the figures to `target/demo/`.
 
+mod archive;
 mod cosim;
 mod demo;
 mod description;

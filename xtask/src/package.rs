@@ -6,17 +6,17 @@
 //! entry order, timestamps and permissions, and a generation date from
 //! SOURCE_DATE_EPOCH or the last commit.
 
+use crate::archive::{write_atomically, zip_bytes};
 use crate::description;
 use crate::platforms::{self, Cross, Platform};
 use crate::ssp;
 use fmi_harness::binaries;
 use fmu_schema::api::EXPORTED;
-use fmu_schema::variables::{guid_of, table_with, ModelKind, EXCITED_CONTENT, EXCITED_RESOURCE};
+use fmu_schema::guid::guid_of;
+use fmu_schema::variables::{table_with, ModelKind, EXCITED_CONTENT, EXCITED_RESOURCE};
 use isolator_model::IsolatorConfig;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use zip::write::SimpleFileOptions;
 
 /// Civil date of a Unix time, as xs:dateTime (UTC).
 pub fn iso8601(epoch: i64) -> String {
@@ -74,32 +74,6 @@ pub struct Built {
 pub struct Targets {
     pub platforms: Vec<Platform>,
     pub cross: Option<Cross>,
-}
-
-/// Zip archive bytes of `entries` (name, data, Unix mode), reproducibly.
-pub fn zip_bytes(entries: &[(String, &[u8], u32)]) -> Result<Vec<u8>, String> {
-    let mut buf = std::io::Cursor::new(Vec::new());
-    {
-        let mut z = zip::ZipWriter::new(&mut buf);
-        for (name, data, mode) in entries {
-            let opts = SimpleFileOptions::default()
-                .compression_method(zip::CompressionMethod::Deflated)
-                .last_modified_time(zip::DateTime::default())
-                .unix_permissions(*mode);
-            z.start_file(name.as_str(), opts).map_err(|e| e.to_string())?;
-            z.write_all(data).map_err(|e| e.to_string())?;
-        }
-        z.finish().map_err(|e| e.to_string())?;
-    }
-    Ok(buf.into_inner())
-}
-
-/// Writes `bytes` to `path` through a temporary file (never half-written).
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 /// Builds the four FMUs and the SSP for `config_path` (default: the paper

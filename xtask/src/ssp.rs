@@ -10,7 +10,7 @@
 //! (same binary, its own GUID) defaults to the config's excitation, from a
 //! `resources/defaults.toml`.
 
-use crate::package::zip_bytes;
+use crate::archive::zip_bytes;
 use fmu_schema::variables::{table_with, Causality, Kind, ModelKind, Slot, Start, Variable, UNITS};
 use isolator_model::IsolatorConfig;
 use quick_xml::escape::escape;
