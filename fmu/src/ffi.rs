@@ -367,7 +367,7 @@ pub unsafe extern "C" fn fmi2SetInteger(
     value: *const fmi2Integer,
 ) -> fmi2Status {
     const F: &str = "fmi2SetInteger";
-    with(c, F, mask::SET, |i| {
+    with(c, F, mask::SET_DISCRETE, |i| {
         let vrs = slice(vr, nvr, F, "vr")?;
         let v = slice(value, nvr, F, "value")?;
         i.set_integer(vrs, v).map(ok)
@@ -382,7 +382,7 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     value: *const fmi2Boolean,
 ) -> fmi2Status {
     const F: &str = "fmi2SetBoolean";
-    with(c, F, mask::SET, |i| {
+    with(c, F, mask::SET_DISCRETE, |i| {
         let vrs = slice(vr, nvr, F, "vr")?;
         let v = slice(value, nvr, F, "value")?;
         let b: Vec<bool> = v.iter().map(|x| *x != 0).collect();
@@ -397,7 +397,7 @@ pub unsafe extern "C" fn fmi2SetString(
     nvr: usize,
     _value: *const fmi2String,
 ) -> fmi2Status {
-    with(c, "fmi2SetString", mask::SET, |_| {
+    with(c, "fmi2SetString", mask::SET_DISCRETE, |_| {
         if nvr == 0 {
             Ok(fmi2Status::OK)
         } else {
@@ -552,6 +552,25 @@ fn with_me(
     })
 }
 
+/// Runs `f` on a co-simulation instance (a clear error for a
+/// model-exchange one).
+fn with_cs(
+    c: fmi2Component,
+    function: &str,
+    allowed: u32,
+    f: impl FnOnce(&mut Instance) -> Result<fmi2Status, FmiError>,
+) -> fmi2Status {
+    with(c, function, u32::MAX, |i| {
+        if i.interface() != Interface::CoSimulation {
+            return Err(FmiError::error(format!(
+                "{function}: a co-simulation function; this instance is for model exchange"
+            )));
+        }
+        i.allowed(function, allowed)?;
+        f(i)
+    })
+}
+
 #[no_mangle]
 pub extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
     with_me(c, "fmi2EnterEventMode", mask::ENTER_EVENT, |i| {
@@ -627,7 +646,7 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(c: fmi2Component, x: *const fmi
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDerivatives(c: fmi2Component, derivatives: *mut fmi2Real, nx: usize) -> fmi2Status {
     const F: &str = "fmi2GetDerivatives";
-    with_me(c, F, mask::STATES, |i| {
+    with_me(c, F, mask::DERIVATIVES_ME, |i| {
         let dx = slice_mut(derivatives, nx, F, "derivatives")?;
         i.get_derivatives(dx).map(ok)
     })
@@ -677,7 +696,7 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     value: *const fmi2Real,
 ) -> fmi2Status {
     const F: &str = "fmi2SetRealInputDerivatives";
-    with(c, F, mask::SET, |i| {
+    with_cs(c, F, mask::SET_CS, |i| {
         let vrs = slice(vr, nvr, F, "vr")?;
         let orders = slice(order, nvr, F, "order")?;
         let values = slice(value, nvr, F, "value")?;
@@ -694,7 +713,7 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     value: *mut fmi2Real,
 ) -> fmi2Status {
     const F: &str = "fmi2GetRealOutputDerivatives";
-    with(c, F, mask::OUTPUT_DERIVATIVES, |i| {
+    with_cs(c, F, mask::OUTPUT_DERIVATIVES, |i| {
         let vrs = slice(vr, nvr, F, "vr")?;
         let orders = slice(order, nvr, F, "order")?;
         let values = slice_mut(value, nvr, F, "value")?;
@@ -709,19 +728,19 @@ pub extern "C" fn fmi2DoStep(
     communicationStepSize: fmi2Real,
     _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
 ) -> fmi2Status {
-    with(c, "fmi2DoStep", mask::DO_STEP, |i| {
+    with_cs(c, "fmi2DoStep", mask::DO_STEP, |i| {
         i.do_step(currentCommunicationPoint, communicationStepSize)
     })
 }
 
 #[no_mangle]
 pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-    with(c, "fmi2CancelStep", 0, |_| Ok(fmi2Status::OK))
+    with_cs(c, "fmi2CancelStep", 0, |_| Ok(fmi2Status::OK))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, s: i32, value: *mut fmi2Status) -> fmi2Status {
-    with(c, "fmi2GetStatus", mask::STATUS, |_| {
+    with_cs(c, "fmi2GetStatus", mask::STATUS, |_| {
         if !value.is_null() {
             *value = fmi2Status::OK;
         }
@@ -734,7 +753,7 @@ pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, s: i32, value: *mut fmi
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: i32, value: *mut fmi2Real) -> fmi2Status {
     const F: &str = "fmi2GetRealStatus";
-    with(c, F, mask::STATUS, |i| {
+    with_cs(c, F, mask::STATUS, |i| {
         if s != fmi2LastSuccessfulTime {
             return Ok(fmi2Status::Discard);
         }
@@ -748,13 +767,13 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: i32, value: *mut
 
 #[no_mangle]
 pub extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, _s: i32, _value: *mut fmi2Integer) -> fmi2Status {
-    with(c, "fmi2GetIntegerStatus", mask::STATUS, |_| Ok(fmi2Status::Discard))
+    with_cs(c, "fmi2GetIntegerStatus", mask::STATUS, |_| Ok(fmi2Status::Discard))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: i32, value: *mut fmi2Boolean) -> fmi2Status {
     const F: &str = "fmi2GetBooleanStatus";
-    with(c, F, mask::STATUS, |i| {
+    with_cs(c, F, mask::STATUS, |i| {
         if s != fmi2Terminated {
             return Ok(fmi2Status::Discard);
         }
@@ -768,7 +787,7 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: i32, value: *
 
 #[no_mangle]
 pub extern "C" fn fmi2GetStringStatus(c: fmi2Component, _s: i32, _value: *mut fmi2String) -> fmi2Status {
-    with(c, "fmi2GetStringStatus", mask::STATUS, |_| Ok(fmi2Status::Discard))
+    with_cs(c, "fmi2GetStringStatus", mask::STATUS, |_| Ok(fmi2Status::Discard))
 }
 
 pub use fmu_schema::api::EXPORTED;

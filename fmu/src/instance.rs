@@ -95,6 +95,9 @@ pub mod mask {
     ]);
     /// Set*.
     pub const SET: u32 = of(&[Instantiated, Initialization, StepComplete, EventMode, ContinuousTime]);
+    /// SetInteger, SetBoolean, SetString: discrete values, not in
+    /// continuous-time mode (FMI 2.0 §3.2.3).
+    pub const SET_DISCRETE: u32 = of(&[Instantiated, Initialization, StepComplete, EventMode]);
     /// SetRealInputDerivatives (co-simulation only).
     pub const SET_CS: u32 = of(&[Instantiated, Initialization, StepComplete]);
     /// EnterEventMode.
@@ -105,17 +108,12 @@ pub mod mask {
     pub const CONTINUOUS: u32 = of(&[ContinuousTime]);
     /// SetTime.
     pub const SET_TIME: u32 = of(&[EventMode, ContinuousTime]);
-    /// GetDerivatives, GetEventIndicators, GetContinuousStates.
+    /// GetEventIndicators, GetContinuousStates.
     pub const STATES: u32 = of(&[Initialization, EventMode, ContinuousTime, Terminated, Error]);
-    /// GetNominalsOfContinuousStates.
-    pub const NOMINALS: u32 = of(&[
-        Instantiated,
-        Initialization,
-        EventMode,
-        ContinuousTime,
-        Terminated,
-        Error,
-    ]);
+    /// GetDerivatives (not in initialization mode, FMI 2.0 §3.2.3).
+    pub const DERIVATIVES_ME: u32 = of(&[EventMode, ContinuousTime, Terminated, Error]);
+    /// GetNominalsOfContinuousStates (instantiated, not initialization mode).
+    pub const NOMINALS: u32 = of(&[Instantiated, EventMode, ContinuousTime, Terminated, Error]);
     /// DoStep.
     pub const DO_STEP: u32 = of(&[StepComplete]);
     /// Get*Status.
@@ -1220,11 +1218,6 @@ impl Instance {
     /// orders are refused: the components interpolate linearly.
     pub fn set_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), FmiError> {
         const F: &str = "fmi2SetRealInputDerivatives";
-        if self.interface == Interface::ModelExchange {
-            return Err(FmiError::error(format!(
-                "{F}: a co-simulation function; this instance is for model exchange"
-            )));
-        }
         if !self.kind.can_interpolate_inputs() {
             return Err(FmiError::error(format!(
                 "{F}: inputs are held constant over a step (canInterpolateInputs=\"false\")"
