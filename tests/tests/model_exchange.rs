@@ -108,7 +108,7 @@ fn the_model_exchange_state_machine() {
         // no steps in model exchange
         let i = fmu.instantiate_me("sm").unwrap();
         i.initialize_me(0.0);
-        i.assert_error_naming(i.do_step(0.0, 1e-3), &["fmi2DoStep", "Illegal call sequence"]);
+        i.assert_error_naming(i.do_step(0.0, 1e-3), &["fmi2DoStep", "co-simulation function"]);
         // a co-simulation instance refuses the model-exchange functions
         let cs = fmu.instantiate("cs").unwrap();
         cs.initialize(0.0);
