@@ -10,7 +10,7 @@ use crate::instance::{Phase, Snapshot};
 use crate::variables::Params;
 use isolator_model::timedomain::StepperState;
 
-const MAGIC: &[u8; 8] = b"MDIFMU\x00\x05";
+const MAGIC: &[u8; 8] = b"MDIFMU\x00\x06";
 
 /// FNV-1a, 64 bits: every single-bit change of the input changes it.
 fn checksum(bytes: &[u8]) -> u64 {
@@ -149,6 +149,7 @@ pub fn serialize(guid: &str, s: &Snapshot) -> Vec<u8> {
             w.u(st.w.len() as u64);
             w.fs(&st.w);
             w.fs(&st.u);
+            w.fs(&st.r);
             w.f(st.e_in);
             w.f(st.e_diss);
             w.f(st.v_mark);
@@ -263,11 +264,12 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
         for v in w.iter_mut() {
             *v = r.f()?;
         }
-        Some(EngineState::Isolator(StepperState {
+        Some(EngineState::Isolator(Box::new(StepperState {
             t,
             t0,
             w,
             u: r.fs::<6>()?,
+            r: r.fs::<6>()?,
             e_in: r.f()?,
             e_diss: r.f()?,
             v_mark: r.f()?,
@@ -276,7 +278,7 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
             qc_mark: r.fs::<6>()?,
             qs_mark: r.fs::<6>()?,
             stored0: r.f()?,
-        }))
+        })))
     } else if tag == 0 {
         None
     } else {

@@ -82,7 +82,7 @@ pub mod layout {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Saved {
     /// The whole system's stepper.
-    Isolator(StepperState),
+    Isolator(Box<StepperState>),
     /// A component: time and its state vector.
     Component {
         /// Time, s.
@@ -368,7 +368,7 @@ impl Dynamics for IsolatorDynamics {
         self.m() + 3
     }
     fn interpolates_inputs(&self) -> bool {
-        false
+        true
     }
     fn time(&self) -> f64 {
         self.stepper.time()
@@ -391,7 +391,9 @@ impl Dynamics for IsolatorDynamics {
                 r
             }
             None => {
-                self.stepper.set_input(u);
+                // the inputs now; their rate stays what the last step used
+                let r = self.stepper.rate();
+                self.stepper.set_input_rate(u, r);
                 self.stepper.rows()
             }
         };
@@ -442,10 +444,12 @@ impl Dynamics for IsolatorDynamics {
         self.accelerations(&self.scratch[n..2 * n], &fd, &fdd, dy);
     }
 
-    fn step(&mut self, h: f64, u: &[f64], _du: &[f64]) {
+    /// Exact for inputs varying linearly over the step, `u + u̇ τ`
+    /// (first-order hold), energies included.
+    fn step(&mut self, h: f64, u: &[f64], du: &[f64]) {
         let u = six(u);
         self.flush(u);
-        self.stepper.set_input(u);
+        self.stepper.set_input_rate(u, six(du));
         self.stepper.step(h);
     }
 
@@ -457,7 +461,8 @@ impl Dynamics for IsolatorDynamics {
                 x[n..n + 3].copy_from_slice(e);
             }
             None => {
-                self.stepper.set_input(six(u));
+                let r = self.stepper.rate();
+                self.stepper.set_input_rate(six(u), r);
                 self.stepper.total_state(&mut x[..n]);
                 let o = self.stepper.outputs();
                 x[n..n + 3].copy_from_slice(&[o.energy_in, o.energy_out, o.energy_dissipated]);
@@ -549,7 +554,7 @@ impl Dynamics for IsolatorDynamics {
     fn save(&mut self) -> Saved {
         let u = self.stepper.input();
         self.flush(u);
-        Saved::Isolator(self.stepper.state().clone())
+        Saved::Isolator(Box::new(self.stepper.state().clone()))
     }
 
     fn restore(&mut self, s: &Saved) -> Result<(), Error> {

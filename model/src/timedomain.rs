@@ -89,6 +89,10 @@ pub struct TimeDomainModel {
     R: DMatrix<f64>,
     /// `R A_z⁻¹ B_z − Ru`: outputs = `R w − RAB u + …`.
     RAB: DMatrix<f64>,
+    /// `A_z⁻² B_z`: the state's offset under an input ramp of unit rate.
+    A2B: DMatrix<f64>,
+    /// `R A_z⁻² B_z`: outputs = `R w − RAB u − RA2B u̇ + …` under a ramp.
+    RA2B: DMatrix<f64>,
     /// Lyapunov matrix of the limbs' dissipation.
     P: DMatrix<f64>,
     /// Lyapunov matrix of the power into the foundation (transient part).
@@ -146,6 +150,8 @@ struct Coefficients {
     c_d: DVector<C64>,
     /// `∫₀ʰ e^{jΩτ} g_out e^{A_z τ} dτ`.
     c_out: DVector<C64>,
+    /// Per block: `∫₀ʰ e^{A_b τ} dτ` (for inputs ramping over the step).
+    i1: Vec<[f64; 4]>,
     used: u64,
 }
 
@@ -194,6 +200,8 @@ impl TimeDomainModel {
         // A_z⁻¹ B_z blockwise
         let AinvB = block_solve(&blocks, &Bz)?;
         let RAB = &R * &AinvB - &Rux;
+        let A2B = block_solve(&blocks, &AinvB)?;
+        let RA2B = &R * &A2B;
         let c: [f64; 6] = real.c;
         let Red = R.rows(R_ED, 6).into_owned();
         let cd = DMatrix::from_diagonal(&DVector::from_row_slice(&c));
@@ -297,6 +305,8 @@ impl TimeDomainModel {
             AinvB,
             R,
             RAB,
+            A2B,
+            RA2B,
             P,
             P_out,
             k: real.k,
@@ -367,12 +377,25 @@ impl TimeDomainModel {
                 }
             }
         }
+        let i1 = self
+            .blocks
+            .iter()
+            .map(|b| match *b {
+                Block::Real { sigma, .. } => [phi1(C64::new(sigma, 0.0), h).re, 0.0, 0.0, 0.0],
+                Block::Pair { sigma, omega, .. } => {
+                    // e^{A_b τ} = e^{στ} [[cos ωτ, sin ωτ], [−sin ωτ, cos ωτ]]
+                    let p = phi1(C64::new(sigma, omega), h);
+                    [p.re, p.im, -p.im, p.re]
+                }
+            })
+            .collect();
         Coefficients {
             h,
             e,
             c_in,
             c_d,
             c_out,
+            i1,
             used: 0,
         }
     }
@@ -401,7 +424,7 @@ impl TimeDomainModel {
 
     /// All output rows at modal deviation `w`, held input `u` and steady
     /// phasor `rot = e^{jΩt}`.
-    fn rows(&self, w: &[f64], u: &[f64; 6], rot: C64, out: &mut [f64; ROWS]) {
+    fn rows(&self, w: &[f64], u: &[f64; 6], rate: &[f64; 6], rot: C64, out: &mut [f64; ROWS]) {
         *out = [0.0; ROWS];
         let rs = self.R.as_slice();
         for (j, wj) in w.iter().enumerate() {
@@ -414,6 +437,11 @@ impl TimeDomainModel {
             if u[j] != 0.0 {
                 for r in 0..ROWS {
                     out[r] -= self.RAB[(r, j)] * u[j];
+                }
+            }
+            if rate[j] != 0.0 {
+                for r in 0..ROWS {
+                    out[r] -= self.RA2B[(r, j)] * rate[j];
                 }
             }
         }
@@ -783,8 +811,10 @@ pub struct StepperState {
     pub t0: f64,
     /// Modal deviation from the equilibrium of the held input.
     pub w: Vec<f64>,
-    /// The held external source wrench.
+    /// The external source wrench now.
     pub u: [f64; 6],
+    /// Its rate over the steps (first-order hold; 0: held).
+    pub r: [f64; 6],
     /// Energy in, accumulated (held-input part excluded until a segment closes).
     pub e_in: f64,
     /// Dissipation accumulated (open segment's Lyapunov term excluded).
@@ -810,6 +840,8 @@ pub struct Stepper {
     state: StepperState,
     cache: Vec<Coefficients>,
     clock: u64,
+    /// `∫ w dτ` over a ramp step (no allocation per step).
+    scratch: Vec<f64>,
 }
 
 impl Stepper {
@@ -833,6 +865,7 @@ impl Stepper {
                 c_in: DVector::zeros(n),
                 c_d: DVector::zeros(n),
                 c_out: DVector::zeros(n),
+                i1: vec![[0.0; 4]; model.blocks.len()],
                 used: 0,
             })
             .collect();
@@ -842,6 +875,7 @@ impl Stepper {
                 t0,
                 w: w.as_slice().to_vec(),
                 u,
+                r: [0.0; 6],
                 e_in: 0.0,
                 e_diss: 0.0,
                 v_mark: 0.0,
@@ -851,6 +885,7 @@ impl Stepper {
                 qs_mark: [0.0; 6],
                 stored0: 0.0,
             },
+            scratch: vec![0.0; model.n],
             model,
             cache,
             clock: 0,
@@ -877,9 +912,14 @@ impl Stepper {
         self.state.t = t;
     }
 
-    /// The held external wrench.
+    /// The external wrench now.
     pub fn input(&self) -> [f64; 6] {
         self.state.u
+    }
+
+    /// Its rate (first-order hold; 0 when held).
+    pub fn rate(&self) -> [f64; 6] {
+        self.state.r
     }
 
     /// A copy of the state (FMU get state).
@@ -926,7 +966,8 @@ impl Stepper {
 
     fn current_rows(&self) -> [f64; ROWS] {
         let mut y = [0.0; ROWS];
-        self.model.rows(&self.state.w, &self.state.u, self.rot(), &mut y);
+        self.model
+            .rows(&self.state.w, &self.state.u, &self.state.r, self.rot(), &mut y);
         y
     }
 
@@ -965,20 +1006,30 @@ impl Stepper {
         (e_in, st.v_mark - m.quad(&st.w), e_out)
     }
 
-    /// Changes the held external wrench from now on.
+    /// Changes the held external wrench from now on (its rate to 0).
     pub fn set_input(&mut self, u: [f64; 6]) {
-        if u == self.state.u {
+        self.set_input_rate(u, [0.0; 6]);
+    }
+
+    /// Changes the external wrench from now on to `u + r τ` (first-order
+    /// hold: `r` stays until set again): the modal deviation shifts by
+    /// `A_z⁻¹B_z Δu + A_z⁻²B_z Δr`, the particular solution of the ramp
+    /// being `−A_z⁻¹B_z u(τ) − A_z⁻²B_z r`.
+    pub fn set_input_rate(&mut self, u: [f64; 6], r: [f64; 6]) {
+        if u == self.state.u && r == self.state.r {
             return;
         }
         self.close_segment();
         for i in 0..self.model.n {
             let mut s = 0.0;
             for j in 0..6 {
-                s += self.model.AinvB[(i, j)] * (u[j] - self.state.u[j]);
+                s += self.model.AinvB[(i, j)] * (u[j] - self.state.u[j])
+                    + self.model.A2B[(i, j)] * (r[j] - self.state.r[j]);
             }
             self.state.w[i] += s;
         }
         self.state.u = u;
+        self.state.r = r;
         self.open_segment();
     }
 
@@ -996,6 +1047,7 @@ impl Stepper {
         slot.c_in.copy_from(&fresh.c_in);
         slot.c_d.copy_from(&fresh.c_d);
         slot.c_out.copy_from(&fresh.c_out);
+        slot.i1.copy_from_slice(&fresh.i1);
         slot.used = self.clock;
         k
     }
@@ -1005,6 +1057,14 @@ impl Stepper {
     pub fn step(&mut self, h: f64) {
         debug_assert!(h > 0.0);
         let k = self.slot(h);
+        let ramp = self.state.r != [0.0; 6];
+        if ramp {
+            // the step is a segment of its own: the telescoping terms hold
+            // for a constant input, and the input changes over the step
+            self.close_segment();
+            self.open_segment();
+            self.ramp_terms(k, h);
+        }
         let c = &self.cache[k];
         let st = &mut self.state;
         if let Some(ex) = &self.model.excitation {
@@ -1050,6 +1110,92 @@ impl Stepper {
         }
         advance(&self.model.blocks, &c.e, &mut st.w);
         st.t += h;
+        if ramp {
+            for j in 0..6 {
+                st.u[j] += st.r[j] * h;
+            }
+        }
+    }
+
+    /// The energy terms a ramping input adds over a step of `h` from now
+    /// (the segment just opened): with `u(τ) = u + r τ` the state is
+    /// `z = w − A⁻¹B u(τ) − A⁻²B r + Re(Z e^{jΩt})`, so every row gains the
+    /// constant `−RA2B r` (a velocity, an elongation rate, a force offset:
+    /// `v_r`, `ė_r`, `F_r`), and `∫ u(τ)·q̇_S = u(h)·Δq_S + h r·q_S(0) −
+    /// r·∫q_S` (the same with the static joint force for `q_C`). What is
+    /// not the held-input terms of [`Stepper::step`] is added here, exactly:
+    /// terms linear in `w` through `∫₀ʰ e^{A_z τ} dτ`, the rest analytic.
+    fn ramp_terms(&mut self, k: usize, h: f64) {
+        let m = self.model.clone();
+        let c = &self.cache[k];
+        let st = &mut self.state;
+        let r = st.r;
+        // pw = ∫₀ʰ w(τ) dτ = (∫ e^{A_z τ}) w(0), block by block
+        for (b, i1) in m.blocks.iter().zip(&c.i1) {
+            match *b {
+                Block::Real { offset, .. } => self.scratch[offset] = i1[0] * st.w[offset],
+                Block::Pair { offset, .. } => {
+                    let (w1, w2) = (st.w[offset], st.w[offset + 1]);
+                    self.scratch[offset] = i1[0] * w1 + i1[1] * w2;
+                    self.scratch[offset + 1] = i1[2] * w1 + i1[3] * w2;
+                }
+            }
+        }
+        let pw = &self.scratch;
+        let row = |r0: usize, i: usize| -> f64 {
+            let rs = m.R.as_slice();
+            (0..m.n).map(|j| rs[j * ROWS + r0 + i] * pw[j]).sum()
+        };
+        // the constant offsets of the ramp, −RA2B r
+        let off = |r0: usize, i: usize| -> f64 { -(0..6).map(|j| m.RA2B[(r0 + i, j)] * r[j]).sum::<f64>() };
+        let v_r: [f64; 6] = std::array::from_fn(|i| off(R_VS, i));
+        let vc_r: [f64; 6] = std::array::from_fn(|i| off(R_VC, i));
+        let e_r: [f64; 6] = std::array::from_fn(|i| off(R_E, i));
+        let ed_r: [f64; 6] = std::array::from_fn(|i| off(R_ED, i));
+        let f_r: [f64; 6] = std::array::from_fn(|i| m.d[i] * (m.k[i] * e_r[i] + m.c[i] * ed_r[i]));
+        let fu_rate = m.static_joint_force(&r);
+        // ∫ of the steady phasors over the step: Re(X e^{jΩt} φ₁(jΩ, h))
+        let steady = m
+            .excitation
+            .as_ref()
+            .map(|ex| (ex, portable::cis(ex.omega * st.t) * phi1(C64::new(0.0, ex.omega), h)));
+        let int_steady = |x: C64| steady.map(|(_, p)| (x * p).re).unwrap_or(0.0);
+        let mut e_in = 0.0;
+        let mut e_out = 0.0;
+        let mut e_diss = 0.0;
+        for i in 0..6 {
+            // ∫ q_S and ∫ q_C over the step
+            let iu = st.u.map(|u| u * h);
+            let mut int_qs = row(R_QS, i);
+            let mut int_qc = row(R_QC, i);
+            for j in 0..6 {
+                let u_int = iu[j] + 0.5 * r[j] * h * h;
+                int_qs -= m.RAB[(R_QS + i, j)] * u_int + m.RA2B[(R_QS + i, j)] * r[j] * h;
+                int_qc -= m.RAB[(R_QC + i, j)] * u_int + m.RA2B[(R_QC + i, j)] * r[j] * h;
+            }
+            if let Some((ex, _)) = steady {
+                int_qs += int_steady(ex.Y[R_QS + i]);
+                int_qc += int_steady(ex.Y[R_QC + i]);
+            }
+            e_in += h * r[i] * st.qs_mark[i] - r[i] * int_qs;
+            e_out += h * fu_rate[i] * st.qc_mark[i] - fu_rate[i] * int_qc;
+            // F_r·v_w + F_w·v_r + F_r·v_r
+            let fw: f64 = {
+                let rf = |j: usize| m.d[i] * (m.k[i] * m.R[(R_E + i, j)] + m.c[i] * m.R[(R_ED + i, j)]);
+                (0..m.n).map(|j| rf(j) * pw[j]).sum()
+            };
+            e_out += f_r[i] * row(R_VC, i) + vc_r[i] * fw + f_r[i] * vc_r[i] * h;
+            // dissipation: 2 c ė_w ė_r + c ė_r² h
+            e_diss += 2.0 * m.c[i] * ed_r[i] * row(R_ED, i) + m.c[i] * ed_r[i] * ed_r[i] * h;
+            if let Some((ex, _)) = steady {
+                e_in += ex.a[i] * v_r[i] * int_steady(C64::new(1.0, 0.0));
+                e_out += f_r[i] * int_steady(ex.Y[R_VC + i]) + vc_r[i] * int_steady(ex.fc[i]);
+                e_diss += 2.0 * m.c[i] * ed_r[i] * int_steady(ex.Y[R_ED + i]);
+            }
+        }
+        st.e_in += e_in;
+        st.e_out += e_out;
+        st.e_diss += e_diss;
     }
 
     /// Energy stored in the source and the limbs since the start,
@@ -1348,7 +1494,7 @@ impl Stepper {
         for i in 0..m.n {
             let mut s = self.state.w[i];
             for j in 0..6 {
-                s -= m.AinvB[(i, j)] * self.state.u[j];
+                s -= m.AinvB[(i, j)] * self.state.u[j] + m.A2B[(i, j)] * self.state.r[j];
             }
             if let Some(ex) = &m.excitation {
                 s += (ex.Z[i] * rot).re;
@@ -1380,6 +1526,7 @@ impl Stepper {
             self.state.w[i] = s;
         }
         self.state.u = u;
+        self.state.r = [0.0; 6];
         self.open_segment();
         // right after a segment opens its telescoping terms vanish
         self.state.e_in = energies[0];

@@ -402,3 +402,86 @@ fn the_isolators_outputs_are_consistent() {
         assert!((y1[SYS_RESULTANT + 5] - mz).abs() <= 1e-12 * mz.abs().max(1e-12));
     }
 }
+
+/// First-order hold is exact, energies included: co-simulation steps under
+/// inputs that ramp (a different rate each step, continuous across steps)
+/// land where Runge–Kutta on the model-exchange right-hand side with the
+/// same piecewise-linear input does — states, the three energies, outputs.
+#[test]
+fn ramping_inputs_are_stepped_exactly() {
+    let mut rng = Lcg(23);
+    for (name, mut cs) in all_four() {
+        let ni = cs.n_inputs();
+        let n = cs.n_states();
+        let scale: Vec<f64> = (0..ni).map(|k| if k % 3 == 2 { 2.0 } else { 1.0 }).collect();
+        let mut u: Vec<f64> = rng.vec(ni, &scale);
+        cs.restart(0.0, &u, false);
+        let mut me = cs.boxed();
+        let mut x = vec![0.0; n];
+        me.states(&u, &mut x);
+        let h = 2e-3;
+        let mut t = 0.0;
+        for _ in 0..12 {
+            let du: Vec<f64> = rng.vec(ni, &[200.0, 100.0, 400.0]);
+            cs.step(h, &u, &du);
+            // the reference: RK4 on ẋ = f(t, x, u + du τ)
+            let sub = 400;
+            let hs = h / sub as f64;
+            let f = |d: &mut Box<dyn Dynamics>, tau: f64, x: &[f64]| -> Vec<f64> {
+                let uu: Vec<f64> = u.iter().zip(&du).map(|(a, b)| a + b * tau).collect();
+                d.set_time(t + tau);
+                d.set_states(&uu, x);
+                let mut dx = vec![0.0; n];
+                d.derivatives(&uu, &mut dx);
+                dx
+            };
+            let axpy = |a: &[f64], s: f64, b: &[f64]| -> Vec<f64> { a.iter().zip(b).map(|(p, q)| p + s * q).collect() };
+            for k in 0..sub {
+                let tau = k as f64 * hs;
+                let k1 = f(&mut me, tau, &x);
+                let k2 = f(&mut me, tau + hs / 2.0, &axpy(&x, hs / 2.0, &k1));
+                let k3 = f(&mut me, tau + hs / 2.0, &axpy(&x, hs / 2.0, &k2));
+                let k4 = f(&mut me, tau + hs, &axpy(&x, hs, &k3));
+                for i in 0..n {
+                    x[i] += hs / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                }
+            }
+            for (a, b) in u.iter_mut().zip(&du) {
+                *a += b * h;
+            }
+            t += h;
+        }
+        me.set_time(t);
+        me.set_states(&u, &x);
+        let mut xc = vec![0.0; n];
+        cs.states(&u, &mut xc);
+        let d: Vec<f64> = x.iter().zip(&xc).map(|(a, b)| a - b).collect();
+        assert!(
+            max_abs(&d) <= 1e-7 * max_abs(&xc),
+            "{name}: states off by {:e} of {:e}",
+            max_abs(&d),
+            max_abs(&xc)
+        );
+        if name == "isolator" {
+            // the energies, each against its own size
+            for k in n - 3..n {
+                assert!(
+                    (x[k] - xc[k]).abs() <= 1e-7 * xc[k].abs(),
+                    "{name}: energy {k}: {} vs {}",
+                    x[k],
+                    xc[k]
+                );
+            }
+        }
+        let no = cs.n_outputs();
+        let (mut ym, mut yc) = (vec![0.0; no], vec![0.0; no]);
+        me.outputs(&u, &mut ym, true);
+        cs.outputs(&u, &mut yc, true);
+        let d: Vec<f64> = ym.iter().zip(&yc).map(|(a, b)| a - b).collect();
+        assert!(
+            max_abs(&d) <= 1e-7 * max_abs(&yc),
+            "{name}: outputs off by {:e}",
+            max_abs(&d)
+        );
+    }
+}

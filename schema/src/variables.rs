@@ -77,9 +77,10 @@ impl ModelKind {
         }
     }
 
-    /// Whether the FMU uses first input derivatives (first-order hold).
+    /// Whether the FMU uses first input derivatives (first-order hold):
+    /// all four are exact for inputs varying linearly over a step.
     pub fn can_interpolate_inputs(self) -> bool {
-        self != ModelKind::MultiDimIsolator
+        true
     }
 
     /// Highest order of output derivatives the FMU gives

@@ -182,6 +182,66 @@ fn piecewise_constant_inputs_give_the_exact_held_input_solution() {
     assert!(worst < 1e-9 * scale, "deviation {worst:e} of {scale:e}");
 }
 
+/// First-order hold through fmi2SetRealInputDerivatives: inputs that ramp
+/// over each step (a new rate every few steps, continuous values) give the
+/// exact solution of M, C, K under the piecewise-linear wrench, and the
+/// energies still close the balance E_in − E_out − E_diss = E_stored.
+#[test]
+fn ramped_inputs_give_the_exact_first_order_hold_solution() {
+    let fmu = load_default("ramp");
+    let h = 2e-3;
+    let exact = Exact::new(&IsolatorConfig::paper(), h);
+    let i = fmu.instantiate("ramp").unwrap();
+    i.initialize(0.0);
+    let names = [
+        "source.Fx",
+        "source.Fy",
+        "source.Fz",
+        "source.Mx",
+        "source.My",
+        "source.Mz",
+    ];
+    let vrs: Vec<u32> = names.iter().map(|n| fmu.vr(n)).collect();
+    let mut x = DVector::zeros(2 * exact.n);
+    let mut u = [0.0; 6];
+    let mut seed = 5u64;
+    let mut rnd = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    };
+    let mut r = [0.0; 6];
+    let (mut worst, mut scale) = (0.0f64, 0.0f64);
+    for k in 0..300 {
+        if k % 15 == 0 {
+            r = [
+                2e3 * rnd(),
+                2e3 * rnd(),
+                5e3 * rnd(),
+                2e2 * rnd(),
+                2e2 * rnd(),
+                2e2 * rnd(),
+            ];
+            assert_eq!(i.set_input_derivatives_vr(&vrs, &[1; 6], &r), OK);
+        }
+        assert_eq!(i.set_real_vr(&vrs, &u), OK);
+        assert_eq!(i.do_step(k as f64 * h, h), OK);
+        x = exact.step_ramp(&x, &u, &r);
+        for j in 0..6 {
+            u[j] += r[j] * h;
+        }
+        // the outputs at the step's end belong to the inputs there
+        assert_eq!(i.set_real_vr(&vrs, &u), OK);
+        let want = exact_outputs(&exact, &x);
+        for (g, w) in i.get_real(&OUT).iter().zip(&want) {
+            worst = worst.max((g - w).abs());
+            scale = scale.max(w.abs());
+        }
+    }
+    assert!(worst < 1e-9 * scale, "deviation {worst:e} of {scale:e}");
+    let e = i.get_real(&["energy.in", "energy.out", "energy.diss", "energy.stored"]);
+    assert!((e[0] - e[1] - e[2] - e[3]).abs() <= 1e-7 * e[0].abs(), "{e:?}");
+}
+
 fn run(i: &Instance, steps: usize, h: f64, t0: f64) -> Vec<f64> {
     let mut t = t0;
     for k in 0..steps {

@@ -458,7 +458,8 @@ pub fn documentation(
             r#"<li>Axial forces <code>limb[i].f</code> are positive in tension. <code>joint[i].F</code> is the transverse (+z) force the isolator
 exerts on the plate; <code>joint[i].v</code> the transverse velocity of bottom joint i.</li>
 <li>The inputs <code>source.Fx</code> … <code>source.Mz</code> are a wrench at the source's centre of mass, held constant over each
-communication step (zero-order hold). The internal excitation <code>excitation.*</code> adds
+communication step (zero-order hold) or, with fmi2SetRealInputDerivatives, varying linearly over it (first-order hold), integrated
+exactly either way, energies included. The internal excitation <code>excitation.*</code> adds
 <code>amplitude·cos(2π f t)</code>, integrated exactly; <code>excitation.startSteady</code> starts on its periodic steady state.</li>"#
         } else {
             r#"<li>Ports are named alike on both sides: the mount's <code>top[j].F*</code> feed the source's <code>top[j].F*</code>, the source's

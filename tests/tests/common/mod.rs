@@ -8,15 +8,17 @@ use isolator_model::statespace::Realisation;
 use isolator_model::{IsolatorConfig, Model};
 use nalgebra::{DMatrix, DVector};
 
-/// The exact step over `h` of `M q̈ + C q̇ + K q = B u` under a held source
-/// wrench u: `x = (q, q̇)` by the matrix exponential of the augmented
-/// system `[[0, I, 0], [−M⁻¹K, −M⁻¹C, M⁻¹B], [0, 0, 0]]` (no modal form, no
-/// massless-joint elimination).
+/// The exact step over `h` of `M q̈ + C q̇ + K q = B u` under a source
+/// wrench held or ramping: `x = (q, q̇)` by the matrix exponential of the
+/// augmented system over `[x; u; u̇]` (no modal form, no massless-joint
+/// elimination).
 pub struct Exact {
     /// Number of DOFs of q.
     pub n: usize,
     phi: DMatrix<f64>,
     gam: DMatrix<f64>,
+    /// The response to a unit ramp of the wrench over the step.
+    ramp: DMatrix<f64>,
     /// The realisation's matrices (L, Wq, k, c, d for the outputs).
     pub real: Realisation,
 }
@@ -43,17 +45,21 @@ impl Exact {
         let real = Realisation::new(&Model::new(cfg).unwrap()).unwrap();
         let n = real.M.nrows();
         let minv = real.M.clone().try_inverse().unwrap();
-        let mut m = DMatrix::zeros(2 * n + 6, 2 * n + 6);
+        // [x; u; r] with u̇ = r: the wrench u and its rate r
+        let mut m = DMatrix::zeros(2 * n + 12, 2 * n + 12);
         m.view_mut((0, n), (n, n)).copy_from(&DMatrix::identity(n, n));
         m.view_mut((n, 0), (n, n)).copy_from(&(-&minv * &real.K));
         m.view_mut((n, n), (n, n)).copy_from(&(-&minv * &real.C));
         m.view_mut((n, 2 * n), (n, 6))
             .copy_from(&(&minv * real.Bq.columns(0, 6)));
+        m.view_mut((2 * n, 2 * n + 6), (6, 6))
+            .copy_from(&DMatrix::identity(6, 6));
         let e = (m * h).exp();
         Exact {
             n,
             phi: e.view((0, 0), (2 * n, 2 * n)).into_owned(),
             gam: e.view((0, 2 * n), (2 * n, 6)).into_owned(),
+            ramp: e.view((0, 2 * n + 6), (2 * n, 6)).into_owned(),
             real,
         }
     }
@@ -61,6 +67,11 @@ impl Exact {
     /// One step from `x` under the held wrench `u`.
     pub fn step(&self, x: &DVector<f64>, u: &[f64; 6]) -> DVector<f64> {
         &self.phi * x + &self.gam * DVector::from_row_slice(u)
+    }
+
+    /// One step from `x` under the wrench `u + r τ` (first-order hold).
+    pub fn step_ramp(&self, x: &DVector<f64>, u: &[f64; 6], r: &[f64; 6]) -> DVector<f64> {
+        self.step(x, u) + &self.ramp * DVector::from_row_slice(r)
     }
 
     /// The physical quantities of `x`.
