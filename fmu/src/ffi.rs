@@ -532,19 +532,24 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     })
 }
 
-/// Runs `f` on a model-exchange instance (a clear error for a
-/// co-simulation one).
-fn with_me(
+/// Runs `f` on an instance of `interface` (a clear error naming the
+/// interface for one of the other), if `function` is legal now.
+fn with_interface(
     c: fmi2Component,
     function: &str,
+    interface: Interface,
     allowed: u32,
     f: impl FnOnce(&mut Instance) -> Result<fmi2Status, FmiError>,
 ) -> fmi2Status {
     // the interface first: a clearer message than the phase's
     with(c, function, u32::MAX, |i| {
-        if i.interface() != Interface::ModelExchange {
+        if i.interface() != interface {
+            let (want, have) = match interface {
+                Interface::ModelExchange => ("model-exchange", "co-simulation"),
+                Interface::CoSimulation => ("co-simulation", "model exchange"),
+            };
             return Err(FmiError::error(format!(
-                "{function}: a model-exchange function; this instance is for co-simulation"
+                "{function}: a {want} function; this instance is for {have}"
             )));
         }
         i.allowed(function, allowed)?;
@@ -552,23 +557,24 @@ fn with_me(
     })
 }
 
-/// Runs `f` on a co-simulation instance (a clear error for a
-/// model-exchange one).
+/// [`with_interface`] for model exchange.
+fn with_me(
+    c: fmi2Component,
+    function: &str,
+    allowed: u32,
+    f: impl FnOnce(&mut Instance) -> Result<fmi2Status, FmiError>,
+) -> fmi2Status {
+    with_interface(c, function, Interface::ModelExchange, allowed, f)
+}
+
+/// [`with_interface`] for co-simulation.
 fn with_cs(
     c: fmi2Component,
     function: &str,
     allowed: u32,
     f: impl FnOnce(&mut Instance) -> Result<fmi2Status, FmiError>,
 ) -> fmi2Status {
-    with(c, function, u32::MAX, |i| {
-        if i.interface() != Interface::CoSimulation {
-            return Err(FmiError::error(format!(
-                "{function}: a co-simulation function; this instance is for model exchange"
-            )));
-        }
-        i.allowed(function, allowed)?;
-        f(i)
-    })
+    with_interface(c, function, Interface::CoSimulation, allowed, f)
 }
 
 #[no_mangle]
