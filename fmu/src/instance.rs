@@ -83,16 +83,8 @@ pub mod mask {
         EventMode,
         ContinuousTime,
     ]);
-    /// Get*.
-    pub const GET: u32 = of(&[
-        Initialization,
-        StepComplete,
-        StepFailed,
-        Terminated,
-        Error,
-        EventMode,
-        ContinuousTime,
-    ]);
+    /// Get*: every live state but the first.
+    pub const GET: u32 = ANY_LIVE & !of(&[Instantiated]);
     /// Set*.
     pub const SET: u32 = of(&[Instantiated, Initialization, StepComplete, EventMode, ContinuousTime]);
     /// SetInteger, SetBoolean, SetString: discrete values, not in

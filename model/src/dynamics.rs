@@ -107,8 +107,6 @@ pub trait Dynamics: Send {
     }
     /// Number of continuous states (model exchange).
     fn n_states(&self) -> usize;
-    /// Whether [`Dynamics::step`] uses the input rates (first-order hold).
-    fn interpolates_inputs(&self) -> bool;
     /// Time, s.
     fn time(&self) -> f64;
     /// Sets the time without changing the state.
@@ -367,9 +365,6 @@ impl Dynamics for IsolatorDynamics {
     fn n_states(&self) -> usize {
         self.m() + 3
     }
-    fn interpolates_inputs(&self) -> bool {
-        true
-    }
     fn time(&self) -> f64 {
         self.stepper.time()
     }
@@ -610,9 +605,6 @@ impl Dynamics for MountDynamics {
     fn n_states(&self) -> usize {
         6
     }
-    fn interpolates_inputs(&self) -> bool {
-        true
-    }
     fn time(&self) -> f64 {
         self.t
     }
@@ -705,9 +697,6 @@ impl Dynamics for SourceDynamics {
     }
     fn n_states(&self) -> usize {
         6
-    }
-    fn interpolates_inputs(&self) -> bool {
-        true
     }
     fn time(&self) -> f64 {
         self.0.time
@@ -840,9 +829,6 @@ impl Dynamics for PlateDynamics {
     }
     fn n_states(&self) -> usize {
         self.plate.n_states()
-    }
-    fn interpolates_inputs(&self) -> bool {
-        true
     }
     fn time(&self) -> f64 {
         self.t

@@ -1163,15 +1163,15 @@ impl Stepper {
         let mut e_in = 0.0;
         let mut e_out = 0.0;
         let mut e_diss = 0.0;
+        // ∫ u(τ) dτ over the step
+        let iu: [f64; 6] = std::array::from_fn(|j| st.u[j] * h + 0.5 * r[j] * h * h);
         for i in 0..6 {
             // ∫ q_S and ∫ q_C over the step
-            let iu = st.u.map(|u| u * h);
             let mut int_qs = row(R_QS, i);
             let mut int_qc = row(R_QC, i);
             for j in 0..6 {
-                let u_int = iu[j] + 0.5 * r[j] * h * h;
-                int_qs -= m.RAB[(R_QS + i, j)] * u_int + m.RA2B[(R_QS + i, j)] * r[j] * h;
-                int_qc -= m.RAB[(R_QC + i, j)] * u_int + m.RA2B[(R_QC + i, j)] * r[j] * h;
+                int_qs -= m.RAB[(R_QS + i, j)] * iu[j] + m.RA2B[(R_QS + i, j)] * r[j] * h;
+                int_qc -= m.RAB[(R_QC + i, j)] * iu[j] + m.RA2B[(R_QC + i, j)] * r[j] * h;
             }
             if let Some((ex, _)) = steady {
                 int_qs += int_steady(ex.Y[R_QS + i]);

@@ -201,9 +201,8 @@ fn model_exchange_reproduces_the_120_hz_steady_state() {
         if k % 25 == 0 {
             let y = me.get_real(&names);
             let rot = C64::from_polar(1.0, 2.0 * PI * 120.0 * g.t);
-            for (n, (yv, a)) in y.iter().zip(&amp).enumerate() {
+            for (yv, a) in y.iter().zip(&amp) {
                 worst = worst.max((yv - (a * rot).re).abs() / a.norm());
-                let _ = n;
             }
         }
     }
