@@ -52,23 +52,39 @@ fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// Runs `f` on the instance behind `c` if `function` is legal now.
-fn with(
-    c: fmi2Component,
+/// What an exported function's handle points to: an FMI 2.0 [`Instance`],
+/// or the FMI 3.0 wrapper around one.
+pub(crate) trait Host {
+    /// The instance.
+    fn instance(&mut self) -> &mut Instance;
+}
+
+impl Host for Instance {
+    fn instance(&mut self) -> &mut Instance {
+        self
+    }
+}
+
+/// Runs `f` on the host behind `c` if `function` is legal now: null check,
+/// `catch_unwind`, the phase check, the error to the importer's logger and
+/// the phase it leads to. No panic leaves this function.
+pub(crate) fn guarded<T: Host>(
+    c: *mut c_void,
     function: &str,
     allowed: u32,
-    f: impl FnOnce(&mut Instance) -> Result<fmi2Status, FmiError>,
+    f: impl FnOnce(&mut T) -> Result<fmi2Status, FmiError>,
 ) -> fmi2Status {
     if c.is_null() {
         return fmi2Status::Error;
     }
-    // SAFETY: a non-null component is one we returned from fmi2Instantiate
-    // and that was not freed (the importer's contract).
-    let inst = unsafe { &mut *(c as *mut Instance) };
+    // SAFETY: a non-null handle is one we returned from an instantiate
+    // function of this API and that was not freed (the importer's contract).
+    let host = unsafe { &mut *(c as *mut T) };
     let result = catch_unwind(AssertUnwindSafe(|| {
-        inst.allowed(function, allowed)?;
-        f(inst)
+        host.instance().allowed(function, allowed)?;
+        f(host)
     }));
+    let inst = host.instance();
     match result {
         Ok(Ok(s)) => s,
         Ok(Err(e)) => {
@@ -93,12 +109,22 @@ fn with(
     }
 }
 
-fn ok(_: ()) -> fmi2Status {
+/// Runs `f` on the FMI 2.0 instance behind `c` if `function` is legal now.
+fn with(
+    c: fmi2Component,
+    function: &str,
+    allowed: u32,
+    f: impl FnOnce(&mut Instance) -> Result<fmi2Status, FmiError>,
+) -> fmi2Status {
+    guarded::<Instance>(c, function, allowed, f)
+}
+
+pub(crate) fn ok(_: ()) -> fmi2Status {
     fmi2Status::OK
 }
 
 /// Slice from a C array, `&[]` for n = 0; error for a null pointer with n > 0.
-unsafe fn slice<'a, T>(p: *const T, n: usize, function: &str, what: &str) -> Result<&'a [T], FmiError> {
+pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize, function: &str, what: &str) -> Result<&'a [T], FmiError> {
     if n == 0 {
         return Ok(&[]);
     }
@@ -108,7 +134,12 @@ unsafe fn slice<'a, T>(p: *const T, n: usize, function: &str, what: &str) -> Res
     Ok(std::slice::from_raw_parts(p, n))
 }
 
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, function: &str, what: &str) -> Result<&'a mut [T], FmiError> {
+pub(crate) unsafe fn slice_mut<'a, T>(
+    p: *mut T,
+    n: usize,
+    function: &str,
+    what: &str,
+) -> Result<&'a mut [T], FmiError> {
     if n == 0 {
         return Ok(&mut []);
     }
@@ -118,7 +149,7 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, function: &str, what: &str) -> R
     Ok(std::slice::from_raw_parts_mut(p, n))
 }
 
-unsafe fn cstr(p: fmi2String) -> Option<String> {
+pub(crate) unsafe fn cstr(p: fmi2String) -> Option<String> {
     if p.is_null() {
         None
     } else {
@@ -129,7 +160,7 @@ unsafe fn cstr(p: fmi2String) -> Option<String> {
 /// The config the FMU was built from (resources/config.toml), or the paper
 /// preset when the importer gives no resource location; and whether
 /// resources/defaults.toml asks for the config's excitation as the default.
-fn load_config(resources: Option<&str>) -> Result<(IsolatorConfig, bool), String> {
+pub(crate) fn load_config(resources: Option<&str>) -> Result<(IsolatorConfig, bool), String> {
     let Some(uri) = resources.filter(|u| !u.is_empty()) else {
         return Ok((IsolatorConfig::paper(), false));
     };
@@ -796,4 +827,4 @@ pub extern "C" fn fmi2GetStringStatus(c: fmi2Component, _s: i32, _value: *mut fm
     with_cs(c, "fmi2GetStringStatus", mask::STATUS, |_| Ok(fmi2Status::Discard))
 }
 
-pub use fmu_schema::api::EXPORTED;
+pub use fmu_schema::api::{EXPORTED, EXPORTED3};

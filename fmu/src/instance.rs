@@ -10,6 +10,16 @@ use isolator_model::{Error, IsolatorConfig};
 use std::ffi::CString;
 use std::sync::Arc;
 
+/// Which standard an instance speaks: the FMI 2.0 or the FMI 3.0 API of
+/// the same binary (FMI 3.0 names rows as array elements, `limb.k[3]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Api {
+    /// fmi2* functions.
+    Fmi2,
+    /// fmi3* functions.
+    Fmi3,
+}
+
 /// Which interface an instance was instantiated for (`fmuType`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Interface {
@@ -138,9 +148,19 @@ impl FmiError {
 
 pub use fmu_schema::api::LOG_CATEGORIES;
 
+/// Where log messages go: the importer's FMI 2.0 or FMI 3.0 callback.
+#[derive(Clone, Copy)]
+enum Sink {
+    /// fmi2CallbackLogger (variadic, with the instance name).
+    Fmi2(fmi2CallbackLogger),
+    /// fmi3LogMessageCallback; messages are put in FMI 3.0 words, and
+    /// `fmi2Instantiate` is this instantiate function.
+    Fmi3(crate::fmi3::fmi3LogMessageCallback, &'static str),
+}
+
 /// The importer's logger callback and its environment.
 pub struct Logger {
-    callback: fmi2CallbackLogger,
+    sink: Sink,
     env: fmi2ComponentEnvironment,
     name: CString,
     enabled: [bool; LOG_CATEGORIES.len()],
@@ -151,13 +171,39 @@ pub struct Logger {
 unsafe impl Send for Logger {}
 
 impl Logger {
-    /// Wraps the importer's callback (which may be absent).
+    /// Wraps the importer's FMI 2.0 callback (which may be absent).
     pub fn new(callback: fmi2CallbackLogger, env: fmi2ComponentEnvironment, name: &str, on: bool) -> Self {
+        Self::with_sink(Sink::Fmi2(callback), env, name, on)
+    }
+
+    /// Wraps the importer's FMI 3.0 callback (which may be absent); the
+    /// instance was made by `instantiate` (`fmi3InstantiateCoSimulation`…).
+    pub fn new3(
+        callback: crate::fmi3::fmi3LogMessageCallback,
+        env: fmi2ComponentEnvironment,
+        name: &str,
+        on: bool,
+        instantiate: &'static str,
+    ) -> Self {
+        Self::with_sink(Sink::Fmi3(callback, instantiate), env, name, on)
+    }
+
+    fn with_sink(sink: Sink, env: fmi2ComponentEnvironment, name: &str, on: bool) -> Self {
         Logger {
-            callback,
+            sink,
             env,
             name: CString::new(name.replace('\0', " ")).unwrap_or_default(),
             enabled: [on; LOG_CATEGORIES.len()],
+        }
+    }
+
+    /// The same callback, environment and name, with every category `on`.
+    pub fn all_on(&self) -> Self {
+        Logger {
+            sink: self.sink,
+            env: self.env,
+            name: self.name.clone(),
+            enabled: [true; LOG_CATEGORIES.len()],
         }
     }
 
@@ -182,26 +228,36 @@ impl Logger {
     /// Sends a message: errors and fatals always (they say why a call
     /// failed), other categories when enabled.
     pub fn log(&self, status: fmi2Status, category: &str, message: &str) {
-        let Some(cb) = self.callback else { return };
         let k = LOG_CATEGORIES.iter().position(|(n, _)| *n == category).unwrap_or(0);
         let all = self.enabled[LOG_CATEGORIES.len() - 1];
         if !(status >= fmi2Status::Error || self.enabled[k] || all) {
             return;
         }
         let cat = CString::new(category).unwrap_or_default();
-        let msg = CString::new(message.replace('\0', " ")).unwrap_or_default();
-        // SAFETY: the importer gave us this callback for this purpose; every
-        // string is NUL-terminated and outlives the call; the format is "%s"
-        // with exactly one string argument.
-        unsafe {
-            cb(
-                self.env,
-                self.name.as_ptr(),
-                status as i32,
-                cat.as_ptr(),
-                c"%s".as_ptr(),
-                msg.as_ptr(),
-            );
+        match self.sink {
+            Sink::Fmi2(Some(cb)) => {
+                let msg = CString::new(message.replace('\0', " ")).unwrap_or_default();
+                // SAFETY: the importer gave us this callback for this
+                // purpose; every string is NUL-terminated and outlives the
+                // call; the format is "%s" with exactly one string argument.
+                unsafe {
+                    cb(
+                        self.env,
+                        self.name.as_ptr(),
+                        status as i32,
+                        cat.as_ptr(),
+                        c"%s".as_ptr(),
+                        msg.as_ptr(),
+                    );
+                }
+            }
+            Sink::Fmi3(Some(cb), instantiate) => {
+                let text = crate::fmi3::in_fmi3_words(message, instantiate);
+                let msg = CString::new(text.replace('\0', " ")).unwrap_or_default();
+                // SAFETY: as above; FMI 3.0's callback takes the message as is.
+                unsafe { cb(self.env, status as i32, cat.as_ptr(), msg.as_ptr()) }
+            }
+            _ => {}
         }
     }
 }
@@ -243,6 +299,7 @@ pub struct Instance {
     pub phase: Phase,
     kind: ModelKind,
     interface: Interface,
+    api: Api,
     /// Continuous states the model description declares.
     n_states: usize,
     table: Arc<Vec<Variable>>,
@@ -282,15 +339,26 @@ impl Drop for Instance {
 /// the parameter it is about in the FMU's names, or, for a property of the
 /// parameters as a whole (no single one to blame), the reason alone.
 pub fn assembly_error(function: &str, e: &Error) -> FmiError {
+    assembly_error_in(function, e, &[])
+}
+
+/// [`assembly_error`], naming the parameter as `table` does (an FMI 3.0
+/// instance's rows are array elements) where a row mirrors the path.
+fn assembly_error_in(function: &str, e: &Error, table: &[Variable]) -> FmiError {
     let reason = variables::reason_in_fmu_names(&e.reason);
     if e.path.is_empty() {
-        FmiError::error(format!("{function}: {reason}"))
-    } else {
-        FmiError::error(format!(
-            "{function}: parameter {}: {reason}",
-            variables::variable_for_path(&e.path)
-        ))
+        return FmiError::error(format!("{function}: {reason}"));
     }
+    let (head, index) = match e.path.split_once('[') {
+        Some((h, rest)) => (h, rest.trim_end_matches(']').parse::<usize>().ok()),
+        None => (e.path.as_str(), None),
+    };
+    let mut rows = table.iter().filter(|v| v.config == Some((head, index)));
+    let name = match (rows.next(), rows.next()) {
+        (Some(one), None) => one.name.clone(),
+        _ => variables::variable_for_path(&e.path),
+    };
+    FmiError::error(format!("{function}: parameter {name}: {reason}"))
 }
 
 pub use fmu_schema::guid::guid_of;
@@ -320,6 +388,20 @@ impl Instance {
         (config, excited): (&IsolatorConfig, bool),
         logger: Logger,
     ) -> Result<Self, FmiError> {
+        Self::new_in(Api::Fmi2, interface, kind, name, guid, (config, excited), logger)
+    }
+
+    /// A fresh instance of `api` (see [`Instance::new_for`]); `guid` is
+    /// the FMI 2.0 GUID or the FMI 3.0 instantiation token.
+    pub fn new_in(
+        api: Api,
+        interface: Interface,
+        kind: ModelKind,
+        name: &str,
+        guid: &str,
+        (config, excited): (&IsolatorConfig, bool),
+        logger: Logger,
+    ) -> Result<Self, FmiError> {
         let id = kind.identifier();
         let unusable = |e: Error| {
             FmiError::error(format!(
@@ -328,11 +410,19 @@ impl Instance {
         };
         let defaults = variables::defaults_with(kind, config, excited).map_err(unusable)?;
         let n_states = variables::state_count(kind, &defaults).map_err(unusable)?;
-        let table = Arc::new(variables::table_of(kind, &defaults, n_states));
+        let rows = variables::table_of(kind, &defaults, n_states);
+        let table = Arc::new(match api {
+            Api::Fmi2 => rows,
+            Api::Fmi3 => fmu_schema::fmi3::element_table(&rows),
+        });
         let own = guid_of(kind, &table);
         if guid != own {
+            let what = match api {
+                Api::Fmi2 => "GUID",
+                Api::Fmi3 => "instantiationToken",
+            };
             return Err(FmiError::error(format!(
-                "fmi2Instantiate: Wrong GUID {guid}: this FMU ({id}) has {own}"
+                "fmi2Instantiate: Wrong {what} {guid}: this FMU ({id}) has {own}"
             )));
         }
         let inst = Instance {
@@ -341,6 +431,7 @@ impl Instance {
             phase: Phase::Instantiated,
             kind,
             interface,
+            api,
             n_states,
             table,
             params: defaults.clone(),
@@ -423,7 +514,8 @@ impl Instance {
     fn assemble(&mut self, function: &str) -> Result<&Engine, FmiError> {
         let fresh = !matches!(&self.assembled, Some(a) if a.params == self.params);
         if fresh {
-            let wrap = |e: Error| assembly_error(function, &e);
+            let table = Arc::clone(&self.table);
+            let wrap = |e: Error| assembly_error_in(function, &e, &table);
             let (engine, log) =
                 Engine::new(self.kind, &self.params, &self.name, self.start, &self.inputs).map_err(wrap)?;
             self.logger.log(
@@ -504,10 +596,11 @@ impl Instance {
         self.logger.log(fmi2Status::OK, "logEvents", "fmi2Reset");
     }
 
-    /// The engine for reading values now: the running one, or in
-    /// initialization mode a fresh one (the initial values).
+    /// The engine for reading values now: the running one, or before the
+    /// simulation runs (initialization mode; FMI 3.0 also instantiated) a
+    /// fresh one (the initial values).
     fn current(&mut self, function: &str) -> Result<&mut Engine, FmiError> {
-        if self.phase == Phase::Initialization {
+        if matches!(self.phase, Phase::Initialization | Phase::Instantiated) {
             let fresh = self.fresh_stepper(function)?;
             self.stepper = Some(fresh);
         }
@@ -944,7 +1037,10 @@ impl Instance {
         }
         self.check_snapshot(F, s)?;
         let foreign = match self.interface {
-            Interface::CoSimulation => matches!(s.phase, Phase::EventMode | Phase::ContinuousTime),
+            // (FMI 3.0 co-simulation has an event mode too)
+            Interface::CoSimulation => {
+                s.phase == Phase::ContinuousTime || (s.phase == Phase::EventMode && self.api == Api::Fmi2)
+            }
             Interface::ModelExchange => matches!(s.phase, Phase::StepComplete | Phase::StepFailed),
         };
         if foreign {
@@ -1084,6 +1180,27 @@ impl Instance {
     /// Which interface this instance was made for.
     pub fn interface(&self) -> Interface {
         self.interface
+    }
+
+    /// The rows of the variable table under their FMI 2.0 names (an FMI 3.0
+    /// instance's own table names them as array elements).
+    pub fn rows(&self) -> Vec<Variable> {
+        variables::table_of(self.kind, &self.defaults, self.n_states)
+    }
+
+    /// Which API this instance was made through.
+    pub fn api(&self) -> Api {
+        self.api
+    }
+
+    /// The first derivatives of the inputs, as set.
+    pub fn input_rates(&self) -> &[f64] {
+        &self.rates
+    }
+
+    /// The current inputs.
+    pub fn inputs(&self) -> &[f64] {
+        &self.inputs
     }
 
     /// Number of continuous states (model exchange).

@@ -19,7 +19,9 @@
 
 pub mod engine;
 pub mod ffi;
+mod ffi3;
 mod fmi2;
+pub mod fmi3;
 pub mod instance;
 pub mod location;
 pub mod state;

@@ -7,8 +7,10 @@
 //!
 //! * [`variables`] — the declarative variable tables and the parameter set;
 //! * [`guid`] — the content-derived GUID;
-//! * [`api`] — the exported FMI 2.0 functions and the log categories.
+//! * [`api`] — the exported FMI functions and the log categories;
+//! * [`fmi3`] — the FMI 3.0 view of a table: array variables, `time`, input derivatives.
 
 pub mod api;
+pub mod fmi3;
 pub mod guid;
 pub mod variables;

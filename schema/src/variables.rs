@@ -319,7 +319,7 @@ pub fn is_tunable(config: Option<(&'static str, Option<usize>)>) -> bool {
 }
 
 /// Unit names and their SI base-unit exponents (kg, m, s, A, K, mol, cd, rad).
-pub const UNITS: [(&str, [i32; 8]); 18] = [
+pub const UNITS: [(&str, [i32; 8]); 20] = [
     ("rad", [0, 0, 0, 0, 0, 0, 0, 1]),
     ("m/s2", [0, 1, -2, 0, 0, 0, 0, 0]),
     ("rad/s2", [0, 0, -2, 0, 0, 0, 0, 1]),
@@ -338,6 +338,8 @@ pub const UNITS: [(&str, [i32; 8]); 18] = [
     ("Pa", [1, -1, -2, 0, 0, 0, 0, 0]),
     ("1", [0, 0, 0, 0, 0, 0, 0, 0]),
     ("s", [0, 0, 1, 0, 0, 0, 0, 0]),
+    ("N/s", [1, 1, -3, 0, 0, 0, 0, 0]),
+    ("N.m/s", [1, 2, -3, 0, 0, 0, 0, 0]),
 ];
 
 /// The unit engineers read a quantity in: (unit, display unit, factor),

@@ -43,7 +43,10 @@ fn start_text(s: &Start) -> Option<String> {
     }
 }
 
-fn fragment(indent: usize, f: impl FnOnce(&mut Writer<Vec<u8>>) -> std::io::Result<()>) -> Result<String, String> {
+pub(crate) fn fragment(
+    indent: usize,
+    f: impl FnOnce(&mut Writer<Vec<u8>>) -> std::io::Result<()>,
+) -> Result<String, String> {
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     f(&mut w).map_err(|e| e.to_string())?;
     let text = String::from_utf8(w.into_inner()).map_err(|e| e.to_string())?;
@@ -52,10 +55,17 @@ fn fragment(indent: usize, f: impl FnOnce(&mut Writer<Vec<u8>>) -> std::io::Resu
 }
 
 fn unit_definitions(table: &[Variable]) -> Result<String, String> {
+    let used: Vec<&str> = table.iter().filter_map(|v| v.unit).collect();
+    unit_definitions_of(&used)
+}
+
+/// `UnitDefinitions` with the units of `used` (the same element in FMI 2.0
+/// and FMI 3.0).
+pub(crate) fn unit_definitions_of(used: &[&str]) -> Result<String, String> {
     fragment(2, |w| {
         w.write_event(Event::Start(BytesStart::new("UnitDefinitions")))?;
         for (name, exp) in UNITS {
-            if !table.iter().any(|v| v.unit == Some(name)) {
+            if !used.contains(&name) {
                 continue;
             }
             w.write_event(Event::Start(BytesStart::new("Unit").with_attributes([("name", name)])))?;
@@ -85,7 +95,7 @@ fn unit_definitions(table: &[Variable]) -> Result<String, String> {
     })
 }
 
-fn log_categories() -> Result<String, String> {
+pub(crate) fn log_categories() -> Result<String, String> {
     fragment(2, |w| {
         w.write_event(Event::Start(BytesStart::new("LogCategories")))?;
         for (name, description) in LOG_CATEGORIES {
@@ -289,7 +299,7 @@ fn model_structure(kind: ModelKind, p: &Params, table: &[Variable]) -> Result<St
     })
 }
 
-fn escape_attr(s: &str) -> String {
+pub(crate) fn escape_attr(s: &str) -> String {
     quick_xml::escape::escape(s).into_owned()
 }
 
@@ -338,12 +348,12 @@ pub fn render(
     Ok(out)
 }
 
-fn html(s: &str) -> String {
+pub(crate) fn html(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
 /// What FMU `kind` models, as HTML paragraphs.
-fn models(kind: ModelKind) -> &'static str {
+pub(crate) fn models(kind: ModelKind) -> &'static str {
     match kind {
         ModelKind::MultiDimIsolator => {
             r#"<p>A rigid source (solid cylinder) at its centre of mass c stands on six limbs, each a massless spring ∥ damper between a
@@ -381,9 +391,9 @@ carry mass — every joint needs a positive mass while the residual flexibility 
 /// What each FMI 2.0 platform folder holds, for the documentation.
 fn platform_text(folder: &str) -> &'static str {
     match folder {
-        "linux64" => "x86-64 Linux with any glibc at least as new as the newest symbol version the binary needs",
-        "win64" => "x86-64 Windows 10 and later (only DLLs that ship with Windows; no runtime DLLs beside it)",
-        "darwin64" => "macOS 11 and later (a universal binary: Intel and Apple silicon); built and checked (architectures, exports, imports from libSystem only) but not run by the project's tests",
+        "linux64" | "x86_64-linux" => "x86-64 Linux with any glibc at least as new as the newest symbol version the binary needs",
+        "win64" | "x86_64-windows" => "x86-64 Windows 10 and later (only DLLs that ship with Windows; no runtime DLLs beside it)",
+        "darwin64" | "x86_64-darwin" | "aarch64-darwin" => "macOS 11 and later (a universal binary: Intel and Apple silicon); built and checked (architectures, exports, imports from libSystem only) but not run by the project's tests",
         _ => "",
     }
 }

@@ -14,6 +14,7 @@ mod archive;
 mod cosim;
 mod demo;
 mod description;
+mod description3;
 mod package;
 mod platforms;
 mod ssp;

@@ -8,10 +8,11 @@
 
 use crate::archive::{write_atomically, zip_bytes};
 use crate::description;
+use crate::description3;
 use crate::platforms::{self, Cross, Platform};
 use crate::ssp;
 use fmi_harness::binaries;
-use fmu_schema::api::EXPORTED;
+use fmu_schema::api::{EXPORTED, EXPORTED3};
 use fmu_schema::guid::guid_of;
 use fmu_schema::variables::{table_with, ModelKind, EXCITED_CONTENT, EXCITED_RESOURCE};
 use isolator_model::IsolatorConfig;
@@ -93,8 +94,14 @@ pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets) -> Resu
     let date = iso8601(epoch);
     let out_dir = root.join("target/fmu");
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    let template3_path = root.join("modelDescription-template/modelDescription3.xml.in");
+    let template3 = std::fs::read_to_string(&template3_path)
+        .map_err(|e| format!("cannot read {}: {e}", template3_path.display()))?;
+    let out3 = out_dir.join("fmi3");
+    std::fs::create_dir_all(&out3).map_err(|e| format!("cannot create {}: {e}", out3.display()))?;
     let mut built = Vec::new();
     let mut archives = Vec::new();
+    let mut archives3 = Vec::new();
     let mut source_binaries = None;
     for kind in ModelKind::ALL {
         let (b, bytes, compiled) = build_one(
@@ -107,6 +114,14 @@ pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets) -> Resu
             (&date, epoch),
             targets,
         )?;
+        let fmu3 = out3.join(format!("{}.fmu", kind.identifier()));
+        let sources = (&config, config_text.as_str(), config_path.as_path());
+        let mut bytes3 = pack3(kind, sources, &template3, &date, &compiled, false, Some(&fmu3))?;
+        if kind == ModelKind::RigidSource {
+            // the FMI 3.0 system's source carries the excitation itself
+            bytes3 = pack3(kind, sources, &template3, &date, &compiled, true, None)?;
+        }
+        archives3.push((kind, bytes3));
         built.push(b);
         archives.push((kind, bytes));
         if kind == ModelKind::RigidSource {
@@ -132,6 +147,8 @@ pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets) -> Resu
     }
     let ssp_bytes = ssp::archive(&config, &archives, &date, true)?;
     write_atomically(&out_dir.join("IsolatorSystemExcited.ssp"), &ssp_bytes)?;
+    let ssp3 = ssp::archive3(&config, &archives3, &date)?;
+    write_atomically(&out3.join("IsolatorSystem.ssp"), &ssp3)?;
     Ok(built)
 }
 
@@ -192,7 +209,8 @@ fn compile(root: &Path, kind: ModelKind, epoch: i64, targets: &Targets) -> Resul
         platforms::stamp(platform, &mut binary, epoch)?;
         // never pack a binary an importer could not load
         let floor = (platform == Platform::Linux64 && targets.cross.is_some()).then_some(platforms::GLIBC_FLOOR);
-        let summary = binaries::check(platform.folder(), &binary, &EXPORTED, floor)
+        let exports: Vec<&str> = EXPORTED.iter().chain(&EXPORTED3).copied().collect();
+        let summary = binaries::check(platform.folder(), &binary, &exports, floor)
             .map_err(|e| format!("{id}: the {} binary is not fit to ship: {e}", platform.folder()))?;
         out.push((platform, binary, summary));
     }
@@ -257,6 +275,55 @@ fn pack(
         },
         bytes,
     ))
+}
+
+/// Packs the FMI 3.0 FMU `kind` from the same binaries (each in the FMI 3.0
+/// platform folders it serves); writes it to `write` if given; returns
+/// its bytes.
+fn pack3(
+    kind: ModelKind,
+    (config, config_text, config_path): (&IsolatorConfig, &str, &Path),
+    template: &str,
+    date: &str,
+    compiled: &Compiled,
+    excited: bool,
+    write: Option<&Path>,
+) -> Result<Vec<u8>, String> {
+    let id = kind.identifier();
+    let (params, table) = table_with(kind, config, excited)
+        .map_err(|e| format!("{}: this isolator cannot be the FMU {id}: {e}", config_path.display()))?;
+    let elements = fmu_schema::fmi3::element_table(&table);
+    let token = guid_of(kind, &elements);
+    let xml = description3::render3(template, kind, &params, &table, &token, date)?;
+    let mut listed: Vec<(&str, &str)> = Vec::new();
+    let mut entries: Vec<(String, &[u8], u32)> = vec![("modelDescription.xml".into(), xml.as_bytes(), 0o644)];
+    for (platform, binary, summary) in compiled {
+        for folder in platform.fmi3_folders() {
+            entries.push((
+                format!("binaries/{folder}/{id}.{}", platform.extension()),
+                binary,
+                0o755,
+            ));
+            listed.push((folder, summary));
+        }
+    }
+    let docs = description3::documentation3(kind, &table, &token, &config.name, &listed);
+    entries.push(("documentation/index.html".into(), docs.as_bytes(), 0o644));
+    entries.push(("resources/config.toml".into(), config_text.as_bytes(), 0o644));
+    let defaults = format!(
+        "# the internal excitation's amplitudes default to the config's ([excitation] amplitude)\n{EXCITED_CONTENT}\n"
+    );
+    if excited {
+        entries.push((format!("resources/{EXCITED_RESOURCE}"), defaults.as_bytes(), 0o644));
+    }
+    let bytes = zip_bytes(&entries)?;
+    if let Some(path) = write {
+        write_atomically(path, &bytes)?;
+        if kind == ModelKind::MultiDimIsolator {
+            std::fs::write(path.with_file_name("modelDescription.xml"), &xml).map_err(|e| e.to_string())?;
+        }
+    }
+    Ok(bytes)
 }
 
 #[cfg(test)]

@@ -47,6 +47,17 @@ impl Platform {
         }
     }
 
+    /// The folders under `binaries/` of an FMI 3.0 archive that carry this
+    /// platform's binary (FMI 3.0 §2.5: `<arch>-<sys>`); the universal
+    /// macOS binary serves both of its architectures.
+    pub fn fmi3_folders(self) -> &'static [&'static str] {
+        match self {
+            Platform::Linux64 => &["x86_64-linux"],
+            Platform::Win64 => &["x86_64-windows"],
+            Platform::Darwin64 => &["x86_64-darwin", "aarch64-darwin"],
+        }
+    }
+
     /// The shared-library extension.
     pub fn extension(self) -> &'static str {
         match self {

@@ -259,3 +259,164 @@ pub fn archive(
     }
     zip_bytes(&entries)
 }
+
+/// The system outputs of the FMI 3.0 system: (system connector, its
+/// dimension, component, component array, the component element of each
+/// system element as 1-based indices), named as `MultiDimIsolator`'s FMI 3.0
+/// arrays.
+pub type Output3 = (&'static str, usize, &'static str, &'static str, Vec<Vec<usize>>);
+
+/// [`system_outputs`] for the FMI 3.0 system.
+pub fn system_outputs3() -> Vec<Output3> {
+    let same = |n: usize| (1..=n).map(|i| vec![i]).collect::<Vec<_>>();
+    let z_of = |n: usize| (1..=n).map(|i| vec![i, 3]).collect::<Vec<_>>();
+    vec![
+        ("source.v", 3, "source", "source.v", same(3)),
+        ("source.w", 3, "source", "source.w", same(3)),
+        ("limb.f", 6, "mount", "limb.f", same(6)),
+        ("joint.v", 6, "plate", "bottom.v", z_of(6)),
+        ("joint.F", 6, "mount", "bottom.F", z_of(6)),
+    ]
+}
+
+/// `IsolatorSystem.ssp` of the FMI 3.0 components (SSP 2.0: array
+/// connectors, `ssc:Float64`, element-wise connections by indices). The
+/// source is the variant whose defaults carry the config's excitation
+/// (resources/defaults.toml), so the system needs no parameter set.
+pub fn archive3(config: &IsolatorConfig, archives: &[(ModelKind, Vec<u8>)], date: &str) -> Result<Vec<u8>, String> {
+    use fmu_schema::fmi3::{table3, Role};
+    let mut comps = Vec::new();
+    for (name, kind) in COMPONENTS {
+        let (_, rows) = table_with(kind, config, kind == ModelKind::RigidSource).map_err(|e| e.to_string())?;
+        let t3 = table3(&rows);
+        comps.push((name, kind, rows, t3));
+    }
+    let dims_text = |dims: &[usize], pad: &str| -> String {
+        dims.iter()
+            .map(|d| format!("{pad}  <ssc:Dimension size=\"{d}\"/>\n"))
+            .collect()
+    };
+    let mut s = String::new();
+    s.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    s.push_str(&format!(
+        "<ssd:SystemStructureDescription xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
+xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" version=\"2.0\" name=\"IsolatorSystem\" \
+description=\"{}\" generationTool=\"isolator xtask {}\" generationDateAndTime=\"{date}\">\n",
+        escape(format!(
+            "The multi-DIM isolator ({}) as three FMI 3.0 FMUs: RigidSource on IsolatorMount on PlateFoundation; the \
+             source FMU's own defaults carry the excitation",
+            config.name
+        )),
+        env!("CARGO_PKG_VERSION")
+    ));
+    s.push_str("  <ssd:System name=\"IsolatorSystem\">\n    <ssd:Connectors>\n");
+    let source = &comps[0];
+    for v in source
+        .3
+        .vars
+        .iter()
+        .filter(|v| v.role == Role::Rows && matches!(source.2[v.rows[0]].slot, Slot::Input(k) if k >= 9))
+    {
+        s.push_str(&format!(
+            "      <ssd:Connector name=\"{}\" kind=\"input\" description=\"{}\"><ssc:Float64 unit=\"{}\"/>\n{}      </ssd:Connector>\n",
+            escape(&v.name),
+            escape(&v.description),
+            source.2[v.rows[0]].unit.unwrap_or("1"),
+            dims_text(&v.dims, "      ")
+        ));
+    }
+    let outputs = system_outputs3();
+    for (name, n, element, from, _) in &outputs {
+        let (_, _, rows, t3) = comps.iter().find(|c| c.0 == *element).ok_or("no such element")?;
+        let v = t3
+            .vars
+            .iter()
+            .find(|v| v.name == *from)
+            .ok_or_else(|| format!("{element} has no {from}"))?;
+        s.push_str(&format!(
+            "      <ssd:Connector name=\"{name}\" kind=\"output\" description=\"{}\"><ssc:Float64 unit=\"{}\"/>\n{}      </ssd:Connector>\n",
+            escape(format!("{} ({element}.{from})", v.description)),
+            rows[v.rows[0]].unit.unwrap_or("1"),
+            dims_text(&[*n], "      ")
+        ));
+    }
+    s.push_str("    </ssd:Connectors>\n    <ssd:Elements>\n");
+    for (name, kind, rows, t3) in &comps {
+        s.push_str(&format!(
+            "      <ssd:Component name=\"{name}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{}.fmu\">\n        <ssd:Connectors>\n",
+            kind.identifier()
+        ));
+        for v in t3.vars.iter().filter(|v| v.role != Role::Time) {
+            let r = &rows[v.rows[0]];
+            let kind = match (v.role, r.causality) {
+                (Role::InputRates, _) | (_, Causality::Input) => "input",
+                (_, Causality::Output) => "output",
+                _ => continue,
+            };
+            let unit = match v.role {
+                Role::InputRates => r.unit.map(fmu_schema::fmi3::rate_unit),
+                _ => r.unit,
+            };
+            let unit = unit
+                .filter(|u| !u.is_empty())
+                .map(|u| format!(" unit=\"{u}\""))
+                .unwrap_or_default();
+            s.push_str(&format!(
+                "          <ssd:Connector name=\"{}\" kind=\"{kind}\"><ssc:Float64{unit}/>\n{}          </ssd:Connector>\n",
+                escape(&v.name),
+                dims_text(&v.dims, "          ")
+            ));
+        }
+        s.push_str("        </ssd:Connectors>\n      </ssd:Component>\n");
+    }
+    s.push_str("    </ssd:Elements>\n    <ssd:Connections>\n");
+    // every (non-derivative) input array from the output array of the same
+    // name in another component, or from the system's input
+    for (to, _, rows, t3) in &comps {
+        for v in t3
+            .vars
+            .iter()
+            .filter(|v| v.role == Role::Rows && rows[v.rows[0]].causality == Causality::Input)
+        {
+            let from: Vec<&str> = comps
+                .iter()
+                .filter(|c| {
+                    c.0 != *to
+                        && c.3.vars.iter().any(|w| {
+                            w.name == v.name && w.role == Role::Rows && c.2[w.rows[0]].causality == Causality::Output
+                        })
+                })
+                .map(|c| c.0)
+                .collect();
+            let start = match (from.as_slice(), v.name.starts_with("source.")) {
+                ([], true) => String::new(),
+                ([one], false) => format!(" startElement=\"{one}\""),
+                _ => return Err(format!("input {to}.{} has {} sources", v.name, from.len())),
+            };
+            s.push_str(&format!(
+                "      <ssd:Connection{start} startConnector=\"{0}\" endElement=\"{to}\" endConnector=\"{0}\"/>\n",
+                escape(&v.name)
+            ));
+        }
+    }
+    for (name, _, element, from, elements) in &outputs {
+        for (i, idx) in elements.iter().enumerate() {
+            let idx: Vec<String> = idx.iter().map(|k| k.to_string()).collect();
+            s.push_str(&format!(
+                "      <ssd:Connection startElement=\"{element}\" startConnector=\"{from}\" startIndices=\"{}\" endConnector=\"{name}\" endIndices=\"{}\"/>\n",
+                idx.join(" "),
+                i + 1
+            ));
+        }
+    }
+    s.push_str("    </ssd:Connections>\n  </ssd:System>\n  <ssd:DefaultExperiment startTime=\"0\" stopTime=\"1\"/>\n</ssd:SystemStructureDescription>\n");
+    let mut entries: Vec<(String, &[u8], u32)> = vec![("SystemStructure.ssd".into(), s.as_bytes(), 0o644)];
+    for (_, kind) in COMPONENTS {
+        let (_, bytes) = archives
+            .iter()
+            .find(|(k, _)| *k == kind)
+            .ok_or_else(|| format!("{} was not built", kind.identifier()))?;
+        entries.push((format!("resources/{}.fmu", kind.identifier()), bytes, 0o644));
+    }
+    zip_bytes(&entries)
+}
