@@ -28,6 +28,7 @@ pub const MODEL_EXCHANGE: i32 = 0;
 /// fmuType fmi2CoSimulation.
 pub const CO_SIMULATION: i32 = 1;
 
+pub mod fmi3;
 pub mod integrate;
 
 pub mod binaries;
