@@ -234,3 +234,51 @@ fn the_120_hz_case_gives_the_same_numbers_on_every_platform() {
         assert!(worst <= 1e-12, "{PLATFORM} and {other} differ by {worst:e}");
     }
 }
+
+/// The FMI 2.0 folder whose binary an FMI 3.0 folder carries.
+fn fmi2_folder(fmi3: &str) -> &'static str {
+    match fmi3 {
+        "x86_64-linux" => "linux64",
+        "x86_64-windows" => "win64",
+        "x86_64-darwin" | "aarch64-darwin" => "darwin64",
+        other => panic!("unexpected FMI 3.0 platform folder {other}"),
+    }
+}
+
+#[test]
+fn the_fmi3_archives_carry_the_fmi2_binaries_which_export_both_apis() {
+    let required: Vec<String> = required_platforms();
+    for id in ["MultiDimIsolator", "IsolatorMount", "RigidSource", "PlateFoundation"] {
+        let a3 = std::fs::read(fmi_harness::fmi3::built3(&format!("{id}.fmu"))).expect("run `cargo xtask fmu`");
+        let a2 = std::fs::read(built(&format!("{id}.fmu"))).unwrap();
+        let (f3, f2) = (entries(&a3), entries(&a2));
+        let mut folders = Vec::new();
+        for (name, data) in &f3 {
+            let Some(rest) = name.strip_prefix("binaries/") else {
+                continue;
+            };
+            let (folder, file) = rest.split_once('/').unwrap();
+            let old = fmi2_folder(folder);
+            let twin = f2
+                .iter()
+                .find(|(n, _)| n == &format!("binaries/{old}/{file}"))
+                .unwrap_or_else(|| panic!("{id}: {name} has no FMI 2.0 twin"));
+            assert!(twin.1 == *data, "{id}: {name} is not the FMI 2.0 binary {old}/{file}");
+            let both: Vec<&str> = EXPORTED.iter().chain(&isolator_fmu::ffi::EXPORTED3).copied().collect();
+            assert_eq!(both.len(), 44 + 75);
+            binaries::check(old, data, &both, None).unwrap_or_else(|e| panic!("{id} {name}: {e}"));
+            folders.push(old.to_string());
+        }
+        for p in &required {
+            assert!(folders.contains(p), "{id}: the FMI 3.0 archive carries no {p} binary");
+        }
+        if folders.iter().any(|f| f == "darwin64") {
+            for arch in ["x86_64-darwin", "aarch64-darwin"] {
+                assert!(
+                    f3.iter().any(|(n, _)| n.starts_with(&format!("binaries/{arch}/"))),
+                    "{id}: no {arch} folder"
+                );
+            }
+        }
+    }
+}

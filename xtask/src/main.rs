@@ -117,9 +117,17 @@ fn fmu(args: &[String]) -> Result<package::Built, String> {
     }
     println!("built target/fmu/IsolatorSystem.ssp (RigidSource, IsolatorMount, PlateFoundation)");
     println!("built target/fmu/IsolatorSystemExcited.ssp (the same, the excitation in the source FMU's own defaults)");
+    println!(
+        "built target/fmu/fmi3/{{MultiDimIsolator,IsolatorMount,RigidSource,PlateFoundation}}.fmu (FMI 3.0, the same \
+         binaries) and target/fmu/fmi3/IsolatorSystem.ssp (SSP 2.0)"
+    );
     if let Some(b) = built.first() {
         for (p, summary) in &b.platforms {
-            println!("  binaries/{}: {summary}", p.folder());
+            println!(
+                "  binaries/{} (FMI 3.0: {}): {summary}",
+                p.folder(),
+                p.fmi3_folders().join(", ")
+            );
         }
     }
     if let Some(n) = note {
