@@ -468,6 +468,10 @@ impl Fmu3 {
     }
 }
 
+/// An FMU state handle (fmi3FMUState), owned by the instance that made it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FmuState3(*mut c_void);
+
 /// What fmi3DoStep returned.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Step {
@@ -605,21 +609,23 @@ impl Instance3<'_> {
         x != 0
     }
 
-    pub fn get_state(&self) -> *mut c_void {
+    pub fn get_state(&self) -> FmuState3 {
         let mut s = std::ptr::null_mut();
         assert_eq!(unsafe { (self.fmu.fns.fmi3GetFMUState)(self.c, &mut s) }, 0);
-        s
+        FmuState3(s)
     }
 
-    pub fn set_state(&self, s: *mut c_void) -> i32 {
-        unsafe { (self.fmu.fns.fmi3SetFMUState)(self.c, s) }
+    pub fn set_state(&self, s: FmuState3) -> i32 {
+        unsafe { (self.fmu.fns.fmi3SetFMUState)(self.c, s.0) }
     }
 
-    pub fn free_state(&self, mut s: *mut c_void) -> i32 {
-        unsafe { (self.fmu.fns.fmi3FreeFMUState)(self.c, &mut s) }
+    pub fn free_state(&self, s: FmuState3) -> i32 {
+        let mut p = s.0;
+        unsafe { (self.fmu.fns.fmi3FreeFMUState)(self.c, &mut p) }
     }
 
-    pub fn serialize(&self, s: *mut c_void) -> Vec<u8> {
+    pub fn serialize(&self, s: FmuState3) -> Vec<u8> {
+        let s = s.0;
         let mut n = 0;
         assert_eq!(
             unsafe { (self.fmu.fns.fmi3SerializedFMUStateSize)(self.c, s, &mut n) },
@@ -633,10 +639,10 @@ impl Instance3<'_> {
         b
     }
 
-    pub fn deserialize(&self, b: &[u8]) -> Result<*mut c_void, i32> {
+    pub fn deserialize(&self, b: &[u8]) -> Result<FmuState3, i32> {
         let mut s = std::ptr::null_mut();
         match unsafe { (self.fmu.fns.fmi3DeserializeFMUState)(self.c, b.as_ptr(), b.len(), &mut s) } {
-            0 => Ok(s),
+            0 => Ok(FmuState3(s)),
             e => Err(e),
         }
     }

@@ -365,7 +365,7 @@ fn adjoint_derivatives_are_the_transpose_of_the_directional_ones_and_these_are_f
     let scale = max_abs(&y0).max(1.0);
     for c in 0..6 {
         let d = 1e-3;
-        let mut u = vec![0.0; 6];
+        let mut u = [0.0; 6];
         u[c] = d;
         assert_eq!(i3.set_f64(&[("source.F", &u[..3]), ("source.M", &u[3..])]), OK);
         let yp = i3.get_f64(&["limb.f", "source.v", "power.in"]);
@@ -584,7 +584,6 @@ fn bad_input_is_refused_naming_the_element_and_the_reason() {
         .expect("refused");
     assert!(log.iter().any(|m| m.message.contains("instantiationToken")), "{log:?}");
     let i = fmu.instantiate("bad", &token, false, false).unwrap();
-    assert_eq!(i.fmu.fns.fmi3GetVersion as usize != 0, true);
     let version = unsafe { std::ffi::CStr::from_ptr((fmu.fns.fmi3GetVersion)()) };
     assert_eq!(version.to_str(), Ok("3.0"));
     i.assert_error_naming(i.do_step(0.0, 1e-3).status, &["fmi3DoStep", "Illegal call sequence"]);
