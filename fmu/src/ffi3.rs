@@ -22,10 +22,26 @@ use std::panic::catch_unwind;
 pub(crate) struct Instance3 {
     inst: Instance,
     t3: Table3,
+    /// Per FMI 3.0 variable: its rows as FMI 2.0 value references.
+    rows32: Vec<Vec<u32>>,
+    /// Per FMI 3.0 variable: the input slot of each row (inputs only).
+    slots: Vec<Vec<usize>>,
+    /// Buffers of the set calls, kept so that a set allocates nothing.
+    scratch: Scratch,
     /// fmi3InstantiateCoSimulation's eventModeUsed.
     event_mode_used: bool,
     /// fmi3InstantiateCoSimulation's earlyReturnAllowed.
     early_return_allowed: bool,
+}
+
+/// Buffers reused by fmi3SetFloat64.
+#[derive(Default)]
+struct Scratch {
+    rows: Vec<u32>,
+    values: Vec<f64>,
+    rate_rows: Vec<u32>,
+    rate_values: Vec<f64>,
+    orders: Vec<i32>,
 }
 
 impl Host for Instance3 {
@@ -88,14 +104,37 @@ fn with3_on(
     })
 }
 
-/// Where the values of one variable of a get or set call go.
-enum Part {
-    Time,
-    Rows(Vec<u32>),
-    Rates(Vec<usize>),
-}
-
 impl Instance3 {
+    fn new(inst: Instance, t3: Table3, (event_mode_used, early_return_allowed): (bool, bool)) -> Self {
+        let rows32 = t3
+            .vars
+            .iter()
+            .map(|v| v.rows.iter().map(|r| *r as u32).collect())
+            .collect();
+        let slots = t3
+            .vars
+            .iter()
+            .map(|v| {
+                v.rows
+                    .iter()
+                    .map(|r| match inst.table()[*r].slot {
+                        Slot::Input(k) => k,
+                        _ => usize::MAX,
+                    })
+                    .collect()
+            })
+            .collect();
+        Instance3 {
+            inst,
+            t3,
+            rows32,
+            slots,
+            event_mode_used,
+            early_return_allowed,
+            scratch: Scratch::default(),
+        }
+    }
+
     fn var(&self, function: &str, vr: u32) -> Result<&Var3, FmiError> {
         self.t3
             .vars
@@ -110,10 +149,9 @@ impl Instance3 {
         }
     }
 
-    /// The parts of `vrs` (each of type `kind`), and their total number of
-    /// values, which must be `n_values`.
-    fn parts(&self, function: &str, vrs: &[u32], kind: Kind, n_values: usize) -> Result<Vec<Part>, FmiError> {
-        let mut parts = Vec::with_capacity(vrs.len());
+    /// Checks that every variable of `vrs` exists and is of type `kind`,
+    /// and that they have `n_values` values in all.
+    fn check(&self, function: &str, vrs: &[u32], kind: Kind, n_values: usize) -> Result<(), FmiError> {
         let mut total = 0;
         for vr in vrs {
             let v = self.var(function, *vr)?;
@@ -127,19 +165,6 @@ impl Instance3 {
                 )));
             }
             total += v.len();
-            parts.push(match v.role {
-                Role::Time => Part::Time,
-                Role::Rows => Part::Rows(v.rows.iter().map(|r| *r as u32).collect()),
-                Role::InputRates => Part::Rates(
-                    v.rows
-                        .iter()
-                        .map(|r| match self.inst.table()[*r].slot {
-                            Slot::Input(k) => k,
-                            _ => unreachable!("rates are of inputs"),
-                        })
-                        .collect(),
-                ),
-            });
         }
         if total != n_values {
             return Err(FmiError::error(format!(
@@ -147,7 +172,7 @@ impl Instance3 {
                 vrs.len()
             )));
         }
-        Ok(parts)
+        Ok(())
     }
 
     /// The rows (FMI 2.0 value references) of `vrs`, in serialization order.
@@ -158,83 +183,78 @@ impl Instance3 {
             if v.role != Role::Rows {
                 return Err(FmiError::error(format!("{function}: {} cannot be used here", v.name)));
             }
-            rows.extend(v.rows.iter().map(|r| *r as u32));
+            rows.extend(&self.rows32[*vr as usize]);
         }
         Ok(rows)
     }
 
+    /// fmi3GetFloat64, variable by variable into `values` (no allocation).
     fn get_float64(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmiError> {
         const F: &str = "fmi3GetFloat64";
-        let parts = self.parts(F, vrs, Kind::Real, values.len())?;
-        let rows: Vec<u32> = parts
-            .iter()
-            .flat_map(|p| match p {
-                Part::Rows(r) => r.clone(),
-                _ => vec![],
-            })
-            .collect();
-        let mut got = vec![0.0; rows.len()];
-        self.inst.get_real(&rows, &mut got)?;
-        let (mut pos, mut next) = (0, got.into_iter());
-        for p in &parts {
-            match p {
-                Part::Time => {
-                    values[pos] = self.inst.time();
-                    pos += 1;
-                }
-                Part::Rows(r) => {
-                    for _ in r {
-                        values[pos] = next.next().expect("one per row");
-                        pos += 1;
-                    }
-                }
-                Part::Rates(ks) => {
-                    for k in ks {
-                        values[pos] = self.inst.input_rates()[*k];
-                        pos += 1;
+        self.check(F, vrs, Kind::Real, values.len())?;
+        let mut pos = 0;
+        for vr in vrs {
+            let k = *vr as usize;
+            let n = self.t3.vars[k].len();
+            let out = &mut values[pos..pos + n];
+            match self.t3.vars[k].role {
+                Role::Time => out[0] = self.inst.time(),
+                Role::Rows => self.inst.get_real(&self.rows32[k], out)?,
+                Role::InputRates => {
+                    for (o, slot) in out.iter_mut().zip(&self.slots[k]) {
+                        *o = self.inst.input_rates()[*slot];
                     }
                 }
             }
+            pos += n;
         }
         Ok(())
     }
 
+    /// fmi3SetFloat64: every value checked before any is stored (the
+    /// rows in one call of the instance, then the input derivatives).
     fn set_float64(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmiError> {
         const F: &str = "fmi3SetFloat64";
-        let parts = self.parts(F, vrs, Kind::Real, values.len())?;
-        let (mut rows, mut row_values): (Vec<u32>, Vec<f64>) = (Vec::new(), Vec::new());
-        let (mut rate_rows, mut rate_values): (Vec<u32>, Vec<f64>) = (Vec::new(), Vec::new());
+        self.check(F, vrs, Kind::Real, values.len())?;
+        let s = &mut self.scratch;
+        s.rows.clear();
+        s.values.clear();
+        s.rate_rows.clear();
+        s.rate_values.clear();
         let mut pos = 0;
-        for (p, vr) in parts.iter().zip(vrs) {
-            match p {
-                Part::Time => {
+        for vr in vrs {
+            let k = *vr as usize;
+            let v = &self.t3.vars[k];
+            let x = &values[pos..pos + v.len()];
+            match v.role {
+                Role::Time => {
                     return Err(FmiError::error(format!(
                         "{F}: time is the independent variable: it is set by fmi3EnterInitializationMode, fmi3DoStep \
                          or fmi3SetTime"
                     )))
                 }
-                Part::Rows(r) => {
-                    rows.extend(r);
-                    row_values.extend(&values[pos..pos + r.len()]);
-                    pos += r.len();
+                Role::Rows => {
+                    s.rows.extend(&self.rows32[k]);
+                    s.values.extend(x);
                 }
-                Part::Rates(ks) => {
-                    let v = &self.t3.vars[*vr as usize];
-                    rate_rows.extend(v.rows.iter().map(|r| *r as u32));
-                    rate_values.extend(&values[pos..pos + ks.len()]);
-                    pos += ks.len();
+                Role::InputRates => {
+                    if let Some((e, bad)) = x.iter().enumerate().find(|(_, d)| !d.is_finite()) {
+                        return Err(FmiError::error(format!(
+                            "{F}: {} = {bad}: must be finite",
+                            fmu_schema::fmi3::element_name(v, e)
+                        )));
+                    }
+                    s.rate_rows.extend(&self.rows32[k]);
+                    s.rate_values.extend(x);
                 }
             }
+            pos += v.len();
         }
-        if let Some(x) = rate_values.iter().find(|x| !x.is_finite()) {
-            return Err(FmiError::error(format!(
-                "{F}: an input derivative is {x}: must be finite"
-            )));
-        }
-        self.inst.set_real(&rows, &row_values)?;
-        if !rate_rows.is_empty() {
-            let orders = vec![1; rate_rows.len()];
-            self.inst.set_input_derivatives(&rate_rows, &orders, &rate_values)?;
+        self.inst.set_real(&s.rows, &s.values)?;
+        if !s.rate_rows.is_empty() {
+            s.orders.resize(s.rate_rows.len(), 1);
+            self.inst
+                .set_input_derivatives(&s.rate_rows, &s.orders[..s.rate_rows.len()], &s.rate_values)?;
         }
         Ok(())
     }
@@ -272,24 +292,17 @@ unsafe fn instantiate(
         };
         match Instance::new_in(Api::Fmi3, interface, KIND, &name, &token, (&cfg.0, cfg.1), logger) {
             Ok(inst) => {
-                let t3 = table3(&variables_of(&inst));
-                Box::into_raw(Box::new(Instance3 {
+                let t3 = table3(&inst.rows());
+                Box::into_raw(Box::new(Instance3::new(
                     inst,
                     t3,
-                    event_mode_used,
-                    early_return_allowed,
-                })) as fmi3Instance
+                    (event_mode_used, early_return_allowed),
+                ))) as fmi3Instance
             }
             Err(e) => fail(e.message),
         }
     });
     r.unwrap_or(std::ptr::null_mut())
-}
-
-/// The instance's rows (their FMI 3.0 element names do not change the
-/// grouping, which reads the FMI 2.0 names): rebuilt from the defaults.
-fn variables_of(inst: &Instance) -> Vec<crate::variables::Variable> {
-    inst.rows()
 }
 
 #[no_mangle]
@@ -497,7 +510,7 @@ pub unsafe extern "C" fn fmi3GetInt32(
     with3(c, F, mask3::GET, |w| {
         let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
         let out = slice_mut(values, nValues, F, "values")?;
-        w.parts(F, vrs, Kind::Integer, nValues)?;
+        w.check(F, vrs, Kind::Integer, nValues)?;
         let rows = w.rows_of(F, vrs)?;
         w.inst.get_integer(&rows, out).map(ok)
     })
@@ -515,7 +528,7 @@ pub unsafe extern "C" fn fmi3SetInt32(
     with3(c, F, mask::SET_DISCRETE, |w| {
         let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
         let v = slice(values, nValues, F, "values")?;
-        w.parts(F, vrs, Kind::Integer, nValues)?;
+        w.check(F, vrs, Kind::Integer, nValues)?;
         let rows = w.rows_of(F, vrs)?;
         w.inst.set_integer(&rows, v).map(ok)
     })
@@ -533,7 +546,7 @@ pub unsafe extern "C" fn fmi3GetBoolean(
     with3(c, F, mask3::GET, |w| {
         let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
         let out = slice_mut(values, nValues, F, "values")?;
-        w.parts(F, vrs, Kind::Boolean, nValues)?;
+        w.check(F, vrs, Kind::Boolean, nValues)?;
         let rows = w.rows_of(F, vrs)?;
         let mut b = vec![false; rows.len()];
         w.inst.get_boolean(&rows, &mut b)?;
@@ -556,7 +569,7 @@ pub unsafe extern "C" fn fmi3SetBoolean(
     with3(c, F, mask::SET_DISCRETE, |w| {
         let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
         let v = slice(values, nValues, F, "values")?;
-        w.parts(F, vrs, Kind::Boolean, nValues)?;
+        w.check(F, vrs, Kind::Boolean, nValues)?;
         let rows = w.rows_of(F, vrs)?;
         let b: Vec<bool> = v.iter().map(|x| *x != 0).collect();
         w.inst.set_boolean(&rows, &b).map(ok)

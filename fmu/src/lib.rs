@@ -19,7 +19,7 @@
 
 pub mod engine;
 pub mod ffi;
-mod ffi3;
+pub mod ffi3;
 mod fmi2;
 pub mod fmi3;
 pub mod instance;

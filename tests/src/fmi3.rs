@@ -519,6 +519,13 @@ impl Instance3<'_> {
         self.take_log();
     }
 
+    /// fmi3SetDebugLogging.
+    pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> i32 {
+        let c: Vec<CString> = categories.iter().map(|s| CString::new(*s).unwrap()).collect();
+        let p: Vec<Str> = c.iter().map(|s| s.as_ptr()).collect();
+        unsafe { (self.fmu.fns.fmi3SetDebugLogging)(self.c, on as u8, p.len(), p.as_ptr()) }
+    }
+
     pub fn enter_init(&self, start: f64, stop: Option<f64>) -> i32 {
         unsafe {
             (self.fmu.fns.fmi3EnterInitializationMode)(self.c, 0, 0.0, start, stop.is_some() as u8, stop.unwrap_or(0.0))

@@ -635,3 +635,40 @@ fn bad_input_is_refused_naming_the_element_and_the_reason() {
     assert_eq!(i.get_i32("plate.nModes").len(), 1);
     assert!(!i.get_bool("excitation.startSteady"));
 }
+
+#[test]
+fn logging_speaks_fmi3_and_follows_the_categories() {
+    let fmu = load_built3("PlateFoundation", "log3");
+    let i = fmu.instantiate_cs("log").unwrap();
+    i.initialize(0.0);
+    assert_eq!(i.do_step(0.0, 1e-3).status, OK);
+    let log = i.take_log();
+    assert!(
+        log.iter()
+            .any(|m| m.category == "logEvents" && m.message.starts_with("fmi3InstantiateCoSimulation:")),
+        "{log:?}"
+    );
+    assert!(
+        log.iter()
+            .any(|m| m.message.starts_with("fmi3ExitInitializationMode: model assembled")),
+        "{log:?}"
+    );
+    i.assert_error_naming(
+        i.set_f64(&[("bottom.F", &[f64::INFINITY; 18])]),
+        &["bottom.F[1,1]", "finite"],
+    );
+    let all: Vec<String> = log.iter().map(|m| m.message.clone()).collect();
+    assert!(
+        all.iter().all(|m| !m.contains("fmi2")),
+        "FMI 2.0 words in an FMI 3.0 log: {all:?}"
+    );
+    // categories: off silences the events, never the errors
+    let i = fmu.instantiate_cs("quiet").unwrap();
+    assert_eq!(i.set_debug_logging(false, &[]), OK);
+    i.take_log();
+    i.initialize(0.0);
+    assert!(i.take_log().is_empty(), "events logged with logging off");
+    i.assert_error_naming(i.do_step(0.0, -1.0).status, &["fmi3DoStep", "communicationStepSize"]);
+    let i = fmu.instantiate_cs("cats").unwrap();
+    i.assert_error_naming(i.set_debug_logging(true, &["logNoSuch"]), &["logNoSuch", "logEvents"]);
+}
