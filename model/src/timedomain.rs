@@ -556,12 +556,74 @@ fn quad_form(P: &DMatrix<f64>, w: &[f64]) -> f64 {
     s
 }
 
-/// Real modal form of A from its real Schur form: eigenvectors of the
-/// quasi-triangular factor by back substitution, then `x = Q y`.
+/// The diagonal balancing of `A` (the classic row/column-norm iteration, in
+/// powers of two): `d` with `D⁻¹ A D` of comparable row and column norms.
+fn balance(A: &DMatrix<f64>) -> Vec<f64> {
+    let n = A.nrows();
+    let mut d = vec![1.0f64; n];
+    for _ in 0..100 {
+        let mut converged = true;
+        for i in 0..n {
+            let (mut c, mut r) = (0.0f64, 0.0f64);
+            for j in 0..n {
+                if j != i {
+                    c += (A[(j, i)] * d[i] / d[j]).abs();
+                    r += (A[(i, j)] * d[j] / d[i]).abs();
+                }
+            }
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let mut f = 1.0;
+            let (mut cc, rr) = (c, r);
+            while cc < rr / 2.0 {
+                cc *= 2.0;
+                f *= 2.0;
+            }
+            while cc >= rr * 2.0 {
+                cc /= 2.0;
+                f /= 2.0;
+            }
+            // scale only if it reduces the row plus column norm noticeably
+            if (c * f + r / f) < 0.95 * (c + r) {
+                d[i] *= f;
+                converged = false;
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+    d
+}
+
+/// Eigenvalues closer than this, relative to their size, are one eigenvalue
+/// of the modal form: the repeated poles of a symmetric mount, split only by
+/// rounding (amplified by the state matrix's non-normality: 1e-10 for
+/// mirror-symmetric hexapods on the paper's plate).
+const CLUSTER_REL: f64 = 1e-8;
+
+/// Real modal form of A from its real Schur form `A = Q S Qᵀ`: eigenvectors
+/// of the quasi-triangular S by back substitution, then `x = Q y`.
+///
+/// Adjacent diagonal blocks of S with (nearly) the same eigenvalue λ — a
+/// repeated pole — form a cluster C. Their individual eigenvectors are
+/// ill-determined (nearly parallel: the back substitution divides by the
+/// rounding-level gap), but the eigenspace is not: it is the null space of
+/// `C − λI`, whose orthonormal basis (the right singular vectors of the
+/// `m` smallest singular values, `m` the multiplicity) gives `m`
+/// well-conditioned modal vectors, all with the cluster's mean eigenvalue.
+/// A defective cluster (a Jordan block: `C − λI` of rank above `s − m`) is
+/// refused.
 pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<(Vec<Block>, DMatrix<f64>), Error> {
     let n = A.nrows();
-    let (Q, S) = nalgebra::linalg::Schur::new(A.clone()).unpack();
-    // diagonal blocks of S
+    // balanced first: B = D⁻¹ A D with D diagonal powers of two (exact), so
+    // that rounding is relative to B's rows and columns, not to the
+    // largest entry of A (stiff plate modes beside soft mount modes)
+    let d = balance(A);
+    let B = DMatrix::from_fn(n, n, |r, c| A[(r, c)] * d[c] / d[r]);
+    let (Q, S) = nalgebra::linalg::Schur::new(B).unpack();
+    // diagonal blocks of S and their eigenvalues (ω ≥ 0 for a pair)
     let mut starts: Vec<(usize, usize)> = Vec::new();
     let mut i = 0;
     while i < n {
@@ -573,90 +635,151 @@ pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<(Vec<Block>, DMatrix<f
             i += 1;
         }
     }
+    let eigen: Vec<C64> = starts
+        .iter()
+        .map(|&(k, size)| {
+            if size == 1 {
+                C64::new(S[(k, k)], 0.0)
+            } else {
+                let (a, b, c, d) = (S[(k, k)], S[(k, k + 1)], S[(k + 1, k)], S[(k + 1, k + 1)]);
+                let disc = 0.25 * (a - d) * (a - d) + b * c; // < 0 for a complex pair
+                C64::new(0.5 * (a + d), (-disc).max(0.0).sqrt())
+            }
+        })
+        .collect();
+    // clusters of adjacent blocks of one size and (nearly) one eigenvalue
+    let mut clusters: Vec<std::ops::Range<usize>> = Vec::new();
+    let mut b = 0;
+    while b < starts.len() {
+        let mut e = b + 1;
+        while e < starts.len()
+            && starts[e].1 == starts[b].1
+            && portable::norm(eigen[e] - eigen[b]) <= CLUSTER_REL * portable::norm(eigen[b]).max(1e-300)
+        {
+            e += 1;
+        }
+        clusters.push(b..e);
+        b = e;
+    }
     let scale = A.norm().max(1e-300);
+    let small = 1e-14 * scale;
+    let qc = Q.map(|x| C64::new(x, 0.0));
     let mut T = DMatrix::<f64>::zeros(n, n);
     let mut blocks = Vec::with_capacity(starts.len());
     let mut col = 0;
-    for (bi, &(k, size)) in starts.iter().enumerate() {
-        let (lambda, mut y) = if size == 1 {
-            let lam = C64::new(S[(k, k)], 0.0);
-            let mut y = DVector::<C64>::zeros(n);
-            y[k] = C64::new(1.0, 0.0);
-            (lam, y)
-        } else {
-            let (a, b, c, d) = (S[(k, k)], S[(k, k + 1)], S[(k + 1, k)], S[(k + 1, k + 1)]);
-            let half = 0.5 * (a + d);
-            let disc = 0.25 * (a - d) * (a - d) + b * c; // < 0 for a complex pair
-            let lam = C64::new(half, (-disc).max(0.0).sqrt());
-            let mut y = DVector::<C64>::zeros(n);
-            if b.abs() >= c.abs() {
-                y[k] = C64::new(b, 0.0);
-                y[k + 1] = lam - a;
+    for cl in clusters {
+        let (first, last) = (starts[cl.start], starts[cl.end - 1]);
+        let size = first.1;
+        let (c0, c1) = (first.0, last.0 + last.1);
+        let m = cl.len();
+        let lambda = eigen[cl.clone()].iter().fold(C64::new(0.0, 0.0), |acc, z| acc + z) / m as f64;
+        // the cluster's part of each eigenvector
+        let seeds: Vec<DVector<C64>> = if m == 1 {
+            let mut y = DVector::<C64>::zeros(c1 - c0);
+            if size == 1 {
+                y[0] = C64::new(1.0, 0.0);
             } else {
-                y[k] = lam - d;
-                y[k + 1] = C64::new(c, 0.0);
+                let k = c0;
+                let (a, b, c, d) = (S[(k, k)], S[(k, k + 1)], S[(k + 1, k)], S[(k + 1, k + 1)]);
+                if b.abs() >= c.abs() {
+                    y[0] = C64::new(b, 0.0);
+                    y[1] = lambda - a;
+                } else {
+                    y[0] = lambda - d;
+                    y[1] = C64::new(c, 0.0);
+                }
             }
-            (lam, y)
+            vec![y]
+        } else {
+            let s = c1 - c0;
+            let mut shifted = DMatrix::<C64>::from_fn(s, s, |r, c| C64::new(S[(c0 + r, c0 + c)], 0.0));
+            for d in 0..s {
+                shifted[(d, d)] -= lambda;
+            }
+            let norm = shifted.norm().max(1e-300);
+            let svd = shifted.svd(false, true);
+            let v_t = svd.v_t.as_ref().expect("asked for V");
+            // singular values in descending order: the last m span the eigenspace
+            let sv = &svd.singular_values;
+            if sv[s - m] > 1e3 * CLUSTER_REL * (norm + portable::norm(lambda)) {
+                return Err(Error::field(
+                    "",
+                    format!(
+                        "the time-domain model has a defective pole {:.6e} ± {:.6e}i (multiplicity {m}, not {m} \
+                         independent modes): it cannot be written in modal form; the frequency-domain model \
+                         (isolator case, sweep) is not affected",
+                        lambda.re, lambda.im
+                    ),
+                ));
+            }
+            (s - m..s)
+                .map(|r| DVector::from_fn(s, |c, _| v_t[(r, c)].conj()))
+                .collect()
         };
-        // back substitution through the blocks above
-        let small = 1e-14 * scale;
-        for &(j, sz) in starts[..bi].iter().rev() {
-            let mut r1 = C64::new(0.0, 0.0);
-            let mut r2 = C64::new(0.0, 0.0);
-            for m in j + sz..k + size {
-                r1 += S[(j, m)] * y[m];
-                if sz == 2 {
-                    r2 += S[(j + 1, m)] * y[m];
+        for seed in seeds {
+            let mut y = DVector::<C64>::zeros(n);
+            y.rows_mut(c0, c1 - c0).copy_from(&seed);
+            // back substitution through the blocks above the cluster
+            for &(j, sz) in starts[..cl.start].iter().rev() {
+                let mut r1 = C64::new(0.0, 0.0);
+                let mut r2 = C64::new(0.0, 0.0);
+                for mm in j + sz..c1 {
+                    r1 += S[(j, mm)] * y[mm];
+                    if sz == 2 {
+                        r2 += S[(j + 1, mm)] * y[mm];
+                    }
+                }
+                if sz == 1 {
+                    let mut piv = C64::new(S[(j, j)], 0.0) - lambda;
+                    if portable::norm(piv) < small {
+                        piv = C64::new(small, 0.0);
+                    }
+                    y[j] = -r1 / piv;
+                } else {
+                    let a = C64::new(S[(j, j)], 0.0) - lambda;
+                    let b = C64::new(S[(j, j + 1)], 0.0);
+                    let c = C64::new(S[(j + 1, j)], 0.0);
+                    let d = C64::new(S[(j + 1, j + 1)], 0.0) - lambda;
+                    let mut det = a * d - b * c;
+                    if portable::norm(det) < small * small {
+                        det = C64::new(small * small, 0.0);
+                    }
+                    y[j] = (-r1 * d + b * r2) / det;
+                    y[j + 1] = (-a * r2 + c * r1) / det;
+                }
+                // keep the magnitudes bounded
+                let mx = y.iter().map(|z| portable::norm(*z)).fold(0.0, f64::max);
+                if mx > 1e100 {
+                    y /= C64::new(mx, 0.0);
                 }
             }
-            if sz == 1 {
-                let mut piv = C64::new(S[(j, j)], 0.0) - lambda;
-                if portable::norm(piv) < small {
-                    piv = C64::new(small, 0.0);
+            let mut x = &qc * y;
+            for (r, v) in x.iter_mut().enumerate() {
+                *v *= d[r];
+            }
+            let norm = x.norm();
+            x /= C64::new(norm, 0.0);
+            if size == 1 {
+                for r in 0..n {
+                    T[(r, col)] = x[r].re;
                 }
-                y[j] = -r1 / piv;
+                blocks.push(Block::Real {
+                    offset: col,
+                    sigma: lambda.re,
+                });
+                col += 1;
             } else {
-                let a = C64::new(S[(j, j)], 0.0) - lambda;
-                let b = C64::new(S[(j, j + 1)], 0.0);
-                let c = C64::new(S[(j + 1, j)], 0.0);
-                let d = C64::new(S[(j + 1, j + 1)], 0.0) - lambda;
-                let mut det = a * d - b * c;
-                if portable::norm(det) < small * small {
-                    det = C64::new(small * small, 0.0);
+                for r in 0..n {
+                    T[(r, col)] = x[r].re;
+                    T[(r, col + 1)] = x[r].im;
                 }
-                y[j] = (-r1 * d + b * r2) / det;
-                y[j + 1] = (-a * r2 + c * r1) / det;
+                blocks.push(Block::Pair {
+                    offset: col,
+                    sigma: lambda.re,
+                    omega: lambda.im,
+                });
+                col += 2;
             }
-            // keep the magnitudes bounded
-            let m = y.iter().map(|z| portable::norm(*z)).fold(0.0, f64::max);
-            if m > 1e100 {
-                y /= C64::new(m, 0.0);
-            }
-        }
-        let qc = Q.map(|x| C64::new(x, 0.0));
-        let mut x = qc * y;
-        let norm = x.norm();
-        x /= C64::new(norm, 0.0);
-        if size == 1 {
-            for r in 0..n {
-                T[(r, col)] = x[r].re;
-            }
-            blocks.push(Block::Real {
-                offset: col,
-                sigma: lambda.re,
-            });
-            col += 1;
-        } else {
-            for r in 0..n {
-                T[(r, col)] = x[r].re;
-                T[(r, col + 1)] = x[r].im;
-            }
-            blocks.push(Block::Pair {
-                offset: col,
-                sigma: lambda.re,
-                omega: lambda.im,
-            });
-            col += 2;
         }
     }
     // verify A T = T A_z
