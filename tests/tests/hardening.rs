@@ -285,3 +285,81 @@ fn a_hundred_million_steps_stay_on_the_periodic_solution() {
 fn time_resolution(t: f64) -> f64 {
     4.0 * 2.0 * PI * 120.0 * f64::EPSILON * t
 }
+
+#[test]
+fn a_symmetric_hexapod_set_through_the_parameters_runs_and_equals_the_mobility_model() {
+    // a mirror-symmetric 6-3 hexapod, exact to the last bit (repeated
+    // poles), given to the default FMU through its parameters
+    let mut cfg = IsolatorConfig::paper();
+    let mut params: Vec<(String, f64)> = Vec::new();
+    let mut tops: Vec<(String, i32)> = Vec::new();
+    for (j, phi) in [90.0f64, 210.0, 330.0].iter().enumerate() {
+        let p = phi.to_radians();
+        let b = [0.13 * p.cos(), 0.13 * p.sin(), -0.37];
+        for (a, x) in ["x", "y", "z"].iter().zip(b) {
+            params.push((format!("B[{}].{a}", j + 1), x));
+        }
+        cfg.top[j] = nalgebra::Vector3::from(b);
+        for (s, side) in [-1.0, 1.0].iter().enumerate() {
+            let i = 2 * j + s;
+            let q = p + side * 0.45;
+            let a3 = [0.22 * q.cos(), 0.22 * q.sin(), 0.0];
+            for (a, x) in ["x", "y", "z"].iter().zip(a3) {
+                params.push((format!("A[{}].{a}", i + 1), x));
+            }
+            cfg.bottom[i] = nalgebra::Vector3::from(a3);
+            cfg.limbs[i].top_joint = j;
+            cfg.limbs[i].stiffness = 3e6;
+            cfg.limbs[i].damping = 300.0;
+            params.push((format!("limb[{}].k", i + 1), 3e6));
+            params.push((format!("limb[{}].c", i + 1), 300.0));
+            tops.push((format!("limb[{}].topJoint", i + 1), j as i32 + 1));
+        }
+    }
+    let f0 = 120.0;
+    params.extend([
+        ("excitation.frequency".to_string(), f0),
+        ("excitation.Fx".to_string(), 1.0),
+        ("excitation.Fz".to_string(), 1.0),
+        ("excitation.My".to_string(), 1.0),
+    ]);
+    let fmu = load_built("MultiDimIsolator", "hexapod");
+    let i = fmu.instantiate("hexapod").unwrap();
+    let named: Vec<(&str, f64)> = params.iter().map(|(n, x)| (n.as_str(), *x)).collect();
+    assert_eq!(i.set_real(&named), OK, "{:?}", i.take_log());
+    let named: Vec<(&str, i32)> = tops.iter().map(|(n, x)| (n.as_str(), *x)).collect();
+    assert_eq!(i.set_integer(&named), OK);
+    assert_eq!(i.set_boolean(&[("excitation.startSteady", true)]), OK);
+    assert_eq!(i.setup(0.0, None), OK);
+    assert_eq!(i.enter_init(), OK);
+    assert_eq!(i.exit_init(), OK, "{:?}", i.take_log());
+    let model = Model::new(&cfg).unwrap();
+    let r = model
+        .solve(
+            f0,
+            &Vector6::from_fn(|k, _| C64::new([1.0, 0.0, 1.0, 0.0, 1.0, 0.0][k], 0.0)),
+        )
+        .unwrap();
+    let names: Vec<String> = (1..=6)
+        .flat_map(|k| [format!("joint[{k}].v"), format!("limb[{k}].f")])
+        .collect();
+    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let (sv, sf) = (
+        r.joint_velocity.iter().map(|z| z.norm()).fold(0.0, f64::max),
+        r.axial_force.iter().map(|z| z.norm()).fold(0.0, f64::max),
+    );
+    let h = 1e-4;
+    let mut worst: f64 = 0.0;
+    for k in 0..=200 {
+        if k > 0 {
+            assert_eq!(i.do_step((k - 1) as f64 * h, h), OK);
+        }
+        let y = i.get_real(&refs);
+        let rot = C64::from_polar(1.0, 2.0 * PI * f0 * k as f64 * h);
+        for m in 0..6 {
+            worst = worst.max((y[2 * m] - (r.joint_velocity[m] * rot).re).abs() / sv);
+            worst = worst.max((y[2 * m + 1] - (r.axial_force[m] * rot).re).abs() / sf);
+        }
+    }
+    assert!(worst < 1e-8, "{worst:e}");
+}
