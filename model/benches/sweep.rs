@@ -51,7 +51,7 @@ fn parts(c: &mut Criterion) {
         });
     }
 }
-criterion_group!(benches, paper_10k, assembly, parts, stepper);
+criterion_group!(benches, paper_10k, assembly, parts, stepper, assembly_by_modes);
 
 /// The exact stepper of the paper preset (84 states) with the 120 Hz
 /// internal excitation: one step at a cached step size, and one step with
@@ -83,4 +83,25 @@ fn stepper(c: &mut Criterion) {
             TimeDomainModel::new(&m, None).expect("realisation")
         })
     });
+}
+
+/// The time-domain assembly (what an FMU does in its exit-initialization)
+/// as the plate's mode count grows to the permitted 400.
+fn assembly_by_modes(c: &mut Criterion) {
+    use isolator_model::timedomain::TimeDomainModel;
+    let mut g = c.benchmark_group("time_domain_assembly_modes");
+    g.sample_size(10);
+    for n in [100, 200, 400] {
+        let mut cfg = IsolatorConfig::paper();
+        if let isolator_model::config::FoundationKind::ClampedPlate(p) = &mut cfg.foundation.kind {
+            p.modes = n;
+        }
+        g.bench_function(format!("{n}"), |b| {
+            b.iter(|| {
+                let m = Model::new(black_box(&cfg)).expect("plate");
+                TimeDomainModel::new(&m, None).expect("realisation")
+            })
+        });
+    }
+    g.finish();
 }

@@ -354,11 +354,7 @@ impl PlateFoundation {
         B.view_mut((nq, 0), (nq, 6)).copy_from(&(&minv * &Bq));
         let mut Cy = DMatrix::<f64>::zeros(6, n);
         Cy.view_mut((0, nq), (6, nq)).copy_from(&Wq);
-        let (blocks, Tm) = real_modal_form(&A)?;
-        let tinv = Tm
-            .clone()
-            .try_inverse()
-            .ok_or_else(|| Error::field("", "singular modal basis of the plate"))?;
+        let (blocks, Tm, tinv) = real_modal_form(&A)?;
         let bz = &tinv * &B;
         let ainvb = block_solve(&blocks, &bz)?;
         let a2b = block_solve(&blocks, &ainvb)?;

@@ -176,11 +176,7 @@ impl TimeDomainModel {
     pub fn new(model: &Model, excitation: Option<CosineExcitation>) -> Result<Self, Error> {
         let real = Realisation::new(model)?;
         let n = real.n_states();
-        let (blocks, T) = real_modal_form(&real.A)?;
-        let Tinv = T
-            .clone()
-            .try_inverse()
-            .ok_or_else(|| Error::field("", "the modal basis of the time-domain model is singular"))?;
+        let (blocks, T, Tinv) = real_modal_form(&real.A)?;
         let B6 = real.B.columns(0, 6).into_owned();
         let Bz = &Tinv * &B6;
         // output rows in physical state coordinates
@@ -603,6 +599,9 @@ fn balance(A: &DMatrix<f64>) -> Vec<f64> {
 /// mirror-symmetric hexapods on the paper's plate).
 const CLUSTER_REL: f64 = 1e-8;
 
+/// The real modal form `A = T A_z T⁻¹`: the blocks of A_z, T and T⁻¹.
+pub(crate) type ModalForm = (Vec<Block>, DMatrix<f64>, DMatrix<f64>);
+
 /// Real modal form of A from its real Schur form `A = Q S Qᵀ`: eigenvectors
 /// of the quasi-triangular S by back substitution, then `x = Q y`.
 ///
@@ -615,7 +614,7 @@ const CLUSTER_REL: f64 = 1e-8;
 /// well-conditioned modal vectors, all with the cluster's mean eigenvalue.
 /// A defective cluster (a Jordan block: `C − λI` of rank above `s − m`) is
 /// refused.
-pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<(Vec<Block>, DMatrix<f64>), Error> {
+pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<ModalForm, Error> {
     let n = A.nrows();
     // balanced first: B = D⁻¹ A D with D diagonal powers of two (exact), so
     // that rounding is relative to B's rows and columns, not to the
@@ -663,8 +662,10 @@ pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<(Vec<Block>, DMatrix<f
     }
     let scale = A.norm().max(1e-300);
     let small = 1e-14 * scale;
-    let qc = Q.map(|x| C64::new(x, 0.0));
-    let mut T = DMatrix::<f64>::zeros(n, n);
+    // Sᵀ: the back substitution reads rows of S, contiguous in Sᵀ
+    let St = S.transpose();
+    // the eigenvectors of S, real and imaginary parts as columns; T = D Q Y
+    let mut Y = DMatrix::<f64>::zeros(n, n);
     let mut blocks = Vec::with_capacity(starts.len());
     let mut col = 0;
     for cl in clusters {
@@ -723,10 +724,14 @@ pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<(Vec<Block>, DMatrix<f
             for &(j, sz) in starts[..cl.start].iter().rev() {
                 let mut r1 = C64::new(0.0, 0.0);
                 let mut r2 = C64::new(0.0, 0.0);
+                let row1 = St.column(j);
                 for mm in j + sz..c1 {
-                    r1 += S[(j, mm)] * y[mm];
-                    if sz == 2 {
-                        r2 += S[(j + 1, mm)] * y[mm];
+                    r1 += row1[mm] * y[mm];
+                }
+                if sz == 2 {
+                    let row2 = St.column(j + 1);
+                    for mm in j + sz..c1 {
+                        r2 += row2[mm] * y[mm];
                     }
                 }
                 if sz == 1 {
@@ -753,15 +758,9 @@ pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<(Vec<Block>, DMatrix<f
                     y /= C64::new(mx, 0.0);
                 }
             }
-            let mut x = &qc * y;
-            for (r, v) in x.iter_mut().enumerate() {
-                *v *= d[r];
-            }
-            let norm = x.norm();
-            x /= C64::new(norm, 0.0);
             if size == 1 {
                 for r in 0..n {
-                    T[(r, col)] = x[r].re;
+                    Y[(r, col)] = y[r].re;
                 }
                 blocks.push(Block::Real {
                     offset: col,
@@ -770,8 +769,8 @@ pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<(Vec<Block>, DMatrix<f
                 col += 1;
             } else {
                 for r in 0..n {
-                    T[(r, col)] = x[r].re;
-                    T[(r, col + 1)] = x[r].im;
+                    Y[(r, col)] = y[r].re;
+                    Y[(r, col + 1)] = y[r].im;
                 }
                 blocks.push(Block::Pair {
                     offset: col,
@@ -782,22 +781,42 @@ pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<(Vec<Block>, DMatrix<f
             }
         }
     }
-    // verify A T = T A_z
-    let mut az = DMatrix::<f64>::zeros(n, n);
+    // x = D Q y, each (pair of) column(s) of unit norm
+    let mut T = &Q * &Y;
+    for (r, dr) in d.iter().enumerate() {
+        T.row_mut(r).scale_mut(*dr);
+    }
+    for b in &blocks {
+        let (o, w) = match *b {
+            Block::Real { offset, .. } => (offset, 1),
+            Block::Pair { offset, .. } => (offset, 2),
+        };
+        let norm = T.columns(o, w).norm().max(1e-300);
+        T.columns_mut(o, w).scale_mut(1.0 / norm);
+    }
+    // verify A T = T A_z (T A_z block by block)
+    let mut r = A * &T;
     for b in &blocks {
         match *b {
-            Block::Real { offset, sigma } => az[(offset, offset)] = sigma,
+            Block::Real { offset, sigma } => r.column_mut(offset).axpy(-sigma, &T.column(offset), 1.0),
             Block::Pair { offset, sigma, omega } => {
-                az[(offset, offset)] = sigma;
-                az[(offset, offset + 1)] = omega;
-                az[(offset + 1, offset)] = -omega;
-                az[(offset + 1, offset + 1)] = sigma;
+                // [t1 t2] [[σ, ω], [−ω, σ]] = [σ t1 − ω t2, ω t1 + σ t2]
+                let (t1, t2) = (T.column(offset).into_owned(), T.column(offset + 1).into_owned());
+                r.column_mut(offset).axpy(-sigma, &t1, 1.0);
+                r.column_mut(offset).axpy(omega, &t2, 1.0);
+                r.column_mut(offset + 1).axpy(-omega, &t1, 1.0);
+                r.column_mut(offset + 1).axpy(-sigma, &t2, 1.0);
             }
         }
     }
-    let resid = (A * &T - &T * az).norm() / (scale * T.norm());
-    let svd = T.clone().svd(false, false);
-    let cond = svd.singular_values.max() / svd.singular_values.min();
+    let resid = r.norm() / (scale * T.norm());
+    let Tinv = T.clone().try_inverse();
+    // the 1-norm condition number (within a factor n of the 2-norm one)
+    let norm1 = |M: &DMatrix<f64>| M.column_iter().map(|c| c.lp_norm(1)).fold(0.0, f64::max);
+    let cond = match &Tinv {
+        Some(inv) => norm1(&T) * norm1(inv),
+        None => f64::INFINITY,
+    };
     if !(resid < 1e-9 && cond < 1e10) {
         return Err(Error::field(
             "",
@@ -808,7 +827,8 @@ pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<(Vec<Block>, DMatrix<f
             ),
         ));
     }
-    Ok((blocks, T))
+    let Tinv = Tinv.expect("a finite condition number");
+    Ok((blocks, T, Tinv))
 }
 
 /// Solves `A_zᵀ P + P A_z = −Q` for block-diagonal A_z, block by block.
