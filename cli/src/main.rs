@@ -457,7 +457,7 @@ fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
     println!();
     match Realisation::new(model) {
         Ok(real) => {
-            let poles = real.poles();
+            let poles = real.poles()?;
             println!(
                 "coupled system ({} first-order states): poles with Im(s) ≥ 0",
                 real.n_states()

@@ -515,7 +515,14 @@ impl Instance {
         let fresh = !matches!(&self.assembled, Some(a) if a.params == self.params);
         if fresh {
             let table = Arc::clone(&self.table);
-            let wrap = |e: Error| assembly_error_in(function, &e, &table);
+            let hint = self.most_extreme_parameter();
+            let wrap = |e: Error| {
+                let mut err = assembly_error_in(function, &e, &table);
+                if e.path.is_empty() {
+                    err.message.push_str(&hint);
+                }
+                err
+            };
             let (engine, log) =
                 Engine::new(self.kind, &self.params, &self.name, self.start, &self.inputs).map_err(wrap)?;
             self.logger.log(
@@ -529,6 +536,28 @@ impl Instance {
             });
         }
         Ok(&self.assembled.as_ref().expect("assembled above").engine)
+    }
+
+    /// For an assembly error no single parameter is blamed for: the real
+    /// parameter farthest (more than six decades) from its default, as a
+    /// hint (" (limb[1].k = 1e308 is 305 decades from its default 3000)").
+    fn most_extreme_parameter(&self) -> String {
+        let mut worst: Option<(f64, &Variable, f64, f64)> = None;
+        for v in self.table.iter() {
+            if let (Slot::Param(p), Kind::Real) = (v.slot, v.kind) {
+                let (x, d) = (p.real(&self.params), p.real(&self.defaults));
+                if x != 0.0 && d != 0.0 && x.is_finite() {
+                    let decades = (x.abs() / d.abs()).log10().abs();
+                    if decades > 6.0 && worst.is_none_or(|w| decades > w.0) {
+                        worst = Some((decades, v, x, d));
+                    }
+                }
+            }
+        }
+        match worst {
+            Some((dec, v, x, d)) => format!(" ({} = {x:e} is {dec:.0} decades from its default {d})", v.name),
+            None => String::new(),
+        }
     }
 
     fn fresh_stepper(&mut self, function: &str) -> Result<Engine, FmiError> {

@@ -295,8 +295,17 @@ impl Realisation {
     /// Poles of the coupled system: eigenvalues of A with Im ≥ 0, sorted by
     /// frequency (complex pairs appear once; real poles have frequency |s|/2π
     /// and damping ratio 1).
-    pub fn poles(&self) -> Vec<Pole> {
-        let ev = self.A.clone().complex_eigenvalues();
+    pub fn poles(&self) -> Result<Vec<Pole>, Error> {
+        let n = self.A.nrows();
+        let ev = nalgebra::linalg::Schur::try_new(self.A.clone(), f64::EPSILON, 30 * n.max(1))
+            .ok_or_else(|| {
+                Error::field(
+                    "",
+                    "the poles do not converge: the model's time scales span more than double precision (a \
+                     stiffness, damping, mass or modulus many decades from the others)",
+                )
+            })?
+            .complex_eigenvalues();
         let mut out: Vec<Pole> = ev
             .iter()
             .filter(|s| s.im >= -1e-9 * crate::portable::norm(**s).max(1.0))
@@ -310,7 +319,7 @@ impl Realisation {
             })
             .collect();
         out.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
-        out
+        Ok(out)
     }
 }
 
@@ -396,7 +405,14 @@ pub fn plate_with_joint_masses_hz(model: &Model) -> Result<Vec<f64>, Error> {
     let linv = chol.l().try_inverse().expect("Cholesky factor is invertible");
     let S = &linv * Kc * linv.transpose();
     let S = (&S + S.transpose()) * 0.5;
-    let mut w2: Vec<f64> = S.symmetric_eigenvalues().iter().copied().collect();
+    let eig = nalgebra::linalg::SymmetricEigen::try_new(S, f64::EPSILON, 30 * n.max(1)).ok_or_else(|| {
+        Error::field(
+            "",
+            "the plate's natural frequencies do not converge: its masses and stiffnesses span more than double \
+             precision",
+        )
+    })?;
+    let mut w2: Vec<f64> = eig.eigenvalues.iter().copied().collect();
     w2.sort_by(f64::total_cmp);
     Ok(w2.into_iter().map(|x| x.max(0.0).sqrt() / (2.0 * PI)).collect())
 }

@@ -567,18 +567,15 @@ fn balance(A: &DMatrix<f64>) -> Vec<f64> {
                     r += (A[(i, j)] * d[j] / d[i]).abs();
                 }
             }
-            if c == 0.0 || r == 0.0 {
+            if !(c > 0.0 && r > 0.0 && c.is_finite() && r.is_finite()) {
                 continue;
             }
-            let mut f = 1.0;
-            let (mut cc, rr) = (c, r);
-            while cc < rr / 2.0 {
-                cc *= 2.0;
-                f *= 2.0;
-            }
-            while cc >= rr * 2.0 {
-                cc /= 2.0;
-                f /= 2.0;
+            // the power of two nearest to √(r / c), kept inside the range
+            // where d and 1/d stay normal numbers
+            let e = (0.5 * (r / c).log2()).round().clamp(-60.0, 60.0);
+            let f = 2f64.powi(e as i32);
+            if !(d[i] * f).is_normal() || !(1.0 / (d[i] * f)).is_normal() {
+                continue;
             }
             // scale only if it reduces the row plus column norm noticeably
             if (c * f + r / f) < 0.95 * (c + r) {
@@ -619,9 +616,28 @@ pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<ModalForm, Error> {
     // balanced first: B = D⁻¹ A D with D diagonal powers of two (exact), so
     // that rounding is relative to B's rows and columns, not to the
     // largest entry of A (stiff plate modes beside soft mount modes)
+    if let Some(x) = A.iter().find(|x| !x.is_finite()) {
+        return Err(Error::field(
+            "",
+            format!(
+                "the time-domain model's state matrix holds {x}: a stiffness, damping, mass, modulus or dimension \
+                 is beyond double precision"
+            ),
+        ));
+    }
     let d = balance(A);
     let B = DMatrix::from_fn(n, n, |r, c| A[(r, c)] * d[c] / d[r]);
-    let (Q, S) = nalgebra::linalg::Schur::new(B).unpack();
+    // a bounded number of QR sweeps (30 per eigenvalue, as LAPACK allows):
+    // a matrix the iteration cannot reduce is an error, never a hang
+    let (Q, S) = nalgebra::linalg::Schur::try_new(B, f64::EPSILON, 30 * n.max(1))
+        .ok_or_else(|| {
+            Error::field(
+                "",
+                "the time-domain model's eigenvalues do not converge: its time scales span more than double \
+                 precision (a stiffness, damping, mass or modulus many decades from the others)",
+            )
+        })?
+        .unpack();
     // diagonal blocks of S and their eigenvalues (ω ≥ 0 for a pair)
     let mut starts: Vec<(usize, usize)> = Vec::new();
     let mut i = 0;
@@ -698,7 +714,9 @@ pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<ModalForm, Error> {
                 shifted[(d, d)] -= lambda;
             }
             let norm = shifted.norm().max(1e-300);
-            let svd = shifted.svd(false, true);
+            let svd = shifted
+                .try_svd(false, true, f64::EPSILON, 1000 * s)
+                .ok_or_else(|| Error::field("", "the time-domain model's repeated poles do not converge"))?;
             let v_t = svd.v_t.as_ref().expect("asked for V");
             // singular values in descending order: the last m span the eigenspace
             let sv = &svd.singular_values;
@@ -817,6 +835,13 @@ pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<ModalForm, Error> {
         Some(inv) => norm1(&T) * norm1(inv),
         None => f64::INFINITY,
     };
+    if !resid.is_finite() || T.iter().any(|x| !x.is_finite()) {
+        return Err(Error::field(
+            "",
+            "the time-domain model's modal form overflows double precision: a stiffness, damping, mass, modulus or \
+             dimension is too large for the others",
+        ));
+    }
     if !(resid < 1e-9 && cond < 1e10) {
         return Err(Error::field(
             "",

@@ -363,3 +363,45 @@ fn a_symmetric_hexapod_set_through_the_parameters_runs_and_equals_the_mobility_m
     }
     assert!(worst < 1e-8, "{worst:e}");
 }
+
+#[test]
+fn parameters_beyond_double_precision_are_refused_promptly_naming_the_parameter() {
+    // each once hung fmi2ExitInitializationMode (an eigenvalue iteration
+    // that never converged on the overflowing state matrix)
+    let fmu = load_default("extreme");
+    let outputs: Vec<u32> = fmu
+        .md
+        .model_variables
+        .variables
+        .iter()
+        .filter(|v| v.causality.as_deref() == Some("output"))
+        .map(|v| v.vr)
+        .collect();
+    for (name, x) in [
+        ("limb[1].k", 1e308),
+        ("limb[1].c", 1e308),
+        ("limb[1].k", 1e200),
+        ("plate.E", 1e300),
+        ("source.density", 1e300),
+        ("joint[1].mass", 1e300),
+    ] {
+        let i = fmu.instantiate("extreme").unwrap();
+        assert_eq!(i.set_real(&[(name, x)]), OK, "{name}");
+        assert_eq!(i.setup(0.0, None), OK);
+        assert_eq!(i.enter_init(), OK);
+        match i.exit_init() {
+            OK => {
+                // then every output is finite, or an error naming it
+                assert_eq!(i.do_step(0.0, 1e-3), OK);
+                let mut y = vec![0.0; outputs.len()];
+                let s = i.get_real_vr(&outputs, &mut y);
+                if s == OK {
+                    assert!(y.iter().all(|v| v.is_finite()), "{name} = {x:e}: {y:?}");
+                } else {
+                    i.assert_error_naming(s, &["overflows double precision"]);
+                }
+            }
+            s => i.assert_error_naming(s, &["fmi2ExitInitializationMode", name]),
+        }
+    }
+}
