@@ -202,6 +202,10 @@ impl Md3 {
 
 type LogFn = unsafe extern "C" fn(*mut c_void, i32, Str, Str);
 
+/// fmi3GetDirectionalDerivative and fmi3GetAdjointDerivative.
+type DerivativeFn =
+    unsafe extern "C" fn(Inst, *const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize) -> i32;
+
 /// The fmi3 entry points the harness uses.
 pub struct Functions3 {
     pub fmi3GetVersion: unsafe extern "C" fn() -> Str,
@@ -240,10 +244,8 @@ pub struct Functions3 {
     pub fmi3SerializedFMUStateSize: unsafe extern "C" fn(Inst, *mut c_void, *mut usize) -> i32,
     pub fmi3SerializeFMUState: unsafe extern "C" fn(Inst, *mut c_void, *mut u8, usize) -> i32,
     pub fmi3DeserializeFMUState: unsafe extern "C" fn(Inst, *const u8, usize, *mut *mut c_void) -> i32,
-    pub fmi3GetDirectionalDerivative:
-        unsafe extern "C" fn(Inst, *const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize) -> i32,
-    pub fmi3GetAdjointDerivative:
-        unsafe extern "C" fn(Inst, *const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize) -> i32,
+    pub fmi3GetDirectionalDerivative: DerivativeFn,
+    pub fmi3GetAdjointDerivative: DerivativeFn,
     pub fmi3UpdateDiscreteStates:
         unsafe extern "C" fn(Inst, *mut u8, *mut u8, *mut u8, *mut u8, *mut u8, *mut f64) -> i32,
     pub fmi3EnterContinuousTimeMode: unsafe extern "C" fn(Inst) -> i32,
@@ -657,28 +659,25 @@ impl Instance3<'_> {
     /// fmi3GetDirectionalDerivative: sensitivity of `unknowns` along `seed`
     /// of `knowns` (status, values).
     pub fn directional(&self, unknowns: &[u32], knowns: &[u32], seed: &[f64], n_out: usize) -> (i32, Vec<f64>) {
-        let mut out = vec![0.0; n_out];
-        let s = unsafe {
-            (self.fmu.fns.fmi3GetDirectionalDerivative)(
-                self.c,
-                unknowns.as_ptr(),
-                unknowns.len(),
-                knowns.as_ptr(),
-                knowns.len(),
-                seed.as_ptr(),
-                seed.len(),
-                out.as_mut_ptr(),
-                n_out,
-            )
-        };
-        (s, out)
+        self.derivative(self.fmu.fns.fmi3GetDirectionalDerivative, unknowns, knowns, seed, n_out)
     }
 
     /// fmi3GetAdjointDerivative: `seedᵀ J` over `knowns`.
     pub fn adjoint(&self, unknowns: &[u32], knowns: &[u32], seed: &[f64], n_out: usize) -> (i32, Vec<f64>) {
+        self.derivative(self.fmu.fns.fmi3GetAdjointDerivative, unknowns, knowns, seed, n_out)
+    }
+
+    fn derivative(
+        &self,
+        f: DerivativeFn,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        n_out: usize,
+    ) -> (i32, Vec<f64>) {
         let mut out = vec![0.0; n_out];
         let s = unsafe {
-            (self.fmu.fns.fmi3GetAdjointDerivative)(
+            f(
                 self.c,
                 unknowns.as_ptr(),
                 unknowns.len(),

@@ -332,16 +332,22 @@ pub fn render(
         ("{{ModelVariables}}", model_variables(table)?),
         ("{{ModelStructure}}", model_structure(kind, p, table)?),
     ];
+    fill(template, &pieces, "the template")
+}
+
+/// `template` with each `{{placeholder}}` of `pieces` replaced; an error
+/// for a placeholder the template lacks or one left unfilled.
+pub(crate) fn fill(template: &str, pieces: &[(&str, String)], what: &str) -> Result<String, String> {
     let mut out = template.to_string();
     for (k, v) in pieces {
         if !out.contains(k) {
-            return Err(format!("the template has no placeholder {k}"));
+            return Err(format!("{what} has no placeholder {k}"));
         }
-        out = out.replace(k, &v);
+        out = out.replace(k, v);
     }
     if let Some(p) = out.find("{{") {
         return Err(format!(
-            "unknown placeholder in the template: {}",
+            "unknown placeholder in {what}: {}",
             &out[p..(p + 40).min(out.len())]
         ));
     }

@@ -199,20 +199,7 @@ pub fn render3(
         ("{{ModelVariables}}", model_variables(table, &t3)?),
         ("{{ModelStructure}}", model_structure(kind, p, table, &t3)?),
     ];
-    let mut out = template.to_string();
-    for (k, v) in pieces {
-        if !out.contains(k) {
-            return Err(format!("the FMI 3.0 template has no placeholder {k}"));
-        }
-        out = out.replace(k, &v);
-    }
-    if let Some(p) = out.find("{{") {
-        return Err(format!(
-            "unknown placeholder in the FMI 3.0 template: {}",
-            &out[p..(p + 40).min(out.len())]
-        ));
-    }
-    Ok(out)
+    crate::description::fill(template, &pieces, "the FMI 3.0 template")
 }
 
 /// documentation/index.html of the FMI 3.0 FMU: the FMI 2.0 sibling's, its

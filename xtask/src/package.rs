@@ -61,6 +61,14 @@ fn generation_epoch(root: &Path) -> i64 {
     git.unwrap_or(1_767_225_600) // 2026-01-01
 }
 
+/// `resources/defaults.toml` of an FMU whose internal excitation defaults to
+/// its config's.
+fn excited_file() -> String {
+    format!(
+        "# the internal excitation's amplitudes default to the config's ([excitation] amplitude)\n{EXCITED_CONTENT}\n"
+    )
+}
+
 /// One FMU `build` produced.
 pub struct Built {
     pub kind: ModelKind,
@@ -247,9 +255,7 @@ fn pack(
     }
     entries.push(("documentation/index.html".into(), docs.as_bytes(), 0o644));
     entries.push(("resources/config.toml".into(), config_text.as_bytes(), 0o644));
-    let defaults = format!(
-        "# the internal excitation's amplitudes default to the config's ([excitation] amplitude)\n{EXCITED_CONTENT}\n"
-    );
+    let defaults = excited_file();
     if excited {
         entries.push((format!("resources/{EXCITED_RESOURCE}"), defaults.as_bytes(), 0o644));
     }
@@ -310,9 +316,7 @@ fn pack3(
     let docs = description3::documentation3(kind, &table, &token, &config.name, &listed);
     entries.push(("documentation/index.html".into(), docs.as_bytes(), 0o644));
     entries.push(("resources/config.toml".into(), config_text.as_bytes(), 0o644));
-    let defaults = format!(
-        "# the internal excitation's amplitudes default to the config's ([excitation] amplitude)\n{EXCITED_CONTENT}\n"
-    );
+    let defaults = excited_file();
     if excited {
         entries.push((format!("resources/{EXCITED_RESOURCE}"), defaults.as_bytes(), 0o644));
     }
