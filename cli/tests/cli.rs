@@ -429,3 +429,51 @@ fn a_reader_that_stops_early_ends_the_command_quietly() {
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn the_exported_state_space_model_has_the_mobility_models_frequency_response() {
+    use nalgebra::{Complex, DMatrix, DVector};
+    let dir = scratch("statespace");
+    let path = dir.join("isolator.json");
+    let out = isolator(&["statespace", "--out", path.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let ss: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let mat = |k: &str| -> DMatrix<f64> {
+        let rows: Vec<Vec<f64>> = serde_json::from_value(ss[k].clone()).unwrap();
+        DMatrix::from_fn(rows.len(), rows[0].len(), |r, c| rows[r][c])
+    };
+    let (a, b, cm, d) = (mat("A"), mat("B"), mat("C"), mat("D"));
+    let names = |k: &str| ss[k].as_array().unwrap().len();
+    assert_eq!(
+        (names("states"), names("inputs"), names("outputs")),
+        (a.nrows(), b.ncols(), cm.nrows())
+    );
+    assert_eq!(
+        (a.ncols(), b.nrows(), cm.ncols(), d.shape()),
+        (a.nrows(), a.nrows(), a.nrows(), (24, 12))
+    );
+    // y(jω) = C (jωI − A)⁻¹ B u + D u at the case's frequency and wrench
+    let case: serde_json::Value = serde_json::from_slice(&isolator(&["case", "--json"]).stdout).unwrap();
+    let omega = 2.0 * std::f64::consts::PI * case["frequency_hz"].as_f64().unwrap();
+    let n = a.nrows();
+    let mut sys = a.map(|x| Complex::new(-x, 0.0));
+    for i in 0..n {
+        sys[(i, i)] += Complex::new(0.0, omega);
+    }
+    let wrench = [1.0, 0.0, 1.0, 0.0, 1.0, 0.0];
+    let u = DVector::from_fn(12, |k, _| Complex::new(if k < 6 { wrench[k] } else { 0.0 }, 0.0));
+    let x = sys.lu().solve(&(b.map(|v| Complex::new(v, 0.0)) * &u)).unwrap();
+    let y = cm.map(|v| Complex::new(v, 0.0)) * x + d.map(|v| Complex::new(v, 0.0)) * &u;
+    for (g, key) in ["source_velocity", "axial_force", "joint_velocity", "joint_force"]
+        .iter()
+        .enumerate()
+    {
+        let want: Vec<(f64, f64)> = case[key].as_array().unwrap().iter().map(c).collect();
+        let scale = want.iter().map(|(re, im)| re.hypot(*im)).fold(0.0, f64::max);
+        for (i, (re, im)) in want.iter().enumerate() {
+            let got = y[6 * g + i];
+            let err = (got.re - re).hypot(got.im - im) / scale;
+            assert!(err < 1e-9, "{key}[{i}]: {got} vs {re}+{im}j ({err:e})");
+        }
+    }
+}
