@@ -51,9 +51,9 @@ enum Command {
     /// Power flow and power transmissibility from recorded force and
     /// acceleration (Welch), measured against the model (Figs. 7–8).
     Experiment(lab::ExperimentArgs),
-    /// The linear state-space model of the time-domain realisation, ẋ = A x
-    /// + B u, y = C x + D u, with the names of states, inputs and outputs,
-    /// as JSON (for Simulink, Modelica, Python: the isolator without an FMU).
+    /// The linear state-space model of the time-domain realisation
+    /// (`ẋ = A x + B u`, `y = C x + D u`) with the names of its states,
+    /// inputs and outputs, as JSON: the isolator without an FMU.
     Statespace(StatespaceArgs),
     /// Print the paper preset's TOML (a starting point for your own config).
     Preset,
