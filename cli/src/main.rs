@@ -163,6 +163,15 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<(), Error> {
     if let Command::Preset = cli.command {
+        if let Some(p) = &cli.config {
+            return Err(Error::field(
+                "--config",
+                format!(
+                    "`isolator preset` prints the built-in paper preset and reads no config ({} was given)",
+                    p.display()
+                ),
+            ));
+        }
         print!("{}", isolator_model::config::PAPER_PRESET_TOML);
         return Ok(());
     }
@@ -184,6 +193,26 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Experiment(a) => lab::experiment_cmd(&model, &a),
         Command::Statespace(a) => statespace(&model, &a),
         Command::Preset => unreachable!("handled above"),
+    }
+}
+
+/// `x` with at most nine significant digits and no trailing zeros
+/// (`-0.459`, not `-0.45899999999999996`).
+fn short(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{}", if x == 0.0 { 0.0 } else { x });
+    }
+    let decimals = (8 - x.abs().log10().floor() as i32).clamp(0, 17) as usize;
+    let t = format!("{x:.decimals$}");
+    let t = if t.contains('.') {
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        t
+    };
+    if t == "-0" {
+        "0".into()
+    } else {
+        t
     }
 }
 
@@ -445,7 +474,12 @@ fn statics(model: &Model, a: &StaticArgs) -> Result<(), Error> {
     );
     println!(
         "source: m = {:.6} kg, Ixx = Iyy = {:.6} kg·m², Izz = {:.6} kg·m², c = ({}, {}, {}) m",
-        s.mass, s.inertia[0], s.inertia[2], s.centre.x, s.centre.y, s.centre.z
+        s.mass,
+        s.inertia[0],
+        s.inertia[2],
+        short(s.centre.x),
+        short(s.centre.y),
+        short(s.centre.z)
     );
     println!("G condition number (2-norm): {:.4}\n", g.condition_number);
     let weight = Vector6::new(
@@ -499,6 +533,12 @@ fn statics(model: &Model, a: &StaticArgs) -> Result<(), Error> {
 // -------------------------------------------------------------------- modes
 
 fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
+    if a.count == 0 {
+        return Err(Error::field(
+            "--count",
+            "must be at least 1 (how many modes each table lists)",
+        ));
+    }
     println!("isolator \"{}\": natural frequencies\n", model.config.name);
     match &model.foundation {
         Foundation::Plate(p) => {

@@ -477,3 +477,35 @@ fn the_exported_state_space_model_has_the_mobility_models_frequency_response() {
         }
     }
 }
+
+#[test]
+fn paper_cuts_name_the_key_in_a_users_words() {
+    let dir = scratch("cuts");
+    let preset = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../presets/paper.toml")).unwrap();
+    let line = preset.lines().position(|l| l.starts_with("radius = 0.32")).unwrap() + 1;
+    for (bad, words) in [
+        (
+            "radius = \"0.32\"",
+            vec!["foundation.radius", "expected a number", "string \"0.32\""],
+        ),
+        ("radius = 0.3.2", vec!["foundation.radius", "`0.3.2` is not valid TOML"]),
+    ] {
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, preset.replace("radius = 0.32", bad)).unwrap();
+        let out = isolator(&["case", "--config", path.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{bad}");
+        assert!(err.contains(&format!("bad.toml:{line}:")), "{bad}: the line: {err}");
+        for w in words {
+            assert!(err.contains(w), "{bad}: {w:?} in {err}");
+        }
+        assert!(!err.contains("f64"), "Rust words: {err}");
+    }
+    let out = isolator(&["modes", "--count", "0"]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--count"));
+    let out = isolator(&["preset", "--config", "whatever.toml"]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("reads no config"));
+    let out = isolator(&["static"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("c = (0, 0, -0.459) m"), "{text}");
+}

@@ -271,8 +271,18 @@ impl IsolatorConfig {
     pub fn from_toml_str(text: &str, origin: &str, base_dir: Option<&Path>) -> Result<Self, Error> {
         let raw: RawConfig = toml::from_str(text).map_err(|e| {
             let line = e.span().map(|s| line_of(text, s.start));
-            let msg = e.message().to_string();
-            let path = locate_serde_path(text, e.span());
+            let table = locate_serde_path(text, e.span());
+            let (path, msg) = match key_at(text, e.span()) {
+                Some((key, value)) => (
+                    if table.is_empty() {
+                        key.to_string()
+                    } else {
+                        format!("{table}.{key}")
+                    },
+                    plain_reason(e.message(), value),
+                ),
+                None => (table, e.message().to_string()),
+            };
             Error {
                 origin: Some(origin.to_string()),
                 path,
@@ -671,6 +681,49 @@ pub fn locate(text: &str, path: &str) -> Option<usize> {
 }
 
 /// The dotted path of the innermost table around a serde error's span.
+/// The `key = value` on the line of the error's position, if the position
+/// lies in the value: (key, the value's text without a comment).
+fn key_at(text: &str, span: Option<std::ops::Range<usize>>) -> Option<(&str, &str)> {
+    let start = span?.start.min(text.len());
+    let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
+    let line_end = text[start..].find('\n').map(|i| start + i).unwrap_or(text.len());
+    let line = &text[line_start..line_end];
+    let eq = line.find('=')?;
+    let key = line[..eq].trim();
+    let bare = !key.is_empty() && key.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-'));
+    if !bare || start < line_start + eq {
+        return None;
+    }
+    let value = line[eq + 1..].split('#').next().unwrap_or("").trim();
+    Some((key, value))
+}
+
+/// A deserializer's message in a user's words: the type a key needs, or a
+/// TOML syntax slip with the text that caused it.
+fn plain_reason(message: &str, value: &str) -> String {
+    fn wanted(rust: &str) -> &str {
+        match rust {
+            "f64" | "f32" => "a number",
+            "usize" | "u32" | "u64" | "i64" | "i32" => "a whole number",
+            "a boolean" | "bool" => "true or false",
+            "a string" => "a string in quotes",
+            "a sequence" => "a list [ … ]",
+            other => other,
+        }
+    }
+    if let Some(rest) = message.strip_prefix("invalid type: ") {
+        if let Some((got, expected)) = rest.split_once(", expected ") {
+            let _ = value;
+            return format!("expected {}, got {got}", wanted(expected.trim()));
+        }
+    }
+    if message.contains("expected nothing") || message.starts_with("invalid ") {
+        let what = message.split(", expected").next().unwrap_or(message);
+        return format!("`{value}` is not valid TOML here ({what})");
+    }
+    message.to_string()
+}
+
 fn locate_serde_path(text: &str, span: Option<std::ops::Range<usize>>) -> String {
     let Some(span) = span else {
         return String::new();
