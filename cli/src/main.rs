@@ -92,6 +92,11 @@ struct ModesArgs {
     /// How many of each list to print.
     #[arg(long, default_value_t = 20)]
     count: usize,
+    /// One JSON object instead of the tables: `plate_modes`,
+    /// `plate_with_joint_masses_hz`, `coupled` (each mode's pole, kinetic
+    /// energy shares and name); all modes, not `--count`.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args, Clone)]
@@ -539,6 +544,9 @@ fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
             "must be at least 1 (how many modes each table lists)",
         ));
     }
+    if a.json {
+        return modes_json(model);
+    }
     println!("isolator \"{}\": natural frequencies\n", model.config.name);
     match &model.foundation {
         Foundation::Plate(p) => {
@@ -581,22 +589,28 @@ fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
     println!();
     match Realisation::new(model) {
         Ok(real) => {
-            let poles = real.poles()?;
+            let shapes = real.mode_shapes()?;
             println!(
-                "coupled system ({} first-order states): poles with Im(s) ≥ 0",
+                "coupled system ({} first-order states): poles with Im(s) ≥ 0, and where each mode's kinetic \
+                 energy is",
                 real.n_states()
             );
-            println!("   #   f_n [Hz]      ζ         s [1/s]");
-            for (k, p) in poles.iter().enumerate().take(a.count) {
+            println!("   #   f_n [Hz]      ζ         s [1/s]                    source  plate  joints  mode");
+            for (k, m) in shapes.iter().enumerate().take(a.count) {
+                let p = &m.pole;
+                let s = format!("{:.4} {:+.4}j", p.s.re, p.s.im);
                 println!(
-                    "  {:>2}  {:<12.4}  {:<8.5}  {:.4} {:+.4}j{}",
+                    "  {:>2}  {:<12.4}  {:<8.5}  {:<25}  {:>5.1}%  {:>4.1}%  {:>5.1}%  {}{}",
                     k + 1,
                     p.frequency_hz,
                     p.damping_ratio,
-                    p.s.re,
-                    p.s.im,
+                    s,
+                    100.0 * m.source.iter().sum::<f64>(),
+                    100.0 * m.plate,
+                    100.0 * m.joints,
+                    mode_name(model, m),
                     if p.s.im.abs() < 1e-9 * p.s.norm().max(1.0) {
-                        "  (real)"
+                        " (real pole)"
                     } else {
                         ""
                     }
@@ -606,6 +620,93 @@ fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
         Err(e) => println!("coupled system: no time-domain realisation ({e})"),
     }
     Ok(())
+}
+
+/// `isolator modes --json`.
+fn modes_json(model: &Model) -> Result<(), Error> {
+    let (plate, with_masses) = match &model.foundation {
+        Foundation::Plate(p) => (
+            p.modes
+                .iter()
+                .map(|md| {
+                    serde_json::json!({
+                        "m": md.m, "n": md.n, "sin": md.sin, "lambda2": md.lambda * md.lambda,
+                        "frequency_hz": md.omega / (2.0 * std::f64::consts::PI),
+                    })
+                })
+                .collect::<Vec<_>>(),
+            plate_with_joint_masses_hz(model)?,
+        ),
+        _ => (Vec::new(), Vec::new()),
+    };
+    let coupled: Vec<serde_json::Value> = match Realisation::new(model) {
+        Ok(real) => real
+            .mode_shapes()?
+            .iter()
+            .map(|m| {
+                serde_json::json!({
+                    "frequency_hz": m.pole.frequency_hz,
+                    "damping_ratio": m.pole.damping_ratio,
+                    "s": [m.pole.s.re, m.pole.s.im],
+                    "source_share": m.source,
+                    "plate_share": m.plate,
+                    "joint_share": m.joints,
+                    "name": mode_name(model, m),
+                })
+            })
+            .collect(),
+        Err(_) => Vec::new(),
+    };
+    let doc = serde_json::json!({
+        "plate_modes": plate,
+        "plate_with_joint_masses_hz": with_masses,
+        "coupled": coupled,
+    });
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&doc).map_err(|e| Error::field("modes", e.to_string()))?
+    );
+    Ok(())
+}
+
+/// A coupled mode's plain name: the source DOF (and a second one with a
+/// fifth of the source's share or more), the plate mode (m, n), or the
+/// joint masses and the plate mode they ride on.
+fn mode_name(model: &Model, m: &isolator_model::statespace::ModeShape) -> String {
+    const DOF: [&str; 6] = [
+        "sway along x",
+        "sway along y",
+        "bounce (z)",
+        "rocking about x",
+        "rocking about y",
+        "yaw (about z)",
+    ];
+    let plate_mode = || match (&model.foundation, m.dominant_plate_mode) {
+        (Foundation::Plate(p), Some(k)) if k < p.modes.len() => {
+            let md = &p.modes[k];
+            let kind = match (md.m, md.sin) {
+                (0, _) => "",
+                (_, true) => " sin",
+                (_, false) => " cos",
+            };
+            format!("plate ({},{}){kind}", md.m, md.n)
+        }
+        _ => "plate".to_string(),
+    };
+    match m.kind() {
+        "plate" => plate_mode(),
+        "joints" => format!("joint masses on {}", plate_mode()),
+        _ => {
+            let mut order: Vec<usize> = (0..6).collect();
+            order.sort_by(|a, b| m.source[*b].total_cmp(&m.source[*a]));
+            let total: f64 = m.source.iter().sum();
+            if m.source[order[1]] >= 0.2 * total {
+                format!("source {} + {}", DOF[order[0]], DOF[order[1]])
+            } else {
+                format!("source {}", DOF[order[0]])
+            }
+        }
+    }
 }
 
 fn round4(v: &[f64; 6]) -> Vec<f64> {

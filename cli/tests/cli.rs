@@ -509,3 +509,33 @@ fn paper_cuts_name_the_key_in_a_users_words() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("c = (0, 0, -0.459) m"), "{text}");
 }
+
+#[test]
+fn modes_json_names_every_coupled_mode_and_its_energy_shares_sum_to_one() {
+    let out = isolator(&["modes", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let d: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(d["plate_modes"].as_array().unwrap().len(), 30);
+    let coupled = d["coupled"].as_array().unwrap();
+    assert_eq!(coupled.len(), 42, "84 first-order states, 42 pole pairs");
+    let mut last = 0.0;
+    for m in coupled {
+        let f = m["frequency_hz"].as_f64().unwrap();
+        assert!(f >= last, "sorted by frequency");
+        last = f;
+        let src: f64 = m["source_share"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .sum();
+        let sum = src + m["plate_share"].as_f64().unwrap() + m["joint_share"].as_f64().unwrap();
+        assert!((sum - 1.0).abs() < 1e-9, "{f} Hz: {sum}");
+        let name = m["name"].as_str().unwrap();
+        assert!(
+            name.starts_with("source ") || name.starts_with("plate (") || name.starts_with("joint masses on plate ("),
+            "{f} Hz: {name}"
+        );
+    }
+    assert_eq!(coupled[0]["name"], "source sway along x", "the 0.145 Hz mode");
+}

@@ -321,6 +321,93 @@ impl Realisation {
         out.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
         Ok(out)
     }
+
+    /// The coupled modes with where their kinetic energy is: for the mode
+    /// shape x (A x = s x) with velocities `q̇ = Vx x`, the share of
+    /// coordinate i is `Re(q̇_i* (M q̇)_i) / (q̇ᴴ M q̇)` — the shares sum to 1;
+    /// grouped as the source's six DOFs at c, the plate's modal coordinates
+    /// and the joints. Sorted by frequency; pairs once, as [`Self::poles`].
+    pub fn mode_shapes(&self) -> Result<Vec<ModeShape>, Error> {
+        let (blocks, T, _) = crate::timedomain::real_modal_form(&self.A)?;
+        let n = self.n_states();
+        let nq = self.M.nrows();
+        let mut out = Vec::with_capacity(blocks.len());
+        for b in &blocks {
+            let (s, x): (C64, DVector<C64>) = match *b {
+                crate::timedomain::Block::Real { offset, sigma } => (
+                    C64::new(sigma, 0.0),
+                    DVector::from_fn(n, |r, _| C64::new(T[(r, offset)], 0.0)),
+                ),
+                crate::timedomain::Block::Pair { offset, sigma, omega } => (
+                    C64::new(sigma, omega),
+                    DVector::from_fn(n, |r, _| C64::new(T[(r, offset)], T[(r, offset + 1)])),
+                ),
+            };
+            let v = self.Vx.map(|a| C64::new(a, 0.0)) * &x;
+            let mv = self.M.map(|a| C64::new(a, 0.0)) * &v;
+            let total: f64 = (0..nq).map(|i| (v[i].conj() * mv[i]).re).sum();
+            let share = |i: usize| {
+                if total > 0.0 {
+                    (v[i].conj() * mv[i]).re / total
+                } else {
+                    0.0
+                }
+            };
+            let source: [f64; 6] = std::array::from_fn(share);
+            let plate_range = 6..6 + self.n_modes;
+            let plate: f64 = plate_range.clone().map(share).sum();
+            let joints: f64 = (6 + self.n_modes..nq).map(share).sum();
+            let dominant_plate_mode = plate_range
+                .map(|i| (i - 6, share(i)))
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(k, _)| k);
+            let w = crate::portable::norm(s);
+            out.push(ModeShape {
+                pole: Pole {
+                    s,
+                    frequency_hz: w / (2.0 * PI),
+                    damping_ratio: if w > 0.0 { -s.re / w } else { 1.0 },
+                },
+                source,
+                plate,
+                joints,
+                dominant_plate_mode,
+            });
+        }
+        out.sort_by(|a, b| a.pole.frequency_hz.total_cmp(&b.pole.frequency_hz));
+        Ok(out)
+    }
+}
+
+/// A coupled mode and where its kinetic energy is ([`Realisation::mode_shapes`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeShape {
+    /// The pole.
+    pub pole: Pole,
+    /// Shares of the source's DOFs at c: x, y, z, rx, ry, rz.
+    pub source: [f64; 6],
+    /// Share of the plate's modal coordinates.
+    pub plate: f64,
+    /// Share of the joints (their masses).
+    pub joints: f64,
+    /// The plate mode (index into the plate's kept modes) with the largest
+    /// share, if the model has a plate.
+    pub dominant_plate_mode: Option<usize>,
+}
+
+impl ModeShape {
+    /// Which part carries most of the kinetic energy: `"source"`, `"plate"`
+    /// or `"joints"`.
+    pub fn kind(&self) -> &'static str {
+        let src: f64 = self.source.iter().sum();
+        if src >= self.plate && src >= self.joints {
+            "source"
+        } else if self.plate >= self.joints {
+            "plate"
+        } else {
+            "joints"
+        }
+    }
 }
 
 /// The plate alone with its joint masses over `[η; w]` (docs/model.md §5; `w`,

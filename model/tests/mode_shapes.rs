@@ -1,0 +1,47 @@
+//! Where each coupled mode's kinetic energy is: the shares over the
+//! source's DOFs, the plate and the joints sum to 1 and are non-negative
+//! (M is diagonal), the modes are the system's poles (against an
+//! independent eigenvalue computation), and for the paper preset the six
+//! slowest modes are the source on its soft limbs, far below the plate.
+
+use isolator_model::statespace::Realisation;
+use isolator_model::{IsolatorConfig, Model};
+
+#[test]
+fn kinetic_energy_shares_sum_to_one_and_the_modes_are_the_poles() {
+    let model = Model::new(&IsolatorConfig::paper()).unwrap();
+    let real = Realisation::new(&model).unwrap();
+    let shapes = real.mode_shapes().unwrap();
+    let poles = real.poles().unwrap();
+    assert_eq!(shapes.len(), poles.len());
+    for (m, p) in shapes.iter().zip(&poles) {
+        let sum = m.source.iter().sum::<f64>() + m.plate + m.joints;
+        assert!(
+            (sum - 1.0).abs() < 1e-9,
+            "{} Hz: shares sum to {sum}",
+            m.pole.frequency_hz
+        );
+        assert!(
+            m.source.iter().chain([&m.plate, &m.joints]).all(|x| *x > -1e-9),
+            "{} Hz: a negative share",
+            m.pole.frequency_hz
+        );
+        let d = (m.pole.s - p.s).norm() / p.s.norm().max(1.0);
+        assert!(d < 1e-7, "{} Hz vs the pole {}: {d:e}", m.pole.frequency_hz, p.s);
+    }
+    for m in &shapes[..6] {
+        assert_eq!(m.kind(), "source", "{} Hz", m.pole.frequency_hz);
+        assert!(
+            m.source.iter().sum::<f64>() > 0.99,
+            "{} Hz: {:?}",
+            m.pole.frequency_hz,
+            m.source
+        );
+    }
+    assert_ne!(
+        shapes[6].kind(),
+        "source",
+        "the seventh mode ({} Hz) is the plate's",
+        shapes[6].pole.frequency_hz
+    );
+}
