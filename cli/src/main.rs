@@ -85,6 +85,11 @@ struct StaticArgs {
     /// mass (N, N·m), solved in addition to the weight.
     #[arg(long, value_name = "Fx,Fy,Fz,Mx,My,Mz", allow_negative_numbers = true)]
     wrench: Option<String>,
+    /// One JSON object (SI units; twists vx, vy, vz, ωx, ωy, ωz at the centre
+    /// of mass): `mass`, `centre`, `condition_number`, `axial_force`,
+    /// `limb_length`, `limb_strain`, `source_deflection`, `stiffness`.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args)]
@@ -188,6 +193,11 @@ fn run(cli: Cli) -> Result<(), Error> {
         Some(p) => relocate(e, p),
         None => e.with_origin("paper preset"),
     })?;
+    if matches!(cli.command, Command::Case(_) | Command::Modes(_) | Command::Sweep(_)) {
+        if let Some(w) = strain_warning(&model) {
+            eprintln!("{w}");
+        }
+    }
     match cli.command {
         Command::Case(a) => case(&model, &a),
         Command::Static(a) => statics(&model, &a),
@@ -470,9 +480,90 @@ fn case(model: &Model, a: &CaseArgs) -> Result<(), Error> {
 
 // ------------------------------------------------------------------- static
 
+/// The static state under the source's weight on a rigid base: axial
+/// forces `f = G⁻¹ W` (Eq. 11), limb strains `f_i / (k_i L_i)` (negative in
+/// compression), the mount's stiffness at the centre of mass
+/// `K = J_Sᵀ diag(k) J_S` and the source's linear deflection `K⁻¹ W`.
+struct StaticState {
+    weight: Vector6<f64>,
+    axial: Vector6<f64>,
+    strain: [f64; 6],
+    stiffness: nalgebra::Matrix6<f64>,
+    deflection: Option<Vector6<f64>>,
+}
+
+fn static_state(model: &Model) -> StaticState {
+    let (g, s) = (&model.geometry, &model.source);
+    let weight = Vector6::new(
+        0.0,
+        0.0,
+        s.mass * isolator_model::config::STANDARD_GRAVITY,
+        0.0,
+        0.0,
+        0.0,
+    );
+    let axial = g.axial_forces(&isolator_model::geometry::wrench_about_origin(&s.centre, &weight));
+    let k: [f64; 6] = std::array::from_fn(|i| model.config.limbs[i].stiffness);
+    let strain = std::array::from_fn(|i| axial[i] / (k[i] * g.length[i]));
+    let stiffness = model.J_S.transpose() * nalgebra::Matrix6::from_diagonal(&Vector6::from_row_slice(&k)) * model.J_S;
+    let deflection = stiffness.try_inverse().map(|kinv| kinv * weight);
+    StaticState {
+        weight,
+        axial,
+        strain,
+        stiffness,
+        deflection,
+    }
+}
+
+/// The warning, once, when the source's weight strains a limb by more than
+/// five percent: the linear model (small motions about the static
+/// equilibrium) does not hold there.
+fn strain_warning(model: &Model) -> Option<String> {
+    let st = static_state(model);
+    let (i, e) = st
+        .strain
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))?;
+    (e.abs() > 0.05).then(|| {
+        format!(
+            "warning: under the source's weight limb {} is {} by {:.0} % of its length ({:.1} mm): the model is \
+             linear about the static equilibrium and assumes small strains; check the stiffness (N/m) and the \
+             geometry (isolator static)",
+            i + 1,
+            if *e < 0.0 { "shortened" } else { "stretched" },
+            100.0 * e.abs(),
+            1e3 * (e * model.geometry.length[i]).abs()
+        )
+    })
+}
+
 fn statics(model: &Model, a: &StaticArgs) -> Result<(), Error> {
     let g = &model.geometry;
     let s = &model.source;
+    if a.json {
+        let st = static_state(model);
+        let m6 = |m: &nalgebra::Matrix6<f64>| -> Vec<Vec<f64>> {
+            (0..6).map(|r| (0..6).map(|c| m[(r, c)]).collect()).collect()
+        };
+        let doc = serde_json::json!({
+            "mass": s.mass,
+            "centre": [s.centre.x, s.centre.y, s.centre.z],
+            "condition_number": g.condition_number,
+            "weight": st.weight.as_slice(),
+            "axial_force": st.axial.as_slice(),
+            "limb_length": g.length,
+            "limb_strain": st.strain,
+            "source_deflection": st.deflection.map(|d| d.as_slice().to_vec()),
+            "stiffness": m6(&st.stiffness),
+        });
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&doc).map_err(|e| Error::field("static", e.to_string()))?
+        );
+        return Ok(());
+    }
     println!(
         "isolator \"{}\": static axial force solution (Eq. 11, f = G⁻¹ W)\n",
         model.config.name
@@ -532,6 +623,31 @@ fn statics(model: &Model, a: &StaticArgs) -> Result<(), Error> {
         model.joint_mass.iter().sum::<f64>(),
         s.mass
     );
+    let st = static_state(model);
+    println!(
+        "limb strain under the weight (elongation / length): {}",
+        st.strain
+            .iter()
+            .map(|e| format!("{:+.1} %", 100.0 * e))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    if let Some(d) = st.deflection {
+        println!(
+            "source deflection under the weight on a rigid base: ({}) mm, ({}) mrad",
+            (0..3)
+                .map(|i| format!("{:.3}", 1e3 * d[i]))
+                .collect::<Vec<_>>()
+                .join(", "),
+            (3..6)
+                .map(|i| format!("{:.3}", 1e3 * d[i]))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    if let Some(w) = strain_warning(model) {
+        println!("\n{w}");
+    }
     Ok(())
 }
 

@@ -539,3 +539,50 @@ fn modes_json_names_every_coupled_mode_and_its_energy_shares_sum_to_one() {
     }
     assert_eq!(coupled[0]["name"], "source sway along x", "the 0.145 Hz mode");
 }
+
+#[test]
+fn static_json_tells_the_static_state_and_the_preset_is_warned_about() {
+    let out = isolator(&["static", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let d: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = |k: &str| -> Vec<f64> { d[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect() };
+    let (f, len, strain, w, defl) = (
+        v("axial_force"),
+        v("limb_length"),
+        v("limb_strain"),
+        v("weight"),
+        v("source_deflection"),
+    );
+    let k: Vec<Vec<f64>> = serde_json::from_value(d["stiffness"].clone()).unwrap();
+    let ks = [3000.0, 1500.0, 1500.0, 1000.0, 1000.0, 1000.0]; // the preset's limbs
+    for i in 0..6 {
+        // strain = f / (k L): Hooke's law per limb
+        assert!((strain[i] - f[i] / (ks[i] * len[i])).abs() < 1e-12, "limb {i}");
+        for j in 0..6 {
+            assert!(
+                (k[i][j] - k[j][i]).abs() <= 1e-9 * k[i][i].abs().max(k[j][j].abs()),
+                "K symmetric"
+            );
+        }
+        // K d = W: the deflection is the static solution
+        let kd: f64 = (0..6).map(|j| k[i][j] * defl[j]).sum();
+        assert!((kd - w[i]).abs() <= 1e-9 * w[2], "(K d)[{i}] = {kd} vs W = {}", w[i]);
+    }
+    assert!((w[2] - d["mass"].as_f64().unwrap() * 9.80665).abs() < 1e-9);
+    // the preset as printed strains limb 6 by 37 %: said, once, where it matters
+    let worst = strain.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    assert!((0.36..0.38).contains(&worst), "{worst}");
+    let case = isolator(&["case"]);
+    let err = String::from_utf8_lossy(&case.stderr);
+    assert_eq!(
+        err.matches("warning: under the source's weight limb 6 is shortened by 37 %")
+            .count(),
+        1,
+        "{err}"
+    );
+    let text = String::from_utf8_lossy(&isolator(&["static"]).stdout).to_string();
+    assert!(
+        text.contains("limb strain under the weight") && text.contains("-37.0 %"),
+        "{text}"
+    );
+}
