@@ -6,6 +6,7 @@ mod svg;
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use isolator_model::statespace::{plate_with_joint_masses_hz, Realisation};
+use isolator_model::statics::{static_state, strain_warning};
 use isolator_model::sweep::{frequencies, sweep_into, SweepPoint};
 use isolator_model::system::Foundation;
 use isolator_model::{Error, IsolatorConfig, Model, Response, C64};
@@ -479,65 +480,6 @@ fn case(model: &Model, a: &CaseArgs) -> Result<(), Error> {
 }
 
 // ------------------------------------------------------------------- static
-
-/// The static state under the source's weight on a rigid base: axial
-/// forces `f = G⁻¹ W` (Eq. 11), limb strains `f_i / (k_i L_i)` (negative in
-/// compression), the mount's stiffness at the centre of mass
-/// `K = J_Sᵀ diag(k) J_S` and the source's linear deflection `K⁻¹ W`.
-struct StaticState {
-    weight: Vector6<f64>,
-    axial: Vector6<f64>,
-    strain: [f64; 6],
-    stiffness: nalgebra::Matrix6<f64>,
-    deflection: Option<Vector6<f64>>,
-}
-
-fn static_state(model: &Model) -> StaticState {
-    let (g, s) = (&model.geometry, &model.source);
-    let weight = Vector6::new(
-        0.0,
-        0.0,
-        s.mass * isolator_model::config::STANDARD_GRAVITY,
-        0.0,
-        0.0,
-        0.0,
-    );
-    let axial = g.axial_forces(&isolator_model::geometry::wrench_about_origin(&s.centre, &weight));
-    let k: [f64; 6] = std::array::from_fn(|i| model.config.limbs[i].stiffness);
-    let strain = std::array::from_fn(|i| axial[i] / (k[i] * g.length[i]));
-    let stiffness = model.J_S.transpose() * nalgebra::Matrix6::from_diagonal(&Vector6::from_row_slice(&k)) * model.J_S;
-    let deflection = stiffness.try_inverse().map(|kinv| kinv * weight);
-    StaticState {
-        weight,
-        axial,
-        strain,
-        stiffness,
-        deflection,
-    }
-}
-
-/// The warning, once, when the source's weight strains a limb by more than
-/// five percent: the linear model (small motions about the static
-/// equilibrium) does not hold there.
-fn strain_warning(model: &Model) -> Option<String> {
-    let st = static_state(model);
-    let (i, e) = st
-        .strain
-        .iter()
-        .enumerate()
-        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))?;
-    (e.abs() > 0.05).then(|| {
-        format!(
-            "warning: under the source's weight limb {} is {} by {:.0} % of its length ({:.1} mm): the model is \
-             linear about the static equilibrium and assumes small strains; check the stiffness (N/m) and the \
-             geometry (isolator static)",
-            i + 1,
-            if *e < 0.0 { "shortened" } else { "stretched" },
-            100.0 * e.abs(),
-            1e3 * (e * model.geometry.length[i]).abs()
-        )
-    })
-}
 
 fn statics(model: &Model, a: &StaticArgs) -> Result<(), Error> {
     let g = &model.geometry;

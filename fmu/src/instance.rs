@@ -409,7 +409,11 @@ impl Instance {
             ))
         };
         let defaults = variables::defaults_with(kind, config, excited).map_err(unusable)?;
-        let n_states = variables::state_count(kind, &defaults).map_err(unusable)?;
+        // one model of the defaults: the state count, and whether its static
+        // state is one the linear model can stand for
+        let model = isolator_model::Model::new(&defaults.to_config(id)).map_err(unusable)?;
+        let n_states = isolator_model::dynamics::state_count(variables::which(kind), &model);
+        let strain = isolator_model::statics::strain_warning(&model);
         let rows = variables::table_of(kind, &defaults, n_states);
         let table = Arc::new(match api {
             Api::Fmi2 => rows,
@@ -453,6 +457,13 @@ impl Instance {
             "logEvents",
             &format!("fmi2Instantiate: {id} instance \"{name}\" ({interface:?})"),
         );
+        if let Some(w) = strain {
+            inst.logger.log(
+                fmi2Status::Warning,
+                "logStatusWarning",
+                &format!("fmi2Instantiate: {w}"),
+            );
+        }
         Ok(inst)
     }
 

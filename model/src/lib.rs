@@ -36,6 +36,7 @@ pub mod plate;
 pub mod portable;
 pub mod rig;
 pub mod statespace;
+pub mod statics;
 pub mod sweep;
 pub mod system;
 pub mod tabulated;

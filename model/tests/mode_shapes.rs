@@ -3,6 +3,7 @@
 //! (M is diagonal), the modes are the system's poles (against an
 //! independent eigenvalue computation), and for the paper preset the six
 //! slowest modes are the source on its soft limbs, far below the plate.
+//! And the static strain the preload gives, warned about above 5 %.
 
 use isolator_model::statespace::Realisation;
 use isolator_model::{IsolatorConfig, Model};
@@ -44,4 +45,23 @@ fn kinetic_energy_shares_sum_to_one_and_the_modes_are_the_poles() {
         "the seventh mode ({} Hz) is the plate's",
         shapes[6].pole.frequency_hz
     );
+}
+
+#[test]
+fn the_static_strain_warning_speaks_only_for_large_strains() {
+    use isolator_model::statics::{static_state, strain_warning};
+    let paper = Model::new(&IsolatorConfig::paper()).unwrap();
+    let st = static_state(&paper);
+    let worst = st.strain.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    assert!((0.36..0.38).contains(&worst));
+    assert!(strain_warning(&paper).unwrap().contains("limb 6 is shortened by 37 %"));
+    // the same mount a thousand times stiffer (N/mm read as N/m): 0.04 %
+    let mut cfg = IsolatorConfig::paper();
+    for l in cfg.limbs.iter_mut() {
+        l.stiffness *= 1e3;
+    }
+    let stiff = Model::new(&cfg).unwrap();
+    assert!(strain_warning(&stiff).is_none());
+    let st = static_state(&stiff);
+    assert!(st.strain.iter().all(|e| e.abs() < 1e-3), "{:?}", st.strain);
 }

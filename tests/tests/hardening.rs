@@ -405,3 +405,20 @@ fn parameters_beyond_double_precision_are_refused_promptly_naming_the_parameter(
         }
     }
 }
+
+#[test]
+fn the_preset_s_large_static_strain_is_logged_as_a_warning_at_instantiation() {
+    for id in ALL {
+        let fmu = load_built(id, "strain");
+        let i = fmu.instantiate("strain").unwrap();
+        let log = i.take_log();
+        let w: Vec<_> = log.iter().filter(|m| m.status == 1).collect();
+        assert_eq!(w.len(), 1, "{id}: {log:?}");
+        assert_eq!(w[0].category, "logStatusWarning");
+        assert!(
+            w[0].message.contains("limb 6 is shortened by 37 %"),
+            "{id}: {}",
+            w[0].message
+        );
+    }
+}

@@ -1,0 +1,63 @@
+//! The static state under the source's weight on a rigid base (paper
+//! Eq. 11 and Hooke's law per limb): what the linear model is linearised
+//! about, and whether that is a small-strain state.
+
+use crate::system::Model;
+use nalgebra::{Matrix6, Vector6};
+
+/// The static state of [`static_state`].
+#[derive(Debug, Clone)]
+pub struct StaticState {
+    /// The weight as a wrench at the centre of mass, `[0, 0, m g, 0, 0, 0]`.
+    pub weight: Vector6<f64>,
+    /// Axial forces `f = G⁻¹ W` (Eq. 11), tension positive, N.
+    pub axial: Vector6<f64>,
+    /// Static strains `f_i / (k_i L_i)`, negative in compression.
+    pub strain: [f64; 6],
+    /// The mount's stiffness at the centre of mass, `K = J_Sᵀ diag(k) J_S`.
+    pub stiffness: Matrix6<f64>,
+    /// The source's linear deflection under its weight, `K⁻¹ W` (twist order
+    /// at c), if K is regular.
+    pub deflection: Option<Vector6<f64>>,
+}
+
+/// The static state of `model` under the source's weight on a rigid base.
+pub fn static_state(model: &Model) -> StaticState {
+    let (g, s) = (&model.geometry, &model.source);
+    let weight = Vector6::new(0.0, 0.0, s.mass * crate::config::STANDARD_GRAVITY, 0.0, 0.0, 0.0);
+    let axial = g.axial_forces(&crate::geometry::wrench_about_origin(&s.centre, &weight));
+    let k: [f64; 6] = std::array::from_fn(|i| model.config.limbs[i].stiffness);
+    let strain = std::array::from_fn(|i| axial[i] / (k[i] * g.length[i]));
+    let stiffness = model.J_S.transpose() * Matrix6::from_diagonal(&Vector6::from_row_slice(&k)) * model.J_S;
+    let deflection = stiffness.try_inverse().map(|kinv| kinv * weight);
+    StaticState {
+        weight,
+        axial,
+        strain,
+        stiffness,
+        deflection,
+    }
+}
+
+/// The warning when the source's weight strains a limb by more than five
+/// percent: the model is linear about the static equilibrium and assumes
+/// small motions about it, which such a preload is not.
+pub fn strain_warning(model: &Model) -> Option<String> {
+    let st = static_state(model);
+    let (i, e) = st
+        .strain
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))?;
+    (e.abs() > 0.05).then(|| {
+        format!(
+            "warning: under the source's weight limb {} is {} by {:.0} % of its length ({:.1} mm): the model is \
+             linear about the static equilibrium and assumes small strains; check the stiffness (N/m) and the \
+             geometry (isolator static)",
+            i + 1,
+            if *e < 0.0 { "shortened" } else { "stretched" },
+            100.0 * e.abs(),
+            1e3 * (e * model.geometry.length[i]).abs()
+        )
+    })
+}
