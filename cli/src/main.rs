@@ -107,12 +107,14 @@ struct ModesArgs {
 
 #[derive(Args, Clone)]
 struct BandArgs {
-    /// Lowest frequency, Hz.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.5)]
-    from: f64,
-    /// Highest frequency, Hz.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 200.0)]
-    to: f64,
+    /// Lowest frequency, Hz [default: 0.5, or a tabulated foundation's first
+    /// frequency if higher].
+    #[arg(long, allow_negative_numbers = true)]
+    from: Option<f64>,
+    /// Highest frequency, Hz [default: 200, or a tabulated foundation's last
+    /// frequency if lower].
+    #[arg(long, allow_negative_numbers = true)]
+    to: Option<f64>,
     /// Number of frequencies.
     #[arg(long, default_value_t = 2000)]
     points: usize,
@@ -125,6 +127,21 @@ struct BandArgs {
     /// Excitation amplitude Fx,Fy,Fz,Mx,My,Mz (default: the config's).
     #[arg(long, value_name = "Fx,Fy,Fz,Mx,My,Mz", allow_negative_numbers = true)]
     force: Option<String>,
+}
+
+impl BandArgs {
+    /// The band: as given, else 0.5–200 Hz within a tabulated foundation's
+    /// range.
+    fn range(&self, model: &Model) -> (f64, f64) {
+        let (lo, hi) = match &model.foundation {
+            Foundation::Tabulated(t) => (
+                t.frequency.first().copied().unwrap_or(0.5).max(0.5),
+                t.frequency.last().copied().unwrap_or(200.0).min(200.0),
+            ),
+            _ => (0.5, 200.0),
+        };
+        (self.from.unwrap_or(lo), self.to.unwrap_or(hi))
+    }
 }
 
 #[derive(Args)]
@@ -471,11 +488,21 @@ fn case(model: &Model, a: &CaseArgs) -> Result<(), Error> {
     println!("\npower into the source      P_in   = {:.6e} W", r.power_in);
     println!("power into the foundation  P_out  = {:.6e} W", r.power_out);
     println!("power dissipated in limbs  P_diss = {:.6e} W", r.power_dissipated);
-    println!(
-        "power transmissibility     T_P    = {:.6e} ({:.2} dB)",
-        r.transmissibility,
-        r.transmissibility_db()
-    );
+    // below 1e-15 (−150 dB) T_P is rounding of a foundation that takes no
+    // power, whatever its sign
+    if r.transmissibility > 1e-15 {
+        println!(
+            "power transmissibility     T_P    = {:.6e} ({:.2} dB)",
+            r.transmissibility,
+            r.transmissibility_db()
+        );
+    } else {
+        println!(
+            "power transmissibility     T_P    = {:.6e} (no dB: the foundation takes no power — lossless, to \
+             rounding)",
+            r.transmissibility
+        );
+    }
     Ok(())
 }
 
@@ -774,7 +801,8 @@ fn round4(v: &[f64; 6]) -> Vec<f64> {
 // -------------------------------------------------------------------- sweep
 
 fn run_sweep(model: &Model, band: &BandArgs) -> Result<Vec<SweepPoint>, Error> {
-    let freqs = frequencies(band.from, band.to, band.points, band.log)?;
+    let (from, to) = band.range(model);
+    let freqs = frequencies(from, to, band.points, band.log)?;
     let force = force_of(model, &band.force)?;
     let mut out = vec![SweepPoint::default(); freqs.len()];
     let chunk = 512;
@@ -873,11 +901,12 @@ fn sweep_csv(points: &[SweepPoint]) -> String {
 
 fn sweep(model: &Model, a: &SweepArgs) -> Result<(), Error> {
     let points = run_sweep(model, &a.band)?;
+    let (from, to) = a.band.range(model);
     let csv = sweep_csv(&points);
     let chart = a
         .plot
         .as_ref()
-        .map(|_| transmissibility_chart(model, &points, a.band.log || a.band.to / a.band.from > 20.0));
+        .map(|_| transmissibility_chart(model, &points, a.band.log || to / from > 20.0));
     write_atomic(&a.csv, csv.as_bytes())?;
     if let (Some(path), Some(chart)) = (&a.plot, chart) {
         write_atomic(path, chart.render().as_bytes())?;
@@ -885,8 +914,8 @@ fn sweep(model: &Model, a: &SweepArgs) -> Result<(), Error> {
     eprintln!(
         "wrote {} frequencies {}–{} Hz to {}{}",
         points.len(),
-        a.band.from,
-        a.band.to,
+        from,
+        to,
         a.csv.display(),
         a.plot
             .as_ref()
@@ -922,7 +951,8 @@ fn transmissibility_chart(model: &Model, points: &[SweepPoint], log_x: bool) -> 
 
 fn plot(model: &Model, a: &PlotArgs) -> Result<(), Error> {
     let points = run_sweep(model, &a.band)?;
-    let log_x = a.band.log || a.band.to / a.band.from > 20.0;
+    let (from, to) = a.band.range(model);
+    let log_x = a.band.log || to / from > 20.0;
     let mut files: Vec<(String, String)> = Vec::new();
     files.push((
         "transmissibility.svg".into(),

@@ -586,3 +586,55 @@ fn static_json_tells_the_static_state_and_the_preset_is_warned_about() {
         "{text}"
     );
 }
+
+#[test]
+fn a_tabulated_foundation_names_its_file_sets_the_sweep_band_and_a_lossless_one_has_no_db() {
+    let dir = scratch("tab");
+    // a lossless foundation: 10 kg at each joint, Y = 1/(jωm), 10–200 Hz
+    let mut rows = String::new();
+    for f in [10.0f64, 50.0, 120.0, 200.0] {
+        let w = 2.0 * std::f64::consts::PI * f;
+        rows.push_str(&format!("{f}"));
+        for i in 0..6 {
+            for j in 0..6 {
+                let im = if i == j { -1.0 / (w * 10.0) } else { 0.0 };
+                rows.push_str(&format!(",0,{im}"));
+            }
+        }
+        rows.push('\n');
+    }
+    std::fs::write(dir.join("mass.csv"), rows).unwrap();
+    let preset = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../presets/paper.toml")).unwrap();
+    let (a, b) = (
+        preset.find("[foundation]").unwrap(),
+        preset.find("[excitation]").unwrap(),
+    );
+    let cfg = format!(
+        "{}[foundation]\nkind = \"tabulated\"\nfile = \"mass.csv\"\njoint_masses = \"none\"\n\n{}",
+        &preset[..a],
+        &preset[b..]
+    );
+    let path = dir.join("tab.toml");
+    std::fs::write(&path, cfg).unwrap();
+    let p = path.to_str().unwrap();
+    let out = isolator(&["case", "--config", p]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && text.contains("no dB") && !text.contains("NaN"),
+        "{text}"
+    );
+    let out = isolator(&["case", "--config", p, "--freq", "300"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("[10, 200] Hz") && err.contains("mass.csv"),
+        "{err}"
+    );
+    let csv = dir.join("s.csv");
+    let out = isolator(&["sweep", "--config", p, "--points", "20", "--csv", csv.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "the default band fits the table: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("10–200 Hz"));
+}

@@ -24,6 +24,8 @@ pub struct TabulatedMobility {
     pub frequency: Vec<f64>,
     /// Mobility matrices, m/(N·s), one per frequency.
     pub mobility: Vec<Matrix6<C64>>,
+    /// Where the table came from (the file, for messages), if known.
+    pub source: Option<String>,
 }
 
 impl TabulatedMobility {
@@ -32,7 +34,9 @@ impl TabulatedMobility {
         let origin = path.display().to_string();
         let text = std::fs::read_to_string(path)
             .map_err(|e| Error::field("", format!("cannot read the file: {e}")).with_origin(&origin))?;
-        Self::parse(&text).map_err(|e| e.with_origin(origin))
+        let mut t = Self::parse(&text).map_err(|e| e.with_origin(&origin))?;
+        t.source = Some(origin);
+        Ok(t)
     }
 
     /// Parses the CSV text of the module documentation.
@@ -114,7 +118,11 @@ impl TabulatedMobility {
                 ),
             ));
         }
-        Ok(TabulatedMobility { frequency, mobility })
+        Ok(TabulatedMobility {
+            frequency,
+            mobility,
+            source: None,
+        })
     }
 
     /// Mobility at `f` Hz by linear interpolation of real and imaginary parts.
@@ -125,7 +133,10 @@ impl TabulatedMobility {
         if !(first..=last).contains(&f) {
             return Err(Error::field(
                 "foundation.file",
-                format!("frequency {f} Hz is outside the table's range [{first}, {last}] Hz"),
+                format!(
+                    "frequency {f} Hz is outside the table's range [{first}, {last}] Hz{}",
+                    self.source.as_ref().map(|s| format!(" ({s})")).unwrap_or_default()
+                ),
             ));
         }
         let k = self
