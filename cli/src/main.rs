@@ -881,20 +881,35 @@ fn sweep_csv(points: &[SweepPoint]) -> String {
         s.push_str(&format!(",|F_C{i}| [N]"));
     }
     s.push('\n');
-    for p in points {
-        s.push_str(&format!(
-            "{:e},{:e},{:e},{:e},{:e},{:e}",
-            p.frequency_hz,
-            p.power_in,
-            p.power_out,
-            p.power_dissipated,
-            p.transmissibility,
-            10.0 * p.transmissibility.log10()
-        ));
-        for v in p.axial_force.iter().chain(&p.joint_velocity).chain(&p.joint_force) {
-            s.push_str(&format!(",{v:e}"));
-        }
-        s.push('\n');
+    // rows formatted in parallel chunks, each into one buffer (the text is
+    // most of a large sweep's cost)
+    let chunks: Vec<String> = points
+        .par_chunks(4096)
+        .map(|chunk| {
+            use std::fmt::Write as _;
+            let mut t = String::with_capacity(chunk.len() * 450);
+            for p in chunk {
+                let _ = write!(
+                    t,
+                    "{:e},{:e},{:e},{:e},{:e},{:e}",
+                    p.frequency_hz,
+                    p.power_in,
+                    p.power_out,
+                    p.power_dissipated,
+                    p.transmissibility,
+                    10.0 * p.transmissibility.log10()
+                );
+                for v in p.axial_force.iter().chain(&p.joint_velocity).chain(&p.joint_force) {
+                    let _ = write!(t, ",{v:e}");
+                }
+                t.push('\n');
+            }
+            t
+        })
+        .collect();
+    s.reserve(chunks.iter().map(String::len).sum());
+    for c in chunks {
+        s.push_str(&c);
     }
     s
 }
