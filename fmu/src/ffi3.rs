@@ -841,6 +841,23 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
     })
 }
 
+/// The arguments of fmi3GetDirectionalDerivative and fmi3GetAdjointDerivative:
+/// the unknowns' and knowns' rows, the seed and the sensitivity.
+type DerivativeArguments<'a> = (Vec<u32>, Vec<u32>, &'a [f64], &'a mut [f64]);
+
+unsafe fn derivative_arguments<'a>(
+    w: &Instance3,
+    function: &str,
+    (unknowns, n_unknowns, knowns, n_knowns): (*const fmi3ValueReference, usize, *const fmi3ValueReference, usize),
+    (seed, n_seed, sensitivity, n_sensitivity): (*const f64, usize, *mut f64, usize),
+) -> Result<DerivativeArguments<'a>, FmiError> {
+    let unknown = w.rows_of(function, slice(unknowns, n_unknowns, function, "unknowns")?)?;
+    let known = w.rows_of(function, slice(knowns, n_knowns, function, "knowns")?)?;
+    let seeds = slice(seed, n_seed, function, "seed")?;
+    let out = slice_mut(sensitivity, n_sensitivity, function, "sensitivity")?;
+    Ok((unknown, known, seeds, out))
+}
+
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
     c: fmi3Instance,
@@ -855,10 +872,12 @@ pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
 ) -> fmi3Status {
     const F: &str = "fmi3GetDirectionalDerivative";
     with3(c, F, mask::DERIVATIVES, |w| {
-        let unknown = w.rows_of(F, slice(unknowns, nUnknowns, F, "unknowns")?)?;
-        let known = w.rows_of(F, slice(knowns, nKnowns, F, "knowns")?)?;
-        let seeds = slice(seed, nSeed, F, "seed")?;
-        let out = slice_mut(sensitivity, nSensitivity, F, "sensitivity")?;
+        let (unknown, known, seeds, out) = derivative_arguments(
+            w,
+            F,
+            (unknowns, nUnknowns, knowns, nKnowns),
+            (seed, nSeed, sensitivity, nSensitivity),
+        )?;
         if nSeed != known.len() || nSensitivity != unknown.len() {
             return Err(FmiError::error(format!(
                 "{F}: nSeed = {nSeed} and nSensitivity = {nSensitivity}, but the knowns have {} values and the \
@@ -887,10 +906,12 @@ pub unsafe extern "C" fn fmi3GetAdjointDerivative(
 ) -> fmi3Status {
     const F: &str = "fmi3GetAdjointDerivative";
     with3(c, F, mask::DERIVATIVES, |w| {
-        let unknown = w.rows_of(F, slice(unknowns, nUnknowns, F, "unknowns")?)?;
-        let known = w.rows_of(F, slice(knowns, nKnowns, F, "knowns")?)?;
-        let seeds = slice(seed, nSeed, F, "seed")?;
-        let out = slice_mut(sensitivity, nSensitivity, F, "sensitivity")?;
+        let (unknown, known, seeds, out) = derivative_arguments(
+            w,
+            F,
+            (unknowns, nUnknowns, knowns, nKnowns),
+            (seed, nSeed, sensitivity, nSensitivity),
+        )?;
         if nSeed != unknown.len() || nSensitivity != known.len() {
             return Err(FmiError::error(format!(
                 "{F}: nSeed = {nSeed} and nSensitivity = {nSensitivity}, but the unknowns have {} values and the \

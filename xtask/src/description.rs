@@ -107,6 +107,34 @@ pub(crate) fn log_categories() -> Result<String, String> {
     })
 }
 
+/// A row's `causality`, `variability` and `initial` (the same in FMI 2.0
+/// and FMI 3.0).
+pub(crate) fn attributes(v: &Variable) -> (&'static str, &'static str, Option<&'static str>) {
+    match (v.causality, v.variability) {
+        (Causality::Parameter, Variability::Tunable) => ("parameter", "tunable", Some("exact")),
+        (Causality::Parameter, _) => ("parameter", "fixed", Some("exact")),
+        (Causality::Input, _) => (
+            "input",
+            if v.kind == Kind::Real { "continuous" } else { "discrete" },
+            None,
+        ),
+        (Causality::Output, Variability::Continuous) => ("output", "continuous", Some("calculated")),
+        (Causality::Output, _) => ("output", "fixed", Some("calculated")),
+        (Causality::Local, _) => ("local", "continuous", Some("calculated")),
+    }
+}
+
+/// `min` and `max` of the range the FMU enforces (FMI bounds are inclusive:
+/// a positive quantity shows min="0" and is refused at 0 itself).
+pub(crate) fn bounds(range: Range) -> (Option<String>, Option<String>) {
+    match range {
+        Range::Positive | Range::NonNegative => (Some("0".to_string()), None),
+        Range::Open(a, b) => (Some(format!("{a:?}")), Some(format!("{b:?}"))),
+        Range::Int(a, b) => (Some(a.to_string()), Some(b.to_string())),
+        Range::Finite | Range::Any => (None, None),
+    }
+}
+
 fn model_variables(table: &[Variable]) -> Result<String, String> {
     fragment(2, |w| {
         w.write_event(Event::Start(BytesStart::new("ModelVariables")))?;
@@ -116,18 +144,7 @@ fn model_variables(table: &[Variable]) -> Result<String, String> {
                 i + 1
             ))))?;
             let vr = v.vr.to_string();
-            let (causality, variability, initial) = match (v.causality, v.variability) {
-                (Causality::Parameter, Variability::Tunable) => ("parameter", "tunable", Some("exact")),
-                (Causality::Parameter, _) => ("parameter", "fixed", Some("exact")),
-                (Causality::Input, _) => (
-                    "input",
-                    if v.kind == Kind::Real { "continuous" } else { "discrete" },
-                    None,
-                ),
-                (Causality::Output, Variability::Continuous) => ("output", "continuous", Some("calculated")),
-                (Causality::Output, _) => ("output", "fixed", Some("calculated")),
-                (Causality::Local, _) => ("local", "continuous", Some("calculated")),
-            };
+            let (causality, variability, initial) = attributes(v);
             let mut sv = BytesStart::new("ScalarVariable");
             sv.push_attribute(("name", v.name.as_str()));
             sv.push_attribute(("valueReference", vr.as_str()));
@@ -152,12 +169,7 @@ fn model_variables(table: &[Variable]) -> Result<String, String> {
             }
             // the ranges the FMU enforces (FMI bounds are inclusive: a
             // positive quantity shows min="0" and is refused at 0 itself)
-            let (min, max) = match v.range {
-                Range::Positive | Range::NonNegative => (Some("0".to_string()), None),
-                Range::Open(a, b) => (Some(format!("{a:?}")), Some(format!("{b:?}"))),
-                Range::Int(a, b) => (Some(a.to_string()), Some(b.to_string())),
-                Range::Finite | Range::Any => (None, None),
-            };
+            let (min, max) = bounds(v.range);
             if let Some(m) = &min {
                 t.push_attribute(("min", m.as_str()));
             }

@@ -4,9 +4,11 @@
 //! The model structure is the FMI 2.0 one's (the exact Jacobian's pattern)
 //! gathered per FMI 3.0 variable.
 
-use crate::description::{description_of, escape_attr, fragment, log_categories, structure, unit_definitions_of};
+use crate::description::{
+    attributes, bounds, description_of, escape_attr, fragment, log_categories, structure, unit_definitions_of,
+};
 use fmu_schema::fmi3::{rate_unit, start_text, table3, type_name, Role, Table3, Var3};
-use fmu_schema::variables::{Causality, Kind, ModelKind, Params, Range, Variability, Variable, DISPLAY_UNITS};
+use fmu_schema::variables::{Causality, ModelKind, Params, Variable, DISPLAY_UNITS};
 use quick_xml::events::{BytesEnd, BytesStart, Event};
 
 /// The unit of FMI 3.0 variable `v`.
@@ -27,18 +29,7 @@ fn model_variables(table: &[Variable], t3: &Table3) -> Result<String, String> {
                 Role::InputRates => ("Float64", "input", "continuous", None),
                 Role::Rows => {
                     let r = &table[v.rows[0]];
-                    let (c, var, init) = match (r.causality, r.variability) {
-                        (Causality::Parameter, Variability::Tunable) => ("parameter", "tunable", Some("exact")),
-                        (Causality::Parameter, _) => ("parameter", "fixed", Some("exact")),
-                        (Causality::Input, _) => (
-                            "input",
-                            if r.kind == Kind::Real { "continuous" } else { "discrete" },
-                            None,
-                        ),
-                        (Causality::Output, Variability::Continuous) => ("output", "continuous", Some("calculated")),
-                        (Causality::Output, _) => ("output", "fixed", Some("calculated")),
-                        (Causality::Local, _) => ("local", "continuous", Some("calculated")),
-                    };
+                    let (c, var, init) = attributes(r);
                     (type_name(r.kind), c, var, init)
                 }
             };
@@ -60,12 +51,7 @@ fn model_variables(table: &[Variable], t3: &Table3) -> Result<String, String> {
                 }
             }
             if v.role == Role::Rows {
-                let (min, max) = match table[v.rows[0]].range {
-                    Range::Positive | Range::NonNegative => (Some("0".to_string()), None),
-                    Range::Open(a, b) => (Some(format!("{a:?}")), Some(format!("{b:?}"))),
-                    Range::Int(a, b) => (Some(a.to_string()), Some(b.to_string())),
-                    Range::Finite | Range::Any => (None, None),
-                };
+                let (min, max) = bounds(table[v.rows[0]].range);
                 if let Some(m) = &min {
                     e.push_attribute(("min", m.as_str()));
                 }
