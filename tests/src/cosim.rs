@@ -18,9 +18,10 @@
 //!   components with direct feedthrough (from their ModelStructure) get the
 //!   current inputs again and are read after the others.
 
-use crate::{unpack, Fmu, Instance, OK};
+use crate::{unpack, Fmu, Instance, Scratch, OK};
 use quick_xml::events::Event;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// A parameter value from the SSD's parameter set.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -71,6 +72,9 @@ pub struct Ssp {
     pub parameters: Vec<(String, ParamValue)>,
     /// The system's input connectors.
     pub system_inputs: Vec<String>,
+    /// The extraction folder when it is the harness's own: removed when the
+    /// last of this SSP and the FMUs loaded from it is dropped.
+    scratch: Option<Arc<Scratch>>,
     /// The system's output connectors: (name, component, its output).
     pub system_outputs: Vec<(String, String, String)>,
 }
@@ -101,6 +105,14 @@ impl Ssp {
         Ok(ssp)
     }
 
+    /// As [`Ssp::load`], into `scratch`, which is removed once this SSP and
+    /// every FMU loaded from it are dropped.
+    pub fn load_scratch(ssp: &Path, scratch: Scratch) -> Result<Ssp, String> {
+        let mut s = Ssp::load(ssp, scratch.path())?;
+        s.scratch = Some(Arc::new(scratch));
+        Ok(s)
+    }
+
     /// Reads an SSD's text.
     pub fn parse(text: &str) -> Result<Ssp, String> {
         let mut reader = quick_xml::Reader::from_str(text);
@@ -112,6 +124,7 @@ impl Ssp {
             connections: Vec::new(),
             parameters: Vec::new(),
             system_inputs: Vec::new(),
+            scratch: None,
             system_outputs: Vec::new(),
         };
         let mut parameter: Option<String> = None;
@@ -194,7 +207,12 @@ impl Ssp {
             .iter()
             .map(|c| {
                 let fmu = self.dir.join(&c.source);
-                Fmu::load(&fmu, &self.dir.join("unpacked").join(&c.name)).map_err(|e| format!("{}: {e}", c.name))
+                let dir = self.dir.join("unpacked").join(&c.name);
+                match &self.scratch {
+                    Some(s) => Fmu::load_shared(&fmu, &dir, s.clone()),
+                    None => Fmu::load(&fmu, &dir),
+                }
+                .map_err(|e| format!("{}: {e}", c.name))
             })
             .collect()
     }

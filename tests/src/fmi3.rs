@@ -6,7 +6,7 @@
 
 #![allow(non_snake_case, missing_docs)]
 
-use crate::{scratch_dir, unpack, LogMessage, ERROR, EXTENSION};
+use crate::{unpack, LogMessage, Scratch, ERROR, EXTENSION};
 use quick_xml::events::Event;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
@@ -283,6 +283,8 @@ pub struct Fmu3 {
     pub dir: PathBuf,
     pub fns: Functions3,
     _lib: libloading::Library,
+    // declared after the library: the folder goes once the binary is unloaded
+    scratch: Option<Scratch>,
 }
 
 unsafe impl Sync for Fmu3 {}
@@ -316,7 +318,8 @@ pub fn built3(file: &str) -> PathBuf {
         .join(file)
 }
 
-/// Loads `target/fmu/fmi3/<model_identifier>.fmu` into a fresh folder.
+/// Loads `target/fmu/fmi3/<model_identifier>.fmu` into a fresh folder,
+/// removed when the FMU is dropped.
 pub fn load_built3(model_identifier: &str, tag: &str) -> Fmu3 {
     let p = built3(&format!("{model_identifier}.fmu"));
     assert!(
@@ -324,7 +327,10 @@ pub fn load_built3(model_identifier: &str, tag: &str) -> Fmu3 {
         "{} is missing: build it with `cargo xtask fmu`",
         p.display()
     );
-    Fmu3::load(&p, &scratch_dir(tag)).unwrap_or_else(|e| panic!("{e}"))
+    let scratch = Scratch::new(tag);
+    let mut fmu = Fmu3::load(&p, scratch.path()).unwrap_or_else(|e| panic!("{e}"));
+    fmu.scratch = Some(scratch);
+    fmu
 }
 
 impl Fmu3 {
@@ -390,6 +396,7 @@ impl Fmu3 {
             dir: dir.to_path_buf(),
             fns,
             _lib: lib,
+            scratch: None,
         })
     }
 

@@ -570,6 +570,8 @@ pub struct Fmu {
     pub fns: Functions,
     by_name: HashMap<String, usize>,
     _lib: libloading::Library,
+    // declared after the library: the folder goes once the binary is unloaded
+    scratch: Option<Arc<Scratch>>,
 }
 
 // The library handle and function pointers are shareable; instances are not.
@@ -691,7 +693,23 @@ impl Fmu {
             fns,
             by_name,
             _lib: lib,
+            scratch: None,
         })
+    }
+
+    /// As [`Fmu::load`], into `scratch`, which is removed once this FMU
+    /// (and so its binary) is dropped.
+    pub fn load_scratch(fmu: &Path, scratch: Scratch) -> Result<Fmu, String> {
+        let dir = scratch.path().to_path_buf();
+        Fmu::load_shared(fmu, &dir, Arc::new(scratch))
+    }
+
+    /// As [`Fmu::load`], into `dir` inside `scratch`; the last of those
+    /// holding `scratch` removes it.
+    pub fn load_shared(fmu: &Path, dir: &Path, scratch: Arc<Scratch>) -> Result<Fmu, String> {
+        let mut f = Fmu::load(fmu, dir)?;
+        f.scratch = Some(scratch);
+        Ok(f)
     }
 
     /// Value reference of `name` (panics with the name if unknown).
@@ -1086,7 +1104,8 @@ pub fn built(file: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/fmu").join(file)
 }
 
-/// Loads `target/fmu/<model_identifier>.fmu` into a fresh folder.
+/// Loads `target/fmu/<model_identifier>.fmu` into a fresh folder, removed
+/// when the FMU is dropped.
 pub fn load_built(model_identifier: &str, tag: &str) -> Fmu {
     let p = built(&format!("{model_identifier}.fmu"));
     assert!(
@@ -1094,10 +1113,11 @@ pub fn load_built(model_identifier: &str, tag: &str) -> Fmu {
         "{} is missing: build it with `cargo xtask fmu` (scripts/test-all does)",
         p.display()
     );
-    Fmu::load(&p, &scratch_dir(tag)).unwrap_or_else(|e| panic!("{e}"))
+    Fmu::load_scratch(&p, Scratch::new(tag)).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// A fresh extraction folder under the system's temporary folder.
+/// A fresh folder name under the system's temporary folder (nothing removes
+/// it: for a test that unpacks by hand; [`Scratch`] is the owning kind).
 pub fn scratch_dir(tag: &str) -> PathBuf {
     use std::sync::atomic::{AtomicUsize, Ordering};
     static N: AtomicUsize = AtomicUsize::new(0);
@@ -1110,6 +1130,31 @@ pub fn scratch_dir(tag: &str) -> PathBuf {
     d
 }
 
+/// A fresh folder under the system's temporary folder, removed with all it
+/// holds when dropped (an unpacked FMU is 18 MB, an SSP 90 MB: a test run
+/// unpacks some hundred of them).
+#[derive(Debug)]
+pub struct Scratch(PathBuf);
+
+impl Scratch {
+    /// A fresh folder name tagged `tag` (the folder itself is made by
+    /// whoever unpacks into it).
+    pub fn new(tag: &str) -> Scratch {
+        Scratch(scratch_dir(tag))
+    }
+
+    /// Its path.
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
 /// Loads the FMU under test into a fresh folder (panics with instructions
 /// if it was not built).
 pub fn load_default(tag: &str) -> Fmu {
@@ -1119,5 +1164,5 @@ pub fn load_default(tag: &str) -> Fmu {
         "{} is missing: build it with `cargo xtask fmu` (scripts/test-all does)",
         p.display()
     );
-    Fmu::load(&p, &scratch_dir(tag)).unwrap_or_else(|e| panic!("{e}"))
+    Fmu::load_scratch(&p, Scratch::new(tag)).unwrap_or_else(|e| panic!("{e}"))
 }

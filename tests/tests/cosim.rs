@@ -18,7 +18,7 @@ struct Setup {
 fn setup(tag: &str) -> Setup {
     let path = built("IsolatorSystem.ssp");
     assert!(path.exists(), "{} is missing: run `cargo xtask fmu`", path.display());
-    let ssp = Ssp::load(&path, &scratch_dir(tag)).unwrap();
+    let ssp = Ssp::load_scratch(&path, Scratch::new(tag)).unwrap();
     let fmus = ssp.load_fmus().unwrap();
     Setup {
         ssp,

@@ -378,8 +378,9 @@ fn the_model_description_matches_the_variable_table() {
 #[test]
 fn unpacking_refuses_paths_that_leave_the_folder() {
     use std::io::Write;
-    let dir = scratch_dir("zipslip");
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = Scratch::new("zipslip");
+    let dir = scratch.path();
+    std::fs::create_dir_all(dir).unwrap();
     let evil = dir.join("evil.fmu");
     {
         let f = std::fs::File::create(&evil).unwrap();
@@ -397,8 +398,9 @@ fn unpacking_refuses_paths_that_leave_the_folder() {
 #[test]
 fn unpacking_is_bounded_and_all_or_nothing() {
     use std::io::Write;
-    let dir = scratch_dir("bomb");
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = Scratch::new("bomb");
+    let dir = scratch.path();
+    std::fs::create_dir_all(dir).unwrap();
     let write_zip = |path: &std::path::Path, entries: &[(&str, usize)]| {
         let mut z = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
         for (name, n) in entries {
@@ -441,7 +443,6 @@ fn unpacking_is_bounded_and_all_or_nothing() {
     // and within the limits it extracts
     unpack_limited(&many, &out, 1 << 20, 4 << 20).unwrap();
     assert_eq!(std::fs::metadata(out.join("b")).unwrap().len(), 600 << 10);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

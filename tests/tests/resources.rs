@@ -57,7 +57,8 @@ fn every_spelling_of_the_resource_uri_an_importer_uses() {
 #[test]
 fn a_folder_with_spaces_and_non_ascii_names_and_crlf_config() {
     let fmu = load_default("names");
-    let dest = scratch_dir("names").join("My Sims ü 振动 #1");
+    let scratch = Scratch::new("names");
+    let dest = scratch.path().join("My Sims ü 振动 #1");
     copy_resources_crlf(&fmu, &dest);
     let uri = file_uri(&dest.join("resources"));
     assert!(
@@ -67,13 +68,13 @@ fn a_folder_with_spaces_and_non_ascii_names_and_crlf_config() {
     // the GUID is derived from the defaults the config gives: instantiating
     // proves the CR LF config was read to the same values
     instantiates(&fmu, &uri).unwrap_or_else(|log| panic!("{uri}: {log:?}"));
-    let _ = std::fs::remove_dir_all(dest.parent().unwrap());
 }
 
 #[test]
 fn the_fmu_holds_no_file_open_and_reads_a_config_others_hold_open() {
     let fmu = load_default("locks");
-    let dest = scratch_dir("locks");
+    let scratch = Scratch::new("locks");
+    let dest = scratch.path().to_path_buf();
     copy_resources_crlf(&fmu, &dest);
     let config = dest.join("resources/config.toml");
     // another program reads the config at the same time (on Windows: a
@@ -100,7 +101,6 @@ fn the_fmu_holds_no_file_open_and_reads_a_config_others_hold_open() {
     i.initialize(0.0);
     assert_eq!(i.do_step(0.0, 1e-3), OK);
     drop(i);
-    let _ = std::fs::remove_dir_all(&dest);
 }
 
 #[test]
@@ -136,7 +136,11 @@ fn a_location_that_cannot_be_opened_is_refused_with_the_reason() {
 /// line and the one setting there is.
 #[test]
 fn the_excited_sources_defaults_and_a_bad_defaults_file() {
-    let ssp = fmi_harness::cosim::Ssp::load(&built("IsolatorSystemExcited.ssp"), &scratch_dir("excited")).unwrap();
+    let ssp = fmi_harness::cosim::Ssp::load_scratch(
+        &built("IsolatorSystemExcited.ssp"),
+        fmi_harness::Scratch::new("excited"),
+    )
+    .unwrap();
     let k = ssp.components.iter().position(|c| c.name == "source").unwrap();
     let fmus = ssp.load_fmus().unwrap();
     let source = &fmus[k];

@@ -28,6 +28,8 @@ struct System {
     components: Vec<(String, String)>,
     connections: Vec<Conn>,
     fmus: Vec<Fmu3>,
+    // last: removed after the FMUs are unloaded
+    _scratch: Scratch,
 }
 
 fn attr(e: &quick_xml::events::BytesStart, key: &str) -> Option<String> {
@@ -44,7 +46,8 @@ fn attr(e: &quick_xml::events::BytesStart, key: &str) -> Option<String> {
 fn load(tag: &str) -> System {
     let path = built3("IsolatorSystem.ssp");
     assert!(path.exists(), "{} is missing: run `cargo xtask fmu`", path.display());
-    let dir = scratch_dir(tag);
+    let scratch = Scratch::new(tag);
+    let dir = scratch.path().to_path_buf();
     unpack(&path, &dir).unwrap();
     let xml = std::fs::read_to_string(dir.join("SystemStructure.ssd")).unwrap();
     let mut r = quick_xml::Reader::from_str(&xml);
@@ -82,6 +85,7 @@ fn load(tag: &str) -> System {
         components,
         connections,
         fmus,
+        _scratch: scratch,
     }
 }
 

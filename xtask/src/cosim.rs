@@ -5,7 +5,7 @@
 //! with the observed order of convergence.
 
 use fmi_harness::cosim::{agreement, distance, monolithic, Coupling, Hold, Ssp, GROUPS, T_END, WINDOW};
-use fmi_harness::Fmu;
+use fmi_harness::{Fmu, Scratch};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -26,11 +26,9 @@ fn label(hold: Hold) -> &'static str {
 
 /// Prints the table; writes it as CSV and a figure to `out`.
 pub fn table(dir: &Path, out: &Path) -> Result<(), String> {
-    let scratch = std::env::temp_dir().join(format!("isolator-cosim-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&scratch);
-    let ssp = Ssp::load(&dir.join("IsolatorSystem.ssp"), &scratch.join("ssp"))?;
+    let ssp = Ssp::load_scratch(&dir.join("IsolatorSystem.ssp"), Scratch::new("cosim-ssp"))?;
     let fmus = ssp.load_fmus()?;
-    let mono = Fmu::load(&dir.join("MultiDimIsolator.fmu"), &scratch.join("mono"))?;
+    let mono = Fmu::load_scratch(&dir.join("MultiDimIsolator.fmu"), Scratch::new("cosim-mono"))?;
     println!(
         "\nco-simulation of IsolatorSystem.ssp ({}) against MultiDimIsolator, from rest to t = {T_END} s;",
         ssp.components
@@ -120,6 +118,5 @@ pub fn table(dir: &Path, out: &Path) -> Result<(), String> {
             .unwrap_or(out)
             .display()
     );
-    let _ = std::fs::remove_dir_all(&scratch);
     Ok(())
 }
