@@ -869,16 +869,32 @@ fn overflow(force_given: bool) -> Error {
     }
 }
 
-fn sweep_csv(points: &[SweepPoint]) -> String {
+/// The sweep's CSV: magnitudes, then (appended, so that the first 24
+/// columns keep their places) the phases of the complex quantities, the
+/// moduli of the transmitted resultant `W_C` and the force transmissibility
+/// `T_F,k = |W_C,k| / |F_S,k|` of each excited direction. `T_P [dB]` is left
+/// empty where T_P ≤ 0 (a lossless foundation's rounding around 0).
+fn sweep_csv(points: &[SweepPoint], force: &Vector6<C64>) -> String {
+    const UNIT: [&str; 6] = ["N", "N", "N", "N m", "N m", "N m"];
     let mut s = String::from("frequency [Hz],P_in [W],P_out [W],P_diss [W],T_P [1],T_P [dB]");
-    for i in 1..=6 {
-        s.push_str(&format!(",|f{i}| [N]"));
+    let columns = |s: &mut String, name: &str, unit: &str| {
+        for i in 1..=6 {
+            s.push_str(&format!(",{name}{i}{unit}"));
+        }
+    };
+    columns(&mut s, "|f", "| [N]");
+    columns(&mut s, "|v_C", "| [m/s]");
+    columns(&mut s, "|F_C", "| [N]");
+    columns(&mut s, "arg f", " [deg]");
+    columns(&mut s, "arg v_C", " [deg]");
+    columns(&mut s, "arg F_C", " [deg]");
+    for (k, name) in WRENCH.iter().enumerate() {
+        s.push_str(&format!(",|W_C {name}| [{}]", UNIT[k]));
     }
-    for i in 1..=6 {
-        s.push_str(&format!(",|v_C{i}| [m/s]"));
-    }
-    for i in 1..=6 {
-        s.push_str(&format!(",|F_C{i}| [N]"));
+    let excited: Vec<usize> = (0..6).filter(|&k| force[k].norm() > 0.0).collect();
+    let applied: Vec<f64> = excited.iter().map(|&k| force[k].norm()).collect();
+    for &k in &excited {
+        s.push_str(&format!(",T_F {} [1]", WRENCH[k]));
     }
     s.push('\n');
     // rows formatted in parallel chunks, each into one buffer (the text is
@@ -887,20 +903,30 @@ fn sweep_csv(points: &[SweepPoint]) -> String {
         .par_chunks(4096)
         .map(|chunk| {
             use std::fmt::Write as _;
-            let mut t = String::with_capacity(chunk.len() * 450);
+            let mut t = String::with_capacity(chunk.len() * 900);
             for p in chunk {
                 let _ = write!(
                     t,
-                    "{:e},{:e},{:e},{:e},{:e},{:e}",
-                    p.frequency_hz,
-                    p.power_in,
-                    p.power_out,
-                    p.power_dissipated,
-                    p.transmissibility,
-                    10.0 * p.transmissibility.log10()
+                    "{:e},{:e},{:e},{:e},{:e},",
+                    p.frequency_hz, p.power_in, p.power_out, p.power_dissipated, p.transmissibility,
                 );
-                for v in p.axial_force.iter().chain(&p.joint_velocity).chain(&p.joint_force) {
+                if p.transmissibility > 0.0 {
+                    let _ = write!(t, "{:e}", 10.0 * p.transmissibility.log10());
+                }
+                for v in p
+                    .axial_force
+                    .iter()
+                    .chain(&p.joint_velocity)
+                    .chain(&p.joint_force)
+                    .chain(&p.axial_force_phase)
+                    .chain(&p.joint_velocity_phase)
+                    .chain(&p.joint_force_phase)
+                    .chain(&p.transmitted)
+                {
                     let _ = write!(t, ",{v:e}");
+                }
+                for (&k, f) in excited.iter().zip(&applied) {
+                    let _ = write!(t, ",{:e}", p.transmitted[k] / f);
                 }
                 t.push('\n');
             }
@@ -917,7 +943,7 @@ fn sweep_csv(points: &[SweepPoint]) -> String {
 fn sweep(model: &Model, a: &SweepArgs) -> Result<(), Error> {
     let points = run_sweep(model, &a.band)?;
     let (from, to) = a.band.range(model);
-    let csv = sweep_csv(&points);
+    let csv = sweep_csv(&points, &force_of(model, &a.band.force)?);
     let chart = a
         .plot
         .as_ref()

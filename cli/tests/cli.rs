@@ -145,7 +145,11 @@ fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let mut lines = text.lines();
     let header = lines.next().unwrap().split(',').map(String::from).collect();
     let rows = lines
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .map(|l| {
+            l.split(',')
+                .map(|x| if x.is_empty() { f64::NAN } else { x.parse().unwrap() })
+                .collect()
+        })
         .collect();
     (header, rows)
 }
@@ -183,8 +187,25 @@ fn sweep_writes_a_consistent_csv_and_threads_do_not_change_it() {
         "same bytes on 1 and 2 threads"
     );
     let (header, rows) = read_csv(&a);
-    assert_eq!(header.len(), 24);
+    // 24 magnitudes, 18 phases, 6 transmitted-wrench moduli, T_F of the
+    // paper's three excited directions (Fx, Fz, My)
+    assert_eq!(header.len(), 24 + 18 + 6 + 3, "{header:?}");
     assert_eq!(header[0], "frequency [Hz]");
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no {name}"))
+    };
+    let tf: Vec<usize> = ["Fx", "Fz", "My"]
+        .iter()
+        .map(|k| col(&format!("T_F {k} [1]")))
+        .collect();
+    let wc: Vec<usize> = ["Fx", "Fz", "My"]
+        .iter()
+        .zip(["N", "N", "N m"])
+        .map(|(k, u)| col(&format!("|W_C {k}| [{u}]")))
+        .collect();
     assert!(
         header.iter().all(|h| h.contains('[')),
         "every column names its unit: {header:?}"
@@ -196,6 +217,32 @@ fn sweep_writes_a_consistent_csv_and_threads_do_not_change_it() {
         assert!((r[1] - r[2] - r[3]).abs() < 1e-9 * r[1], "power balance at {} Hz", r[0]);
         assert!((r[4] - r[2] / r[1]).abs() < 1e-12 * r[4]);
         assert!((r[5] - 10.0 * r[4].log10()).abs() < 1e-9);
+        // the paper's amplitudes are 1 N and 1 N m: T_F is |W_C| itself
+        for (&t, &w) in tf.iter().zip(&wc) {
+            assert!((r[t] - r[w]).abs() <= 1e-15 * r[w], "T_F at {} Hz", r[0]);
+        }
+        for i in 0..6 {
+            for (m, a) in [(6, 24), (12, 30), (18, 36)] {
+                assert!(
+                    r[a + i].abs() <= 180.0 && r[m + i] > 0.0,
+                    "phase of column {} at {} Hz",
+                    a + i,
+                    r[0]
+                );
+            }
+        }
+    }
+    // at 1 Hz, near the mount's own modes, the wrench passes (T_F ≥ 1);
+    // at 150 Hz, far above them, the mount isolates (the model crate's
+    // tests check the static limit T_F → 1)
+    let (lo, hi) = (&rows[0], &rows[299]);
+    for &t in &tf {
+        assert!(
+            hi[t] < 0.1 * lo[t],
+            "T_F falls from 1 to 150 Hz: {} -> {}",
+            lo[t],
+            hi[t]
+        );
     }
     well_formed_svg(&svg, &["T_P"]);
 }
@@ -660,4 +707,12 @@ fn a_tabulated_foundation_names_its_file_sets_the_sweep_band_and_a_lossless_one_
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(String::from_utf8_lossy(&out.stderr).contains("10–200 Hz"));
+    // nor in the CSV: T_P [dB] is empty where T_P rounds to ≤ 0
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
+    let (header, rows) = read_csv(&csv);
+    let db = header.iter().position(|h| h == "T_P [dB]").unwrap();
+    for r in &rows {
+        assert!(r[4] > 0.0 || r[db].is_nan(), "T_P {} gave a dB value {}", r[4], r[db]);
+    }
 }

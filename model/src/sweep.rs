@@ -25,6 +25,25 @@ pub struct SweepPoint {
     pub joint_velocity: [f64; 6],
     /// |F_C,i|, N.
     pub joint_force: [f64; 6],
+    /// arg f_i, degrees in (−180, 180].
+    pub axial_force_phase: [f64; 6],
+    /// arg v_C,i, degrees.
+    pub joint_velocity_phase: [f64; 6],
+    /// arg F_C,i, degrees.
+    pub joint_force_phase: [f64; 6],
+    /// |W_C,k|, the resultant transmitted into the foundation about c
+    /// (Fx, Fy, Fz in N, Mx, My, Mz in N·m; [`Response::transmitted_wrench`]).
+    pub transmitted: [f64; 6],
+}
+
+/// `arg z` in degrees, in (−180, 180].
+fn degrees(z: &C64) -> f64 {
+    let d = z.im.atan2(z.re).to_degrees();
+    if d <= -180.0 {
+        d + 360.0
+    } else {
+        d
+    }
 }
 
 /// Moduli by `sqrt(norm_sqr)`: `hypot` is exact to the last ulp too here
@@ -40,6 +59,10 @@ impl From<&Response> for SweepPoint {
             axial_force: std::array::from_fn(|i| r.axial_force[i].norm_sqr().sqrt()),
             joint_velocity: std::array::from_fn(|i| r.joint_velocity[i].norm_sqr().sqrt()),
             joint_force: std::array::from_fn(|i| r.joint_force[i].norm_sqr().sqrt()),
+            axial_force_phase: std::array::from_fn(|i| degrees(&r.axial_force[i])),
+            joint_velocity_phase: std::array::from_fn(|i| degrees(&r.joint_velocity[i])),
+            joint_force_phase: std::array::from_fn(|i| degrees(&r.joint_force[i])),
+            transmitted: std::array::from_fn(|k| r.transmitted_wrench[k].norm_sqr().sqrt()),
         }
     }
 }

@@ -134,6 +134,11 @@ pub struct Response {
     pub joint_velocity: Vector6<C64>,
     /// Transverse force on the plate at joint i, `F_C,i = S_iz f_bot,i` (Eq. 34).
     pub joint_force: Vector6<C64>,
+    /// The resultant wrench the limbs exert on the foundation, about the
+    /// source's centre of mass c (the reference point of F_S), in-plane
+    /// components included: `W_C = J_Sᵀ f_bot = Σ_i [S_i; (r_i − c) × S_i] f_bot,i`
+    /// (the wrench of Eq. 34's full bottom forces, docs/model.md §4).
+    pub transmitted_wrench: Vector6<C64>,
     /// `P_in = ½ Re(F_Sᴴ v_S)` (Eq. 38), W.
     pub power_in: f64,
     /// `P_out = ½ Re(F_Cᴴ v_C)` (Eq. 39), W.
@@ -150,6 +155,24 @@ impl Response {
     pub fn transmissibility_db(&self) -> f64 {
         10.0 * self.transmissibility.log10()
     }
+
+    /// Force transmissibility per direction k (Fx … Mz at c):
+    /// `T_F,k = |W_C,k| / |F_S,k|`, the transmitted resultant over the
+    /// applied wrench; `None` where F_S,k = 0. Tends to 1 in every excited
+    /// direction as ω → 0 (the source's inertia vanishes and the mount
+    /// passes the whole wrench on).
+    pub fn force_transmissibility(&self) -> [Option<f64>; 6] {
+        force_transmissibility(&self.force, &self.transmitted_wrench.map(|z| z.norm()))
+    }
+}
+
+/// `T_F,k = |W_C,k| / |F_S,k|` from the applied wrench and the moduli of the
+/// transmitted one; `None` where F_S,k = 0 ([`Response::force_transmissibility`]).
+pub fn force_transmissibility(force: &Vector6<C64>, transmitted: &Vector6<f64>) -> [Option<f64>; 6] {
+    std::array::from_fn(|k| {
+        let f = force[k].norm();
+        (f > 0.0).then(|| transmitted[k] / f)
+    })
 }
 
 /// The isolator, assembled from its description.
@@ -472,6 +495,7 @@ impl Model {
             elongation_rate,
             joint_velocity,
             joint_force,
+            transmitted_wrench: self.J_S.map(|x| C64::new(x, 0.0)).transpose() * f_bot,
             power_in,
             power_out,
             power_dissipated,

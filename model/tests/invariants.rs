@@ -396,3 +396,37 @@ fn paper_geometry_reproduces_table_1_lengths() {
         assert!(model.static_axial_force[i] < 0.0, "limb {} in compression", i + 1);
     }
 }
+
+/// The transmitted resultant is the source's Newton–Euler balance,
+/// `W_C = F_S − jω M_S v_S` for massless limbs (nothing is stored between
+/// the source and the foundation), on the plate and on a rigid base, and the
+/// force transmissibility tends to 1 in every direction as ω → 0.
+#[test]
+fn the_transmitted_wrench_balances_the_source_and_passes_whole_at_low_frequency() {
+    let mut rigid = paper();
+    rigid.foundation.kind = isolator_model::config::FoundationKind::Rigid;
+    for cfg in [paper(), rigid] {
+        let model = Model::new(&cfg).unwrap();
+        let m = model.source.M.map(|x| C64::new(x, 0.0));
+        for f in BAND {
+            let r = model.solve(f, &general_force()).unwrap();
+            let w = 2.0 * std::f64::consts::PI * f;
+            let newton = general_force() - m * r.source_velocity * C64::new(0.0, w);
+            let e = rel(&r.transmitted_wrench, &newton);
+            assert!(e < 1e-9, "W_C at {f} Hz: {e:e}");
+            // its vertical force is the sum of the transverse joint forces
+            let fz: C64 = r.joint_force.iter().sum();
+            assert!((r.transmitted_wrench[2] - fz).norm() < 1e-9 * fz.norm().max(1e-300) + 1e-300);
+        }
+        let r = model.solve(1e-5, &general_force()).unwrap();
+        for (k, t) in r.force_transmissibility().iter().enumerate() {
+            let t = t.expect("every direction is excited");
+            assert!((t - 1.0).abs() < 1e-6, "T_F[{k}] at 1e-5 Hz: {t}");
+        }
+    }
+    // an unexcited direction has no T_F
+    let model = Model::new(&paper()).unwrap();
+    let r = model.solve(120.0, &paper_force()).unwrap();
+    let t = r.force_transmissibility();
+    assert!(t[1].is_none() && t[3].is_none() && t[5].is_none() && t[0].is_some_and(|x| x > 0.0));
+}
