@@ -1,5 +1,6 @@
 //! `isolator`: the multi-DIM isolator's mobility model from the command line.
 
+mod frf;
 mod lab;
 mod svg;
 
@@ -56,6 +57,10 @@ enum Command {
     /// (`ẋ = A x + B u`, `y = C x + D u`) with the names of its states,
     /// inputs and outputs, as JSON: the isolator without an FMU.
     Statespace(StatespaceArgs),
+    /// Complex mobilities (FRFs) of the coupled isolator Γ (Eq. 37) and of
+    /// its substructures α, β, γ, as CSV and as Universal File Format
+    /// dataset 58 (docs/frf.md).
+    Frf(frf::FrfArgs),
     /// Print the paper preset's TOML (a starting point for your own config).
     Preset,
 }
@@ -129,17 +134,21 @@ struct BandArgs {
     force: Option<String>,
 }
 
+/// The default band: 0.5–200 Hz, within a tabulated foundation's range.
+pub(crate) fn default_band(model: &Model) -> (f64, f64) {
+    match &model.foundation {
+        Foundation::Tabulated(t) => (
+            t.frequency.first().copied().unwrap_or(0.5).max(0.5),
+            t.frequency.last().copied().unwrap_or(200.0).min(200.0),
+        ),
+        _ => (0.5, 200.0),
+    }
+}
+
 impl BandArgs {
-    /// The band: as given, else 0.5–200 Hz within a tabulated foundation's
-    /// range.
+    /// The band: as given, else [`default_band`].
     fn range(&self, model: &Model) -> (f64, f64) {
-        let (lo, hi) = match &model.foundation {
-            Foundation::Tabulated(t) => (
-                t.frequency.first().copied().unwrap_or(0.5).max(0.5),
-                t.frequency.last().copied().unwrap_or(200.0).min(200.0),
-            ),
-            _ => (0.5, 200.0),
-        };
+        let (lo, hi) = default_band(model);
         (self.from.unwrap_or(lo), self.to.unwrap_or(hi))
     }
 }
@@ -211,7 +220,10 @@ fn run(cli: Cli) -> Result<(), Error> {
         Some(p) => relocate(e, p),
         None => e.with_origin("paper preset"),
     })?;
-    if matches!(cli.command, Command::Case(_) | Command::Modes(_) | Command::Sweep(_)) {
+    if matches!(
+        cli.command,
+        Command::Case(_) | Command::Modes(_) | Command::Sweep(_) | Command::Frf(_)
+    ) {
         if let Some(w) = strain_warning(&model) {
             eprintln!("{w}");
         }
@@ -225,6 +237,13 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::VirtualTest(a) => lab::virtual_test_cmd(&model, cli.config.as_deref(), &a),
         Command::Experiment(a) => lab::experiment_cmd(&model, &a),
         Command::Statespace(a) => statespace(&model, &a),
+        Command::Frf(a) => {
+            let origin = match &cli.config {
+                Some(p) => p.file_name().unwrap_or(p.as_os_str()).to_string_lossy().into_owned(),
+                None => "paper preset".to_string(),
+            };
+            frf::frf_cmd(&model, &origin, &a)
+        }
         Command::Preset => unreachable!("handled above"),
     }
 }

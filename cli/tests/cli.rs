@@ -716,3 +716,42 @@ fn a_tabulated_foundation_names_its_file_sets_the_sweep_band_and_a_lossless_one_
         assert!(r[4] > 0.0 || r[db].is_nan(), "T_P {} gave a dB value {}", r[4], r[db]);
     }
 }
+
+/// `isolator frf` writes the four CSV/UFF pairs (their content is checked
+/// against pyuff and the numpy reference in tests/python/check_frf.py) and
+/// refuses a grid the UFF abscissa cannot hold, naming the option, writing
+/// nothing.
+#[test]
+fn frf_writes_four_csv_uff_pairs_and_refuses_what_the_uff_cannot_hold() {
+    let d = scratch("frf");
+    let out_dir = d.join("out");
+    let out = isolator(&["frf", "--points", "50", "--out", out_dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for (set, n) in [("coupled", 144), ("source", 36), ("limbs", 6), ("foundation", 36)] {
+        let (header, rows) = read_csv(&out_dir.join(format!("{set}.csv")));
+        assert_eq!(header.len(), 1 + 2 * n, "{set}");
+        assert_eq!(rows.len(), 50, "{set}");
+        let uff = std::fs::read_to_string(out_dir.join(format!("{set}.uff"))).unwrap();
+        assert_eq!(uff.matches("\n    58\n").count(), n, "{set}: one dataset 58 per FRF");
+        assert!(
+            uff.lines().all(|l| l.len() <= 80 && l.is_ascii()),
+            "{set}: 80-column ASCII"
+        );
+    }
+    let fresh = d.join("none");
+    for (args, word) in [
+        (vec!["--points", "30000"], "--points"),
+        (
+            vec!["--from", "100", "--to", "100.001", "--points", "1000"],
+            "six significant digits",
+        ),
+        (vec!["--from", "0"], "--from"),
+    ] {
+        let mut all = vec!["frf", "--out", fresh.to_str().unwrap()];
+        all.extend(args.iter());
+        let out = isolator(&all);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(word), "{args:?}: {err}");
+    }
+    assert!(!fresh.exists(), "nothing written on an error");
+}
