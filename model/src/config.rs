@@ -133,6 +133,10 @@ pub struct IsolatorConfig {
     pub bottom: [Vector3<f64>; 6],
     /// The six limbs.
     pub limbs: [LimbConfig; 6],
+    /// `[limbs] preload_stiffness`: add the geometric stiffness of the static
+    /// preload (the exact linearisation of the limbs' axial forces under the
+    /// source's weight, docs/model.md §3.1); default false, the paper's model.
+    pub preload_stiffness: bool,
     /// The foundation.
     pub foundation: FoundationConfig,
     /// The harmonic case.
@@ -176,6 +180,7 @@ struct RawLimbs {
     stiffness: Vec<f64>,
     damping: Vec<f64>,
     mass: Option<Vec<f64>>,
+    preload_stiffness: Option<bool>,
 }
 
 #[derive(Deserialize)]
@@ -365,6 +370,7 @@ impl IsolatorConfig {
             top,
             bottom,
             limbs,
+            preload_stiffness: l.preload_stiffness.unwrap_or(false),
             foundation,
             excitation,
         };

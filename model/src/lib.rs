@@ -11,6 +11,7 @@
 //! * [`geometry`] — limb lines, G and the axial force solution (Eq. 1–11).
 //! * [`system`] — source α, limbs β, foundation γ, both couplings (Eq. 29–37),
 //!   power flows (Eq. 38–39).
+//! * [`preload`] — the geometric stiffness of the static preload (optional).
 //! * [`plate`], [`bessel`] — the clamped plate's modes, Green's function and
 //!   residual flexibility.
 //! * [`sweep`] — allocation-free frequency sweeps.
@@ -34,6 +35,7 @@ pub mod experiment;
 pub mod geometry;
 pub mod plate;
 pub mod portable;
+pub mod preload;
 pub mod rig;
 pub mod statespace;
 pub mod statics;

@@ -11,7 +11,7 @@ use crate::geometry::{wrench_about_origin, Geometry};
 use crate::plate::ClampedPlate;
 use crate::tabulated::TabulatedMobility;
 use crate::C64;
-use nalgebra::{DMatrix, DVector, Matrix6, SMatrix, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Matrix6, SMatrix, SVector, Vector3, Vector6};
 use std::f64::consts::PI;
 
 const J: C64 = C64::new(0.0, 1.0);
@@ -196,6 +196,9 @@ pub struct Model {
     pub static_axial_force: Vector6<f64>,
     /// Masses at the bottom joints, kg.
     pub joint_mass: [f64; 6],
+    /// The geometric stiffness of the static preload over `[u; θ; w]`
+    /// (docs/model.md §3.1), when `[limbs] preload_stiffness` is on.
+    pub preload: Option<crate::preload::GeometricStiffness>,
     /// `J_S M_S⁻¹ J_Sᵀ` (α22 = this / jω).
     Q: Matrix6<f64>,
     /// `J_S M_S⁻¹` (α21 = this / jω).
@@ -261,6 +264,9 @@ impl Model {
         let JMinv = J_S * Minv;
         let Q = JMinv * J_S.transpose();
         let all_massless = limbs.iter().all(|l: &Limb| l.model == LimbModel::SpringDamper);
+        let preload = config
+            .preload_stiffness
+            .then(|| crate::preload::geometric_stiffness(&geometry, &centre, &static_axial_force));
         Ok(Model {
             config: config.clone(),
             geometry,
@@ -271,6 +277,7 @@ impl Model {
             d,
             static_axial_force,
             joint_mass,
+            preload,
             Q,
             JMinv,
             all_massless,
@@ -333,7 +340,12 @@ impl Model {
     /// The harmonic response to a source wrench `force` at `f_hz`
     /// (docs/model.md §4, the sequential formulation of Eq. 29–36, generalised to
     /// massless limbs). Allocation-free: this is the sweep's hot path.
+    /// With the preload stiffness, which couples source and foundation
+    /// directly, it is [`Model::solve_dual`] (allocating).
     pub fn solve(&self, f_hz: f64, force: &Vector6<C64>) -> Result<Response, Error> {
+        if self.preload.is_some() {
+            return self.solve_dual(f_hz, force, &Vector6::zeros());
+        }
         let omega = Self::omega(f_hz)?;
         check_force(force)?;
         let gamma = self.foundation_mobility(omega)?;
@@ -508,6 +520,13 @@ impl Model {
     /// `F_C,ax = −Ξ Θ F_S` and `F_A = Θ F_S`. For massless limbs the limit
     /// β → spring-damper is used (Ξ = I, `β11 − β12 Ξ → −(γ_ax + diag y)`).
     pub fn xi_theta(&self, f_hz: f64) -> Result<(Matrix6<C64>, Matrix6<C64>), Error> {
+        if self.preload.is_some() {
+            return Err(Error::field(
+                "limbs.preload_stiffness",
+                "the preload's geometric stiffness couples source and foundation directly: \
+                 the sequential formula (Eq. 29–36) does not apply; use the dual assembly",
+            ));
+        }
         let omega = Self::omega(f_hz)?;
         let gamma = self.foundation_mobility(omega)?;
         let gax = Matrix6::from_fn(|i, j| gamma[(i, j)] * self.d[i] * self.d[j]);
@@ -532,7 +551,7 @@ impl Model {
         check_force(force)?;
         check_force(plate_force)?;
         let gamma = self.foundation_mobility(omega)?;
-        let dual = self.dual_matrices(omega, &gamma);
+        let dual = self.dual_matrices(omega, &gamma)?;
         let n = dual.y.nrows();
         let mut fext = DVector::<C64>::zeros(n);
         for k in 0..6 {
@@ -552,8 +571,54 @@ impl Model {
         let f_top = Vector6::from_fn(|i, _| lambda[dual.top_row[i]]);
         let f_bot = Vector6::from_fn(|i, _| lambda[dual.bottom_row[i]]);
         // the force the isolator exerts on the plate (external force excluded)
-        let joint_force = Vector6::from_fn(|i, _| self.d[i] * f_bot[i]);
-        Ok(self.finish(f_hz, omega, force, v_s, f_top, f_bot, joint_velocity, joint_force))
+        let mut joint_force = Vector6::from_fn(|i, _| self.d[i] * f_bot[i]);
+        let geometric = self.preload.as_ref().map(|kg| {
+            let x = SVector::<C64, 12>::from_fn(|k, _| u[k] / C64::new(0.0, omega));
+            self.preload_forces(kg, &x)
+        });
+        if let Some((fc, _)) = &geometric {
+            joint_force += fc;
+        }
+        let mut r = self.finish(f_hz, omega, force, v_s, f_top, f_bot, joint_velocity, joint_force);
+        if let Some((_, w)) = geometric {
+            r.transmitted_wrench += w;
+        }
+        Ok(r)
+    }
+
+    /// The preload's share of what the isolator exerts on the foundation at
+    /// the displacements `x = [u; θ; w]` (docs/model.md §3.1): the transverse
+    /// joint forces `−K_g[w, ·] x`, and the variation of the resultant about
+    /// c, `Σ_i [δF_i; (A_i − c) × δF_i + δA_i × f⁰_i S_i]` with the turned
+    /// static force `δF_i = (f⁰_i/L_i)(I − S_i S_iᵀ) δd_i` and `δA_i = e_z w_i`.
+    fn preload_forces(
+        &self,
+        kg: &crate::preload::GeometricStiffness,
+        x: &SVector<C64, 12>,
+    ) -> (Vector6<C64>, Vector6<C64>) {
+        let kc = kg.map(|v| C64::new(v, 0.0));
+        let gx = kc * x;
+        let fc = Vector6::from_fn(|i, _| -gx[6 + i]);
+        let g = &self.geometry;
+        let c = self.source.centre;
+        let cv = |v: Vector3<f64>| v.map(|a| C64::new(a, 0.0));
+        let (du, dth) = (Vector3::new(x[0], x[1], x[2]), Vector3::new(x[3], x[4], x[5]));
+        let mut w = Vector6::<C64>::zeros();
+        for i in 0..6 {
+            let s = g.S[i];
+            let r = g.top[g.top_joint[i]] - c;
+            let ez = Vector3::new(C64::new(0.0, 0.0), C64::new(0.0, 0.0), x[6 + i]);
+            let dd = du + dth.cross(&cv(r)) - ez;
+            let sc = cv(s);
+            let df = (dd - sc * sc.dot(&dd)) * C64::new(self.static_axial_force[i] / g.length[i], 0.0);
+            let arm = cv(g.bottom[i] - c);
+            let m = arm.cross(&df) + ez.cross(&(sc * C64::new(self.static_axial_force[i], 0.0)));
+            for k in 0..3 {
+                w[k] += df[k];
+                w[3 + k] += m[k];
+            }
+        }
+        (fc, w)
     }
 
     /// The coupled mobility of Eq. 37, `[v_S; v_C] = Γ [F_S; F_C]` with F_C
@@ -563,7 +628,7 @@ impl Model {
     pub fn coupled_mobility(&self, f_hz: f64) -> Result<SMatrix<C64, 12, 12>, Error> {
         let omega = Self::omega(f_hz)?;
         let gamma = self.foundation_mobility(omega)?;
-        let dual = self.dual_matrices(omega, &gamma);
+        let dual = self.dual_matrices(omega, &gamma)?;
         let by = &dual.b * &dual.y;
         let x = dual
             .interface
@@ -575,7 +640,7 @@ impl Model {
         Ok(SMatrix::<C64, 12, 12>::from_fn(|i, j| full[(i, j)]))
     }
 
-    fn dual_matrices(&self, omega: f64, gamma: &Matrix6<C64>) -> Dual {
+    fn dual_matrices(&self, omega: f64, gamma: &Matrix6<C64>) -> Result<Dual, Error> {
         let rods: Vec<usize> = (0..6)
             .filter(|&i| self.limbs[i].rod_mobility(omega).is_some())
             .collect();
@@ -587,6 +652,22 @@ impl Model {
             for j in 0..6 {
                 y[(i, j)] = ys[(i, j)];
                 y[(6 + i, 6 + j)] = gamma[(i, j)];
+            }
+        }
+        if let Some(kg) = &self.preload {
+            // the geometric stiffness joins source and foundation:
+            // Y' = (Y⁻¹ + K_g/(jω))⁻¹ = Y (I + K_g Y/(jω))⁻¹, valid for γ = 0 too
+            let y12 = SMatrix::<C64, 12, 12>::from_fn(|i, j| y[(i, j)]);
+            let kc = kg.map(|v| C64::new(v, 0.0)) / C64::new(0.0, omega);
+            let m = SMatrix::<C64, 12, 12>::identity() + kc * y12;
+            let inv = m
+                .try_inverse()
+                .ok_or_else(|| singular(omega, "the source and foundation with the preload stiffness"))?;
+            let yp = y12 * inv;
+            for i in 0..12 {
+                for j in 0..12 {
+                    y[(i, j)] = yp[(i, j)];
+                }
             }
         }
         let mut b = DMatrix::<C64>::zeros(rows, n);
@@ -627,13 +708,13 @@ impl Model {
             }
         }
         let interface = &b * &y * b.transpose() + flex;
-        Dual {
+        Ok(Dual {
             y,
             b,
             interface,
             top_row,
             bottom_row,
-        }
+        })
     }
 
     /// Number of plate modes kept (after completing a degenerate pair).

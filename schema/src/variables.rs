@@ -515,6 +515,7 @@ impl Params {
                 damping: self.c[i],
                 mass: 0.0,
             }),
+            preload_stiffness: false,
             foundation: FoundationConfig {
                 kind,
                 joint_masses: if self.rigid {

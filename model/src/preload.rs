@@ -1,0 +1,62 @@
+//! The geometric stiffness of the static preload (docs/model.md §3.1): the
+//! part of the Hessian of the mount's exact potential energy at the static
+//! equilibrium that the axial (elastic) stiffness leaves out.
+//!
+//! Coordinates `x = [u; θ; w]`: the source's translation u and small
+//! rotation θ (rotation vector) at its centre of mass c, and the transverse
+//! displacements w_i (+z) of the six bottom joints. Limb i runs from its
+//! bottom joint A_i to its top joint B_j; `d_i = B_j(x) − A_i(x)`, with
+//! `δd_i = δu − [r_i]× δθ − e_z δw_i` to first order (`r_i = B_j − c`) and
+//! `½ (θ·r_i) θ − ½ |θ|² r_i` to second order in θ. Its potential
+//! `½ k_i (|d_i| − ℓ_i)²` has the gradient `f_i S_i` in d (f_i the axial
+//! force, tension positive) and the Hessian `k_i S_i S_iᵀ + (f_i/L_i)(I − S_i S_iᵀ)`.
+//! The total Hessian of springs and gravity at the equilibrium is therefore
+//!
+//! `K = Σ_i T_iᵀ [k_i S_i S_iᵀ + (f_i/L_i)(I − S_i S_iᵀ)] T_i + blkdiag(0, K_θθ, 0)`,
+//! `K_θθ = Σ_i f_i [½ (r_i S_iᵀ + S_i r_iᵀ) − (S_i·r_i) I]`,
+//!
+//! with `T_i = [I, −[r_i]×, −e_z e_iᵀ]`. The first term is the model's axial
+//! stiffness (J_S, D of §3); the rest, linear in the preload f⁰ = G⁻¹ W_g
+//! (Eq. 11), is the geometric stiffness returned here. Gravity, acting at c
+//! about which θ is taken, adds nothing: its potential is linear in u.
+
+use crate::geometry::Geometry;
+use nalgebra::{Matrix3, SMatrix, Vector3, Vector6};
+
+/// The geometric stiffness over `x = [u; θ; w]` (12 × 12, symmetric): N/m,
+/// N, N·m/rad in the blocks as the coordinates give.
+pub type GeometricStiffness = SMatrix<f64, 12, 12>;
+
+/// `[r]×`, the cross-product matrix: `[r]× v = r × v`.
+fn cross_matrix(r: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -r.z, r.y, r.z, 0.0, -r.x, -r.y, r.x, 0.0)
+}
+
+/// The geometric stiffness of the axial forces `f` (tension positive) in
+/// the limbs of `geometry`, with rotations taken about `centre`
+/// (docs/model.md §3.1; the module's formula).
+pub fn geometric_stiffness(geometry: &Geometry, centre: &Vector3<f64>, f: &Vector6<f64>) -> GeometricStiffness {
+    let mut k = GeometricStiffness::zeros();
+    let ez = Vector3::new(0.0, 0.0, 1.0);
+    for i in 0..6 {
+        let s = geometry.S[i];
+        let r = geometry.top[geometry.top_joint[i]] - centre;
+        let lateral = (Matrix3::identity() - s * s.transpose()) * (f[i] / geometry.length[i]);
+        // T_i = [I, −[r]×, −e_z at column 6 + i]
+        let mut t = SMatrix::<f64, 3, 12>::zeros();
+        t.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
+        t.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-cross_matrix(&r)));
+        t.fixed_view_mut::<3, 1>(0, 6 + i).copy_from(&(-ez));
+        k += t.transpose() * lateral * t;
+        let sym = (r * s.transpose() + s * r.transpose()) * 0.5 - Matrix3::identity() * s.dot(&r);
+        let mut rot = k.fixed_view_mut::<3, 3>(3, 3);
+        rot += sym * f[i];
+    }
+    k
+}
+
+/// The source's 6 × 6 block of [`geometric_stiffness`] (the mount on a
+/// rigid base, `w = 0`), at c.
+pub fn source_block(k: &GeometricStiffness) -> nalgebra::Matrix6<f64> {
+    k.fixed_view::<6, 6>(0, 0).into_owned()
+}

@@ -1,0 +1,199 @@
+//! The geometric (preload) stiffness against a finite-difference Hessian of
+//! the exact potential energy of the limbs and gravity (docs/model.md §3.1).
+
+mod common;
+
+use common::*;
+use isolator_model::config::STANDARD_GRAVITY;
+use isolator_model::preload::geometric_stiffness;
+use isolator_model::Model;
+use nalgebra::{Matrix3, SMatrix, Vector3};
+
+/// Rodrigues' rotation matrix of the rotation vector θ.
+fn rotation(theta: &Vector3<f64>) -> Matrix3<f64> {
+    let a = theta.norm();
+    if a == 0.0 {
+        return Matrix3::identity();
+    }
+    let k = theta / a;
+    let kx = Matrix3::new(0.0, -k.z, k.y, k.z, 0.0, -k.x, -k.y, k.x, 0.0);
+    Matrix3::identity() + kx * a.sin() + kx * kx * (1.0 - a.cos())
+}
+
+/// The exact potential of springs (free lengths from the static forces) and
+/// gravity, at x = [u; θ; w].
+fn potential(model: &Model, x: &[f64; 12]) -> f64 {
+    let g = &model.geometry;
+    let c = model.source.centre;
+    let u = Vector3::new(x[0], x[1], x[2]);
+    let r = rotation(&Vector3::new(x[3], x[4], x[5]));
+    let mut v = -model.source.mass * STANDARD_GRAVITY * u.z;
+    for i in 0..6 {
+        let k = model.limbs[i].stiffness;
+        let free = g.length[i] - model.static_axial_force[i] / k;
+        let top = c + u + r * (g.top[g.top_joint[i]] - c);
+        let bottom = g.bottom[i] + Vector3::new(0.0, 0.0, x[6 + i]);
+        v += 0.5 * k * ((top - bottom).norm() - free).powi(2);
+    }
+    v
+}
+
+fn fd_hessian(model: &Model, h: f64) -> SMatrix<f64, 12, 12> {
+    let at = |a: usize, sa: f64, b: usize, sb: f64| {
+        let mut x = [0.0; 12];
+        x[a] += sa * h;
+        x[b] += sb * h;
+        potential(model, &x)
+    };
+    SMatrix::from_fn(|a, b| {
+        (at(a, 1.0, b, 1.0) - at(a, 1.0, b, -1.0) - at(a, -1.0, b, 1.0) + at(a, -1.0, b, -1.0)) / (4.0 * h * h)
+    })
+}
+
+/// The axial (elastic) stiffness over the same coordinates: k_i (Sᵀ δd_i)².
+fn elastic(model: &Model) -> SMatrix<f64, 12, 12> {
+    let mut k = SMatrix::<f64, 12, 12>::zeros();
+    for i in 0..6 {
+        let mut row = SMatrix::<f64, 1, 12>::zeros();
+        for j in 0..6 {
+            row[j] = model.J_S[(i, j)];
+        }
+        row[6 + i] = -model.d[i];
+        k += row.transpose() * row * model.limbs[i].stiffness;
+    }
+    k
+}
+
+#[test]
+fn elastic_plus_geometric_stiffness_is_the_hessian_of_the_exact_potential() {
+    let mut other = paper();
+    other.top = [
+        Vector3::new(0.02, 0.15, -0.30),
+        Vector3::new(-0.13, -0.06, -0.31),
+        Vector3::new(0.12, -0.08, -0.29),
+    ];
+    other.limbs[1].top_joint = 0;
+    other.limbs[3].top_joint = 1;
+    other.source.centre = Some(Vector3::new(0.01, -0.005, -0.43));
+    for cfg in [paper(), other] {
+        let model = Model::new(&cfg).unwrap();
+        let kg = geometric_stiffness(&model.geometry, &model.source.centre, &model.static_axial_force);
+        let want = fd_hessian(&model, 1e-4);
+        let got = elastic(&model) + kg;
+        let scale = want.abs().max();
+        let err = (got - want).abs().max() / scale;
+        assert!(err < 1e-6, "Hessian mismatch {err:e}\n{got}\n{want}");
+        assert!((kg - kg.transpose()).abs().max() < 1e-12 * kg.abs().max());
+        // the geometric part is not small for the paper's soft limbs
+        assert!(kg.abs().max() > 0.05 * scale, "{}", kg.abs().max() / scale);
+    }
+}
+
+#[test]
+fn the_geometric_stiffness_vanishes_with_the_preload() {
+    let base = Model::new(&paper()).unwrap();
+    let kg0 = geometric_stiffness(&base.geometry, &base.source.centre, &base.static_axial_force);
+    for scale in [1e-3, 1e-6] {
+        let mut cfg = paper();
+        cfg.source.density *= scale;
+        let m = Model::new(&cfg).unwrap();
+        let kg = geometric_stiffness(&m.geometry, &m.source.centre, &m.static_axial_force);
+        // linear in the preload: the lighter source scales it exactly
+        let err = (kg - kg0 * scale).abs().max() / (kg0.abs().max() * scale);
+        assert!(err < 1e-9, "scale {scale}: {err:e}");
+    }
+}
+
+fn with_preload(mut cfg: isolator_model::IsolatorConfig) -> isolator_model::IsolatorConfig {
+    cfg.preload_stiffness = true;
+    cfg
+}
+
+/// The preload stiffness in the coupled frequency response: power still
+/// balances (it is conservative, and the plate's share of its forces is in
+/// F_C), the transmitted resultant is still the source's Newton–Euler
+/// balance (so the rotation term and the turned forces agree), Γ stays
+/// reciprocal, and on a rigid base the quasi-static response is
+/// `(K + K_g)⁻¹ F_S`.
+///
+/// The transmitted resultant is taken about the fixed point c, so with the
+/// preload it includes the weight's moment about c as the source moves
+/// (`δu × W`), a term the geometric stiffness is the only source of.
+#[test]
+fn the_preload_stiffness_in_the_frequency_domain_balances_and_is_reciprocal() {
+    let mut rigid = with_preload(paper());
+    rigid.foundation.kind = isolator_model::config::FoundationKind::Rigid;
+    for cfg in [with_preload(paper()), rigid.clone()] {
+        let model = Model::new(&cfg).unwrap();
+        let plain = Model::new(&IsolatorConfigExt::without_preload(&cfg)).unwrap();
+        let m = model.source.M.map(|x| isolator_model::C64::new(x, 0.0));
+        for f in [0.3, 2.0, 15.0, 120.0, 199.0] {
+            let r = model.solve(f, &general_force()).unwrap();
+            let balance = (r.power_in - r.power_out - r.power_dissipated).abs() / r.power_in.abs();
+            assert!(balance < 1e-9, "power balance at {f} Hz: {balance:e}");
+            let w = 2.0 * std::f64::consts::PI * f;
+            // about the fixed point c the weight's own lever arm changes as
+            // the source moves: W_C = F_S − jω M_S v_S + [0; δu × W]
+            let jw = isolator_model::C64::new(0.0, w);
+            let du = r.source_velocity.fixed_rows::<3>(0) / jw;
+            let weight = nalgebra::Vector3::new(0.0, 0.0, model.source.mass * STANDARD_GRAVITY)
+                .map(|x| isolator_model::C64::new(x, 0.0));
+            let lever = du.cross(&weight);
+            let mut newton = general_force() - m * r.source_velocity * jw;
+            for k in 0..3 {
+                newton[3 + k] += lever[k];
+            }
+            let e = rel(&r.transmitted_wrench, &newton);
+            assert!(e < 1e-9, "W_C at {f} Hz: {e:e}");
+            let g = model.coupled_mobility(f).unwrap();
+            let asym = (g - g.transpose()).map(|z| z.norm()).max() / g.map(|z| z.norm()).max();
+            assert!(asym < 1e-9, "Γ reciprocal at {f} Hz: {asym:e}");
+            // and it changes the answer near the mount's modes (far above
+            // them the source's inertia dominates any stiffness)
+            let p = plain.solve(f, &general_force()).unwrap();
+            let change = rel(&r.source_velocity, &p.source_velocity);
+            assert!(f > 20.0 || change > 1e-2, "at {f} Hz: {change:e}");
+        }
+    }
+    let model = Model::new(&rigid).unwrap();
+    let st = isolator_model::statics::static_state(&model);
+    let kg = isolator_model::preload::source_block(model.preload.as_ref().unwrap());
+    // far below every mode and where the dampers carry nothing (ωc/k ~ 1e-9)
+    let f = 1e-9;
+    let w = 2.0 * std::f64::consts::PI * f;
+    let r = model.solve(f, &general_force()).unwrap();
+    let x = r.source_velocity / isolator_model::C64::new(0.0, w);
+    let k = (st.stiffness + kg).map(|v| isolator_model::C64::new(v, 0.0));
+    let e = rel(&(k * x), &general_force());
+    assert!(e < 1e-6, "quasi-static (K + K_g) x = F_S: {e:e}");
+}
+
+/// As the preload vanishes (a light source), the preload model tends to
+/// the paper's.
+#[test]
+fn the_preload_model_tends_to_the_papers_as_the_preload_vanishes() {
+    let mut cfg = paper();
+    cfg.source.density *= 1e-9;
+    let plain = Model::new(&cfg).unwrap();
+    let model = Model::new(&with_preload(cfg)).unwrap();
+    for f in [2.0, 120.0] {
+        let (a, b) = (
+            model.solve(f, &general_force()).unwrap(),
+            plain.solve(f, &general_force()).unwrap(),
+        );
+        let e = rel(&a.source_velocity, &b.source_velocity).max(rel(&a.joint_force, &b.joint_force));
+        assert!(e < 1e-6, "at {f} Hz: {e:e}");
+    }
+}
+
+trait IsolatorConfigExt {
+    fn without_preload(&self) -> isolator_model::IsolatorConfig;
+}
+
+impl IsolatorConfigExt for isolator_model::IsolatorConfig {
+    fn without_preload(&self) -> isolator_model::IsolatorConfig {
+        let mut c = self.clone();
+        c.preload_stiffness = false;
+        c
+    }
+}
