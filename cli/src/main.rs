@@ -7,7 +7,7 @@ mod svg;
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use isolator_model::statespace::{plate_with_joint_masses_hz, Realisation};
-use isolator_model::statics::{static_state, strain_warning};
+use isolator_model::statics::{static_state, static_warnings};
 use isolator_model::sweep::{frequencies, sweep_into, SweepPoint};
 use isolator_model::system::Foundation;
 use isolator_model::{Error, IsolatorConfig, Model, Response, C64};
@@ -224,7 +224,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         cli.command,
         Command::Case(_) | Command::Modes(_) | Command::Sweep(_) | Command::Frf(_)
     ) {
-        if let Some(w) = strain_warning(&model) {
+        if let Some(w) = static_warnings(&model) {
             eprintln!("{w}");
         }
     }
@@ -545,6 +545,10 @@ fn statics(model: &Model, a: &StaticArgs) -> Result<(), Error> {
             "limb_strain": st.strain,
             "source_deflection": st.deflection.map(|d| d.as_slice().to_vec()),
             "stiffness": m6(&st.stiffness),
+            "preload_stiffness": m6(&st.preload_stiffness),
+            "preload_eigenvalues": st.preload_eigenvalues,
+            "stable": st.stable,
+            "preload_stiffness_in_model": model.preload.is_some(),
         });
         println!(
             "{}",
@@ -633,7 +637,21 @@ fn statics(model: &Model, a: &StaticArgs) -> Result<(), Error> {
                 .join(", ")
         );
     }
-    if let Some(w) = strain_warning(model) {
+    println!(
+        "eigenvalues of K + K_g (the mount's stiffness at c on a rigid base with the preload's geometric \
+         stiffness): {}; {}",
+        st.preload_eigenvalues
+            .iter()
+            .map(|x| format!("{x:.4e}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        if st.stable {
+            "stable"
+        } else {
+            "UNSTABLE (negative ones: the source would tip or buckle)"
+        }
+    );
+    if let Some(w) = static_warnings(model) {
         println!("\n{w}");
     }
     Ok(())

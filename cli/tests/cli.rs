@@ -655,6 +655,56 @@ fn static_json_tells_the_static_state_and_the_preset_is_warned_about() {
         text.contains("limb strain under the weight") && text.contains("-37.0 %"),
         "{text}"
     );
+    // with the preload's geometric stiffness four of the six stiffnesses at
+    // c are negative: unstable, said in the JSON, by static and once by case
+    assert_eq!(d["stable"], false);
+    let ev = v("preload_eigenvalues");
+    assert_eq!(ev.iter().filter(|&&x| x < 0.0).count(), 4, "{ev:?}");
+    let kg: Vec<Vec<f64>> = serde_json::from_value(d["preload_stiffness"].clone()).unwrap();
+    // the eigenvalues are those of K + K_g: their sum is its trace
+    let trace: f64 = (0..6).map(|i| k[i][i] + kg[i][i]).sum();
+    assert!(
+        (ev.iter().sum::<f64>() - trace).abs() < 1e-9 * trace.abs().max(1.0),
+        "trace"
+    );
+    assert!(text.contains("UNSTABLE"), "{text}");
+    assert_eq!(err.matches("the mount is unstable").count(), 1, "{err}");
+    // read as N/mm the same mount is stable
+    let stiff = d_scaled_stiffness(1000.0);
+    let out = isolator(&["static", "--json", "--config", stiff.path.to_str().unwrap()]);
+    let d: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(d["stable"], true, "{d}");
+}
+
+/// The paper preset with its limb stiffnesses (and dampings) scaled.
+struct ScaledPreset {
+    path: PathBuf,
+    _dir: Scratch,
+}
+
+fn d_scaled_stiffness(factor: f64) -> ScaledPreset {
+    let dir = scratch(&format!("scaled{factor}"));
+    let preset = String::from_utf8(isolator(&["preset"]).stdout).unwrap();
+    let scaled: String = preset
+        .lines()
+        .map(|l| {
+            for key in ["stiffness = [", "damping = ["] {
+                if let Some(rest) = l.strip_prefix(key) {
+                    let inner = rest.split(']').next().unwrap();
+                    let v: Vec<String> = inner
+                        .split(',')
+                        .map(|x| format!("{:?}", x.trim().parse::<f64>().unwrap() * factor))
+                        .collect();
+                    return format!("{key}{}]", v.join(", "));
+                }
+            }
+            l.to_string()
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let path = dir.join("scaled.toml");
+    std::fs::write(&path, scaled).unwrap();
+    ScaledPreset { path, _dir: dir }
 }
 
 #[test]

@@ -413,7 +413,7 @@ impl Instance {
         // state is one the linear model can stand for
         let model = isolator_model::Model::new(&defaults.to_config(id)).map_err(unusable)?;
         let n_states = isolator_model::dynamics::state_count(variables::which(kind), &model);
-        let strain = isolator_model::statics::strain_warning(&model);
+        let warnings = isolator_model::statics::static_warnings(&model);
         let rows = variables::table_of(kind, &defaults, n_states);
         let table = Arc::new(match api {
             Api::Fmi2 => rows,
@@ -457,7 +457,7 @@ impl Instance {
             "logEvents",
             &format!("fmi2Instantiate: {id} instance \"{name}\" ({interface:?})"),
         );
-        if let Some(w) = strain {
+        for w in warnings.iter().flat_map(|w| w.lines()) {
             inst.logger.log(
                 fmi2Status::Warning,
                 "logStatusWarning",

@@ -56,6 +56,21 @@ pub struct Realisation {
     pub n_modes: usize,
     /// Joint DOFs in q (6 with residual flexibility, else 0).
     pub n_joint: usize,
+    /// With the preload stiffness: the transverse forces it adds on the
+    /// plate at the joints, `F_C,g = −K_g[w, ·] [q_S; w]` over q (6 × n).
+    pub preload_force: Option<DMatrix<f64>>,
+}
+
+/// `[q_S; w] = E q`: the source's coordinates and the transverse joint
+/// displacements `w = Wq q` (12 × n).
+fn preload_map(Wq: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = Wq.ncols();
+    let mut E = DMatrix::zeros(12, n);
+    for a in 0..6 {
+        E[(a, a)] = 1.0;
+    }
+    E.rows_mut(6, 6).copy_from(Wq);
+    E
 }
 
 /// One natural mode of a damped system.
@@ -138,8 +153,17 @@ impl Realisation {
         }
         let kd = DMatrix::from_diagonal(&DVector::from_row_slice(&k));
         let cd = DMatrix::from_diagonal(&DVector::from_row_slice(&c));
-        let K = L.transpose() * kd * &L + Kp;
+        let mut K = L.transpose() * kd * &L + Kp;
         let C = L.transpose() * cd * &L + Cp;
+        // the preload's geometric stiffness over [q_S; w] (docs/model.md §3.1)
+        let E = preload_map(&Wq);
+        let preload = model
+            .preload
+            .as_ref()
+            .map(|kg| DMatrix::from_fn(12, 12, |i, j| kg[(i, j)]));
+        if let Some(kg) = &preload {
+            K += E.transpose() * kg * &E;
+        }
 
         // split q into DOFs with inertia (a) and massless joint DOFs (b)
         let b_idx: Vec<usize> = (0..n).filter(|&i| M[(i, i)] == 0.0).collect();
@@ -243,6 +267,7 @@ impl Realisation {
             d,
             n_modes,
             n_joint,
+            preload_force: preload.map(|kg| -(kg.rows(6, 6) * &E)),
         })
     }
 
@@ -252,7 +277,8 @@ impl Realisation {
     }
 
     /// Output matrices of `y = Cy x + Dy u`, y = [v_S; f; v_C; F_C]
-    /// (docs/model.md §5: `f = diag(k) e + diag(c) ė`, `v_C = ẇ`, `F_C = D f`).
+    /// (docs/model.md §5: `f = diag(k) e + diag(c) ė`, `v_C = ẇ`, `F_C = D f`,
+    /// with the preload stiffness `+ F_C,g`).
     pub fn output_matrices(&self) -> (DMatrix<f64>, DMatrix<f64>) {
         let nx = self.n_states();
         let kd = DMatrix::from_diagonal(&DVector::from_row_slice(&self.k));
@@ -271,7 +297,11 @@ impl Realisation {
         Cy.view_mut((12, 0), (6, nx)).copy_from(&(&self.Wq * &self.Vx));
         Dy.view_mut((12, 0), (6, N_INPUTS)).copy_from(&(&self.Wq * &self.Vu));
         let dd = DMatrix::from_diagonal(&DVector::from_row_slice(&self.d));
-        Cy.view_mut((18, 0), (6, nx)).copy_from(&(&dd * &fx));
+        let mut fc = &dd * &fx;
+        if let Some(g) = &self.preload_force {
+            fc += g * &self.Pq;
+        }
+        Cy.view_mut((18, 0), (6, nx)).copy_from(&fc);
         Dy.view_mut((18, 0), (6, N_INPUTS)).copy_from(&(&dd * &fu));
         (Cy, Dy)
     }

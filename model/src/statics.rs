@@ -19,6 +19,17 @@ pub struct StaticState {
     /// The source's linear deflection under its weight, `K⁻¹ W` (twist order
     /// at c), if K is regular.
     pub deflection: Option<Vector6<f64>>,
+    /// The geometric stiffness of the preload at c on a rigid base, the
+    /// source block of [`crate::preload::geometric_stiffness`]
+    /// (docs/model.md §3.1), whether or not the model uses it.
+    pub preload_stiffness: Matrix6<f64>,
+    /// Eigenvalues of the symmetric `K + K_g`, ascending (N/m, N·m/rad
+    /// mixed): the mount's stiffness at the equilibrium with its preload.
+    pub preload_eigenvalues: [f64; 6],
+    /// Whether `K + K_g` is positive definite: the source on its limbs is a
+    /// stable equilibrium (on a rigid base) once the preload's geometric
+    /// stiffness is counted.
+    pub stable: bool,
 }
 
 /// The static state of `model` under the source's weight on a rigid base.
@@ -30,13 +41,61 @@ pub fn static_state(model: &Model) -> StaticState {
     let strain = std::array::from_fn(|i| axial[i] / (k[i] * g.length[i]));
     let stiffness = model.J_S.transpose() * Matrix6::from_diagonal(&Vector6::from_row_slice(&k)) * model.J_S;
     let deflection = stiffness.try_inverse().map(|kinv| kinv * weight);
+    let kg = crate::preload::geometric_stiffness(g, &s.centre, &axial);
+    let preload_stiffness = crate::preload::source_block(&kg);
+    let total = stiffness + preload_stiffness;
+    let mut ev: Vec<f64> = ((total + total.transpose()) * 0.5)
+        .symmetric_eigenvalues()
+        .iter()
+        .copied()
+        .collect();
+    ev.sort_by(f64::total_cmp);
+    let preload_eigenvalues: [f64; 6] = std::array::from_fn(|i| ev[i]);
+    // positive definite, with a margin for the rounding of K + K_g
+    let scale = ev.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let stable = preload_eigenvalues[0] > 1e-12 * scale;
     StaticState {
         weight,
         axial,
         strain,
         stiffness,
         deflection,
+        preload_stiffness,
+        preload_eigenvalues,
+        stable,
     }
+}
+
+/// The warning when the mount is unstable once the preload's geometric
+/// stiffness is counted (`K + K_g` not positive definite): the source would
+/// tip or buckle sideways under its own weight, and a linear model about
+/// that state (the paper's, which leaves K_g out) describes no real motion.
+pub fn stability_warning(model: &Model) -> Option<String> {
+    let st = static_state(model);
+    (!st.stable).then(|| {
+        let n = st.preload_eigenvalues.iter().filter(|&&x| x <= 0.0).count();
+        format!(
+            "warning: with the geometric stiffness of its static preload the mount is unstable: {n} of the six \
+             eigenvalues of its stiffness at the source's centre of mass on a rigid base (K + K_g) are negative \
+             (the source would tip or buckle sideways under its weight){}; see isolator static and [limbs] \
+             preload_stiffness",
+            if model.preload.is_some() {
+                "; the model includes it, so its free response grows"
+            } else {
+                ", which the paper's model leaves out"
+            }
+        )
+    })
+}
+
+/// The static warnings of `model` ([`strain_warning`], then
+/// [`stability_warning`]), one per line; `None` when there is none.
+pub fn static_warnings(model: &Model) -> Option<String> {
+    let w: Vec<String> = [strain_warning(model), stability_warning(model)]
+        .into_iter()
+        .flatten()
+        .collect();
+    (!w.is_empty()).then(|| w.join("\n"))
 }
 
 /// The warning when the source's weight strains a limb by more than five

@@ -407,18 +407,23 @@ fn parameters_beyond_double_precision_are_refused_promptly_naming_the_parameter(
 }
 
 #[test]
-fn the_preset_s_large_static_strain_is_logged_as_a_warning_at_instantiation() {
+fn the_preset_s_large_static_strain_and_its_instability_are_logged_as_warnings_at_instantiation() {
     for id in ALL {
         let fmu = load_built(id, "strain");
         let i = fmu.instantiate("strain").unwrap();
         let log = i.take_log();
         let w: Vec<_> = log.iter().filter(|m| m.status == 1).collect();
-        assert_eq!(w.len(), 1, "{id}: {log:?}");
-        assert_eq!(w[0].category, "logStatusWarning");
+        assert_eq!(w.len(), 2, "{id}: {log:?}");
+        assert!(w.iter().all(|m| m.category == "logStatusWarning"));
         assert!(
             w[0].message.contains("limb 6 is shortened by 37 %"),
             "{id}: {}",
             w[0].message
+        );
+        assert!(
+            w[1].message.contains("unstable") && w[1].message.contains("4 of the six eigenvalues"),
+            "{id}: {}",
+            w[1].message
         );
     }
 }
