@@ -219,6 +219,9 @@ pub struct IsolatorDynamics {
     /// in-plane parts and the resultant on the foundation).
     s: [Vector3<f64>; 6],
     a: [Vector3<f64>; 6],
+    /// With the preload stiffness, per limb: the arm `B_j − c`, `f⁰_i/L_i`
+    /// and `f⁰_i` (the static force turns with the limb, docs/model.md §3.1).
+    preload: Option<[(Vector3<f64>, f64, f64); 6]>,
     /// Model-exchange representation `(z, energies)`, authoritative while set.
     cont: Option<(Vec<f64>, [f64; 3])>,
     /// The buffer of `cont` while it is not set (no allocation per switch).
@@ -235,6 +238,13 @@ impl IsolatorDynamics {
             stepper: Stepper::new(td, t0, [0.0; 6], false),
             s: model.geometry.S,
             a: model.config.bottom,
+            preload: model.preload.as_ref().map(|_| {
+                let g = &model.geometry;
+                std::array::from_fn(|i| {
+                    let f0 = model.static_axial_force[i];
+                    (g.top[g.top_joint[i]] - model.source.centre, f0 / g.length[i], f0)
+                })
+            }),
             cont: None,
             spare: Vec::with_capacity(n),
             scratch: vec![0.0; 2 * n],
@@ -275,24 +285,37 @@ impl IsolatorDynamics {
     /// energy, the energies and the accelerations): docs/model.md §5,
     /// `f = k e + c ė`, `F_C = S_z f`, the force on the foundation at A_i
     /// `f_i S_i`, its resultant `Σ f_i S_i` and moment `Σ A_i × f_i S_i`
-    /// about the plate centre.
+    /// about the plate centre. With the preload stiffness the static force
+    /// turns with the limb: `+ (f⁰_i/L_i)(I − S_i S_iᵀ) δd_i` at A_i, and
+    /// the moment `+ δA_i × f⁰_i S_i` as A_i moves.
     fn fill_linear(&self, r: &[f64; N_ROWS], y: &mut [f64]) {
         use layout::*;
         let [vs, vc, e, ed, qs, qc] = ROW_OFFSETS;
-        let (k, c, d) = self.model().limb_constants();
+        let (k, c, _) = self.model().limb_constants();
         let mut force = Vector3::zeros();
         let mut moment = Vector3::zeros();
+        let (du, dth) = (
+            Vector3::new(r[qs], r[qs + 1], r[qs + 2]),
+            Vector3::new(r[qs + 3], r[qs + 4], r[qs + 5]),
+        );
         for i in 0..6 {
             y[SYS_TWIST + i] = r[vs + i];
             y[SYS_JOINT_V + i] = r[vc + i];
             let fi = k[i] * r[e + i] + c[i] * r[ed + i];
             y[SYS_AXIAL + i] = fi;
-            y[SYS_JOINT_F + i] = d[i] * fi;
+            y[SYS_JOINT_F + i] = self.model().joint_force_at(i, r);
             y[SYS_DISPLACEMENT + i] = r[qs + i];
             y[SYS_ELONGATION + i] = r[e + i];
             y[SYS_ELONGATION_RATE + i] = r[ed + i];
             y[SYS_JOINT_W + i] = r[qc + i];
-            let fv = self.s[i] * fi;
+            let mut fv = self.s[i] * fi;
+            if let Some(p) = &self.preload {
+                let (arm, per_length, f0) = p[i];
+                let w = Vector3::new(0.0, 0.0, r[qc + i]);
+                let dd = du + dth.cross(&arm) - w;
+                fv += (dd - self.s[i] * self.s[i].dot(&dd)) * per_length;
+                moment += w.cross(&(self.s[i] * f0));
+            }
             y[SYS_JOINT_F_INPLANE + 2 * i] = fv.x;
             y[SYS_JOINT_F_INPLANE + 2 * i + 1] = fv.y;
             force += fv;
@@ -307,35 +330,35 @@ impl IsolatorDynamics {
     /// `½ v_Sᵀ M_S v_S + ½ Σ k e²`.
     fn quadratic(&self, r: &[f64; N_ROWS], f: &[f64; 6]) -> ([f64; 3], f64) {
         let [vs, vc, e, ed, _, _] = ROW_OFFSETS;
-        let (k, c, d) = self.model().limb_constants();
+        let (k, c, _) = self.model().limb_constants();
         let ms = self.model().source_mass();
         let (mut p, mut stored) = ([0.0; 3], 0.0);
         for i in 0..6 {
-            let fc = d[i] * (k[i] * r[e + i] + c[i] * r[ed + i]);
+            let fc = self.model().joint_force_at(i, r);
             p[0] += f[i] * r[vs + i];
             p[1] += fc * r[vc + i];
             p[2] += c[i] * r[ed + i] * r[ed + i];
             stored += 0.5 * ms[i] * r[vs + i] * r[vs + i] + 0.5 * k[i] * r[e + i] * r[e + i];
         }
-        (p, stored)
+        (p, stored + self.model().preload_energy(r))
     }
 
     /// The changes of the quadratic outputs for a change `dr` of the rows
     /// and `df` of the wrench at `(r, f)`: the product rule.
     fn quadratic_change(&self, r: &[f64; N_ROWS], f: &[f64; 6], dr: &[f64; N_ROWS], df: &[f64; 6]) -> ([f64; 3], f64) {
         let [vs, vc, e, ed, _, _] = ROW_OFFSETS;
-        let (k, c, d) = self.model().limb_constants();
+        let (k, c, _) = self.model().limb_constants();
         let ms = self.model().source_mass();
         let (mut p, mut stored) = ([0.0; 3], 0.0);
         for i in 0..6 {
-            let fc = d[i] * (k[i] * r[e + i] + c[i] * r[ed + i]);
-            let dfc = d[i] * (k[i] * dr[e + i] + c[i] * dr[ed + i]);
+            let fc = self.model().joint_force_at(i, r);
+            let dfc = self.model().joint_force_at(i, dr);
             p[0] += df[i] * r[vs + i] + f[i] * dr[vs + i];
             p[1] += dfc * r[vc + i] + fc * dr[vc + i];
             p[2] += 2.0 * c[i] * r[ed + i] * dr[ed + i];
             stored += ms[i] * r[vs + i] * dr[vs + i] + k[i] * r[e + i] * dr[e + i];
         }
-        (p, stored)
+        (p, stored + self.model().preload_energy_change(r, dr))
     }
 
     /// The accelerations at `z` under `f` changing at `fd`

@@ -101,6 +101,10 @@ pub struct TimeDomainModel {
     c: [f64; 6],
     d: [f64; 6],
     ms: [f64; 6],
+    /// With the preload stiffness (docs/model.md §3.1): its share of F_C,
+    /// `F_C,g = G x` over `x = [q_S; q_C]` (rows R_QS, R_QC), and `K_g`
+    /// for the stored energy `½ xᵀ K_g x`.
+    preload: Option<Preload>,
     excitation: Option<Steady>,
     t_matrix: DMatrix<f64>,
     /// `T⁻¹`.
@@ -119,6 +123,51 @@ pub struct TimeDomainModel {
     /// joints (6..12) at once, from the physical realisation (`V_x B`:
     /// exact zeros stay zeros, unlike `R B_z` through the modal basis).
     acc_feed: [[f64; 6]; 12],
+}
+
+/// The preload stiffness in the rows' terms.
+#[derive(Debug, Clone)]
+struct Preload {
+    /// `G = −K_g[w, ·]` (6 × 12).
+    g: [[f64; 12]; 6],
+    /// `K_g` (12 × 12).
+    kg: [[f64; 12]; 12],
+}
+
+impl Preload {
+    fn of(model: &Model) -> Option<Preload> {
+        model.preload.as_ref().map(|kg| Preload {
+            g: std::array::from_fn(|i| std::array::from_fn(|j| -kg[(6 + i, j)])),
+            kg: std::array::from_fn(|i| std::array::from_fn(|j| kg[(i, j)])),
+        })
+    }
+
+    /// `(G x)_i`, x read from rows by `row(r)` (any linear quantity: values,
+    /// amplitudes, matrix columns).
+    fn force<T: Copy + std::ops::Mul<f64, Output = T> + std::ops::Add<Output = T>>(
+        &self,
+        i: usize,
+        zero: T,
+        row: impl Fn(usize) -> T,
+    ) -> T {
+        let mut acc = zero;
+        for j in 0..6 {
+            acc = acc + row(R_QS + j) * self.g[i][j] + row(R_QC + j) * self.g[i][6 + j];
+        }
+        acc
+    }
+
+    /// `½ xᵀ K_g x` at rows `y`.
+    fn energy(&self, y: &[f64; ROWS]) -> f64 {
+        let x = |j: usize| if j < 6 { y[R_QS + j] } else { y[R_QC + j - 6] };
+        let mut e = 0.0;
+        for a in 0..12 {
+            for b in 0..12 {
+                e += 0.5 * x(a) * self.kg[a][b] * x(b);
+            }
+        }
+        e
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -193,6 +242,10 @@ impl TimeDomainModel {
         Rx.rows_mut(R_QS, 6).copy_from(&real.Pq.rows(0, 6));
         Rx.rows_mut(R_QC, 6).copy_from(&(&real.Wq * &real.Pq));
         let R = &Rx * &T;
+        let preload = Preload::of(model);
+        let geo = |i: usize, M: &DMatrix<f64>, j: usize| -> f64 {
+            preload.as_ref().map_or(0.0, |p| p.force(i, 0.0, |r| M[(r, j)]))
+        };
         // A_z⁻¹ B_z blockwise
         let AinvB = block_solve(&blocks, &Bz)?;
         let RAB = &R * &AinvB - &Rux;
@@ -205,7 +258,7 @@ impl TimeDomainModel {
         let P = lyapunov(&blocks, &Q);
         // F_C = D (k e + c ė) over the modal state, and p_out = F_C·v_C
         let RF = DMatrix::from_fn(6, n, |i, j| {
-            real.d[i] * (real.k[i] * R[(R_E + i, j)] + c[i] * R[(R_ED + i, j)])
+            real.d[i] * (real.k[i] * R[(R_E + i, j)] + c[i] * R[(R_ED + i, j)]) + geo(i, &R, j)
         });
         let Rvc = R.rows(R_VC, 6).into_owned();
         let Qo = RF.transpose() * &Rvc;
@@ -249,7 +302,12 @@ impl TimeDomainModel {
                 let g_in = R.rows(R_VS, 6).transpose() * &au;
                 let edot = DVector::from_fn(6, |i, _| Y[R_ED + i] * c[i]);
                 let g_d = Red.map(|x| C64::new(x, 0.0)).transpose() * edot;
-                let fc: [C64; 6] = std::array::from_fn(|i| real.d[i] * (real.k[i] * Y[R_E + i] + c[i] * Y[R_ED + i]));
+                let fc: [C64; 6] = std::array::from_fn(|i| {
+                    real.d[i] * (real.k[i] * Y[R_E + i] + c[i] * Y[R_ED + i])
+                        + preload
+                            .as_ref()
+                            .map_or(C64::new(0.0, 0.0), |p| p.force(i, C64::new(0.0, 0.0), |r| Y[r]))
+                });
                 let vc = DVector::from_fn(6, |i, _| Y[R_VC + i]);
                 let g_out = RF.map(|x| C64::new(x, 0.0)).transpose() * vc
                     + Rvc.map(|x| C64::new(x, 0.0)).transpose() * DVector::from_row_slice(&fc);
@@ -277,7 +335,7 @@ impl TimeDomainModel {
                 0..=5 => M[(R_VS + r, j)],
                 6..=11 => {
                     let i = r - 6;
-                    real.d[i] * (real.k[i] * M[(R_E + i, j)] + c[i] * M[(R_ED + i, j)])
+                    real.d[i] * (real.k[i] * M[(R_E + i, j)] + c[i] * M[(R_ED + i, j)]) + geo(i, M, j)
                 }
                 12..=17 => M[(R_ED + r - 12, j)],
                 _ => M[(R_VC + r - 18, j)],
@@ -309,6 +367,7 @@ impl TimeDomainModel {
             c,
             d: real.d,
             ms,
+            preload,
             nominal,
             excitation,
             t_matrix: T,
@@ -407,15 +466,45 @@ impl TimeDomainModel {
 
     /// Joint forces of the held input alone (the static load), `F_u`.
     fn static_joint_force(&self, u: &[f64; 6]) -> [f64; 6] {
-        std::array::from_fn(|i| {
+        let row = |r: usize| -> f64 { -(0..6).map(|j| self.RAB[(r, j)] * u[j]).sum::<f64>() };
+        std::array::from_fn(|i| self.joint_force_of(i, &row))
+    }
+
+    /// `F_C,i = S_iz (k_i e_i + c_i ė_i)` (+ the preload's share) of rows
+    /// read by `row`.
+    fn joint_force_of(&self, i: usize, row: &dyn Fn(usize) -> f64) -> f64 {
+        self.d[i] * (self.k[i] * row(R_E + i) + self.c[i] * row(R_ED + i))
+            + self.preload.as_ref().map_or(0.0, |p| p.force(i, 0.0, row))
+    }
+
+    /// `F_C,i` at rows `y`.
+    pub(crate) fn joint_force_at(&self, i: usize, y: &[f64]) -> f64 {
+        self.joint_force_of(i, &|r| y[r])
+    }
+
+    /// `½ xᵀ K_g x`, the preload stiffness's energy at rows `y` (0 without).
+    pub(crate) fn preload_energy(&self, y: &[f64; ROWS]) -> f64 {
+        self.preload.as_ref().map_or(0.0, |p| p.energy(y))
+    }
+
+    /// `xᵀ K_g dx`, the change of [`Self::preload_energy`] for a change `dy`
+    /// of the rows at `y`.
+    pub(crate) fn preload_energy_change(&self, y: &[f64; ROWS], dy: &[f64; ROWS]) -> f64 {
+        self.preload.as_ref().map_or(0.0, |p| {
+            let x = |v: &[f64; ROWS], j: usize| if j < 6 { v[R_QS + j] } else { v[R_QC + j - 6] };
             let mut e = 0.0;
-            let mut ed = 0.0;
-            for j in 0..6 {
-                e -= self.RAB[(R_E + i, j)] * u[j];
-                ed -= self.RAB[(R_ED + i, j)] * u[j];
+            for a in 0..12 {
+                for b in 0..12 {
+                    e += x(y, a) * p.kg[a][b] * x(dy, b);
+                }
             }
-            self.d[i] * (self.k[i] * e + self.c[i] * ed)
+            e
         })
+    }
+
+    /// Whether the model has the preload stiffness.
+    pub fn has_preload(&self) -> bool {
+        self.preload.is_some()
     }
 
     /// All output rows at modal deviation `w`, held input `u` and steady
@@ -465,7 +554,8 @@ impl TimeDomainModel {
     fn stored_energy(&self, y: &[f64; ROWS]) -> f64 {
         (0..6)
             .map(|i| 0.5 * self.ms[i] * y[R_VS + i] * y[R_VS + i] + 0.5 * self.k[i] * y[R_E + i] * y[R_E + i])
-            .sum()
+            .sum::<f64>()
+            + self.preload_energy(y)
     }
 }
 
@@ -1318,9 +1408,8 @@ impl Stepper {
         let off = |r0: usize, i: usize| -> f64 { -(0..6).map(|j| m.RA2B[(r0 + i, j)] * r[j]).sum::<f64>() };
         let v_r: [f64; 6] = std::array::from_fn(|i| off(R_VS, i));
         let vc_r: [f64; 6] = std::array::from_fn(|i| off(R_VC, i));
-        let e_r: [f64; 6] = std::array::from_fn(|i| off(R_E, i));
         let ed_r: [f64; 6] = std::array::from_fn(|i| off(R_ED, i));
-        let f_r: [f64; 6] = std::array::from_fn(|i| m.d[i] * (m.k[i] * e_r[i] + m.c[i] * ed_r[i]));
+        let f_r: [f64; 6] = std::array::from_fn(|i| m.joint_force_of(i, &|r0| off(r0, 0)));
         let fu_rate = m.static_joint_force(&r);
         // ∫ of the steady phasors over the step: Re(X e^{jΩt} φ₁(jΩ, h))
         let steady = m
@@ -1349,7 +1438,7 @@ impl Stepper {
             e_out += h * fu_rate[i] * st.qc_mark[i] - fu_rate[i] * int_qc;
             // F_r·v_w + F_w·v_r + F_r·v_r
             let fw: f64 = {
-                let rf = |j: usize| m.d[i] * (m.k[i] * m.R[(R_E + i, j)] + m.c[i] * m.R[(R_ED + i, j)]);
+                let rf = |j: usize| m.joint_force_of(i, &|r0| m.R[(r0, j)]);
                 (0..m.n).map(|j| rf(j) * pw[j]).sum()
             };
             e_out += f_r[i] * row(R_VC, i) + vc_r[i] * fw + f_r[i] * vc_r[i] * h;
@@ -1367,7 +1456,8 @@ impl Stepper {
     }
 
     /// Energy stored in the source and the limbs since the start,
-    /// `Δ(½ v_Sᵀ M_S v_S + ½ Σ k_i e_i²)`: by the power balance of source and
+    /// `Δ(½ v_Sᵀ M_S v_S + ½ Σ k_i e_i²)` (`+ ½ xᵀ K_g x` with the preload
+    /// stiffness): by the power balance of source and
     /// limbs it equals energy.in − energy.out − energy.diss.
     pub fn stored_energy_gain(&self) -> f64 {
         self.stored_energy() - self.state.stored0
@@ -1399,7 +1489,7 @@ impl Stepper {
         for i in 0..6 {
             s.source_velocity[i] = y[R_VS + i];
             s.joint_velocity[i] = y[R_VC + i];
-            s.joint_force[i] = m.d[i] * (m.k[i] * y[R_E + i] + m.c[i] * y[R_ED + i]);
+            s.joint_force[i] = m.joint_force_at(i, &y);
         }
         s
     }
@@ -1421,7 +1511,7 @@ impl Stepper {
             o.source_velocity[i] = y[R_VS + i];
             o.joint_velocity[i] = y[R_VC + i];
             o.axial_force[i] = m.k[i] * y[R_E + i] + m.c[i] * y[R_ED + i];
-            o.joint_force[i] = m.d[i] * o.axial_force[i];
+            o.joint_force[i] = m.joint_force_at(i, &y);
         }
         let fs: [f64; 6] = match &m.excitation {
             Some(ex) => std::array::from_fn(|i| self.state.u[i] + ex.a[i] * rot.re),

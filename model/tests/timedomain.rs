@@ -327,6 +327,8 @@ fn every_realisable_variant_steps_onto_its_mobility_model() {
             with_plate(paper(), |p| p.residual_flexibility = false),
         ),
         ("60 modes", with_plate(paper(), |p| p.modes = 60)),
+        ("preload stiffness (N/m: unstable)", preloaded(1.0)),
+        ("preload stiffness (N/mm: stable)", preloaded(1000.0)),
     ] {
         let model = Model::new(&cfg).unwrap();
         let r = model.solve(F0, &paper_force()).unwrap();
@@ -342,4 +344,50 @@ fn every_realisable_variant_steps_onto_its_mobility_model() {
         let t = s.time();
         assert_harmonic_energies(&o, &r, t, name, 1e-5);
     }
+}
+
+/// The paper preset with the preload stiffness, its limbs' stiffness and
+/// damping scaled by `factor`.
+fn preloaded(factor: f64) -> isolator_model::IsolatorConfig {
+    let mut c = paper();
+    c.preload_stiffness = true;
+    for l in c.limbs.iter_mut() {
+        l.stiffness *= factor;
+        l.damping *= factor;
+    }
+    c
+}
+
+/// Under held random inputs, with the preload stiffness, the energies still
+/// balance exactly: what the inputs put in is what went into the foundation,
+/// was dissipated, or is stored (kinetic, the springs' and the preload
+/// stiffness's `½ xᵀ K_g x`), to 1e-9; without the K_g term it would not.
+#[test]
+fn with_the_preload_stiffness_the_energies_balance_under_held_inputs() {
+    let model = Model::new(&preloaded(1000.0)).unwrap();
+    let td = Arc::new(TimeDomainModel::new(&model, None).unwrap());
+    assert!(td.has_preload());
+    let mut s = Stepper::new(td, 0.0, [0.0; 6], false);
+    let mut seed = 11u64;
+    let mut rnd = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    };
+    for step in 0..400 {
+        if step % 25 == 0 {
+            s.set_input([10.0 * rnd(), 10.0 * rnd(), 30.0 * rnd(), rnd(), rnd(), rnd()]);
+        }
+        s.step(2e-3);
+    }
+    let o = s.outputs();
+    let gain = s.stored_energy_gain();
+    let miss = (o.energy_in - o.energy_out - o.energy_dissipated - gain).abs();
+    assert!(
+        miss < 1e-9 * o.energy_in.abs(),
+        "balance: in {} out {} diss {} stored {}",
+        o.energy_in,
+        o.energy_out,
+        o.energy_dissipated,
+        gain
+    );
 }
