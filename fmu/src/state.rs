@@ -10,7 +10,7 @@ use crate::instance::{Phase, Snapshot};
 use crate::variables::Params;
 use isolator_model::timedomain::StepperState;
 
-const MAGIC: &[u8; 8] = b"MDIFMU\x00\x06";
+const MAGIC: &[u8; 8] = b"MDIFMU\x00\x07";
 
 /// FNV-1a, 64 bits: every single-bit change of the input changes it.
 fn checksum(bytes: &[u8]) -> u64 {
@@ -127,6 +127,7 @@ pub fn serialize(guid: &str, s: &Snapshot) -> Vec<u8> {
     w.f(p.exc_frequency);
     w.fs(&p.exc_amplitude);
     w.b(p.start_steady);
+    w.b(p.preload_stiffness);
     w.u(s.inputs.len() as u64);
     w.fs(&s.inputs);
     w.fs(&s.rates);
@@ -234,6 +235,7 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
         exc_frequency: r.f()?,
         exc_amplitude: r.fs::<6>()?,
         start_steady: r.b()?,
+        preload_stiffness: r.b()?,
     };
     let n_inputs = r.u()? as usize;
     if n_inputs > 64 {

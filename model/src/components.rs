@@ -48,6 +48,7 @@ pub struct MountForces {
 impl Mount {
     /// The limbs of `model` (massless spring-dampers only).
     pub fn new(model: &Model) -> Result<Self, Error> {
+        components_refuse_preload(model)?;
         for (i, l) in model.limbs.iter().enumerate() {
             if let LimbModel::Rod { .. } = l.model {
                 return Err(Error::field(
@@ -186,6 +187,7 @@ pub struct RigidSource {
 impl RigidSource {
     /// The source of `model`, with an internal excitation `amplitude·cos(2π f t)`.
     pub fn new(model: &Model, frequency_hz: f64, amplitude: [f64; 6]) -> Result<Self, Error> {
+        components_refuse_preload(model)?;
         let omega = Model::omega(frequency_hz)?;
         let c = model.source.centre;
         Ok(RigidSource {
@@ -316,6 +318,7 @@ impl PlateFoundation {
     /// The foundation of `model`: a clamped plate whose joints all carry
     /// mass (or with no residual flexibility), or a rigid foundation.
     pub fn new(model: &Model) -> Result<Self, Error> {
+        components_refuse_preload(model)?;
         let Foundation::Plate(p) = &model.foundation else {
             return Err(Error::field(
                 "foundation.kind",
@@ -547,4 +550,19 @@ impl PlateFoundation {
             })
             .collect()
     }
+}
+
+/// The components cannot hold the preload's geometric stiffness: it acts
+/// on the source's rotation and couples source and foundation directly,
+/// beyond what passes through the limbs' axial forces.
+fn components_refuse_preload(model: &Model) -> Result<(), Error> {
+    if model.preload.is_some() {
+        return Err(Error::field(
+            "limbs.preload_stiffness",
+            "the preload's geometric stiffness acts between source and foundation beyond the limbs' axial \
+             forces, which the separate components (mount, source, plate) exchange; use the whole system \
+             (MultiDimIsolator) for it",
+        ));
+    }
+    Ok(())
 }

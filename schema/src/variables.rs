@@ -400,6 +400,8 @@ pub struct Params {
     pub exc_amplitude: [f64; 6],
     /// Start on the excitation's periodic steady state.
     pub start_steady: bool,
+    /// The preload's geometric stiffness (docs/model.md §3.1).
+    pub preload_stiffness: bool,
 }
 
 impl Params {
@@ -469,6 +471,7 @@ impl Params {
             exc_frequency: cfg.excitation.frequency,
             exc_amplitude: [0.0; 6],
             start_steady: false,
+            preload_stiffness: cfg.preload_stiffness,
         })
     }
 
@@ -515,7 +518,7 @@ impl Params {
                 damping: self.c[i],
                 mass: 0.0,
             }),
-            preload_stiffness: false,
+            preload_stiffness: self.preload_stiffness,
             foundation: FoundationConfig {
                 kind,
                 joint_masses: if self.rigid {
@@ -704,6 +707,7 @@ pub fn table_of(kind: ModelKind, p: &Params, n_states: usize) -> Vec<Variable> {
             let (powers, energies) = b.power_outputs();
             b.motion_outputs();
             b.limb_params(true);
+            b.preload_param();
             b.top_coordinates();
             b.bottom_coordinates();
             b.source_params();
@@ -1141,6 +1145,21 @@ impl Builder<'_> {
                 Some(("limbs.top_joint", Some(i))),
             );
         }
+    }
+
+    /// `limbs.preloadStiffness`: the whole system only (a component alone
+    /// cannot hold the coupling of source and foundation it adds).
+    fn preload_param(&mut self) {
+        self.param(
+            "limbs.preloadStiffness".into(),
+            None,
+            "add the geometric stiffness of the limbs' static preload under the source's weight (default false: \
+             the paper's model; the preset is unstable with it)"
+                .into(),
+            field!(Boolean, |i| preload_stiffness)(0),
+            Range::Any,
+            Some(("limbs.preload_stiffness", None)),
+        );
     }
 
     fn top_coordinates(&mut self) {

@@ -427,3 +427,88 @@ fn the_preset_s_large_static_strain_and_its_instability_are_logged_as_warnings_a
         );
     }
 }
+
+/// `limbs.preloadStiffness` through the FMU: with the preset's limbs read
+/// as N/mm (a stable mount) and the preload stiffness on, the 120 Hz steady
+/// state equals the mobility model with the preload, joint forces included
+/// (they carry the turned static forces); the components the component
+/// FMUs are built on refuse it, naming the setting.
+#[test]
+fn the_preload_stiffness_parameter_gives_the_mobility_models_steady_state() {
+    let mut cfg = IsolatorConfig::paper();
+    cfg.preload_stiffness = true;
+    let mut params: Vec<(String, f64)> = Vec::new();
+    for i in 0..6 {
+        cfg.limbs[i].stiffness *= 1000.0;
+        cfg.limbs[i].damping *= 1000.0;
+        params.push((format!("limb[{}].k", i + 1), cfg.limbs[i].stiffness));
+        params.push((format!("limb[{}].c", i + 1), cfg.limbs[i].damping));
+    }
+    let f0 = 120.0;
+    params.extend([
+        ("excitation.Fx".to_string(), 1.0),
+        ("excitation.Fz".to_string(), 1.0),
+        ("excitation.My".to_string(), 1.0),
+    ]);
+    let fmu = load_built("MultiDimIsolator", "preload");
+    let i = fmu.instantiate("preload").unwrap();
+    let named: Vec<(&str, f64)> = params.iter().map(|(n, x)| (n.as_str(), *x)).collect();
+    assert_eq!(i.set_real(&named), OK, "{:?}", i.take_log());
+    assert_eq!(
+        i.set_boolean(&[("excitation.startSteady", true), ("limbs.preloadStiffness", true)]),
+        OK
+    );
+    assert_eq!(i.setup(0.0, None), OK);
+    assert_eq!(i.enter_init(), OK);
+    assert_eq!(i.exit_init(), OK, "{:?}", i.take_log());
+    let model = Model::new(&cfg).unwrap();
+    let plain = {
+        let mut c = cfg.clone();
+        c.preload_stiffness = false;
+        Model::new(&c).unwrap()
+    };
+    let force = Vector6::from_fn(|k, _| C64::new([1.0, 0.0, 1.0, 0.0, 1.0, 0.0][k], 0.0));
+    let (r, p) = (model.solve(f0, &force).unwrap(), plain.solve(f0, &force).unwrap());
+    let names: Vec<String> = (1..=6)
+        .flat_map(|k| [format!("joint[{k}].v"), format!("joint[{k}].F")])
+        .collect();
+    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let scale = |v: &Vector6<C64>| v.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    let (sv, sf) = (scale(&r.joint_velocity), scale(&r.joint_force));
+    // the preload is visible in the joint forces at 120 Hz
+    let shift = (r.joint_force - p.joint_force)
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max)
+        / sf;
+    assert!(shift > 1e-5, "{shift:e}");
+    let h = 1e-4;
+    let mut worst: f64 = 0.0;
+    for k in 0..=200 {
+        if k > 0 {
+            assert_eq!(i.do_step((k - 1) as f64 * h, h), OK);
+        }
+        let y = i.get_real(&refs);
+        let rot = C64::from_polar(1.0, 2.0 * PI * f0 * k as f64 * h);
+        for m in 0..6 {
+            worst = worst.max((y[2 * m] - (r.joint_velocity[m] * rot).re).abs() / sv);
+            worst = worst.max((y[2 * m + 1] - (r.joint_force[m] * rot).re).abs() / sf);
+        }
+    }
+    assert!(
+        worst < 1e-8 && worst < 1e-3 * shift,
+        "{worst:e} (preload shift {shift:e})"
+    );
+    use isolator_model::components::{Mount, PlateFoundation, RigidSource};
+    for (id, err) in [
+        ("IsolatorMount", Mount::new(&model).err()),
+        ("RigidSource", RigidSource::new(&model, f0, [0.0; 6]).err()),
+        ("PlateFoundation", PlateFoundation::new(&model).err()),
+    ] {
+        let err = err.map(|e| e.to_string());
+        assert!(
+            err.as_deref().is_some_and(|e| e.contains("limbs.preload_stiffness")),
+            "{id}: {err:?}"
+        );
+    }
+}
