@@ -731,12 +731,26 @@ fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
                     100.0 * m.plate,
                     100.0 * m.joints,
                     mode_name(model, m),
-                    if p.s.im.abs() < 1e-9 * p.s.norm().max(1.0) {
-                        " (real pole)"
-                    } else {
-                        ""
+                    match (p.s.im.abs() < 1e-9 * p.s.norm().max(1.0), p.s.re > 0.0) {
+                        (true, true) => " (real pole, UNSTABLE: grows)",
+                        (true, false) => " (real pole)",
+                        (false, true) => " (UNSTABLE: grows)",
+                        (false, false) => "",
                     }
                 );
+            }
+            match preload_growing(model) {
+                Some(0) => println!("\nwith the preload's geometric stiffness every mode is stable"),
+                Some(n) => println!(
+                    "\nwith the preload's geometric stiffness {n} poles grow: the source would tip or buckle under \
+                     its weight{}",
+                    if model.preload.is_some() {
+                        " (included above)"
+                    } else {
+                        " (the paper's model, above, leaves it out: [limbs] preload_stiffness = true)"
+                    }
+                ),
+                None => {}
             }
         }
         Err(e) => println!("coupled system: no time-domain realisation ({e})"),
@@ -745,6 +759,21 @@ fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
 }
 
 /// `isolator modes --json`.
+/// How many poles grow (Re s > 0) once the preload's geometric stiffness
+/// is counted (the model as it is if it has it, else the same model with
+/// it); `None` without a time-domain realisation.
+fn preload_growing(model: &Model) -> Option<usize> {
+    let with = if model.preload.is_some() {
+        model.clone()
+    } else {
+        let mut cfg = model.config.clone();
+        cfg.preload_stiffness = true;
+        Model::new(&cfg).ok()?
+    };
+    let poles = Realisation::new(&with).ok()?.poles().ok()?;
+    Some(poles.iter().filter(|p| p.s.re > 0.0).count())
+}
+
 fn modes_json(model: &Model) -> Result<(), Error> {
     let (plate, with_masses) = match &model.foundation {
         Foundation::Plate(p) => (
@@ -774,15 +803,22 @@ fn modes_json(model: &Model) -> Result<(), Error> {
                     "plate_share": m.plate,
                     "joint_share": m.joints,
                     "name": mode_name(model, m),
+                    "stable": m.pole.s.re < 0.0,
                 })
             })
             .collect(),
         Err(_) => Vec::new(),
     };
+    let growing = preload_growing(model);
     let doc = serde_json::json!({
         "plate_modes": plate,
         "plate_with_joint_masses_hz": with_masses,
         "coupled": coupled,
+        "preload": {
+            "in_model": model.preload.is_some(),
+            "stable": growing.map(|n| n == 0),
+            "growing_poles": growing,
+        },
     });
     println!(
         "{}",

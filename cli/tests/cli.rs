@@ -608,6 +608,16 @@ fn modes_json_names_every_coupled_mode_and_its_energy_shares_sum_to_one() {
         );
     }
     assert_eq!(coupled[0]["name"], "source sway along x", "the 0.145 Hz mode");
+    // the paper's model is stable; with the preload's geometric stiffness
+    // four poles grow (the four negative stiffnesses of isolator static),
+    // and read as N/mm none does
+    assert!(coupled.iter().all(|m| m["stable"] == true));
+    assert_eq!(d["preload"]["in_model"], false);
+    assert_eq!(d["preload"]["growing_poles"], 4, "{}", d["preload"]);
+    let stiff = d_scaled_stiffness(1000.0);
+    let out = isolator(&["modes", "--json", "--config", stiff.path.to_str().unwrap()]);
+    let e: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(e["preload"]["stable"], true, "{}", e["preload"]);
 }
 
 #[test]
