@@ -61,8 +61,17 @@ enum Command {
     /// its substructures α, β, γ, as CSV and as Universal File Format
     /// dataset 58 (docs/frf.md).
     Frf(frf::FrfArgs),
-    /// Print the paper preset's TOML (a starting point for your own config).
-    Preset,
+    /// Print a shipped preset's TOML (a starting point for your own config):
+    /// `paper` (default, Table 1 as printed) or `paper-n-per-mm` (its
+    /// stiffnesses read as N/mm, docs/table1.md).
+    Preset(PresetArgs),
+}
+
+#[derive(Args)]
+struct PresetArgs {
+    /// Which preset.
+    #[arg(default_value = "paper")]
+    name: String,
 }
 
 #[derive(Args)]
@@ -199,7 +208,7 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> Result<(), Error> {
-    if let Command::Preset = cli.command {
+    if let Command::Preset(a) = &cli.command {
         if let Some(p) = &cli.config {
             return Err(Error::field(
                 "--config",
@@ -209,7 +218,18 @@ fn run(cli: Cli) -> Result<(), Error> {
                 ),
             ));
         }
-        print!("{}", isolator_model::config::PAPER_PRESET_TOML);
+        let presets = isolator_model::config::PRESETS;
+        let Some((_, text)) = presets.iter().find(|(n, _)| *n == a.name) else {
+            return Err(Error::field(
+                "preset",
+                format!(
+                    "no preset named \"{}\"; the presets are {}",
+                    a.name,
+                    presets.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+                ),
+            ));
+        };
+        print!("{text}");
         return Ok(());
     }
     let cfg = match &cli.config {
@@ -244,7 +264,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             };
             frf::frf_cmd(&model, &origin, &a)
         }
-        Command::Preset => unreachable!("handled above"),
+        Command::Preset(_) => unreachable!("handled above"),
     }
 }
 

@@ -815,3 +815,76 @@ fn frf_writes_four_csv_uff_pairs_and_refuses_what_the_uff_cannot_hold() {
     }
     assert!(!fresh.exists(), "nothing written on an error");
 }
+
+/// The two readings of Table 1 (docs/table1.md): `paper-n-per-mm` is the
+/// paper preset with its stiffnesses × 1000 and nothing else changed; read
+/// so, T_P is almost constant below 5 Hz as the paper says (within 2 dB;
+/// as printed it rises by more than 8 dB), the static strain is small and
+/// the mount is stable with its preload.
+#[test]
+fn the_n_per_mm_reading_is_flat_below_5_hz_small_strain_and_stable() {
+    let d = scratch("readings");
+    let mut paths = Vec::new();
+    for name in ["paper", "paper-n-per-mm"] {
+        let out = isolator(&["preset", name]);
+        assert!(out.status.success(), "{name}");
+        let p = d.join(format!("{name}.toml"));
+        std::fs::write(&p, &out.stdout).unwrap();
+        paths.push(p);
+    }
+    let a = isolator_model::IsolatorConfig::from_file(&paths[0]).unwrap();
+    let b = isolator_model::IsolatorConfig::from_file(&paths[1]).unwrap();
+    for i in 0..6 {
+        assert_eq!(b.limbs[i].stiffness, 1000.0 * a.limbs[i].stiffness);
+        assert_eq!(b.limbs[i].damping, a.limbs[i].damping);
+    }
+    let (mut a2, mut b2) = (a.clone(), b.clone());
+    for l in a2.limbs.iter_mut().chain(b2.limbs.iter_mut()) {
+        l.stiffness = 1.0;
+    }
+    a2.name = b2.name.clone();
+    assert_eq!(a2, b2, "nothing else differs");
+    let mut ranges = Vec::new();
+    for p in &paths {
+        let csv = d.join("s.csv");
+        let out = isolator(&[
+            "--config",
+            p.to_str().unwrap(),
+            "sweep",
+            "--from",
+            "0.5",
+            "--to",
+            "5",
+            "--points",
+            "200",
+            "--log",
+            "--csv",
+            csv.to_str().unwrap(),
+        ]);
+        assert!(out.status.success());
+        let (header, rows) = read_csv(&csv);
+        let db = header.iter().position(|h| h == "T_P [dB]").unwrap();
+        let (lo, hi) = rows
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(l, h), r| (l.min(r[db]), h.max(r[db])));
+        ranges.push(hi - lo);
+        let out = isolator(&["--config", p.to_str().unwrap(), "static", "--json"]);
+        let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let strain = s["limb_strain"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap().abs())
+            .fold(0.0, f64::max);
+        let stable = s["stable"].as_bool().unwrap();
+        if p.ends_with("paper.toml") {
+            assert!(strain > 0.3 && !stable, "as printed: {strain} {stable}");
+        } else {
+            assert!(strain < 1e-3 && stable, "N/mm: {strain} {stable}");
+        }
+    }
+    assert!(
+        ranges[0] > 8.0 && ranges[1] < 2.0,
+        "T_P ranges below 5 Hz: {ranges:?} dB"
+    );
+}

@@ -13,6 +13,13 @@ use std::path::{Path, PathBuf};
 /// The paper preset (docs/model.md §2), as shipped in `presets/paper.toml`.
 pub const PAPER_PRESET_TOML: &str = include_str!("../../presets/paper.toml");
 
+/// A reading of the paper preset: Table 1's stiffnesses as N/mm
+/// (presets/paper-n-per-mm.toml, docs/table1.md).
+pub const PAPER_N_PER_MM_TOML: &str = include_str!("../../presets/paper-n-per-mm.toml");
+
+/// The shipped presets, by name.
+pub const PRESETS: [(&str, &str); 2] = [("paper", PAPER_PRESET_TOML), ("paper-n-per-mm", PAPER_N_PER_MM_TOML)];
+
 /// Standard gravity used for the static preload (docs/model.md §2), m/s².
 pub const STANDARD_GRAVITY: f64 = 9.80665;
 
