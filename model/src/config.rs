@@ -293,7 +293,13 @@ impl IsolatorConfig {
                     },
                     plain_reason(e.message(), value),
                 ),
-                None => (table, e.message().to_string()),
+                None => (
+                    table,
+                    match e.message().strip_prefix("unknown field ") {
+                        Some(rest) if header_at(text, e.span()) => format!("unknown table {rest}"),
+                        _ => e.message().to_string(),
+                    },
+                ),
             };
             Error {
                 origin: Some(origin.to_string()),
@@ -737,6 +743,16 @@ fn plain_reason(message: &str, value: &str) -> String {
     message.to_string()
 }
 
+/// Whether the line of a serde error's position is a table header.
+fn header_at(text: &str, span: Option<std::ops::Range<usize>>) -> bool {
+    let Some(span) = span else { return false };
+    let start = span.start.min(text.len());
+    let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
+    let line_end = text[start..].find('\n').map(|i| start + i).unwrap_or(text.len());
+    let line = text[line_start..line_end].split('#').next().unwrap_or("").trim();
+    line.starts_with('[') && line.ends_with(']')
+}
+
 fn locate_serde_path(text: &str, span: Option<std::ops::Range<usize>>) -> String {
     let Some(span) = span else {
         return String::new();
@@ -744,7 +760,19 @@ fn locate_serde_path(text: &str, span: Option<std::ops::Range<usize>>) -> String
     // the last table header ([name] or [[name]]) above the error's position;
     // continuation lines of inline arrays also start with '[', so the name
     // must be a bare dotted key
-    let head = &text[..span.start.min(text.len())];
+    let start = span.start.min(text.len());
+    // an error on a table header itself (an unknown table: `[fundation]`)
+    // belongs to the table around the header, not to the one above it
+    let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
+    let line_end = text[start..].find('\n').map(|i| start + i).unwrap_or(text.len());
+    let line = text[line_start..line_end].split('#').next().unwrap_or("").trim();
+    if let Some(inner) = line.strip_prefix('[').and_then(|r| r.strip_suffix(']')) {
+        let inner = inner.trim_matches(|c| c == '[' || c == ']').trim();
+        if !inner.is_empty() && inner.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')) {
+            return inner.rsplit_once('.').map(|(parent, _)| parent.to_string()).unwrap_or_default();
+        }
+    }
+    let head = &text[..start];
     head.lines()
         .rev()
         .find_map(|l| {

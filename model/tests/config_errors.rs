@@ -256,3 +256,14 @@ fn a_type_error_inside_a_multi_line_array_names_its_table_and_line() {
     assert_eq!(e.path, "joints", "{e}");
     assert_eq!(e.line, Some(l), "{e}");
 }
+
+/// A misspelt table is an unknown *table* at the level it stands on (the
+/// top level for `[fundation]`), not a field of the table above it.
+#[test]
+fn an_unknown_table_is_named_at_its_own_level() {
+    let (text, line) = edited("[foundation]", "[fundation]");
+    let e = expect_err(&text, "", line, &["unknown table `fundation`", "`foundation`"]);
+    assert!(!e.to_string().contains("limbs: unknown"), "{e}");
+    let (text, line) = edited("[foundation]", "[foundation.extra]\nx = 1\n[foundation]");
+    expect_err(&text, "foundation", line, &["unknown table `extra`"]);
+}
