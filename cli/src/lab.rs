@@ -320,15 +320,28 @@ pub fn experiment_cmd(fallback: &Model, a: &ExperimentArgs) -> Result<(), Error>
             spec.conversion[conversion_index(t.direction)],
         )?;
         let (n, all, wdb, win) = agreement(&sp, a.from, a.to);
-        println!(
-            "  {:<4}  {:>8}  {:>5} of {:<5}                        {:>8.3} dB        {:>8.4}",
-            t.direction.name(),
-            sp.segments,
-            n,
-            all,
-            wdb,
-            win
-        );
+        if n == 0 {
+            // nothing to compare: say why instead of printing zeros
+            let seconds = rec.time.last().copied().unwrap_or(0.0) - rec.time.first().copied().unwrap_or(0.0);
+            println!(
+                "  {:<4}  {:>8}  none of {all}: no bin reaches coherence 0.9 — record longer (this one is {seconds:.1} s, \
+                 {} segments of {} s; `isolator virtual-test` records 120 s) or use longer segments",
+                t.direction.name(),
+                sp.segments,
+                sp.segments,
+                spec.welch.segment
+            );
+        } else {
+            println!(
+                "  {:<4}  {:>8}  {:>5} of {:<5}                        {:>8.3} dB        {:>8.4}",
+                t.direction.name(),
+                sp.segments,
+                n,
+                all,
+                wdb,
+                win
+            );
+        }
         let title = match t.direction {
             Direction::X => "hammer along x",
             Direction::Z => "hammer along z",

@@ -410,6 +410,38 @@ fn the_shipped_example_experiment_runs() {
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(d.join("z-spectra.csv").exists());
+    // it is long enough to give confident bins, which agree with the model
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let row = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("z "))
+        .expect("a row for z");
+    let cols: Vec<&str> = row.split_whitespace().collect();
+    let confident: usize = cols[2].parse().unwrap_or(0);
+    assert!(confident >= 5, "{text}");
+    // a record too short for any confident bin says so instead of zeros
+    let short = d.join("short");
+    std::fs::create_dir_all(&short).unwrap();
+    let csv = std::fs::read_to_string(desc.with_file_name("z.csv")).unwrap();
+    // the old example: 2 s in 0.5 s segments
+    let head: Vec<&str> = csv.lines().take(2 + 800).collect();
+    std::fs::write(short.join("z.csv"), head.join("\n")).unwrap();
+    let spec = std::fs::read_to_string(&desc)
+        .unwrap()
+        .replace("segment = 4.0", "segment = 0.5");
+    std::fs::write(short.join("experiment.toml"), spec).unwrap();
+    let out = isolator(&[
+        "experiment",
+        short.join("experiment.toml").to_str().unwrap(),
+        "--out-dir",
+        short.join("o").to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(
+        text.contains("no bin reaches coherence 0.9") && text.contains("record longer") && !text.contains("0.000 dB"),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 #[test]

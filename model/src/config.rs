@@ -768,8 +768,15 @@ fn locate_serde_path(text: &str, span: Option<std::ops::Range<usize>>) -> String
     let line = text[line_start..line_end].split('#').next().unwrap_or("").trim();
     if let Some(inner) = line.strip_prefix('[').and_then(|r| r.strip_suffix(']')) {
         let inner = inner.trim_matches(|c| c == '[' || c == ']').trim();
-        if !inner.is_empty() && inner.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')) {
-            return inner.rsplit_once('.').map(|(parent, _)| parent.to_string()).unwrap_or_default();
+        if !inner.is_empty()
+            && inner
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+        {
+            return inner
+                .rsplit_once('.')
+                .map(|(parent, _)| parent.to_string())
+                .unwrap_or_default();
         }
     }
     let head = &text[..start];
