@@ -167,8 +167,12 @@ struct SweepArgs {
     #[command(flatten)]
     band: BandArgs,
     /// Output CSV file.
-    #[arg(long, value_name = "FILE")]
-    csv: PathBuf,
+    #[arg(long, value_name = "FILE", required_unless_present = "npy")]
+    csv: Option<PathBuf>,
+    /// Output NumPy file: the same columns as a structured float64 array
+    /// (`np.load`, `pandas.DataFrame`), NaN where the CSV is empty.
+    #[arg(long, value_name = "FILE.npy")]
+    npy: Option<PathBuf>,
     /// Also write the power transmissibility against frequency as SVG.
     #[arg(long, value_name = "FILE.svg")]
     plot: Option<PathBuf>,
@@ -962,33 +966,78 @@ fn overflow(force_given: bool) -> Error {
     }
 }
 
-/// The sweep's CSV: magnitudes, then (appended, so that the first 24
+/// The sweep's columns: magnitudes, then (appended, so that the first 24
 /// columns keep their places) the phases of the complex quantities, the
 /// moduli of the transmitted resultant `W_C` and the force transmissibility
-/// `T_F,k = |W_C,k| / |F_S,k|` of each excited direction. `T_P [dB]` is left
-/// empty where T_P ≤ 0 (a lossless foundation's rounding around 0).
-fn sweep_csv(points: &[SweepPoint], force: &Vector6<C64>) -> String {
+/// `T_F,k = |W_C,k| / |F_S,k|` of each excited direction; and the excited
+/// directions with their applied moduli.
+fn sweep_columns(force: &Vector6<C64>) -> (Vec<String>, Vec<(usize, f64)>) {
     const UNIT: [&str; 6] = ["N", "N", "N", "N m", "N m", "N m"];
-    let mut s = String::from("frequency [Hz],P_in [W],P_out [W],P_diss [W],T_P [1],T_P [dB]");
-    let columns = |s: &mut String, name: &str, unit: &str| {
-        for i in 1..=6 {
-            s.push_str(&format!(",{name}{i}{unit}"));
-        }
-    };
-    columns(&mut s, "|f", "| [N]");
-    columns(&mut s, "|v_C", "| [m/s]");
-    columns(&mut s, "|F_C", "| [N]");
-    columns(&mut s, "arg f", " [deg]");
-    columns(&mut s, "arg v_C", " [deg]");
-    columns(&mut s, "arg F_C", " [deg]");
+    let mut c: Vec<String> = [
+        "frequency [Hz]",
+        "P_in [W]",
+        "P_out [W]",
+        "P_diss [W]",
+        "T_P [1]",
+        "T_P [dB]",
+    ]
+    .map(String::from)
+    .into();
+    for (name, unit) in [
+        ("|f", "| [N]"),
+        ("|v_C", "| [m/s]"),
+        ("|F_C", "| [N]"),
+        ("arg f", " [deg]"),
+        ("arg v_C", " [deg]"),
+        ("arg F_C", " [deg]"),
+    ] {
+        c.extend((1..=6).map(|i| format!("{name}{i}{unit}")));
+    }
     for (k, name) in WRENCH.iter().enumerate() {
-        s.push_str(&format!(",|W_C {name}| [{}]", UNIT[k]));
+        c.push(format!("|W_C {name}| [{}]", UNIT[k]));
     }
-    let excited: Vec<usize> = (0..6).filter(|&k| force[k].norm() > 0.0).collect();
-    let applied: Vec<f64> = excited.iter().map(|&k| force[k].norm()).collect();
-    for &k in &excited {
-        s.push_str(&format!(",T_F {} [1]", WRENCH[k]));
+    let excited: Vec<(usize, f64)> = (0..6)
+        .filter(|&k| force[k].norm() > 0.0)
+        .map(|k| (k, force[k].norm()))
+        .collect();
+    c.extend(excited.iter().map(|(k, _)| format!("T_F {} [1]", WRENCH[*k])));
+    (c, excited)
+}
+
+/// One sweep point's values in the order of [`sweep_columns`]; `T_P [dB]`
+/// is NaN where T_P ≤ 0 (a lossless foundation's rounding around 0).
+fn sweep_row(p: &SweepPoint, excited: &[(usize, f64)], out: &mut Vec<f64>) {
+    out.clear();
+    out.extend([
+        p.frequency_hz,
+        p.power_in,
+        p.power_out,
+        p.power_dissipated,
+        p.transmissibility,
+        if p.transmissibility > 0.0 {
+            10.0 * p.transmissibility.log10()
+        } else {
+            f64::NAN
+        },
+    ]);
+    for v in [
+        &p.axial_force,
+        &p.joint_velocity,
+        &p.joint_force,
+        &p.axial_force_phase,
+        &p.joint_velocity_phase,
+        &p.joint_force_phase,
+        &p.transmitted,
+    ] {
+        out.extend_from_slice(v);
     }
+    out.extend(excited.iter().map(|(k, f)| p.transmitted[*k] / f));
+}
+
+/// The sweep's CSV ([`sweep_columns`]); a NaN is written as an empty field.
+fn sweep_csv(points: &[SweepPoint], force: &Vector6<C64>) -> String {
+    let (columns, excited) = sweep_columns(force);
+    let mut s = columns.join(",");
     s.push('\n');
     // rows formatted in parallel chunks, each into one buffer (the text is
     // most of a large sweep's cost)
@@ -997,29 +1046,16 @@ fn sweep_csv(points: &[SweepPoint], force: &Vector6<C64>) -> String {
         .map(|chunk| {
             use std::fmt::Write as _;
             let mut t = String::with_capacity(chunk.len() * 900);
+            let mut row = Vec::with_capacity(columns.len());
             for p in chunk {
-                let _ = write!(
-                    t,
-                    "{:e},{:e},{:e},{:e},{:e},",
-                    p.frequency_hz, p.power_in, p.power_out, p.power_dissipated, p.transmissibility,
-                );
-                if p.transmissibility > 0.0 {
-                    let _ = write!(t, "{:e}", 10.0 * p.transmissibility.log10());
-                }
-                for v in p
-                    .axial_force
-                    .iter()
-                    .chain(&p.joint_velocity)
-                    .chain(&p.joint_force)
-                    .chain(&p.axial_force_phase)
-                    .chain(&p.joint_velocity_phase)
-                    .chain(&p.joint_force_phase)
-                    .chain(&p.transmitted)
-                {
-                    let _ = write!(t, ",{v:e}");
-                }
-                for (&k, f) in excited.iter().zip(&applied) {
-                    let _ = write!(t, ",{:e}", p.transmitted[k] / f);
+                sweep_row(p, &excited, &mut row);
+                for (k, v) in row.iter().enumerate() {
+                    if k > 0 {
+                        t.push(',');
+                    }
+                    if !v.is_nan() {
+                        let _ = write!(t, "{v:e}");
+                    }
                 }
                 t.push('\n');
             }
@@ -1033,28 +1069,68 @@ fn sweep_csv(points: &[SweepPoint], force: &Vector6<C64>) -> String {
     s
 }
 
+/// The sweep as a NumPy `.npy` file (format 1.0): a structured array of one
+/// little-endian float64 field per column, named as the CSV's header
+/// (`np.load(f)["T_P [dB]"]`, `pandas.DataFrame(np.load(f))`); NaN where
+/// the CSV is empty.
+fn sweep_npy(points: &[SweepPoint], force: &Vector6<C64>) -> Vec<u8> {
+    let (columns, excited) = sweep_columns(force);
+    let fields: Vec<String> = columns
+        .iter()
+        .map(|c| format!("('{}', '<f8')", c.replace('\\', "\\\\").replace('\'', "\\'")))
+        .collect();
+    let mut header = format!(
+        "{{'descr': [{}], 'fortran_order': False, 'shape': ({},), }}",
+        fields.join(", "),
+        points.len()
+    );
+    // magic (6) + version (2) + length (2) + header, padded to 64 bytes
+    let total = 10 + header.len() + 1;
+    header.push_str(&" ".repeat((64 - total % 64) % 64));
+    header.push('\n');
+    let mut out = Vec::with_capacity(10 + header.len() + points.len() * columns.len() * 8);
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    let mut row = Vec::with_capacity(columns.len());
+    for p in points {
+        sweep_row(p, &excited, &mut row);
+        for v in &row {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    out
+}
+
 fn sweep(model: &Model, a: &SweepArgs) -> Result<(), Error> {
     let points = run_sweep(model, &a.band)?;
     let (from, to) = a.band.range(model);
-    let csv = sweep_csv(&points, &force_of(model, &a.band.force)?);
-    let chart = a
-        .plot
-        .as_ref()
-        .map(|_| transmissibility_chart(model, &points, a.band.log || to / from > 20.0));
-    write_atomic(&a.csv, csv.as_bytes())?;
-    if let (Some(path), Some(chart)) = (&a.plot, chart) {
-        write_atomic(path, chart.render().as_bytes())?;
+    let force = force_of(model, &a.band.force)?;
+    // everything formatted before anything is written: an error leaves no file
+    let mut files: Vec<(&PathBuf, Vec<u8>)> = Vec::new();
+    if let Some(p) = &a.csv {
+        files.push((p, sweep_csv(&points, &force).into_bytes()));
+    }
+    if let Some(p) = &a.npy {
+        files.push((p, sweep_npy(&points, &force)));
+    }
+    if let Some(p) = &a.plot {
+        let chart = transmissibility_chart(model, &points, a.band.log || to / from > 20.0);
+        files.push((p, chart.render().into_bytes()));
+    }
+    for (path, bytes) in &files {
+        write_atomic(path, bytes)?;
     }
     eprintln!(
-        "wrote {} frequencies {}–{} Hz to {}{}",
+        "wrote {} frequencies {}–{} Hz to {}",
         points.len(),
         from,
         to,
-        a.csv.display(),
-        a.plot
-            .as_ref()
-            .map(|p| format!(" and {}", p.display()))
-            .unwrap_or_default()
+        files
+            .iter()
+            .map(|(p, _)| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(" and ")
     );
     Ok(())
 }

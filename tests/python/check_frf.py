@@ -10,7 +10,10 @@ checks what it writes, as a structural-dynamics user's tools would read it:
 * Γ, α and γ are reciprocal (symmetric, 1e-9) and passive (the real part of
   every driving-point mobility ≥ 0); α is the rigid body's 1/(jωm);
 * the limb records are the spring-damper's jω/(k + jωc), or for rods a
-  reciprocal two-port.
+  reciprocal two-port;
+* `isolator sweep --npy` loads with numpy as a structured array whose fields
+  are the CSV's columns, with the CSV's numbers bit for bit (NaN where the
+  CSV is empty).
 
 usage: python check_frf.py path/to/isolator
 """
@@ -137,6 +140,21 @@ def main() -> int:
                     col += 1
                 worst_b = max(worst_b, float(np.max(np.abs(got - want) / np.abs(want))))
             check(worst_b <= 1e-9, f"{name}/limbs: β = the numpy reference (max rel. {worst_b:.1e})")
+        csv_path, npy_path = folder / "sweep.csv", folder / "sweep.npy"
+        subprocess.run(
+            [exe, "sweep", "--points", "300", "--log", "--csv", str(csv_path), "--npy", str(npy_path)],
+            check=True,
+            capture_output=True,
+        )
+        arr = np.load(npy_path)
+        with open(csv_path, newline="") as fh:
+            rows = list(csv.reader(fh))
+        header = rows[0]
+        same = list(arr.dtype.names) == header and arr.shape == (len(rows) - 1,)
+        for j, h in enumerate(header):
+            col = np.array([float(r[j]) if r[j] else np.nan for r in rows[1:]])
+            same = same and bool(np.array_equal(col, arr[h], equal_nan=True))
+        check(same, f"sweep --npy: {len(header)} named float64 fields, {arr.shape[0]} rows, equal to the CSV bit for bit")
     return check.summary()
 
 
