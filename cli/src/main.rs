@@ -1115,7 +1115,7 @@ fn sweep(model: &Model, a: &SweepArgs) -> Result<(), Error> {
         files.push((p, sweep_npy(&points, &force)));
     }
     if let Some(p) = &a.plot {
-        let chart = transmissibility_chart(model, &points, a.band.log || to / from > 20.0);
+        let chart = transmissibility_chart(model, &points, a.band.log || to / from > 20.0, &force);
         files.push((p, chart.render().into_bytes()));
     }
     for (path, bytes) in &files {
@@ -1137,7 +1137,25 @@ fn sweep(model: &Model, a: &SweepArgs) -> Result<(), Error> {
 
 // --------------------------------------------------------------------- plot
 
-fn transmissibility_chart(model: &Model, points: &[SweepPoint], log_x: bool) -> Chart {
+/// The excitation in words with units (`120 Hz: Fx 1 N, Fz 1 N, My 1 N m`).
+fn excitation_words(model: &Model, force: &Vector6<C64>) -> String {
+    const UNIT: [&str; 6] = ["N", "N", "N", "N m", "N m", "N m"];
+    let parts: Vec<String> = (0..6)
+        .filter(|&k| force[k].norm() > 0.0)
+        .map(|k| format!("{} {} {}", WRENCH[k], short(force[k].norm()), UNIT[k]))
+        .collect();
+    format!("{} Hz: {}", short(model.config.excitation.frequency), parts.join(", "))
+}
+
+fn transmissibility_chart(model: &Model, points: &[SweepPoint], log_x: bool, force: &Vector6<C64>) -> Chart {
+    let f0 = model.config.excitation.frequency;
+    let in_band =
+        points.first().is_some_and(|p| p.frequency_hz <= f0) && points.last().is_some_and(|p| p.frequency_hz >= f0);
+    let mark = model
+        .solve(f0, force)
+        .ok()
+        .filter(|r| in_band && r.transmissibility > 0.0)
+        .map(|r| (f0, r.transmissibility_db()));
     Chart {
         title: format!(
             "Power transmissibility T_P = P_out/P_in — \"{}\" (cf. paper Fig. 8)",
@@ -1153,9 +1171,13 @@ fn transmissibility_chart(model: &Model, points: &[SweepPoint], log_x: bool) -> 
                 .iter()
                 .map(|p| (p.frequency_hz, 10.0 * p.transmissibility.log10()))
                 .collect(),
-            marks: vec![],
+            marks: mark.into_iter().collect(),
         }],
-        note: Some(format!("excitation {:?}", model.config.excitation.amplitude)),
+        note: Some(format!(
+            "{}excitation {}",
+            if mark.is_some() { "● " } else { "" },
+            excitation_words(model, force)
+        )),
     }
 }
 
@@ -1166,7 +1188,7 @@ fn plot(model: &Model, a: &PlotArgs) -> Result<(), Error> {
     let mut files: Vec<(String, String)> = Vec::new();
     files.push((
         "transmissibility.svg".into(),
-        transmissibility_chart(model, &points, log_x).render(),
+        transmissibility_chart(model, &points, log_x, &force_of(model, &a.band.force)?).render(),
     ));
     let power = Chart {
         title: format!("Power flow — \"{}\" (cf. paper Fig. 7)", model.config.name),
@@ -1200,7 +1222,7 @@ fn plot(model: &Model, a: &PlotArgs) -> Result<(), Error> {
                 marks: vec![],
             },
         ],
-        note: None,
+        note: Some("P_diss (dashed) lies on P_in wherever P_out ≪ P_in".into()),
     };
     files.push(("power.svg".into(), power.render()));
 
@@ -1213,27 +1235,42 @@ fn plot(model: &Model, a: &PlotArgs) -> Result<(), Error> {
         ));
     }
     let force = force_of(model, &a.band.force)?;
-    let lf = frequencies(f0 * (1.0 - a.band_fraction), f0 * (1.0 + a.band_fraction), 401, false)?;
-    let mut responses = Vec::with_capacity(lf.len());
-    for f in &lf {
-        responses.push(model.solve(*f, &force)?);
-    }
+    // fine enough that the lightly damped plate resonances stay round
+    let lf = frequencies(f0 * (1.0 - a.band_fraction), f0 * (1.0 + a.band_fraction), 4001, false)?;
+    let responses: Vec<Response> = lf
+        .par_iter()
+        .map(|f| model.solve(*f, &force))
+        .collect::<Result<_, _>>()?;
     let at_f0 = model.solve(f0, &force)?;
-    let note = format!("{:.1}–{:.1} Hz\n● = {} Hz (excitation)", lf[0], lf[lf.len() - 1], f0);
-    let locus = |title: &str, unit: &str, prefix: &str, get: &dyn Fn(&Response) -> Vector6<C64>| Chart {
-        title: format!("{title} in the complex plane — \"{}\"", model.config.name),
-        x_label: format!("Re [{unit}]"),
-        y_label: format!("Im [{unit}]"),
-        log_x: false,
-        equal_axes: true,
-        series: (0..6)
-            .map(|i| Series {
-                name: format!("{prefix}{}", i + 1),
-                points: responses.iter().map(|r| (get(r)[i].re, get(r)[i].im)).collect(),
-                marks: vec![(get(&at_f0)[i].re, get(&at_f0)[i].im)],
+    // one panel per joint (or limb), each on its own scale: the paper
+    // discusses the shape of each one's locus
+    let locus = |title: &str, unit: &str, prefix: &str, get: &dyn Fn(&Response) -> Vector6<C64>| {
+        let charts: Vec<Chart> = (0..6)
+            .map(|i| Chart {
+                title: format!("{prefix}{}", i + 1),
+                x_label: format!("Re [{unit}]"),
+                y_label: format!("Im [{unit}]"),
+                log_x: false,
+                equal_axes: true,
+                series: vec![Series {
+                    name: format!("{prefix}{}", i + 1),
+                    points: responses.iter().map(|r| (get(r)[i].re, get(r)[i].im)).collect(),
+                    marks: vec![(get(&at_f0)[i].re, get(&at_f0)[i].im)],
+                }],
+                note: None,
             })
-            .collect(),
-        note: Some(note.clone()),
+            .collect();
+        svg::panels(
+            &format!(
+                "{title} — \"{}\", {:.1}–{:.1} Hz, ● = {} Hz (the excitation)",
+                model.config.name,
+                lf[0],
+                lf[lf.len() - 1],
+                short(f0)
+            ),
+            &charts,
+            3,
+        )
     };
     files.push((
         "joint-velocity-locus.svg".into(),
@@ -1242,22 +1279,19 @@ fn plot(model: &Model, a: &PlotArgs) -> Result<(), Error> {
             "m/s",
             "A",
             &|r| r.joint_velocity,
-        )
-        .render(),
+        ),
     ));
     files.push((
         "joint-force-locus.svg".into(),
         locus("Transverse force at the bottom joints (cf. Fig. 4)", "N", "A", &|r| {
             r.joint_force
-        })
-        .render(),
+        }),
     ));
     files.push((
         "axial-force-locus.svg".into(),
         locus("Axial force of the six limbs (cf. Fig. 5)", "N", "limb ", &|r| {
             r.axial_force
-        })
-        .render(),
+        }),
     ));
     for (name, body) in &files {
         write_atomic(&a.out_dir.join(name), body.as_bytes())?;
