@@ -1,7 +1,7 @@
 //! `isolator virtual-test` and `isolator experiment`: the paper's hammer
 //! tests, simulated and processed (docs/model.md §7).
 
-use crate::svg::{Chart, Series};
+use crate::svg::{self, Chart, Series};
 use crate::write_atomic;
 use clap::Args;
 use isolator_model::experiment::{conversion_index, process, Direction, ExperimentSpec, PowerSpectra, Recording};
@@ -223,10 +223,10 @@ fn figures(sp: &PowerSpectra, title: &str, from: f64, to: f64) -> (String, Strin
     };
     let tp = sp.transmissibility();
     let tm = sp.model_transmissibility();
-    let good: Vec<(f64, f64)> = band(sp, from, to)
-        .filter(|&k| sp.coherence[k] >= 0.9)
-        .map(|k| (sp.frequency[k], db(tp[k])))
-        .collect();
+    // bins whose measured P_out (or T_P) is ≤ 0 (noise around a small
+    // value) have no dB value: said, not silently dropped
+    let dropped = band(sp, from, to).filter(|&k| tp[k].is_nan() || tp[k] <= 0.0).count();
+    let bins = band(sp, from, to).count();
     let trans = Chart {
         title: format!("Power transmissibility, {title} (cf. paper Fig. 8)"),
         x_label: "frequency [Hz]".into(),
@@ -244,15 +244,36 @@ fn figures(sp: &PowerSpectra, title: &str, from: f64, to: f64) -> (String, Strin
                 points: pts(&tm),
                 marks: vec![],
             },
+        ],
+        note: Some(if dropped > 0 {
+            format!(
+                "{dropped} of {bins} bins have a measured P_out ≤ 0 (noise) and no dB value: gaps in the measured curve"
+            )
+        } else {
+            "the coherence below says where the measured T_P holds".to_string()
+        }),
+    };
+    let coherence = Chart {
+        title: "coherence of T_P".into(),
+        x_label: "frequency [Hz]".into(),
+        y_label: "γ²".into(),
+        log_x: true,
+        equal_axes: false,
+        series: vec![
             Series {
-                name: "coherence ≥ 0.9".into(),
-                points: vec![],
-                marks: good,
+                name: "γ² of T_P".into(),
+                points: band(sp, from, to).map(|k| (sp.frequency[k], sp.coherence[k])).collect(),
+                marks: vec![],
+            },
+            Series {
+                name: "0.9: trusted above".into(),
+                points: vec![(from.max(sp.frequency[0]), 0.9), (to, 0.9)],
+                marks: vec![],
             },
         ],
-        note: Some("● measured where the\ncoherence of T_P ≥ 0.9".into()),
+        note: None,
     };
-    (power.render(), trans.render())
+    (power.render(), svg::stack(&[(trans, 480.0), (coherence, 260.0)]))
 }
 
 /// Where the coherence of T_P is ≥ 0.9 in [from, to]: (bins, of all bins,

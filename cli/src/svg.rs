@@ -136,6 +136,29 @@ pub fn panels(title: &str, charts: &[Chart], cols: usize) -> String {
     o
 }
 
+/// Charts stacked in one figure, each `(chart, height)` 900 px wide with
+/// its legend on the right (a T_P over its coherence, as test engineers
+/// read an FRF).
+pub fn stack(charts: &[(Chart, f64)]) -> String {
+    let w = 900.0;
+    let h: f64 = charts.iter().map(|c| c.1).sum();
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="Helvetica, Arial, sans-serif" font-size="13">"#
+    );
+    let _ = writeln!(o, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
+    let mut y = 0.0;
+    for (k, (c, ch)) in charts.iter().enumerate() {
+        let _ = writeln!(o, r#"<g transform="translate(0 {y})">"#);
+        o.push_str(&c.body(w, *ch, (90.0, 210.0, 50.0, 70.0), &format!("stack{k}"), true));
+        o.push_str("</g>\n");
+        y += ch;
+    }
+    o.push_str("</svg>\n");
+    o
+}
+
 impl Chart {
     /// Renders the chart as an SVG document.
     pub fn render(&self) -> String {
