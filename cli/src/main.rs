@@ -1,6 +1,7 @@
 //! `isolator`: the multi-DIM isolator's mobility model from the command line.
 
 mod frf;
+mod geometry_figure;
 mod lab;
 mod svg;
 
@@ -189,6 +190,10 @@ struct PlotArgs {
     /// fraction of it.
     #[arg(long, default_value_t = 0.25)]
     band_fraction: f64,
+    /// Only the geometry figure (`geometry.svg`: top and side view, joints
+    /// and limbs numbered, axes), nothing computed.
+    #[arg(long)]
+    geometry: bool,
 }
 
 fn main() -> ExitCode {
@@ -1182,10 +1187,16 @@ fn transmissibility_chart(model: &Model, points: &[SweepPoint], log_x: bool, for
 }
 
 fn plot(model: &Model, a: &PlotArgs) -> Result<(), Error> {
+    let geometry = geometry_figure::geometry_svg(model);
+    if a.geometry {
+        write_atomic(&a.out_dir.join("geometry.svg"), geometry.as_bytes())?;
+        eprintln!("wrote geometry.svg to {}", a.out_dir.display());
+        return Ok(());
+    }
     let points = run_sweep(model, &a.band)?;
     let (from, to) = a.band.range(model);
     let log_x = a.band.log || to / from > 20.0;
-    let mut files: Vec<(String, String)> = Vec::new();
+    let mut files: Vec<(String, String)> = vec![("geometry.svg".into(), geometry)];
     files.push((
         "transmissibility.svg".into(),
         transmissibility_chart(model, &points, log_x, &force_of(model, &a.band.force)?).render(),

@@ -288,6 +288,43 @@ fn plot_writes_the_papers_figures() {
     );
     well_formed_svg(&d.join("joint-force-locus.svg"), &["A1", "Re [N]"]);
     well_formed_svg(&d.join("axial-force-locus.svg"), &["limb 1", "limb 6"]);
+    // the excitation marked on T_P, its note with units; no tick like 6.9e-18
+    well_formed_svg(
+        &d.join("transmissibility.svg"),
+        &["excitation 120 Hz: Fx 1 N", "My 1 N m", "<circle"],
+    );
+    for f in [
+        "joint-force-locus.svg",
+        "axial-force-locus.svg",
+        "joint-velocity-locus.svg",
+    ] {
+        let text = std::fs::read_to_string(d.join(f)).unwrap();
+        // one panel per joint or limb, each clipped to its own plot
+        assert_eq!(text.matches("<clipPath").count(), 6, "{f}");
+        assert!(
+            !text.contains("e-17") && !text.contains("e-18"),
+            "{f}: a tick next to 0"
+        );
+    }
+    // P_diss lies on P_in: dashed, both visible
+    assert!(std::fs::read_to_string(d.join("power.svg"))
+        .unwrap()
+        .contains("stroke-dasharray"));
+    // the geometry: every joint and limb named, both views, the axes
+    let mut words: Vec<String> = (1..=6).map(|i| format!(">A{i}<")).collect();
+    words.extend((1..=3).map(|j| format!(">B{j}<")));
+    words.extend((1..=6).map(|i| format!(">{i}</text>")));
+    words.extend(["top view", "side view", ">x<", ">y<", ">z<"].map(String::from));
+    let refs: Vec<&str> = words.iter().map(String::as_str).collect();
+    well_formed_svg(&d.join("geometry.svg"), &refs);
+    let g = d.join("geometry-only");
+    let out = isolator(&["plot", "--geometry", "--out-dir", g.to_str().unwrap()]);
+    assert!(out.status.success());
+    assert_eq!(
+        std::fs::read_dir(&g).unwrap().count(),
+        1,
+        "--geometry writes only geometry.svg"
+    );
 }
 
 #[test]
