@@ -383,8 +383,7 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
 
 // --------------------------------------------------------------------- case
 
-const WRENCH: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
-const TWIST: [&str; 6] = ["vx", "vy", "vz", "wx", "wy", "wz"];
+use isolator_model::{TWIST, WRENCH};
 const TWIST_UNIT: [&str; 6] = ["m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"];
 
 /// `isolator statespace`: A, B, C, D of the realisation (docs/model.md §5)
@@ -414,15 +413,9 @@ fn statespace(model: &Model, a: &StatespaceArgs) -> Result<(), Error> {
         };
         states.push(name);
     }
-    let mut inputs: Vec<String> = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"]
-        .iter()
-        .map(|w| format!("source.{w}"))
-        .collect();
+    let mut inputs: Vec<String> = WRENCH.iter().map(|w| format!("source.{w}")).collect();
     inputs.extend((1..=6).map(|i| format!("plate.F[{i}]")));
-    let mut outputs: Vec<String> = ["vx", "vy", "vz", "wx", "wy", "wz"]
-        .iter()
-        .map(|w| format!("source.{w}"))
-        .collect();
+    let mut outputs: Vec<String> = TWIST.iter().map(|w| format!("source.{w}")).collect();
     outputs.extend((1..=6).map(|i| format!("limb[{i}].f")));
     outputs.extend((1..=6).map(|i| format!("joint[{i}].v")));
     outputs.extend((1..=6).map(|i| format!("joint[{i}].F")));

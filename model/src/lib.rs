@@ -44,6 +44,14 @@ pub mod system;
 pub mod tabulated;
 pub mod timedomain;
 
+/// The names of a wrench's six components at a point, in the project's
+/// order (forces, then moments; Eq. 12): the one spelling every crate uses.
+pub const WRENCH: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+
+/// The names of a twist's six components (velocities, then angular
+/// velocities; Eq. 13).
+pub const TWIST: [&str; 6] = ["vx", "vy", "vz", "wx", "wy", "wz"];
+
 /// Complex number type used throughout.
 pub type C64 = num_complex::Complex64;
 

@@ -765,11 +765,10 @@ fn singular(omega: f64, what: &str) -> Error {
 }
 
 fn check_force(force: &Vector6<C64>) -> Result<(), Error> {
-    const NAMES: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
     for k in 0..6 {
         if !(force[k].re.is_finite() && force[k].im.is_finite()) {
             return Err(Error::field(
-                format!("force.{}", NAMES[k]),
+                format!("force.{}", crate::WRENCH[k]),
                 format!("must be finite, got {}", force[k]),
             ));
         }

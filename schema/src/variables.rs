@@ -357,10 +357,7 @@ pub const DISPLAY_UNITS: [(&str, &str, f64); 9] = [
 ];
 
 const XYZ: [&str; 3] = ["x", "y", "z"];
-/// Names of the six wrench components.
-pub const WRENCH: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
-/// Names of the six twist components.
-pub const TWIST: [&str; 6] = ["vx", "vy", "vz", "wx", "wy", "wz"];
+pub use isolator_model::{TWIST, WRENCH};
 
 /// Every parameter value of one instance (the config, as FMU parameters).
 #[derive(Debug, Clone, PartialEq)]

@@ -70,7 +70,7 @@ fn the_ssp_connects_every_input_once_to_a_variable_of_the_right_causality() {
         }
     }
     // the excitation wrench is a system input, wired to the source
-    for w in ["Fx", "Fy", "Fz", "Mx", "My", "Mz"] {
+    for w in isolator_model::WRENCH {
         let name = format!("source.{w}");
         assert!(s.ssp.system_inputs.contains(&name), "{name}");
     }
@@ -141,7 +141,7 @@ fn a_system_input_drives_the_source_like_the_monolithic_input() {
     // a step of the system input source.Fz (the SSP's excitation off) against
     // the monolithic FMU's source.Fz input: first order in h as well
     let s = setup("input");
-    let names: Vec<String> = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"]
+    let names: Vec<String> = isolator_model::WRENCH
         .iter()
         .map(|w| format!("source.excitation.{w}"))
         .collect();

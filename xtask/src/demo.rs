@@ -9,7 +9,7 @@ use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::Path;
 
-const WRENCH: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+use isolator_model::{TWIST, WRENCH};
 
 pub fn compare(fmu_path: &Path, config: Option<&Path>, out: &Path) -> Result<(), String> {
     let cfg = match config {
@@ -38,10 +38,7 @@ pub fn compare(fmu_path: &Path, config: Option<&Path>, out: &Path) -> Result<(),
     }
     inst.initialize(0.0);
 
-    let mut names: Vec<String> = ["vx", "vy", "vz", "wx", "wy", "wz"]
-        .iter()
-        .map(|s| format!("source.{s}"))
-        .collect();
+    let mut names: Vec<String> = TWIST.iter().map(|s| format!("source.{s}")).collect();
     names.extend((1..=6).map(|i| format!("limb[{i}].f")));
     names.extend((1..=6).map(|i| format!("joint[{i}].v")));
     names.extend((1..=6).map(|i| format!("joint[{i}].F")));

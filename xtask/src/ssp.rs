@@ -31,7 +31,7 @@ pub type Link = (Option<String>, String, String, String);
 /// compared name by name.
 pub fn system_outputs() -> Vec<(String, &'static str, String)> {
     let mut out = Vec::new();
-    for t in ["vx", "vy", "vz", "wx", "wy", "wz"] {
+    for t in isolator_model::TWIST {
         out.push((format!("source.{t}"), "source", format!("source.{t}")));
     }
     for i in 1..=6 {
