@@ -6,7 +6,7 @@
 use crate::write_atomic;
 use clap::Args;
 use isolator_model::system::LimbModel;
-use isolator_model::{Error, Model, C64};
+use isolator_model::{C64, Error, Model};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -172,16 +172,16 @@ fn frequencies(from: f64, to: f64, n: usize, log: bool) -> Result<Vec<f64>, Erro
         if k == last && r > to {
             r = six(r - step(r));
         }
-        if let Some(&prev) = out.last() {
-            if r <= prev {
-                return Err(Error::field(
-                    "--points",
-                    format!(
-                        "{n} frequencies in {from}–{to} Hz are closer than six significant digits \
+        if let Some(&prev) = out.last()
+            && r <= prev
+        {
+            return Err(Error::field(
+                "--points",
+                format!(
+                    "{n} frequencies in {from}–{to} Hz are closer than six significant digits \
                          (the UFF abscissa's precision) near {f} Hz: give fewer"
-                    ),
-                ));
-            }
+                ),
+            ));
         }
         out.push(r);
     }

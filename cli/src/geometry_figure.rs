@@ -2,8 +2,8 @@
 //! plate, the source, the top joints B1–B3, the bottom joints A1–A6 and the
 //! numbered limbs, with the project's axes (z down).
 
-use isolator_model::system::Foundation;
 use isolator_model::Model;
+use isolator_model::system::Foundation;
 use nalgebra::Vector3;
 use std::fmt::Write as _;
 

@@ -4,8 +4,8 @@
 use crate::svg::{self, Chart, Series};
 use crate::write_atomic;
 use clap::Args;
-use isolator_model::experiment::{conversion_index, process, Direction, ExperimentSpec, PowerSpectra, Recording};
-use isolator_model::rig::{virtual_test, RigOptions};
+use isolator_model::experiment::{Direction, ExperimentSpec, PowerSpectra, Recording, conversion_index, process};
+use isolator_model::rig::{RigOptions, virtual_test};
 use isolator_model::{Error, IsolatorConfig, Model};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

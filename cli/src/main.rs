@@ -7,11 +7,11 @@ mod svg;
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use isolator_model::statespace::{plate_with_joint_masses_hz, Realisation};
+use isolator_model::statespace::{Realisation, plate_with_joint_masses_hz};
 use isolator_model::statics::{static_state, static_warnings};
-use isolator_model::sweep::{frequencies, sweep_into, SweepPoint};
+use isolator_model::sweep::{SweepPoint, frequencies, sweep_into};
 use isolator_model::system::Foundation;
-use isolator_model::{Error, IsolatorConfig, Model, Response, C64};
+use isolator_model::{C64, Error, IsolatorConfig, Model, Response};
 use nalgebra::Vector6;
 use rayon::prelude::*;
 use std::io::Write;
@@ -252,10 +252,9 @@ fn run(cli: Cli) -> Result<(), Error> {
     if matches!(
         cli.command,
         Command::Case(_) | Command::Modes(_) | Command::Sweep(_) | Command::Frf(_)
-    ) {
-        if let Some(w) = static_warnings(&model) {
-            eprintln!("{w}");
-        }
+    ) && let Some(w) = static_warnings(&model)
+    {
+        eprintln!("{w}");
     }
     match cli.command {
         Command::Case(a) => case(&model, &a),
@@ -290,11 +289,7 @@ fn short(x: f64) -> String {
     } else {
         t
     };
-    if t == "-0" {
-        "0".into()
-    } else {
-        t
-    }
+    if t == "-0" { "0".into() } else { t }
 }
 
 /// Adds the config file's line to an assembly error.
@@ -709,11 +704,7 @@ fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
                     md.lambda * md.lambda,
                     md.omega / (2.0 * std::f64::consts::PI),
                     if md.m > 0 {
-                        if md.sin {
-                            "  (sin)"
-                        } else {
-                            "  (cos)"
-                        }
+                        if md.sin { "  (sin)" } else { "  (cos)" }
                     } else {
                         ""
                     }

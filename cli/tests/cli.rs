@@ -307,9 +307,11 @@ fn plot_writes_the_papers_figures() {
         );
     }
     // P_diss lies on P_in: dashed, both visible
-    assert!(std::fs::read_to_string(d.join("power.svg"))
-        .unwrap()
-        .contains("stroke-dasharray"));
+    assert!(
+        std::fs::read_to_string(d.join("power.svg"))
+            .unwrap()
+            .contains("stroke-dasharray")
+    );
     // the geometry: every joint and limb named, both views, the axes
     let mut words: Vec<String> = (1..=6).map(|i| format!(">A{i}<")).collect();
     words.extend((1..=3).map(|j| format!(">B{j}<")));

@@ -4,8 +4,8 @@
 //! continuous states; the instance never needs to know which model it runs.
 
 use crate::variables::{ModelKind, Params};
-use isolator_model::dynamics::Dynamics;
 use isolator_model::Error;
+use isolator_model::dynamics::Dynamics;
 
 pub use isolator_model::dynamics::Saved as EngineState;
 

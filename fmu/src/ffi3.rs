@@ -9,12 +9,12 @@
 
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
-use crate::ffi::{cstr, guarded, load_config, ok, slice, slice_mut, Host, KIND};
+use crate::ffi::{Host, KIND, cstr, guarded, load_config, ok, slice, slice_mut};
 use crate::fmi2::fmi2Status;
 use crate::fmi3::*;
-use crate::instance::{guid_of, mask, Api, FmiError, Instance, Interface, Logger, Phase};
+use crate::instance::{Api, FmiError, Instance, Interface, Logger, Phase, guid_of, mask};
 use crate::variables::{Kind, Slot};
-use fmu_schema::fmi3::{table3, Role, Table3, Var3};
+use fmu_schema::fmi3::{Role, Table3, Var3, table3};
 use std::ffi::c_void;
 use std::panic::catch_unwind;
 
@@ -231,7 +231,7 @@ impl Instance3 {
                     return Err(FmiError::error(format!(
                         "{F}: time is the independent variable: it is set by fmi3EnterInitializationMode, fmi3DoStep \
                          or fmi3SetTime"
-                    )))
+                    )));
                 }
                 Role::Rows => {
                     s.rows.extend(&self.rows32[k]);
@@ -260,7 +260,7 @@ impl Instance3 {
     }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub extern "C" fn fmi3GetVersion() -> fmi3String {
     c"3.0".as_ptr()
 }
@@ -275,37 +275,39 @@ unsafe fn instantiate(
     logMessage: fmi3LogMessageCallback,
     (event_mode_used, early_return_allowed): (bool, bool),
 ) -> fmi3Instance {
-    let r = catch_unwind(|| {
-        let name = cstr(instanceName).unwrap_or_else(|| KIND.identifier().into());
-        let logger = Logger::new3(logMessage, env, &name, loggingOn != 0, function);
-        let shown = logger.all_on();
-        let fail = |msg: String| {
-            shown.log(fmi2Status::Error, "logStatusError", &msg);
-            std::ptr::null_mut::<c_void>()
-        };
-        let Some(token) = cstr(instantiationToken) else {
-            return fail(format!("{function}: instantiationToken is NULL"));
-        };
-        let cfg = match load_config(cstr(resourcePath).as_deref()) {
-            Ok(c) => c,
-            Err(e) => return fail(format!("{function}: {e}")),
-        };
-        match Instance::new_in(Api::Fmi3, interface, KIND, &name, &token, (&cfg.0, cfg.1), logger) {
-            Ok(inst) => {
-                let t3 = table3(&inst.rows());
-                Box::into_raw(Box::new(Instance3::new(
-                    inst,
-                    t3,
-                    (event_mode_used, early_return_allowed),
-                ))) as fmi3Instance
+    unsafe {
+        let r = catch_unwind(|| {
+            let name = cstr(instanceName).unwrap_or_else(|| KIND.identifier().into());
+            let logger = Logger::new3(logMessage, env, &name, loggingOn != 0, function);
+            let shown = logger.all_on();
+            let fail = |msg: String| {
+                shown.log(fmi2Status::Error, "logStatusError", &msg);
+                std::ptr::null_mut::<c_void>()
+            };
+            let Some(token) = cstr(instantiationToken) else {
+                return fail(format!("{function}: instantiationToken is NULL"));
+            };
+            let cfg = match load_config(cstr(resourcePath).as_deref()) {
+                Ok(c) => c,
+                Err(e) => return fail(format!("{function}: {e}")),
+            };
+            match Instance::new_in(Api::Fmi3, interface, KIND, &name, &token, (&cfg.0, cfg.1), logger) {
+                Ok(inst) => {
+                    let t3 = table3(&inst.rows());
+                    Box::into_raw(Box::new(Instance3::new(
+                        inst,
+                        t3,
+                        (event_mode_used, early_return_allowed),
+                    ))) as fmi3Instance
+                }
+                Err(e) => fail(e.message),
             }
-            Err(e) => fail(e.message),
-        }
-    });
-    r.unwrap_or(std::ptr::null_mut())
+        });
+        r.unwrap_or(std::ptr::null_mut())
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3InstantiateModelExchange(
     instanceName: fmi3String,
     instantiationToken: fmi3String,
@@ -315,18 +317,20 @@ pub unsafe extern "C" fn fmi3InstantiateModelExchange(
     instanceEnvironment: fmi3InstanceEnvironment,
     logMessage: fmi3LogMessageCallback,
 ) -> fmi3Instance {
-    instantiate(
-        "fmi3InstantiateModelExchange",
-        Interface::ModelExchange,
-        (instanceName, instantiationToken, resourcePath),
-        loggingOn,
-        instanceEnvironment,
-        logMessage,
-        (false, false),
-    )
+    unsafe {
+        instantiate(
+            "fmi3InstantiateModelExchange",
+            Interface::ModelExchange,
+            (instanceName, instantiationToken, resourcePath),
+            loggingOn,
+            instanceEnvironment,
+            logMessage,
+            (false, false),
+        )
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     instanceName: fmi3String,
     instantiationToken: fmi3String,
@@ -341,18 +345,20 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     logMessage: fmi3LogMessageCallback,
     _intermediateUpdate: fmi3IntermediateUpdateCallback,
 ) -> fmi3Instance {
-    instantiate(
-        "fmi3InstantiateCoSimulation",
-        Interface::CoSimulation,
-        (instanceName, instantiationToken, resourcePath),
-        loggingOn,
-        instanceEnvironment,
-        logMessage,
-        (eventModeUsed != 0, earlyReturnAllowed != 0),
-    )
+    unsafe {
+        instantiate(
+            "fmi3InstantiateCoSimulation",
+            Interface::CoSimulation,
+            (instanceName, instantiationToken, resourcePath),
+            loggingOn,
+            instanceEnvironment,
+            logMessage,
+            (eventModeUsed != 0, earlyReturnAllowed != 0),
+        )
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     _instanceName: fmi3String,
     _instantiationToken: fmi3String,
@@ -377,33 +383,37 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     std::ptr::null_mut()
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3FreeInstance(c: fmi3Instance) {
-    if c.is_null() {
-        return;
+    unsafe {
+        if c.is_null() {
+            return;
+        }
+        let _ = catch_unwind(|| drop(Box::from_raw(c as *mut Instance3)));
     }
-    let _ = catch_unwind(|| drop(Box::from_raw(c as *mut Instance3)));
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3SetDebugLogging(
     c: fmi3Instance,
     loggingOn: fmi3Boolean,
     nCategories: usize,
     categories: *const fmi3String,
 ) -> fmi3Status {
-    const F: &str = "fmi3SetDebugLogging";
-    with3(c, F, mask::DEBUG_LOGGING, |w| {
-        let cats = slice(categories, nCategories, F, "categories")?;
-        let mut names = Vec::with_capacity(cats.len());
-        for p in cats {
-            names.push(cstr(*p).ok_or_else(|| FmiError::error(format!("{F}: a category is NULL")))?);
-        }
-        w.inst.logger.set(loggingOn != 0, &names).map(ok)
-    })
+    unsafe {
+        const F: &str = "fmi3SetDebugLogging";
+        with3(c, F, mask::DEBUG_LOGGING, |w| {
+            let cats = slice(categories, nCategories, F, "categories")?;
+            let mut names = Vec::with_capacity(cats.len());
+            for p in cats {
+                names.push(cstr(*p).ok_or_else(|| FmiError::error(format!("{F}: a category is NULL")))?);
+            }
+            w.inst.logger.set(loggingOn != 0, &names).map(ok)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub extern "C" fn fmi3EnterInitializationMode(
     c: fmi3Instance,
     _toleranceDefined: fmi3Boolean,
@@ -420,7 +430,7 @@ pub extern "C" fn fmi3EnterInitializationMode(
     })
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub extern "C" fn fmi3ExitInitializationMode(c: fmi3Instance) -> fmi3Status {
     with3(c, "fmi3ExitInitializationMode", mask::INITIALIZATION, |w| {
         w.inst.exit_initialization()?;
@@ -431,7 +441,7 @@ pub extern "C" fn fmi3ExitInitializationMode(c: fmi3Instance) -> fmi3Status {
     })
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub extern "C" fn fmi3EnterEventMode(c: fmi3Instance) -> fmi3Status {
     const F: &str = "fmi3EnterEventMode";
     with3(c, F, u32::MAX, |w| {
@@ -441,7 +451,7 @@ pub extern "C" fn fmi3EnterEventMode(c: fmi3Instance) -> fmi3Status {
             Interface::CoSimulation => {
                 return Err(FmiError::error(format!(
                     "{F}: this co-simulation instance was instantiated with eventModeUsed = false"
-                )))
+                )));
             }
         };
         w.inst.allowed(F, allowed)?;
@@ -450,7 +460,7 @@ pub extern "C" fn fmi3EnterEventMode(c: fmi3Instance) -> fmi3Status {
     })
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub extern "C" fn fmi3Terminate(c: fmi3Instance) -> fmi3Status {
     with3(c, "fmi3Terminate", mask::TERMINATE, |w| {
         w.inst.terminate();
@@ -458,7 +468,7 @@ pub extern "C" fn fmi3Terminate(c: fmi3Instance) -> fmi3Status {
     })
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub extern "C" fn fmi3Reset(c: fmi3Instance) -> fmi3Status {
     with3(c, "fmi3Reset", mask::ANY_LIVE, |w| {
         w.inst.reset();
@@ -466,7 +476,7 @@ pub extern "C" fn fmi3Reset(c: fmi3Instance) -> fmi3Status {
     })
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetFloat64(
     c: fmi3Instance,
     valueReferences: *const fmi3ValueReference,
@@ -474,15 +484,17 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     values: *mut fmi3Float64,
     nValues: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3GetFloat64";
-    with3(c, F, mask3::GET, |w| {
-        let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
-        let out = slice_mut(values, nValues, F, "values")?;
-        w.get_float64(vrs, out).map(ok)
-    })
+    unsafe {
+        const F: &str = "fmi3GetFloat64";
+        with3(c, F, mask3::GET, |w| {
+            let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
+            let out = slice_mut(values, nValues, F, "values")?;
+            w.get_float64(vrs, out).map(ok)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3SetFloat64(
     c: fmi3Instance,
     valueReferences: *const fmi3ValueReference,
@@ -490,15 +502,17 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     values: *const fmi3Float64,
     nValues: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3SetFloat64";
-    with3(c, F, mask::SET, |w| {
-        let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
-        let v = slice(values, nValues, F, "values")?;
-        w.set_float64(vrs, v).map(ok)
-    })
+    unsafe {
+        const F: &str = "fmi3SetFloat64";
+        with3(c, F, mask::SET, |w| {
+            let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
+            let v = slice(values, nValues, F, "values")?;
+            w.set_float64(vrs, v).map(ok)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetInt32(
     c: fmi3Instance,
     valueReferences: *const fmi3ValueReference,
@@ -506,17 +520,19 @@ pub unsafe extern "C" fn fmi3GetInt32(
     values: *mut fmi3Int32,
     nValues: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3GetInt32";
-    with3(c, F, mask3::GET, |w| {
-        let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
-        let out = slice_mut(values, nValues, F, "values")?;
-        w.check(F, vrs, Kind::Integer, nValues)?;
-        let rows = w.rows_of(F, vrs)?;
-        w.inst.get_integer(&rows, out).map(ok)
-    })
+    unsafe {
+        const F: &str = "fmi3GetInt32";
+        with3(c, F, mask3::GET, |w| {
+            let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
+            let out = slice_mut(values, nValues, F, "values")?;
+            w.check(F, vrs, Kind::Integer, nValues)?;
+            let rows = w.rows_of(F, vrs)?;
+            w.inst.get_integer(&rows, out).map(ok)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3SetInt32(
     c: fmi3Instance,
     valueReferences: *const fmi3ValueReference,
@@ -524,17 +540,19 @@ pub unsafe extern "C" fn fmi3SetInt32(
     values: *const fmi3Int32,
     nValues: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3SetInt32";
-    with3(c, F, mask::SET_DISCRETE, |w| {
-        let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
-        let v = slice(values, nValues, F, "values")?;
-        w.check(F, vrs, Kind::Integer, nValues)?;
-        let rows = w.rows_of(F, vrs)?;
-        w.inst.set_integer(&rows, v).map(ok)
-    })
+    unsafe {
+        const F: &str = "fmi3SetInt32";
+        with3(c, F, mask::SET_DISCRETE, |w| {
+            let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
+            let v = slice(values, nValues, F, "values")?;
+            w.check(F, vrs, Kind::Integer, nValues)?;
+            let rows = w.rows_of(F, vrs)?;
+            w.inst.set_integer(&rows, v).map(ok)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetBoolean(
     c: fmi3Instance,
     valueReferences: *const fmi3ValueReference,
@@ -542,22 +560,24 @@ pub unsafe extern "C" fn fmi3GetBoolean(
     values: *mut fmi3Boolean,
     nValues: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3GetBoolean";
-    with3(c, F, mask3::GET, |w| {
-        let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
-        let out = slice_mut(values, nValues, F, "values")?;
-        w.check(F, vrs, Kind::Boolean, nValues)?;
-        let rows = w.rows_of(F, vrs)?;
-        let mut b = vec![false; rows.len()];
-        w.inst.get_boolean(&rows, &mut b)?;
-        for (o, x) in out.iter_mut().zip(b) {
-            *o = x as u8;
-        }
-        Ok(fmi2Status::OK)
-    })
+    unsafe {
+        const F: &str = "fmi3GetBoolean";
+        with3(c, F, mask3::GET, |w| {
+            let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
+            let out = slice_mut(values, nValues, F, "values")?;
+            w.check(F, vrs, Kind::Boolean, nValues)?;
+            let rows = w.rows_of(F, vrs)?;
+            let mut b = vec![false; rows.len()];
+            w.inst.get_boolean(&rows, &mut b)?;
+            for (o, x) in out.iter_mut().zip(b) {
+                *o = x as u8;
+            }
+            Ok(fmi2Status::OK)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3SetBoolean(
     c: fmi3Instance,
     valueReferences: *const fmi3ValueReference,
@@ -565,15 +585,17 @@ pub unsafe extern "C" fn fmi3SetBoolean(
     values: *const fmi3Boolean,
     nValues: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3SetBoolean";
-    with3(c, F, mask::SET_DISCRETE, |w| {
-        let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
-        let v = slice(values, nValues, F, "values")?;
-        w.check(F, vrs, Kind::Boolean, nValues)?;
-        let rows = w.rows_of(F, vrs)?;
-        let b: Vec<bool> = v.iter().map(|x| *x != 0).collect();
-        w.inst.set_boolean(&rows, &b).map(ok)
-    })
+    unsafe {
+        const F: &str = "fmi3SetBoolean";
+        with3(c, F, mask::SET_DISCRETE, |w| {
+            let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
+            let v = slice(values, nValues, F, "values")?;
+            w.check(F, vrs, Kind::Boolean, nValues)?;
+            let rows = w.rows_of(F, vrs)?;
+            let b: Vec<bool> = v.iter().map(|x| *x != 0).collect();
+            w.inst.set_boolean(&rows, &b).map(ok)
+        })
+    }
 }
 
 /// The error for a value reference of a type this FMU has no variables of.
@@ -594,7 +616,7 @@ fn no_such_type(w: &Instance3, function: &str, ty: &str, vrs: &[u32]) -> Result<
 /// Get and set functions of the types the FMU has no variables of.
 macro_rules! absent_type {
     ($get:ident, $set:ident, $t:ty, $name:literal) => {
-        #[no_mangle]
+        #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $get(
             c: fmi3Instance,
             valueReferences: *const fmi3ValueReference,
@@ -602,14 +624,16 @@ macro_rules! absent_type {
             _values: *mut $t,
             _nValues: usize,
         ) -> fmi3Status {
-            const F: &str = stringify!($get);
-            with3(c, F, mask3::GET, |w| {
-                let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
-                no_such_type(w, F, $name, vrs)
-            })
+            unsafe {
+                const F: &str = stringify!($get);
+                with3(c, F, mask3::GET, |w| {
+                    let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
+                    no_such_type(w, F, $name, vrs)
+                })
+            }
         }
 
-        #[no_mangle]
+        #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $set(
             c: fmi3Instance,
             valueReferences: *const fmi3ValueReference,
@@ -617,11 +641,13 @@ macro_rules! absent_type {
             _values: *const $t,
             _nValues: usize,
         ) -> fmi3Status {
-            const F: &str = stringify!($set);
-            with3(c, F, mask::SET, |w| {
-                let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
-                no_such_type(w, F, $name, vrs)
-            })
+            unsafe {
+                const F: &str = stringify!($set);
+                with3(c, F, mask::SET, |w| {
+                    let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
+                    no_such_type(w, F, $name, vrs)
+                })
+            }
         }
     };
 }
@@ -636,7 +662,7 @@ absent_type!(fmi3GetInt64, fmi3SetInt64, i64, "Int64");
 absent_type!(fmi3GetUInt64, fmi3SetUInt64, u64, "UInt64");
 absent_type!(fmi3GetString, fmi3SetString, fmi3String, "String");
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetBinary(
     c: fmi3Instance,
     valueReferences: *const fmi3ValueReference,
@@ -645,14 +671,16 @@ pub unsafe extern "C" fn fmi3GetBinary(
     _values: *mut *const fmi3Byte,
     _nValues: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3GetBinary";
-    with3(c, F, mask3::GET, |w| {
-        let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
-        no_such_type(w, F, "Binary", vrs)
-    })
+    unsafe {
+        const F: &str = "fmi3GetBinary";
+        with3(c, F, mask3::GET, |w| {
+            let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
+            no_such_type(w, F, "Binary", vrs)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3SetBinary(
     c: fmi3Instance,
     valueReferences: *const fmi3ValueReference,
@@ -661,39 +689,45 @@ pub unsafe extern "C" fn fmi3SetBinary(
     _values: *const *const fmi3Byte,
     _nValues: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3SetBinary";
-    with3(c, F, mask::SET, |w| {
-        let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
-        no_such_type(w, F, "Binary", vrs)
-    })
+    unsafe {
+        const F: &str = "fmi3SetBinary";
+        with3(c, F, mask::SET, |w| {
+            let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
+            no_such_type(w, F, "Binary", vrs)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetClock(
     c: fmi3Instance,
     valueReferences: *const fmi3ValueReference,
     nValueReferences: usize,
     _values: *mut fmi3Boolean,
 ) -> fmi3Status {
-    const F: &str = "fmi3GetClock";
-    with3(c, F, mask3::GET, |w| {
-        let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
-        no_such_type(w, F, "Clock", vrs)
-    })
+    unsafe {
+        const F: &str = "fmi3GetClock";
+        with3(c, F, mask3::GET, |w| {
+            let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
+            no_such_type(w, F, "Clock", vrs)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3SetClock(
     c: fmi3Instance,
     valueReferences: *const fmi3ValueReference,
     nValueReferences: usize,
     _values: *const fmi3Boolean,
 ) -> fmi3Status {
-    const F: &str = "fmi3SetClock";
-    with3(c, F, mask::SET, |w| {
-        let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
-        no_such_type(w, F, "Clock", vrs)
-    })
+    unsafe {
+        const F: &str = "fmi3SetClock";
+        with3(c, F, mask::SET, |w| {
+            let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
+            no_such_type(w, F, "Clock", vrs)
+        })
+    }
 }
 
 /// The error of the clock and configuration functions: this FMU has
@@ -704,7 +738,7 @@ fn unsupported(c: fmi3Instance, function: &str, what: &str) -> fmi3Status {
     })
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub extern "C" fn fmi3GetNumberOfVariableDependencies(
     c: fmi3Instance,
     _valueReference: fmi3ValueReference,
@@ -718,7 +752,7 @@ pub extern "C" fn fmi3GetNumberOfVariableDependencies(
     )
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub extern "C" fn fmi3GetVariableDependencies(
     c: fmi3Instance,
     _dependent: fmi3ValueReference,
@@ -736,24 +770,26 @@ pub extern "C" fn fmi3GetVariableDependencies(
     )
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetFMUState(c: fmi3Instance, state: *mut fmi3FMUState) -> fmi3Status {
-    const F: &str = "fmi3GetFMUState";
-    with3(c, F, mask::ANY_LIVE, |w| {
-        if state.is_null() {
-            return Err(FmiError::error(format!("{F}: FMUState is NULL")));
-        }
-        let snap = w.inst.snapshot();
-        if (*state).is_null() {
-            *state = w.inst.new_state(snap) as fmi3FMUState;
-        } else {
-            *w.inst.state_at(*state, F)? = snap;
-        }
-        Ok(fmi2Status::OK)
-    })
+    unsafe {
+        const F: &str = "fmi3GetFMUState";
+        with3(c, F, mask::ANY_LIVE, |w| {
+            if state.is_null() {
+                return Err(FmiError::error(format!("{F}: FMUState is NULL")));
+            }
+            let snap = w.inst.snapshot();
+            if (*state).is_null() {
+                *state = w.inst.new_state(snap) as fmi3FMUState;
+            } else {
+                *w.inst.state_at(*state, F)? = snap;
+            }
+            Ok(fmi2Status::OK)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3SetFMUState(c: fmi3Instance, state: fmi3FMUState) -> fmi3Status {
     const F: &str = "fmi3SetFMUState";
     with3(c, F, mask::ANY_LIVE, |w| {
@@ -762,83 +798,92 @@ pub unsafe extern "C" fn fmi3SetFMUState(c: fmi3Instance, state: fmi3FMUState) -
     })
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3FreeFMUState(c: fmi3Instance, state: *mut fmi3FMUState) -> fmi3Status {
-    with3(c, "fmi3FreeFMUState", mask::ANY_LIVE, |w| {
-        if !state.is_null() && !(*state).is_null() {
-            w.inst.free_state(*state)?;
-            *state = std::ptr::null_mut();
-        }
-        Ok(fmi2Status::OK)
-    })
+    unsafe {
+        with3(c, "fmi3FreeFMUState", mask::ANY_LIVE, |w| {
+            if !state.is_null() && !(*state).is_null() {
+                w.inst.free_state(*state)?;
+                *state = std::ptr::null_mut();
+            }
+            Ok(fmi2Status::OK)
+        })
+    }
 }
 
 fn token_of(w: &Instance3) -> String {
     guid_of(w.inst.kind(), w.inst.table())
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
     c: fmi3Instance,
     state: fmi3FMUState,
     size: *mut usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3SerializedFMUStateSize";
-    with3(c, F, mask::ANY_LIVE, |w| {
-        if size.is_null() {
-            return Err(FmiError::error(format!("{F}: size is NULL")));
-        }
-        let token = token_of(w);
-        *size = crate::state::serialize(&token, w.inst.state_at(state, F)?).len();
-        Ok(fmi2Status::OK)
-    })
+    unsafe {
+        const F: &str = "fmi3SerializedFMUStateSize";
+        with3(c, F, mask::ANY_LIVE, |w| {
+            if size.is_null() {
+                return Err(FmiError::error(format!("{F}: size is NULL")));
+            }
+            let token = token_of(w);
+            *size = crate::state::serialize(&token, w.inst.state_at(state, F)?).len();
+            Ok(fmi2Status::OK)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3SerializeFMUState(
     c: fmi3Instance,
     state: fmi3FMUState,
     bytes: *mut fmi3Byte,
     size: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3SerializeFMUState";
-    with3(c, F, mask::ANY_LIVE, |w| {
-        let token = token_of(w);
-        let data = crate::state::serialize(&token, w.inst.state_at(state, F)?);
-        if size < data.len() {
-            return Err(FmiError::error(format!(
-                "{F}: the buffer has {size} bytes, the state needs {} (fmi3SerializedFMUStateSize)",
-                data.len()
-            )));
-        }
-        let out = slice_mut(bytes, size, F, "serializedState")?;
-        out[..data.len()].copy_from_slice(&data);
-        out[data.len()..].fill(0);
-        Ok(fmi2Status::OK)
-    })
+    unsafe {
+        const F: &str = "fmi3SerializeFMUState";
+        with3(c, F, mask::ANY_LIVE, |w| {
+            let token = token_of(w);
+            let data = crate::state::serialize(&token, w.inst.state_at(state, F)?);
+            if size < data.len() {
+                return Err(FmiError::error(format!(
+                    "{F}: the buffer has {size} bytes, the state needs {} (fmi3SerializedFMUStateSize)",
+                    data.len()
+                )));
+            }
+            let out = slice_mut(bytes, size, F, "serializedState")?;
+            out[..data.len()].copy_from_slice(&data);
+            out[data.len()..].fill(0);
+            Ok(fmi2Status::OK)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3DeserializeFMUState(
     c: fmi3Instance,
     bytes: *const fmi3Byte,
     size: usize,
     state: *mut fmi3FMUState,
 ) -> fmi3Status {
-    const F: &str = "fmi3DeserializeFMUState";
-    with3(c, F, mask::ANY_LIVE, |w| {
-        if state.is_null() {
-            return Err(FmiError::error(format!("{F}: FMUState is NULL")));
-        }
-        let data = slice(bytes, size, F, "serializedState")?;
-        let snap = crate::state::deserialize(&token_of(w), data).map_err(|e| FmiError::error(format!("{F}: {e}")))?;
-        if (*state).is_null() {
-            *state = w.inst.new_state(snap) as fmi3FMUState;
-        } else {
-            *w.inst.state_at(*state, F)? = snap;
-        }
-        Ok(fmi2Status::OK)
-    })
+    unsafe {
+        const F: &str = "fmi3DeserializeFMUState";
+        with3(c, F, mask::ANY_LIVE, |w| {
+            if state.is_null() {
+                return Err(FmiError::error(format!("{F}: FMUState is NULL")));
+            }
+            let data = slice(bytes, size, F, "serializedState")?;
+            let snap =
+                crate::state::deserialize(&token_of(w), data).map_err(|e| FmiError::error(format!("{F}: {e}")))?;
+            if (*state).is_null() {
+                *state = w.inst.new_state(snap) as fmi3FMUState;
+            } else {
+                *w.inst.state_at(*state, F)? = snap;
+            }
+            Ok(fmi2Status::OK)
+        })
+    }
 }
 
 /// The arguments of fmi3GetDirectionalDerivative and fmi3GetAdjointDerivative:
@@ -851,14 +896,16 @@ unsafe fn derivative_arguments<'a>(
     (unknowns, n_unknowns, knowns, n_knowns): (*const fmi3ValueReference, usize, *const fmi3ValueReference, usize),
     (seed, n_seed, sensitivity, n_sensitivity): (*const f64, usize, *mut f64, usize),
 ) -> Result<DerivativeArguments<'a>, FmiError> {
-    let unknown = w.rows_of(function, slice(unknowns, n_unknowns, function, "unknowns")?)?;
-    let known = w.rows_of(function, slice(knowns, n_knowns, function, "knowns")?)?;
-    let seeds = slice(seed, n_seed, function, "seed")?;
-    let out = slice_mut(sensitivity, n_sensitivity, function, "sensitivity")?;
-    Ok((unknown, known, seeds, out))
+    unsafe {
+        let unknown = w.rows_of(function, slice(unknowns, n_unknowns, function, "unknowns")?)?;
+        let known = w.rows_of(function, slice(knowns, n_knowns, function, "knowns")?)?;
+        let seeds = slice(seed, n_seed, function, "seed")?;
+        let out = slice_mut(sensitivity, n_sensitivity, function, "sensitivity")?;
+        Ok((unknown, known, seeds, out))
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
     c: fmi3Instance,
     unknowns: *const fmi3ValueReference,
@@ -870,29 +917,31 @@ pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
     sensitivity: *mut fmi3Float64,
     nSensitivity: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3GetDirectionalDerivative";
-    with3(c, F, mask::DERIVATIVES, |w| {
-        let (unknown, known, seeds, out) = derivative_arguments(
-            w,
-            F,
-            (unknowns, nUnknowns, knowns, nKnowns),
-            (seed, nSeed, sensitivity, nSensitivity),
-        )?;
-        if nSeed != known.len() || nSensitivity != unknown.len() {
-            return Err(FmiError::error(format!(
-                "{F}: nSeed = {nSeed} and nSensitivity = {nSensitivity}, but the knowns have {} values and the \
+    unsafe {
+        const F: &str = "fmi3GetDirectionalDerivative";
+        with3(c, F, mask::DERIVATIVES, |w| {
+            let (unknown, known, seeds, out) = derivative_arguments(
+                w,
+                F,
+                (unknowns, nUnknowns, knowns, nKnowns),
+                (seed, nSeed, sensitivity, nSensitivity),
+            )?;
+            if nSeed != known.len() || nSensitivity != unknown.len() {
+                return Err(FmiError::error(format!(
+                    "{F}: nSeed = {nSeed} and nSensitivity = {nSensitivity}, but the knowns have {} values and the \
                  unknowns {}",
-                known.len(),
-                unknown.len()
-            )));
-        }
-        let d = w.inst.directional_derivative(&unknown, &known, seeds)?;
-        out.copy_from_slice(&d);
-        Ok(fmi2Status::OK)
-    })
+                    known.len(),
+                    unknown.len()
+                )));
+            }
+            let d = w.inst.directional_derivative(&unknown, &known, seeds)?;
+            out.copy_from_slice(&d);
+            Ok(fmi2Status::OK)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetAdjointDerivative(
     c: fmi3Instance,
     unknowns: *const fmi3ValueReference,
@@ -904,40 +953,42 @@ pub unsafe extern "C" fn fmi3GetAdjointDerivative(
     sensitivity: *mut fmi3Float64,
     nSensitivity: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3GetAdjointDerivative";
-    with3(c, F, mask::DERIVATIVES, |w| {
-        let (unknown, known, seeds, out) = derivative_arguments(
-            w,
-            F,
-            (unknowns, nUnknowns, knowns, nKnowns),
-            (seed, nSeed, sensitivity, nSensitivity),
-        )?;
-        if nSeed != unknown.len() || nSensitivity != known.len() {
-            return Err(FmiError::error(format!(
-                "{F}: nSeed = {nSeed} and nSensitivity = {nSensitivity}, but the unknowns have {} values and the \
+    unsafe {
+        const F: &str = "fmi3GetAdjointDerivative";
+        with3(c, F, mask::DERIVATIVES, |w| {
+            let (unknown, known, seeds, out) = derivative_arguments(
+                w,
+                F,
+                (unknowns, nUnknowns, knowns, nKnowns),
+                (seed, nSeed, sensitivity, nSensitivity),
+            )?;
+            if nSeed != unknown.len() || nSensitivity != known.len() {
+                return Err(FmiError::error(format!(
+                    "{F}: nSeed = {nSeed} and nSensitivity = {nSensitivity}, but the unknowns have {} values and the \
                  knowns {}",
-                unknown.len(),
-                known.len()
-            )));
-        }
-        if let Some(s) = seeds.iter().find(|s| !s.is_finite()) {
-            return Err(FmiError::error(format!("{F}: a seed is {s}: must be finite")));
-        }
-        // vᵀJ, one exact column of J per known
-        for (k, o) in known.iter().zip(out.iter_mut()) {
-            let column = w.inst.directional_derivative(&unknown, &[*k], &[1.0])?;
-            *o = column.iter().zip(seeds).map(|(j, s)| j * s).sum();
-        }
-        Ok(fmi2Status::OK)
-    })
+                    unknown.len(),
+                    known.len()
+                )));
+            }
+            if let Some(s) = seeds.iter().find(|s| !s.is_finite()) {
+                return Err(FmiError::error(format!("{F}: a seed is {s}: must be finite")));
+            }
+            // vᵀJ, one exact column of J per known
+            for (k, o) in known.iter().zip(out.iter_mut()) {
+                let column = w.inst.directional_derivative(&unknown, &[*k], &[1.0])?;
+                *o = column.iter().zip(seeds).map(|(j, s)| j * s).sum();
+            }
+            Ok(fmi2Status::OK)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub extern "C" fn fmi3EnterConfigurationMode(c: fmi3Instance) -> fmi3Status {
     unsupported(c, "fmi3EnterConfigurationMode", "structural parameters")
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub extern "C" fn fmi3ExitConfigurationMode(c: fmi3Instance) -> fmi3Status {
     unsupported(c, "fmi3ExitConfigurationMode", "structural parameters")
 }
@@ -946,7 +997,7 @@ pub extern "C" fn fmi3ExitConfigurationMode(c: fmi3Instance) -> fmi3Status {
 macro_rules! no_clocks {
     ($($name:ident($($arg:ident: $t:ty),*);)*) => {
         $(
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub extern "C" fn $name(c: fmi3Instance, $($arg: $t),*) -> fmi3Status {
                 $(let _ = $arg;)*
                 unsupported(c, stringify!($name), "clocks")
@@ -967,7 +1018,7 @@ no_clocks! {
     fmi3ActivateModelPartition(clock: u32, time: f64);
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub extern "C" fn fmi3EvaluateDiscreteStates(c: fmi3Instance) -> fmi3Status {
     unsupported(
         c,
@@ -978,12 +1029,14 @@ pub extern "C" fn fmi3EvaluateDiscreteStates(c: fmi3Instance) -> fmi3Status {
 
 /// Writes `v` through `p` if the importer gave a place for it.
 unsafe fn put<T>(p: *mut T, v: T) {
-    if !p.is_null() {
-        *p = v;
+    unsafe {
+        if !p.is_null() {
+            *p = v;
+        }
     }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
     c: fmi3Instance,
     discreteStatesNeedUpdate: *mut fmi3Boolean,
@@ -993,21 +1046,23 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
     nextEventTimeDefined: *mut fmi3Boolean,
     nextEventTime: *mut fmi3Float64,
 ) -> fmi3Status {
-    with3(c, "fmi3UpdateDiscreteStates", mask::EVENT, |w| {
-        // no discrete states, no time events; the continuous states'
-        // values and nominals change only when a tunable parameter was set
-        let changed = w.inst.take_states_changed() as u8;
-        put(discreteStatesNeedUpdate, 0);
-        put(terminateSimulation, 0);
-        put(nominalsOfContinuousStatesChanged, changed);
-        put(valuesOfContinuousStatesChanged, changed);
-        put(nextEventTimeDefined, 0);
-        put(nextEventTime, 0.0);
-        Ok(fmi2Status::OK)
-    })
+    unsafe {
+        with3(c, "fmi3UpdateDiscreteStates", mask::EVENT, |w| {
+            // no discrete states, no time events; the continuous states'
+            // values and nominals change only when a tunable parameter was set
+            let changed = w.inst.take_states_changed() as u8;
+            put(discreteStatesNeedUpdate, 0);
+            put(terminateSimulation, 0);
+            put(nominalsOfContinuousStatesChanged, changed);
+            put(valuesOfContinuousStatesChanged, changed);
+            put(nextEventTimeDefined, 0);
+            put(nextEventTime, 0.0);
+            Ok(fmi2Status::OK)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub extern "C" fn fmi3EnterContinuousTimeMode(c: fmi3Instance) -> fmi3Status {
     with3_on(
         c,
@@ -1021,60 +1076,66 @@ pub extern "C" fn fmi3EnterContinuousTimeMode(c: fmi3Instance) -> fmi3Status {
     )
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
     c: fmi3Instance,
     _noSetFMUStatePriorToCurrentPoint: fmi3Boolean,
     enterEventMode: *mut fmi3Boolean,
     terminateSimulation: *mut fmi3Boolean,
 ) -> fmi3Status {
-    const F: &str = "fmi3CompletedIntegratorStep";
-    with3_on(c, F, Interface::ModelExchange, mask::CONTINUOUS, |_| {
-        if enterEventMode.is_null() || terminateSimulation.is_null() {
-            return Err(FmiError::error(format!(
-                "{F}: enterEventMode or terminateSimulation is NULL"
-            )));
-        }
-        *enterEventMode = 0;
-        *terminateSimulation = 0;
-        Ok(fmi2Status::OK)
-    })
+    unsafe {
+        const F: &str = "fmi3CompletedIntegratorStep";
+        with3_on(c, F, Interface::ModelExchange, mask::CONTINUOUS, |_| {
+            if enterEventMode.is_null() || terminateSimulation.is_null() {
+                return Err(FmiError::error(format!(
+                    "{F}: enterEventMode or terminateSimulation is NULL"
+                )));
+            }
+            *enterEventMode = 0;
+            *terminateSimulation = 0;
+            Ok(fmi2Status::OK)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub extern "C" fn fmi3SetTime(c: fmi3Instance, time: fmi3Float64) -> fmi3Status {
     with3_on(c, "fmi3SetTime", Interface::ModelExchange, mask::SET_TIME, |w| {
         w.inst.set_time(time).map(ok)
     })
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3SetContinuousStates(
     c: fmi3Instance,
     continuousStates: *const fmi3Float64,
     nContinuousStates: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3SetContinuousStates";
-    with3_on(c, F, Interface::ModelExchange, mask::CONTINUOUS, |w| {
-        let x = slice(continuousStates, nContinuousStates, F, "continuousStates")?;
-        w.inst.set_continuous_states(x).map(ok)
-    })
+    unsafe {
+        const F: &str = "fmi3SetContinuousStates";
+        with3_on(c, F, Interface::ModelExchange, mask::CONTINUOUS, |w| {
+            let x = slice(continuousStates, nContinuousStates, F, "continuousStates")?;
+            w.inst.set_continuous_states(x).map(ok)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
     c: fmi3Instance,
     derivatives: *mut fmi3Float64,
     nContinuousStates: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3GetContinuousStateDerivatives";
-    with3_on(c, F, Interface::ModelExchange, mask3::DERIVATIVES_ME, |w| {
-        let dx = slice_mut(derivatives, nContinuousStates, F, "derivatives")?;
-        w.inst.get_derivatives(dx).map(ok)
-    })
+    unsafe {
+        const F: &str = "fmi3GetContinuousStateDerivatives";
+        with3_on(c, F, Interface::ModelExchange, mask3::DERIVATIVES_ME, |w| {
+            let dx = slice_mut(derivatives, nContinuousStates, F, "derivatives")?;
+            w.inst.get_derivatives(dx).map(ok)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub extern "C" fn fmi3GetEventIndicators(
     c: fmi3Instance,
     _eventIndicators: *mut fmi3Float64,
@@ -1091,57 +1152,65 @@ pub extern "C" fn fmi3GetEventIndicators(
     })
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetContinuousStates(
     c: fmi3Instance,
     continuousStates: *mut fmi3Float64,
     nContinuousStates: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3GetContinuousStates";
-    with3_on(c, F, Interface::ModelExchange, mask::STATES, |w| {
-        let x = slice_mut(continuousStates, nContinuousStates, F, "continuousStates")?;
-        w.inst.get_continuous_states(x).map(ok)
-    })
+    unsafe {
+        const F: &str = "fmi3GetContinuousStates";
+        with3_on(c, F, Interface::ModelExchange, mask::STATES, |w| {
+            let x = slice_mut(continuousStates, nContinuousStates, F, "continuousStates")?;
+            w.inst.get_continuous_states(x).map(ok)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
     c: fmi3Instance,
     nominals: *mut fmi3Float64,
     nContinuousStates: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3GetNominalsOfContinuousStates";
-    with3_on(c, F, Interface::ModelExchange, mask3::NOMINALS, |w| {
-        let x = slice_mut(nominals, nContinuousStates, F, "nominals")?;
-        w.inst.get_nominals(x).map(ok)
-    })
+    unsafe {
+        const F: &str = "fmi3GetNominalsOfContinuousStates";
+        with3_on(c, F, Interface::ModelExchange, mask3::NOMINALS, |w| {
+            let x = slice_mut(nominals, nContinuousStates, F, "nominals")?;
+            w.inst.get_nominals(x).map(ok)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(c: fmi3Instance, nEventIndicators: *mut usize) -> fmi3Status {
-    const F: &str = "fmi3GetNumberOfEventIndicators";
-    with3(c, F, mask::ANY_LIVE, |_| {
-        if nEventIndicators.is_null() {
-            return Err(FmiError::error(format!("{F}: nEventIndicators is NULL")));
-        }
-        *nEventIndicators = 0;
-        Ok(fmi2Status::OK)
-    })
+    unsafe {
+        const F: &str = "fmi3GetNumberOfEventIndicators";
+        with3(c, F, mask::ANY_LIVE, |_| {
+            if nEventIndicators.is_null() {
+                return Err(FmiError::error(format!("{F}: nEventIndicators is NULL")));
+            }
+            *nEventIndicators = 0;
+            Ok(fmi2Status::OK)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(c: fmi3Instance, nContinuousStates: *mut usize) -> fmi3Status {
-    const F: &str = "fmi3GetNumberOfContinuousStates";
-    with3(c, F, mask::ANY_LIVE, |w| {
-        if nContinuousStates.is_null() {
-            return Err(FmiError::error(format!("{F}: nContinuousStates is NULL")));
-        }
-        *nContinuousStates = w.inst.n_states();
-        Ok(fmi2Status::OK)
-    })
+    unsafe {
+        const F: &str = "fmi3GetNumberOfContinuousStates";
+        with3(c, F, mask::ANY_LIVE, |w| {
+            if nContinuousStates.is_null() {
+                return Err(FmiError::error(format!("{F}: nContinuousStates is NULL")));
+            }
+            *nContinuousStates = w.inst.n_states();
+            Ok(fmi2Status::OK)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub extern "C" fn fmi3EnterStepMode(c: fmi3Instance) -> fmi3Status {
     with3_on(
         c,
@@ -1155,7 +1224,7 @@ pub extern "C" fn fmi3EnterStepMode(c: fmi3Instance) -> fmi3Status {
     )
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetOutputDerivatives(
     c: fmi3Instance,
     valueReferences: *const fmi3ValueReference,
@@ -1164,29 +1233,31 @@ pub unsafe extern "C" fn fmi3GetOutputDerivatives(
     values: *mut fmi3Float64,
     nValues: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3GetOutputDerivatives";
-    with3_on(c, F, Interface::CoSimulation, mask::OUTPUT_DERIVATIVES, |w| {
-        let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
-        let orders = slice(orders, nValueReferences, F, "orders")?;
-        let out = slice_mut(values, nValues, F, "values")?;
-        let (mut rows, mut row_orders) = (Vec::new(), Vec::new());
-        for (vr, order) in vrs.iter().zip(orders) {
-            let r = w.rows_of(F, &[*vr])?;
-            row_orders.extend(std::iter::repeat_n(*order, r.len()));
-            rows.extend(r);
-        }
-        if rows.len() != nValues {
-            return Err(FmiError::error(format!(
-                "{F}: nValues = {nValues}, but these {} variables have {} values",
-                vrs.len(),
-                rows.len()
-            )));
-        }
-        w.inst.get_output_derivatives(&rows, &row_orders, out).map(ok)
-    })
+    unsafe {
+        const F: &str = "fmi3GetOutputDerivatives";
+        with3_on(c, F, Interface::CoSimulation, mask::OUTPUT_DERIVATIVES, |w| {
+            let vrs = slice(valueReferences, nValueReferences, F, "valueReferences")?;
+            let orders = slice(orders, nValueReferences, F, "orders")?;
+            let out = slice_mut(values, nValues, F, "values")?;
+            let (mut rows, mut row_orders) = (Vec::new(), Vec::new());
+            for (vr, order) in vrs.iter().zip(orders) {
+                let r = w.rows_of(F, &[*vr])?;
+                row_orders.extend(std::iter::repeat_n(*order, r.len()));
+                rows.extend(r);
+            }
+            if rows.len() != nValues {
+                return Err(FmiError::error(format!(
+                    "{F}: nValues = {nValues}, but these {} variables have {} values",
+                    vrs.len(),
+                    rows.len()
+                )));
+            }
+            w.inst.get_output_derivatives(&rows, &row_orders, out).map(ok)
+        })
+    }
 }
 
-#[no_mangle]
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3DoStep(
     c: fmi3Instance,
     currentCommunicationPoint: fmi3Float64,
@@ -1197,21 +1268,23 @@ pub unsafe extern "C" fn fmi3DoStep(
     earlyReturn: *mut fmi3Boolean,
     lastSuccessfulTime: *mut fmi3Float64,
 ) -> fmi3Status {
-    const F: &str = "fmi3DoStep";
-    with3_on(c, F, Interface::CoSimulation, mask::DO_STEP, |w| {
-        if eventHandlingNeeded.is_null() || terminateSimulation.is_null() || earlyReturn.is_null() {
-            return Err(FmiError::error(format!(
-                "{F}: eventHandlingNeeded, terminateSimulation or earlyReturn is NULL"
-            )));
-        }
-        let s = w.inst.do_step(currentCommunicationPoint, communicationStepSize)?;
-        // the stop time inside the step: the FMU stopped there and asks to
-        // end the simulation (FMI 3.0 has no stepFailed state)
-        let stopped = s == fmi2Status::Discard;
-        *eventHandlingNeeded = 0;
-        *terminateSimulation = stopped as u8;
-        *earlyReturn = (stopped && w.early_return_allowed) as u8;
-        put(lastSuccessfulTime, w.inst.time());
-        Ok(fmi2Status::OK)
-    })
+    unsafe {
+        const F: &str = "fmi3DoStep";
+        with3_on(c, F, Interface::CoSimulation, mask::DO_STEP, |w| {
+            if eventHandlingNeeded.is_null() || terminateSimulation.is_null() || earlyReturn.is_null() {
+                return Err(FmiError::error(format!(
+                    "{F}: eventHandlingNeeded, terminateSimulation or earlyReturn is NULL"
+                )));
+            }
+            let s = w.inst.do_step(currentCommunicationPoint, communicationStepSize)?;
+            // the stop time inside the step: the FMU stopped there and asks to
+            // end the simulation (FMI 3.0 has no stepFailed state)
+            let stopped = s == fmi2Status::Discard;
+            *eventHandlingNeeded = 0;
+            *terminateSimulation = stopped as u8;
+            *earlyReturn = (stopped && w.early_return_allowed) as u8;
+            put(lastSuccessfulTime, w.inst.time());
+            Ok(fmi2Status::OK)
+        })
+    }
 }

@@ -505,12 +505,12 @@ impl Instance {
                 "fmi2SetupExperiment: startTime must be finite, got {start}"
             )));
         }
-        if let Some(s) = stop {
-            if !(s.is_finite() && s >= start) {
-                return Err(FmiError::error(format!(
-                    "fmi2SetupExperiment: stopTime must be finite and ≥ startTime ({start}), got {s}"
-                )));
-            }
+        if let Some(s) = stop
+            && !(s.is_finite() && s >= start)
+        {
+            return Err(FmiError::error(format!(
+                "fmi2SetupExperiment: stopTime must be finite and ≥ startTime ({start}), got {s}"
+            )));
         }
         self.start = start;
         self.stop = stop;
@@ -895,11 +895,12 @@ impl Instance {
         }
         self.params.derive();
         self.cache = None;
-        if self.params != before && matches!(self.phase, Phase::StepComplete | Phase::EventMode) {
-            if let Err(e) = self.retune(F) {
-                self.params = before;
-                return Err(e);
-            }
+        if self.params != before
+            && matches!(self.phase, Phase::StepComplete | Phase::EventMode)
+            && let Err(e) = self.retune(F)
+        {
+            self.params = before;
+            return Err(e);
         }
         Ok(())
     }
@@ -1182,7 +1183,7 @@ impl Instance {
                     return Err(FmiError::error(format!(
                         "{F}: {} is not a known of this FMU (knowns are the inputs and the continuous states)",
                         v.name
-                    )))
+                    )));
                 }
             }
         }

@@ -307,8 +307,8 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::instance::{guid_of, Instance, Logger};
-    use crate::variables::{table_for, ModelKind};
+    use crate::instance::{Instance, Logger, guid_of};
+    use crate::variables::{ModelKind, table_for};
     use isolator_model::IsolatorConfig;
 
     fn instance() -> (Instance, String) {

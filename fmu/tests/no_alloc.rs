@@ -15,11 +15,13 @@ static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        System.alloc(layout)
+        unsafe {
+            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+            System.alloc(layout)
+        }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
+        unsafe { System.dealloc(ptr, layout) }
     }
 }
 
@@ -35,7 +37,7 @@ fn allocations_in(f: impl FnOnce()) -> usize {
 // one test function: the counter is global to the binary
 #[test]
 fn the_hot_loop_of_either_api_allocates_nothing() {
-    use isolator_fmu::variables::{table_for, Causality, ModelKind};
+    use isolator_fmu::variables::{Causality, ModelKind, table_for};
     use isolator_model::IsolatorConfig;
     let (_, rows) = table_for(ModelKind::MultiDimIsolator, &IsolatorConfig::paper()).unwrap();
     let inputs: Vec<u32> = rows

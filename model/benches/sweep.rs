@@ -1,9 +1,9 @@
 //! `cargo bench --bench sweep`: the paper preset's 10,000-point, log-spaced
 //! 0.5–200 Hz sweep, single-threaded, all quantities of `isolator sweep`.
 
-use criterion::{criterion_group, criterion_main, Criterion};
-use isolator_model::sweep::{frequencies, sweep_into, SweepPoint};
-use isolator_model::{IsolatorConfig, Model, C64};
+use criterion::{Criterion, criterion_group, criterion_main};
+use isolator_model::sweep::{SweepPoint, frequencies, sweep_into};
+use isolator_model::{C64, IsolatorConfig, Model};
 use nalgebra::Vector6;
 use std::hint::black_box;
 

@@ -102,7 +102,7 @@ pub fn bessel_i_scaled(n: usize, x: f64) -> f64 {
         }
     }
     sum += i_k; // I_0
-                // I_0 + 2ΣI_k = e^x, so e^{-x} I_n = result / sum
+    // I_0 + 2ΣI_k = e^x, so e^{-x} I_n = result / sum
     result / sum
 }
 

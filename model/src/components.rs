@@ -17,9 +17,9 @@
 
 use crate::error::Error;
 use crate::portable;
-use crate::statespace::{plate_matrices, PlateMatrices};
+use crate::statespace::{PlateMatrices, plate_matrices};
 use crate::system::{Foundation, LimbModel, Model};
-use crate::timedomain::{advance, block_exponentials, block_solve, real_modal_form, Block};
+use crate::timedomain::{Block, advance, block_exponentials, block_solve, real_modal_form};
 use nalgebra::{DMatrix, DVector, Vector3};
 
 /// The six limbs as a two-port between the top joints B1–B3 and the bottom
@@ -327,14 +327,12 @@ impl PlateFoundation {
         };
         let residual = p.config.residual_flexibility;
         let jm = model.joint_mass;
-        if residual {
-            if let Some(i) = jm.iter().position(|&m| m <= 0.0) {
-                return Err(Error::field(
-                    format!("foundation.joint_masses[{i}]"),
-                    "the plate component alone needs a mass at every joint when the residual flexibility is on \
+        if residual && let Some(i) = jm.iter().position(|&m| m <= 0.0) {
+            return Err(Error::field(
+                format!("foundation.joint_masses[{i}]"),
+                "the plate component alone needs a mass at every joint when the residual flexibility is on \
                      (a massless joint on the residual spring is algebraic)",
-                ));
-            }
+            ));
         }
         let PlateMatrices { M, K, C, Bq, Wq } = plate_matrices(p, &jm)?;
         let nq = M.nrows();
@@ -542,11 +540,7 @@ impl PlateFoundation {
         (0..self.w.len())
             .map(|r| {
                 let s = (0..6).fold(0.0f64, |m, j| m.max(self.ainvb[(r, j)].abs()));
-                if s > 0.0 && s.is_finite() {
-                    s
-                } else {
-                    1.0
-                }
+                if s > 0.0 && s.is_finite() { s } else { 1.0 }
             })
             .collect()
     }

@@ -4,7 +4,7 @@
 //! Every error names the field as a TOML path and, when the description came
 //! from a file, the line where that field stands.
 
-use crate::error::{finite, non_negative, positive, Error};
+use crate::error::{Error, finite, non_negative, positive};
 use crate::tabulated::TabulatedMobility;
 use nalgebra::Vector3;
 use serde::Deserialize;
@@ -538,7 +538,7 @@ fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<Fou
                         return Err(Error::field(
                             format!("foundation.joint_masses[{i}]"),
                             format!("expected a mass in kg, got {}", other.type_str()),
-                        ))
+                        ));
                     }
                 };
                 v.push(non_negative(&format!("foundation.joint_masses[{i}]"), val)?);
@@ -549,7 +549,7 @@ fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<Fou
             return Err(Error::field(
                 "foundation.joint_masses",
                 format!("expected \"static\", \"none\" or a list of six masses, got {other}"),
-            ))
+            ));
         }
     };
     let kind = match f.kind.as_str() {
@@ -604,7 +604,7 @@ fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<Fou
                     return Err(Error::field(
                         "foundation.damping_model",
                         format!("expected \"viscous\" or \"hysteretic\", got \"{other}\""),
-                    ))
+                    ));
                 }
             };
             FoundationKind::ClampedPlate(PlateConfig {
@@ -623,7 +623,7 @@ fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<Fou
             return Err(Error::field(
                 "foundation.kind",
                 format!("expected \"clamped-plate\", \"rigid\" or \"tabulated\", got \"{other}\""),
-            ))
+            ));
         }
     };
     Ok(FoundationConfig { kind, joint_masses })
@@ -730,11 +730,11 @@ fn plain_reason(message: &str, value: &str) -> String {
             other => other,
         }
     }
-    if let Some(rest) = message.strip_prefix("invalid type: ") {
-        if let Some((got, expected)) = rest.split_once(", expected ") {
-            let _ = value;
-            return format!("expected {}, got {got}", wanted(expected.trim()));
-        }
+    if let Some(rest) = message.strip_prefix("invalid type: ")
+        && let Some((got, expected)) = rest.split_once(", expected ")
+    {
+        let _ = value;
+        return format!("expected {}, got {got}", wanted(expected.trim()));
     }
     if message.contains("expected nothing") || message.starts_with("invalid ") {
         let what = message.split(", expected").next().unwrap_or(message);

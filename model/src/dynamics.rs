@@ -22,7 +22,7 @@
 use crate::components::{Mount, PlateFoundation, RigidSource};
 use crate::error::Error;
 use crate::system::Model;
-use crate::timedomain::{CosineExcitation, Stepper, StepperState, TimeDomainModel, N_ROWS, ROW_OFFSETS};
+use crate::timedomain::{CosineExcitation, N_ROWS, ROW_OFFSETS, Stepper, StepperState, TimeDomainModel};
 use nalgebra::Vector3;
 use std::sync::Arc;
 

@@ -14,9 +14,9 @@
 //! (Eq. 40), and the accelerometer reads the tangential acceleration at the
 //! radius of the top joints, `α_y = a / r_U` (Eq. 41).
 
+use crate::C64;
 use crate::error::Error;
 use crate::system::Model;
-use crate::C64;
 use nalgebra::Vector6;
 use rustfft::FftPlanner;
 use std::f64::consts::PI;
@@ -169,14 +169,14 @@ impl Recording {
                     ));
                 }
                 if c == 0 {
-                    if let Some(&last) = time.last() {
-                        if v <= last {
-                            return Err(at(
-                                ln + 1,
-                                "channel time".into(),
-                                format!("time must increase: {v} s follows {last} s"),
-                            ));
-                        }
+                    if let Some(&last) = time.last()
+                        && v <= last
+                    {
+                        return Err(at(
+                            ln + 1,
+                            "channel time".into(),
+                            format!("time must increase: {v} s follows {last} s"),
+                        ));
                     }
                     time.push(v);
                 } else {

@@ -4,11 +4,11 @@
 
 #![allow(non_snake_case)]
 
+use crate::C64;
 use crate::bessel::{bessel_i_scaled, bessel_j};
 use crate::config::{DampingModel, PlateConfig};
 use crate::error::Error;
 use crate::portable;
-use crate::C64;
 use nalgebra::{Matrix6, Vector3};
 use std::f64::consts::PI;
 

@@ -13,7 +13,7 @@
 //! Samples are stamped at the middle of their interval.
 
 use crate::error::Error;
-use crate::experiment::{radii, Channels, Direction, Recording};
+use crate::experiment::{Channels, Direction, Recording, radii};
 use crate::system::Model;
 use crate::timedomain::{CosineExcitation, Stepper, TimeDomainModel};
 use std::f64::consts::PI;
@@ -80,11 +80,7 @@ impl Rng {
 }
 
 fn check(name: &str, ok: bool, reason: String) -> Result<(), Error> {
-    if ok {
-        Ok(())
-    } else {
-        Err(Error::field(name, reason))
-    }
+    if ok { Ok(()) } else { Err(Error::field(name, reason)) }
 }
 
 /// Runs one test and returns its recording (channels named as

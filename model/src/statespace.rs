@@ -6,10 +6,10 @@
 
 #![allow(non_snake_case)]
 
+use crate::C64;
 use crate::config::DampingModel;
 use crate::error::Error;
 use crate::system::{Foundation, LimbModel, Model};
-use crate::C64;
 use nalgebra::{DMatrix, DVector, Vector6};
 use std::f64::consts::PI;
 
@@ -117,7 +117,7 @@ impl Realisation {
                 return Err(Error::field(
                     "foundation.kind",
                     "a tabulated foundation has no time-domain realisation; use \"clamped-plate\" or \"rigid\"",
-                ))
+                ));
             }
         };
         let n = 6 + n_modes + n_joint;

@@ -1,9 +1,9 @@
 //! Frequency sweeps: every quantity of a harmonic case, per frequency, with
 //! nothing allocated per point (the caller owns the output buffer).
 
+use crate::C64;
 use crate::error::Error;
 use crate::system::{Model, Response};
-use crate::C64;
 use nalgebra::Vector6;
 
 /// What a sweep keeps per frequency.
@@ -39,11 +39,7 @@ pub struct SweepPoint {
 /// `arg z` in degrees, in (−180, 180].
 fn degrees(z: &C64) -> f64 {
     let d = z.im.atan2(z.re).to_degrees();
-    if d <= -180.0 {
-        d + 360.0
-    } else {
-        d
-    }
+    if d <= -180.0 { d + 360.0 } else { d }
 }
 
 /// Moduli by `sqrt(norm_sqr)`: `hypot` is exact to the last ulp too here

@@ -4,13 +4,13 @@
 
 #![allow(non_snake_case)]
 
+use crate::C64;
 use crate::config::{FoundationKind, IsolatorConfig, JointMasses, STANDARD_GRAVITY};
-use crate::dense6::{solve6, M6};
+use crate::dense6::{M6, solve6};
 use crate::error::Error;
-use crate::geometry::{wrench_about_origin, Geometry};
+use crate::geometry::{Geometry, wrench_about_origin};
 use crate::plate::ClampedPlate;
 use crate::tabulated::TabulatedMobility;
-use crate::C64;
 use nalgebra::{DMatrix, DVector, Matrix6, SMatrix, SVector, Vector3, Vector6};
 use std::f64::consts::PI;
 
@@ -398,13 +398,13 @@ impl Model {
         // F_C,ax = −Ξ Θ F_S (Eq. 34); Ξ = I for massless limbs
         let f_bot = if self.all_massless { f_top } else { mat_vec(&xi, &f_top) };
         // v_S = α11 F_S + α12 F_A (Eq. 32)
-        let mut gen = *force;
+        let mut r#gen = *force;
         for k in 0..6 {
             for i in 0..6 {
-                gen[k] += self.J_S[(i, k)] * f_a[i];
+                r#gen[k] += self.J_S[(i, k)] * f_a[i];
             }
         }
-        let v_s = Vector6::from_fn(|k, _| gen[k] * inv_jw / self.source.M[(k, k)]);
+        let v_s = Vector6::from_fn(|k, _| r#gen[k] * inv_jw / self.source.M[(k, k)]);
         let joint_force = Vector6::from_fn(|i, _| f_bot[i] * d[i]);
         let joint_velocity = mat_vec(gamma, &joint_force); // Eq. 33
         Ok(self.finish(f_hz, omega, force, v_s, f_top, f_bot, joint_velocity, joint_force))

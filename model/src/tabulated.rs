@@ -12,8 +12,8 @@
 //! `Yij` is the transverse velocity at joint i (m/s, +z down) per unit
 //! transverse force at joint j (N): frequency first, then output, then input.
 
-use crate::error::Error;
 use crate::C64;
+use crate::error::Error;
 use nalgebra::Matrix6;
 use std::path::Path;
 
@@ -91,13 +91,13 @@ impl TabulatedMobility {
             if f < 0.0 {
                 return Err(at(0, format!("frequency must be ≥ 0, got {f}")));
             }
-            if let Some(&last) = frequency.last() {
-                if f <= last {
-                    return Err(at(
-                        0,
-                        format!("frequencies must increase strictly: {f} Hz follows {last} Hz"),
-                    ));
-                }
+            if let Some(&last) = frequency.last()
+                && f <= last
+            {
+                return Err(at(
+                    0,
+                    format!("frequencies must increase strictly: {f} Hz follows {last} Hz"),
+                ));
             }
             let mut y = Matrix6::zeros();
             for i in 0..6 {

@@ -27,11 +27,11 @@
 
 #![allow(non_snake_case)]
 
+use crate::C64;
 use crate::error::Error;
 use crate::portable;
 use crate::statespace::Realisation;
 use crate::system::Model;
-use crate::C64;
 use nalgebra::{DMatrix, DVector};
 
 /// One diagonal block of the real modal form.
@@ -1545,11 +1545,7 @@ fn modal_nominals(AinvB: &DMatrix<f64>, steady: Option<&DVector<C64>>) -> Vec<f6
             if let Some(Z) = steady {
                 s = s.max(portable::norm(Z[i]));
             }
-            if s > 0.0 && s.is_finite() {
-                s
-            } else {
-                1.0
-            }
+            if s > 0.0 && s.is_finite() { s } else { 1.0 }
         })
         .collect()
 }

@@ -3,7 +3,7 @@
 
 use isolator_model::config::PAPER_PRESET_TOML;
 use isolator_model::tabulated::TabulatedMobility;
-use isolator_model::{Error, IsolatorConfig, Model, C64};
+use isolator_model::{C64, Error, IsolatorConfig, Model};
 use nalgebra::Vector6;
 
 /// The preset with one line replaced (the first line starting with `key`).

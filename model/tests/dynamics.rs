@@ -304,7 +304,7 @@ fn the_representation_switch_is_invisible() {
 #[test]
 fn the_state_count_is_known_before_assembly() {
     use isolator_model::config::{FoundationKind, JointMasses};
-    use isolator_model::dynamics::{state_count, Which};
+    use isolator_model::dynamics::{Which, state_count};
     let mut cases = Vec::new();
     for modes in [1usize, 7, 30] {
         for residual in [false, true] {

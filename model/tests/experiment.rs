@@ -4,8 +4,8 @@
 //! descriptions are refused with file, line and channel.
 
 use isolator_model::experiment::*;
-use isolator_model::rig::{virtual_test, RigOptions};
-use isolator_model::{IsolatorConfig, Model, C64};
+use isolator_model::rig::{RigOptions, virtual_test};
+use isolator_model::{C64, IsolatorConfig, Model};
 use nalgebra::Vector6;
 
 fn paper() -> Model {

@@ -6,10 +6,10 @@ mod common;
 use common::*;
 use isolator_model::config::{DampingModel, JointMasses};
 use isolator_model::geometry::wrench_about_origin;
-use isolator_model::plate::{lowest_modes, static_green, ClampedPlate};
-use isolator_model::statespace::{response_vector, Realisation};
+use isolator_model::plate::{ClampedPlate, lowest_modes, static_green};
+use isolator_model::statespace::{Realisation, response_vector};
 use isolator_model::system::Foundation;
-use isolator_model::{Model, C64};
+use isolator_model::{C64, Model};
 use nalgebra::{Vector3, Vector6};
 
 const BAND: [f64; 9] = [0.3, 2.0, 9.5, 15.0, 42.0, 87.0, 120.0, 143.0, 199.0];

@@ -2,9 +2,9 @@
 //! of the time-domain model at a step size seen before (counted by a global
 //! allocator that exists only in this test binary).
 
-use isolator_model::sweep::{frequencies, sweep_into, SweepPoint};
+use isolator_model::sweep::{SweepPoint, frequencies, sweep_into};
 use isolator_model::timedomain::{CosineExcitation, Stepper, TimeDomainModel};
-use isolator_model::{IsolatorConfig, Model, C64};
+use isolator_model::{C64, IsolatorConfig, Model};
 use nalgebra::Vector6;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -15,11 +15,13 @@ static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        System.alloc(layout)
+        unsafe {
+            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+            System.alloc(layout)
+        }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
+        unsafe { System.dealloc(ptr, layout) }
     }
 }
 
@@ -70,7 +72,7 @@ fn hot_paths_do_not_allocate() {
     // the FMU's paths through the one contract: a step and every output
     // (co-simulation), a right-hand side and a Jacobian column (model
     // exchange), once the buffers exist
-    use isolator_model::dynamics::{layout::SYS_OUTPUTS, Dynamics, IsolatorDynamics};
+    use isolator_model::dynamics::{Dynamics, IsolatorDynamics, layout::SYS_OUTPUTS};
     let excitation = CosineExcitation {
         frequency_hz: 120.0,
         amplitude: [1.0, 0.0, 1.0, 0.0, 1.0, 0.0],

@@ -4,9 +4,9 @@
 mod common;
 
 use common::*;
+use isolator_model::Model;
 use isolator_model::config::STANDARD_GRAVITY;
 use isolator_model::preload::geometric_stiffness;
-use isolator_model::Model;
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 /// Rodrigues' rotation matrix of the rotation vector θ.
@@ -204,7 +204,7 @@ impl IsolatorConfigExt for isolator_model::IsolatorConfig {
 /// plate and on a rigid base), read with N/mm it is stable.
 #[test]
 fn the_realisation_with_the_preload_matches_the_mobility_model_and_its_stability() {
-    use isolator_model::statespace::{response_vector, Realisation};
+    use isolator_model::statespace::{Realisation, response_vector};
     let mut rigid = with_preload(paper());
     rigid.foundation.kind = isolator_model::config::FoundationKind::Rigid;
     let mut stiff = with_preload(paper());

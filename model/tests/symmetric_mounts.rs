@@ -10,7 +10,7 @@
 //! modes, which need the state matrix balanced.
 
 use isolator_model::timedomain::{CosineExcitation, Stepper, TimeDomainModel};
-use isolator_model::{IsolatorConfig, Model, C64};
+use isolator_model::{C64, IsolatorConfig, Model};
 use nalgebra::{Vector3, Vector6};
 use std::f64::consts::PI;
 use std::sync::Arc;

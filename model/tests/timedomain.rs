@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use isolator_model::statespace::Realisation;
 use isolator_model::timedomain::{CosineExcitation, Outputs, Stepper, TimeDomainModel};
-use isolator_model::{Model, Response, C64};
+use isolator_model::{C64, Model, Response};
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
 use std::sync::Arc;

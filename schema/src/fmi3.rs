@@ -113,11 +113,7 @@ fn generalise(text: &str, is_word: &dyn Fn(&str) -> Option<String>, fallback: &s
         })
         .collect();
     let out = words.join(" ");
-    if changed {
-        out
-    } else {
-        format!("{out} ({fallback})")
-    }
+    if changed { out } else { format!("{out} ({fallback})") }
 }
 
 /// Splits `P[k]S` into (P, k, S).
@@ -393,7 +389,7 @@ pub fn is_input(table: &[Variable], r: usize) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::variables::{table_for, ModelKind};
+    use crate::variables::{ModelKind, table_for};
     use isolator_model::IsolatorConfig;
 
     fn t3(kind: ModelKind) -> (Vec<Variable>, Table3) {

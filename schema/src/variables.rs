@@ -9,12 +9,12 @@
 //!
 //! [`Dynamics`]: isolator_model::dynamics::Dynamics
 
+use isolator_model::Error;
 use isolator_model::config::{
     DampingModel, Excitation, FoundationConfig, FoundationKind, IsolatorConfig, JointMasses, LimbConfig, PlateConfig,
     SourceConfig,
 };
 use isolator_model::dynamics::layout;
-use isolator_model::Error;
 use nalgebra::Vector3;
 
 /// The model identifier of the whole system (the default build).
@@ -417,10 +417,12 @@ impl Params {
                 Some(p.clone())
             }
             FoundationKind::Rigid => None,
-            FoundationKind::Tabulated { .. } => return Err(Error::field(
-                "foundation.kind",
-                "a tabulated foundation has no time-domain realisation; the FMU needs \"clamped-plate\" or \"rigid\"",
-            )),
+            FoundationKind::Tabulated { .. } => {
+                return Err(Error::field(
+                    "foundation.kind",
+                    "a tabulated foundation has no time-domain realisation; the FMU needs \"clamped-plate\" or \"rigid\"",
+                ));
+            }
         };
         for (i, l) in cfg.limbs.iter().enumerate() {
             if l.mass > 0.0 {

@@ -5,7 +5,7 @@
 //! hold fmi2SetRealInputDerivatives), fmi2DoStep, fmi2GetReal of its
 //! outputs, and the feedthrough update of the mount at the new point.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{Criterion, criterion_group, criterion_main};
 use fmi_harness::cosim::{Coupling, Hold, Master, Ssp};
 use fmi_harness::{built, scratch_dir};
 

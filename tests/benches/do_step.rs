@@ -15,8 +15,8 @@
 //! * `instantiate_to_first_step` — instantiate, initialize (model assembly),
 //!   the first step, free.
 
-use criterion::{criterion_group, criterion_main, Criterion};
-use fmi_harness::{load_default, Instance, OK};
+use criterion::{Criterion, criterion_group, criterion_main};
+use fmi_harness::{Instance, OK, load_default};
 use std::hint::black_box;
 
 fn excited(i: &Instance) {

@@ -18,7 +18,7 @@
 //!   components with direct feedthrough (from their ModelStructure) get the
 //!   current inputs again and are read after the others.
 
-use crate::{unpack, Fmu, Instance, Scratch, OK};
+use crate::{Fmu, Instance, OK, Scratch, unpack};
 use quick_xml::events::Event;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;

@@ -6,9 +6,9 @@
 
 #![allow(non_snake_case, missing_docs)]
 
-use crate::{unpack, LogMessage, Scratch, ERROR, EXTENSION};
+use crate::{ERROR, EXTENSION, LogMessage, Scratch, unpack};
 use quick_xml::events::Event;
-use std::ffi::{c_char, c_void, CStr, CString};
+use std::ffi::{CStr, CString, c_char, c_void};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -111,10 +111,8 @@ impl Md3 {
                     };
                     if name == "ModelVariables" {
                         in_vars = false;
-                    } else if in_vars {
-                        if let Some(v) = current.take() {
-                            md.vars.push(v);
-                        }
+                    } else if in_vars && let Some(v) = current.take() {
+                        md.vars.push(v);
                     }
                     (None, false)
                 }
@@ -263,16 +261,18 @@ pub struct Functions3 {
 }
 
 unsafe fn symbol<T: Copy>(lib: &libloading::Library, name: &str) -> Result<T, String> {
-    let mut c = name.as_bytes().to_vec();
-    c.push(0);
-    let s: libloading::Symbol<T> = lib
-        .get(c.as_slice())
-        .map_err(|e| format!("{name} is not exported: {e}"))?;
-    Ok(*s)
+    unsafe {
+        let mut c = name.as_bytes().to_vec();
+        c.push(0);
+        let s: libloading::Symbol<T> = lib
+            .get(c.as_slice())
+            .map_err(|e| format!("{name} is not exported: {e}"))?;
+        Ok(*s)
+    }
 }
 
 macro_rules! resolve3 {
-    ($lib:expr, $($name:ident),* $(,)?) => {
+    ($lib:expr_2021, $($name:ident),* $(,)?) => {
         Functions3 { $($name: symbol(&$lib, stringify!($name))?),* }
     };
 }
@@ -291,23 +291,25 @@ unsafe impl Sync for Fmu3 {}
 unsafe impl Send for Fmu3 {}
 
 unsafe extern "C" fn log3(env: *mut c_void, status: i32, category: Str, message: Str) {
-    if env.is_null() {
-        return;
-    }
-    let log = &*(env as *const Mutex<Vec<LogMessage>>);
-    let text = |p: Str| {
-        if p.is_null() {
-            String::new()
-        } else {
-            CStr::from_ptr(p).to_string_lossy().into_owned()
+    unsafe {
+        if env.is_null() {
+            return;
         }
-    };
-    if let Ok(mut l) = log.lock() {
-        l.push(LogMessage {
-            status,
-            category: text(category),
-            message: text(message),
-        });
+        let log = &*(env as *const Mutex<Vec<LogMessage>>);
+        let text = |p: Str| {
+            if p.is_null() {
+                String::new()
+            } else {
+                CStr::from_ptr(p).to_string_lossy().into_owned()
+            }
+        };
+        if let Ok(mut l) = log.lock() {
+            l.push(LogMessage {
+                status,
+                category: text(category),
+                message: text(message),
+            });
+        }
     }
 }
 

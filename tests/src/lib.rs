@@ -7,7 +7,7 @@
 
 use serde::Deserialize;
 use std::collections::HashMap;
-use std::ffi::{c_char, c_void, CStr, CString};
+use std::ffi::{CStr, CString, c_char, c_void};
 use std::io::Read;
 use std::path::{Component as PathPart, Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -546,16 +546,18 @@ pub struct EventInfo {
 
 /// One exported function of `lib`, typed by the caller.
 unsafe fn symbol<T: Copy>(lib: &libloading::Library, name: &str) -> Result<T, String> {
-    let mut c = name.as_bytes().to_vec();
-    c.push(0);
-    let s: libloading::Symbol<T> = lib
-        .get(c.as_slice())
-        .map_err(|e| format!("{name} is not exported: {e}"))?;
-    Ok(*s)
+    unsafe {
+        let mut c = name.as_bytes().to_vec();
+        c.push(0);
+        let s: libloading::Symbol<T> = lib
+            .get(c.as_slice())
+            .map_err(|e| format!("{name} is not exported: {e}"))?;
+        Ok(*s)
+    }
 }
 
 macro_rules! resolve {
-    ($lib:expr, $($name:ident),* $(,)?) => {
+    ($lib:expr_2021, $($name:ident),* $(,)?) => {
         Functions { $($name: symbol(&$lib, stringify!($name))?),* }
     };
 }
@@ -598,25 +600,27 @@ type Log = Arc<Mutex<Vec<LogMessage>>>;
 /// the first four in rcx … r9 and the last two in the same stack slots.
 /// The C importer test (tests/c/importer.c) has a genuinely variadic one.
 unsafe extern "C" fn logger(env: *mut c_void, _name: Str, status: i32, category: Str, format: Str, arg: Str) {
-    if env.is_null() {
-        return;
-    }
-    let log = &*(env as *const Mutex<Vec<LogMessage>>);
-    let text = |p: Str| {
-        if p.is_null() {
-            String::new()
-        } else {
-            CStr::from_ptr(p).to_string_lossy().into_owned()
+    unsafe {
+        if env.is_null() {
+            return;
         }
-    };
-    let fmt = text(format);
-    let message = if fmt == "%s" { text(arg) } else { fmt };
-    if let Ok(mut l) = log.lock() {
-        l.push(LogMessage {
-            status,
-            category: text(category),
-            message,
-        });
+        let log = &*(env as *const Mutex<Vec<LogMessage>>);
+        let text = |p: Str| {
+            if p.is_null() {
+                String::new()
+            } else {
+                CStr::from_ptr(p).to_string_lossy().into_owned()
+            }
+        };
+        let fmt = text(format);
+        let message = if fmt == "%s" { text(arg) } else { fmt };
+        if let Ok(mut l) = log.lock() {
+            l.push(LogMessage {
+                status,
+                category: text(category),
+                message,
+            });
+        }
     }
 }
 
@@ -991,11 +995,7 @@ impl Instance<'_> {
         let st = unsafe {
             (self.fmu.fns.fmi2DeSerializeFMUstate)(self.c, bytes.as_ptr() as *const c_char, bytes.len(), &mut s)
         };
-        if st == OK {
-            Ok(FmuState(s))
-        } else {
-            Err(st)
-        }
+        if st == OK { Ok(FmuState(s)) } else { Err(st) }
     }
 }
 

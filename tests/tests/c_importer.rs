@@ -8,7 +8,7 @@
 //! variadic logger.
 
 use fmi_harness::load_default;
-use isolator_model::{IsolatorConfig, Model, C64};
+use isolator_model::{C64, IsolatorConfig, Model};
 use nalgebra::Vector6;
 use std::f64::consts::PI;
 use std::process::Command;

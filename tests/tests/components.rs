@@ -7,8 +7,8 @@
 
 use fmi_harness::*;
 use isolator_fmu::instance::guid_of;
-use isolator_fmu::variables::{table_for, ModelKind};
-use isolator_model::{IsolatorConfig, Model, C64};
+use isolator_fmu::variables::{ModelKind, table_for};
+use isolator_model::{C64, IsolatorConfig, Model};
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
@@ -224,12 +224,14 @@ fn lifecycle_and_bad_input_of_each_component() {
         assert!(i.get_real(&[output.as_str()])[0].is_finite());
         assert_eq!(i.terminate(), OK);
         // a wrong GUID and an unknown fmuType are refused
-        assert!(fmu
-            .instantiate_with("x", "{nope}", 1, Some(&fmu.resource_uri()))
-            .is_err());
-        assert!(fmu
-            .instantiate_with("x", &fmu.md.guid.clone(), 2, Some(&fmu.resource_uri()))
-            .is_err());
+        assert!(
+            fmu.instantiate_with("x", "{nope}", 1, Some(&fmu.resource_uri()))
+                .is_err()
+        );
+        assert!(
+            fmu.instantiate_with("x", &fmu.md.guid.clone(), 2, Some(&fmu.resource_uri()))
+                .is_err()
+        );
     }
 }
 

@@ -9,9 +9,9 @@
 
 use fmi_harness::fmi3::*;
 use fmi_harness::*;
-use fmu_schema::fmi3::{table3, Role, Table3};
-use fmu_schema::variables::{table_for, Causality, ModelKind, Variable};
-use isolator_model::{IsolatorConfig, Model, C64};
+use fmu_schema::fmi3::{Role, Table3, table3};
+use fmu_schema::variables::{Causality, ModelKind, Variable, table_for};
+use isolator_model::{C64, IsolatorConfig, Model};
 use nalgebra::Vector6;
 use std::f64::consts::PI;
 

@@ -7,7 +7,7 @@
 //! pointer is refused, a larger serialization buffer is accepted.
 
 use fmi_harness::*;
-use isolator_model::{IsolatorConfig, Model, C64};
+use isolator_model::{C64, IsolatorConfig, Model};
 use nalgebra::Vector6;
 use std::f64::consts::PI;
 

@@ -3,7 +3,7 @@
 //! against the variable table.
 
 use fmi_harness::*;
-use isolator_fmu::variables::{table_for, Causality, Kind, ModelKind, Start};
+use isolator_fmu::variables::{Causality, Kind, ModelKind, Start, table_for};
 use isolator_model::IsolatorConfig;
 use std::ptr::null_mut;
 
@@ -369,9 +369,11 @@ fn the_model_description_matches_the_variable_table() {
         assert!(cats.contains(&c), "{c}");
     }
     // the archive's documentation and resources
-    assert!(std::fs::read_to_string(fmu.dir.join("documentation/index.html"))
-        .unwrap()
-        .contains("limb[1].f"));
+    assert!(
+        std::fs::read_to_string(fmu.dir.join("documentation/index.html"))
+            .unwrap()
+            .contains("limb[1].f")
+    );
     assert!(IsolatorConfig::from_file(&fmu.dir.join("resources/config.toml")).is_ok());
 }
 

@@ -5,9 +5,9 @@
 //! directional derivatives against central differences, and the model
 //! structure against the Jacobian.
 
-use fmi_harness::integrate::{derivative_vrs, jacobian, Gauss2};
+use fmi_harness::integrate::{Gauss2, derivative_vrs, jacobian};
 use fmi_harness::*;
-use isolator_model::{IsolatorConfig, Model, C64};
+use isolator_model::{C64, IsolatorConfig, Model};
 use nalgebra::Vector6;
 use std::f64::consts::PI;
 

@@ -7,7 +7,7 @@ mod common;
 
 use common::Exact;
 use fmi_harness::*;
-use isolator_model::{IsolatorConfig, Model, C64};
+use isolator_model::{C64, IsolatorConfig, Model};
 use nalgebra::{DVector, Vector6};
 use std::f64::consts::PI;
 

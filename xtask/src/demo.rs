@@ -3,7 +3,7 @@
 //! and through the mobility model, side by side.
 
 use fmi_harness::{Fmu, OK};
-use isolator_model::{IsolatorConfig, Model, C64};
+use isolator_model::{C64, IsolatorConfig, Model};
 use nalgebra::Vector6;
 use std::f64::consts::PI;
 use std::fmt::Write as _;
@@ -82,7 +82,10 @@ pub fn compare(fmu_path: &Path, config: Option<&Path>, out: &Path) -> Result<(),
         last = y;
     }
     let rot = C64::from_polar(1.0, 2.0 * PI * f0 * t);
-    println!("{} at {f0} Hz, F_S = {a:?}, steady start; values at t = {t:.6} s (10 periods, {steps_per_period} steps per period):\n", cfg.name);
+    println!(
+        "{} at {f0} Hz, F_S = {a:?}, steady start; values at t = {t:.6} s (10 periods, {steps_per_period} steps per period):\n",
+        cfg.name
+    );
     println!(
         "  {:<12} {:>16} {:>16} {:>10}",
         "output", "FMU", "mobility model", "rel. diff"

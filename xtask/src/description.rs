@@ -6,10 +6,10 @@
 
 use fmu_schema::api::LOG_CATEGORIES;
 use fmu_schema::variables::{
-    assemble, Causality, Kind, ModelKind, Params, Range, Slot, Start, Variability, Variable, DISPLAY_UNITS, UNITS,
+    Causality, DISPLAY_UNITS, Kind, ModelKind, Params, Range, Slot, Start, UNITS, Variability, Variable, assemble,
 };
-use quick_xml::events::{BytesEnd, BytesStart, Event};
 use quick_xml::Writer;
+use quick_xml::events::{BytesEnd, BytesStart, Event};
 
 /// What the whole-system FMU is, in one sentence (modelDescription's description).
 pub const DESCRIPTION: &str = "Weakly coupled parallel multi-DIM isolator: a rigid cylindrical source on six \
@@ -409,9 +409,15 @@ carry mass — every joint needs a positive mass while the residual flexibility 
 /// What each FMI 2.0 platform folder holds, for the documentation.
 fn platform_text(folder: &str) -> &'static str {
     match folder {
-        "linux64" | "x86_64-linux" => "x86-64 Linux with any glibc at least as new as the newest symbol version the binary needs",
-        "win64" | "x86_64-windows" => "x86-64 Windows 10 and later (only DLLs that ship with Windows; no runtime DLLs beside it)",
-        "darwin64" | "x86_64-darwin" | "aarch64-darwin" => "macOS 11 and later (a universal binary: Intel and Apple silicon); built and checked (architectures, exports, imports from libSystem only) but not run by the project's tests",
+        "linux64" | "x86_64-linux" => {
+            "x86-64 Linux with any glibc at least as new as the newest symbol version the binary needs"
+        }
+        "win64" | "x86_64-windows" => {
+            "x86-64 Windows 10 and later (only DLLs that ship with Windows; no runtime DLLs beside it)"
+        }
+        "darwin64" | "x86_64-darwin" | "aarch64-darwin" => {
+            "macOS 11 and later (a universal binary: Intel and Apple silicon); built and checked (architectures, exports, imports from libSystem only) but not run by the project's tests"
+        }
         _ => "",
     }
 }

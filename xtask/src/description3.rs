@@ -7,8 +7,8 @@
 use crate::description::{
     attributes, bounds, description_of, escape_attr, fragment, log_categories, structure, unit_definitions_of,
 };
-use fmu_schema::fmi3::{rate_unit, start_text, table3, type_name, Role, Table3, Var3};
-use fmu_schema::variables::{Causality, ModelKind, Params, Variable, DISPLAY_UNITS};
+use fmu_schema::fmi3::{Role, Table3, Var3, rate_unit, start_text, table3, type_name};
+use fmu_schema::variables::{Causality, DISPLAY_UNITS, ModelKind, Params, Variable};
 use quick_xml::events::{BytesEnd, BytesStart, Event};
 
 /// The unit of FMI 3.0 variable `v`.

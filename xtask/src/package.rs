@@ -14,7 +14,7 @@ use crate::ssp;
 use fmi_harness::binaries;
 use fmu_schema::api::{EXPORTED, EXPORTED3};
 use fmu_schema::guid::guid_of;
-use fmu_schema::variables::{table_with, ModelKind, EXCITED_CONTENT, EXCITED_RESOURCE};
+use fmu_schema::variables::{EXCITED_CONTENT, EXCITED_RESOURCE, ModelKind, table_with};
 use isolator_model::IsolatorConfig;
 use std::path::{Path, PathBuf};
 use std::process::Command;

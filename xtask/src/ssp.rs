@@ -11,7 +11,7 @@
 //! `resources/defaults.toml`.
 
 use crate::archive::zip_bytes;
-use fmu_schema::variables::{table_with, Causality, Kind, ModelKind, Slot, Start, Variable, UNITS};
+use fmu_schema::variables::{Causality, Kind, ModelKind, Slot, Start, UNITS, Variable, table_with};
 use isolator_model::IsolatorConfig;
 use quick_xml::escape::escape;
 
@@ -284,7 +284,7 @@ pub fn system_outputs3() -> Vec<Output3> {
 /// source is the variant whose defaults carry the config's excitation
 /// (resources/defaults.toml), so the system needs no parameter set.
 pub fn archive3(config: &IsolatorConfig, archives: &[(ModelKind, Vec<u8>)], date: &str) -> Result<Vec<u8>, String> {
-    use fmu_schema::fmi3::{table3, Role};
+    use fmu_schema::fmi3::{Role, table3};
     let mut comps = Vec::new();
     for (name, kind) in COMPONENTS {
         let (_, rows) = table_with(kind, config, kind == ModelKind::RigidSource).map_err(|e| e.to_string())?;

@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use isolator_model::config::{FoundationKind, JointMasses, PlateConfig};
-use isolator_model::{IsolatorConfig, C64};
+use isolator_model::{C64, IsolatorConfig};
 use nalgebra::{Vector3, Vector6};
 
 pub fn paper() -> IsolatorConfig {
