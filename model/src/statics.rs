@@ -33,6 +33,17 @@ pub struct StaticState {
 }
 
 /// The static state of `model` under the source's weight on a rigid base.
+///
+/// ```
+/// use isolator_model::{statics::static_state, IsolatorConfig, Model};
+///
+/// let st = static_state(&Model::new(&IsolatorConfig::paper())?);
+/// // the axial forces carry the weight: G f = W (Eq. 11)
+/// assert!(st.axial.iter().all(|&f| f < 0.0), "all limbs in compression");
+/// // the paper's soft limbs: strained by a third, unstable with the preload
+/// assert!(st.strain.iter().any(|e| e.abs() > 0.3) && !st.stable);
+/// # Ok::<(), isolator_model::Error>(())
+/// ```
 pub fn static_state(model: &Model) -> StaticState {
     let (g, s) = (&model.geometry, &model.source);
     let weight = Vector6::new(0.0, 0.0, s.mass * crate::config::STANDARD_GRAVITY, 0.0, 0.0, 0.0);

@@ -110,6 +110,20 @@ pub fn frequencies(from: f64, to: f64, points: usize, log: bool) -> Result<Vec<f
 
 /// Fills `out[k]` with the response at `freqs[k]` to the source wrench
 /// `force`. Allocation-free; stops at the first error.
+///
+/// ```
+/// use isolator_model::sweep::{frequencies, sweep_into, SweepPoint};
+/// use isolator_model::{IsolatorConfig, Model, C64};
+/// use nalgebra::Vector6;
+///
+/// let model = Model::new(&IsolatorConfig::paper())?;
+/// let freqs = frequencies(0.5, 200.0, 400, true)?;
+/// let mut out = vec![SweepPoint::default(); freqs.len()];
+/// sweep_into(&model, &Vector6::from_element(C64::new(1.0, 0.0)), &freqs, &mut out)?;
+/// // T_P = P_out / P_in (Fig. 8) at every point
+/// assert!(out.iter().all(|p| (p.transmissibility - p.power_out / p.power_in).abs() <= 1e-12));
+/// # Ok::<(), isolator_model::Error>(())
+/// ```
 pub fn sweep_into(model: &Model, force: &Vector6<C64>, freqs: &[f64], out: &mut [SweepPoint]) -> Result<(), Error> {
     assert_eq!(freqs.len(), out.len(), "one output slot per frequency");
     for (f, slot) in freqs.iter().zip(out.iter_mut()) {

@@ -209,6 +209,22 @@ pub struct Model {
 impl Model {
     /// Assembles the model: G and the axial force solution, the source's
     /// mass properties, the joint masses, the plate modes and R.
+    ///
+    /// The paper's 120 Hz case (Fx = Fz = 1 N, My = 1 N·m at the centre of
+    /// mass), its power balance and transmissibility (Eq. 38–39, Fig. 8):
+    ///
+    /// ```
+    /// use isolator_model::{IsolatorConfig, Model, C64};
+    /// use nalgebra::Vector6;
+    ///
+    /// let model = Model::new(&IsolatorConfig::paper())?;
+    /// let force = Vector6::from_fn(|k, _| C64::new([1.0, 0.0, 1.0, 0.0, 1.0, 0.0][k], 0.0));
+    /// let r = model.solve(120.0, &force)?;
+    /// // what goes in is dissipated in the limbs or goes into the plate
+    /// assert!((r.power_in - r.power_out - r.power_dissipated).abs() < 1e-9 * r.power_in);
+    /// assert!((r.transmissibility_db() + 35.7).abs() < 0.05);
+    /// # Ok::<(), isolator_model::Error>(())
+    /// ```
     pub fn new(config: &IsolatorConfig) -> Result<Self, Error> {
         config.validate()?;
         let top_joint = std::array::from_fn(|i| config.limbs[i].top_joint);

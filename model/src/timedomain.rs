@@ -1105,6 +1105,29 @@ pub struct Stepper {
 impl Stepper {
     /// Starts at time `t0` with held input `u`: at rest at the unloaded
     /// equilibrium, or (`steady`) on the excitation's periodic steady state.
+    ///
+    /// The paper's 120 Hz case in the time domain, started on its steady
+    /// state: the exact steps stay on the mobility model's amplitudes.
+    ///
+    /// ```
+    /// use isolator_model::timedomain::{CosineExcitation, Stepper, TimeDomainModel};
+    /// use isolator_model::{IsolatorConfig, Model};
+    /// use std::sync::Arc;
+    ///
+    /// let model = Model::new(&IsolatorConfig::paper())?;
+    /// let a = [1.0, 0.0, 1.0, 0.0, 1.0, 0.0];
+    /// let exc = CosineExcitation { frequency_hz: 120.0, amplitude: a };
+    /// let td = Arc::new(TimeDomainModel::new(&model, Some(exc))?);
+    /// let mut s = Stepper::new(td, 0.0, [0.0; 6], true);
+    /// for _ in 0..250 {
+    ///     s.step(1.0 / (120.0 * 25.0)); // ten whole periods
+    /// }
+    /// // over whole periods the mean input power is the harmonic P_in (Eq. 38)
+    /// let r = model.solve(120.0, &nalgebra::Vector6::from_fn(|k, _| isolator_model::C64::new(a[k], 0.0)))?;
+    /// let t = s.time();
+    /// assert!((s.outputs().energy_in / t - r.power_in).abs() < 1e-6 * r.power_in);
+    /// # Ok::<(), isolator_model::Error>(())
+    /// ```
     pub fn new(model: std::sync::Arc<TimeDomainModel>, t0: f64, u: [f64; 6], steady: bool) -> Self {
         let n = model.n;
         let mut w = DVector::<f64>::zeros(n);
