@@ -77,8 +77,9 @@ struct PresetArgs {
 
 #[derive(Args)]
 struct StatespaceArgs {
-    /// Output file (JSON).
-    #[arg(long, value_name = "FILE.json")]
+    /// Output file: JSON, or a Modelica class if it ends in .mo (named after
+    /// the file, using Modelica.Blocks.Continuous.StateSpace).
+    #[arg(long, value_name = "FILE.json|FILE.mo")]
     out: PathBuf,
 }
 
@@ -381,6 +382,90 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
 use isolator_model::{TWIST, WRENCH};
 const TWIST_UNIT: [&str; 6] = ["m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"];
 
+/// The state-space model as a Modelica class named after the file
+/// (`Modelica.Blocks.Interfaces.MIMO` with u[12], y[24] around a
+/// `Modelica.Blocks.Continuous.StateSpace`), the names of its states, inputs
+/// and outputs in comments; numbers in their shortest exact form.
+#[allow(clippy::too_many_arguments)]
+fn modelica_statespace(
+    model: &Model,
+    path: &Path,
+    a: &nalgebra::DMatrix<f64>,
+    b: &nalgebra::DMatrix<f64>,
+    c: &nalgebra::DMatrix<f64>,
+    d: &nalgebra::DMatrix<f64>,
+    states: &[String],
+    inputs: &[String],
+    outputs: &[String],
+) -> Result<String, Error> {
+    use std::fmt::Write as _;
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("Isolator");
+    let ok = !stem.is_empty()
+        && stem.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && stem.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if !ok {
+        return Err(Error::field(
+            "--out",
+            format!(
+                "a Modelica file is named after its class: \"{stem}\" is not a Modelica identifier \
+                 (letters, digits and _, not starting with a digit), e.g. Isolator.mo"
+            ),
+        ));
+    }
+    let matrix = |m: &nalgebra::DMatrix<f64>| -> String {
+        let mut t = String::from("[");
+        for r in 0..m.nrows() {
+            if r > 0 {
+                t.push_str(";\n    ");
+            }
+            for col in 0..m.ncols() {
+                if col > 0 {
+                    t.push_str(", ");
+                }
+                let _ = write!(t, "{:e}", m[(r, col)]);
+            }
+        }
+        t.push(']');
+        t
+    };
+    let esc = |x: &str| x.replace('\\', "\\\\").replace('"', "\\\"");
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "model {stem} \"Linear state-space model of the isolator \\\"{}\\\" about its static equilibrium (isolator statespace): \
+         dx/dt = A x + B u, y = C x + D u; SI units, global axes z down, axial forces positive in tension\"",
+        esc(&model.config.name)
+    );
+    let _ = writeln!(
+        o,
+        "  extends Modelica.Blocks.Interfaces.MIMO(final nin = {}, final nout = {});",
+        b.ncols(),
+        c.nrows()
+    );
+    for (what, names) in [("u", inputs), ("y", outputs), ("x", states)] {
+        for (k, n) in names.iter().enumerate() {
+            let _ = writeln!(o, "  // {what}[{}]: {n}", k + 1);
+        }
+    }
+    for (name, m) in [("A", a), ("B", b), ("C", c), ("D", d)] {
+        let _ = writeln!(
+            o,
+            "  parameter Real {name}[{}, {}] = {};",
+            m.nrows(),
+            m.ncols(),
+            matrix(m)
+        );
+    }
+    let _ = writeln!(
+        o,
+        "  Modelica.Blocks.Continuous.StateSpace stateSpace(final A = A, final B = B, final C = C, final D = D, \
+         initType = Modelica.Blocks.Types.Init.InitialState);"
+    );
+    o.push_str("equation\n  connect(u, stateSpace.u);\n  connect(stateSpace.y, y);\n");
+    let _ = writeln!(o, "end {stem};");
+    Ok(o)
+}
+
 /// `isolator statespace`: A, B, C, D of the realisation (docs/model.md §5)
 /// and the names of its states, inputs and outputs, as JSON.
 fn statespace(model: &Model, a: &StatespaceArgs) -> Result<(), Error> {
@@ -435,7 +520,12 @@ fn statespace(model: &Model, a: &StatespaceArgs) -> Result<(), Error> {
         "C": rows(&c_y),
         "D": rows(&d_y),
     });
-    let text = serde_json::to_string_pretty(&doc).map_err(|e| Error::field("statespace", e.to_string()))?;
+    let modelica = a.out.extension().and_then(|e| e.to_str()) == Some("mo");
+    let text = if modelica {
+        modelica_statespace(model, &a.out, &real.A, &real.B, &c_y, &d_y, &states, &inputs, &outputs)?
+    } else {
+        serde_json::to_string_pretty(&doc).map_err(|e| Error::field("statespace", e.to_string()))?
+    };
     write_atomic(&a.out, text.as_bytes())?;
     println!(
         "wrote {}: {} states, {} inputs, {} outputs",

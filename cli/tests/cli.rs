@@ -959,3 +959,46 @@ fn the_n_per_mm_reading_is_flat_below_5_hz_small_strain_and_stable() {
         "T_P ranges below 5 Hz: {ranges:?} dB"
     );
 }
+
+/// `statespace --out F.mo`: a Modelica class named after the file around
+/// Modelica.Blocks.Continuous.StateSpace, whose A, B, C, D read back to the
+/// JSON export's numbers exactly; a file name that is no Modelica
+/// identifier is refused, naming --out.
+#[test]
+fn statespace_as_modelica_holds_the_same_matrices() {
+    let dir = scratch("modelica");
+    let (json, mo) = (dir.join("ss.json"), dir.join("PaperIsolator.mo"));
+    for p in [&json, &mo] {
+        let out = isolator(&["statespace", "--out", p.to_str().unwrap()]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let text = std::fs::read_to_string(&mo).unwrap();
+    assert!(text.starts_with("model PaperIsolator \"") && text.trim_end().ends_with("end PaperIsolator;"));
+    assert!(text.contains("extends Modelica.Blocks.Interfaces.MIMO(final nin = 12, final nout = 24);"));
+    assert!(text.contains("Modelica.Blocks.Continuous.StateSpace stateSpace(final A = A"));
+    let n = j["states"].as_array().unwrap().len();
+    assert_eq!(text.matches("\n  // x[").count(), n);
+    for (name, rows) in [("A", n), ("B", n), ("C", 24), ("D", 24)] {
+        let head = format!("parameter Real {name}[");
+        let start = text.find(&head).unwrap_or_else(|| panic!("no {name}"));
+        let body = &text[start..];
+        let (open, close) = (body.find("= [").unwrap() + 3, body.find("];").unwrap());
+        let parsed: Vec<Vec<f64>> = body[open..close]
+            .split(';')
+            .map(|r| r.split(',').map(|x| x.trim().parse::<f64>().unwrap()).collect())
+            .collect();
+        let want: Vec<Vec<f64>> = serde_json::from_value(j[name].clone()).unwrap();
+        assert_eq!(parsed.len(), rows, "{name}");
+        // to the last bit but one: serde_json's default float parser may
+        // round the JSON's shortest digits one ulp away
+        for (r, (a, b)) in parsed.iter().zip(&want).enumerate() {
+            assert_eq!(a.len(), b.len(), "{name} row {r}");
+            for (x, y) in a.iter().zip(b) {
+                assert!((x - y).abs() <= 2.0 * f64::EPSILON * y.abs(), "{name}[{r}]: {x} vs {y}");
+            }
+        }
+    }
+    let out = isolator(&["statespace", "--out", dir.join("my-isolator.mo").to_str().unwrap()]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--out"));
+}
