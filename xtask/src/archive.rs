@@ -23,10 +23,8 @@ pub fn zip_bytes(entries: &[(String, &[u8], u32)]) -> Result<Vec<u8>, String> {
     Ok(buf.into_inner())
 }
 
-/// Writes `bytes` to `path` through a temporary file (never half-written).
+/// Writes `bytes` to `path` through a temporary file (never half-written):
+/// the project's one atomic writer, the `isolator` command's.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))
+    isolator_cli::write_atomic(path, bytes).map_err(|e| e.to_string())
 }

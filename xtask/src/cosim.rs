@@ -9,9 +9,7 @@ use fmi_harness::{Fmu, Scratch};
 use std::fmt::Write as _;
 use std::path::Path;
 
-#[path = "../../cli/src/svg.rs"]
-#[allow(dead_code)]
-mod svg;
+use isolator_cli::svg;
 
 /// Communication steps, s.
 pub const STEPS: [f64; 4] = [1e-3, 1e-4, 1e-5, 1e-6];
@@ -111,7 +109,7 @@ pub fn table(dir: &Path, out: &Path) -> Result<(), String> {
         series,
         note: Some("last 2 periods of 2 s".into()),
     };
-    std::fs::write(out.join("convergence.svg"), chart.render()).map_err(|e| e.to_string())?;
+    isolator_cli::write_atomic(&out.join("convergence.svg"), chart.render().as_bytes()).map_err(|e| e.to_string())?;
     println!(
         "\norder: observed between successive steps, of the largest error; table and figure in {}",
         out.strip_prefix(dir.parent().and_then(|p| p.parent()).unwrap_or(dir))
