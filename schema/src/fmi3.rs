@@ -1,4 +1,4 @@
-//! The FMI 3.0 view of a variable table (docs/fmus.md §7): the same rows,
+//! The FMI 3.0 view of a variable table (docs/fmus.md §6): the same rows,
 //! grouped into array variables where a quantity is a vector, plus the
 //! independent variable `time` and one input-derivative variable per
 //! input (FMI 3.0 has no `fmi2SetRealInputDerivatives`: the derivative of
