@@ -151,25 +151,19 @@ pub fn geometry_svg(model: &Model) -> String {
                 i + 1
             );
         }
-        for (i, p) in g.bottom.iter().enumerate() {
-            let (x, y) = view.at(p);
-            let _ = writeln!(
-                o,
-                r#"<circle cx="{x:.1}" cy="{y:.1}" r="4.5" fill="{BOTTOM}"/><text x="{:.1}" y="{:.1}" fill="{BOTTOM}" font-size="12">A{}</text>"#,
-                x + 6.0,
-                y + 14.0,
-                i + 1
-            );
-        }
-        for (j, p) in g.top.iter().enumerate() {
-            let (x, y) = view.at(p);
-            let _ = writeln!(
-                o,
-                r#"<circle cx="{x:.1}" cy="{y:.1}" r="4.5" fill="{TOP}"/><text x="{:.1}" y="{:.1}" fill="{TOP}" font-size="12">B{}</text>"#,
-                x + 6.0,
-                y - 6.0,
-                j + 1
-            );
+        // the joints: bottom ones labelled below, top ones above
+        let joints = [(&g.bottom[..], BOTTOM, "A", 14.0), (&g.top[..], TOP, "B", -6.0)];
+        for (points, color, prefix, dy) in joints {
+            for (i, p) in points.iter().enumerate() {
+                let (x, y) = view.at(p);
+                let _ = writeln!(
+                    o,
+                    r#"<circle cx="{x:.1}" cy="{y:.1}" r="4.5" fill="{color}"/><text x="{:.1}" y="{:.1}" fill="{color}" font-size="12">{prefix}{}</text>"#,
+                    x + 6.0,
+                    y + dy,
+                    i + 1
+                );
+            }
         }
         let (x, y) = view.at(&c);
         let _ = writeln!(

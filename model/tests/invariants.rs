@@ -7,7 +7,6 @@ use common::*;
 use isolator_model::config::{DampingModel, JointMasses};
 use isolator_model::geometry::wrench_about_origin;
 use isolator_model::plate::{ClampedPlate, lowest_modes, static_green};
-use isolator_model::statespace::{Realisation, response_vector};
 use isolator_model::system::Foundation;
 use isolator_model::{C64, Model};
 use nalgebra::{Vector3, Vector6};
@@ -354,25 +353,7 @@ fn time_domain_realisation_has_the_frequency_response_of_section_4() {
         ("rigid", rigid(paper())),
     ];
     for (name, cfg) in cases {
-        let model = Model::new(&cfg).unwrap();
-        let real = Realisation::new(&model).unwrap();
-        for f in BAND {
-            let r = model.solve(f, &general_force()).unwrap();
-            let y = response_vector(&real, f, &general_force()).unwrap();
-            let part = |k: usize| Vector6::from_fn(|i, _| y[6 * k + i]);
-            for (what, a, b) in [
-                ("v_S", part(0), r.source_velocity),
-                ("f", part(1), r.axial_force),
-                ("v_C", part(2), r.joint_velocity),
-                ("F_C", part(3), r.joint_force),
-            ] {
-                if b.norm() == 0.0 {
-                    assert!(a.norm() < 1e-15, "{name}: {what} at {f} Hz should vanish");
-                    continue;
-                }
-                assert!(rel(&a, &b) < 1e-9, "{name}: {what} at {f} Hz: {}", rel(&a, &b));
-            }
-        }
+        assert_realisation_matches_the_mobility_model(&Model::new(&cfg).unwrap(), &BAND, name);
     }
 }
 

@@ -204,7 +204,7 @@ impl IsolatorConfigExt for isolator_model::IsolatorConfig {
 /// plate and on a rigid base), read with N/mm it is stable.
 #[test]
 fn the_realisation_with_the_preload_matches_the_mobility_model_and_its_stability() {
-    use isolator_model::statespace::{Realisation, response_vector};
+    use isolator_model::statespace::Realisation;
     let mut rigid = with_preload(paper());
     rigid.foundation.kind = isolator_model::config::FoundationKind::Rigid;
     let mut stiff = with_preload(paper());
@@ -214,24 +214,8 @@ fn the_realisation_with_the_preload_matches_the_mobility_model_and_its_stability
     }
     for (cfg, stable) in [(with_preload(paper()), false), (rigid, false), (stiff, true)] {
         let model = Model::new(&cfg).unwrap();
+        assert_realisation_matches_the_mobility_model(&model, &[0.3, 2.0, 15.0, 42.0, 120.0, 199.0], "preload");
         let real = Realisation::new(&model).unwrap();
-        for f in [0.3, 2.0, 15.0, 42.0, 120.0, 199.0] {
-            let r = model.solve(f, &general_force()).unwrap();
-            let y = response_vector(&real, f, &general_force()).unwrap();
-            let part = |k: usize| nalgebra::Vector6::from_fn(|i, _| y[6 * k + i]);
-            for (what, a, b) in [
-                ("v_S", part(0), r.source_velocity),
-                ("f", part(1), r.axial_force),
-                ("v_C", part(2), r.joint_velocity),
-                ("F_C", part(3), r.joint_force),
-            ] {
-                if b.norm() == 0.0 {
-                    assert!(a.norm() < 1e-15, "{what} at {f} Hz should vanish");
-                    continue;
-                }
-                assert!(rel(&a, &b) < 1e-9, "{what} at {f} Hz: {:e}", rel(&a, &b));
-            }
-        }
         let poles = real.poles().unwrap();
         let growing = poles.iter().filter(|p| p.s.re > 0.0).count();
         assert_eq!(growing == 0, stable, "poles with Re s > 0: {growing}");

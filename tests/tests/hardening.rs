@@ -340,14 +340,28 @@ fn a_symmetric_hexapod_set_through_the_parameters_runs_and_equals_the_mobility_m
             &Vector6::from_fn(|k, _| C64::new([1.0, 0.0, 1.0, 0.0, 1.0, 0.0][k], 0.0)),
         )
         .unwrap();
-    let names: Vec<String> = (1..=6)
-        .flat_map(|k| [format!("joint[{k}].v"), format!("limb[{k}].f")])
+    let worst = steady_deviation(
+        &i,
+        f0,
+        &[("joint[{k}].v", r.joint_velocity), ("limb[{k}].f", r.axial_force)],
+    );
+    assert!(worst < 1e-8, "{worst:e}");
+}
+
+/// Steps `i` 200 times by 0.1 ms from 0 and returns the largest deviation
+/// of the outputs named by each pattern (`{k}` = 1…6) from the steady state
+/// `Re(X e^{j2πf0 t})` of their amplitudes X, relative to each group's
+/// largest amplitude.
+fn steady_deviation(i: &Instance, f0: f64, groups: &[(&str, Vector6<C64>)]) -> f64 {
+    let names: Vec<String> = groups
+        .iter()
+        .flat_map(|(pattern, _)| (1..=6).map(move |k| pattern.replace("{k}", &k.to_string())))
         .collect();
     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-    let (sv, sf) = (
-        r.joint_velocity.iter().map(|z| z.norm()).fold(0.0, f64::max),
-        r.axial_force.iter().map(|z| z.norm()).fold(0.0, f64::max),
-    );
+    let scales: Vec<f64> = groups
+        .iter()
+        .map(|(_, x)| x.iter().map(|z| z.norm()).fold(0.0, f64::max))
+        .collect();
     let h = 1e-4;
     let mut worst: f64 = 0.0;
     for k in 0..=200 {
@@ -356,12 +370,13 @@ fn a_symmetric_hexapod_set_through_the_parameters_runs_and_equals_the_mobility_m
         }
         let y = i.get_real(&refs);
         let rot = C64::from_polar(1.0, 2.0 * PI * f0 * k as f64 * h);
-        for m in 0..6 {
-            worst = worst.max((y[2 * m] - (r.joint_velocity[m] * rot).re).abs() / sv);
-            worst = worst.max((y[2 * m + 1] - (r.axial_force[m] * rot).re).abs() / sf);
+        for (g, ((_, x), scale)) in groups.iter().zip(&scales).enumerate() {
+            for m in 0..6 {
+                worst = worst.max((y[6 * g + m] - (x[m] * rot).re).abs() / scale);
+            }
         }
     }
-    assert!(worst < 1e-8, "{worst:e}");
+    worst
 }
 
 #[test]
@@ -469,12 +484,7 @@ fn the_preload_stiffness_parameter_gives_the_mobility_models_steady_state() {
     };
     let force = Vector6::from_fn(|k, _| C64::new([1.0, 0.0, 1.0, 0.0, 1.0, 0.0][k], 0.0));
     let (r, p) = (model.solve(f0, &force).unwrap(), plain.solve(f0, &force).unwrap());
-    let names: Vec<String> = (1..=6)
-        .flat_map(|k| [format!("joint[{k}].v"), format!("joint[{k}].F")])
-        .collect();
-    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-    let scale = |v: &Vector6<C64>| v.iter().map(|z| z.norm()).fold(0.0, f64::max);
-    let (sv, sf) = (scale(&r.joint_velocity), scale(&r.joint_force));
+    let sf = r.joint_force.iter().map(|z| z.norm()).fold(0.0, f64::max);
     // the preload is visible in the joint forces at 120 Hz
     let shift = (r.joint_force - p.joint_force)
         .iter()
@@ -482,19 +492,11 @@ fn the_preload_stiffness_parameter_gives_the_mobility_models_steady_state() {
         .fold(0.0, f64::max)
         / sf;
     assert!(shift > 1e-5, "{shift:e}");
-    let h = 1e-4;
-    let mut worst: f64 = 0.0;
-    for k in 0..=200 {
-        if k > 0 {
-            assert_eq!(i.do_step((k - 1) as f64 * h, h), OK);
-        }
-        let y = i.get_real(&refs);
-        let rot = C64::from_polar(1.0, 2.0 * PI * f0 * k as f64 * h);
-        for m in 0..6 {
-            worst = worst.max((y[2 * m] - (r.joint_velocity[m] * rot).re).abs() / sv);
-            worst = worst.max((y[2 * m + 1] - (r.joint_force[m] * rot).re).abs() / sf);
-        }
-    }
+    let worst = steady_deviation(
+        &i,
+        f0,
+        &[("joint[{k}].v", r.joint_velocity), ("joint[{k}].F", r.joint_force)],
+    );
     assert!(
         worst < 1e-8 && worst < 1e-3 * shift,
         "{worst:e} (preload shift {shift:e})"

@@ -87,3 +87,29 @@ pub fn symmetric_hexapod(k: f64, c: f64) -> IsolatorConfig {
     }
     cfg
 }
+
+/// Asserts that the time-domain realisation of `model` has the mobility
+/// model's frequency response at each of `freqs` (v_S, f, v_C, F_C under
+/// [`general_force`], 1e-9 relative; an exactly zero amplitude must come
+/// out below 1e-15).
+pub fn assert_realisation_matches_the_mobility_model(model: &isolator_model::Model, freqs: &[f64], name: &str) {
+    use isolator_model::statespace::{Realisation, response_vector};
+    let real = Realisation::new(model).unwrap();
+    for &f in freqs {
+        let r = model.solve(f, &general_force()).unwrap();
+        let y = response_vector(&real, f, &general_force()).unwrap();
+        let part = |k: usize| Vector6::from_fn(|i, _| y[6 * k + i]);
+        for (what, a, b) in [
+            ("v_S", part(0), r.source_velocity),
+            ("f", part(1), r.axial_force),
+            ("v_C", part(2), r.joint_velocity),
+            ("F_C", part(3), r.joint_force),
+        ] {
+            if b.norm() == 0.0 {
+                assert!(a.norm() < 1e-15, "{name}: {what} at {f} Hz should vanish");
+                continue;
+            }
+            assert!(rel(&a, &b) < 1e-9, "{name}: {what} at {f} Hz: {:e}", rel(&a, &b));
+        }
+    }
+}
