@@ -16,10 +16,10 @@
 #![allow(non_snake_case)]
 
 use crate::error::Error;
+use crate::modal::{Block, advance, block_exponentials, block_solve, real_modal_form};
 use crate::portable;
 use crate::statespace::{PlateMatrices, plate_matrices};
 use crate::system::{Foundation, LimbModel, Model};
-use crate::timedomain::{Block, advance, block_exponentials, block_solve, real_modal_form};
 use nalgebra::{DMatrix, DVector, Vector3};
 
 /// The six limbs as a two-port between the top joints B1–B3 and the bottom

@@ -33,6 +33,7 @@ pub mod dynamics;
 pub mod error;
 pub mod experiment;
 pub mod geometry;
+pub(crate) mod modal;
 pub mod plate;
 pub mod portable;
 pub mod preload;

@@ -358,17 +358,17 @@ impl Realisation {
     /// grouped as the source's six DOFs at c, the plate's modal coordinates
     /// and the joints. Sorted by frequency; pairs once, as [`Self::poles`].
     pub fn mode_shapes(&self) -> Result<Vec<ModeShape>, Error> {
-        let (blocks, T, _) = crate::timedomain::real_modal_form(&self.A)?;
+        let (blocks, T, _) = crate::modal::real_modal_form(&self.A)?;
         let n = self.n_states();
         let nq = self.M.nrows();
         let mut out = Vec::with_capacity(blocks.len());
         for b in &blocks {
             let (s, x): (C64, DVector<C64>) = match *b {
-                crate::timedomain::Block::Real { offset, sigma } => (
+                crate::modal::Block::Real { offset, sigma } => (
                     C64::new(sigma, 0.0),
                     DVector::from_fn(n, |r, _| C64::new(T[(r, offset)], 0.0)),
                 ),
-                crate::timedomain::Block::Pair { offset, sigma, omega } => (
+                crate::modal::Block::Pair { offset, sigma, omega } => (
                     C64::new(sigma, omega),
                     DVector::from_fn(n, |r, _| C64::new(T[(r, offset)], T[(r, offset + 1)])),
                 ),
