@@ -799,8 +799,8 @@ fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
                     p.damping_ratio,
                     s,
                     100.0 * m.source.iter().sum::<f64>(),
-                    100.0 * m.plate,
-                    100.0 * m.joints,
+                    100.0 * m.plate + 0.0, // + 0.0: no "-0.0 %"
+                    100.0 * m.joints + 0.0,
                     mode_name(model, m),
                     match (p.s.im.abs() < 1e-9 * p.s.norm().max(1.0), p.s.re > 0.0) {
                         (true, true) => " (real pole, UNSTABLE: grows)",
