@@ -245,31 +245,38 @@ fn compute(model: &Model, freqs: &[f64]) -> Result<Vec<Set>, Error> {
             ])
         })
         .collect::<Result<_, _>>()?;
-    let column = |k: usize| -> Vec<Vec<C64>> { per_point.iter().map(|p| p[k].clone()).collect() };
+    // per point [Γ, α, β, γ] into one list per set, moved, not copied
+    let mut columns: [Vec<Vec<C64>>; 4] = std::array::from_fn(|_| Vec::with_capacity(freqs.len()));
+    for point in per_point {
+        for (column, values) in columns.iter_mut().zip(point) {
+            column.push(values);
+        }
+    }
+    let [gamma_c, alpha_c, beta_c, found_c] = columns;
     let sets = vec![
         Set {
             file: "coupled",
             what: "coupled mobility Gamma (Eq. 37)",
             frfs: all_pairs(&sj, &sj),
-            values: column(0),
+            values: gamma_c,
         },
         Set {
             file: "source",
             what: "source mobility alpha = Y_S (Eq. 22)",
             frfs: all_pairs(&s, &s),
-            values: column(1),
+            values: alpha_c,
         },
         Set {
             file: "limbs",
             what: "limb axial mobility beta (Eq. 27)",
             frfs: limbs,
-            values: column(2),
+            values: beta_c,
         },
         Set {
             file: "foundation",
             what: "foundation mobility gamma, joint masses incl.",
             frfs: all_pairs(&j, &j),
-            values: column(3),
+            values: found_c,
         },
     ];
     for set in &sets {

@@ -7,9 +7,7 @@ use isolator_model::system::Foundation;
 use nalgebra::Vector3;
 use std::fmt::Write as _;
 
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
-}
+use crate::svg::{esc, open_svg};
 
 /// One view: how a point maps to the page.
 struct View {
@@ -74,11 +72,7 @@ pub fn geometry_svg(model: &Model) -> String {
         down: 2,
     };
     let mut o = String::new();
-    let _ = writeln!(
-        o,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="Helvetica, Arial, sans-serif" font-size="13">"#
-    );
-    let _ = writeln!(o, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
+    open_svg(&mut o, w, h);
     let _ = writeln!(
         o,
         r#"<text x="{}" y="30" text-anchor="middle" font-size="16">Geometry of "{}": top view (looking down +z) and side view (x–z), SI units, z down</text>"#,

@@ -10,8 +10,8 @@ use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use isolator_model::statespace::{Realisation, plate_with_joint_masses_hz};
 use isolator_model::statics::{static_state, static_warnings};
-use isolator_model::sweep::{SweepPoint, frequencies, sweep_into};
-use isolator_model::system::Foundation;
+use isolator_model::sweep::{SweepPoint, degrees, frequencies, modulus, sweep_into};
+use isolator_model::system::{Foundation, force_transmissibility};
 use isolator_model::{C64, Error, IsolatorConfig, Model, Response};
 use nalgebra::Vector6;
 use rayon::prelude::*;
@@ -810,7 +810,7 @@ fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
                     }
                 );
             }
-            match preload_growing(model) {
+            match preload_growing(model, &shapes) {
                 Some(0) => println!("\nwith the preload's geometric stiffness every mode is stable"),
                 Some(n) => println!(
                     "\nwith the preload's geometric stiffness {n} poles grow: the source would tip or buckle under \
@@ -829,22 +829,21 @@ fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
     Ok(())
 }
 
-/// `isolator modes --json`.
 /// How many poles grow (Re s > 0) once the preload's geometric stiffness
-/// is counted (the model as it is if it has it, else the same model with
-/// it); `None` without a time-domain realisation.
-fn preload_growing(model: &Model) -> Option<usize> {
-    let with = if model.preload.is_some() {
-        model.clone()
-    } else {
-        let mut cfg = model.config.clone();
-        cfg.preload_stiffness = true;
-        Model::new(&cfg).ok()?
-    };
-    let poles = Realisation::new(&with).ok()?.poles().ok()?;
+/// is counted: among `shapes` (the model's own modes) if the model has it,
+/// else those of the same model with it; `None` without a time-domain
+/// realisation.
+fn preload_growing(model: &Model, shapes: &[isolator_model::statespace::ModeShape]) -> Option<usize> {
+    if model.preload.is_some() {
+        return Some(shapes.iter().filter(|m| m.pole.s.re > 0.0).count());
+    }
+    let mut cfg = model.config.clone();
+    cfg.preload_stiffness = true;
+    let poles = Realisation::new(&Model::new(&cfg).ok()?).ok()?.poles().ok()?;
     Some(poles.iter().filter(|p| p.s.re > 0.0).count())
 }
 
+/// `isolator modes --json`.
 fn modes_json(model: &Model) -> Result<(), Error> {
     let (plate, with_masses) = match &model.foundation {
         Foundation::Plate(p) => (
@@ -861,26 +860,27 @@ fn modes_json(model: &Model) -> Result<(), Error> {
         ),
         _ => (Vec::new(), Vec::new()),
     };
-    let coupled: Vec<serde_json::Value> = match Realisation::new(model) {
-        Ok(real) => real
-            .mode_shapes()?
-            .iter()
-            .map(|m| {
-                serde_json::json!({
-                    "frequency_hz": m.pole.frequency_hz,
-                    "damping_ratio": m.pole.damping_ratio,
-                    "s": [m.pole.s.re, m.pole.s.im],
-                    "source_share": m.source,
-                    "plate_share": m.plate,
-                    "joint_share": m.joints,
-                    "name": mode_name(model, m),
-                    "stable": m.pole.s.re < 0.0,
-                })
-            })
-            .collect(),
-        Err(_) => Vec::new(),
+    let shapes = match Realisation::new(model) {
+        Ok(real) => Some(real.mode_shapes()?),
+        Err(_) => None,
     };
-    let growing = preload_growing(model);
+    let coupled: Vec<serde_json::Value> = shapes
+        .iter()
+        .flatten()
+        .map(|m| {
+            serde_json::json!({
+                "frequency_hz": m.pole.frequency_hz,
+                "damping_ratio": m.pole.damping_ratio,
+                "s": [m.pole.s.re, m.pole.s.im],
+                "source_share": m.source,
+                "plate_share": m.plate,
+                "joint_share": m.joints,
+                "name": mode_name(model, m),
+                "stable": m.pole.s.re < 0.0,
+            })
+        })
+        .collect();
+    let growing = shapes.as_deref().and_then(|sh| preload_growing(model, sh));
     let doc = serde_json::json!({
         "plate_modes": plate,
         "plate_with_joint_masses_hz": with_masses,
@@ -985,10 +985,13 @@ fn run_sweep(model: &Model, band: &BandArgs) -> Result<Vec<SweepPoint>, Error> {
     let finite = |p: &SweepPoint| {
         [p.power_in, p.power_out, p.power_dissipated, p.transmissibility]
             .iter()
-            .chain(&p.axial_force)
-            .chain(&p.joint_velocity)
-            .chain(&p.joint_force)
             .all(|x| x.is_finite())
+            && p.axial_force
+                .iter()
+                .chain(&p.joint_velocity)
+                .chain(&p.joint_force)
+                .chain(&p.transmitted)
+                .all(|z| modulus(z).is_finite())
     };
     if let Some(p) = out.iter().find(|p| !finite(p)) {
         let e = overflow(band.force.is_some());
@@ -1016,9 +1019,8 @@ fn overflow(force_given: bool) -> Error {
 /// The sweep's columns: magnitudes, then (appended, so that the first 24
 /// columns keep their places) the phases of the complex quantities, the
 /// moduli of the transmitted resultant `W_C` and the force transmissibility
-/// `T_F,k = |W_C,k| / |F_S,k|` of each excited direction; and the excited
-/// directions with their applied moduli.
-fn sweep_columns(force: &Vector6<C64>) -> (Vec<String>, Vec<(usize, f64)>) {
+/// `T_F,k = |W_C,k| / |F_S,k|` of each excited direction.
+fn sweep_columns(force: &Vector6<C64>) -> Vec<String> {
     const UNIT: [&str; 6] = ["N", "N", "N", "N m", "N m", "N m"];
     let mut c: Vec<String> = [
         "frequency [Hz]",
@@ -1043,17 +1045,19 @@ fn sweep_columns(force: &Vector6<C64>) -> (Vec<String>, Vec<(usize, f64)>) {
     for (k, name) in WRENCH.iter().enumerate() {
         c.push(format!("|W_C {name}| [{}]", UNIT[k]));
     }
-    let excited: Vec<(usize, f64)> = (0..6)
-        .filter(|&k| force[k].norm() > 0.0)
-        .map(|k| (k, force[k].norm()))
-        .collect();
-    c.extend(excited.iter().map(|(k, _)| format!("T_F {} [1]", WRENCH[*k])));
-    (c, excited)
+    // the directions with a T_F are those force_transmissibility gives one
+    let excited = force_transmissibility(force, &Vector6::from_element(1.0));
+    c.extend(
+        (0..6)
+            .filter(|&k| excited[k].is_some())
+            .map(|k| format!("T_F {} [1]", WRENCH[k])),
+    );
+    c
 }
 
 /// One sweep point's values in the order of [`sweep_columns`]; `T_P [dB]`
 /// is NaN where T_P ≤ 0 (a lossless foundation's rounding around 0).
-fn sweep_row(p: &SweepPoint, excited: &[(usize, f64)], out: &mut Vec<f64>) {
+fn sweep_row(p: &SweepPoint, force: &Vector6<C64>, out: &mut Vec<f64>) {
     out.clear();
     out.extend([
         p.frequency_hz,
@@ -1067,23 +1071,21 @@ fn sweep_row(p: &SweepPoint, excited: &[(usize, f64)], out: &mut Vec<f64>) {
             f64::NAN
         },
     ]);
-    for v in [
-        &p.axial_force,
-        &p.joint_velocity,
-        &p.joint_force,
-        &p.axial_force_phase,
-        &p.joint_velocity_phase,
-        &p.joint_force_phase,
-        &p.transmitted,
-    ] {
-        out.extend_from_slice(v);
+    let amplitudes = [&p.axial_force, &p.joint_velocity, &p.joint_force];
+    for v in amplitudes {
+        out.extend(v.iter().map(modulus));
     }
-    out.extend(excited.iter().map(|(k, f)| p.transmitted[*k] / f));
+    for v in amplitudes {
+        out.extend(v.iter().map(degrees));
+    }
+    let transmitted = Vector6::from(p.transmitted.map(|z| modulus(&z)));
+    out.extend_from_slice(transmitted.as_slice());
+    out.extend(force_transmissibility(force, &transmitted).iter().flatten());
 }
 
 /// The sweep's CSV ([`sweep_columns`]); a NaN is written as an empty field.
 fn sweep_csv(points: &[SweepPoint], force: &Vector6<C64>) -> String {
-    let (columns, excited) = sweep_columns(force);
+    let columns = sweep_columns(force);
     let mut s = columns.join(",");
     s.push('\n');
     // rows formatted in parallel chunks, each into one buffer (the text is
@@ -1095,7 +1097,7 @@ fn sweep_csv(points: &[SweepPoint], force: &Vector6<C64>) -> String {
             let mut t = String::with_capacity(chunk.len() * 900);
             let mut row = Vec::with_capacity(columns.len());
             for p in chunk {
-                sweep_row(p, &excited, &mut row);
+                sweep_row(p, force, &mut row);
                 for (k, v) in row.iter().enumerate() {
                     if k > 0 {
                         t.push(',');
@@ -1121,7 +1123,7 @@ fn sweep_csv(points: &[SweepPoint], force: &Vector6<C64>) -> String {
 /// (`np.load(f)["T_P [dB]"]`, `pandas.DataFrame(np.load(f))`); NaN where
 /// the CSV is empty.
 fn sweep_npy(points: &[SweepPoint], force: &Vector6<C64>) -> Vec<u8> {
-    let (columns, excited) = sweep_columns(force);
+    let columns = sweep_columns(force);
     let fields: Vec<String> = columns
         .iter()
         .map(|c| format!("('{}', '<f8')", c.replace('\\', "\\\\").replace('\'', "\\'")))
@@ -1141,7 +1143,7 @@ fn sweep_npy(points: &[SweepPoint], force: &Vector6<C64>) -> Vec<u8> {
     out.extend_from_slice(header.as_bytes());
     let mut row = Vec::with_capacity(columns.len());
     for p in points {
-        sweep_row(p, &excited, &mut row);
+        sweep_row(p, force, &mut row);
         for v in &row {
             out.extend_from_slice(&v.to_le_bytes());
         }

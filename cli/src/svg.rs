@@ -61,8 +61,19 @@ fn fmt_tick(v: f64, step: f64) -> String {
     }
 }
 
-fn esc(s: &str) -> String {
+/// `s` with `&`, `<`, `>` escaped for SVG text.
+pub fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// The opening `<svg>` element of a `w` × `h` figure and its white
+/// background, in the fonts every figure uses.
+pub fn open_svg(o: &mut String, w: f64, h: f64) {
+    let _ = writeln!(
+        o,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="Helvetica, Arial, sans-serif" font-size="13">"#
+    );
+    let _ = writeln!(o, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
 }
 
 /// Whether `b` lies on `a` over most of its length: the same abscissae and
@@ -115,11 +126,7 @@ pub fn panels(title: &str, charts: &[Chart], cols: usize) -> String {
     let rows = charts.len().div_ceil(cols);
     let (w, h) = (pw * cols as f64, 40.0 + ph * rows as f64);
     let mut o = String::new();
-    let _ = writeln!(
-        o,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="Helvetica, Arial, sans-serif" font-size="13">"#
-    );
-    let _ = writeln!(o, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
+    open_svg(&mut o, w, h);
     let _ = writeln!(
         o,
         r#"<text x="{}" y="26" text-anchor="middle" font-size="16">{}</text>"#,
@@ -143,11 +150,7 @@ pub fn stack(charts: &[(Chart, f64)]) -> String {
     let w = 900.0;
     let h: f64 = charts.iter().map(|c| c.1).sum();
     let mut o = String::new();
-    let _ = writeln!(
-        o,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="Helvetica, Arial, sans-serif" font-size="13">"#
-    );
-    let _ = writeln!(o, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
+    open_svg(&mut o, w, h);
     let mut y = 0.0;
     for (k, (c, ch)) in charts.iter().enumerate() {
         let _ = writeln!(o, r#"<g transform="translate(0 {y})">"#);
@@ -164,11 +167,7 @@ impl Chart {
     pub fn render(&self) -> String {
         let (w, h) = (900.0, 560.0);
         let mut o = String::new();
-        let _ = writeln!(
-            o,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="Helvetica, Arial, sans-serif" font-size="13">"#
-        );
-        let _ = writeln!(o, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
+        open_svg(&mut o, w, h);
         o.push_str(&self.body(w, h, (90.0, 210.0, 50.0, 70.0), "plot", true));
         o.push_str("</svg>\n");
         o

@@ -704,9 +704,7 @@ pub fn locate(text: &str, path: &str) -> Option<usize> {
 /// lies in the value: (key, the value's text without a comment).
 fn key_at(text: &str, span: Option<std::ops::Range<usize>>) -> Option<(&str, &str)> {
     let start = span?.start.min(text.len());
-    let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
-    let line_end = text[start..].find('\n').map(|i| start + i).unwrap_or(text.len());
-    let line = &text[line_start..line_end];
+    let (line_start, line) = line_at(text, start);
     let eq = line.find('=')?;
     let key = line[..eq].trim();
     let bare = !key.is_empty() && key.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-'));
@@ -743,13 +741,22 @@ fn plain_reason(message: &str, value: &str) -> String {
     message.to_string()
 }
 
+/// The line of `text` around byte `pos`: where it starts, and its text.
+fn line_at(text: &str, pos: usize) -> (usize, &str) {
+    let start = text[..pos].rfind('\n').map(|i| i + 1).unwrap_or(0);
+    let end = text[pos..].find('\n').map(|i| pos + i).unwrap_or(text.len());
+    (start, &text[start..end])
+}
+
 /// Whether the line of a serde error's position is a table header.
 fn header_at(text: &str, span: Option<std::ops::Range<usize>>) -> bool {
     let Some(span) = span else { return false };
-    let start = span.start.min(text.len());
-    let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
-    let line_end = text[start..].find('\n').map(|i| start + i).unwrap_or(text.len());
-    let line = text[line_start..line_end].split('#').next().unwrap_or("").trim();
+    let line = line_at(text, span.start.min(text.len()))
+        .1
+        .split('#')
+        .next()
+        .unwrap_or("")
+        .trim();
     line.starts_with('[') && line.ends_with(']')
 }
 
@@ -763,9 +770,7 @@ fn locate_serde_path(text: &str, span: Option<std::ops::Range<usize>>) -> String
     let start = span.start.min(text.len());
     // an error on a table header itself (an unknown table: `[fundation]`)
     // belongs to the table around the header, not to the one above it
-    let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
-    let line_end = text[start..].find('\n').map(|i| start + i).unwrap_or(text.len());
-    let line = text[line_start..line_end].split('#').next().unwrap_or("").trim();
+    let line = line_at(text, start).1.split('#').next().unwrap_or("").trim();
     if let Some(inner) = line.strip_prefix('[').and_then(|r| r.strip_suffix(']')) {
         let inner = inner.trim_matches(|c| c == '[' || c == ']').trim();
         if !inner.is_empty()

@@ -219,8 +219,8 @@ pub struct IsolatorDynamics {
     /// in-plane parts and the resultant on the foundation).
     s: [Vector3<f64>; 6],
     a: [Vector3<f64>; 6],
-    /// With the preload stiffness, per limb: the arm `B_j − c`, `f⁰_i/L_i`
-    /// and `f⁰_i` (the static force turns with the limb, docs/model.md §3.1).
+    /// With the preload stiffness, per limb: the arm `B_j − c`, `f⁰_i` and
+    /// `L_i` (the static force turns with the limb, docs/model.md §3.1).
     preload: Option<[(Vector3<f64>, f64, f64); 6]>,
     /// Model-exchange representation `(z, energies)`, authoritative while set.
     cont: Option<(Vec<f64>, [f64; 3])>,
@@ -241,8 +241,11 @@ impl IsolatorDynamics {
             preload: model.preload.as_ref().map(|_| {
                 let g = &model.geometry;
                 std::array::from_fn(|i| {
-                    let f0 = model.static_axial_force[i];
-                    (g.top[g.top_joint[i]] - model.source.centre, f0 / g.length[i], f0)
+                    (
+                        g.top[g.top_joint[i]] - model.source.centre,
+                        model.static_axial_force[i],
+                        g.length[i],
+                    )
                 })
             }),
             cont: None,
@@ -310,11 +313,10 @@ impl IsolatorDynamics {
             y[SYS_JOINT_W + i] = r[qc + i];
             let mut fv = self.s[i] * fi;
             if let Some(p) = &self.preload {
-                let (arm, per_length, f0) = p[i];
-                let w = Vector3::new(0.0, 0.0, r[qc + i]);
-                let dd = du + dth.cross(&arm) - w;
-                fv += (dd - self.s[i] * self.s[i].dot(&dd)) * per_length;
-                moment += w.cross(&(self.s[i] * f0));
+                let (arm, f0, length) = p[i];
+                let (df, shift) = crate::preload::turned_force(&self.s[i], &arm, f0, length, &du, &dth, r[qc + i]);
+                fv += df;
+                moment += shift;
             }
             y[SYS_JOINT_F_INPLANE + 2 * i] = fv.x;
             y[SYS_JOINT_F_INPLANE + 2 * i + 1] = fv.y;

@@ -21,7 +21,7 @@
 //! about which θ is taken, adds nothing: its potential is linear in u.
 
 use crate::geometry::Geometry;
-use nalgebra::{Matrix3, SMatrix, Vector3, Vector6};
+use nalgebra::{ComplexField, Matrix3, SMatrix, Vector3, Vector6};
 
 /// The geometric stiffness over `x = [u; θ; w]` (12 × 12, symmetric): N/m,
 /// N, N·m/rad in the blocks as the coordinates give.
@@ -59,4 +59,27 @@ pub fn geometric_stiffness(geometry: &Geometry, centre: &Vector3<f64>, f: &Vecto
 /// rigid base, `w = 0`), at c.
 pub fn source_block(k: &GeometricStiffness) -> nalgebra::Matrix6<f64> {
     k.fixed_view::<6, 6>(0, 0).into_owned()
+}
+
+/// Limb i's static force `f⁰ S` turned by the displacement of its ends, at
+/// `x = [u; θ; w]` (displacements or their complex amplitudes): with the
+/// relative displacement `δd = δu + θ × r − e_z w` (`r = B_j − c`, `w` the
+/// transverse displacement of A_i), the turned force on the foundation at
+/// A_i `δF = (f⁰/L)(I − S Sᵀ) δd`, and the moment of the static force as
+/// A_i moves, `e_z w × f⁰ S` (docs/model.md §3.1). Returns `(δF, that moment)`.
+pub fn turned_force<T: ComplexField<RealField = f64> + Copy>(
+    s: &Vector3<f64>,
+    arm: &Vector3<f64>,
+    f0: f64,
+    length: f64,
+    du: &Vector3<T>,
+    dth: &Vector3<T>,
+    w: T,
+) -> (Vector3<T>, Vector3<T>) {
+    let real = |v: &Vector3<f64>| v.map(T::from_real);
+    let sc = real(s);
+    let dw = Vector3::new(T::zero(), T::zero(), w);
+    let dd = *du + dth.cross(&real(arm)) - dw;
+    let df = (dd - sc * sc.dot(&dd)) * T::from_real(f0 / length);
+    (df, dw.cross(&(sc * T::from_real(f0))))
 }

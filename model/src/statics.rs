@@ -81,8 +81,7 @@ pub fn static_state(model: &Model) -> StaticState {
 /// stiffness is counted (`K + K_g` not positive definite): the source would
 /// tip or buckle sideways under its own weight, and a linear model about
 /// that state (the paper's, which leaves K_g out) describes no real motion.
-pub fn stability_warning(model: &Model) -> Option<String> {
-    let st = static_state(model);
+pub fn stability_warning(model: &Model, st: &StaticState) -> Option<String> {
     (!st.stable).then(|| {
         let n = st.preload_eigenvalues.iter().filter(|&&x| x <= 0.0).count();
         format!(
@@ -102,7 +101,8 @@ pub fn stability_warning(model: &Model) -> Option<String> {
 /// The static warnings of `model` ([`strain_warning`], then
 /// [`stability_warning`]), one per line; `None` when there is none.
 pub fn static_warnings(model: &Model) -> Option<String> {
-    let w: Vec<String> = [strain_warning(model), stability_warning(model)]
+    let st = static_state(model);
+    let w: Vec<String> = [strain_warning(model, &st), stability_warning(model, &st)]
         .into_iter()
         .flatten()
         .collect();
@@ -112,8 +112,7 @@ pub fn static_warnings(model: &Model) -> Option<String> {
 /// The warning when the source's weight strains a limb by more than five
 /// percent: the model is linear about the static equilibrium and assumes
 /// small motions about it, which such a preload is not.
-pub fn strain_warning(model: &Model) -> Option<String> {
-    let st = static_state(model);
+pub fn strain_warning(model: &Model, st: &StaticState) -> Option<String> {
     let (i, e) = st
         .strain
         .iter()

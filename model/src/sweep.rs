@@ -6,7 +6,9 @@ use crate::error::Error;
 use crate::system::{Model, Response};
 use nalgebra::Vector6;
 
-/// What a sweep keeps per frequency.
+/// What a sweep keeps per frequency: the powers and the complex amplitudes
+/// as they are (moduli and phases are taken where they are written, with
+/// [`modulus`] and [`degrees`], not in the frequency loop).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct SweepPoint {
     /// Frequency, Hz.
@@ -19,31 +21,29 @@ pub struct SweepPoint {
     pub power_dissipated: f64,
     /// T_P = P_out/P_in.
     pub transmissibility: f64,
-    /// |f_i| (top end), N.
-    pub axial_force: [f64; 6],
-    /// |v_C,i|, m/s.
-    pub joint_velocity: [f64; 6],
-    /// |F_C,i|, N.
-    pub joint_force: [f64; 6],
-    /// arg f_i, degrees in (−180, 180].
-    pub axial_force_phase: [f64; 6],
-    /// arg v_C,i, degrees.
-    pub joint_velocity_phase: [f64; 6],
-    /// arg F_C,i, degrees.
-    pub joint_force_phase: [f64; 6],
-    /// |W_C,k|, the resultant transmitted into the foundation about c
-    /// (Fx, Fy, Fz in N, Mx, My, Mz in N·m; [`Response::transmitted_wrench`]).
-    pub transmitted: [f64; 6],
+    /// f_i (top end), N.
+    pub axial_force: [C64; 6],
+    /// v_C,i, m/s.
+    pub joint_velocity: [C64; 6],
+    /// F_C,i, N.
+    pub joint_force: [C64; 6],
+    /// W_C, the resultant transmitted into the foundation about c (Fx, Fy,
+    /// Fz in N, Mx, My, Mz in N·m; [`Response::transmitted_wrench`]).
+    pub transmitted: [C64; 6],
+}
+
+/// `|z|` by `sqrt(norm_sqr)`: `hypot` is exact to the last ulp too here (no
+/// overflow at these magnitudes) and several times slower.
+pub fn modulus(z: &C64) -> f64 {
+    z.norm_sqr().sqrt()
 }
 
 /// `arg z` in degrees, in (−180, 180].
-fn degrees(z: &C64) -> f64 {
+pub fn degrees(z: &C64) -> f64 {
     let d = z.im.atan2(z.re).to_degrees();
     if d <= -180.0 { d + 360.0 } else { d }
 }
 
-/// Moduli by `sqrt(norm_sqr)`: `hypot` is exact to the last ulp too here
-/// (no overflow at these magnitudes) and several times slower.
 impl From<&Response> for SweepPoint {
     fn from(r: &Response) -> Self {
         SweepPoint {
@@ -52,13 +52,10 @@ impl From<&Response> for SweepPoint {
             power_out: r.power_out,
             power_dissipated: r.power_dissipated,
             transmissibility: r.transmissibility,
-            axial_force: std::array::from_fn(|i| r.axial_force[i].norm_sqr().sqrt()),
-            joint_velocity: std::array::from_fn(|i| r.joint_velocity[i].norm_sqr().sqrt()),
-            joint_force: std::array::from_fn(|i| r.joint_force[i].norm_sqr().sqrt()),
-            axial_force_phase: std::array::from_fn(|i| degrees(&r.axial_force[i])),
-            joint_velocity_phase: std::array::from_fn(|i| degrees(&r.joint_velocity[i])),
-            joint_force_phase: std::array::from_fn(|i| degrees(&r.joint_force[i])),
-            transmitted: std::array::from_fn(|k| r.transmitted_wrench[k].norm_sqr().sqrt()),
+            axial_force: r.axial_force.into(),
+            joint_velocity: r.joint_velocity.into(),
+            joint_force: r.joint_force.into(),
+            transmitted: r.transmitted_wrench.into(),
         }
     }
 }

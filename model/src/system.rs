@@ -617,18 +617,13 @@ impl Model {
         let fc = Vector6::from_fn(|i, _| -gx[6 + i]);
         let g = &self.geometry;
         let c = self.source.centre;
-        let cv = |v: Vector3<f64>| v.map(|a| C64::new(a, 0.0));
         let (du, dth) = (Vector3::new(x[0], x[1], x[2]), Vector3::new(x[3], x[4], x[5]));
         let mut w = Vector6::<C64>::zeros();
         for i in 0..6 {
-            let s = g.S[i];
             let r = g.top[g.top_joint[i]] - c;
-            let ez = Vector3::new(C64::new(0.0, 0.0), C64::new(0.0, 0.0), x[6 + i]);
-            let dd = du + dth.cross(&cv(r)) - ez;
-            let sc = cv(s);
-            let df = (dd - sc * sc.dot(&dd)) * C64::new(self.static_axial_force[i] / g.length[i], 0.0);
-            let arm = cv(g.bottom[i] - c);
-            let m = arm.cross(&df) + ez.cross(&(sc * C64::new(self.static_axial_force[i], 0.0)));
+            let f0 = self.static_axial_force[i];
+            let (df, shift) = crate::preload::turned_force(&g.S[i], &r, f0, g.length[i], &du, &dth, x[6 + i]);
+            let m = (g.bottom[i] - c).map(|a| C64::new(a, 0.0)).cross(&df) + shift;
             for k in 0..3 {
                 w[k] += df[k];
                 w[3 + k] += m[k];

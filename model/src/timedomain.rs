@@ -448,19 +448,19 @@ impl TimeDomainModel {
     /// Joint forces of the held input alone (the static load), `F_u`.
     fn static_joint_force(&self, u: &[f64; 6]) -> [f64; 6] {
         let row = |r: usize| -> f64 { -(0..6).map(|j| self.RAB[(r, j)] * u[j]).sum::<f64>() };
-        std::array::from_fn(|i| self.joint_force_of(i, &row))
+        std::array::from_fn(|i| self.joint_force_of(i, row))
     }
 
     /// `F_C,i = S_iz (k_i e_i + c_i ė_i)` (+ the preload's share) of rows
     /// read by `row`.
-    fn joint_force_of(&self, i: usize, row: &dyn Fn(usize) -> f64) -> f64 {
+    fn joint_force_of(&self, i: usize, row: impl Fn(usize) -> f64) -> f64 {
         self.d[i] * (self.k[i] * row(R_E + i) + self.c[i] * row(R_ED + i))
-            + self.preload.as_ref().map_or(0.0, |p| p.force(i, 0.0, row))
+            + self.preload.as_ref().map_or(0.0, |p| p.force(i, 0.0, &row))
     }
 
     /// `F_C,i` at rows `y`.
     pub(crate) fn joint_force_at(&self, i: usize, y: &[f64]) -> f64 {
-        self.joint_force_of(i, &|r| y[r])
+        self.joint_force_of(i, |r| y[r])
     }
 
     /// `½ xᵀ K_g x`, the preload stiffness's energy at rows `y` (0 without).
@@ -976,7 +976,7 @@ impl Stepper {
         let v_r: [f64; 6] = std::array::from_fn(|i| off(R_VS, i));
         let vc_r: [f64; 6] = std::array::from_fn(|i| off(R_VC, i));
         let ed_r: [f64; 6] = std::array::from_fn(|i| off(R_ED, i));
-        let f_r: [f64; 6] = std::array::from_fn(|i| m.joint_force_of(i, &|r0| off(r0, 0)));
+        let f_r: [f64; 6] = std::array::from_fn(|i| m.joint_force_of(i, |r0| off(r0, 0)));
         let fu_rate = m.static_joint_force(&r);
         // ∫ of the steady phasors over the step: Re(X e^{jΩt} φ₁(jΩ, h))
         let steady = m
@@ -1005,7 +1005,7 @@ impl Stepper {
             e_out += h * fu_rate[i] * st.qc_mark[i] - fu_rate[i] * int_qc;
             // F_r·v_w + F_w·v_r + F_r·v_r
             let fw: f64 = {
-                let rf = |j: usize| m.joint_force_of(i, &|r0| m.R[(r0, j)]);
+                let rf = |j: usize| m.joint_force_of(i, |r0| m.R[(r0, j)]);
                 (0..m.n).map(|j| rf(j) * pw[j]).sum()
             };
             e_out += f_r[i] * row(R_VC, i) + vc_r[i] * fw + f_r[i] * vc_r[i] * h;

@@ -54,14 +54,18 @@ fn the_static_strain_warning_speaks_only_for_large_strains() {
     let st = static_state(&paper);
     let worst = st.strain.iter().fold(0.0f64, |m, e| m.max(e.abs()));
     assert!((0.36..0.38).contains(&worst));
-    assert!(strain_warning(&paper).unwrap().contains("limb 6 is shortened by 37 %"));
+    assert!(
+        strain_warning(&paper, &static_state(&paper))
+            .unwrap()
+            .contains("limb 6 is shortened by 37 %")
+    );
     // the same mount a thousand times stiffer (N/mm read as N/m): 0.04 %
     let mut cfg = IsolatorConfig::paper();
     for l in cfg.limbs.iter_mut() {
         l.stiffness *= 1e3;
     }
     let stiff = Model::new(&cfg).unwrap();
-    assert!(strain_warning(&stiff).is_none());
+    assert!(strain_warning(&stiff, &static_state(&stiff)).is_none());
     let st = static_state(&stiff);
     assert!(st.strain.iter().all(|e| e.abs() < 1e-3), "{:?}", st.strain);
 }

@@ -41,14 +41,7 @@ fn benches(c: &mut Criterion) {
             t += h;
         })
     });
-    let outputs: Vec<u32> = fmu
-        .md
-        .model_variables
-        .variables
-        .iter()
-        .filter(|v| v.causality.as_deref() == Some("output"))
-        .map(|v| v.vr)
-        .collect();
+    let outputs: Vec<u32> = fmu.output_vrs();
     let mut values = vec![0.0; outputs.len()];
     // a fresh instance: `t` above kept counting
     let j = fmu.instantiate("bench2").expect("instantiate");

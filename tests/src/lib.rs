@@ -716,6 +716,17 @@ impl Fmu {
         Ok(f)
     }
 
+    /// The value references of every output, in the model description's order.
+    pub fn output_vrs(&self) -> Vec<u32> {
+        self.md
+            .model_variables
+            .variables
+            .iter()
+            .filter(|v| v.causality.as_deref() == Some("output"))
+            .map(|v| v.vr)
+            .collect()
+    }
+
     /// Value reference of `name` (panics with the name if unknown).
     pub fn vr(&self, name: &str) -> u32 {
         let i = self.by_name.get(name).unwrap_or_else(|| panic!("no variable {name}"));

@@ -384,14 +384,7 @@ fn parameters_beyond_double_precision_are_refused_promptly_naming_the_parameter(
     // each once hung fmi2ExitInitializationMode (an eigenvalue iteration
     // that never converged on the overflowing state matrix)
     let fmu = load_default("extreme");
-    let outputs: Vec<u32> = fmu
-        .md
-        .model_variables
-        .variables
-        .iter()
-        .filter(|v| v.causality.as_deref() == Some("output"))
-        .map(|v| v.vr)
-        .collect();
+    let outputs: Vec<u32> = fmu.output_vrs();
     for (name, x) in [
         ("limb[1].k", 1e308),
         ("limb[1].c", 1e308),
