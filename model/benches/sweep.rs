@@ -77,6 +77,25 @@ fn stepper(c: &mut Criterion) {
             black_box(s.outputs())
         })
     });
+    // the FMU's dynamics (every output of MultiDimIsolator, the
+    // accelerations and energies included), without the C API
+    {
+        use isolator_model::dynamics::{Dynamics, IsolatorDynamics, layout};
+        let ex = CosineExcitation {
+            frequency_hz: 120.0,
+            amplitude: [1.0, 0.0, 1.0, 0.0, 1.0, 0.0],
+        };
+        let mut d = IsolatorDynamics::new(&model, ex, 0.0).expect("dynamics");
+        let (u, du) = ([0.0; 6], [0.0; 6]);
+        let mut y = vec![0.0; layout::SYS_OUTPUTS];
+        c.bench_function("dynamics_step_and_all_outputs", |b| {
+            b.iter(|| {
+                d.step(black_box(1e-3), &u, &du);
+                d.outputs(&u, &mut y, true);
+                black_box(&y);
+            })
+        });
+    }
     c.bench_function("time_domain_assembly", |b| {
         b.iter(|| {
             let m = Model::new(black_box(&IsolatorConfig::paper())).expect("paper");

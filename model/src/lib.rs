@@ -22,7 +22,9 @@
 //! * [`timedomain`] — its exact stepping under held inputs and an internal
 //!   cosine excitation, with exact energies.
 
-#![forbid(unsafe_code)]
+// Unsafe code is denied everywhere but in `kernels`, whose two calls into
+// the AVX2 compilation are guarded by the run-time feature check.
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod bessel;
@@ -33,6 +35,8 @@ pub mod dynamics;
 pub mod error;
 pub mod experiment;
 pub mod geometry;
+#[allow(unsafe_code)]
+mod kernels;
 pub(crate) mod modal;
 pub mod plate;
 pub mod portable;

@@ -79,7 +79,17 @@ pub(crate) fn block_exponentials(blocks: &[Block], h: f64) -> Vec<[f64; 4]> {
         .collect()
 }
 
-/// `w ← e^{A_z h} w` with the block exponentials `e`.
+/// Modal coordinates smaller than this are set to zero as they decay
+/// ([`advance`]). The state is in SI units, so 1e-150 is far below any
+/// physical amplitude (and below the round-off of every output), and far
+/// above the subnormal numbers (< 2.2e-308) a decaying transient would
+/// otherwise reach after a long run: arithmetic on those takes the
+/// processor's slow path, about a hundred times slower, and the products
+/// with the output matrices would underflow too.
+pub(crate) const DECAYED: f64 = 1e-150;
+
+/// `w ← e^{A_z h} w` with the block exponentials `e`; what has decayed
+/// below [`DECAYED`] becomes 0.
 pub(crate) fn advance(blocks: &[Block], e: &[[f64; 4]], w: &mut [f64]) {
     for (b, e) in blocks.iter().zip(e) {
         match *b {
@@ -90,6 +100,9 @@ pub(crate) fn advance(blocks: &[Block], e: &[[f64; 4]], w: &mut [f64]) {
                 w[offset + 1] = e[2] * w1 + e[3] * w2;
             }
         }
+    }
+    for x in w.iter_mut() {
+        *x = if x.abs() < DECAYED { 0.0 } else { *x };
     }
 }
 

@@ -29,6 +29,7 @@
 
 use crate::C64;
 use crate::error::Error;
+use crate::kernels::Kernels;
 pub use crate::modal::Block;
 use crate::modal::{advance, block_exponentials, block_solve, lyapunov, real_modal_form};
 use crate::portable;
@@ -38,7 +39,7 @@ use nalgebra::{DMatrix, DVector};
 
 /// Output rows, in this order, over the modal state: v_S (6), v_C (6),
 /// e (6), ė (6), q_S (6), q_C (6: transverse joint displacements).
-const ROWS: usize = 36;
+const ROWS: usize = crate::kernels::ROWS;
 const R_VS: usize = 0;
 const R_VC: usize = 6;
 const R_E: usize = 12;
@@ -104,6 +105,11 @@ pub struct TimeDomainModel {
     /// joints (6..12) at once, from the physical realisation (`V_x B`:
     /// exact zeros stay zeros, unlike `R B_z` through the modal basis).
     acc_feed: [[f64; 6]; 12],
+    /// `R_v A_z` (12 × n, column-major): the velocity rows v_S, v_C of the
+    /// modal rate, for the accelerations.
+    RvA: Vec<f64>,
+    /// The compilation of the dense output kernels this processor runs.
+    kernels: Kernels,
 }
 
 /// The preload stiffness in the rows' terms.
@@ -154,6 +160,8 @@ impl Preload {
 #[derive(Debug, Clone)]
 struct Steady {
     omega: f64,
+    /// `Ω / 2π`, Hz.
+    hz: f64,
     a: [f64; 6],
     /// Complex amplitudes of the output rows in the steady state (with feedthrough).
     Y: [C64; ROWS],
@@ -167,6 +175,16 @@ struct Steady {
     g_out: DVector<C64>,
     /// Steady amplitudes of the joint forces and velocities.
     fc: [C64; 6],
+}
+
+impl Steady {
+    /// `Ω t` reduced to [−π, π]: `2π (f t − round(f t))`. As accurate as
+    /// `Ω t` itself (both carry the rounding of one product), and it keeps
+    /// the sine and cosine on their fast path however long the run.
+    fn phase(&self, t: f64) -> f64 {
+        let cycles = self.hz * t;
+        std::f64::consts::TAU * (cycles - cycles.round())
+    }
 }
 
 /// Coefficients of one step size.
@@ -294,6 +312,7 @@ impl TimeDomainModel {
                     + Rvc.map(|x| C64::new(x, 0.0)).transpose() * DVector::from_row_slice(&fc);
                 Some(Steady {
                     omega,
+                    hz: e.frequency_hz,
                     a: e.amplitude,
                     Y,
                     Z,
@@ -334,7 +353,28 @@ impl TimeDomainModel {
         let wvxb = &real.Wq * &vxb;
         let acc_feed: [[f64; 6]; 12] =
             std::array::from_fn(|r| std::array::from_fn(|j| if r < 6 { vxb[(r, j)] } else { wvxb[(r - 6, j)] }));
+        // R_v A_z, block by block: a real pole scales its column, a pair
+        // [[σ, ω], [−ω, σ]] mixes its two
+        let mut RvA = vec![0.0; 12 * n];
+        let rv = |j: usize, i: usize| if i < 6 { R[(R_VS + i, j)] } else { R[(R_VC + i - 6, j)] };
+        for b in &blocks {
+            match *b {
+                Block::Real { offset, sigma } => {
+                    for i in 0..12 {
+                        RvA[offset * 12 + i] = sigma * rv(offset, i);
+                    }
+                }
+                Block::Pair { offset, sigma, omega } => {
+                    for i in 0..12 {
+                        let (c1, c2) = (rv(offset, i), rv(offset + 1, i));
+                        RvA[offset * 12 + i] = sigma * c1 - omega * c2;
+                        RvA[(offset + 1) * 12 + i] = omega * c1 + sigma * c2;
+                    }
+                }
+            }
+        }
         Ok(TimeDomainModel {
+            RvA,
             n,
             blocks,
             AinvB,
@@ -358,6 +398,7 @@ impl TimeDomainModel {
             power_rows,
             power_feed,
             acc_feed,
+            kernels: Kernels::detect(),
         })
     }
 
@@ -436,13 +477,10 @@ impl TimeDomainModel {
         }
     }
 
-    /// `wᵀ P w` over the upper triangle of the symmetric P (allocation-free).
-    fn quad(&self, w: &[f64]) -> f64 {
-        quad_form(&self.P, w)
-    }
-
-    fn quad_out(&self, w: &[f64]) -> f64 {
-        quad_form(&self.P_out, w)
+    /// `(wᵀ P w, wᵀ P_out w)`, the two Lyapunov forms in one pass over the
+    /// upper triangles (allocation-free).
+    fn quads(&self, w: &[f64]) -> (f64, f64) {
+        self.kernels.quad_pair(self.P.as_slice(), self.P_out.as_slice(), w)
     }
 
     /// Joint forces of the held input alone (the static load), `F_u`.
@@ -492,13 +530,7 @@ impl TimeDomainModel {
     /// phasor `rot = e^{jΩt}`.
     fn rows(&self, w: &[f64], u: &[f64; 6], rate: &[f64; 6], rot: C64, out: &mut [f64; ROWS]) {
         *out = [0.0; ROWS];
-        let rs = self.R.as_slice();
-        for (j, wj) in w.iter().enumerate() {
-            let col = &rs[j * ROWS..(j + 1) * ROWS];
-            for r in 0..ROWS {
-                out[r] += col[r] * wj;
-            }
-        }
+        self.kernels.gemv_add(self.R.as_slice(), w, out);
         for j in 0..6 {
             if u[j] != 0.0 {
                 for r in 0..ROWS {
@@ -538,29 +570,6 @@ impl TimeDomainModel {
             .sum::<f64>()
             + self.preload_energy(y)
     }
-}
-
-/// `wᵀ P w` over the upper triangle of a symmetric P (allocation-free; four
-/// independent partial sums so that the dot products vectorise).
-fn quad_form(P: &DMatrix<f64>, w: &[f64]) -> f64 {
-    let n = w.len();
-    let ps = P.as_slice();
-    let mut s = 0.0;
-    for j in 0..n {
-        let col = &ps[j * n..j * n + j];
-        let wj = &w[..j];
-        let mut acc = [0.0f64; 4];
-        let (cc, wc) = (col.chunks_exact(4), wj.chunks_exact(4));
-        let tail: f64 = cc.remainder().iter().zip(wc.remainder()).map(|(a, b)| a * b).sum();
-        for (a, b) in cc.zip(wc) {
-            for l in 0..4 {
-                acc[l] += a[l] * b[l];
-            }
-        }
-        let dot = (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
-        s += w[j] * (2.0 * dot + ps[j * n + j] * w[j]);
-    }
-    s
 }
 
 /// The instantaneous outputs of docs/model.md §5 / docs/fmus.md §2.
@@ -676,7 +685,7 @@ impl Stepper {
         let n = model.n;
         let mut w = DVector::<f64>::zeros(n);
         if let (Some(s), false) = (&model.excitation, steady) {
-            let rot = portable::cis(s.omega * t0);
+            let rot = portable::cis(s.phase(t0));
             for i in 0..n {
                 w[i] = -(s.Z[i] * rot).re;
             }
@@ -766,7 +775,7 @@ impl Stepper {
 
     fn rot(&self) -> C64 {
         match &self.model.excitation {
-            Some(s) => portable::cis(s.omega * self.state.t),
+            Some(s) => portable::cis(s.phase(self.state.t)),
             None => C64::new(1.0, 0.0),
         }
     }
@@ -801,8 +810,7 @@ impl Stepper {
     }
 
     fn open_segment(&mut self) {
-        self.state.v_mark = self.model.quad(&self.state.w);
-        self.state.vo_mark = self.model.quad_out(&self.state.w);
+        (self.state.v_mark, self.state.vo_mark) = self.model.quads(&self.state.w);
         let y = self.current_rows();
         self.state.qs_mark = std::array::from_fn(|i| y[R_QS + i]);
         self.state.qc_mark = std::array::from_fn(|i| y[R_QC + i]);
@@ -823,12 +831,13 @@ impl Stepper {
         let st = &self.state;
         let fu = m.static_joint_force(&st.u);
         let mut e_in = 0.0;
-        let mut e_out = st.vo_mark - m.quad_out(&st.w);
+        let (v, v_out) = m.quads(&st.w);
+        let mut e_out = st.vo_mark - v_out;
         for i in 0..6 {
             e_in += st.u[i] * (y[R_QS + i] - st.qs_mark[i]);
             e_out += fu[i] * (y[R_QC + i] - st.qc_mark[i]);
         }
-        (e_in, st.v_mark - m.quad(&st.w), e_out)
+        (e_in, st.v_mark - v, e_out)
     }
 
     /// Changes the held external wrench from now on (its rate to 0).
@@ -894,7 +903,7 @@ impl Stepper {
         let st = &mut self.state;
         if let Some(ex) = &self.model.excitation {
             // cross terms against the transient, with the phase of the step start
-            let rot = portable::cis(ex.omega * st.t);
+            let rot = portable::cis(ex.phase(st.t));
             let mut ci = C64::new(0.0, 0.0);
             let mut cd = C64::new(0.0, 0.0);
             let mut co = C64::new(0.0, 0.0);
@@ -909,7 +918,7 @@ impl Stepper {
             // steady × steady, analytic: ∫ Re(A e^{jΩt}) Re(B e^{jΩt}) dt
             let t1 = st.t + h;
             let two = 2.0 * ex.omega;
-            let osc = (portable::cis(two * t1) - portable::cis(two * st.t)) / C64::new(0.0, two);
+            let osc = (portable::cis(2.0 * ex.phase(t1)) - portable::cis(2.0 * ex.phase(st.t))) / C64::new(0.0, two);
             let mut av = C64::new(0.0, 0.0); // a·V
             for i in 0..6 {
                 av += ex.Y[R_VS + i] * ex.a[i];
@@ -982,7 +991,7 @@ impl Stepper {
         let steady = m
             .excitation
             .as_ref()
-            .map(|ex| (ex, portable::cis(ex.omega * st.t) * phi1(C64::new(0.0, ex.omega), h)));
+            .map(|ex| (ex, portable::cis(ex.phase(st.t)) * phi1(C64::new(0.0, ex.omega), h)));
         let int_steady = |x: C64| steady.map(|(_, p)| (x * p).re).unwrap_or(0.0);
         let mut e_in = 0.0;
         let mut e_out = 0.0;
@@ -1125,7 +1134,7 @@ impl TimeDomainModel {
     pub fn total_wrench(&self, u: &[f64; 6], t: f64) -> [f64; 6] {
         match &self.excitation {
             Some(ex) => {
-                let c = portable::cos(ex.omega * t);
+                let c = portable::cos(ex.phase(t));
                 std::array::from_fn(|i| u[i] + ex.a[i] * c)
             }
             None => *u,
@@ -1136,7 +1145,7 @@ impl TimeDomainModel {
     pub fn excitation_rate(&self, t: f64) -> [f64; 6] {
         match &self.excitation {
             Some(ex) => {
-                let s = portable::sin(ex.omega * t);
+                let s = portable::sin(ex.phase(t));
                 std::array::from_fn(|i| -ex.a[i] * ex.omega * s)
             }
             None => [0.0; 6],
@@ -1161,15 +1170,7 @@ impl TimeDomainModel {
     /// order v_S, v_C, e, ė, q_S, q_C (6 each).
     pub fn total_rows(&self, z: &[f64], f: &[f64; 6], out: &mut [f64; ROWS]) {
         *out = [0.0; ROWS];
-        let rs = self.R.as_slice();
-        for (j, zj) in z.iter().enumerate() {
-            if *zj != 0.0 {
-                let col = &rs[j * ROWS..(j + 1) * ROWS];
-                for r in 0..ROWS {
-                    out[r] += col[r] * zj;
-                }
-            }
-        }
+        self.kernels.gemv_add(self.R.as_slice(), z, out);
         for j in 0..6 {
             if f[j] != 0.0 {
                 for r in 0..ROWS {
@@ -1220,27 +1221,9 @@ impl TimeDomainModel {
     /// (`V_x B f`, docs/model.md §5). For the rates of the accelerations pass
     /// `(ż, ḟ, f̈)` for `(z, f, ḟ)`.
     pub fn accelerations(&self, z: &[f64], f: &[f64; 6], fd: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
-        // R_v A_z z, block by block, on the twelve velocity rows only
-        // (allocation-free)
-        let rs = self.R.as_slice();
+        // R_v A_z z on the twelve velocity rows (allocation-free)
         let mut a = [0.0f64; 12];
-        let mut add = |j: usize, rate: f64| {
-            let col = &rs[j * ROWS..(j + 1) * ROWS];
-            for i in 0..6 {
-                a[i] += col[R_VS + i] * rate;
-                a[6 + i] += col[R_VC + i] * rate;
-            }
-        };
-        for b in &self.blocks {
-            match *b {
-                Block::Real { offset, sigma } => add(offset, sigma * z[offset]),
-                Block::Pair { offset, sigma, omega } => {
-                    let (p, q) = (z[offset], z[offset + 1]);
-                    add(offset, sigma * p + omega * q);
-                    add(offset + 1, -omega * p + sigma * q);
-                }
-            }
-        }
+        self.kernels.gemv_add(&self.RvA, z, &mut a);
         let mut a_s = [0.0; 6];
         let mut a_c = [0.0; 6];
         for i in 0..6 {
@@ -1279,7 +1262,7 @@ impl TimeDomainModel {
     pub fn excitation_acceleration(&self, t: f64) -> [f64; 6] {
         match &self.excitation {
             Some(ex) => {
-                let c = portable::cos(ex.omega * t);
+                let c = portable::cos(ex.phase(t));
                 std::array::from_fn(|i| -ex.a[i] * ex.omega * ex.omega * c)
             }
             None => [0.0; 6],
@@ -1311,16 +1294,27 @@ impl Stepper {
     /// The total modal state `z = w − A_z⁻¹B_z u + Re(Z e^{jΩt})` now.
     pub fn total_state(&self, z: &mut [f64]) {
         let m = &self.model;
-        let rot = self.rot();
-        for i in 0..m.n {
-            let mut s = self.state.w[i];
-            for j in 0..6 {
-                s -= m.AinvB[(i, j)] * self.state.u[j] + m.A2B[(i, j)] * self.state.r[j];
+        let n = m.n;
+        z[..n].copy_from_slice(&self.state.w);
+        // column by column, skipping the inputs that are zero
+        let (a, a2) = (m.AinvB.as_slice(), m.A2B.as_slice());
+        for j in 0..6 {
+            let (u, r) = (self.state.u[j], self.state.r[j]);
+            if u != 0.0 || r != 0.0 {
+                for ((zi, a), a2) in z[..n]
+                    .iter_mut()
+                    .zip(&a[j * n..(j + 1) * n])
+                    .zip(&a2[j * n..(j + 1) * n])
+                {
+                    *zi -= a * u + a2 * r;
+                }
             }
-            if let Some(ex) = &m.excitation {
-                s += (ex.Z[i] * rot).re;
+        }
+        if let Some(ex) = &m.excitation {
+            let rot = self.rot();
+            for (zi, x) in z[..n].iter_mut().zip(ex.Z.iter()) {
+                *zi += x.re * rot.re - x.im * rot.im;
             }
-            z[i] = s;
         }
     }
 
@@ -1372,5 +1366,56 @@ mod tests {
             let exact = ((s * h).exp() - 1.0) / s;
             assert!((phi1(s, h) - exact).norm() < 1e-13 * exact.norm());
         }
+    }
+
+    fn paper_excited(frequency_hz: f64) -> std::sync::Arc<TimeDomainModel> {
+        let model = Model::new(&crate::IsolatorConfig::paper()).expect("paper preset");
+        let ex = CosineExcitation {
+            frequency_hz,
+            amplitude: [1.0, 0.0, 1.0, 0.0, 1.0, 0.0],
+        };
+        std::sync::Arc::new(TimeDomainModel::new(&model, Some(ex)).expect("realisation"))
+    }
+
+    #[test]
+    fn the_excitation_phase_is_periodic_and_reduced_however_long_the_run() {
+        let td = paper_excited(128.0);
+        let ex = td.excitation.as_ref().expect("excited");
+        for t in [0.001, 0.37, 1e3 + 0.001, 1e6 + 0.001] {
+            let p = ex.phase(t);
+            assert!(p.abs() <= std::f64::consts::PI, "t = {t}: phase {p}");
+            // 128 Hz: a whole number of cycles in 1e3 s and 1e6 s, so the phase
+            // at 1e6 + 0.001 s is that at 0.001 s, to the resolution of t
+            // there (1.2e-10 s: 1e-7 rad at 128 Hz)
+            let small = ex.phase(t.fract());
+            let tol = 1e-15 * 128.0 * t * std::f64::consts::TAU + 1e-15;
+            assert!((p - small).abs() <= tol.max(2e-15), "t = {t}: {p} against {small}");
+            assert!(
+                (portable::cos(p) - portable::cos(ex.omega * t)).abs() <= 1e-7,
+                "t = {t}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_decayed_transient_leaves_zeros_not_subnormal_numbers() {
+        // from rest, without the steady start: the transient decays with
+        // every pole, the fast ones by e^{-σh} ~ 1e-20 per step
+        let td = paper_excited(120.0);
+        let mut s = Stepper::new(td, 0.0, [0.0; 6], false);
+        let mut zeros = 0;
+        for k in 0..4000 {
+            s.step(0.25);
+            for (i, x) in s.state().w.iter().enumerate() {
+                assert!(
+                    *x == 0.0 || x.abs() >= crate::modal::DECAYED,
+                    "step {k}: w[{i}] = {x:e} kept instead of set to 0"
+                );
+            }
+            zeros = s.state().w.iter().filter(|x| **x == 0.0).count();
+        }
+        assert!(zeros > 0, "no coordinate decayed in 1000 s");
+        let o = s.outputs();
+        assert!(o.energy_dissipated.is_finite() && o.energy_dissipated > 0.0);
     }
 }

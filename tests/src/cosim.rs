@@ -277,7 +277,8 @@ pub struct Master<'a> {
     pub hold: Hold,
 }
 
-fn check(status: i32, what: &str, i: &Instance) -> Result<(), String> {
+/// `Ok` for fmi2OK, else the error naming `what` with the instance's log.
+pub(crate) fn check(status: i32, what: &str, i: &Instance) -> Result<(), String> {
     if status == OK {
         Ok(())
     } else {
@@ -603,187 +604,10 @@ impl<'a> Master<'a> {
     }
 }
 
-/// Simulated time of the comparison, s: the transient from rest has
-/// decayed to about 1e-5 of the steady amplitude by then (both the
-/// co-simulation and the monolithic run start from rest, so the comparison
-/// does not depend on it).
-pub const T_END: f64 = 2.0;
-
-/// Comparison window, s: the last two periods of the paper's 120 Hz.
-pub const WINDOW: f64 = 2.0 / 120.0;
-
-/// What the co-simulated system is compared on (each over the six joints
-/// or limbs where it has six members).
-pub const GROUPS: [&str; 5] = [
-    "bottom-joint forces F_C",
-    "bottom-joint velocities v_C",
-    "axial forces f",
-    "power in",
-    "power out",
-];
-
-/// How closely a co-simulation of the isolator SSP follows the monolithic
-/// FMU: per group of [`GROUPS`], `max |x_cosim − x_mono| / max |x_mono|`
-/// over the communication points of the last `window` seconds.
-#[derive(Debug, Clone, Copy)]
-pub struct Agreement {
-    /// Communication step, s.
-    pub h: f64,
-    /// Coupling.
-    pub coupling: Coupling,
-    /// Hold.
-    pub hold: Hold,
-    /// Relative errors, in the order of [`GROUPS`].
-    pub errors: [f64; 5],
-    /// The largest of them.
-    pub worst: f64,
-}
-
 /// A Real parameter of the SSP's parameter set.
 pub fn real_parameter(ssp: &Ssp, name: &str) -> Result<f64, String> {
     match ssp.parameters.iter().find(|(n, _)| n == name) {
         Some((_, ParamValue::Real(x))) => Ok(*x),
         _ => Err(format!("the SSP's parameter set has no Real {name}")),
     }
-}
-
-/// The monolithic FMU's time histories of the [`GROUPS`] (6, 6, 6, 1, 1
-/// values per communication point) from rest (or, with `steady`, on the
-/// periodic steady state), under the SSP's internal excitation, at the
-/// communication points `k h` with `k h ≥ t_end − window`.
-pub fn monolithic(
-    ssp: &Ssp,
-    mono: &Fmu,
-    h: f64,
-    t_end: f64,
-    window: f64,
-    steady: bool,
-) -> Result<Vec<[f64; 20]>, String> {
-    let i = mono
-        .instantiate("monolithic")
-        .map_err(|l| format!("MultiDimIsolator: {l:?}"))?;
-    check(i.setup(0.0, None), "MultiDimIsolator: fmi2SetupExperiment", &i)?;
-    check(i.enter_init(), "MultiDimIsolator: fmi2EnterInitializationMode", &i)?;
-    let mut pairs = vec![(
-        mono.vr("excitation.frequency"),
-        real_parameter(ssp, "source.excitation.frequency")?,
-    )];
-    for w in ["Fx", "Fy", "Fz", "Mx", "My", "Mz"] {
-        pairs.push((
-            mono.vr(&format!("excitation.{w}")),
-            real_parameter(ssp, &format!("source.excitation.{w}"))?,
-        ));
-    }
-    let (vrs, vals): (Vec<u32>, Vec<f64>) = pairs.into_iter().unzip();
-    check(i.set_real_vr(&vrs, &vals), "MultiDimIsolator: excitation", &i)?;
-    check(
-        i.set_boolean_vr(&[mono.vr("excitation.startSteady")], &[steady]),
-        "MultiDimIsolator: excitation.startSteady",
-        &i,
-    )?;
-    check(i.exit_init(), "MultiDimIsolator: fmi2ExitInitializationMode", &i)?;
-    let mut names: Vec<String> = Vec::new();
-    for g in ["joint[{}].F", "joint[{}].v", "limb[{}].f"] {
-        for k in 1..=6 {
-            names.push(g.replace("{}", &k.to_string()));
-        }
-    }
-    names.push("power.in".into());
-    names.push("power.out".into());
-    let vrs: Vec<u32> = names.iter().map(|n| mono.vr(n)).collect();
-    let steps = (t_end / h).round() as usize;
-    let first = ((t_end - window) / h).ceil().max(0.0) as usize;
-    let mut rows = Vec::new();
-    for k in 0..=steps {
-        if k >= first {
-            let mut row = [0.0; 20];
-            check(i.get_real_vr(&vrs, &mut row), "MultiDimIsolator: fmi2GetReal", &i)?;
-            rows.push(row);
-        }
-        if k < steps {
-            check(i.do_step(k as f64 * h, h), "MultiDimIsolator: fmi2DoStep", &i)?;
-        }
-    }
-    Ok(rows)
-}
-
-/// Relative distance per group of two histories from [`monolithic`].
-pub fn distance(a: &[[f64; 20]], b: &[[f64; 20]]) -> [f64; 5] {
-    let mut diff = [0.0f64; 5];
-    let mut scale = [0.0f64; 5];
-    for (x, y) in a.iter().zip(b) {
-        for idx in 0..20 {
-            let g = group_of(idx);
-            diff[g] = diff[g].max((x[idx] - y[idx]).abs());
-            scale[g] = scale[g].max(y[idx].abs());
-        }
-    }
-    std::array::from_fn(|g| diff[g] / scale[g])
-}
-
-fn group_of(idx: usize) -> usize {
-    match idx {
-        0..=17 => idx / 6,
-        18 => 3,
-        _ => 4,
-    }
-}
-
-/// Co-simulates the SSP from rest to `t_end` at step `h` and compares it
-/// with `reference` (from [`monolithic`] with the same `h`, `t_end`, `window`).
-pub fn agreement(
-    ssp: &Ssp,
-    fmus: &[Fmu],
-    reference: &[[f64; 20]],
-    h: f64,
-    coupling: Coupling,
-    hold: Hold,
-    t_end: f64,
-) -> Result<Agreement, String> {
-    let mut m = Master::new(ssp, fmus, coupling, hold, 0.0, &[], Vec::new())?;
-    let mut at = Vec::new();
-    for i in 1..=6 {
-        at.push(m.locate("mount", &format!("bottom[{i}].Fz"))?);
-    }
-    for i in 1..=6 {
-        at.push(m.locate("plate", &format!("bottom[{i}].vz"))?);
-    }
-    for i in 1..=6 {
-        at.push(m.locate("mount", &format!("limb[{i}].f"))?);
-    }
-    let twist: Vec<(usize, usize)> = ["vx", "vy", "vz", "wx", "wy", "wz"]
-        .iter()
-        .map(|w| m.locate("source", &format!("source.{w}")))
-        .collect::<Result<_, _>>()?;
-    let omega = 2.0 * std::f64::consts::PI * real_parameter(ssp, "source.excitation.frequency")?;
-    let amp: Vec<f64> = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"]
-        .iter()
-        .map(|w| real_parameter(ssp, &format!("source.excitation.{w}")))
-        .collect::<Result<_, _>>()?;
-    let steps = (t_end / h).round() as usize;
-    let first = steps + 1 - reference.len();
-    let mut rows = Vec::with_capacity(reference.len());
-    for k in 0..=steps {
-        if k >= first {
-            let t = k as f64 * h;
-            let mut row = [0.0; 20];
-            for (r, a) in row.iter_mut().zip(&at) {
-                *r = m.output(*a);
-            }
-            row[18] = (0..6).map(|j| amp[j] * (omega * t).cos() * m.output(twist[j])).sum();
-            row[19] = (0..6).map(|j| row[j] * row[6 + j]).sum();
-            rows.push(row);
-        }
-        if k < steps {
-            m.step(h)?;
-        }
-    }
-    let errors = distance(&rows, reference);
-    Ok(Agreement {
-        h,
-        coupling,
-        hold,
-        errors,
-        worst: errors.iter().copied().fold(0.0, f64::max),
-    })
 }

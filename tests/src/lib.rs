@@ -33,6 +33,7 @@ pub mod integrate;
 
 pub mod binaries;
 pub mod cosim;
+pub mod isolator_system;
 
 /// The states of an FMI 2.0 co-simulation instance that an importer can
 /// bring it into (§4.2.4; stepInProgress and stepCanceled need asynchronous

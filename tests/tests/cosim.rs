@@ -7,6 +7,7 @@
 //! parameter a variable of its FMU.
 
 use fmi_harness::cosim::*;
+use fmi_harness::isolator_system::*;
 use fmi_harness::*;
 
 struct Setup {

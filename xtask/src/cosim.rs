@@ -4,7 +4,8 @@
 //! communication steps, couplings and holds; prints the convergence table
 //! with the observed order of convergence.
 
-use fmi_harness::cosim::{Coupling, GROUPS, Hold, Ssp, T_END, WINDOW, agreement, distance, monolithic};
+use fmi_harness::cosim::{Coupling, Hold, Ssp};
+use fmi_harness::isolator_system::{GROUPS, T_END, WINDOW, agreement, distance, monolithic};
 use fmi_harness::{Fmu, Scratch};
 use std::fmt::Write as _;
 use std::path::Path;
