@@ -4,12 +4,12 @@
 //! which input and state) is read off the assembled model's exact
 //! Jacobian.
 
+use crate::xml::{close, comment, fragment, open};
 use fmu_schema::api::LOG_CATEGORIES;
 use fmu_schema::variables::{
     Causality, DISPLAY_UNITS, Kind, ModelKind, Params, Range, Slot, Start, UNITS, Variability, Variable, assemble,
 };
-use quick_xml::Writer;
-use quick_xml::events::{BytesEnd, BytesStart, Event};
+use quick_xml::events::{BytesStart, Event};
 
 /// What the whole-system FMU is, in one sentence (modelDescription's description).
 pub const DESCRIPTION: &str = "Weakly coupled parallel multi-DIM isolator: a rigid cylindrical source on six \
@@ -43,17 +43,6 @@ fn start_text(s: &Start) -> Option<String> {
     }
 }
 
-pub(crate) fn fragment(
-    indent: usize,
-    f: impl FnOnce(&mut Writer<Vec<u8>>) -> std::io::Result<()>,
-) -> Result<String, String> {
-    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
-    f(&mut w).map_err(|e| e.to_string())?;
-    let text = String::from_utf8(w.into_inner()).map_err(|e| e.to_string())?;
-    let pad = " ".repeat(indent);
-    Ok(text.lines().map(|l| format!("{pad}{l}")).collect::<Vec<_>>().join("\n"))
-}
-
 fn unit_definitions(table: &[Variable]) -> Result<String, String> {
     let used: Vec<&str> = table.iter().filter_map(|v| v.unit).collect();
     unit_definitions_of(&used)
@@ -63,7 +52,7 @@ fn unit_definitions(table: &[Variable]) -> Result<String, String> {
 /// and FMI 3.0).
 pub(crate) fn unit_definitions_of(used: &[&str]) -> Result<String, String> {
     fragment(2, |w| {
-        w.write_event(Event::Start(BytesStart::new("UnitDefinitions")))?;
+        open(w, "UnitDefinitions", &[])?;
         for (name, exp) in UNITS {
             if !used.contains(&name) {
                 continue;
@@ -89,21 +78,21 @@ pub(crate) fn unit_definitions_of(used: &[&str]) -> Result<String, String> {
                     ))?;
                 }
             }
-            w.write_event(Event::End(BytesEnd::new("Unit")))?;
+            close(w, "Unit")?;
         }
-        w.write_event(Event::End(BytesEnd::new("UnitDefinitions")))
+        close(w, "UnitDefinitions")
     })
 }
 
 pub(crate) fn log_categories() -> Result<String, String> {
     fragment(2, |w| {
-        w.write_event(Event::Start(BytesStart::new("LogCategories")))?;
+        open(w, "LogCategories", &[])?;
         for (name, description) in LOG_CATEGORIES {
             w.write_event(Event::Empty(
                 BytesStart::new("Category").with_attributes([("name", name), ("description", description)]),
             ))?;
         }
-        w.write_event(Event::End(BytesEnd::new("LogCategories")))
+        close(w, "LogCategories")
     })
 }
 
@@ -137,12 +126,9 @@ pub(crate) fn bounds(range: Range) -> (Option<String>, Option<String>) {
 
 fn model_variables(table: &[Variable]) -> Result<String, String> {
     fragment(2, |w| {
-        w.write_event(Event::Start(BytesStart::new("ModelVariables")))?;
+        open(w, "ModelVariables", &[])?;
         for (i, v) in table.iter().enumerate() {
-            w.write_event(Event::Comment(quick_xml::events::BytesText::new(&format!(
-                " index {} ",
-                i + 1
-            ))))?;
+            comment(w, &format!(" index {} ", i + 1))?;
             let vr = v.vr.to_string();
             let (causality, variability, initial) = attributes(v);
             let mut sv = BytesStart::new("ScalarVariable");
@@ -188,9 +174,9 @@ fn model_variables(table: &[Variable]) -> Result<String, String> {
                 t.push_attribute(("start", s.as_str()));
             }
             w.write_event(Event::Empty(t))?;
-            w.write_event(Event::End(BytesEnd::new("ScalarVariable")))?;
+            close(w, "ScalarVariable")?;
         }
-        w.write_event(Event::End(BytesEnd::new("ModelVariables")))
+        close(w, "ModelVariables")
     })
 }
 
@@ -270,7 +256,7 @@ pub fn structure(kind: ModelKind, p: &Params, table: &[Variable]) -> Result<Stru
     Ok(Structure { outputs, derivatives })
 }
 
-fn unknowns(w: &mut Writer<Vec<u8>>, tag: &str, rows: &[(usize, Option<&[usize]>)]) -> std::io::Result<()> {
+fn unknowns(w: &mut crate::xml::Xml, tag: &str, rows: &[(usize, Option<&[usize]>)]) -> std::io::Result<()> {
     w.write_event(Event::Start(BytesStart::new(tag)))?;
     for (index, deps) in rows {
         let idx = index.to_string();
@@ -283,7 +269,7 @@ fn unknowns(w: &mut Writer<Vec<u8>>, tag: &str, rows: &[(usize, Option<&[usize]>
         }
         w.write_event(Event::Empty(u))?;
     }
-    w.write_event(Event::End(BytesEnd::new(tag)))
+    close(w, tag)
 }
 
 fn model_structure(kind: ModelKind, p: &Params, table: &[Variable]) -> Result<String, String> {
@@ -299,7 +285,7 @@ fn model_structure(kind: ModelKind, p: &Params, table: &[Variable]) -> Result<St
         .collect();
     initial.sort_unstable();
     fragment(2, |w| {
-        w.write_event(Event::Start(BytesStart::new("ModelStructure")))?;
+        open(w, "ModelStructure", &[])?;
         let rows: Vec<(usize, Option<&[usize]>)> = st.outputs.iter().map(|(i, d)| (*i, Some(d.as_slice()))).collect();
         unknowns(w, "Outputs", &rows)?;
         let rows: Vec<(usize, Option<&[usize]>)> =
@@ -307,7 +293,7 @@ fn model_structure(kind: ModelKind, p: &Params, table: &[Variable]) -> Result<St
         unknowns(w, "Derivatives", &rows)?;
         let rows: Vec<(usize, Option<&[usize]>)> = initial.iter().map(|i| (*i, None)).collect();
         unknowns(w, "InitialUnknowns", &rows)?;
-        w.write_event(Event::End(BytesEnd::new("ModelStructure")))
+        close(w, "ModelStructure")
     })
 }
 

@@ -5,11 +5,12 @@
 //! gathered per FMI 3.0 variable.
 
 use crate::description::{
-    attributes, bounds, description_of, escape_attr, fragment, log_categories, structure, unit_definitions_of,
+    attributes, bounds, description_of, escape_attr, log_categories, structure, unit_definitions_of,
 };
+use crate::xml::{close, fragment, open};
 use fmu_schema::fmi3::{Role, Table3, Var3, rate_unit, start_text, table3, type_name};
 use fmu_schema::variables::{Causality, DISPLAY_UNITS, ModelKind, Params, Variable};
-use quick_xml::events::{BytesEnd, BytesStart, Event};
+use quick_xml::events::{BytesStart, Event};
 
 /// The unit of FMI 3.0 variable `v`.
 fn unit_of(table: &[Variable], v: &Var3) -> Option<&'static str> {
@@ -22,7 +23,7 @@ fn unit_of(table: &[Variable], v: &Var3) -> Option<&'static str> {
 
 fn model_variables(table: &[Variable], t3: &Table3) -> Result<String, String> {
     fragment(2, |w| {
-        w.write_event(Event::Start(BytesStart::new("ModelVariables")))?;
+        open(w, "ModelVariables", &[])?;
         for v in &t3.vars {
             let (tag, causality, variability, initial) = match v.role {
                 Role::Time => ("Float64", "independent", "continuous", None),
@@ -85,10 +86,10 @@ fn model_variables(table: &[Variable], t3: &Table3) -> Result<String, String> {
                         BytesStart::new("Dimension").with_attributes([("start", d.as_str())]),
                     ))?;
                 }
-                w.write_event(Event::End(BytesEnd::new(tag)))?;
+                close(w, tag)?;
             }
         }
-        w.write_event(Event::End(BytesEnd::new("ModelVariables")))
+        close(w, "ModelVariables")
     })
 }
 
@@ -130,7 +131,7 @@ fn model_structure(kind: ModelKind, p: &Params, table: &[Variable], t3: &Table3)
         .map(|v| v.vr)
         .collect();
     fragment(2, |w| {
-        w.write_event(Event::Start(BytesStart::new("ModelStructure")))?;
+        open(w, "ModelStructure", &[])?;
         for (tag, rows) in [("Output", &outputs), ("ContinuousStateDerivative", &derivatives)] {
             for (vr, deps) in rows.iter() {
                 let vr = vr.to_string();
@@ -148,7 +149,7 @@ fn model_structure(kind: ModelKind, p: &Params, table: &[Variable], t3: &Table3)
                 BytesStart::new("InitialUnknown").with_attributes([("valueReference", vr.as_str())]),
             ))?;
         }
-        w.write_event(Event::End(BytesEnd::new("ModelStructure")))
+        close(w, "ModelStructure")
     })
 }
 

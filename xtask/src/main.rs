@@ -18,6 +18,7 @@ mod description3;
 mod package;
 mod platforms;
 mod ssp;
+mod xml;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};

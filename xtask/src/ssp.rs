@@ -11,9 +11,9 @@
 //! `resources/defaults.toml`.
 
 use crate::archive::zip_bytes;
+use crate::xml::{Xml, close, document, empty, open};
 use fmu_schema::variables::{Causality, Kind, ModelKind, Slot, Start, UNITS, Variable, table_with};
 use isolator_model::IsolatorConfig;
-use quick_xml::escape::escape;
 
 /// The element name of each component in the system.
 pub const COMPONENTS: [(&str, ModelKind); 3] = [
@@ -70,37 +70,100 @@ pub fn connections(tables: &[(&str, Vec<Variable>)]) -> Result<Vec<Link>, String
     Ok(out)
 }
 
-fn connector(v: &Variable, pad: &str) -> String {
+/// `<ssd:Connector>` of `v` with its `<ssc:Real>` type.
+fn connector(w: &mut Xml, v: &Variable) -> std::io::Result<()> {
     let kind = match v.causality {
         Causality::Input => "input",
         Causality::Output => "output",
         // states and their derivatives are not connectors (filtered out)
         Causality::Parameter | Causality::Local => "parameter",
     };
-    let unit = v.unit.map(|u| format!(" unit=\"{}\"", escape(u))).unwrap_or_default();
-    format!(
-        "{pad}<ssd:Connector name=\"{}\" kind=\"{kind}\" description=\"{}\"><ssc:Real{unit}/></ssd:Connector>\n",
-        escape(&v.name),
-        escape(&v.description)
-    )
+    open(
+        w,
+        "ssd:Connector",
+        &[("name", &v.name), ("kind", kind), ("description", &v.description)],
+    )?;
+    match v.unit {
+        Some(u) => empty(w, "ssc:Real", &[("unit", u)])?,
+        None => empty(w, "ssc:Real", &[])?,
+    }
+    close(w, "ssd:Connector")
 }
 
-fn parameter(element: &str, v: &Variable) -> Option<String> {
-    let value = match (v.kind, v.start) {
-        (Kind::Real, Start::Real(x)) => format!(
-            "<ssv:Real value=\"{x:?}\"{}/>",
-            v.unit.map(|u| format!(" unit=\"{u}\"")).unwrap_or_default()
-        ),
-        (Kind::Integer, Start::Integer(i)) => format!("<ssv:Integer value=\"{i}\"/>"),
+/// `<ssv:Parameter>` of element `element`'s parameter `v`, if the set
+/// carries it.
+fn parameter(w: &mut Xml, element: &str, v: &Variable) -> std::io::Result<()> {
+    let name = format!("{element}.{}", v.name);
+    match (v.kind, v.start) {
+        (Kind::Real, Start::Real(x)) => {
+            let value = format!("{x:?}");
+            open(w, "ssv:Parameter", &[("name", &name)])?;
+            match v.unit {
+                Some(u) => empty(w, "ssv:Real", &[("value", &value), ("unit", u)])?,
+                None => empty(w, "ssv:Real", &[("value", &value)])?,
+            }
+            close(w, "ssv:Parameter")
+        }
+        (Kind::Integer, Start::Integer(i)) => {
+            open(w, "ssv:Parameter", &[("name", &name)])?;
+            empty(w, "ssv:Integer", &[("value", &i.to_string())])?;
+            close(w, "ssv:Parameter")
+        }
         // Booleans keep the FMU's defaults: fmpy's SSP runner reads any
         // Boolean value as true, so the set leaves them out
-        _ => return None,
-    };
-    Some(format!(
-        "            <ssv:Parameter name=\"{}.{}\">{value}</ssv:Parameter>\n",
-        escape(element),
-        escape(&v.name)
-    ))
+        _ => Ok(()),
+    }
+}
+
+/// `<ssd:Units>` of the units the tables use.
+fn units(w: &mut Xml, tables: &[(&str, Vec<Variable>)]) -> std::io::Result<()> {
+    open(w, "ssd:Units", &[])?;
+    for (name, exp) in UNITS {
+        if !tables.iter().any(|(_, t)| t.iter().any(|v| v.unit == Some(name))) {
+            continue;
+        }
+        let labels = ["kg", "m", "s", "A", "K", "mol", "cd", "rad"];
+        let values: Vec<(&str, String)> = labels
+            .iter()
+            .zip(exp)
+            .filter(|(_, e)| *e != 0)
+            .map(|(l, e)| (*l, e.to_string()))
+            .collect();
+        let attrs: Vec<(&str, &str)> = values.iter().map(|(l, e)| (*l, e.as_str())).collect();
+        open(w, "ssc:Unit", &[("name", name)])?;
+        empty(w, "ssc:BaseUnit", &attrs)?;
+        close(w, "ssc:Unit")?;
+    }
+    close(w, "ssd:Units")
+}
+
+/// The root element's attributes (namespaces, version, name, description,
+/// generator).
+fn root_attributes<'a>(
+    version: &'a str,
+    name: &'a str,
+    description: &'a str,
+    tool: &'a str,
+    date: &'a str,
+) -> Vec<(&'static str, &'a str)> {
+    let mut a = vec![
+        ("xmlns:ssc", "http://ssp-standard.org/SSP1/SystemStructureCommon"),
+        ("xmlns:ssd", "http://ssp-standard.org/SSP1/SystemStructureDescription"),
+    ];
+    if version == "1.0" {
+        a.push((
+            "xmlns:ssv",
+            "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+        ));
+    }
+    a.extend([
+        ("version", version),
+        ("name", name),
+        ("description", description),
+        ("generationTool", tool),
+        ("generationDateAndTime", date),
+    ]);
+    a
 }
 
 /// SystemStructure.ssd for `config`; `excited`: the variant whose source
@@ -136,32 +199,16 @@ pub fn ssd(config: &IsolatorConfig, date: &str, excited: bool) -> Result<String,
     } else {
         "IsolatorSystem"
     };
-    let mut s = String::new();
-    s.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    s.push_str(&format!(
-        "<ssd:SystemStructureDescription xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
-xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
-xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" version=\"1.0\" name=\"{system}\" \
-description=\"{}\" generationTool=\"isolator xtask {}\" generationDateAndTime=\"{date}\">\n",
-        escape(format!(
-            "The multi-DIM isolator ({}) as three FMUs: RigidSource on IsolatorMount on PlateFoundation{}",
-            config.name,
-            if excited {
-                "; the source FMU's own defaults carry the excitation of the parameter set"
-            } else {
-                ""
-            }
-        )),
-        env!("CARGO_PKG_VERSION")
-    ));
-    s.push_str(&format!("  <ssd:System name=\"{system}\">\n    <ssd:Connectors>\n"));
-    let source_table = &tables[0].1;
-    for v in source_table
-        .iter()
-        .filter(|v| matches!(v.slot, Slot::Input(k) if k >= 9))
-    {
-        s.push_str(&connector(v, "      "));
-    }
+    let description = format!(
+        "The multi-DIM isolator ({}) as three FMUs: RigidSource on IsolatorMount on PlateFoundation{}",
+        config.name,
+        if excited {
+            "; the source FMU's own defaults carry the excitation of the parameter set"
+        } else {
+            ""
+        }
+    );
+    let tool = format!("isolator xtask {}", env!("CARGO_PKG_VERSION"));
     let find = |element: &str, name: &str| -> Result<&Variable, String> {
         tables
             .iter()
@@ -169,76 +216,102 @@ description=\"{}\" generationTool=\"isolator xtask {}\" generationDateAndTime=\"
             .and_then(|(_, t)| t.iter().find(|v| v.name == name && v.causality == Causality::Output))
             .ok_or_else(|| format!("{element} has no output {name}"))
     };
+    // the system's connectors: the excitation inputs of the source, and the
+    // outputs named as MultiDimIsolator's
+    let mut system_connectors: Vec<Variable> = tables[0]
+        .1
+        .iter()
+        .filter(|v| matches!(v.slot, Slot::Input(k) if k >= 9))
+        .cloned()
+        .collect();
     let outputs = system_outputs();
     for (name, element, from) in &outputs {
         let mut v = find(element, from)?.clone();
         v.name = name.clone();
         v.description = format!("{} ({element}.{from})", v.description);
-        s.push_str(&connector(&v, "      "));
+        system_connectors.push(v);
     }
-    s.push_str("    </ssd:Connectors>\n");
-    s.push_str(&format!(
-        "    <ssd:ParameterBindings>\n      <ssd:ParameterBinding>\n        <ssd:ParameterValues>\n          \
-<ssv:ParameterSet version=\"1.0\" name=\"{}\">\n          <ssv:Parameters>\n",
-        escape(&config.name)
-    ));
-    for (name, table) in &tables {
-        for v in table.iter().filter(|v| v.causality == Causality::Parameter) {
-            if let Some(p) = parameter(name, v) {
-                s.push_str(&p);
+    let links = connections(&tables)?;
+    document(|w| {
+        open(
+            w,
+            "ssd:SystemStructureDescription",
+            &root_attributes("1.0", system, &description, &tool, date),
+        )?;
+        open(w, "ssd:System", &[("name", system)])?;
+        open(w, "ssd:Connectors", &[])?;
+        for v in &system_connectors {
+            connector(w, v)?;
+        }
+        close(w, "ssd:Connectors")?;
+        open(w, "ssd:ParameterBindings", &[])?;
+        open(w, "ssd:ParameterBinding", &[])?;
+        open(w, "ssd:ParameterValues", &[])?;
+        open(w, "ssv:ParameterSet", &[("version", "1.0"), ("name", &config.name)])?;
+        open(w, "ssv:Parameters", &[])?;
+        for (name, table) in &tables {
+            for v in table.iter().filter(|v| v.causality == Causality::Parameter) {
+                parameter(w, name, v)?;
             }
         }
-    }
-    s.push_str("          </ssv:Parameters>\n          </ssv:ParameterSet>\n        </ssd:ParameterValues>\n      </ssd:ParameterBinding>\n    </ssd:ParameterBindings>\n");
-    s.push_str("    <ssd:Elements>\n");
-    for ((name, kind), (_, table)) in COMPONENTS.iter().zip(&tables) {
-        s.push_str(&format!(
-            "      <ssd:Component name=\"{name}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{}.fmu\">\n        <ssd:Connectors>\n",
-            kind.identifier()
-        ));
-        for v in table
-            .iter()
-            .filter(|v| matches!(v.causality, Causality::Input | Causality::Output))
-        {
-            s.push_str(&connector(v, "          "));
+        close(w, "ssv:Parameters")?;
+        close(w, "ssv:ParameterSet")?;
+        close(w, "ssd:ParameterValues")?;
+        close(w, "ssd:ParameterBinding")?;
+        close(w, "ssd:ParameterBindings")?;
+        open(w, "ssd:Elements", &[])?;
+        for ((name, kind), (_, table)) in COMPONENTS.iter().zip(&tables) {
+            let source = format!("resources/{}.fmu", kind.identifier());
+            open(
+                w,
+                "ssd:Component",
+                &[
+                    ("name", name),
+                    ("type", "application/x-fmu-sharedlibrary"),
+                    ("source", &source),
+                ],
+            )?;
+            open(w, "ssd:Connectors", &[])?;
+            for v in table
+                .iter()
+                .filter(|v| matches!(v.causality, Causality::Input | Causality::Output))
+            {
+                connector(w, v)?;
+            }
+            close(w, "ssd:Connectors")?;
+            close(w, "ssd:Component")?;
         }
-        s.push_str("        </ssd:Connectors>\n      </ssd:Component>\n");
-    }
-    s.push_str("    </ssd:Elements>\n    <ssd:Connections>\n");
-    for (from, fc, to, tc) in connections(&tables)? {
-        let start = from.map(|f| format!(" startElement=\"{f}\"")).unwrap_or_default();
-        s.push_str(&format!(
-            "      <ssd:Connection{start} startConnector=\"{}\" endElement=\"{to}\" endConnector=\"{}\"/>\n",
-            escape(&fc),
-            escape(&tc)
-        ));
-    }
-    for (name, element, from) in &outputs {
-        s.push_str(&format!(
-            "      <ssd:Connection startElement=\"{element}\" startConnector=\"{}\" endConnector=\"{}\"/>\n",
-            escape(from),
-            escape(name)
-        ));
-    }
-    s.push_str("    </ssd:Connections>\n  </ssd:System>\n  <ssd:Units>\n");
-    for (name, exp) in UNITS {
-        if !tables.iter().any(|(_, t)| t.iter().any(|v| v.unit == Some(name))) {
-            continue;
+        close(w, "ssd:Elements")?;
+        open(w, "ssd:Connections", &[])?;
+        for (from, fc, to, tc) in &links {
+            let mut a: Vec<(&str, &str)> = Vec::new();
+            if let Some(f) = from {
+                a.push(("startElement", f));
+            }
+            a.extend([
+                ("startConnector", fc.as_str()),
+                ("endElement", to.as_str()),
+                ("endConnector", tc.as_str()),
+            ]);
+            empty(w, "ssd:Connection", &a)?;
         }
-        let labels = ["kg", "m", "s", "A", "K", "mol", "cd", "rad"];
-        let attrs: String = labels
-            .iter()
-            .zip(exp)
-            .filter(|(_, e)| *e != 0)
-            .map(|(l, e)| format!(" {l}=\"{e}\""))
-            .collect();
-        s.push_str(&format!(
-            "    <ssc:Unit name=\"{}\"><ssc:BaseUnit{attrs}/></ssc:Unit>\n",
-            escape(name)
-        ));
-    }
-    s.push_str("  </ssd:Units>\n  <ssd:DefaultExperiment startTime=\"0\" stopTime=\"1\"/>\n</ssd:SystemStructureDescription>\n");
-    Ok(s)
+        for (name, element, from) in &outputs {
+            empty(
+                w,
+                "ssd:Connection",
+                &[
+                    ("startElement", element),
+                    ("startConnector", from),
+                    ("endConnector", name),
+                ],
+            )?;
+        }
+        close(w, "ssd:Connections")?;
+        close(w, "ssd:System")?;
+        units(w, &tables)?;
+        empty(w, "ssd:DefaultExperiment", &[("startTime", "0"), ("stopTime", "1")])?;
+        close(w, "ssd:SystemStructureDescription")
+    })
 }
 
 /// The SSP archive: the SSD and the three component FMUs (from `archives`).
@@ -291,41 +364,26 @@ pub fn archive3(config: &IsolatorConfig, archives: &[(ModelKind, Vec<u8>)], date
         let t3 = table3(&rows);
         comps.push((name, kind, rows, t3));
     }
-    let dims_text = |dims: &[usize], pad: &str| -> String {
-        dims.iter()
-            .map(|d| format!("{pad}  <ssc:Dimension size=\"{d}\"/>\n"))
-            .collect()
-    };
-    let mut s = String::new();
-    s.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    s.push_str(&format!(
-        "<ssd:SystemStructureDescription xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
-xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" version=\"2.0\" name=\"IsolatorSystem\" \
-description=\"{}\" generationTool=\"isolator xtask {}\" generationDateAndTime=\"{date}\">\n",
-        escape(format!(
-            "The multi-DIM isolator ({}) as three FMI 3.0 FMUs: RigidSource on IsolatorMount on PlateFoundation; the \
-             source FMU's own defaults carry the excitation",
-            config.name
-        )),
-        env!("CARGO_PKG_VERSION")
-    ));
-    s.push_str("  <ssd:System name=\"IsolatorSystem\">\n    <ssd:Connectors>\n");
-    let source = &comps[0];
-    for v in source
-        .3
-        .vars
-        .iter()
-        .filter(|v| v.role == Role::Rows && matches!(source.2[v.rows[0]].slot, Slot::Input(k) if k >= 9))
-    {
-        s.push_str(&format!(
-            "      <ssd:Connector name=\"{}\" kind=\"input\" description=\"{}\"><ssc:Float64 unit=\"{}\"/>\n{}      </ssd:Connector>\n",
-            escape(&v.name),
-            escape(&v.description),
-            source.2[v.rows[0]].unit.unwrap_or("1"),
-            dims_text(&v.dims, "      ")
-        ));
+    let description = format!(
+        "The multi-DIM isolator ({}) as three FMI 3.0 FMUs: RigidSource on IsolatorMount on PlateFoundation; the \
+         source FMU's own defaults carry the excitation",
+        config.name
+    );
+    let tool = format!("isolator xtask {}", env!("CARGO_PKG_VERSION"));
+    /// An array connector: `<ssc:Float64 unit>` and its dimensions.
+    fn connector3(w: &mut Xml, attrs: &[(&str, &str)], unit: Option<&str>, dims: &[usize]) -> std::io::Result<()> {
+        open(w, "ssd:Connector", attrs)?;
+        match unit {
+            Some(u) => empty(w, "ssc:Float64", &[("unit", u)])?,
+            None => empty(w, "ssc:Float64", &[])?,
+        }
+        for d in dims {
+            empty(w, "ssc:Dimension", &[("size", &d.to_string())])?;
+        }
+        close(w, "ssd:Connector")
     }
     let outputs = system_outputs3();
+    let mut system_outputs = Vec::new();
     for (name, n, element, from, _) in &outputs {
         let (_, _, rows, t3) = comps.iter().find(|c| c.0 == *element).ok_or("no such element")?;
         let v = t3
@@ -333,45 +391,16 @@ description=\"{}\" generationTool=\"isolator xtask {}\" generationDateAndTime=\"
             .iter()
             .find(|v| v.name == *from)
             .ok_or_else(|| format!("{element} has no {from}"))?;
-        s.push_str(&format!(
-            "      <ssd:Connector name=\"{name}\" kind=\"output\" description=\"{}\"><ssc:Float64 unit=\"{}\"/>\n{}      </ssd:Connector>\n",
-            escape(format!("{} ({element}.{from})", v.description)),
+        system_outputs.push((
+            *name,
+            format!("{} ({element}.{from})", v.description),
             rows[v.rows[0]].unit.unwrap_or("1"),
-            dims_text(&[*n], "      ")
+            *n,
         ));
     }
-    s.push_str("    </ssd:Connectors>\n    <ssd:Elements>\n");
-    for (name, kind, rows, t3) in &comps {
-        s.push_str(&format!(
-            "      <ssd:Component name=\"{name}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{}.fmu\">\n        <ssd:Connectors>\n",
-            kind.identifier()
-        ));
-        for v in t3.vars.iter().filter(|v| v.role != Role::Time) {
-            let r = &rows[v.rows[0]];
-            let kind = match (v.role, r.causality) {
-                (Role::InputRates, _) | (_, Causality::Input) => "input",
-                (_, Causality::Output) => "output",
-                _ => continue,
-            };
-            let unit = match v.role {
-                Role::InputRates => r.unit.map(fmu_schema::fmi3::rate_unit),
-                _ => r.unit,
-            };
-            let unit = unit
-                .filter(|u| !u.is_empty())
-                .map(|u| format!(" unit=\"{u}\""))
-                .unwrap_or_default();
-            s.push_str(&format!(
-                "          <ssd:Connector name=\"{}\" kind=\"{kind}\"><ssc:Float64{unit}/>\n{}          </ssd:Connector>\n",
-                escape(&v.name),
-                dims_text(&v.dims, "          ")
-            ));
-        }
-        s.push_str("        </ssd:Connectors>\n      </ssd:Component>\n");
-    }
-    s.push_str("    </ssd:Elements>\n    <ssd:Connections>\n");
     // every (non-derivative) input array from the output array of the same
     // name in another component, or from the system's input
+    let mut links: Vec<(Option<&str>, String, &str)> = Vec::new();
     for (to, _, rows, t3) in &comps {
         for v in t3
             .vars
@@ -389,28 +418,115 @@ description=\"{}\" generationTool=\"isolator xtask {}\" generationDateAndTime=\"
                 .map(|c| c.0)
                 .collect();
             let start = match (from.as_slice(), v.name.starts_with("source.")) {
-                ([], true) => String::new(),
-                ([one], false) => format!(" startElement=\"{one}\""),
+                ([], true) => None,
+                ([one], false) => Some(*one),
                 _ => return Err(format!("input {to}.{} has {} sources", v.name, from.len())),
             };
-            s.push_str(&format!(
-                "      <ssd:Connection{start} startConnector=\"{0}\" endElement=\"{to}\" endConnector=\"{0}\"/>\n",
-                escape(&v.name)
-            ));
+            links.push((start, v.name.clone(), to));
         }
     }
-    for (name, _, element, from, elements) in &outputs {
-        for (i, idx) in elements.iter().enumerate() {
-            let idx: Vec<String> = idx.iter().map(|k| k.to_string()).collect();
-            s.push_str(&format!(
-                "      <ssd:Connection startElement=\"{element}\" startConnector=\"{from}\" startIndices=\"{}\" endConnector=\"{name}\" endIndices=\"{}\"/>\n",
-                idx.join(" "),
-                i + 1
-            ));
+    let text = document(|w| {
+        open(
+            w,
+            "ssd:SystemStructureDescription",
+            &root_attributes("2.0", "IsolatorSystem", &description, &tool, date),
+        )?;
+        open(w, "ssd:System", &[("name", "IsolatorSystem")])?;
+        open(w, "ssd:Connectors", &[])?;
+        let source = &comps[0];
+        for v in source
+            .3
+            .vars
+            .iter()
+            .filter(|v| v.role == Role::Rows && matches!(source.2[v.rows[0]].slot, Slot::Input(k) if k >= 9))
+        {
+            connector3(
+                w,
+                &[("name", &v.name), ("kind", "input"), ("description", &v.description)],
+                Some(source.2[v.rows[0]].unit.unwrap_or("1")),
+                &v.dims,
+            )?;
         }
-    }
-    s.push_str("    </ssd:Connections>\n  </ssd:System>\n  <ssd:DefaultExperiment startTime=\"0\" stopTime=\"1\"/>\n</ssd:SystemStructureDescription>\n");
-    let mut entries: Vec<(String, &[u8], u32)> = vec![("SystemStructure.ssd".into(), s.as_bytes(), 0o644)];
+        for (name, description, unit, n) in &system_outputs {
+            connector3(
+                w,
+                &[("name", name), ("kind", "output"), ("description", description)],
+                Some(unit),
+                &[*n],
+            )?;
+        }
+        close(w, "ssd:Connectors")?;
+        open(w, "ssd:Elements", &[])?;
+        for (name, kind, rows, t3) in &comps {
+            let source = format!("resources/{}.fmu", kind.identifier());
+            open(
+                w,
+                "ssd:Component",
+                &[
+                    ("name", name),
+                    ("type", "application/x-fmu-sharedlibrary"),
+                    ("source", &source),
+                ],
+            )?;
+            open(w, "ssd:Connectors", &[])?;
+            for v in t3.vars.iter().filter(|v| v.role != Role::Time) {
+                let r = &rows[v.rows[0]];
+                let kind = match (v.role, r.causality) {
+                    (Role::InputRates, _) | (_, Causality::Input) => "input",
+                    (_, Causality::Output) => "output",
+                    _ => continue,
+                };
+                let unit = match v.role {
+                    Role::InputRates => r.unit.map(fmu_schema::fmi3::rate_unit),
+                    _ => r.unit,
+                };
+                connector3(
+                    w,
+                    &[("name", &v.name), ("kind", kind)],
+                    unit.filter(|u| !u.is_empty()),
+                    &v.dims,
+                )?;
+            }
+            close(w, "ssd:Connectors")?;
+            close(w, "ssd:Component")?;
+        }
+        close(w, "ssd:Elements")?;
+        open(w, "ssd:Connections", &[])?;
+        for (start, name, to) in &links {
+            let mut a: Vec<(&str, &str)> = Vec::new();
+            if let Some(f) = start {
+                a.push(("startElement", f));
+            }
+            a.extend([
+                ("startConnector", name.as_str()),
+                ("endElement", to),
+                ("endConnector", name.as_str()),
+            ]);
+            empty(w, "ssd:Connection", &a)?;
+        }
+        for (name, _, element, from, elements) in &outputs {
+            for (i, idx) in elements.iter().enumerate() {
+                let idx: Vec<String> = idx.iter().map(|k| k.to_string()).collect();
+                let (start, end) = (idx.join(" "), (i + 1).to_string());
+                empty(
+                    w,
+                    "ssd:Connection",
+                    &[
+                        ("startElement", element),
+                        ("startConnector", from),
+                        ("startIndices", &start),
+                        ("endConnector", name),
+                        ("endIndices", &end),
+                    ],
+                )?;
+            }
+        }
+        close(w, "ssd:Connections")?;
+        close(w, "ssd:System")?;
+        empty(w, "ssd:DefaultExperiment", &[("startTime", "0"), ("stopTime", "1")])?;
+        close(w, "ssd:SystemStructureDescription")
+    })?;
+    let mut entries: Vec<(String, &[u8], u32)> = vec![("SystemStructure.ssd".into(), text.as_bytes(), 0o644)];
     for (_, kind) in COMPONENTS {
         let (_, bytes) = archives
             .iter()
