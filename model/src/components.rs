@@ -177,6 +177,8 @@ pub struct RigidSource {
     mass: [f64; 6],
     arm: [Vector3<f64>; 3],
     omega: f64,
+    /// `Ω / 2π`, Hz.
+    hz: f64,
     amplitude: [f64; 6],
     /// Twist at c `[vx, vy, vz, ωx, ωy, ωz]` (the state).
     pub twist: [f64; 6],
@@ -194,6 +196,7 @@ impl RigidSource {
             mass: std::array::from_fn(|k| model.source.M[(k, k)]),
             arm: std::array::from_fn(|j| model.config.top[j] - c),
             omega,
+            hz: frequency_hz,
             amplitude,
             twist: [0.0; 6],
             time: 0.0,
@@ -241,7 +244,8 @@ impl RigidSource {
         let g = self.resultant(joint_forces, wrench);
         let gdot = self.resultant(joint_force_rates, wrench_rate);
         let (t0, t1) = (self.time, self.time + h);
-        let cos_integral = (portable::sin(self.omega * t1) - portable::sin(self.omega * t0)) / self.omega;
+        let cos_integral =
+            (portable::sin(portable::phase(self.hz, t1)) - portable::sin(portable::phase(self.hz, t0))) / self.omega;
         for k in 0..6 {
             self.twist[k] += (h * g[k] + 0.5 * h * h * gdot[k] + self.amplitude[k] * cos_integral) / self.mass[k];
         }
@@ -253,7 +257,7 @@ impl RigidSource {
     /// `M⁻¹ (g + a cos ωt)` and the top joints' `a + α × (B_j − c)`.
     pub fn accelerations(&self, joint_forces: &[Vector3<f64>; 3], wrench: &[f64; 6]) -> ([f64; 6], [Vector3<f64>; 3]) {
         let g = self.resultant(joint_forces, wrench);
-        let c = portable::cos(self.omega * self.time);
+        let c = portable::cos(portable::phase(self.hz, self.time));
         let rate: [f64; 6] = std::array::from_fn(|k| (g[k] + self.amplitude[k] * c) / self.mass[k]);
         let a = Vector3::new(rate[0], rate[1], rate[2]);
         let alpha = Vector3::new(rate[3], rate[4], rate[5]);

@@ -67,3 +67,15 @@ pub fn cis(x: f64) -> C64 {
     let (s, c) = libm::sincos(x);
     C64::new(c, s)
 }
+
+/// The phase `2π f t` of a cosine of `f` Hz at time `t`, reduced to
+/// [−π, π]: `2π (f t − round(f t))`. As accurate as `2π f t` itself (both
+/// carry the rounding of one product), and it keeps [`sin`], [`cos`] and
+/// [`cis`] on their fast path however long a run: past about 2,000 s at
+/// 120 Hz the unreduced argument takes the slow argument reduction for large
+/// arguments.
+#[inline]
+pub fn phase(f_hz: f64, t: f64) -> f64 {
+    let cycles = f_hz * t;
+    std::f64::consts::TAU * (cycles - cycles.round())
+}

@@ -178,12 +178,9 @@ struct Steady {
 }
 
 impl Steady {
-    /// `Ω t` reduced to [−π, π]: `2π (f t − round(f t))`. As accurate as
-    /// `Ω t` itself (both carry the rounding of one product), and it keeps
-    /// the sine and cosine on their fast path however long the run.
+    /// `Ω t` reduced to [−π, π] ([`portable::phase`]).
     fn phase(&self, t: f64) -> f64 {
-        let cycles = self.hz * t;
-        std::f64::consts::TAU * (cycles - cycles.round())
+        portable::phase(self.hz, t)
     }
 }
 
