@@ -6,7 +6,7 @@
 //! The baseline compilation multiplies and adds separately; the AVX2 one
 //! uses fused multiply-adds (AVX2 and FMA came together, in 2013, and every
 //! x86-64 processor an importer runs today has both), four lanes at a time,
-//! over the same partial sums summed in the same tree. The results therefore
+//! over the same partial sums. The results therefore
 //! agree to round-off between the two compilations, not bit for bit; they
 //! are outputs only (the state is advanced by other code), and the same
 //! processor always takes the same path, so the Linux and Windows binaries
@@ -96,58 +96,72 @@ fn gemv_add_avx2<const M: usize>(a: &[f64], w: &[f64], out: &mut [f64; M]) {
     }
 }
 
+/// The weights of the rows `j0..j0 + 4` of column `j0 + c` in a block of
+/// four columns: 2 above the diagonal (the strict upper triangle counts for
+/// the lower one too), 1 on it, 0 below it.
+const IN_BLOCK: [[f64; 4]; 4] = [
+    [1.0, 0.0, 0.0, 0.0],
+    [2.0, 1.0, 0.0, 0.0],
+    [2.0, 2.0, 1.0, 0.0],
+    [2.0, 2.0, 2.0, 1.0],
+];
+
+/// [`quad_pair_body`] with four lanes in each AVX2 register and fused
+/// multiply-adds.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn quad_pair_avx2(p: &[f64], q: &[f64], w: &[f64]) -> (f64, f64) {
-    quad_pair_with(p, q, w, block_dots_avx2)
-}
-
-/// [`block_dots`] with the four partial sums of each column in one AVX2
-/// register, fused multiply-adds, the same final tree.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn block_dots_avx2(p: &[f64], q: &[f64], n: usize, j0: usize, w: &[f64]) -> ([f64; 4], [f64; 4]) {
     use std::arch::x86_64::*;
     // (no closures or array::from_fn here: they would be compiled without
     // AVX2 and not inlined)
-    let (p0, p1, p2, p3) = (
-        &p[j0 * n..][..j0],
-        &p[(j0 + 1) * n..][..j0],
-        &p[(j0 + 2) * n..][..j0],
-        &p[(j0 + 3) * n..][..j0],
-    );
-    let (q0, q1, q2, q3) = (
-        &q[j0 * n..][..j0],
-        &q[(j0 + 1) * n..][..j0],
-        &q[(j0 + 2) * n..][..j0],
-        &q[(j0 + 3) * n..][..j0],
-    );
-    let w = &w[..j0];
-    let mut a = [_mm256_setzero_pd(); 8];
-    let mut r = 0;
-    while r < j0 {
-        // SAFETY: every slice above has j0 entries and r + 4 <= j0 (j0 is a
-        // multiple of 4).
-        unsafe {
-            let wv = _mm256_loadu_pd(w.as_ptr().add(r));
-            a[0] = _mm256_fmadd_pd(_mm256_loadu_pd(p0.as_ptr().add(r)), wv, a[0]);
-            a[1] = _mm256_fmadd_pd(_mm256_loadu_pd(p1.as_ptr().add(r)), wv, a[1]);
-            a[2] = _mm256_fmadd_pd(_mm256_loadu_pd(p2.as_ptr().add(r)), wv, a[2]);
-            a[3] = _mm256_fmadd_pd(_mm256_loadu_pd(p3.as_ptr().add(r)), wv, a[3]);
-            a[4] = _mm256_fmadd_pd(_mm256_loadu_pd(q0.as_ptr().add(r)), wv, a[4]);
-            a[5] = _mm256_fmadd_pd(_mm256_loadu_pd(q1.as_ptr().add(r)), wv, a[5]);
-            a[6] = _mm256_fmadd_pd(_mm256_loadu_pd(q2.as_ptr().add(r)), wv, a[6]);
-            a[7] = _mm256_fmadd_pd(_mm256_loadu_pd(q3.as_ptr().add(r)), wv, a[7]);
+    let n = w.len();
+    let full = n / 4 * 4;
+    let (mut gp, mut gq) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+    let mut j0 = 0;
+    while j0 < full {
+        let col = |m: &[f64], c: usize| -> *const f64 { m[(j0 + c) * n..(j0 + c) * n + j0 + 4].as_ptr() };
+        let (p0, p1, p2, p3) = (col(p, 0), col(p, 1), col(p, 2), col(p, 3));
+        let (q0, q1, q2, q3) = (col(q, 0), col(q, 1), col(q, 2), col(q, 3));
+        let mut a = [_mm256_setzero_pd(); 8];
+        let mut r = 0;
+        while r < j0 {
+            // SAFETY: every column pointer above has j0 + 4 entries from it,
+            // w has n >= j0 + 4, and r + 4 <= j0.
+            unsafe {
+                let wv = _mm256_loadu_pd(w.as_ptr().add(r));
+                a[0] = _mm256_fmadd_pd(_mm256_loadu_pd(p0.add(r)), wv, a[0]);
+                a[1] = _mm256_fmadd_pd(_mm256_loadu_pd(p1.add(r)), wv, a[1]);
+                a[2] = _mm256_fmadd_pd(_mm256_loadu_pd(p2.add(r)), wv, a[2]);
+                a[3] = _mm256_fmadd_pd(_mm256_loadu_pd(p3.add(r)), wv, a[3]);
+                a[4] = _mm256_fmadd_pd(_mm256_loadu_pd(q0.add(r)), wv, a[4]);
+                a[5] = _mm256_fmadd_pd(_mm256_loadu_pd(q1.add(r)), wv, a[5]);
+                a[6] = _mm256_fmadd_pd(_mm256_loadu_pd(q2.add(r)), wv, a[6]);
+                a[7] = _mm256_fmadd_pd(_mm256_loadu_pd(q3.add(r)), wv, a[7]);
+            }
+            r += 4;
         }
-        r += 4;
+        // the block's own rows, weighted, and each column's sum times its w_j
+        // SAFETY: as above (rows j0..j0 + 4 of each column, of w).
+        unsafe {
+            let wb = _mm256_loadu_pd(w.as_ptr().add(j0));
+            let cols = [(p0, q0), (p1, q1), (p2, q2), (p3, q3)];
+            for c in 0..4 {
+                let m = _mm256_mul_pd(_mm256_loadu_pd(IN_BLOCK[c].as_ptr()), wb);
+                let wj = _mm256_set1_pd(w[j0 + c]);
+                let tp = _mm256_fmadd_pd(_mm256_loadu_pd(cols[c].0.add(j0)), m, _mm256_add_pd(a[c], a[c]));
+                let tq = _mm256_fmadd_pd(_mm256_loadu_pd(cols[c].1.add(j0)), m, _mm256_add_pd(a[4 + c], a[4 + c]));
+                gp = _mm256_fmadd_pd(tp, wj, gp);
+                gq = _mm256_fmadd_pd(tq, wj, gq);
+            }
+        }
+        j0 += 4;
     }
-    // (s0 + s1) + (s2 + s3) of each
-    let mut s = [0.0f64; 8];
-    for k in 0..8 {
-        let h = _mm_hadd_pd(_mm256_castpd256_pd128(a[k]), _mm256_extractf128_pd::<1>(a[k]));
-        s[k] = _mm_cvtsd_f64(h) + _mm_cvtsd_f64(_mm_unpackhi_pd(h, h));
-    }
-    ([s[0], s[1], s[2], s[3]], [s[4], s[5], s[6], s[7]])
+    let sum = |v: __m256d| -> f64 {
+        let h = _mm_add_pd(_mm256_castpd256_pd128(v), _mm256_extractf128_pd::<1>(v));
+        _mm_cvtsd_f64(h) + _mm_cvtsd_f64(_mm_unpackhi_pd(h, h))
+    };
+    let (sp, sq) = (sum(gp), sum(gq));
+    quad_pair_tail(p, q, w, full, sp, sq)
 }
 
 #[inline(always)]
@@ -161,69 +175,55 @@ fn gemv_add_body<const M: usize>(a: &[f64], w: &[f64], out: &mut [f64; M]) {
     *out = acc;
 }
 
-/// The dot products of the four columns `j0..j0 + 4` of `p` and of `q`
-/// with `w` over the rows `0..j0` (`j0` a multiple of 4): one load of `w`
-/// serves eight columns, four partial sums each, summed as
-/// `(s0 + s1) + (s2 + s3)`.
+/// The columns `full..n` (fewer than four) added to the sums, one by one.
 #[inline(always)]
-fn block_dots(p: &[f64], q: &[f64], n: usize, j0: usize, w: &[f64]) -> ([f64; 4], [f64; 4]) {
-    let cp: [&[f64]; 4] = std::array::from_fn(|c| &p[(j0 + c) * n..(j0 + c) * n + j0]);
-    let cq: [&[f64]; 4] = std::array::from_fn(|c| &q[(j0 + c) * n..(j0 + c) * n + j0]);
-    let (mut ap, mut aq) = ([[0.0f64; 4]; 4], [[0.0f64; 4]; 4]);
-    for r in (0..j0).step_by(4) {
-        let wv: &[f64; 4] = w[r..r + 4].try_into().expect("four rows");
-        for c in 0..4 {
-            let pv: &[f64; 4] = cp[c][r..r + 4].try_into().expect("four rows");
-            let qv: &[f64; 4] = cq[c][r..r + 4].try_into().expect("four rows");
-            for l in 0..4 {
-                ap[c][l] += pv[l] * wv[l];
-                aq[c][l] += qv[l] * wv[l];
-            }
-        }
-    }
-    let tree = |s: [f64; 4]| (s[0] + s[1]) + (s[2] + s[3]);
-    (ap.map(tree), aq.map(tree))
-}
-
-#[inline(always)]
-fn quad_pair_body(p: &[f64], q: &[f64], w: &[f64]) -> (f64, f64) {
-    quad_pair_with(p, q, w, block_dots)
-}
-
-type BlockDots = fn(&[f64], &[f64], usize, usize, &[f64]) -> ([f64; 4], [f64; 4]);
-
-#[inline(always)]
-fn quad_pair_with(p: &[f64], q: &[f64], w: &[f64], block: BlockDots) -> (f64, f64) {
+fn quad_pair_tail(p: &[f64], q: &[f64], w: &[f64], full: usize, mut sp: f64, mut sq: f64) -> (f64, f64) {
     let n = w.len();
-    let (mut sp, mut sq) = (0.0, 0.0);
-    for j0 in (0..n).step_by(4) {
-        let width = (n - j0).min(4);
-        // the rows above the block of columns j0..j0 + width
-        let (dp, dq) = if width == 4 {
-            block(p, q, n, j0, w)
-        } else {
-            let dot = |m: &[f64], c: usize| -> f64 {
-                let col = &m[(j0 + c) * n..(j0 + c) * n + j0];
-                col.iter().zip(w).map(|(a, b)| a * b).sum()
-            };
-            (
-                std::array::from_fn(|c| if c < width { dot(p, c) } else { 0.0 }),
-                std::array::from_fn(|c| if c < width { dot(q, c) } else { 0.0 }),
-            )
-        };
-        // the rows inside the block, then the diagonal
-        for c in 0..width {
-            let j = j0 + c;
-            let (mut tp, mut tq) = (dp[c], dq[c]);
-            for i in j0..j {
-                tp += p[j * n + i] * w[i];
-                tq += q[j * n + i] * w[i];
-            }
-            sp += w[j] * (2.0 * tp + p[j * n + j] * w[j]);
-            sq += w[j] * (2.0 * tq + q[j * n + j] * w[j]);
+    for j in full..n {
+        let (mut dp, mut dq) = (0.0, 0.0);
+        for i in 0..j {
+            dp += p[j * n + i] * w[i];
+            dq += q[j * n + i] * w[i];
         }
+        sp += w[j] * (2.0 * dp + p[j * n + j] * w[j]);
+        sq += w[j] * (2.0 * dq + q[j * n + j] * w[j]);
     }
     (sp, sq)
+}
+
+/// `Σ_j w_j (2 Σ_{i<j} P_ij w_i + P_jj w_j)` for both matrices, four
+/// columns at a time: the rows above the block of columns `j0..j0 + 4` as
+/// four partial sums per column (one load of `w` serves eight columns), the
+/// block's own rows weighted by [`IN_BLOCK`], every column's partial sums
+/// times its `w_j` into four lanes summed once at the end.
+#[inline(always)]
+fn quad_pair_body(p: &[f64], q: &[f64], w: &[f64]) -> (f64, f64) {
+    let n = w.len();
+    let full = n / 4 * 4;
+    let (mut gp, mut gq) = ([0.0f64; 4], [0.0f64; 4]);
+    for j0 in (0..full).step_by(4) {
+        let (mut ap, mut aq) = ([[0.0f64; 4]; 4], [[0.0f64; 4]; 4]);
+        for r in (0..j0).step_by(4) {
+            for c in 0..4 {
+                let (pc, qc) = (&p[(j0 + c) * n + r..][..4], &q[(j0 + c) * n + r..][..4]);
+                for l in 0..4 {
+                    ap[c][l] += pc[l] * w[r + l];
+                    aq[c][l] += qc[l] * w[r + l];
+                }
+            }
+        }
+        for c in 0..4 {
+            let wj = w[j0 + c];
+            let (pc, qc) = (&p[(j0 + c) * n + j0..][..4], &q[(j0 + c) * n + j0..][..4]);
+            for l in 0..4 {
+                let m = IN_BLOCK[c][l] * w[j0 + l];
+                gp[l] += (pc[l] * m + 2.0 * ap[c][l]) * wj;
+                gq[l] += (qc[l] * m + 2.0 * aq[c][l]) * wj;
+            }
+        }
+    }
+    let sum = |g: [f64; 4]| (g[0] + g[2]) + (g[1] + g[3]);
+    quad_pair_tail(p, q, w, full, sum(gp), sum(gq))
 }
 
 #[cfg(test)]

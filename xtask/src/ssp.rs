@@ -137,6 +137,36 @@ fn units(w: &mut Xml, tables: &[(&str, Vec<Variable>)]) -> std::io::Result<()> {
     close(w, "ssd:Units")
 }
 
+/// Opens `<ssd:Component>` of the FMU of `kind` in `resources/` and its
+/// `<ssd:Connectors>`.
+fn open_component(w: &mut Xml, name: &str, kind: ModelKind) -> std::io::Result<()> {
+    let source = format!("resources/{}.fmu", kind.identifier());
+    open(
+        w,
+        "ssd:Component",
+        &[
+            ("name", name),
+            ("type", "application/x-fmu-sharedlibrary"),
+            ("source", &source),
+        ],
+    )?;
+    open(w, "ssd:Connectors", &[])
+}
+
+/// The SSP archive: `SystemStructure.ssd` and the three component FMUs
+/// (from `archives`) in `resources/`.
+fn ssp_archive(ssd: &str, archives: &[(ModelKind, Vec<u8>)]) -> Result<Vec<u8>, String> {
+    let mut entries: Vec<(String, &[u8], u32)> = vec![("SystemStructure.ssd".into(), ssd.as_bytes(), 0o644)];
+    for (_, kind) in COMPONENTS {
+        let (_, bytes) = archives
+            .iter()
+            .find(|(k, _)| *k == kind)
+            .ok_or_else(|| format!("{} was not built", kind.identifier()))?;
+        entries.push((format!("resources/{}.fmu", kind.identifier()), bytes, 0o644));
+    }
+    zip_bytes(&entries)
+}
+
 /// The root element's attributes (namespaces, version, name, description,
 /// generator).
 fn root_attributes<'a>(
@@ -261,17 +291,7 @@ pub fn ssd(config: &IsolatorConfig, date: &str, excited: bool) -> Result<String,
         close(w, "ssd:ParameterBindings")?;
         open(w, "ssd:Elements", &[])?;
         for ((name, kind), (_, table)) in COMPONENTS.iter().zip(&tables) {
-            let source = format!("resources/{}.fmu", kind.identifier());
-            open(
-                w,
-                "ssd:Component",
-                &[
-                    ("name", name),
-                    ("type", "application/x-fmu-sharedlibrary"),
-                    ("source", &source),
-                ],
-            )?;
-            open(w, "ssd:Connectors", &[])?;
+            open_component(w, name, *kind)?;
             for v in table
                 .iter()
                 .filter(|v| matches!(v.causality, Causality::Input | Causality::Output))
@@ -322,15 +342,7 @@ pub fn archive(
     excited: bool,
 ) -> Result<Vec<u8>, String> {
     let text = ssd(config, date, excited)?;
-    let mut entries: Vec<(String, &[u8], u32)> = vec![("SystemStructure.ssd".into(), text.as_bytes(), 0o644)];
-    for (_, kind) in COMPONENTS {
-        let (_, bytes) = archives
-            .iter()
-            .find(|(k, _)| *k == kind)
-            .ok_or_else(|| format!("{} was not built", kind.identifier()))?;
-        entries.push((format!("resources/{}.fmu", kind.identifier()), bytes, 0o644));
-    }
-    zip_bytes(&entries)
+    ssp_archive(&text, archives)
 }
 
 /// The system outputs of the FMI 3.0 system: (system connector, its
@@ -458,17 +470,7 @@ pub fn archive3(config: &IsolatorConfig, archives: &[(ModelKind, Vec<u8>)], date
         close(w, "ssd:Connectors")?;
         open(w, "ssd:Elements", &[])?;
         for (name, kind, rows, t3) in &comps {
-            let source = format!("resources/{}.fmu", kind.identifier());
-            open(
-                w,
-                "ssd:Component",
-                &[
-                    ("name", name),
-                    ("type", "application/x-fmu-sharedlibrary"),
-                    ("source", &source),
-                ],
-            )?;
-            open(w, "ssd:Connectors", &[])?;
+            open_component(w, name, *kind)?;
             for v in t3.vars.iter().filter(|v| v.role != Role::Time) {
                 let r = &rows[v.rows[0]];
                 let kind = match (v.role, r.causality) {
@@ -526,13 +528,5 @@ pub fn archive3(config: &IsolatorConfig, archives: &[(ModelKind, Vec<u8>)], date
         empty(w, "ssd:DefaultExperiment", &[("startTime", "0"), ("stopTime", "1")])?;
         close(w, "ssd:SystemStructureDescription")
     })?;
-    let mut entries: Vec<(String, &[u8], u32)> = vec![("SystemStructure.ssd".into(), text.as_bytes(), 0o644)];
-    for (_, kind) in COMPONENTS {
-        let (_, bytes) = archives
-            .iter()
-            .find(|(k, _)| *k == kind)
-            .ok_or_else(|| format!("{} was not built", kind.identifier()))?;
-        entries.push((format!("resources/{}.fmu", kind.identifier()), bytes, 0o644));
-    }
-    zip_bytes(&entries)
+    ssp_archive(&text, archives)
 }
