@@ -97,8 +97,8 @@ pub struct TimeDomainModel {
     Ru: DMatrix<f64>,
     /// A scale of each modal coordinate (docs/fmus.md §5).
     nominal: Vec<f64>,
-    /// Row-major rows v_S, F_C, ė, v_C (24 × n) over z and their feedthrough
-    /// (24 × 6): what the three powers need, laid out for speed.
+    /// The rows v_S, F_C, ė, v_C over z (24 × n, column-major) and their
+    /// feedthrough (24 × 6, row-major): what the three powers need.
     power_rows: Vec<f64>,
     power_feed: Vec<f64>,
     /// How the source wrench accelerates the source (rows 0..6) and the
@@ -338,8 +338,8 @@ impl TimeDomainModel {
                 _ => M[(R_VC + r - 18, j)],
             }
         };
-        let power_rows: Vec<f64> = (0..24)
-            .flat_map(|r| (0..n).map(move |j| (r, j)))
+        let power_rows: Vec<f64> = (0..n)
+            .flat_map(|j| (0..24).map(move |r| (r, j)))
             .map(|(r, j)| prow(r, j, &R))
             .collect();
         let power_feed: Vec<f64> = (0..24)
@@ -1179,29 +1179,15 @@ impl TimeDomainModel {
 
     /// The three powers `[p_in, p_out, p_diss]` at total modal state `z`
     /// under the total wrench `f` (docs/model.md §5): `F_S·v_S`, `F_C·v_C`,
-    /// `Σ c_i ė_i²`. Allocation-free; 24 dot products of length n.
+    /// `Σ c_i ė_i²`. Allocation-free; one 24-row matrix-vector product.
     pub fn powers(&self, z: &[f64], f: &[f64; 6]) -> [f64; 3] {
-        let n = self.n;
         let mut r = [0.0f64; 24];
+        self.kernels.gemv_add(&self.power_rows, &z[..self.n], &mut r);
         for (k, rk) in r.iter_mut().enumerate() {
-            let row = &self.power_rows[k * n..(k + 1) * n];
-            let mut acc = [0.0f64; 4];
-            let (rc, zc) = (row.chunks_exact(4), z[..n].chunks_exact(4));
-            let (rr, zr) = (rc.remainder(), zc.remainder());
-            for (a, b) in rc.zip(zc) {
-                for l in 0..4 {
-                    acc[l] += a[l] * b[l];
-                }
-            }
-            let mut s = acc[0] + acc[1] + acc[2] + acc[3];
-            for (a, b) in rr.iter().zip(zr) {
-                s += a * b;
-            }
             let feed = &self.power_feed[k * 6..(k + 1) * 6];
             for j in 0..6 {
-                s += feed[j] * f[j];
+                *rk += feed[j] * f[j];
             }
-            *rk = s;
         }
         let mut p = [0.0; 3];
         for i in 0..6 {
