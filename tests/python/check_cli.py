@@ -38,14 +38,26 @@ def as_complex(v) -> np.ndarray:
     return np.array([complex(re, im) for re, im in v])
 
 
+def distance(g, w) -> float:
+    """max |g - w| / max |w|; where the reference is exactly zero (a rigid
+    foundation's joint velocities and P_out) the result must be exactly
+    zero too; anything not finite is infinitely far."""
+    diff = float(np.max(np.abs(np.asarray(g) - np.asarray(w))))
+    scale = float(np.max(np.abs(np.asarray(w))))
+    if not np.isfinite(diff):
+        return float("inf")
+    if scale == 0.0:
+        return 0.0 if diff == 0.0 else float("inf")
+    return diff / scale
+
+
 def compare(got: dict, want: dict) -> float:
     worst = 0.0
     for k in VECTORS:
-        g, w = as_complex(got[k]), want[k]
         assert len(got[k]) == 6, k
-        worst = max(worst, float(np.max(np.abs(g - w)) / np.max(np.abs(w))))
+        worst = max(worst, distance(as_complex(got[k]), want[k]))
     for k in SCALARS:
-        worst = max(worst, abs(got[k] - want[k]) / abs(want[k]))
+        worst = max(worst, distance(got[k], want[k]))
     return worst
 
 
