@@ -1,13 +1,15 @@
 //! The dense kernels of the time-domain outputs — the output rows `R w`
-//! (36 × n) and the two Lyapunov energies `wᵀ P w`, `wᵀ P_out w` (n × n,
-//! docs/model.md §5) — written once, compiled twice: for baseline x86-64
-//! (SSE2) and, chosen at run time when the processor has it, for AVX2.
+//! (36 × n), the acceleration rows `R_v A_z z` (12 × n), the power rows of
+//! the model-exchange energy states (24 × n) and the two Lyapunov energies
+//! `wᵀ P w`, `wᵀ P_out w` (n × n, docs/model.md §5) — each in a portable
+//! version (baseline x86-64, SSE2, and every other architecture) and, chosen
+//! at run time where the processor has them, an AVX2 and FMA version.
 //!
-//! The baseline compilation multiplies and adds separately; the AVX2 one
-//! uses fused multiply-adds (AVX2 and FMA came together, in 2013, and every
+//! The portable versions multiply and add separately; the AVX2 ones use
+//! fused multiply-adds (AVX2 and FMA came together, in 2013, and every
 //! x86-64 processor an importer runs today has both), four lanes at a time,
 //! over the same partial sums. The results therefore
-//! agree to round-off between the two compilations, not bit for bit; they
+//! agree to round-off between the two versions, not bit for bit; they
 //! are outputs only (the state is advanced by other code), and the same
 //! processor always takes the same path, so the Linux and Windows binaries
 //! still give the same bits on one machine. Other architectures run the
