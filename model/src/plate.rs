@@ -112,7 +112,9 @@ fn gauss_legendre_01(n: usize) -> Vec<(f64, f64)> {
 }
 
 /// `∫₀¹ R(ρ)² ρ dρ` by composite Gauss–Legendre quadrature (exact to
-/// round-off for the oscillation counts of any mode kept).
+/// round-off for the oscillation counts of any mode kept). At a root of the
+/// frequency equation it equals `J_m(λ)²` ([`clamped_norm`]); this
+/// quadrature is its independent check.
 pub fn radial_norm(m: usize, lambda: f64) -> f64 {
     let gl = gauss_legendre_01(20);
     let panels = (lambda / 2.0).ceil().max(4.0) as usize;
@@ -128,6 +130,18 @@ pub fn radial_norm(m: usize, lambda: f64) -> f64 {
     s
 }
 
+/// `∫₀¹ R(ρ)² ρ dρ = J_m(λ)²` at a root λ of the clamped frequency
+/// equation (docs/model.md §3): the Lommel integrals of `J_m(λρ)²` and
+/// `I_m(λρ)²` and the cross integral
+/// `∫₀¹ J_m(λρ) I_m(λρ) ρ dρ = (J_m I_m' − J_m' I_m)/2λ`, with the clamped
+/// edge's `J_m'(λ) = c I_m'(λ)`, `c = J_m(λ)/I_m(λ)`, leave
+/// `½[(1 − m²/λ²) + (1 + m²/λ²)] J_m(λ)²`: the cross term and the
+/// derivatives cancel.
+pub fn clamped_norm(m: usize, lambda: f64) -> f64 {
+    let j = bessel_j(m, lambda);
+    j * j
+}
+
 /// Flexural rigidity `D = E h³ / 12(1 − ν²)`, N·m.
 pub fn flexural_rigidity(p: &PlateConfig) -> f64 {
     p.youngs_modulus * p.thickness.powi(3) / (12.0 * (1.0 - p.poisson_ratio * p.poisson_ratio))
@@ -139,8 +153,10 @@ pub fn lowest_modes(p: &PlateConfig, count: usize) -> Vec<PlateMode> {
     let D = flexural_rigidity(p);
     let rho_h = p.density * p.thickness;
     let a = p.radius;
-    // grow the search range until it holds enough modes
-    let mut lambda_max = (4.0 * count as f64).sqrt() * 2.0 + 6.0;
+    // grow the search range until it holds enough modes: a disc has about
+    // Λ²/4 modes with λ < Λ (Weyl's law), so 2√count + 6 is just enough
+    // and the 1.3× growth rarely runs
+    let mut lambda_max = 2.0 * (count as f64).sqrt() + 6.0;
     let mut found: Vec<(usize, usize, f64)>;
     loop {
         found = Vec::new();
@@ -169,7 +185,7 @@ pub fn lowest_modes(p: &PlateConfig, count: usize) -> Vec<PlateMode> {
         }
         let omega = lambda * lambda / (a * a) * (D / rho_h).sqrt();
         let eps = if m == 0 { 2.0 } else { 1.0 };
-        let scale = 1.0 / (rho_h * a * a * radial_norm(m, lambda) * PI * eps).sqrt();
+        let scale = 1.0 / (rho_h * a * a * clamped_norm(m, lambda) * PI * eps).sqrt();
         modes.push(PlateMode {
             m,
             n,

@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use isolator_model::config::{DampingModel, JointMasses};
 use isolator_model::geometry::wrench_about_origin;
-use isolator_model::plate::{ClampedPlate, lowest_modes, static_green};
+use isolator_model::plate::{ClampedPlate, clamped_norm, lowest_modes, radial_norm, static_green};
 use isolator_model::system::Foundation;
 use isolator_model::{C64, Model};
 use nalgebra::{Vector3, Vector6};
@@ -209,6 +209,28 @@ fn clamped_plate_eigenvalues_match_leissa() {
         // Leissa prints five significant digits
         assert!(rel_scalar(distinct[k].1, *l2) < 1e-4, "λ² {} vs {l2}", distinct[k].1);
     }
+}
+
+#[test]
+fn the_closed_form_radial_norm_is_the_quadrature() {
+    // ∫₀¹ R² ρ dρ = J_m(λ)² at the roots (the modes' normalisation) against
+    // composite Gauss–Legendre quadrature, for every mode up to the
+    // permitted 400; off a root the identity fails, which the second
+    // check shows is not a tautology
+    let modes = lowest_modes(&plate_of(&paper()), 400);
+    assert!(modes.len() >= 400);
+    let mut worst: f64 = 0.0;
+    for md in modes.iter().filter(|md| !md.sin) {
+        let (q, c) = (radial_norm(md.m, md.lambda), clamped_norm(md.m, md.lambda));
+        worst = worst.max((q - c).abs() / q);
+        let off = md.lambda + 0.3;
+        assert!(
+            (radial_norm(md.m, off) - clamped_norm(md.m, off)).abs() > 1e-6 * radial_norm(md.m, off),
+            "m = {}: the identity holds off the root too?",
+            md.m
+        );
+    }
+    assert!(worst < 1e-11, "closed form against quadrature: {worst:e}");
 }
 
 #[test]
