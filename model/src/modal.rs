@@ -153,30 +153,23 @@ const CLUSTER_REL: f64 = 1e-8;
 /// The real modal form `A = T A_z T⁻¹`: the blocks of A_z, T and T⁻¹.
 pub(crate) type ModalForm = (Vec<Block>, DMatrix<f64>, DMatrix<f64>);
 
-/// The real modal form `A = T A_z T⁻¹` of a state matrix (docs/model.md
-/// §5), from the balanced `B = D⁻¹ A D` (D diagonal powers of two, exact, so
-/// that rounding is relative to B's rows and columns, not to the largest
-/// entry of A: stiff plate modes beside soft mount modes): faer's dense
-/// eigensolver when the spectrum has no near-repeated eigenvalue
-/// ([`separated_modal_form`], the usual case and the fast one), else
-/// [`schur_modal_form`] with its treatment of repeated poles.
+/// Real modal form of A from its real Schur form `A = Q S Qᵀ`: eigenvectors
+/// of the quasi-triangular S by back substitution, then `x = Q y`.
+///
+/// Adjacent diagonal blocks of S with (nearly) the same eigenvalue λ — a
+/// repeated pole — form a cluster C. Their individual eigenvectors are
+/// ill-determined (nearly parallel: the back substitution divides by the
+/// rounding-level gap), but the eigenspace is not: it is the null space of
+/// `C − λI`, whose orthonormal basis (the right singular vectors of the
+/// `m` smallest singular values, `m` the multiplicity) gives `m`
+/// well-conditioned modal vectors, all with the cluster's mean eigenvalue.
+/// A defective cluster (a Jordan block: `C − λI` of rank above `s − m`) is
+/// refused.
 pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<ModalForm, Error> {
-    let (form, _) = real_modal_form_by(A)?;
-    Ok(form)
-}
-
-/// Which path gave a modal form.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum ModalPath {
-    /// [`separated_modal_form`].
-    Separated,
-    /// [`schur_modal_form`].
-    Schur,
-}
-
-/// [`real_modal_form`], and which path it took.
-pub(crate) fn real_modal_form_by(A: &DMatrix<f64>) -> Result<(ModalForm, ModalPath), Error> {
     let n = A.nrows();
+    // balanced first: B = D⁻¹ A D with D diagonal powers of two (exact), so
+    // that rounding is relative to B's rows and columns, not to the
+    // largest entry of A (stiff plate modes beside soft mount modes)
     if let Some(x) = A.iter().find(|x| !x.is_finite()) {
         return Err(Error::field(
             "",
@@ -188,27 +181,6 @@ pub(crate) fn real_modal_form_by(A: &DMatrix<f64>) -> Result<(ModalForm, ModalPa
     }
     let d = balance(A);
     let B = DMatrix::from_fn(n, n, |r, c| A[(r, c)] * d[c] / d[r]);
-    if let Some(form) = separated_modal_form(A, &B, &d) {
-        return Ok((form, ModalPath::Separated));
-    }
-    Ok((schur_modal_form(A, B, &d)?, ModalPath::Schur))
-}
-
-/// Real modal form of A from the real Schur form `B = Q S Qᵀ` of its
-/// balanced `B = D⁻¹ A D`: eigenvectors of the quasi-triangular S by back
-/// substitution, then `x = D Q y`.
-///
-/// Adjacent diagonal blocks of S with (nearly) the same eigenvalue λ — a
-/// repeated pole — form a cluster C. Their individual eigenvectors are
-/// ill-determined (nearly parallel: the back substitution divides by the
-/// rounding-level gap), but the eigenspace is not: it is the null space of
-/// `C − λI`, whose orthonormal basis (the right singular vectors of the
-/// `m` smallest singular values, `m` the multiplicity) gives `m`
-/// well-conditioned modal vectors, all with the cluster's mean eigenvalue.
-/// A defective cluster (a Jordan block: `C − λI` of rank above `s − m`) is
-/// refused.
-fn schur_modal_form(A: &DMatrix<f64>, B: DMatrix<f64>, d: &[f64]) -> Result<ModalForm, Error> {
-    let n = A.nrows();
     // a bounded number of QR sweeps (30 per eigenvalue, as LAPACK allows):
     // a matrix the iteration cannot reduce is an error, never a hang
     let (Q, S) = nalgebra::linalg::Schur::try_new(B, f64::EPSILON, 30 * n.max(1))
@@ -394,169 +366,6 @@ fn schur_modal_form(A: &DMatrix<f64>, B: DMatrix<f64>, d: &[f64]) -> Result<Moda
         let norm = T.columns(o, w).norm().max(1e-300);
         T.columns_mut(o, w).scale_mut(1.0 / norm);
     }
-    verified(A, blocks, T)
-}
-
-/// Eigenvalues closer than this, relative to their size, send the modal
-/// form to the Schur path ([`real_modal_form`]), whose cluster treatment
-/// gives repeated poles a well-conditioned eigenspace: the fast path takes
-/// only the spectra in which the Schur path would find no repeated pole
-/// (it compares every pair, not only neighbours in the Schur order). The
-/// circular plate's cos/sin pairs that the joints barely split (4e-8
-/// apart at 400 modes of the paper's plate) are distinct poles with well
-/// determined, nearly orthogonal eigenvectors, and pass.
-const SEPARATED_REL: f64 = CLUSTER_REL;
-
-/// The fast path of [`real_modal_form`]: the eigenvalues and right
-/// eigenvectors of the balanced `B = D⁻¹ A D` by faer's dense solver
-/// (blocked Hessenberg reduction, multishift QR with aggressive early
-/// deflation, back substitution: LAPACK's algorithm, about three times
-/// nalgebra's Francis QR at several hundred states), `T = D X`. `None`
-/// when the solver fails, when two eigenvalues are within
-/// [`SEPARATED_REL`] of each other, or when the result misses the checks
-/// of [`verified`]: then the Schur path decides.
-fn separated_modal_form(A: &DMatrix<f64>, B: &DMatrix<f64>, d: &[f64]) -> Option<ModalForm> {
-    use faer::dyn_stack::{MemBuffer, MemStack};
-    use faer::linalg::evd::{self, ComputeEigenvectors, EvdParams};
-    let n = B.nrows();
-    if n == 0 {
-        return None;
-    }
-    let b = faer::Mat::<f64>::from_fn(n, n, |r, c| B[(r, c)]);
-    let mut s_re = faer::diag::Diag::<f64>::zeros(n);
-    let mut s_im = faer::diag::Diag::<f64>::zeros(n);
-    let mut x = faer::Mat::<f64>::zeros(n, n);
-    let params: faer::Spec<EvdParams, f64> = Default::default();
-    let par = faer::Par::Seq;
-    let need = evd::evd_scratch::<f64>(n, ComputeEigenvectors::No, ComputeEigenvectors::Yes, par, params);
-    let mut buffer = MemBuffer::try_new(need).ok()?;
-    evd::evd_real(
-        b.as_ref(),
-        s_re.as_mut(),
-        s_im.as_mut(),
-        None,
-        Some(x.as_mut()),
-        par,
-        MemStack::new(&mut buffer),
-        params,
-    )
-    .ok()?;
-    // the blocks: a real eigenvalue, or a pair σ ± jω (ω > 0 first) whose
-    // two columns are the real and imaginary parts of the eigenvector of σ + jω
-    let mut blocks = Vec::with_capacity(n);
-    let mut eigen = Vec::with_capacity(n);
-    let mut i = 0;
-    while i < n {
-        let (sigma, omega) = (s_re[i], s_im[i]);
-        if !(sigma.is_finite() && omega.is_finite()) {
-            return None;
-        }
-        if omega == 0.0 {
-            blocks.push(Block::Real { offset: i, sigma });
-            i += 1;
-        } else if omega > 0.0 && i + 1 < n && s_re[i + 1] == sigma && s_im[i + 1] == -omega {
-            blocks.push(Block::Pair {
-                offset: i,
-                sigma,
-                omega,
-            });
-            i += 2;
-        } else {
-            return None;
-        }
-        eigen.push(C64::new(sigma, omega));
-    }
-    for (k, a) in eigen.iter().enumerate() {
-        for b in &eigen[k + 1..] {
-            if portable::norm(a - b) <= SEPARATED_REL * portable::norm(*a).max(portable::norm(*b)) {
-                return None;
-            }
-        }
-    }
-    let mut T = DMatrix::from_fn(n, n, |r, c| d[r] * x[(r, c)]);
-    for b in &blocks {
-        let (o, w) = match *b {
-            Block::Real { offset, .. } => (offset, 1),
-            Block::Pair { offset, .. } => (offset, 2),
-        };
-        let norm = T.columns(o, w).norm();
-        if !(norm > 0.0 && norm.is_finite()) {
-            return None;
-        }
-        T.columns_mut(o, w).scale_mut(1.0 / norm);
-    }
-    verified(A, blocks, T).ok()
-}
-
-/// The eigenvalues of A (a pair as σ ± jω): faer's dense solver on the
-/// balanced matrix, nalgebra's Francis QR where faer does not converge.
-pub(crate) fn eigenvalues(A: &DMatrix<f64>) -> Result<Vec<C64>, Error> {
-    use faer::dyn_stack::{MemBuffer, MemStack};
-    use faer::linalg::evd::{self, ComputeEigenvectors, EvdParams};
-    let n = A.nrows();
-    if A.iter().any(|x| !x.is_finite()) {
-        return Err(Error::field(
-            "",
-            "the state matrix is not finite: a stiffness, damping, mass, modulus or dimension is beyond double precision",
-        ));
-    }
-    let d = balance(A);
-    let b = faer::Mat::<f64>::from_fn(n, n, |r, c| A[(r, c)] * d[c] / d[r]);
-    let mut s_re = faer::diag::Diag::<f64>::zeros(n);
-    let mut s_im = faer::diag::Diag::<f64>::zeros(n);
-    let params: faer::Spec<EvdParams, f64> = Default::default();
-    let par = faer::Par::Seq;
-    let need = evd::evd_scratch::<f64>(n, ComputeEigenvectors::No, ComputeEigenvectors::No, par, params);
-    let solved = MemBuffer::try_new(need).ok().and_then(|mut buffer| {
-        evd::evd_real(
-            b.as_ref(),
-            s_re.as_mut(),
-            s_im.as_mut(),
-            None,
-            None,
-            par,
-            MemStack::new(&mut buffer),
-            params,
-        )
-        .ok()
-    });
-    if solved.is_some() {
-        let out: Vec<C64> = (0..n).map(|i| C64::new(s_re[i], s_im[i])).collect();
-        if out.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
-            return Ok(out);
-        }
-    }
-    let B = DMatrix::from_fn(n, n, |r, c| A[(r, c)] * d[c] / d[r]);
-    Ok(nalgebra::linalg::Schur::try_new(B, f64::EPSILON, 30 * n.max(1))
-        .ok_or_else(|| {
-            Error::field(
-                "",
-                "the poles do not converge: the model's time scales span more than double precision (a \
-                 stiffness, damping, mass or modulus many decades from the others)",
-            )
-        })?
-        .complex_eigenvalues()
-        .iter()
-        .copied()
-        .collect())
-}
-
-/// `M⁻¹` by faer's LU factorisation with partial pivoting (`None` when a
-/// pivot is zero or the result is not finite).
-fn inverse(M: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    use faer::linalg::solvers::DenseSolveCore;
-    let n = M.nrows();
-    let m = faer::Mat::<f64>::from_fn(n, n, |r, c| M[(r, c)]);
-    let inv = m.partial_piv_lu().inverse();
-    let out = DMatrix::from_fn(n, n, |r, c| inv[(r, c)]);
-    out.iter().all(|v| v.is_finite()).then_some(out)
-}
-
-/// `A T − T A_z` relative to `‖A‖ ‖T‖`, T⁻¹ and the 1-norm condition number
-/// of T: the checks every modal form passes before it is used (residual
-/// below 1e-9, condition number below 1e10).
-fn verified(A: &DMatrix<f64>, blocks: Vec<Block>, T: DMatrix<f64>) -> Result<ModalForm, Error> {
-    let scale = A.norm().max(1e-300);
     // verify A T = T A_z (T A_z block by block)
     let mut r = A * &T;
     for b in &blocks {
@@ -573,7 +382,7 @@ fn verified(A: &DMatrix<f64>, blocks: Vec<Block>, T: DMatrix<f64>) -> Result<Mod
         }
     }
     let resid = r.norm() / (scale * T.norm());
-    let Tinv = inverse(&T);
+    let Tinv = T.clone().try_inverse();
     // the 1-norm condition number (within a factor n of the 2-norm one)
     let norm1 = |M: &DMatrix<f64>| M.column_iter().map(|c| c.lp_norm(1)).fold(0.0, f64::max);
     let cond = match &Tinv {
@@ -672,119 +481,4 @@ fn solve_small(a: &mut [[f64; 4]; 4], b: &mut [f64; 4], m: usize) -> [f64; 4] {
         x[k] = s / a[k][k];
     }
     x
-}
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// `e^{A h} = T e^{A_z h} T⁻¹` from a modal form.
-    fn propagator(form: &ModalForm, h: f64) -> DMatrix<f64> {
-        let (blocks, T, Tinv) = form;
-        let e = block_exponentials(blocks, h);
-        let mut Z = Tinv.clone();
-        for (b, e) in blocks.iter().zip(&e) {
-            match *b {
-                Block::Real { offset, .. } => Z.row_mut(offset).scale_mut(e[0]),
-                Block::Pair { offset, .. } => {
-                    let (r1, r2) = (Z.row(offset).into_owned(), Z.row(offset + 1).into_owned());
-                    Z.set_row(offset, &(&r1 * e[0] + &r2 * e[1]));
-                    Z.set_row(offset + 1, &(&r1 * e[2] + &r2 * e[3]));
-                }
-            }
-        }
-        T * Z
-    }
-
-    fn paper_with_modes(n: usize) -> DMatrix<f64> {
-        let mut cfg = crate::IsolatorConfig::paper();
-        if let crate::config::FoundationKind::ClampedPlate(p) = &mut cfg.foundation.kind {
-            p.modes = n;
-        }
-        let m = crate::Model::new(&cfg).expect("paper preset");
-        crate::statespace::Realisation::new(&m).expect("realisation").A
-    }
-
-    #[test]
-    fn the_two_paths_give_the_same_propagator() {
-        // the paper's isolator with 20 and 120 plate modes: faer's path is
-        // taken, and its e^{Ah} equals the Schur path's
-        for modes in [20, 120] {
-            let A = paper_with_modes(modes);
-            let (fast, path) = real_modal_form_by(&A).expect("modal form");
-            assert_eq!(path, ModalPath::Separated, "{modes} modes");
-            let d = balance(&A);
-            let n = A.nrows();
-            let B = DMatrix::from_fn(n, n, |r, c| A[(r, c)] * d[c] / d[r]);
-            let schur = schur_modal_form(&A, B, &d).expect("Schur path");
-            for h in [1e-4, 1e-3, 1e-2] {
-                let (p1, p2) = (propagator(&fast, h), propagator(&schur, h));
-                let rel = (&p1 - &p2).norm() / p2.norm();
-                assert!(rel < 1e-10, "{modes} modes, h = {h}: the paths differ by {rel:e}");
-            }
-        }
-    }
-
-    #[test]
-    fn the_permitted_400_plate_modes_take_the_fast_path() {
-        let (_, path) = real_modal_form_by(&paper_with_modes(400)).expect("modal form");
-        assert_eq!(path, ModalPath::Separated);
-    }
-
-    #[test]
-    fn a_repeated_pole_takes_the_schur_path_and_stays_exact() {
-        // two identical damped oscillators and a real pole, hidden by an
-        // orthogonal similarity: faer's eigenvectors of the double pair are
-        // ill-determined, so the fast path must decline and the Schur path's
-        // eigenspace give e^{Ah} exactly
-        let n = 5;
-        let mut Az = DMatrix::<f64>::zeros(n, n);
-        for o in [0, 2] {
-            Az[(o, o)] = -0.3;
-            Az[(o + 1, o + 1)] = -0.3;
-            Az[(o, o + 1)] = 40.0;
-            Az[(o + 1, o)] = -40.0;
-        }
-        Az[(4, 4)] = -7.0;
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let G = DMatrix::from_fn(n, n, |_, _| {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        });
-        let Q = G.qr().q();
-        let A = &Q * &Az * Q.transpose();
-        let (form, path) = real_modal_form_by(&A).expect("modal form");
-        assert_eq!(path, ModalPath::Schur);
-        let h = 0.01;
-        let exact = {
-            let e = block_exponentials(
-                &[
-                    Block::Pair {
-                        offset: 0,
-                        sigma: -0.3,
-                        omega: 40.0,
-                    },
-                    Block::Pair {
-                        offset: 2,
-                        sigma: -0.3,
-                        omega: 40.0,
-                    },
-                    Block::Real { offset: 4, sigma: -7.0 },
-                ],
-                h,
-            );
-            let mut E = DMatrix::<f64>::zeros(n, n);
-            for (o, e) in [(0, e[0]), (2, e[1])] {
-                E[(o, o)] = e[0];
-                E[(o, o + 1)] = e[1];
-                E[(o + 1, o)] = e[2];
-                E[(o + 1, o + 1)] = e[3];
-            }
-            E[(4, 4)] = e[2][0];
-            &Q * E * Q.transpose()
-        };
-        let rel = (propagator(&form, h) - &exact).norm() / exact.norm();
-        assert!(rel < 1e-12, "e^(Ah) off by {rel:e}");
-    }
 }

@@ -326,7 +326,16 @@ impl Realisation {
     /// frequency (complex pairs appear once; real poles have frequency |s|/2π
     /// and damping ratio 1).
     pub fn poles(&self) -> Result<Vec<Pole>, Error> {
-        let ev = crate::modal::eigenvalues(&self.A)?;
+        let n = self.A.nrows();
+        let ev = nalgebra::linalg::Schur::try_new(self.A.clone(), f64::EPSILON, 30 * n.max(1))
+            .ok_or_else(|| {
+                Error::field(
+                    "",
+                    "the poles do not converge: the model's time scales span more than double precision (a \
+                     stiffness, damping, mass or modulus many decades from the others)",
+                )
+            })?
+            .complex_eigenvalues();
         let mut out: Vec<Pole> = ev
             .iter()
             .filter(|s| s.im >= -1e-9 * crate::portable::norm(**s).max(1.0))
