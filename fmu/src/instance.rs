@@ -1282,7 +1282,7 @@ impl Instance {
                 self.n_states
             )));
         }
-        if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+        if let Some(k) = first_non_finite(x) {
             let name = self
                 .table
                 .iter()
@@ -1316,7 +1316,7 @@ impl Instance {
             }
             _ => dx.copy_from_slice(&self.derivative_vector(F)?),
         }
-        if let Some(k) = dx.iter().position(|v| !v.is_finite()) {
+        if let Some(k) = first_non_finite(dx) {
             let vr = self
                 .table
                 .iter()
@@ -1402,8 +1402,46 @@ impl Instance {
     }
 }
 
+/// The index of the first NaN or infinity in `x`. The common case, all
+/// finite, is one branch-free pass: `0 v` is ±0 for a finite v and NaN
+/// otherwise, summed in four lanes the compiler vectorises (a search that
+/// stops at the first bad value cannot be, and took a tenth of a model-
+/// exchange right-hand side).
+fn first_non_finite(x: &[f64]) -> Option<usize> {
+    let mut acc = [0.0f64; 4];
+    let mut chunks = x.chunks_exact(4);
+    for c in &mut chunks {
+        for k in 0..4 {
+            acc[k] += c[k] * 0.0;
+        }
+    }
+    let tail: f64 = chunks.remainder().iter().map(|v| v * 0.0).sum();
+    if acc.iter().sum::<f64>() + tail == 0.0 {
+        return None;
+    }
+    x.iter().position(|v| !v.is_finite())
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn first_non_finite_finds_every_bad_value_at_every_place() {
+        for n in 0..11 {
+            let x: Vec<f64> = (0..n).map(|k| [1e308, -3.5, 0.0, 5e-324][k % 4]).collect();
+            assert_eq!(super::first_non_finite(&x), None, "length {n}");
+            for at in 0..n {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut y = x.clone();
+                    y[at] = bad;
+                    if at + 1 < n {
+                        y[n - 1] = f64::NAN;
+                    }
+                    assert_eq!(super::first_non_finite(&y), Some(at), "length {n}, {bad} at {at}");
+                }
+            }
+        }
+    }
+
     use super::assembly_error;
     use isolator_model::Error;
 

@@ -1,7 +1,8 @@
 //! The dense kernels of the time-domain outputs — the output rows `R w`
 //! (36 × n), the acceleration rows `R_v A_z z` (12 × n), the power rows of
 //! the model-exchange energy states (24 × n) and the two Lyapunov energies
-//! `wᵀ P w`, `wᵀ P_out w` (n × n, docs/model.md §5) — each in a portable
+//! `wᵀ P w`, `wᵀ P_out w` (n × n, docs/model.md §5) — and of the
+//! model-exchange right-hand side `A_z z + B_z f`, each in a portable
 //! version (baseline x86-64, SSE2, and every other architecture) and, chosen
 //! at run time where the processor has them, an AVX2 and FMA version.
 //!
@@ -9,7 +10,9 @@
 //! fused multiply-adds (AVX2 and FMA came together, in 2013, and every
 //! x86-64 processor an importer runs today has both), four lanes at a time,
 //! over the same partial sums. The results therefore
-//! agree to round-off between the two versions, not bit for bit; they
+//! agree to round-off between the two versions, not bit for bit (except the
+//! right-hand side's, element-wise and without fused operations, which
+//! agree bit for bit); they
 //! are outputs only (the state is advanced by other code), and the same
 //! processor always takes the same path, so the Linux and Windows binaries
 //! still give the same bits on one machine. Other architectures run the
@@ -61,6 +64,18 @@ impl Kernels {
         gemv_add_body(a, w, out)
     }
 
+    /// `out = A_z z + B_z f`, the modal rate ([`modal_rate_body`]); both
+    /// compilations give the same bits.
+    #[inline]
+    pub(crate) fn modal_rate(self, az: &[Vec<f64>; 3], bz: &[f64], z: &[f64], f: &[f64; 6], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is set only where the processor has AVX2 and FMA.
+            return unsafe { modal_rate_avx2(az, bz, z, f, out) };
+        }
+        modal_rate_body(az, bz, z, f, out)
+    }
+
     /// `(wᵀ P w, wᵀ Q w)` for the symmetric column-major `n × n` matrices
     /// `p`, `q` (`n = w.len()`), each read over its upper triangle only:
     /// `Σ_j w_j (P_jj w_j + 2 Σ_{i<j} P_ij w_i)`.
@@ -72,6 +87,44 @@ impl Kernels {
             return unsafe { quad_pair_avx2(p, q, w) };
         }
         quad_pair_body(p, q, w)
+    }
+}
+
+/// [`modal_rate_body`] compiled for AVX2: the same element-wise arithmetic
+/// (Rust never contracts a multiply and an add into a fused one), four
+/// lanes at a time, so the bits are those of the baseline compilation.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn modal_rate_avx2(az: &[Vec<f64>; 3], bz: &[f64], z: &[f64], f: &[f64; 6], out: &mut [f64]) {
+    modal_rate_body(az, bz, z, f, out)
+}
+
+/// `out = A_z z + B_z f` over `n = z.len()` states: A_z tridiagonal
+/// (`az` = diagonal, superdiagonal, subdiagonal), B_z column-major n × 6,
+/// the columns of zero inputs skipped.
+#[inline(always)]
+fn modal_rate_body(az: &[Vec<f64>; 3], bz: &[f64], z: &[f64], f: &[f64; 6], out: &mut [f64]) {
+    let n = z.len();
+    let [d, up, low] = az;
+    let (d, up, low, out) = (&d[..n], &up[..n], &low[..n], &mut out[..n]);
+    for i in 0..n {
+        out[i] = d[i] * z[i];
+    }
+    // two passes, not one: a pass writing out[i − 1] and out[i] would
+    // carry a dependence from one element to the next and not vectorise
+    for i in 1..n {
+        out[i - 1] += up[i - 1] * z[i];
+    }
+    for i in 1..n {
+        out[i] += low[i] * z[i - 1];
+    }
+    for j in 0..6 {
+        if f[j] != 0.0 {
+            let col = &bz[j * n..(j + 1) * n];
+            for i in 0..n {
+                out[i] += col[i] * f[j];
+            }
+        }
     }
 }
 
@@ -241,6 +294,62 @@ mod tests {
                 ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
             })
             .collect()
+    }
+
+    #[test]
+    fn the_modal_rate_is_the_block_rate_bit_for_bit_in_both_compilations() {
+        // A_z from blocks (pairs, with real poles between them so that the
+        // pairs sit at odd offsets too), against the block-by-block product
+        for n in [1usize, 2, 5, 84, 87] {
+            let v = values(4 * n + 6 * n + 6, n as u64);
+            let mut az = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+            let mut blocks = Vec::new();
+            let mut o = 0;
+            while o < n {
+                if o + 1 < n && o % 3 != 2 {
+                    let (sigma, omega) = (v[o], 10.0 * v[n + o]);
+                    az[0][o] = sigma;
+                    az[0][o + 1] = sigma;
+                    az[1][o] = omega;
+                    az[2][o + 1] = -omega;
+                    blocks.push((o, sigma, Some(omega)));
+                    o += 2;
+                } else {
+                    az[0][o] = v[o];
+                    blocks.push((o, v[o], None));
+                    o += 1;
+                }
+            }
+            let z = &v[2 * n..3 * n];
+            let bz = &v[4 * n..10 * n];
+            let mut f: [f64; 6] = std::array::from_fn(|j| v[10 * n + j]);
+            f[3] = 0.0;
+            let mut reference = vec![0.0; n];
+            for &(o, sigma, omega) in &blocks {
+                match omega {
+                    None => reference[o] = sigma * z[o],
+                    Some(w) => {
+                        reference[o] = sigma * z[o] + w * z[o + 1];
+                        reference[o + 1] = -w * z[o] + sigma * z[o + 1];
+                    }
+                }
+            }
+            for j in 0..6 {
+                if f[j] != 0.0 {
+                    for i in 0..n {
+                        reference[i] += bz[j * n + i] * f[j];
+                    }
+                }
+            }
+            for k in [Kernels::baseline(), Kernels::detect()] {
+                let mut out = vec![f64::NAN; n + 3];
+                k.modal_rate(&az, bz, z, &f, &mut out);
+                for i in 0..n {
+                    assert_eq!(out[i].to_bits(), reference[i].to_bits(), "n = {n}, state {i}, {k:?}");
+                }
+                assert!(out[n..].iter().all(|x| x.is_nan()), "wrote past n");
+            }
+        }
     }
 
     #[test]

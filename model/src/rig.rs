@@ -169,7 +169,6 @@ pub fn virtual_test(model: &Model, direction: Direction, o: &RigOptions) -> Resu
     let names = Channels::default();
     let mut data: Vec<Vec<f64>> = (0..14).map(|_| Vec::with_capacity(samples)).collect();
     let mut time = Vec::with_capacity(samples);
-    let mut rate = vec![0.0; td.n_states()];
     let mut first = 0;
     let weight = 1.0 / o.sub_steps as f64;
     // every channel is recorded as its mean over the sample interval (the
@@ -195,7 +194,7 @@ pub fn virtual_test(model: &Model, direction: Direction, o: &RigOptions) -> Resu
         if let Some(ft) = o.tone {
             // a pure tone has nothing to alias: instantaneous, exact samples
             acc[0] = o.peak_force * (2.0 * PI * ft * t).cos();
-            add(&mut acc, &stepper.sample(&mut rate), 1.0);
+            add(&mut acc, &stepper.sample(), 1.0);
             stepper.step(dt);
             time.push(t);
             for (d, v) in data.iter_mut().zip(acc) {
@@ -210,9 +209,9 @@ pub fn virtual_test(model: &Model, direction: Direction, o: &RigOptions) -> Resu
             acc[0] += weight * f;
             u[dof] = lever * f;
             stepper.set_input(u);
-            add(&mut acc, &stepper.sample(&mut rate), 0.5 * weight);
+            add(&mut acc, &stepper.sample(), 0.5 * weight);
             stepper.step(h);
-            add(&mut acc, &stepper.sample(&mut rate), 0.5 * weight);
+            add(&mut acc, &stepper.sample(), 0.5 * weight);
         }
         time.push(t + 0.5 * dt);
         for (d, v) in data.iter_mut().zip(acc) {

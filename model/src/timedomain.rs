@@ -98,7 +98,7 @@ pub struct TimeDomainModel {
     /// A scale of each modal coordinate (docs/fmus.md §5).
     nominal: Vec<f64>,
     /// The rows v_S, F_C, ė, v_C over z (24 × n, column-major) and their
-    /// feedthrough (24 × 6, row-major): what the three powers need.
+    /// feedthrough (24 × 6, column-major too): what the three powers need.
     power_rows: Vec<f64>,
     power_feed: Vec<f64>,
     /// How the source wrench accelerates the source (rows 0..6) and the
@@ -108,6 +108,10 @@ pub struct TimeDomainModel {
     /// `R_v A_z` (12 × n, column-major): the velocity rows v_S, v_C of the
     /// modal rate, for the accelerations.
     RvA: Vec<f64>,
+    /// A_z as a tridiagonal matrix (diagonal, super- and subdiagonal, each
+    /// n long, zero outside the pairs): `ż = A_z z` in three loops the
+    /// compiler vectorises, instead of a branch per block.
+    az_tridiagonal: [Vec<f64>; 3],
     /// The compilation of the dense output kernels this processor runs.
     kernels: Kernels,
 }
@@ -342,8 +346,8 @@ impl TimeDomainModel {
             .flat_map(|j| (0..24).map(move |r| (r, j)))
             .map(|(r, j)| prow(r, j, &R))
             .collect();
-        let power_feed: Vec<f64> = (0..24)
-            .flat_map(|r| (0..6).map(move |j| (r, j)))
+        let power_feed: Vec<f64> = (0..6)
+            .flat_map(|j| (0..24).map(move |r| (r, j)))
             .map(|(r, j)| prow(r, j, &Rux))
             .collect();
         let vxb = &real.Vx * &B6;
@@ -370,7 +374,20 @@ impl TimeDomainModel {
                 }
             }
         }
+        let mut az_tridiagonal = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        for b in &blocks {
+            match *b {
+                Block::Real { offset, sigma } => az_tridiagonal[0][offset] = sigma,
+                Block::Pair { offset, sigma, omega } => {
+                    az_tridiagonal[0][offset] = sigma;
+                    az_tridiagonal[0][offset + 1] = sigma;
+                    az_tridiagonal[1][offset] = omega;
+                    az_tridiagonal[2][offset + 1] = -omega;
+                }
+            }
+        }
         Ok(TimeDomainModel {
+            az_tridiagonal,
             RvA,
             n,
             blocks,
@@ -543,20 +560,6 @@ impl TimeDomainModel {
         if let Some(ex) = &self.excitation {
             for r in 0..ROWS {
                 out[r] += (ex.Y[r] * rot).re;
-            }
-        }
-    }
-
-    /// `A_z w`, block by block: the rate of the modal deviation.
-    fn rate(&self, w: &[f64], out: &mut [f64]) {
-        for b in &self.blocks {
-            match *b {
-                Block::Real { offset, sigma } => out[offset] = sigma * w[offset],
-                Block::Pair { offset, sigma, omega } => {
-                    let (a, c) = (w[offset], w[offset + 1]);
-                    out[offset] = sigma * a + omega * c;
-                    out[offset + 1] = -omega * a + sigma * c;
-                }
             }
         }
     }
@@ -1036,22 +1039,18 @@ impl Stepper {
         self.stored_energy() - self.state.stored0
     }
 
-    /// Sensor values at the current time. `rate` is scratch space of
-    /// [`TimeDomainModel::n_states`] entries (no allocation).
-    pub fn sample(&self, rate: &mut [f64]) -> Sample {
+    /// Sensor values at the current time (allocation-free): the
+    /// accelerations are `R_v A_z w` (the precomputed 12 × n rows of
+    /// [`TimeDomainModel::accelerations`]) plus the steady state's `jΩ Y`.
+    pub fn sample(&self) -> Sample {
         let m = &self.model;
         let rot = self.rot();
         let y = self.current_rows();
-        m.rate(&self.state.w, rate);
+        let mut a = [0.0f64; 12];
+        m.kernels.gemv_add(&m.RvA, &self.state.w[..m.n], &mut a);
         let mut s = Sample::default();
-        let rs = m.R.as_slice();
-        for (j, rj) in rate.iter().enumerate().take(m.n) {
-            let col = &rs[j * ROWS..(j + 1) * ROWS];
-            for i in 0..6 {
-                s.source_acceleration[i] += col[R_VS + i] * rj;
-                s.joint_acceleration[i] += col[R_VC + i] * rj;
-            }
-        }
+        s.source_acceleration.copy_from_slice(&a[..6]);
+        s.joint_acceleration.copy_from_slice(&a[6..]);
         if let Some(ex) = &m.excitation {
             let d = C64::new(0.0, ex.omega) * rot;
             for i in 0..6 {
@@ -1151,16 +1150,8 @@ impl TimeDomainModel {
 
     /// `ż = A_z z + B_z f` for the total wrench `f`.
     pub fn modal_rate(&self, z: &[f64], f: &[f64; 6], out: &mut [f64]) {
-        self.rate(z, out);
-        let bz = self.Bz.as_slice();
-        for j in 0..6 {
-            if f[j] != 0.0 {
-                let col = &bz[j * self.n..(j + 1) * self.n];
-                for (o, b) in out.iter_mut().zip(col) {
-                    *o += b * f[j];
-                }
-            }
-        }
+        self.kernels
+            .modal_rate(&self.az_tridiagonal, self.Bz.as_slice(), &z[..self.n], f, out);
     }
 
     /// The output rows `R z + Ru f` for the total wrench `f`, in the
@@ -1183,12 +1174,7 @@ impl TimeDomainModel {
     pub fn powers(&self, z: &[f64], f: &[f64; 6]) -> [f64; 3] {
         let mut r = [0.0f64; 24];
         self.kernels.gemv_add(&self.power_rows, &z[..self.n], &mut r);
-        for (k, rk) in r.iter_mut().enumerate() {
-            let feed = &self.power_feed[k * 6..(k + 1) * 6];
-            for j in 0..6 {
-                *rk += feed[j] * f[j];
-            }
-        }
+        self.kernels.gemv_add(&self.power_feed, f, &mut r);
         let mut p = [0.0; 3];
         for i in 0..6 {
             p[0] += f[i] * r[i];
