@@ -1424,6 +1424,9 @@ fn first_non_finite(x: &[f64]) -> Option<usize> {
 
 #[cfg(test)]
 mod tests {
+    use super::assembly_error;
+    use isolator_model::Error;
+
     #[test]
     fn first_non_finite_finds_every_bad_value_at_every_place() {
         for n in 0..11 {
@@ -1441,9 +1444,6 @@ mod tests {
             }
         }
     }
-
-    use super::assembly_error;
-    use isolator_model::Error;
 
     #[test]
     fn assembly_errors_name_the_parameter_or_none() {
