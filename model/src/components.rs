@@ -11,7 +11,10 @@
 //!   velocities out (no feedthrough with joint masses).
 //!
 //! Linear about the static equilibrium, small motion, like docs/model.md §5:
-//! the limbs' lines S_i stay fixed.
+//! the limbs' lines S_i stay fixed. With the preload's geometric stiffness
+//! (docs/model.md §3.1) the mount carries all of it — the static forces
+//! turning with the limbs and the second-order rotation of the source's
+//! lever arms — so source and plate are the same with it or without.
 
 #![allow(non_snake_case)]
 
@@ -20,18 +23,49 @@ use crate::modal::{Block, advance, block_exponentials, block_solve, real_modal_f
 use crate::portable;
 use crate::statespace::{PlateMatrices, plate_matrices};
 use crate::system::{Foundation, LimbModel, Model};
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, SVector, Vector3};
 
 /// The six limbs as a two-port between the top joints B1–B3 and the bottom
 /// joints A1–A6 (spherical joints: 3-D velocities in, 3-D forces out).
+///
+/// States: the six elongations `e_i` (m); with the preload's geometric
+/// stiffness (docs/model.md §3.1) also each limb's two sideways relative
+/// displacements `a_i = P_i·δd_i`, `b_i = Q_i·δd_i` (m; P_i, Q_i unit
+/// vectors across S_i, `δd_i` the displacement of its top end relative to
+/// its bottom end) and the source's rotation θ recovered from the top
+/// joints' displacements (rad): 6 or [`MOUNT_MAX_STATES`] in all, each the
+/// integral of a linear function of the joint velocities.
 #[derive(Debug, Clone)]
 pub struct Mount {
     s: [Vector3<f64>; 6],
     top_joint: [usize; 6],
     k: [f64; 6],
     c: [f64; 6],
-    /// Limb elongations from the static equilibrium, m (the state).
-    pub elongation: [f64; 6],
+    /// The state: `[e; a₁, b₁, …, a₆, b₆; θ]`, the first `n` in use.
+    x: [f64; MOUNT_MAX_STATES],
+    n: usize,
+    preload: Option<MountPreload>,
+}
+
+/// The states of a mount with the preload stiffness: 6 elongations, 12
+/// sideways displacements, the source's rotation (3).
+pub const MOUNT_MAX_STATES: usize = 21;
+
+/// What the preload adds to the mount (docs/model.md §3.1, "In the
+/// components").
+#[derive(Debug, Clone)]
+struct MountPreload {
+    /// `[P_i, Q_i]`: an orthonormal pair across S_i.
+    across: [[Vector3<f64>; 2]; 6],
+    /// `f⁰_i / L_i`, the sideways stiffness of the loaded limb, N/m.
+    sideways: [f64; 6],
+    /// `R` (3 × 9): the source's rotation from the top joints'
+    /// displacements `[x_B1; x_B2; x_B3]`, the rotation rows of the
+    /// left inverse `(GᵀG)⁻¹Gᵀ` of the rigid-body map `G: (u, θ) ↦ u + θ × r_j`.
+    recover: SMatrix<f64, 3, 9>,
+    /// `−Rᵀ K_θθ` (9 × 3): top-joint forces with no resultant and the
+    /// moment `−K_θθ θ` about c.
+    top_force: SMatrix<f64, 9, 3>,
 }
 
 /// What the mount puts out for given joint velocities.
@@ -45,10 +79,55 @@ pub struct MountForces {
     pub axial: [f64; 6],
 }
 
+/// An orthonormal pair across the unit vector `s`.
+fn across(s: &Vector3<f64>) -> [Vector3<f64>; 2] {
+    let a = s.abs();
+    let e = if a.x <= a.y && a.x <= a.z {
+        Vector3::x()
+    } else if a.y <= a.z {
+        Vector3::y()
+    } else {
+        Vector3::z()
+    };
+    let p = s.cross(&e).normalize();
+    [p, s.cross(&p)]
+}
+
+impl MountPreload {
+    fn new(model: &Model) -> Result<Self, Error> {
+        let g = &model.geometry;
+        let c = model.source.centre;
+        let mut rigid = SMatrix::<f64, 9, 6>::zeros();
+        for j in 0..3 {
+            let r = g.top[j] - c;
+            rigid.fixed_view_mut::<3, 3>(3 * j, 0).copy_from(&Matrix3::identity());
+            // θ × r = −[r]× θ
+            rigid
+                .fixed_view_mut::<3, 3>(3 * j, 3)
+                .copy_from(&Matrix3::new(0.0, r.z, -r.y, -r.z, 0.0, r.x, r.y, -r.x, 0.0));
+        }
+        let normal = (rigid.transpose() * rigid).try_inverse().ok_or_else(|| {
+            Error::field(
+                "joints.top",
+                "the three top joints lie on a line: the source's rotation about it is not defined by them",
+            )
+        })?;
+        let left = normal * rigid.transpose();
+        let recover: SMatrix<f64, 3, 9> = left.fixed_view::<3, 9>(3, 0).into_owned();
+        let k_rot = crate::preload::rotation_stiffness(g, &c, &model.static_axial_force);
+        Ok(MountPreload {
+            across: std::array::from_fn(|i| across(&g.S[i])),
+            sideways: std::array::from_fn(|i| model.static_axial_force[i] / g.length[i]),
+            recover,
+            top_force: -(recover.transpose() * k_rot),
+        })
+    }
+}
+
 impl Mount {
-    /// The limbs of `model` (massless spring-dampers only).
+    /// The limbs of `model` (massless spring-dampers only), with the
+    /// preload's geometric stiffness if the model has it.
     pub fn new(model: &Model) -> Result<Self, Error> {
-        components_refuse_preload(model)?;
         for (i, l) in model.limbs.iter().enumerate() {
             if let LimbModel::Rod { .. } = l.model {
                 return Err(Error::field(
@@ -57,13 +136,44 @@ impl Mount {
                 ));
             }
         }
+        let preload = match model.preload {
+            Some(_) => Some(MountPreload::new(model)?),
+            None => None,
+        };
         Ok(Mount {
             s: model.geometry.S,
             top_joint: model.geometry.top_joint,
             k: std::array::from_fn(|i| model.limbs[i].stiffness),
             c: std::array::from_fn(|i| model.limbs[i].damping),
-            elongation: [0.0; 6],
+            x: [0.0; MOUNT_MAX_STATES],
+            n: if preload.is_some() { MOUNT_MAX_STATES } else { 6 },
+            preload,
         })
+    }
+
+    /// Number of states: 6, or [`MOUNT_MAX_STATES`] with the preload.
+    pub fn n_states(&self) -> usize {
+        self.n
+    }
+
+    /// Whether the mount carries the preload's geometric stiffness.
+    pub fn has_preload(&self) -> bool {
+        self.preload.is_some()
+    }
+
+    /// The state (`n_states` values, see [`Mount`]).
+    pub fn state(&self) -> &[f64] {
+        &self.x[..self.n]
+    }
+
+    /// Sets the state; `x` has `n_states` values.
+    pub fn set_state(&mut self, x: &[f64]) {
+        self.x[..self.n].copy_from_slice(&x[..self.n]);
+    }
+
+    /// Limb elongations from the static equilibrium, m.
+    pub fn elongation(&self) -> [f64; 6] {
+        std::array::from_fn(|i| self.x[i])
     }
 
     /// Elongation rates `ė_i = S_i·(v_B,j(i) − v_A,i)`.
@@ -71,18 +181,33 @@ impl Mount {
         std::array::from_fn(|i| self.s[i].dot(&(top[self.top_joint[i]] - bottom[i])))
     }
 
-    /// Forces for elongations `e` (instead of the state) and the given
-    /// velocities (the same law as [`Mount::forces`]).
-    pub fn forces_at(&self, e: &[f64; 6], top: &[Vector3<f64>; 3], bottom: &[Vector3<f64>; 6]) -> MountForces {
-        let mut m = self.clone();
-        m.elongation = *e;
-        m.forces(top, bottom)
+    /// The state's rates for the given joint velocities (`n_states`
+    /// values): `ė_i = S_i·Δv_i`, `ȧ_i = P_i·Δv_i`, `ḃ_i = Q_i·Δv_i`
+    /// (`Δv_i = v_B,j(i) − v_A,i`), `θ̇ = R [v_B1; v_B2; v_B3]`.
+    pub fn rates(&self, top: &[Vector3<f64>; 3], bottom: &[Vector3<f64>; 6], out: &mut [f64]) {
+        for i in 0..6 {
+            let dv = top[self.top_joint[i]] - bottom[i];
+            out[i] = self.s[i].dot(&dv);
+            if let Some(p) = &self.preload {
+                out[6 + 2 * i] = p.across[i][0].dot(&dv);
+                out[7 + 2 * i] = p.across[i][1].dot(&dv);
+            }
+        }
+        if let Some(p) = &self.preload {
+            let vb = SVector::<f64, 9>::from_fn(|r, _| top[r / 3][r % 3]);
+            let w = p.recover * vb;
+            out[18..21].copy_from_slice(w.as_slice());
+        }
     }
 
-    /// Forces for the current elongations and the given velocities:
-    /// `f = k e + c ė`; a limb in tension pulls its top joint with −f S and
-    /// its bottom joint with +f S (docs/model.md §1).
-    pub fn forces(&self, top: &[Vector3<f64>; 3], bottom: &[Vector3<f64>; 6]) -> MountForces {
+    /// The mount's law for a state `x` (`n_states` values) and joint
+    /// velocities: axial forces `f_i = k_i e_i + c_i ė_i`, pulling the top
+    /// joint with −f S and the bottom joint with +f S (docs/model.md §1);
+    /// with the preload, the turned static force `(f⁰_i/L_i)(a_i P_i + b_i
+    /// Q_i)` on the bottom joint and its opposite on the top joint, and the
+    /// top-joint forces `−Rᵀ K_θθ θ` (docs/model.md §3.1). Linear in
+    /// `(x, v)`.
+    pub fn forces_of(&self, x: &[f64], top: &[Vector3<f64>; 3], bottom: &[Vector3<f64>; 6]) -> MountForces {
         let edot = self.elongation_rates(top, bottom);
         let mut out = MountForces {
             top: [Vector3::zeros(); 3],
@@ -90,15 +215,31 @@ impl Mount {
             axial: [0.0; 6],
         };
         for i in 0..6 {
-            let f = self.k[i] * self.elongation[i] + self.c[i] * edot[i];
+            let f = self.k[i] * x[i] + self.c[i] * edot[i];
             out.axial[i] = f;
-            out.top[self.top_joint[i]] -= self.s[i] * f;
-            out.bottom[i] += self.s[i] * f;
+            let mut on_bottom = self.s[i] * f;
+            if let Some(p) = &self.preload {
+                on_bottom += (p.across[i][0] * x[6 + 2 * i] + p.across[i][1] * x[7 + 2 * i]) * p.sideways[i];
+            }
+            out.top[self.top_joint[i]] -= on_bottom;
+            out.bottom[i] += on_bottom;
+        }
+        if let Some(p) = &self.preload {
+            let f = p.top_force * Vector3::new(x[18], x[19], x[20]);
+            for j in 0..3 {
+                out.top[j] += Vector3::new(f[3 * j], f[3 * j + 1], f[3 * j + 2]);
+            }
         }
         out
     }
 
-    /// Advances by `h` under held velocities: `e ← e + h ė`, exact.
+    /// Forces for the current state and the given velocities
+    /// ([`Mount::forces_of`]).
+    pub fn forces(&self, top: &[Vector3<f64>; 3], bottom: &[Vector3<f64>; 6]) -> MountForces {
+        self.forces_of(&self.x, top, bottom)
+    }
+
+    /// Advances by `h` under held velocities: `x ← x + h ẋ`, exact.
     pub fn step(&mut self, h: f64, top: &[Vector3<f64>; 3], bottom: &[Vector3<f64>; 6]) {
         let zero3 = [Vector3::zeros(); 3];
         let zero6 = [Vector3::zeros(); 6];
@@ -107,7 +248,8 @@ impl Mount {
 
     /// Advances by `h` under velocities that vary linearly over the step,
     /// `v(τ) = v + v̇ τ` (first-order hold, from the master's input
-    /// derivatives): `e ← e + h ė + ½ h² ë`, exact.
+    /// derivatives): `x ← x + h ẋ + ½ h² ẍ`, exact (the rates are linear in
+    /// the velocities).
     pub fn step_ramp(
         &mut self,
         h: f64,
@@ -116,15 +258,16 @@ impl Mount {
         top_rate: &[Vector3<f64>; 3],
         bottom_rate: &[Vector3<f64>; 6],
     ) {
-        let edot = self.elongation_rates(top, bottom);
-        let eddot = self.elongation_rates(top_rate, bottom_rate);
-        for i in 0..6 {
-            self.elongation[i] += h * edot[i] + 0.5 * h * h * eddot[i];
+        let (mut xdot, mut xddot) = ([0.0; MOUNT_MAX_STATES], [0.0; MOUNT_MAX_STATES]);
+        self.rates(top, bottom, &mut xdot);
+        self.rates(top_rate, bottom_rate, &mut xddot);
+        for r in 0..self.n {
+            self.x[r] += h * xdot[r] + 0.5 * h * h * xddot[r];
         }
     }
 
     /// Time derivatives of [`Mount::forces`] for velocities changing at
-    /// `top_rate`, `bottom_rate`: `ḟ = k ė + c ë`.
+    /// `top_rate`, `bottom_rate`: the law at `(ẋ, v̇)`, being linear.
     pub fn force_rates(
         &self,
         top: &[Vector3<f64>; 3],
@@ -132,20 +275,27 @@ impl Mount {
         top_rate: &[Vector3<f64>; 3],
         bottom_rate: &[Vector3<f64>; 6],
     ) -> MountForces {
-        let edot = self.elongation_rates(top, bottom);
-        let eddot = self.elongation_rates(top_rate, bottom_rate);
-        let mut out = MountForces {
-            top: [Vector3::zeros(); 3],
-            bottom: [Vector3::zeros(); 6],
-            axial: [0.0; 6],
-        };
+        let mut xdot = [0.0; MOUNT_MAX_STATES];
+        self.rates(top, bottom, &mut xdot);
+        self.forces_of(&xdot, top_rate, bottom_rate)
+    }
+
+    /// A scale of each state: the static elongation under 1 N, `1/k_i`,
+    /// for the elongations and sideways displacements; that over the
+    /// largest top-joint arm for the rotation.
+    pub fn nominals(&self, out: &mut [f64]) {
         for i in 0..6 {
-            let fdot = self.k[i] * edot[i] + self.c[i] * eddot[i];
-            out.axial[i] = fdot;
-            out.top[self.top_joint[i]] -= self.s[i] * fdot;
-            out.bottom[i] += self.s[i] * fdot;
+            out[i] = 1.0 / self.k[i];
         }
-        out
+        if let Some(p) = &self.preload {
+            for i in 0..6 {
+                out[6 + 2 * i] = 1.0 / self.k[i];
+                out[7 + 2 * i] = 1.0 / self.k[i];
+            }
+            // ‖R‖ is about one over the arm
+            let scale = p.recover.amax() / self.k.iter().fold(f64::INFINITY, |m, &k| m.min(k));
+            out[18..21].fill(if scale > 0.0 && scale.is_finite() { scale } else { 1.0 });
+        }
     }
 
     /// Limb stiffness k_i, N/m.
@@ -189,7 +339,6 @@ pub struct RigidSource {
 impl RigidSource {
     /// The source of `model`, with an internal excitation `amplitude·cos(2π f t)`.
     pub fn new(model: &Model, frequency_hz: f64, amplitude: [f64; 6]) -> Result<Self, Error> {
-        components_refuse_preload(model)?;
         let omega = Model::omega(frequency_hz)?;
         let c = model.source.centre;
         Ok(RigidSource {
@@ -322,7 +471,6 @@ impl PlateFoundation {
     /// The foundation of `model`: a clamped plate whose joints all carry
     /// mass (or with no residual flexibility), or a rigid foundation.
     pub fn new(model: &Model) -> Result<Self, Error> {
-        components_refuse_preload(model)?;
         let Foundation::Plate(p) = &model.foundation else {
             return Err(Error::field(
                 "foundation.kind",
@@ -548,19 +696,4 @@ impl PlateFoundation {
             })
             .collect()
     }
-}
-
-/// The components cannot hold the preload's geometric stiffness: it acts
-/// on the source's rotation and couples source and foundation directly,
-/// beyond what passes through the limbs' axial forces.
-fn components_refuse_preload(model: &Model) -> Result<(), Error> {
-    if model.preload.is_some() {
-        return Err(Error::field(
-            "limbs.preload_stiffness",
-            "the preload's geometric stiffness acts between source and foundation beyond the limbs' axial \
-             forces, which the separate components (mount, source, plate) exchange; use the whole system \
-             (MultiDimIsolator) for it",
-        ));
-    }
-    Ok(())
 }

@@ -87,7 +87,7 @@ pub enum Saved {
     Component {
         /// Time, s.
         t: f64,
-        /// Mount: the six elongations; source: the twist; plate: the modal
+        /// Mount: its state ([`Mount`]); source: the twist; plate: the modal
         /// state, then the held forces and their rates.
         x: Vec<f64>,
     },
@@ -188,6 +188,7 @@ pub fn state_count(which: Which, model: &Model) -> usize {
     match which {
         Which::Isolator => 2 * (6 + modes + joints) - massless + 3,
         Which::Plate => 2 * (modes + joints),
+        Which::Mount if model.preload.is_some() => crate::components::MOUNT_MAX_STATES,
         Which::Mount | Which::Source => 6,
     }
 }
@@ -601,7 +602,9 @@ impl Dynamics for IsolatorDynamics {
 
 /// The six limbs (docs/fmus.md §1): top- then bottom-joint velocities in
 /// (27), forces on the top and bottom joints and the axial forces out
-/// (33). States: the six elongations, `ė_i = S_i·(v_B − v_A)`.
+/// (33). States: the six elongations, `ė_i = S_i·(v_B − v_A)`, and with
+/// the preload stiffness the limbs' sideways displacements and the
+/// source's rotation ([`Mount`]: 21 in all).
 #[derive(Clone)]
 pub struct MountDynamics {
     /// The limbs and their elongations.
@@ -628,7 +631,7 @@ impl Dynamics for MountDynamics {
         layout::MOUNT_OUTPUTS
     }
     fn n_states(&self) -> usize {
-        6
+        self.mount.n_states()
     }
     fn time(&self) -> f64 {
         self.t
@@ -650,45 +653,44 @@ impl Dynamics for MountDynamics {
         self.t += h;
     }
     fn states(&mut self, _u: &[f64], x: &mut [f64]) {
-        x[..6].copy_from_slice(&self.mount.elongation);
+        let n = self.mount.n_states();
+        x[..n].copy_from_slice(self.mount.state());
     }
     fn set_states(&mut self, _u: &[f64], x: &[f64]) {
-        self.mount.elongation.copy_from_slice(&x[..6]);
+        self.mount.set_state(x);
     }
     fn derivatives(&mut self, u: &[f64], dx: &mut [f64]) {
         let (top, bottom) = mount_ports(u);
-        dx[..6].copy_from_slice(&self.mount.elongation_rates(&top, &bottom));
+        self.mount.rates(&top, &bottom, dx);
     }
-    /// The static elongation under 1 N, `1/k_i`.
     fn nominals(&self, x: &mut [f64]) {
-        for (i, xi) in x.iter_mut().enumerate().take(6) {
-            *xi = 1.0 / self.mount.stiffness(i);
-        }
+        self.mount.nominals(x);
     }
     fn directional(&mut self, _u: &[f64], dx: &[f64], du: &[f64], d_rate: &mut [f64], d_y: &mut [f64]) {
         let (top, bottom) = mount_ports(du);
-        d_rate[..6].copy_from_slice(&self.mount.elongation_rates(&top, &bottom));
-        put_mount(&self.mount.forces_at(&six(dx), &top, &bottom), d_y);
+        self.mount.rates(&top, &bottom, d_rate);
+        put_mount(&self.mount.forces_of(dx, &top, &bottom), d_y);
     }
     fn save(&mut self) -> Saved {
         Saved::Component {
             t: self.t,
-            x: self.mount.elongation.to_vec(),
+            x: self.mount.state().to_vec(),
         }
     }
     fn restore(&mut self, s: &Saved) -> Result<(), Error> {
+        let n = self.mount.n_states();
         match s {
-            Saved::Component { t, x } if x.len() == 6 => {
-                self.mount.elongation.copy_from_slice(x);
+            Saved::Component { t, x } if x.len() == n => {
+                self.mount.set_state(x);
                 self.t = *t;
                 Ok(())
             }
-            Saved::Component { x, .. } => Err(wrong_state(x.len(), 6)),
+            Saved::Component { x, .. } => Err(wrong_state(x.len(), n)),
             _ => Err(Error::field("", "the stored state belongs to another kind of model")),
         }
     }
     fn restart(&mut self, t0: f64, _u: &[f64], _steady: bool) {
-        self.mount.elongation = [0.0; 6];
+        self.mount.set_state(&[0.0; crate::components::MOUNT_MAX_STATES]);
         self.t = t0;
     }
     fn boxed(&self) -> Box<dyn Dynamics> {

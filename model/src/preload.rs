@@ -48,9 +48,22 @@ pub fn geometric_stiffness(geometry: &Geometry, centre: &Vector3<f64>, f: &Vecto
         t.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-cross_matrix(&r)));
         t.fixed_view_mut::<3, 1>(0, 6 + i).copy_from(&(-ez));
         k += t.transpose() * lateral * t;
-        let sym = (r * s.transpose() + s * r.transpose()) * 0.5 - Matrix3::identity() * s.dot(&r);
-        let mut rot = k.fixed_view_mut::<3, 3>(3, 3);
-        rot += sym * f[i];
+    }
+    let mut rot = k.fixed_view_mut::<3, 3>(3, 3);
+    rot += rotation_stiffness(geometry, centre, f);
+    k
+}
+
+/// `K_θθ = Σ_i f_i [½ (r_i S_iᵀ + S_i r_iᵀ) − (S_i·r_i) I]` (`r_i = B_j − c`):
+/// the second-order rotation of the lever arms under the axial forces `f`,
+/// the part of [`geometric_stiffness`] that acts on the source's rotation
+/// alone (docs/model.md §3.1). Symmetric, N·m/rad.
+pub fn rotation_stiffness(geometry: &Geometry, centre: &Vector3<f64>, f: &Vector6<f64>) -> Matrix3<f64> {
+    let mut k = Matrix3::zeros();
+    for i in 0..6 {
+        let s = geometry.S[i];
+        let r = geometry.top[geometry.top_joint[i]] - centre;
+        k += ((r * s.transpose() + s * r.transpose()) * 0.5 - Matrix3::identity() * s.dot(&r)) * f[i];
     }
     k
 }

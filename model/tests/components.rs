@@ -6,7 +6,8 @@
 use isolator_model::components::{Mount, PlateFoundation, RigidSource};
 use isolator_model::timedomain::{CosineExcitation, Stepper, TimeDomainModel};
 use isolator_model::{IsolatorConfig, Model};
-use nalgebra::Vector3;
+use nalgebra::{DMatrix, Vector3};
+use num_complex::Complex64 as C64;
 use std::sync::Arc;
 
 const A: [f64; 6] = [1.0, 0.0, 1.0, 0.0, 1.0, 0.0];
@@ -202,6 +203,173 @@ fn the_source_and_the_mount_are_exact_for_linear_inputs() {
     mount.step_ramp(h, &top, &bottom, &top_rate, &bottom_rate);
     for i in 0..6 {
         let want = e0[i] * h + e1[i] * h * h / 2.0;
-        assert!((mount.elongation[i] - want).abs() < 1e-15, "limb {}", i + 1);
+        assert!((mount.elongation()[i] - want).abs() < 1e-15, "limb {}", i + 1);
+    }
+}
+
+/// `A, B, C, D` of a model read through `directional` at rest.
+fn jacobians(d: &mut dyn isolator_model::dynamics::Dynamics) -> [DMatrix<f64>; 4] {
+    let (n, ni, no) = (d.n_states(), d.n_inputs(), d.n_outputs());
+    let (u, x0) = (vec![0.0; ni], vec![0.0; n]);
+    d.set_states(&u, &x0);
+    let mut m = [
+        DMatrix::zeros(n, n),
+        DMatrix::zeros(n, ni),
+        DMatrix::zeros(no, n),
+        DMatrix::zeros(no, ni),
+    ];
+    let (mut jr, mut jy) = (vec![0.0; n], vec![0.0; no]);
+    for k in 0..n + ni {
+        let (mut dx, mut du) = (vec![0.0; n], vec![0.0; ni]);
+        if k < n {
+            dx[k] = 1.0;
+        } else {
+            du[k - n] = 1.0;
+        }
+        d.directional(&u, &dx, &du, &mut jr, &mut jy);
+        let (a, c) = if k < n { (0, 2) } else { (1, 3) };
+        let col = if k < n { k } else { k - n };
+        for i in 0..n {
+            m[a][(i, col)] = jr[i];
+        }
+        for i in 0..no {
+            m[c][(i, col)] = jy[i];
+        }
+    }
+    m
+}
+
+/// The three components connected as the SSP connects them, solved in the
+/// frequency domain from their Jacobians: the 24 × 6 response (source twist,
+/// axial forces, transverse joint velocities and forces over a wrench at c),
+/// in the realisation's order.
+fn coupled_response(model: &Model, f_hz: f64) -> DMatrix<C64> {
+    use isolator_model::dynamics::{MountDynamics, PlateDynamics, SourceDynamics};
+    let mut parts: [Box<dyn isolator_model::dynamics::Dynamics>; 3] = [
+        Box::new(SourceDynamics(RigidSource::new(model, 120.0, [0.0; 6]).unwrap())),
+        Box::new(MountDynamics {
+            mount: Mount::new(model).unwrap(),
+            t: 0.0,
+        }),
+        Box::new(PlateDynamics::new(model, 0.0).unwrap()),
+    ];
+    let jac: Vec<[DMatrix<f64>; 4]> = parts.iter_mut().map(|d| jacobians(d.as_mut())).collect();
+    let ns: Vec<usize> = jac.iter().map(|j| j[0].nrows()).collect();
+    let ni: Vec<usize> = jac.iter().map(|j| j[1].ncols()).collect();
+    let no: Vec<usize> = jac.iter().map(|j| j[2].nrows()).collect();
+    let (nx, nu, ny) = (
+        ns.iter().sum::<usize>(),
+        ni.iter().sum::<usize>(),
+        no.iter().sum::<usize>(),
+    );
+    let (mut a, mut b, mut c, mut d) = (
+        DMatrix::<f64>::zeros(nx, nx),
+        DMatrix::<f64>::zeros(nx, nu),
+        DMatrix::<f64>::zeros(ny, nx),
+        DMatrix::<f64>::zeros(ny, nu),
+    );
+    let (mut ox, mut ou, mut oy) = (0, 0, 0);
+    for (k, j) in jac.iter().enumerate() {
+        a.view_mut((ox, ox), (ns[k], ns[k])).copy_from(&j[0]);
+        b.view_mut((ox, ou), (ns[k], ni[k])).copy_from(&j[1]);
+        c.view_mut((oy, ox), (no[k], ns[k])).copy_from(&j[2]);
+        d.view_mut((oy, ou), (no[k], ni[k])).copy_from(&j[3]);
+        (ox, ou, oy) = (ox + ns[k], ou + ni[k], oy + no[k]);
+    }
+    // u = P y + E w: source ← mount's top forces (and w), mount ← source's
+    // top velocities and plate's velocities, plate ← mount's bottom forces
+    let (su, mu, pu) = (0, ni[0], ni[0] + ni[1]);
+    let (sy, my, py) = (0, no[0], no[0] + no[1]);
+    let mut p = DMatrix::<f64>::zeros(nu, ny);
+    let mut e = DMatrix::<f64>::zeros(nu, 6);
+    for r in 0..9 {
+        p[(su + r, my + r)] = 1.0; // top[j].F
+        p[(mu + r, sy + r)] = 1.0; // top[j].v
+    }
+    for r in 0..18 {
+        p[(mu + 9 + r, py + r)] = 1.0; // bottom[i].v
+        p[(pu + r, my + 9 + r)] = 1.0; // bottom[i].F
+    }
+    for k in 0..6 {
+        e[(su + 9 + k, k)] = 1.0;
+    }
+    // (jω − A) x − B P y = B E w,  −C x + (I − D P) y = D E w
+    let om = 2.0 * std::f64::consts::PI * f_hz;
+    let mut sys = DMatrix::<C64>::zeros(nx + ny, nx + ny);
+    let cx = |m: &DMatrix<f64>| m.map(|v| C64::new(v, 0.0));
+    sys.view_mut((0, 0), (nx, nx)).copy_from(&(-cx(&a)));
+    for i in 0..nx {
+        sys[(i, i)] += C64::new(0.0, om);
+    }
+    sys.view_mut((0, nx), (nx, ny)).copy_from(&(-cx(&(&b * &p))));
+    sys.view_mut((nx, 0), (ny, nx)).copy_from(&(-cx(&c)));
+    sys.view_mut((nx, nx), (ny, ny))
+        .copy_from(&cx(&(DMatrix::identity(ny, ny) - &d * &p)));
+    let mut rhs = DMatrix::<C64>::zeros(nx + ny, 6);
+    rhs.view_mut((0, 0), (nx, 6)).copy_from(&cx(&(&b * &e)));
+    rhs.view_mut((nx, 0), (ny, 6)).copy_from(&cx(&(&d * &e)));
+    let sol = sys
+        .lu()
+        .solve(&rhs)
+        .expect("the coupled system is regular off its poles");
+    let y = sol.rows(nx, ny);
+    let mut out = DMatrix::<C64>::zeros(24, 6);
+    for k in 0..6 {
+        for i in 0..6 {
+            out[(i, k)] = y[(sy + 9 + i, k)]; // twist
+            out[(6 + i, k)] = y[(my + 27 + i, k)]; // axial forces
+            out[(12 + i, k)] = y[(py + 3 * i + 2, k)]; // v_C (z)
+            out[(18 + i, k)] = y[(my + 9 + 3 * i + 2, k)]; // F_C (z)
+        }
+    }
+    out
+}
+
+/// The components carry the preload's geometric stiffness between them:
+/// source, mount (with its sideways displacements and the source's
+/// rotation) and plate, connected as the SSP connects them and linearised
+/// through their Jacobians, have the frequency response of the whole
+/// system's realisation — with the preload stiffness and without, and the
+/// preload moves that response by far more than the agreement.
+#[test]
+fn the_coupled_components_are_the_whole_system_with_the_preload_stiffness_and_without() {
+    let text = isolator_model::config::PAPER_N_PER_MM_TOML;
+    for preload in [false, true] {
+        let mut cfg = IsolatorConfig::from_toml_str(text, "paper-n-per-mm", None).unwrap();
+        cfg.preload_stiffness = preload;
+        let model = Model::new(&cfg).unwrap();
+        let plain = {
+            let mut c = cfg.clone();
+            c.preload_stiffness = false;
+            isolator_model::statespace::Realisation::new(&Model::new(&c).unwrap()).unwrap()
+        };
+        let real = isolator_model::statespace::Realisation::new(&model).unwrap();
+        assert_eq!(Mount::new(&model).unwrap().n_states(), if preload { 21 } else { 6 });
+        for f_hz in [3.0, 40.0, 120.0] {
+            let ours = coupled_response(&model, f_hz);
+            let theirs = real.frequency_response(f_hz).unwrap();
+            let without = plain.frequency_response(f_hz).unwrap();
+            // per output group, relative to the group's largest entry
+            for g in 0..4 {
+                let (mut worst, mut scale, mut shift) = (0.0f64, 0.0f64, 0.0f64);
+                for i in 6 * g..6 * g + 6 {
+                    for j in 0..6 {
+                        worst = worst.max((ours[(i, j)] - theirs[(i, j)]).norm());
+                        scale = scale.max(theirs[(i, j)].norm());
+                        shift = shift.max((theirs[(i, j)] - without[(i, j)]).norm());
+                    }
+                }
+                assert!(
+                    worst <= 1e-9 * scale,
+                    "preload {preload}, {f_hz} Hz, group {g}: {worst:e} of {scale:e}"
+                );
+                if preload {
+                    assert!(
+                        shift > 1e-4 * scale,
+                        "{f_hz} Hz, group {g}: the preload moves it by {shift:e}"
+                    );
+                }
+            }
+        }
     }
 }

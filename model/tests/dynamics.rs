@@ -31,7 +31,9 @@ const EXCITATION: CosineExcitation = CosineExcitation {
     amplitude: [0.4, -0.3, 1.0, 0.02, -0.01, 0.005],
 };
 
-fn all_four() -> Vec<(&'static str, Box<dyn Dynamics>)> {
+/// The four models of the paper preset, and the mount with the preload
+/// stiffness (its 21 states).
+fn every_model() -> Vec<(&'static str, Box<dyn Dynamics>)> {
     let model = Model::new(&IsolatorConfig::paper()).expect("paper preset");
     vec![
         (
@@ -52,6 +54,15 @@ fn all_four() -> Vec<(&'static str, Box<dyn Dynamics>)> {
             )),
         ),
         ("plate", Box::new(PlateDynamics::new(&model, 0.0).unwrap())),
+        ("mount with the preload stiffness", {
+            let mut cfg = IsolatorConfig::paper();
+            cfg.preload_stiffness = true;
+            let model = Model::new(&cfg).expect("paper preset with the preload");
+            Box::new(MountDynamics {
+                mount: Mount::new(&model).unwrap(),
+                t: 0.0,
+            })
+        }),
     ]
 }
 
@@ -84,7 +95,7 @@ fn max_abs(v: &[f64]) -> f64 {
 #[test]
 fn directional_derivatives_match_central_differences() {
     let mut rng = Lcg(7);
-    for (name, mut d) in all_four() {
+    for (name, mut d) in every_model() {
         d.set_time(0.0123);
         for _ in 0..5 {
             let (x, u) = random_point(d.as_mut(), &mut rng);
@@ -192,7 +203,7 @@ fn jacobians_give_the_realisations_frequency_response() {
 #[test]
 fn model_exchange_follows_the_exact_stepper() {
     let mut rng = Lcg(11);
-    for (name, mut cs) in all_four() {
+    for (name, mut cs) in every_model() {
         let ni = cs.n_inputs();
         let u = rng.vec(ni, &[1.0, 0.5, 2.0]);
         let zero = vec![0.0; ni];
@@ -260,7 +271,7 @@ fn model_exchange_follows_the_exact_stepper() {
 #[test]
 fn the_representation_switch_is_invisible() {
     let mut rng = Lcg(3);
-    for (name, mut a) in all_four() {
+    for (name, mut a) in every_model() {
         let ni = a.n_inputs();
         let u = rng.vec(ni, &[1.0, 0.5, 2.0]);
         let du = vec![0.0; ni];
@@ -300,7 +311,8 @@ fn the_representation_switch_is_invisible() {
 
 /// The state count known before assembly equals the assembled model's, for
 /// plates with and without residual flexibility, joint masses static,
-/// given or partly zero, and a rigid foundation.
+/// given or partly zero, a rigid foundation, and (for the mount) the
+/// preload stiffness.
 #[test]
 fn the_state_count_is_known_before_assembly() {
     use isolator_model::config::{FoundationKind, JointMasses};
@@ -323,6 +335,9 @@ fn the_state_count_is_known_before_assembly() {
     rigid.foundation.kind = FoundationKind::Rigid;
     rigid.foundation.joint_masses = JointMasses::None;
     cases.push(rigid);
+    let mut preload = IsolatorConfig::paper();
+    preload.preload_stiffness = true;
+    cases.push(preload);
     for cfg in cases {
         let model = Model::new(&cfg).unwrap();
         let d = IsolatorDynamics::new(&model, EXCITATION, 0.0).unwrap();
@@ -335,6 +350,13 @@ fn the_state_count_is_known_before_assembly() {
         if let Ok(p) = PlateDynamics::new(&model, 0.0) {
             assert_eq!(state_count(Which::Plate, &model), p.n_states(), "{:?}", cfg.foundation);
         }
+        let mount = Mount::new(&model).unwrap();
+        assert_eq!(
+            state_count(Which::Mount, &model),
+            mount.n_states(),
+            "preload {}",
+            cfg.preload_stiffness
+        );
     }
 }
 
@@ -410,7 +432,7 @@ fn the_isolators_outputs_are_consistent() {
 #[test]
 fn ramping_inputs_are_stepped_exactly() {
     let mut rng = Lcg(23);
-    for (name, mut cs) in all_four() {
+    for (name, mut cs) in every_model() {
         let ni = cs.n_inputs();
         let n = cs.n_states();
         let scale: Vec<f64> = (0..ni).map(|k| if k % 3 == 2 { 2.0 } else { 1.0 }).collect();

@@ -677,10 +677,37 @@ impl Builder<'_> {
     }
 }
 
+/// The description and unit of the mount's state k (`isolator_model::
+/// components::Mount`): the elongations, then with the preload stiffness
+/// the limbs' sideways displacements and the source's rotation.
+fn mount_state(k: usize) -> (String, &'static str) {
+    match k {
+        0..6 => (format!("elongation of limb {} from the static equilibrium", k + 1), "m"),
+        6..18 => (
+            format!(
+                "sideways displacement {} of limb {}'s top end relative to its bottom end (across the limb; with \
+                 limbs.preloadStiffness)",
+                ["a", "b"][(k - 6) % 2],
+                (k - 6) / 2 + 1
+            ),
+            "m",
+        ),
+        _ => (
+            format!(
+                "rotation {} of the source, recovered from the top joints' displacements (with \
+                 limbs.preloadStiffness)",
+                XYZ[(k - 18) % 3]
+            ),
+            "rad",
+        ),
+    }
+}
+
 /// The unit of the time derivative of a quantity in `unit`.
 fn rate_unit(unit: &'static str) -> &'static str {
     match unit {
         "m" => "m/s",
+        "rad" => "rad/s",
         "J" => "W",
         _ => "",
     }
@@ -780,13 +807,13 @@ pub fn table_of(kind: ModelKind, p: &Params, n_states: usize) -> Vec<Variable> {
             }
             b.axial_outputs(layout::MOUNT_AXIAL);
             b.limb_params(false);
+            b.preload_param();
             b.top_coordinates();
             b.bottom_coordinates();
-            b.states(
-                n_states,
-                &|k| (format!("elongation of limb {} from the static equilibrium", k + 1), "m"),
-                &[],
-            );
+            // the weight the limbs carry and where it acts: the preload's
+            // forces and lever arms
+            b.source_params();
+            b.states(n_states, &mount_state, &[]);
         }
         ModelKind::RigidSource => {
             for j in 0..3 {

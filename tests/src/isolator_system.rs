@@ -6,7 +6,7 @@
 //! master know none of them.
 
 use crate::Fmu;
-use crate::cosim::{Coupling, Hold, Master, Ssp, check, real_parameter};
+use crate::cosim::{Coupling, Hold, Master, ParamValue, Ssp, check, real_parameter};
 
 /// One communication point of the comparison: what [`GROUPS`] names.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -76,6 +76,21 @@ pub struct Agreement {
 /// periodic steady state), under the SSP's internal excitation, at the
 /// communication points `k h` with `k h ≥ t_end − window`.
 pub fn monolithic(ssp: &Ssp, mono: &Fmu, h: f64, t_end: f64, window: f64, steady: bool) -> Result<Vec<Sample>, String> {
+    monolithic_with(ssp, mono, &[], h, t_end, window, steady)
+}
+
+/// [`monolithic`] with `overrides` (the monolithic FMU's own variable
+/// names) set after the excitation: the same system as an SSP whose
+/// parameter set was changed the same way.
+pub fn monolithic_with(
+    ssp: &Ssp,
+    mono: &Fmu,
+    overrides: &[(&str, ParamValue)],
+    h: f64,
+    t_end: f64,
+    window: f64,
+    steady: bool,
+) -> Result<Vec<Sample>, String> {
     let i = mono
         .instantiate("monolithic")
         .map_err(|l| format!("MultiDimIsolator: {l:?}"))?;
@@ -98,6 +113,19 @@ pub fn monolithic(ssp: &Ssp, mono: &Fmu, h: f64, t_end: f64, window: f64, steady
         "MultiDimIsolator: excitation.startSteady",
         &i,
     )?;
+    for (name, value) in overrides {
+        let vr = mono
+            .md
+            .variable(name)
+            .ok_or_else(|| format!("MultiDimIsolator has no variable {name}"))?
+            .vr;
+        let s = match *value {
+            ParamValue::Real(x) => i.set_real_vr(&[vr], &[x]),
+            ParamValue::Integer(x) => i.set_integer_vr(&[vr], &[x]),
+            ParamValue::Boolean(x) => i.set_boolean_vr(&[vr], &[x]),
+        };
+        check(s, &format!("MultiDimIsolator: {name}"), &i)?;
+    }
     check(i.exit_init(), "MultiDimIsolator: fmi2ExitInitializationMode", &i)?;
     let six = |g: &str| -> Vec<u32> { (1..=6).map(|k| mono.vr(&g.replace("{}", &k.to_string()))).collect() };
     let (force, velocity, axial) = (six("joint[{}].F"), six("joint[{}].v"), six("limb[{}].f"));

@@ -201,3 +201,64 @@ fn the_system_outputs_are_multidimisolators_and_fed_by_the_components() {
         assert_eq!(unit(v), unit(m), "{name}");
     }
 }
+
+/// The preload's geometric stiffness split over the components: with the
+/// stiffnesses read as N/mm (a mount stable with its preload, docs/table1.md) and
+/// `limbs.preloadStiffness` on the mount and on the monolithic FMU, the
+/// co-simulated system converges at second order (output derivatives as
+/// input derivatives) to the monolithic one, and agrees with it far more
+/// closely than the preload moves it.
+#[test]
+fn the_mount_carries_the_preload_stiffness_into_the_co_simulation() {
+    let mut s = setup("preload");
+    // the limbs of the paper-n-per-mm preset: stiffnesses × 1000
+    let cfg = isolator_model::IsolatorConfig::paper();
+    let limbs: Vec<(String, ParamValue)> = (0..6)
+        .map(|i| {
+            (
+                format!("limb[{}].k", i + 1),
+                ParamValue::Real(1e3 * cfg.limbs[i].stiffness),
+            )
+        })
+        .collect();
+    let preload = ("limbs.preloadStiffness".to_string(), ParamValue::Boolean(true));
+    for (name, value) in limbs.iter().chain([&preload]) {
+        s.ssp.parameters.push((format!("mount.{name}"), *value));
+    }
+    let named = |with_preload: bool| -> Vec<(&str, ParamValue)> {
+        limbs
+            .iter()
+            .chain(with_preload.then_some(&preload))
+            .map(|(n, v)| (n.as_str(), *v))
+            .collect()
+    };
+    let reference = |h: f64, with_preload: bool| {
+        monolithic_with(&s.ssp, &s.mono, &named(with_preload), h, T_END, WINDOW, false).unwrap()
+    };
+    let run = |h: f64| {
+        agreement(
+            &s.ssp,
+            &s.fmus,
+            &reference(h, true),
+            h,
+            Coupling::Jacobi,
+            Hold::OutputDerivatives,
+            T_END,
+        )
+        .unwrap()
+    };
+    let (coarse, fine) = (run(2e-5), run(1e-5));
+    let shift = distance(&reference(1e-5, false), &reference(1e-5, true));
+    for (g, p) in orders(&coarse, &fine).iter().enumerate() {
+        assert!((1.7..2.4).contains(p), "{}: order {p}", GROUPS[g]);
+    }
+    for g in 0..GROUPS.len() {
+        assert!(
+            fine.errors[g] < 0.05 * shift[g],
+            "{}: {:e} off, the preload moves it by {:e}",
+            GROUPS[g],
+            fine.errors[g],
+            shift[g]
+        );
+    }
+}

@@ -439,8 +439,8 @@ fn the_preset_s_large_static_strain_and_its_instability_are_logged_as_warnings_a
 /// `limbs.preloadStiffness` through the FMU: with the preset's limbs read
 /// as N/mm (a stable mount) and the preload stiffness on, the 120 Hz steady
 /// state equals the mobility model with the preload, joint forces included
-/// (they carry the turned static forces); the components the component
-/// FMUs are built on refuse it, naming the setting.
+/// (they carry the turned static forces). (The component FMUs with it:
+/// tests/cosim.rs.)
 #[test]
 fn the_preload_stiffness_parameter_gives_the_mobility_models_steady_state() {
     let mut cfg = IsolatorConfig::paper();
@@ -494,16 +494,4 @@ fn the_preload_stiffness_parameter_gives_the_mobility_models_steady_state() {
         worst < 1e-8 && worst < 1e-3 * shift,
         "{worst:e} (preload shift {shift:e})"
     );
-    use isolator_model::components::{Mount, PlateFoundation, RigidSource};
-    for (id, err) in [
-        ("IsolatorMount", Mount::new(&model).err()),
-        ("RigidSource", RigidSource::new(&model, f0, [0.0; 6]).err()),
-        ("PlateFoundation", PlateFoundation::new(&model).err()),
-    ] {
-        let err = err.map(|e| e.to_string());
-        assert!(
-            err.as_deref().is_some_and(|e| e.contains("limbs.preload_stiffness")),
-            "{id}: {err:?}"
-        );
-    }
 }

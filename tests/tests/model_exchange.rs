@@ -389,6 +389,23 @@ fn a_different_state_count_is_refused_in_model_exchange_only() {
     assert_eq!(cs.set_integer(&[("plate.nModes", 12)]), OK);
     cs.initialize(0.0);
     assert_eq!(cs.do_step(0.0, 1e-3), OK);
+    // the mount's preload stiffness brings 15 states more (21)
+    let mount = load_built("IsolatorMount", "me-count");
+    let i = mount.instantiate_me("count").unwrap();
+    assert_eq!(i.set_boolean(&[("limbs.preloadStiffness", true)]), OK);
+    assert_eq!(i.setup(0.0, None), OK);
+    assert_eq!(i.enter_init(), OK);
+    i.assert_error_naming(
+        i.exit_init(),
+        &["21 continuous states", "declares 6", "limbs.preloadStiffness"],
+    );
+    let cs = mount.instantiate("count").unwrap();
+    assert_eq!(cs.set_boolean(&[("limbs.preloadStiffness", true)]), OK);
+    cs.initialize(0.0);
+    assert_eq!(cs.do_step(0.0, 1e-3), OK);
+    let state = cs.get_state();
+    let bytes = cs.serialize(state);
+    assert!(cs.deserialize(&bytes).is_ok(), "the 21-state mount's state round-trips");
 }
 
 /// An FMU state taken in model exchange restores the same trajectory; a

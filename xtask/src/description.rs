@@ -373,7 +373,13 @@ the six bottom joints (from the foundation). The state is the six elongations e<
 the axial force is f<sub>i</sub> = k<sub>i</sub> e<sub>i</sub> + c<sub>i</sub> ė<sub>i</sub> (tension positive); the mount exerts
 −f<sub>i</sub> S<sub>i</sub> on the top joint and +f<sub>i</sub> S<sub>i</sub> on the bottom joint. Causality: velocities in, forces
 out — the dampers are direct feedthrough, declared in the outputs' dependencies. Connect it to components that take forces
-and give velocities (a mass, a structure with mass at its attachment points) and the system has no algebraic loop.</p>"#
+and give velocities (a mass, a structure with mass at its attachment points) and the system has no algebraic loop.</p>
+<p>With limbs.preloadStiffness the mount also carries the geometric stiffness of the limbs' static preload under the
+source's weight (the source.* parameters give that weight and its centre c): the static force f<sup>0</sup><sub>i</sub> turns
+with the limb, (f<sup>0</sup><sub>i</sub>/L<sub>i</sub>)(I − S<sub>i</sub>S<sub>i</sub><sup>T</sup>) times the sideways relative
+displacement of its ends, and the top joints get forces with no resultant and the moment −K<sub>θθ</sub>θ about c, θ the
+source's rotation recovered from the top joints' displacements. The state then has 21 entries: the elongations, two
+sideways displacements per limb, and θ. Source and plate are the same with it or without.</p>"#
         }
         ModelKind::RigidSource => {
             r#"<p>The source cylinder as a free rigid body at its centre of mass c (mass matrix diag(m, m, m, J<sub>x</sub>, J<sub>y</sub>,
