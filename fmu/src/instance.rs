@@ -303,6 +303,12 @@ pub struct Instance {
     /// Continuous states the model description declares.
     n_states: usize,
     table: Arc<Vec<Variable>>,
+    /// Each value reference's slot if it is a Real (a compact copy of the
+    /// table's, for fmi2GetReal's loop).
+    real_slots: Vec<Option<Slot>>,
+    /// Each value reference's output index ([`NOT_AN_OUTPUT`] if none): the
+    /// fast path of an fmi2GetReal of outputs only.
+    output_of: Vec<u32>,
     defaults: Params,
     params: Params,
     inputs: Vec<f64>,
@@ -429,6 +435,14 @@ impl Instance {
                 "fmi2Instantiate: Wrong {what} {guid}: this FMU ({id}) has {own}"
             )));
         }
+        let real_slots = table.iter().map(|v| (v.kind == Kind::Real).then_some(v.slot)).collect();
+        let output_of = table
+            .iter()
+            .map(|v| match (v.kind, v.slot) {
+                (Kind::Real, Slot::Output(k)) => k as u32,
+                _ => NOT_AN_OUTPUT,
+            })
+            .collect();
         let inst = Instance {
             name: name.to_string(),
             logger,
@@ -438,6 +452,8 @@ impl Instance {
             api,
             n_states,
             table,
+            real_slots,
+            output_of,
             params: defaults.clone(),
             defaults,
             inputs: vec![0.0; kind.n_inputs()],
@@ -702,16 +718,55 @@ impl Instance {
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmiError> {
         const F: &str = "fmi2GetReal";
         let cheap = self.kind_cheap_outputs();
-        let all = vrs
-            .iter()
-            .any(|vr| matches!(self.table.get(*vr as usize).map(|v| v.slot), Some(Slot::Output(k)) if k >= cheap));
+        // outputs only (what a master reads every step): one pass to see
+        // which, the outputs computed once, one pass to copy them
+        let (mut outputs_only, mut all) = (true, false);
+        for vr in vrs {
+            let k = self.output_of.get(*vr as usize).copied().unwrap_or(NOT_AN_OUTPUT);
+            outputs_only &= k != NOT_AN_OUTPUT;
+            all |= k != NOT_AN_OUTPUT && k as usize >= cheap;
+        }
+        if outputs_only && !vrs.is_empty() {
+            self.outputs(F, all)?;
+            for (vr, out) in vrs.iter().zip(values.iter_mut()) {
+                *out = self.y[self.output_of[*vr as usize] as usize];
+            }
+            return match first_non_finite(&values[..vrs.len().min(values.len())]) {
+                Some(i) => Err(self.overflow(F, vrs[i], values[i])),
+                None => Ok(()),
+            };
+        }
+        // any mix: check the references and see which outputs are asked
+        // for, then the outputs computed once
+        let (mut any, mut all, mut bad) = (false, false, None);
+        for (n, vr) in vrs.iter().enumerate() {
+            match self.real_slots.get(*vr as usize) {
+                Some(Some(Slot::Output(k))) => {
+                    any = true;
+                    all |= *k >= cheap;
+                }
+                Some(Some(_)) => {}
+                _ => {
+                    bad = Some(n);
+                    break;
+                }
+            }
+        }
+        if let Some(n) = bad {
+            self.var(F, vrs[n], Kind::Real)?;
+        }
+        if any {
+            self.outputs(F, all)?;
+        }
         let (mut x, mut dx) = (None, None);
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
-            let slot = self.var(F, *vr, Kind::Real)?.slot;
-            let value = match slot {
+            let Some(slot) = self.real_slots[*vr as usize] else {
+                unreachable!("checked above")
+            };
+            *out = match slot {
                 Slot::Input(k) => self.inputs[k],
                 Slot::Param(p) => p.real(&self.params),
-                Slot::Output(k) => self.outputs(F, all)?[k],
+                Slot::Output(k) => self.y[k],
                 Slot::State(k) => {
                     if x.is_none() {
                         x = Some(self.state_vector(F)?);
@@ -725,12 +780,11 @@ impl Instance {
                     dx.as_ref().expect("filled above")[k]
                 }
             };
-            if !value.is_finite() {
-                return Err(self.overflow(F, *vr, value));
-            }
-            *out = value;
         }
-        Ok(())
+        match first_non_finite(&values[..vrs.len().min(values.len())]) {
+            Some(i) => Err(self.overflow(F, vrs[i], values[i])),
+            None => Ok(()),
+        }
     }
 
     /// Outputs from this index on are the costly ones.
@@ -1401,6 +1455,9 @@ impl Instance {
         Ok(())
     }
 }
+
+/// [`Instance`]'s `output_of` for a value reference that is not an output.
+const NOT_AN_OUTPUT: u32 = u32::MAX;
 
 /// The index of the first NaN or infinity in `x`. The common case, all
 /// finite, is one branch-free pass: `0 v` is ±0 for a finite v and NaN

@@ -10,7 +10,7 @@ use crate::instance::{Phase, Snapshot};
 use crate::variables::Params;
 use isolator_model::timedomain::StepperState;
 
-const MAGIC: &[u8; 8] = b"MDIFMU\x00\x07";
+const MAGIC: &[u8; 8] = b"MDIFMU\x00\x08";
 
 /// FNV-1a, 64 bits: every single-bit change of the input changes it.
 fn checksum(bytes: &[u8]) -> u64 {
@@ -152,8 +152,7 @@ pub fn serialize(guid: &str, s: &Snapshot) -> Vec<u8> {
             w.fs(&st.u);
             w.fs(&st.r);
             w.f(st.e_in);
-            w.f(st.e_diss);
-            w.f(st.v_mark);
+            w.f(st.diss_offset);
             w.f(st.e_out);
             w.f(st.vo_mark);
             w.fs(&st.qc_mark);
@@ -273,8 +272,7 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
             u: r.fs::<6>()?,
             r: r.fs::<6>()?,
             e_in: r.f()?,
-            e_diss: r.f()?,
-            v_mark: r.f()?,
+            diss_offset: r.f()?,
             e_out: r.f()?,
             vo_mark: r.f()?,
             qc_mark: r.fs::<6>()?,

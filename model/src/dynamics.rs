@@ -432,8 +432,15 @@ impl Dynamics for IsolatorDynamics {
         };
         y[SYS_ENERGY..SYS_ENERGY + 3].copy_from_slice(&e);
         // accelerations under the inputs held now
-        self.load_z();
-        self.accelerations(&self.scratch[..n], &f, &m.excitation_rate(t), y);
+        let rate = m.excitation_rate(t);
+        if self.cont.is_some() {
+            self.load_z();
+            self.accelerations(&self.scratch[..n], &f, &rate, y);
+        } else {
+            let (a_s, a_c) = self.stepper.accelerations_now(&f, &rate);
+            y[SYS_ACCEL..SYS_ACCEL + 6].copy_from_slice(&a_s);
+            y[SYS_JOINT_A..SYS_JOINT_A + 6].copy_from_slice(&a_c);
+        }
     }
 
     /// `ẏ` from `ż = A_z z + B_z f` and `ḟ = u̇ − a Ω sin Ωt`: the linear

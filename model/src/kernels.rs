@@ -1,7 +1,7 @@
 //! The dense kernels of the time-domain outputs — the output rows `R w`
 //! (36 × n), the acceleration rows `R_v A_z z` (12 × n), the power rows of
-//! the model-exchange energy states (24 × n) and the two Lyapunov energies
-//! `wᵀ P w`, `wᵀ P_out w` (n × n, docs/model.md §5) — and of the
+//! the model-exchange energy states (24 × n) and the Lyapunov form of the
+//! energy into the foundation `wᵀ P_out w` (n × n, docs/model.md §5) — and of the
 //! model-exchange right-hand side `A_z z + B_z f`, each in a portable
 //! version (baseline x86-64, SSE2, and every other architecture) and, chosen
 //! at run time where the processor has them, an AVX2 and FMA version.
@@ -76,17 +76,17 @@ impl Kernels {
         modal_rate_body(az, bz, z, f, out)
     }
 
-    /// `(wᵀ P w, wᵀ Q w)` for the symmetric column-major `n × n` matrices
-    /// `p`, `q` (`n = w.len()`), each read over its upper triangle only:
+    /// `wᵀ P w` for the symmetric column-major `n × n` matrix `p`
+    /// (`n = w.len()`), read over its upper triangle only:
     /// `Σ_j w_j (P_jj w_j + 2 Σ_{i<j} P_ij w_i)`.
     #[inline]
-    pub(crate) fn quad_pair(self, p: &[f64], q: &[f64], w: &[f64]) -> (f64, f64) {
+    pub(crate) fn quad(self, p: &[f64], w: &[f64]) -> f64 {
         #[cfg(target_arch = "x86_64")]
         if self.wide {
             // SAFETY: `wide` is set only where the processor has AVX2 and FMA.
-            return unsafe { quad_pair_avx2(p, q, w) };
+            return unsafe { quad_avx2(p, w) };
         }
-        quad_pair_body(p, q, w)
+        quad_body(p, w)
     }
 }
 
@@ -161,62 +161,75 @@ const IN_BLOCK: [[f64; 4]; 4] = [
     [2.0, 2.0, 2.0, 1.0],
 ];
 
-/// [`quad_pair_body`] with four lanes in each AVX2 register and fused
+/// [`quad_body`] with four lanes in each AVX2 register and fused
 /// multiply-adds.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn quad_pair_avx2(p: &[f64], q: &[f64], w: &[f64]) -> (f64, f64) {
+fn quad_avx2(p: &[f64], w: &[f64]) -> f64 {
     use std::arch::x86_64::*;
     // (no closures or array::from_fn here: they would be compiled without
     // AVX2 and not inlined)
     let n = w.len();
     let full = n / 4 * 4;
-    let (mut gp, mut gq) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+    let mut g = _mm256_setzero_pd();
     let mut j0 = 0;
     while j0 < full {
-        let col = |m: &[f64], c: usize| -> *const f64 { m[(j0 + c) * n..(j0 + c) * n + j0 + 4].as_ptr() };
-        let (p0, p1, p2, p3) = (col(p, 0), col(p, 1), col(p, 2), col(p, 3));
-        let (q0, q1, q2, q3) = (col(q, 0), col(q, 1), col(q, 2), col(q, 3));
-        let mut a = [_mm256_setzero_pd(); 8];
+        let col = |c: usize| -> *const f64 { p[(j0 + c) * n..(j0 + c) * n + j0 + 4].as_ptr() };
+        let cols = [col(0), col(1), col(2), col(3)];
+        // two sets of partial sums (rows 8k.. and 8k + 4..): eight
+        // independent chains of fused multiply-adds
+        let mut a = [_mm256_setzero_pd(); 4];
+        let mut b = [_mm256_setzero_pd(); 4];
         let mut r = 0;
-        while r < j0 {
+        while r + 8 <= j0 {
             // SAFETY: every column pointer above has j0 + 4 entries from it,
-            // w has n >= j0 + 4, and r + 4 <= j0.
+            // w has n >= j0 + 4, and r + 8 <= j0.
             unsafe {
                 let wv = _mm256_loadu_pd(w.as_ptr().add(r));
-                a[0] = _mm256_fmadd_pd(_mm256_loadu_pd(p0.add(r)), wv, a[0]);
-                a[1] = _mm256_fmadd_pd(_mm256_loadu_pd(p1.add(r)), wv, a[1]);
-                a[2] = _mm256_fmadd_pd(_mm256_loadu_pd(p2.add(r)), wv, a[2]);
-                a[3] = _mm256_fmadd_pd(_mm256_loadu_pd(p3.add(r)), wv, a[3]);
-                a[4] = _mm256_fmadd_pd(_mm256_loadu_pd(q0.add(r)), wv, a[4]);
-                a[5] = _mm256_fmadd_pd(_mm256_loadu_pd(q1.add(r)), wv, a[5]);
-                a[6] = _mm256_fmadd_pd(_mm256_loadu_pd(q2.add(r)), wv, a[6]);
-                a[7] = _mm256_fmadd_pd(_mm256_loadu_pd(q3.add(r)), wv, a[7]);
+                let wu = _mm256_loadu_pd(w.as_ptr().add(r + 4));
+                a[0] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[0].add(r)), wv, a[0]);
+                a[1] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[1].add(r)), wv, a[1]);
+                a[2] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[2].add(r)), wv, a[2]);
+                a[3] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[3].add(r)), wv, a[3]);
+                b[0] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[0].add(r + 4)), wu, b[0]);
+                b[1] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[1].add(r + 4)), wu, b[1]);
+                b[2] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[2].add(r + 4)), wu, b[2]);
+                b[3] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[3].add(r + 4)), wu, b[3]);
             }
-            r += 4;
+            r += 8;
         }
+        if r < j0 {
+            // SAFETY: as above, r + 4 <= j0.
+            unsafe {
+                let wv = _mm256_loadu_pd(w.as_ptr().add(r));
+                a[0] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[0].add(r)), wv, a[0]);
+                a[1] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[1].add(r)), wv, a[1]);
+                a[2] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[2].add(r)), wv, a[2]);
+                a[3] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[3].add(r)), wv, a[3]);
+            }
+        }
+        let a = [
+            _mm256_add_pd(a[0], b[0]),
+            _mm256_add_pd(a[1], b[1]),
+            _mm256_add_pd(a[2], b[2]),
+            _mm256_add_pd(a[3], b[3]),
+        ];
         // the block's own rows, weighted, and each column's sum times its w_j
         // SAFETY: as above (rows j0..j0 + 4 of each column, of w).
         unsafe {
             let wb = _mm256_loadu_pd(w.as_ptr().add(j0));
-            let cols = [(p0, q0), (p1, q1), (p2, q2), (p3, q3)];
             for c in 0..4 {
                 let m = _mm256_mul_pd(_mm256_loadu_pd(IN_BLOCK[c].as_ptr()), wb);
                 let wj = _mm256_set1_pd(w[j0 + c]);
-                let tp = _mm256_fmadd_pd(_mm256_loadu_pd(cols[c].0.add(j0)), m, _mm256_add_pd(a[c], a[c]));
-                let tq = _mm256_fmadd_pd(_mm256_loadu_pd(cols[c].1.add(j0)), m, _mm256_add_pd(a[4 + c], a[4 + c]));
-                gp = _mm256_fmadd_pd(tp, wj, gp);
-                gq = _mm256_fmadd_pd(tq, wj, gq);
+                let t = _mm256_fmadd_pd(_mm256_loadu_pd(cols[c].add(j0)), m, _mm256_add_pd(a[c], a[c]));
+                g = _mm256_fmadd_pd(t, wj, g);
             }
         }
         j0 += 4;
     }
-    let sum = |v: __m256d| -> f64 {
-        let h = _mm_add_pd(_mm256_castpd256_pd128(v), _mm256_extractf128_pd::<1>(v));
-        _mm_cvtsd_f64(h) + _mm_cvtsd_f64(_mm_unpackhi_pd(h, h))
-    };
-    let (sp, sq) = (sum(gp), sum(gq));
-    quad_pair_tail(p, q, w, full, sp, sq)
+    let h = _mm_add_pd(_mm256_castpd256_pd128(g), _mm256_extractf128_pd::<1>(g));
+    let s = _mm_cvtsd_f64(h) + _mm_cvtsd_f64(_mm_unpackhi_pd(h, h));
+    quad_tail(p, w, full, s)
 }
 
 #[inline(always)]
@@ -230,55 +243,58 @@ fn gemv_add_body<const M: usize>(a: &[f64], w: &[f64], out: &mut [f64; M]) {
     *out = acc;
 }
 
-/// The columns `full..n` (fewer than four) added to the sums, one by one.
+/// The columns `full..n` (fewer than four) added to the sum, one by one.
 #[inline(always)]
-fn quad_pair_tail(p: &[f64], q: &[f64], w: &[f64], full: usize, mut sp: f64, mut sq: f64) -> (f64, f64) {
+fn quad_tail(p: &[f64], w: &[f64], full: usize, mut s: f64) -> f64 {
     let n = w.len();
     for j in full..n {
-        let (mut dp, mut dq) = (0.0, 0.0);
+        let mut d = 0.0;
         for i in 0..j {
-            dp += p[j * n + i] * w[i];
-            dq += q[j * n + i] * w[i];
+            d += p[j * n + i] * w[i];
         }
-        sp += w[j] * (2.0 * dp + p[j * n + j] * w[j]);
-        sq += w[j] * (2.0 * dq + q[j * n + j] * w[j]);
+        s += w[j] * (2.0 * d + p[j * n + j] * w[j]);
     }
-    (sp, sq)
+    s
 }
 
-/// `Σ_j w_j (2 Σ_{i<j} P_ij w_i + P_jj w_j)` for both matrices, four
-/// columns at a time: the rows above the block of columns `j0..j0 + 4` as
-/// four partial sums per column (one load of `w` serves eight columns), the
-/// block's own rows weighted by [`IN_BLOCK`], every column's partial sums
-/// times its `w_j` into four lanes summed once at the end.
+/// `Σ_j w_j (2 Σ_{i<j} P_ij w_i + P_jj w_j)`, four columns at a time: the
+/// rows above the block of columns `j0..j0 + 4` as two sets of four partial
+/// sums per column (alternate groups of four rows; one load of `w` serves
+/// four columns), the block's own rows
+/// weighted by [`IN_BLOCK`], every column's partial sums times its `w_j`
+/// into four lanes summed once at the end.
 #[inline(always)]
-fn quad_pair_body(p: &[f64], q: &[f64], w: &[f64]) -> (f64, f64) {
+fn quad_body(p: &[f64], w: &[f64]) -> f64 {
     let n = w.len();
     let full = n / 4 * 4;
-    let (mut gp, mut gq) = ([0.0f64; 4], [0.0f64; 4]);
+    let mut g = [0.0f64; 4];
     for j0 in (0..full).step_by(4) {
-        let (mut ap, mut aq) = ([[0.0f64; 4]; 4], [[0.0f64; 4]; 4]);
+        // the rows in two sets of partial sums, as the AVX2 compilation
+        let (mut a, mut b) = ([[0.0f64; 4]; 4], [[0.0f64; 4]; 4]);
         for r in (0..j0).step_by(4) {
+            let acc = if r % 8 == 4 { &mut b } else { &mut a };
             for c in 0..4 {
-                let (pc, qc) = (&p[(j0 + c) * n + r..][..4], &q[(j0 + c) * n + r..][..4]);
+                let pc = &p[(j0 + c) * n + r..][..4];
                 for l in 0..4 {
-                    ap[c][l] += pc[l] * w[r + l];
-                    aq[c][l] += qc[l] * w[r + l];
+                    acc[c][l] += pc[l] * w[r + l];
                 }
             }
         }
         for c in 0..4 {
+            for l in 0..4 {
+                a[c][l] += b[c][l];
+            }
+        }
+        for c in 0..4 {
             let wj = w[j0 + c];
-            let (pc, qc) = (&p[(j0 + c) * n + j0..][..4], &q[(j0 + c) * n + j0..][..4]);
+            let pc = &p[(j0 + c) * n + j0..][..4];
             for l in 0..4 {
                 let m = IN_BLOCK[c][l] * w[j0 + l];
-                gp[l] += (pc[l] * m + 2.0 * ap[c][l]) * wj;
-                gq[l] += (qc[l] * m + 2.0 * aq[c][l]) * wj;
+                g[l] += (pc[l] * m + 2.0 * a[c][l]) * wj;
             }
         }
     }
-    let sum = |g: [f64; 4]| (g[0] + g[2]) + (g[1] + g[3]);
-    quad_pair_tail(p, q, w, full, sum(gp), sum(gq))
+    quad_tail(p, w, full, (g[0] + g[2]) + (g[1] + g[3]))
 }
 
 #[cfg(test)]
@@ -380,14 +396,15 @@ mod tests {
                 }
                 (s, scale)
             };
-            let (fast_p, fast_q) = Kernels::detect().quad_pair(&p, &q, &w);
-            for (fast, m) in [(fast_p, &p), (fast_q, &q)] {
+            for m in [&p, &q] {
                 let (s, scale) = plain(m);
+                let fast = Kernels::detect().quad(m, &w);
                 assert!((fast - s).abs() <= 1e-14 * scale, "n = {n}: {fast} against {s}");
-            }
-            let base = Kernels::baseline().quad_pair(&p, &q, &w);
-            for (b, (s, scale)) in [(base.0, plain(&p)), (base.1, plain(&q))] {
-                assert!((b - s).abs() <= 1e-14 * scale, "n = {n}: baseline {b} against {s}");
+                let base = Kernels::baseline().quad(m, &w);
+                assert!(
+                    (base - s).abs() <= 1e-14 * scale,
+                    "n = {n}: baseline {base} against {s}"
+                );
             }
         }
     }

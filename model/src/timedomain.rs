@@ -15,15 +15,18 @@
 //! * `energy.in = ∫ F_S·v_S dt`: the held part telescopes to `u·Δq_S`, the
 //!   cosine part against the transient is a per-step-size linear functional
 //!   of w, the cosine part against the steady state is analytic;
-//! * `energy.diss = ∫ Σ c_i ė_i² dt`: the transient part is
-//!   `V(w_start) − V(w_end)` with `V(w) = wᵀ P w`,
-//!   `A_zᵀ P + P A_z = −R_ėᵀ diag(c) R_ė` (Lyapunov), telescoping over steps
-//!   with the same input; the cross and steady parts as above;
-//! * `energy.out = ∫ F_C·v_C dt` alike: a second Lyapunov form for the
-//!   transient part, the static joint load of the held input times the
-//!   joint displacement, cross and steady parts as above. The power balance
-//!   of source and limbs, `p_in = d/dt(½ v_Sᵀ M_S v_S + ½ Σ k_i e_i²) +
-//!   p_diss + p_out`, is then a check, not a definition.
+//! * `energy.out = ∫ F_C·v_C dt`: the transient part is
+//!   `V(w_start) − V(w_end)` with `V(w) = wᵀ P_out w`,
+//!   `A_zᵀ P_out + P_out A_z = −sym(R_Fᵀ R_vC)` (Lyapunov), telescoping over
+//!   steps with the same input; the static joint load of the held input
+//!   times the joint displacement; the cross and steady parts as above;
+//! * `energy.diss = ∫ Σ c_i ė_i² dt` from the power balance of source and
+//!   massless limbs, `p_in = d/dt S + p_diss + p_out` with
+//!   `S = ½ v_Sᵀ M_S v_S + ½ Σ k_i e_i² (+ ½ xᵀ K_g x)`: `E_diss = E_in −
+//!   E_out − S + K`, K constant while the model is (set at the start and
+//!   wherever the model or its state is replaced). It needs no quadratic
+//!   form of its own, and is checked against quadrature of p_diss and the
+//!   mobility model's steady dissipation (model/tests/timedomain.rs).
 
 #![allow(non_snake_case)]
 
@@ -75,9 +78,9 @@ pub struct TimeDomainModel {
     A2B: DMatrix<f64>,
     /// `R A_z⁻² B_z`: outputs = `R w − RAB u − RA2B u̇ + …` under a ramp.
     RA2B: DMatrix<f64>,
-    /// Lyapunov matrix of the limbs' dissipation.
-    P: DMatrix<f64>,
     /// Lyapunov matrix of the power into the foundation (transient part).
+    /// (The limbs' dissipation needs none: it closes the power balance of
+    /// source and limbs, [`StepperState::diss_offset`].)
     P_out: DMatrix<f64>,
     k: [f64; 6],
     c: [f64; 6],
@@ -108,6 +111,12 @@ pub struct TimeDomainModel {
     /// `R_v A_z` (12 × n, column-major): the velocity rows v_S, v_C of the
     /// modal rate, for the accelerations.
     RvA: Vec<f64>,
+    /// `R_v A_z A_z⁻¹B_z`, `R_v A_z A_z⁻²B_z` and `R_v A_z Z`: the same rows
+    /// of the held input's, the ramp's and the steady state's parts of z,
+    /// so the accelerations need not form z (row-major 12 × 6; 12).
+    rva_ab: [[f64; 6]; 12],
+    rva_a2b: [[f64; 6]; 12],
+    rva_z: [C64; 12],
     /// A_z as a tridiagonal matrix (diagonal, super- and subdiagonal, each
     /// n long, zero outside the pairs): `ż = A_z z` in three loops the
     /// compiler vectorises, instead of a branch per block.
@@ -173,8 +182,6 @@ struct Steady {
     Z: DVector<C64>,
     /// `aᵀ R_vS` (the excitation's power against the transient).
     g_in: DVector<f64>,
-    /// `Ėᵀ diag(c) R_ė` (cross term of the dissipation).
-    g_d: DVector<C64>,
     /// `V̂_Cᵀ R_F + F̂_Cᵀ R_vC` (cross terms of the power into the foundation).
     g_out: DVector<C64>,
     /// Steady amplitudes of the joint forces and velocities.
@@ -194,9 +201,8 @@ struct Coefficients {
     h: f64,
     /// Per block: `[e11, e12, e21, e22]` of `e^{A_b h}` (real blocks use e11).
     e: Vec<[f64; 4]>,
-    /// `∫₀ʰ e^{jΩτ} g_in e^{A_z τ} dτ` and `2 ∫₀ʰ e^{jΩτ} g_d e^{A_z τ} dτ`.
+    /// `∫₀ʰ e^{jΩτ} g_in e^{A_z τ} dτ`.
     c_in: DVector<C64>,
-    c_d: DVector<C64>,
     /// `∫₀ʰ e^{jΩτ} g_out e^{A_z τ} dτ`.
     c_out: DVector<C64>,
     /// Per block: `∫₀ʰ e^{A_b τ} dτ` (for inputs ramping over the step).
@@ -252,10 +258,6 @@ impl TimeDomainModel {
         let A2B = block_solve(&blocks, &AinvB)?;
         let RA2B = &R * &A2B;
         let c: [f64; 6] = real.c;
-        let Red = R.rows(R_ED, 6).into_owned();
-        let cd = DMatrix::from_diagonal(&DVector::from_row_slice(&c));
-        let Q = Red.transpose() * cd * &Red;
-        let P = lyapunov(&blocks, &Q);
         // F_C = D (k e + c ė) over the modal state, and p_out = F_C·v_C
         let RF = DMatrix::from_fn(6, n, |i, j| {
             real.d[i] * (real.k[i] * R[(R_E + i, j)] + c[i] * R[(R_ED + i, j)]) + geo(i, &R, j)
@@ -300,8 +302,6 @@ impl TimeDomainModel {
                 let yu = &Rux * &au;
                 let Y: [C64; ROWS] = std::array::from_fn(|r| yz[r] + yu[r]);
                 let g_in = R.rows(R_VS, 6).transpose() * &au;
-                let edot = DVector::from_fn(6, |i, _| Y[R_ED + i] * c[i]);
-                let g_d = Red.map(|x| C64::new(x, 0.0)).transpose() * edot;
                 let fc: [C64; 6] = std::array::from_fn(|i| {
                     real.d[i] * (real.k[i] * Y[R_E + i] + c[i] * Y[R_ED + i])
                         + preload
@@ -318,7 +318,6 @@ impl TimeDomainModel {
                     Y,
                     Z,
                     g_in: DVector::from_iterator(n, g_in.iter().copied()),
-                    g_d,
                     g_out,
                     fc,
                 })
@@ -374,6 +373,14 @@ impl TimeDomainModel {
                 }
             }
         }
+        let rva = |r: usize, x: &dyn Fn(usize) -> C64| -> C64 { (0..n).map(|j| x(j) * RvA[j * 12 + r]).sum() };
+        let rva_ab = std::array::from_fn(|r| std::array::from_fn(|k| rva(r, &|j| AinvB[(j, k)].into()).re));
+        let rva_a2b = std::array::from_fn(|r| std::array::from_fn(|k| rva(r, &|j| A2B[(j, k)].into()).re));
+        let rva_z = std::array::from_fn(|r| {
+            excitation
+                .as_ref()
+                .map_or(C64::new(0.0, 0.0), |ex: &Steady| rva(r, &|j| ex.Z[j]))
+        });
         let mut az_tridiagonal = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
         for b in &blocks {
             match *b {
@@ -389,6 +396,9 @@ impl TimeDomainModel {
         Ok(TimeDomainModel {
             az_tridiagonal,
             RvA,
+            rva_ab,
+            rva_a2b,
+            rva_z,
             n,
             blocks,
             AinvB,
@@ -396,7 +406,6 @@ impl TimeDomainModel {
             RAB,
             A2B,
             RA2B,
-            P,
             P_out,
             k: real.k,
             c,
@@ -434,7 +443,6 @@ impl TimeDomainModel {
     fn coefficients(&self, h: f64) -> Coefficients {
         let e = block_exponentials(&self.blocks, h);
         let mut c_in = DVector::<C64>::zeros(self.n);
-        let mut c_d = DVector::<C64>::zeros(self.n);
         let mut c_out = DVector::<C64>::zeros(self.n);
         let om = self.excitation.as_ref().map(|s| s.omega).unwrap_or(0.0);
         for b in &self.blocks {
@@ -443,7 +451,6 @@ impl TimeDomainModel {
                     if let Some(s) = &self.excitation {
                         let k = phi1(C64::new(sigma, om), h);
                         c_in[offset] = k * s.g_in[offset];
-                        c_d[offset] = 2.0 * k * s.g_d[offset];
                         c_out[offset] = k * s.g_out[offset];
                     }
                 }
@@ -458,9 +465,6 @@ impl TimeDomainModel {
                         let (g1, g2) = (s.g_in[offset], s.g_in[offset + 1]);
                         c_in[offset] = g1 * ci - g2 * cj;
                         c_in[offset + 1] = g1 * cj + g2 * ci;
-                        let (d1, d2) = (s.g_d[offset], s.g_d[offset + 1]);
-                        c_d[offset] = 2.0 * (d1 * ci - d2 * cj);
-                        c_d[offset + 1] = 2.0 * (d1 * cj + d2 * ci);
                         let (o1, o2) = (s.g_out[offset], s.g_out[offset + 1]);
                         c_out[offset] = o1 * ci - o2 * cj;
                         c_out[offset + 1] = o1 * cj + o2 * ci;
@@ -484,17 +488,16 @@ impl TimeDomainModel {
             h,
             e,
             c_in,
-            c_d,
             c_out,
             i1,
             used: 0,
         }
     }
 
-    /// `(wᵀ P w, wᵀ P_out w)`, the two Lyapunov forms in one pass over the
-    /// upper triangles (allocation-free).
-    fn quads(&self, w: &[f64]) -> (f64, f64) {
-        self.kernels.quad_pair(self.P.as_slice(), self.P_out.as_slice(), w)
+    /// `wᵀ P_out w`, the Lyapunov form of the power into the foundation, in
+    /// one pass over the upper triangle (allocation-free).
+    fn quad_out(&self, w: &[f64]) -> f64 {
+        self.kernels.quad(self.P_out.as_slice(), w)
     }
 
     /// Joint forces of the held input alone (the static load), `F_u`.
@@ -628,10 +631,12 @@ pub struct StepperState {
     pub r: [f64; 6],
     /// Energy in, accumulated (held-input part excluded until a segment closes).
     pub e_in: f64,
-    /// Dissipation accumulated (open segment's Lyapunov term excluded).
-    pub e_diss: f64,
-    /// `V(w)` at the start of the open segment.
-    pub v_mark: f64,
+    /// `K = E_diss + S − E_in + E_out` (S the energy stored in source and
+    /// limbs): constant while the model is, by the power balance of source
+    /// and massless limbs `p_in − p_out − p_diss = Ṡ`, so that the
+    /// dissipation is `E_diss = E_in − E_out − S + K` without a quadratic
+    /// form of its own (docs/model.md §5).
+    pub diss_offset: f64,
     /// Energy into the foundation, accumulated (open segment's telescoping terms excluded).
     pub e_out: f64,
     /// `V_out(w)` at the start of the open segment.
@@ -697,7 +702,6 @@ impl Stepper {
                 h: f64::NAN,
                 e: vec![[0.0; 4]; model.blocks.len()],
                 c_in: DVector::zeros(n),
-                c_d: DVector::zeros(n),
                 c_out: DVector::zeros(n),
                 i1: vec![[0.0; 4]; model.blocks.len()],
                 used: 0,
@@ -711,8 +715,7 @@ impl Stepper {
                 u,
                 r: [0.0; 6],
                 e_in: 0.0,
-                e_diss: 0.0,
-                v_mark: 0.0,
+                diss_offset: 0.0,
                 e_out: 0.0,
                 vo_mark: 0.0,
                 qc_mark: [0.0; 6],
@@ -726,6 +729,8 @@ impl Stepper {
         };
         s.open_segment();
         s.state.stored0 = s.stored_energy();
+        // E_diss = 0 at the start
+        s.state.diss_offset = s.state.stored0;
         s
     }
 
@@ -784,12 +789,15 @@ impl Stepper {
     /// ([`Stepper::rows`]): what [`Stepper::outputs`] gives, without
     /// computing the rows twice.
     pub fn energies_at(&self, rows: &[f64; ROWS]) -> [f64; 3] {
-        let (e_in, e_diss, e_out) = self.open_segment_terms(rows);
-        [
-            self.state.e_in + e_in,
-            self.state.e_out + e_out,
-            self.state.e_diss + e_diss,
-        ]
+        let (e_in, e_out) = self.open_segment_terms(rows);
+        let (e_in, e_out) = (self.state.e_in + e_in, self.state.e_out + e_out);
+        [e_in, e_out, self.dissipation(e_in, e_out, rows)]
+    }
+
+    /// `E_diss = E_in − E_out − S + K` ([`StepperState::diss_offset`]) for
+    /// the energies in and out and the rows now.
+    fn dissipation(&self, e_in: f64, e_out: f64, rows: &[f64; ROWS]) -> f64 {
+        e_in - e_out - self.model.stored_energy(rows) + self.state.diss_offset
     }
 
     /// The output rows now (v_S, v_C, e, ė, q_S, q_C; see
@@ -810,34 +818,32 @@ impl Stepper {
     }
 
     fn open_segment(&mut self) {
-        (self.state.v_mark, self.state.vo_mark) = self.model.quads(&self.state.w);
+        self.state.vo_mark = self.model.quad_out(&self.state.w);
         let y = self.current_rows();
         self.state.qs_mark = std::array::from_fn(|i| y[R_QS + i]);
         self.state.qc_mark = std::array::from_fn(|i| y[R_QC + i]);
     }
 
     fn close_segment(&mut self) {
-        let (e_in, e_diss, e_out) = self.open_segment_terms(&self.current_rows());
+        let (e_in, e_out) = self.open_segment_terms(&self.current_rows());
         self.state.e_in += e_in;
-        self.state.e_diss += e_diss;
         self.state.e_out += e_out;
     }
 
     /// The telescoping energy terms of the open segment (constant input):
-    /// `u·Δq_S` into the source, `V(w_start) − V(w)` dissipated in the
-    /// limbs, `V_out(w_start) − V_out(w) + F_u·Δq_C` into the foundation.
-    fn open_segment_terms(&self, y: &[f64; ROWS]) -> (f64, f64, f64) {
+    /// `u·Δq_S` into the source, `V_out(w_start) − V_out(w) + F_u·Δq_C`
+    /// into the foundation.
+    fn open_segment_terms(&self, y: &[f64; ROWS]) -> (f64, f64) {
         let m = &self.model;
         let st = &self.state;
         let fu = m.static_joint_force(&st.u);
         let mut e_in = 0.0;
-        let (v, v_out) = m.quads(&st.w);
-        let mut e_out = st.vo_mark - v_out;
+        let mut e_out = st.vo_mark - m.quad_out(&st.w);
         for i in 0..6 {
             e_in += st.u[i] * (y[R_QS + i] - st.qs_mark[i]);
             e_out += fu[i] * (y[R_QC + i] - st.qc_mark[i]);
         }
-        (e_in, st.v_mark - v, e_out)
+        (e_in, e_out)
     }
 
     /// Changes the held external wrench from now on (its rate to 0).
@@ -879,7 +885,6 @@ impl Stepper {
         slot.h = fresh.h;
         slot.e.copy_from_slice(&fresh.e);
         slot.c_in.copy_from(&fresh.c_in);
-        slot.c_d.copy_from(&fresh.c_d);
         slot.c_out.copy_from(&fresh.c_out);
         slot.i1.copy_from_slice(&fresh.i1);
         slot.used = self.clock;
@@ -905,15 +910,12 @@ impl Stepper {
             // cross terms against the transient, with the phase of the step start
             let rot = portable::cis(ex.phase(st.t));
             let mut ci = C64::new(0.0, 0.0);
-            let mut cd = C64::new(0.0, 0.0);
             let mut co = C64::new(0.0, 0.0);
             for (i, wi) in st.w.iter().enumerate() {
                 ci += c.c_in[i] * *wi;
-                cd += c.c_d[i] * *wi;
                 co += c.c_out[i] * *wi;
             }
             st.e_in += (rot * ci).re;
-            st.e_diss += (rot * cd).re;
             st.e_out += (rot * co).re;
             // steady × steady, analytic: ∫ Re(A e^{jΩt}) Re(B e^{jΩt}) dt
             let t1 = st.t + h;
@@ -928,14 +930,6 @@ impl Stepper {
             }
             // a cos Ωt · Re(V e^{jΩt}) = ½Re(aV) + ½Re(aV e^{2jΩt})
             st.e_in += 0.5 * av.re * h + 0.5 * (av * osc).re;
-            let mut herm = 0.0;
-            let mut sym = C64::new(0.0, 0.0);
-            for i in 0..6 {
-                let y = ex.Y[R_ED + i];
-                herm += self.model.c[i] * y.norm_sqr();
-                sym += self.model.c[i] * y * y;
-            }
-            st.e_diss += 0.5 * herm * h + 0.5 * (sym * osc).re;
             let mut fv_h = C64::new(0.0, 0.0); // F̂·V̂*
             let mut fv_s = C64::new(0.0, 0.0); // F̂·V̂
             for i in 0..6 {
@@ -987,7 +981,6 @@ impl Stepper {
         let off = |r0: usize, i: usize| -> f64 { -(0..6).map(|j| m.RA2B[(r0 + i, j)] * r[j]).sum::<f64>() };
         let v_r: [f64; 6] = std::array::from_fn(|i| off(R_VS, i));
         let vc_r: [f64; 6] = std::array::from_fn(|i| off(R_VC, i));
-        let ed_r: [f64; 6] = std::array::from_fn(|i| off(R_ED, i));
         let f_r: [f64; 6] = std::array::from_fn(|i| m.joint_force_of(i, |r0| off(r0, 0)));
         let fu_rate = m.static_joint_force(&r);
         // ∫ of the steady phasors over the step: Re(X e^{jΩt} φ₁(jΩ, h))
@@ -998,7 +991,6 @@ impl Stepper {
         let int_steady = |x: C64| steady.map(|(_, p)| (x * p).re).unwrap_or(0.0);
         let mut e_in = 0.0;
         let mut e_out = 0.0;
-        let mut e_diss = 0.0;
         // ∫ u(τ) dτ over the step
         let iu: [f64; 6] = std::array::from_fn(|j| st.u[j] * h + 0.5 * r[j] * h * h);
         for i in 0..6 {
@@ -1021,17 +1013,13 @@ impl Stepper {
                 (0..m.n).map(|j| rf(j) * pw[j]).sum()
             };
             e_out += f_r[i] * row(R_VC, i) + vc_r[i] * fw + f_r[i] * vc_r[i] * h;
-            // dissipation: 2 c ė_w ė_r + c ė_r² h
-            e_diss += 2.0 * m.c[i] * ed_r[i] * row(R_ED, i) + m.c[i] * ed_r[i] * ed_r[i] * h;
             if let Some((ex, _)) = steady {
                 e_in += ex.a[i] * v_r[i] * int_steady(C64::new(1.0, 0.0));
                 e_out += f_r[i] * int_steady(ex.Y[R_VC + i]) + vc_r[i] * int_steady(ex.fc[i]);
-                e_diss += 2.0 * m.c[i] * ed_r[i] * int_steady(ex.Y[R_ED + i]);
             }
         }
         st.e_in += e_in;
         st.e_out += e_out;
-        st.e_diss += e_diss;
     }
 
     /// Energy stored in the source and the limbs since the start,
@@ -1069,13 +1057,38 @@ impl Stepper {
         s
     }
 
+    /// [`TimeDomainModel::accelerations`] of the total state now, for the
+    /// total wrench `f` acting now and its rate `fd`, from the modal
+    /// deviation directly: `R_v A_z z = R_v A_z w − R_v A_z (A_z⁻¹B_z u +
+    /// A_z⁻²B_z r) + Re(R_v A_z Z e^{jΩt})` (allocation-free; no z formed).
+    pub fn accelerations_now(&self, f: &[f64; 6], fd: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
+        let m = &self.model;
+        let mut a = [0.0f64; 12];
+        m.kernels.gemv_add(&m.RvA, &self.state.w[..m.n], &mut a);
+        let (u, r) = (&self.state.u, &self.state.r);
+        if u.iter().chain(r).any(|&x| x != 0.0) {
+            for (i, ai) in a.iter_mut().enumerate() {
+                for j in 0..6 {
+                    *ai -= m.rva_ab[i][j] * u[j] + m.rva_a2b[i][j] * r[j];
+                }
+            }
+        }
+        if m.excitation.is_some() {
+            let rot = self.rot();
+            for (ai, x) in a.iter_mut().zip(&m.rva_z) {
+                *ai += x.re * rot.re - x.im * rot.im;
+            }
+        }
+        m.with_feedthrough(a, f, fd)
+    }
+
     /// The outputs at the current time (computed on demand, allocation-free).
     pub fn outputs(&self) -> Outputs {
         self.outputs_with(true)
     }
 
     /// The outputs, with the energies only if `energies` (they are most of
-    /// the cost: two quadratic forms of the modal state); without, the
+    /// the cost: a quadratic form of the modal state); without, the
     /// energy fields are NaN.
     pub fn outputs_with(&self, energies: bool) -> Outputs {
         let rot = self.rot();
@@ -1102,10 +1115,10 @@ impl Stepper {
             return o;
         }
         // the open segment's telescoping terms, closed virtually
-        let (e_in, e_diss, e_out) = self.open_segment_terms(&y);
+        let (e_in, e_out) = self.open_segment_terms(&y);
         o.energy_in = self.state.e_in + e_in;
-        o.energy_dissipated = self.state.e_diss + e_diss;
         o.energy_out = self.state.e_out + e_out;
+        o.energy_dissipated = self.dissipation(o.energy_in, o.energy_out, &y);
         o
     }
 }
@@ -1196,6 +1209,12 @@ impl TimeDomainModel {
         // R_v A_z z on the twelve velocity rows (allocation-free)
         let mut a = [0.0f64; 12];
         self.kernels.gemv_add(&self.RvA, z, &mut a);
+        self.with_feedthrough(a, f, fd)
+    }
+
+    /// The accelerations of `R_v A_z z` (12 rows): with the wrench's and
+    /// its rate's feedthrough, split into source and joints.
+    fn with_feedthrough(&self, a: [f64; 12], f: &[f64; 6], fd: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
         let mut a_s = [0.0; 6];
         let mut a_c = [0.0; 6];
         for i in 0..6 {
@@ -1318,7 +1337,8 @@ impl Stepper {
         // right after a segment opens its telescoping terms vanish
         self.state.e_in = energies[0];
         self.state.e_out = energies[1];
-        self.state.e_diss = energies[2];
+        // E_diss carried over: the balance's constant for this model now
+        self.state.diss_offset = energies[2] - energies[0] + energies[1] + self.stored_energy();
         Ok(())
     }
 }
