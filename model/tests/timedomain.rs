@@ -192,6 +192,7 @@ fn held_inputs_give_the_exact_zero_order_hold_solution() {
     let mut scale: f64 = 0.0;
     let mut e_diss_quadrature = 0.0;
     let mut e_out_quadrature = 0.0;
+    let mut e_in_quadrature = 0.0;
     let mut u = [0.0; 6];
     for step in 0..600 {
         if step % 25 == 0 {
@@ -203,12 +204,16 @@ fn held_inputs_give_the_exact_zero_order_hold_solution() {
         let mut xf = x.clone();
         let mut p = Vec::with_capacity(65);
         let mut po = Vec::with_capacity(65);
+        let mut pi = Vec::with_capacity(65);
+        let p_in = |x: &DVector<f64>| -> f64 { (0..6).map(|i| u[i] * d.outputs(x).0[i]).sum() };
         p.push(d.outputs(&xf).3);
         po.push(d.p_out(&xf));
+        pi.push(p_in(&xf));
         for _ in 0..64 {
             xf = &phi_fine * &xf + &gam_fine * &uv;
             p.push(d.outputs(&xf).3);
             po.push(d.p_out(&xf));
+            pi.push(p_in(&xf));
         }
         let hs = h / 64.0;
         let simpson = |p: &[f64]| {
@@ -216,6 +221,7 @@ fn held_inputs_give_the_exact_zero_order_hold_solution() {
         };
         e_diss_quadrature += simpson(&p);
         e_out_quadrature += simpson(&po);
+        e_in_quadrature += simpson(&pi);
         x = &phi * &x + &gam * &uv;
         s.step(h);
         let o = s.outputs();
@@ -246,15 +252,13 @@ fn held_inputs_give_the_exact_zero_order_hold_solution() {
         o.energy_out,
         e_out_quadrature
     );
-    // and the balance of source and limbs, computed independently
-    let gain = s.stored_energy_gain();
+    // E_in too (the stepper's telescopes to u·Δq_S; E_diss closes the
+    // balance with it, so all three are checked against their powers)
     assert!(
-        (o.energy_in - o.energy_out - o.energy_dissipated - gain).abs() < 1e-9 * o.energy_in.abs(),
-        "balance: in {} out {} diss {} stored {}",
+        (o.energy_in - e_in_quadrature).abs() < 1e-6 * e_in_quadrature.abs(),
+        "E_in {} vs quadrature {}",
         o.energy_in,
-        o.energy_out,
-        o.energy_dissipated,
-        gain
+        e_in_quadrature
     );
 }
 
@@ -358,13 +362,16 @@ fn preloaded(factor: f64) -> isolator_model::IsolatorConfig {
     c
 }
 
-/// Under held random inputs, with the preload stiffness, the energies still
-/// balance exactly: what the inputs put in is what went into the foundation,
-/// was dissipated, or is stored (kinetic, the springs' and the preload
-/// stiffness's `½ xᵀ K_g x`), to 1e-9; without the K_g term it would not.
+/// Under held random inputs, with the preload stiffness, the dissipated
+/// energy (which the stepper takes from the power balance of source and
+/// limbs, its stored energy including the preload stiffness's `½ xᵀ K_g x`)
+/// equals composite Simpson quadrature of `p_diss` along the independent
+/// dense zero-order-hold solution, to 1e-6; leaving the K_g term out of
+/// the stored energy breaks it.
 #[test]
-fn with_the_preload_stiffness_the_energies_balance_under_held_inputs() {
+fn with_the_preload_stiffness_the_dissipated_energy_is_the_quadrature_of_its_power() {
     let model = Model::new(&preloaded(1000.0)).unwrap();
+    let d = dense(&model);
     let td = Arc::new(TimeDomainModel::new(&model, None).unwrap());
     assert!(td.has_preload());
     let mut s = Stepper::new(td, 0.0, [0.0; 6], false);
@@ -373,21 +380,35 @@ fn with_the_preload_stiffness_the_energies_balance_under_held_inputs() {
         seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
     };
+    let h = 2e-3;
+    const SUB: usize = 256;
+    let (phi_fine, gam_fine) = d.zoh(h / SUB as f64);
+    let mut x = DVector::zeros(d.a.nrows());
+    let mut u = [0.0; 6];
+    let mut quadrature = 0.0;
     for step in 0..400 {
         if step % 25 == 0 {
-            s.set_input([10.0 * rnd(), 10.0 * rnd(), 30.0 * rnd(), rnd(), rnd(), rnd()]);
+            u = [10.0 * rnd(), 10.0 * rnd(), 30.0 * rnd(), rnd(), rnd(), rnd()];
+            s.set_input(u);
         }
-        s.step(2e-3);
+        let uv = DVector::from_row_slice(&u);
+        let mut p = Vec::with_capacity(SUB + 1);
+        p.push(d.outputs(&x).3);
+        for _ in 0..SUB {
+            x = &phi_fine * &x + &gam_fine * &uv;
+            p.push(d.outputs(&x).3);
+        }
+        let hs = h / SUB as f64;
+        quadrature +=
+            hs / 3.0 * (p[0] + p[SUB] + (1..SUB).map(|k| if k % 2 == 1 { 4.0 } else { 2.0 } * p[k]).sum::<f64>());
+        s.step(h);
     }
     let o = s.outputs();
-    let gain = s.stored_energy_gain();
-    let miss = (o.energy_in - o.energy_out - o.energy_dissipated - gain).abs();
     assert!(
-        miss < 1e-9 * o.energy_in.abs(),
-        "balance: in {} out {} diss {} stored {}",
-        o.energy_in,
-        o.energy_out,
+        (o.energy_dissipated - quadrature).abs() < 1e-6 * quadrature,
+        "E_diss {} vs quadrature {quadrature} (in {}, out {})",
         o.energy_dissipated,
-        gain
+        o.energy_in,
+        o.energy_out
     );
 }
