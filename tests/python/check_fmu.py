@@ -58,9 +58,18 @@ def main() -> int:
         check(worst <= TOL, f"simulate_fmu, output interval {step} s, {len(t)} points: max rel. difference {worst:.2e}")
         T = t[-1]
         e_in, e_out, e_diss = res["energy.in"][-1], res["energy.out"][-1], res["energy.diss"][-1]
-        rel_in = abs(e_in - case["power_in"] * T) / (case["power_in"] * T)
-        rel_bal = abs(e_in - e_out - e_diss) / e_in
-        check(rel_in <= TOL and rel_bal <= TOL, f"energies over {periods} periods: E_in vs P_in*t {rel_in:.1e}, balance {rel_bal:.1e}")
+        # each energy against its own mean power from the mobility model
+        # (the FMU's E_diss closes the balance of source and limbs, so the
+        # balance alone would check nothing)
+        rel = {
+            name: abs(e - case[key] * T) / abs(case[key] * T)
+            for name, e, key in [("E_in", e_in, "power_in"), ("E_out", e_out, "power_out"), ("E_diss", e_diss, "power_dissipated")]
+        }
+        check(
+            all(r <= TOL for r in rel.values()),
+            f"energies over {periods} periods vs the mobility model's powers times t: "
+            + ", ".join(f"{n} {r:.1e}" for n, r in rel.items()),
+        )
 
     return check.summary()
 
