@@ -560,11 +560,15 @@ impl PlateFoundation {
     /// Velocities of the six bottom joints (in-plane components zero).
     pub fn joint_velocities(&self) -> [Vector3<f64>; 6] {
         // z = w − A⁻¹B u − A⁻²B u̇; the static part A⁻¹B u has no velocity
-        std::array::from_fn(|i| {
-            let mut v = 0.0;
-            for (r, w) in self.w.iter().enumerate() {
-                v += self.cz[(i, r)] * w;
+        // C_z w: the columns of C_z (contiguous, six rows each) times w
+        let mut v = [0.0f64; 6];
+        for (col, w) in self.cz.as_slice().chunks_exact(6).zip(&self.w) {
+            for i in 0..6 {
+                v[i] += col[i] * w;
             }
+        }
+        std::array::from_fn(|i| {
+            let mut v = v[i];
             for j in 0..6 {
                 v -= self.cz_a2b[i][j] * self.held_rate[j];
             }
@@ -610,12 +614,20 @@ impl PlateFoundation {
         let u: [f64; 6] = std::array::from_fn(|i| forces[i].z);
         let du: [f64; 6] = std::array::from_fn(|i| rates[i].z);
         if u != self.held || du != self.held_rate {
-            for r in 0..self.w.len() {
-                let mut s = 0.0;
-                for j in 0..6 {
-                    s += self.ainvb[(r, j)] * (u[j] - self.held[j]) + self.a2b[(r, j)] * (du[j] - self.held_rate[j]);
+            // column by column (contiguous): w += A⁻¹B Δu + A⁻²B Δu̇
+            let n = self.w.len();
+            for j in 0..6 {
+                let (d, dr) = (u[j] - self.held[j], du[j] - self.held_rate[j]);
+                if d != 0.0 {
+                    for (w, a) in self.w.iter_mut().zip(&self.ainvb.as_slice()[j * n..(j + 1) * n]) {
+                        *w += a * d;
+                    }
                 }
-                self.w[r] += s;
+                if dr != 0.0 {
+                    for (w, a) in self.w.iter_mut().zip(&self.a2b.as_slice()[j * n..(j + 1) * n]) {
+                        *w += a * dr;
+                    }
+                }
             }
             self.held = u;
             self.held_rate = du;

@@ -873,7 +873,10 @@ impl Dynamics for PlateDynamics {
     fn outputs(&mut self, _u: &[f64], y: &mut [f64], _all: bool) {
         let v = match &self.cont {
             Some(z) => self.plate.velocities_of(z),
-            None => std::array::from_fn(|i| self.plate.joint_velocities()[i].z),
+            None => {
+                let v = self.plate.joint_velocities();
+                std::array::from_fn(|i| v[i].z)
+            }
         };
         put_plate(&v, y);
     }
@@ -885,7 +888,10 @@ impl Dynamics for PlateDynamics {
                 self.plate.modal_rate(z, &transverse(u), zd);
                 self.plate.velocities_of(zd)
             }
-            None => std::array::from_fn(|i| self.plate.joint_accelerations(&vec3s::<6>(u))[i].z),
+            None => {
+                let a = self.plate.joint_accelerations(&vec3s::<6>(u));
+                std::array::from_fn(|i| a[i].z)
+            }
         };
         put_plate(&a, dy);
     }

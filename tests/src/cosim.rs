@@ -279,10 +279,16 @@ pub struct Master<'a> {
 
 /// `Ok` for fmi2OK, else the error naming `what` with the instance's log.
 pub(crate) fn check(status: i32, what: &str, i: &Instance) -> Result<(), String> {
+    check_with(status, || what.to_string(), i)
+}
+
+/// [`check`] with the message made only on failure (the master's step
+/// loop: formatting it every call cost more than the FMUs' own work).
+fn check_with(status: i32, what: impl FnOnce() -> String, i: &Instance) -> Result<(), String> {
     if status == OK {
         Ok(())
     } else {
-        Err(format!("{what} returned {status}: {:?}", i.take_log()))
+        Err(format!("{} returned {status}: {:?}", what(), i.take_log()))
     }
 }
 
@@ -436,16 +442,16 @@ impl<'a> Master<'a> {
             let s = self.in_src[c][k];
             self.ins[c][k] = self.value(s, t, &self.outs);
         }
-        check(
+        check_with(
             self.inst[c].set_real_vr(&self.in_vrs[c], &self.ins[c]),
-            &format!("{}: fmi2SetReal", self.names[c]),
+            || format!("{}: fmi2SetReal", self.names[c]),
             &self.inst[c],
         )
     }
 
     fn read(&mut self, c: usize) -> Result<(), String> {
         let s = self.inst[c].get_real_vr(&self.out_vrs[c], &mut self.outs[c]);
-        check(s, &format!("{}: fmi2GetReal", self.names[c]), &self.inst[c])
+        check_with(s, || format!("{}: fmi2GetReal", self.names[c]), &self.inst[c])
     }
 
     /// Consistent outputs at the current time: components without
@@ -485,15 +491,15 @@ impl<'a> Master<'a> {
                         };
                     }
                     let i = &self.inst[c];
-                    check(
+                    check_with(
                         i.set_input_derivatives_vr(&self.in_vrs[c], &self.orders[c], &self.rates[c]),
-                        &format!("{}: fmi2SetRealInputDerivatives", self.names[c]),
+                        || format!("{}: fmi2SetRealInputDerivatives", self.names[c]),
                         i,
                     )?;
                 }
                 let i = &self.inst[c];
                 let s = i.get_output_derivatives_vr(&self.out_vrs[c], &self.out_orders[c], &mut self.douts[c]);
-                check(s, &format!("{}: fmi2GetRealOutputDerivatives", self.names[c]), i)?;
+                check_with(s, || format!("{}: fmi2GetRealOutputDerivatives", self.names[c]), i)?;
             }
         }
         Ok(())
@@ -535,19 +541,23 @@ impl<'a> Master<'a> {
                 self.rates[c][k] = rate;
             }
             let i = &self.inst[c];
-            check(
+            check_with(
                 i.set_real_vr(&self.in_vrs[c], &self.ins[c]),
-                &format!("{}: fmi2SetReal", self.names[c]),
+                || format!("{}: fmi2SetReal", self.names[c]),
                 i,
             )?;
             if self.hold != Hold::Zero && self.interpolates[c] {
-                check(
+                check_with(
                     i.set_input_derivatives_vr(&self.in_vrs[c], &self.orders[c], &self.rates[c]),
-                    &format!("{}: fmi2SetRealInputDerivatives", self.names[c]),
+                    || format!("{}: fmi2SetRealInputDerivatives", self.names[c]),
                     i,
                 )?;
             }
-            check(i.do_step(t, h), &format!("{}: fmi2DoStep at t = {t}", self.names[c]), i)?;
+            check_with(
+                i.do_step(t, h),
+                || format!("{}: fmi2DoStep at t = {t}", self.names[c]),
+                i,
+            )?;
             if self.coupling == Coupling::GaussSeidel {
                 if self.feedthrough[c] {
                     // its outputs at t + h need its inputs at t + h: the
@@ -556,9 +566,9 @@ impl<'a> Master<'a> {
                         self.ins[c][k] += h * self.rates[c][k];
                     }
                     let i = &self.inst[c];
-                    check(
+                    check_with(
                         i.set_real_vr(&self.in_vrs[c], &self.ins[c]),
-                        &format!("{}: fmi2SetReal", self.names[c]),
+                        || format!("{}: fmi2SetReal", self.names[c]),
                         i,
                     )?;
                 }
