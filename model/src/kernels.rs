@@ -138,11 +138,39 @@ fn gemv_add_avx2<const M: usize>(a: &[f64], w: &[f64], out: &mut [f64; M]) {
         // SAFETY: out has M entries, 4 k + 4 <= M.
         acc[k] = unsafe { _mm256_loadu_pd(out.as_ptr().add(4 * k)) };
     }
-    for (col, &wj) in a.chunks_exact(M).zip(w) {
-        let wv = _mm256_set1_pd(wj);
+    if M <= 24 {
+        // two columns at a time into two sets of sums (at most twelve
+        // registers): twice the independent chains of fused multiply-adds
+        let mut odd = [_mm256_setzero_pd(); 6];
+        let mut pairs = a.chunks_exact(2 * M).zip(w.chunks_exact(2));
+        for (cols, ws) in &mut pairs {
+            let (wv, wu) = (_mm256_set1_pd(ws[0]), _mm256_set1_pd(ws[1]));
+            for k in 0..M / 4 {
+                // SAFETY: cols has 2 M entries.
+                unsafe {
+                    acc[k] = _mm256_fmadd_pd(_mm256_loadu_pd(cols.as_ptr().add(4 * k)), wv, acc[k]);
+                    odd[k] = _mm256_fmadd_pd(_mm256_loadu_pd(cols.as_ptr().add(M + 4 * k)), wu, odd[k]);
+                }
+            }
+        }
+        let done = w.len() / 2 * 2;
+        if done < w.len() && a.len() >= (done + 1) * M {
+            let wv = _mm256_set1_pd(w[done]);
+            for k in 0..M / 4 {
+                // SAFETY: column `done` has M entries (checked above).
+                acc[k] = _mm256_fmadd_pd(unsafe { _mm256_loadu_pd(a.as_ptr().add(done * M + 4 * k)) }, wv, acc[k]);
+            }
+        }
         for k in 0..M / 4 {
-            // SAFETY: col has M entries.
-            acc[k] = _mm256_fmadd_pd(unsafe { _mm256_loadu_pd(col.as_ptr().add(4 * k)) }, wv, acc[k]);
+            acc[k] = _mm256_add_pd(acc[k], odd[k]);
+        }
+    } else {
+        for (col, &wj) in a.chunks_exact(M).zip(w) {
+            let wv = _mm256_set1_pd(wj);
+            for k in 0..M / 4 {
+                // SAFETY: col has M entries.
+                acc[k] = _mm256_fmadd_pd(unsafe { _mm256_loadu_pd(col.as_ptr().add(4 * k)) }, wv, acc[k]);
+            }
         }
     }
     for k in 0..M / 4 {
@@ -411,22 +439,34 @@ mod tests {
 
     #[test]
     fn matrix_vector_product_equals_the_plain_sum_in_both_compilations() {
-        let n = 84;
-        let a = values(36 * n, 5);
-        let w = values(n, 6);
-        let start: [f64; 36] = std::array::from_fn(|r| r as f64);
-        let mut fast = start;
-        Kernels::detect().gemv_add(&a, &w, &mut fast);
-        let mut base = start;
-        Kernels::baseline().gemv_add(&a, &w, &mut base);
-        for r in 0..36 {
-            let s: f64 = start[r] + (0..n).map(|j| a[j * 36 + r] * w[j]).sum::<f64>();
-            assert!((fast[r] - s).abs() <= 1e-13, "row {r}: {} against {s}", fast[r]);
-            assert!(
-                (base[r] - s).abs() <= 1e-13,
-                "row {r}: baseline {} against {s}",
-                base[r]
-            );
+        fn check<const M: usize>(n: usize) {
+            let a = values(M * n, 5 + n as u64);
+            let w = values(n, 6 + M as u64);
+            let start: [f64; M] = std::array::from_fn(|r| r as f64);
+            let mut fast = start;
+            Kernels::detect().gemv_add(&a, &w, &mut fast);
+            let mut base = start;
+            Kernels::baseline().gemv_add(&a, &w, &mut base);
+            for r in 0..M {
+                let s: f64 = start[r] + (0..n).map(|j| a[j * M + r] * w[j]).sum::<f64>();
+                assert!(
+                    (fast[r] - s).abs() <= 1e-13,
+                    "M = {M}, n = {n}, row {r}: {} against {s}",
+                    fast[r]
+                );
+                assert!(
+                    (base[r] - s).abs() <= 1e-13,
+                    "M = {M}, n = {n}, row {r}: baseline {} against {s}",
+                    base[r]
+                );
+            }
+        }
+        // the output rows, the power rows and the acceleration rows, with
+        // even and odd column counts (the two-column path's last column)
+        for n in [1, 83, 84] {
+            check::<36>(n);
+            check::<24>(n);
+            check::<12>(n);
         }
     }
 }
