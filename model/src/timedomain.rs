@@ -658,6 +658,10 @@ pub struct Stepper {
     clock: u64,
     /// `∫ w dτ` over a ramp step (no allocation per step).
     scratch: Vec<f64>,
+    /// `(t, e^{jΩt})` of the last step's end: the next step starts there,
+    /// and reads at that time use it (the same bits as computing it again,
+    /// since it is a function of t alone; not part of the state).
+    rot_memo: (f64, C64),
 }
 
 impl Stepper {
@@ -726,6 +730,7 @@ impl Stepper {
             model,
             cache,
             clock: 0,
+            rot_memo: (f64::NAN, C64::new(1.0, 0.0)),
         };
         s.open_segment();
         s.state.stored0 = s.stored_energy();
@@ -780,6 +785,7 @@ impl Stepper {
 
     fn rot(&self) -> C64 {
         match &self.model.excitation {
+            Some(_) if self.rot_memo.0 == self.state.t => self.rot_memo.1,
             Some(s) => portable::cis(s.phase(self.state.t)),
             None => C64::new(1.0, 0.0),
         }
@@ -904,11 +910,16 @@ impl Stepper {
             self.open_segment();
             self.ramp_terms(k, h);
         }
+        let memo = self.rot_memo;
         let c = &self.cache[k];
         let st = &mut self.state;
         if let Some(ex) = &self.model.excitation {
             // cross terms against the transient, with the phase of the step start
-            let rot = portable::cis(ex.phase(st.t));
+            let rot = if memo.0 == st.t {
+                memo.1
+            } else {
+                portable::cis(ex.phase(st.t))
+            };
             let mut ci = C64::new(0.0, 0.0);
             let mut co = C64::new(0.0, 0.0);
             for (i, wi) in st.w.iter().enumerate() {
@@ -923,6 +934,7 @@ impl Stepper {
             // e^{2jΩt} at both ends as the squares of e^{jΩt}: one sine and
             // cosine fewer per step
             let rot1 = portable::cis(ex.phase(t1));
+            self.rot_memo = (t1, rot1);
             let osc = (rot1 * rot1 - rot * rot) / C64::new(0.0, two);
             let mut av = C64::new(0.0, 0.0); // a·V
             for i in 0..6 {
