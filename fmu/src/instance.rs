@@ -604,8 +604,8 @@ impl Instance {
             return Err(FmiError::error(format!(
                 "{F}: these parameters give the model {n} continuous states, but this FMU declares {} \
                  (plate.nModes, plate.residualFlexibility, foundation.rigid and zero joint masses change the \
-                 count, and limbs.preloadStiffness the mount's); a model-exchange instance cannot change it: package an FMU from a config with these \
-                 values, or use co-simulation",
+                 count, and limbs.preloadStiffness the mount's); a model-exchange instance cannot change it: \
+                 package an FMU from a config with these values, or use co-simulation",
                 self.n_states
             )));
         }
