@@ -306,9 +306,6 @@ pub struct Instance {
     /// Each value reference's slot if it is a Real (a compact copy of the
     /// table's, for fmi2GetReal's loop).
     real_slots: Vec<Option<Slot>>,
-    /// Each value reference's output index ([`NOT_AN_OUTPUT`] if none): the
-    /// fast path of an fmi2GetReal of outputs only.
-    output_of: Vec<u32>,
     defaults: Params,
     params: Params,
     inputs: Vec<f64>,
@@ -436,13 +433,6 @@ impl Instance {
             )));
         }
         let real_slots = table.iter().map(|v| (v.kind == Kind::Real).then_some(v.slot)).collect();
-        let output_of = table
-            .iter()
-            .map(|v| match (v.kind, v.slot) {
-                (Kind::Real, Slot::Output(k)) => k as u32,
-                _ => NOT_AN_OUTPUT,
-            })
-            .collect();
         let inst = Instance {
             name: name.to_string(),
             logger,
@@ -453,7 +443,6 @@ impl Instance {
             n_states,
             table,
             real_slots,
-            output_of,
             params: defaults.clone(),
             defaults,
             inputs: vec![0.0; kind.n_inputs()],
@@ -720,21 +709,24 @@ impl Instance {
         let cheap = self.kind_cheap_outputs();
         // outputs only (what a master reads every step): one pass to see
         // which, the outputs computed once, one pass to copy them
+        let output = |vr: &u32| match self.real_slots.get(*vr as usize) {
+            Some(Some(Slot::Output(k))) => Some(*k),
+            _ => None,
+        };
         let (mut outputs_only, mut all) = (true, false);
         for vr in vrs {
-            let k = self.output_of.get(*vr as usize).copied().unwrap_or(NOT_AN_OUTPUT);
-            outputs_only &= k != NOT_AN_OUTPUT;
-            all |= k != NOT_AN_OUTPUT && k as usize >= cheap;
+            let k = output(vr);
+            outputs_only &= k.is_some();
+            all |= k.is_some_and(|k| k >= cheap);
         }
         if outputs_only && !vrs.is_empty() {
             self.outputs(F, all)?;
             for (vr, out) in vrs.iter().zip(values.iter_mut()) {
-                *out = self.y[self.output_of[*vr as usize] as usize];
+                if let Some(Slot::Output(k)) = self.real_slots[*vr as usize] {
+                    *out = self.y[k];
+                }
             }
-            return match first_non_finite(&values[..vrs.len().min(values.len())]) {
-                Some(i) => Err(self.overflow(F, vrs[i], values[i])),
-                None => Ok(()),
-            };
+            return self.finite(F, vrs, values);
         }
         // any mix: check the references and see which outputs are asked
         // for, then the outputs computed once
@@ -781,8 +773,14 @@ impl Instance {
                 }
             };
         }
+        self.finite(F, vrs, values)
+    }
+
+    /// Ok if the values read are finite, else the error naming the first
+    /// that is not ([`Instance::overflow`]).
+    fn finite(&self, function: &str, vrs: &[u32], values: &[f64]) -> Result<(), FmiError> {
         match first_non_finite(&values[..vrs.len().min(values.len())]) {
-            Some(i) => Err(self.overflow(F, vrs[i], values[i])),
+            Some(i) => Err(self.overflow(function, vrs[i], values[i])),
             None => Ok(()),
         }
     }
@@ -1455,9 +1453,6 @@ impl Instance {
         Ok(())
     }
 }
-
-/// [`Instance`]'s `output_of` for a value reference that is not an output.
-const NOT_AN_OUTPUT: u32 = u32::MAX;
 
 /// The index of the first NaN or infinity in `x`. The common case, all
 /// finite, is one branch-free pass: `0 v` is ±0 for a finite v and NaN

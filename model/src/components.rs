@@ -104,7 +104,7 @@ impl MountPreload {
             // θ × r = −[r]× θ
             rigid
                 .fixed_view_mut::<3, 3>(3 * j, 3)
-                .copy_from(&Matrix3::new(0.0, r.z, -r.y, -r.z, 0.0, r.x, r.y, -r.x, 0.0));
+                .copy_from(&(-crate::preload::cross_matrix(&r)));
         }
         let normal = (rigid.transpose() * rigid).try_inverse().ok_or_else(|| {
             Error::field(
@@ -154,11 +154,6 @@ impl Mount {
     /// Number of states: 6, or [`MOUNT_MAX_STATES`] with the preload.
     pub fn n_states(&self) -> usize {
         self.n
-    }
-
-    /// Whether the mount carries the preload's geometric stiffness.
-    pub fn has_preload(&self) -> bool {
-        self.preload.is_some()
     }
 
     /// The state (`n_states` values, see [`Mount`]).

@@ -28,7 +28,7 @@ use nalgebra::{ComplexField, Matrix3, SMatrix, Vector3, Vector6};
 pub type GeometricStiffness = SMatrix<f64, 12, 12>;
 
 /// `[r]×`, the cross-product matrix: `[r]× v = r × v`.
-fn cross_matrix(r: &Vector3<f64>) -> Matrix3<f64> {
+pub(crate) fn cross_matrix(r: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -r.z, r.y, r.z, 0.0, -r.x, -r.y, r.x, 0.0)
 }
 

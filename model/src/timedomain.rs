@@ -1043,24 +1043,15 @@ impl Stepper {
     }
 
     /// Sensor values at the current time (allocation-free): the
-    /// accelerations are `R_v A_z w` (the precomputed 12 × n rows of
-    /// [`TimeDomainModel::accelerations`]) plus the steady state's `jΩ Y`.
+    /// accelerations of [`Stepper::accelerations_now`] under the held input
+    /// and the internal excitation.
     pub fn sample(&self) -> Sample {
         let m = &self.model;
-        let rot = self.rot();
+        let t = self.state.t;
         let y = self.current_rows();
-        let mut a = [0.0f64; 12];
-        m.kernels.gemv_add(&m.RvA, &self.state.w[..m.n], &mut a);
         let mut s = Sample::default();
-        s.source_acceleration.copy_from_slice(&a[..6]);
-        s.joint_acceleration.copy_from_slice(&a[6..]);
-        if let Some(ex) = &m.excitation {
-            let d = C64::new(0.0, ex.omega) * rot;
-            for i in 0..6 {
-                s.source_acceleration[i] += (ex.Y[R_VS + i] * d).re;
-                s.joint_acceleration[i] += (ex.Y[R_VC + i] * d).re;
-            }
-        }
+        (s.source_acceleration, s.joint_acceleration) =
+            self.accelerations_now(&m.total_wrench(&self.state.u, t), &m.excitation_rate(t));
         for i in 0..6 {
             s.source_velocity[i] = y[R_VS + i];
             s.joint_velocity[i] = y[R_VC + i];
