@@ -19,7 +19,7 @@
 #![allow(non_snake_case)]
 
 use crate::error::Error;
-use crate::modal::{Block, advance, block_exponentials, block_solve, real_modal_form};
+use crate::modal::{Block, advance, block_exponentials, block_solve};
 use crate::portable;
 use crate::statespace::{PlateMatrices, plate_matrices};
 use crate::system::{Foundation, LimbModel, Model};
@@ -502,7 +502,19 @@ impl PlateFoundation {
         B.view_mut((nq, 0), (nq, 6)).copy_from(&(&minv * &Bq));
         let mut Cy = DMatrix::<f64>::zeros(6, n);
         Cy.view_mut((0, nq), (6, nq)).copy_from(&Wq);
-        let (blocks, Tm, tinv) = real_modal_form(&A)?;
+        // the modes are uncoupled oscillators but for the joints (docs/model.md §5)
+        let oscillators: Vec<crate::structured::Oscillator> = p
+            .modes
+            .iter()
+            .enumerate()
+            .map(|(m, md)| crate::structured::Oscillator {
+                pos: m,
+                vel: nq + m,
+                k: md.omega * md.omega,
+                c: p.config.loss_factor * md.omega,
+            })
+            .collect();
+        let (blocks, Tm, tinv) = crate::structured::modal_form(&A, &oscillators, Some((&M, &K)))?;
         let bz = &tinv * &B;
         let ainvb = block_solve(&blocks, &bz)?;
         let a2b = block_solve(&blocks, &ainvb)?;

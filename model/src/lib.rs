@@ -44,6 +44,7 @@ pub mod preload;
 pub mod rig;
 pub mod statespace;
 pub mod statics;
+mod structured;
 pub mod sweep;
 pub mod system;
 pub mod tabulated;

@@ -108,7 +108,7 @@ pub(crate) fn advance(blocks: &[Block], e: &[[f64; 4]], w: &mut [f64]) {
 
 /// The diagonal balancing of `A` (the classic row/column-norm iteration, in
 /// powers of two): `d` with `D⁻¹ A D` of comparable row and column norms.
-fn balance(A: &DMatrix<f64>) -> Vec<f64> {
+pub(crate) fn balance(A: &DMatrix<f64>) -> Vec<f64> {
     let n = A.nrows();
     let mut d = vec![1.0f64; n];
     for _ in 0..100 {
@@ -148,7 +148,7 @@ fn balance(A: &DMatrix<f64>) -> Vec<f64> {
 /// of the modal form: the repeated poles of a symmetric mount, split only by
 /// rounding (amplified by the state matrix's non-normality: 1e-10 for
 /// mirror-symmetric hexapods on the paper's plate).
-const CLUSTER_REL: f64 = 1e-8;
+pub(crate) const CLUSTER_REL: f64 = 1e-8;
 
 /// The real modal form `A = T A_z T⁻¹`: the blocks of A_z, T and T⁻¹.
 pub(crate) type ModalForm = (Vec<Block>, DMatrix<f64>, DMatrix<f64>);

@@ -59,6 +59,9 @@ pub struct Realisation {
     /// With the preload stiffness: the transverse forces it adds on the
     /// plate at the joints, `F_C,g = −K_g[w, ·] [q_S; w]` over q (6 × n).
     pub preload_force: Option<DMatrix<f64>>,
+    /// The plate's modes as uncoupled oscillators in A (the structured
+    /// modal form's tail, docs/model.md §5.3).
+    pub(crate) oscillators: Vec<crate::structured::Oscillator>,
 }
 
 /// `[q_S; w] = E q`: the source's coordinates and the transverse joint
@@ -205,11 +208,30 @@ impl Realisation {
         let qb_va = -(&Cbb_inv * &Cba);
         let qb_qb = -(&Cbb_inv * &Kbb);
         let qb_u = &Cbb_inv * &Bb;
-        let Minv = Maa
-            .clone()
-            .cholesky()
-            .ok_or_else(|| Error::field("foundation.joint_masses", "the mass matrix is not positive definite"))?
-            .inverse();
+        // M⁻¹ X: a diagonal M (no joint masses on the plate's modes) scales
+        // the rows, else its Cholesky factor solves
+        let diagonal = (0..na).all(|i| (0..na).all(|j| i == j || Maa[(i, j)] == 0.0));
+        let not_definite = || Error::field("foundation.joint_masses", "the mass matrix is not positive definite");
+        let chol = if diagonal {
+            if !(0..na).all(|i| Maa[(i, i)] > 0.0) {
+                return Err(not_definite());
+            }
+            None
+        } else {
+            Some(Maa.clone().cholesky().ok_or_else(not_definite)?)
+        };
+        let minv = |X: DMatrix<f64>| -> DMatrix<f64> {
+            match &chol {
+                None => {
+                    let mut X = X;
+                    for i in 0..na {
+                        X.row_mut(i).scale_mut(1.0 / Maa[(i, i)]);
+                    }
+                    X
+                }
+                Some(c) => c.solve(&X),
+            }
+        };
         // state x = [q_a; v_a; q_b]
         let nx = 2 * na + nb;
         let mut A = DMatrix::zeros(nx, nx);
@@ -222,14 +244,31 @@ impl Realisation {
         let acc_va = -(&Caa + &Cab * &qb_va);
         let acc_qb = -(&Kab + &Cab * &qb_qb);
         let acc_u = &Ba - &Cab * &qb_u;
-        A.view_mut((na, 0), (na, na)).copy_from(&(&Minv * acc_qa));
-        A.view_mut((na, na), (na, na)).copy_from(&(&Minv * acc_va));
-        A.view_mut((na, 2 * na), (na, nb)).copy_from(&(&Minv * acc_qb));
-        B.view_mut((na, 0), (na, N_INPUTS)).copy_from(&(&Minv * acc_u));
+        A.view_mut((na, 0), (na, na)).copy_from(&minv(acc_qa));
+        A.view_mut((na, na), (na, na)).copy_from(&minv(acc_va));
+        A.view_mut((na, 2 * na), (na, nb)).copy_from(&minv(acc_qb));
+        B.view_mut((na, 0), (na, N_INPUTS)).copy_from(&minv(acc_u));
         A.view_mut((2 * na, 0), (nb, na)).copy_from(&qb_qa);
         A.view_mut((2 * na, na), (nb, na)).copy_from(&qb_va);
         A.view_mut((2 * na, 2 * na), (nb, nb)).copy_from(&qb_qb);
         B.view_mut((2 * na, 0), (nb, N_INPUTS)).copy_from(&qb_u);
+        let oscillators = match plate {
+            Some(p) => p
+                .modes
+                .iter()
+                .enumerate()
+                .filter_map(|(m, md)| {
+                    let r = a_idx.iter().position(|&i| i == e0 + m)?;
+                    Some(crate::structured::Oscillator {
+                        pos: r,
+                        vel: na + r,
+                        k: md.omega * md.omega,
+                        c: p.config.loss_factor * md.omega,
+                    })
+                })
+                .collect(),
+            None => Vec::new(),
+        };
         let mut Pq = DMatrix::zeros(n, nx);
         let mut Vx = DMatrix::zeros(n, nx);
         let mut Vu = DMatrix::zeros(n, N_INPUTS);
@@ -268,12 +307,20 @@ impl Realisation {
             n_modes,
             n_joint,
             preload_force: preload.map(|kg| -(kg.rows(6, 6) * &E)),
+            oscillators,
         })
     }
 
     /// Number of first-order states.
     pub fn n_states(&self) -> usize {
         self.A.nrows()
+    }
+
+    /// M and K where every DOF has inertia (the state is `[q; q̇]`): the
+    /// undamped problem whose natural frequencies start the structured
+    /// modal form's iteration.
+    pub(crate) fn undamped(&self) -> Option<(&DMatrix<f64>, &DMatrix<f64>)> {
+        (self.A.nrows() == 2 * self.M.nrows()).then_some((&self.M, &self.K))
     }
 
     /// Output matrices of `y = Cy x + Dy u`, y = [v_S; f; v_C; F_C]
@@ -358,7 +405,7 @@ impl Realisation {
     /// grouped as the source's six DOFs at c, the plate's modal coordinates
     /// and the joints. Sorted by frequency; pairs once, as [`Self::poles`].
     pub fn mode_shapes(&self) -> Result<Vec<ModeShape>, Error> {
-        let (blocks, T, _) = crate::modal::real_modal_form(&self.A)?;
+        let (blocks, T, _) = crate::structured::modal_form(&self.A, &self.oscillators, self.undamped())?;
         let n = self.n_states();
         let nq = self.M.nrows();
         let mut out = Vec::with_capacity(blocks.len());

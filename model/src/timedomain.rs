@@ -34,7 +34,7 @@ use crate::C64;
 use crate::error::Error;
 use crate::kernels::Kernels;
 pub use crate::modal::Block;
-use crate::modal::{advance, block_exponentials, block_solve, lyapunov, real_modal_form};
+use crate::modal::{advance, block_exponentials, block_solve, lyapunov};
 use crate::portable;
 use crate::statespace::Realisation;
 use crate::system::Model;
@@ -231,7 +231,7 @@ impl TimeDomainModel {
     pub fn new(model: &Model, excitation: Option<CosineExcitation>) -> Result<Self, Error> {
         let real = Realisation::new(model)?;
         let n = real.n_states();
-        let (blocks, T, Tinv) = real_modal_form(&real.A)?;
+        let (blocks, T, Tinv) = crate::structured::modal_form(&real.A, &real.oscillators, real.undamped())?;
         let B6 = real.B.columns(0, 6).into_owned();
         let Bz = &Tinv * &B6;
         // output rows in physical state coordinates
