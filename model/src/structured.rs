@@ -830,7 +830,9 @@ impl Partition {
                 }
                 deltas[i] = new;
                 let z = self.poles[i].mu + new;
-                if cabs(step) <= 1e-14 * cabs(new) || cabs(step) <= 1e-16 * cabs(z) {
+                // converged: the offset to its own last digits, or the root to
+                // eight units in the last place (the evaluation's noise there)
+                if cabs(step) <= 1e-14 * cabs(new) || cabs(step) <= 8.0 * f64::EPSILON * cabs(z) {
                     done[i] = true;
                 } else {
                     all = false;
@@ -1281,10 +1283,12 @@ mod tests {
     #[test]
     fn the_structured_form_is_exact_where_it_is_taken() {
         // the paper preset (heavy joint masses on the stiff residual spring:
-        // the modes move by more than their spacing), 30 to 400 modes; without
+        // the modes move by more than their spacing), 30 to 400 modes (at
+        // 100, one root's last steps are rounding: the convergence test
+        // allows for it); without
         // the residual flexibility (the joint masses on the modes: M not
         // diagonal); without joint masses; with the preload stiffness
-        let mut cases: Vec<(String, IsolatorConfig)> = [30, 120, 400]
+        let mut cases: Vec<(String, IsolatorConfig)> = [30, 60, 100, 200, 400]
             .iter()
             .map(|&n| (format!("paper, {n} modes"), with_modes(IsolatorConfig::paper(), n)))
             .collect();
