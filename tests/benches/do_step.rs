@@ -14,6 +14,8 @@
 //!   steps: the model re-assembled, the state carried over;
 //! * `instantiate_to_first_step` — instantiate, initialize (model assembly),
 //!   the first step, free.
+//! * `instantiate_to_first_step_400_modes` — the same with `plate.nModes`
+//!   at its permitted maximum (826 states).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use fmi_harness::{Instance, OK, load_default};
@@ -121,5 +123,18 @@ fn benches(c: &mut Criterion) {
     });
 }
 
+fn many_modes(c: &mut Criterion) {
+    let fmu = load_default("bench");
+    c.bench_function("instantiate_to_first_step_400_modes", |b| {
+        b.iter(|| {
+            let k = fmu.instantiate("first").expect("instantiate");
+            assert_eq!(k.set_integer(&[("plate.nModes", 400)]), OK);
+            excited(&k);
+            assert_eq!(k.do_step(0.0, 1e-3), OK);
+        })
+    });
+}
+
 criterion_group!(name = group; config = Criterion::default().sample_size(30); targets = benches);
-criterion_main!(group);
+criterion_group!(name = slow; config = Criterion::default().sample_size(10); targets = many_modes);
+criterion_main!(group, slow);
