@@ -60,7 +60,7 @@ pub struct Realisation {
     /// plate at the joints, `F_C,g = −K_g[w, ·] [q_S; w]` over q (6 × n).
     pub preload_force: Option<DMatrix<f64>>,
     /// The plate's modes as uncoupled oscillators in A (the structured
-    /// modal form's tail, docs/model.md §5.3).
+    /// modal form's tail, docs/model.md §5, the structured modal form).
     pub(crate) oscillators: Vec<crate::structured::Oscillator>,
 }
 

@@ -1,30 +1,30 @@
 //! The real modal form of a state matrix that is block-diagonal plus low
-//! rank (docs/model.md §5.3): the plate's modes are uncoupled oscillators
-//! that the rest of the system touches only through the joints, so
+//! rank (docs/model.md §5, "The structured modal form"): the plate's modes
+//! are oscillators that the rest of the system touches only through the
+//! joints, so
 //!
 //! ```text
-//! A = [A_cc  X Qᵀ         ]      core c: source, joints, strongly coupled modes
-//!     [P Y   Λ_t + P Z Qᵀ ]      tail t: the other plate modes, Λ_t their 2×2 blocks
+//! A = [A_cc  X Qᵀ         ]      core c: source, joints, modes that must be there
+//!     [P Y   Λ_t + P Z Qᵀ ]      tail t: the plate modes, Λ_t their 2×2 blocks
 //! ```
 //!
-//! with P, Q of a few columns (three joints: P three, Q six). The
+//! with P, Q of a few orthonormal columns (six each for the paper). The
 //! eigenvalues are the roots of
 //! `det(λ − A) = det(λ − A_cc) det(λ − Λ_t) det(I − G(λ) H(λ))`,
-//! `G = Z + Y (λ − A_cc)⁻¹ X` and `H = Qᵀ (λ − Λ_t)⁻¹ P` both sums of
-//! rank-one terms over the poles of the core and of the tail; every root is
-//! found from its own pole (the core's eigenvalue, or the tail mode shifted
-//! to first order) by Aberth's simultaneous iteration on that determinant,
-//! each kept as its offset from its pole (so a mode the joints hardly move
-//! keeps all its digits), and its right and left eigenvectors follow in
-//! closed form from the null vectors of `I − G H`. That is O(n²) work where
-//! the dense Schur form is O(n³): 400 plate modes in a few tens of
-//! milliseconds instead of seconds.
+//! `G = Z + Y (λ − A_cc)⁻¹ X` and `H = Qᵀ (λ − Λ_t)⁻¹ P` both sums of one
+//! rank-one term per pole of the core or the tail. Aberth's simultaneous
+//! iteration on that determinant finds them all, each kept as its offset
+//! from one pole (so a mode the joints hardly move keeps all its digits),
+//! started from the undamped natural frequencies where there is a
+//! second-order form (else from the poles shifted to first order); the right
+//! and left eigenvectors follow in closed form from the null vectors of
+//! `I − G H`. That is O(n²) work where the dense Schur form is O(n³): 400
+//! plate modes in 0.2 s instead of 2.5 s.
 //!
-//! The result is verified as the dense one is (the residual `A T − T A_z`,
-//! the inverse, the condition number), and anything this path cannot vouch
-//! for — repeated poles, a tail mode too strongly coupled after the core has
-//! grown, a non-convergent iteration — returns `None`, and the caller takes
-//! the dense path.
+//! The result is verified more strictly than the dense one (the residual
+//! `A T − T A_z`, the inverse, the condition number, distinct eigenvalues),
+//! and anything this path cannot vouch for — repeated poles, a root that
+//! does not converge — returns `None`, and the caller takes the dense path.
 
 #![allow(non_snake_case)]
 
