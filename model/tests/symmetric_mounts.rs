@@ -1,13 +1,14 @@
-//! Symmetric mounts in the time domain: a mirror-symmetric 6-3 hexapod has
-//! repeated poles (split only by rounding), which the real modal form must
-//! turn into well-conditioned modal vectors rather than nearly parallel
-//! ones. Over a family of symmetric and near-symmetric hexapods on the
-//! paper's plate (two orientations of the bottom pairs, soft and stiff
-//! limbs, the symmetry broken by 0 to 1e-3 of a coordinate), the
-//! time-domain steady state at 120 Hz equals the mobility model to 1e-8
-//! of each output group's amplitude, and the modal basis stays well
-//! conditioned. And lightly damped soft mounts beside the plate's stiff
-//! modes, which need the state matrix balanced.
+//! Symmetric mounts and many plate modes in the time domain. A
+//! mirror-symmetric 6-3 hexapod has repeated poles (split only by
+//! rounding), which the real modal form must turn into well-conditioned
+//! modal vectors rather than nearly parallel ones. Over a family of
+//! symmetric and near-symmetric hexapods on the paper's plate (two
+//! orientations of the bottom pairs, soft and stiff limbs, the symmetry
+//! broken by 0 to 1e-3 of a coordinate), the time-domain steady state at
+//! 120 Hz equals the mobility model to 1e-8 of each output group's
+//! amplitude, and the modal basis stays well conditioned. Lightly damped
+//! soft mounts beside the plate's stiff modes, which need the state matrix
+//! balanced. And 200 and 400 plate modes, through the structured modal form.
 
 use isolator_model::timedomain::{CosineExcitation, Stepper, TimeDomainModel};
 use isolator_model::{C64, IsolatorConfig, Model};
@@ -110,4 +111,19 @@ fn lightly_damped_soft_mounts_on_the_stiff_plate_too() {
     assert!(e < 1e-8 && cond < 1e5, "{e:e} (condition number {cond:e})");
     let (e, _) = steady_error(&IsolatorConfig::paper());
     assert!(e < 1e-10, "the paper preset: {e:e}");
+}
+
+#[test]
+fn many_plate_modes_keep_the_time_domain_exact() {
+    // 200 and 400 modes (426 and 826 states) take the structured modal form
+    // (docs/model.md §5): the stepped steady state equals the mobility
+    // model with as many modes as closely as the paper's 30 modes do
+    for n in [200, 400] {
+        let mut cfg = IsolatorConfig::paper();
+        if let isolator_model::config::FoundationKind::ClampedPlate(p) = &mut cfg.foundation.kind {
+            p.modes = n;
+        }
+        let (e, cond) = steady_error(&cfg);
+        assert!(e < 1e-11 && cond < 1e8, "{n} modes: {e:e} (condition number {cond:e})");
+    }
 }
