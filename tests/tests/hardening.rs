@@ -348,6 +348,43 @@ fn a_symmetric_hexapod_set_through_the_parameters_runs_and_equals_the_mobility_m
     assert!(worst < 1e-8, "{worst:e}");
 }
 
+/// `plate.nModes` at its permitted maximum, 400 (826 states): the FMU
+/// assembles it through the structured modal form (docs/model.md §5; how
+/// long that takes is the `instantiate_to_first_step_400_modes` bench, not a
+/// test) and its 120 Hz steady state equals the mobility model with as
+/// many modes.
+#[test]
+fn the_permitted_400_plate_modes_give_the_mobility_models_steady_state() {
+    let mut cfg = IsolatorConfig::paper();
+    if let isolator_model::config::FoundationKind::ClampedPlate(p) = &mut cfg.foundation.kind {
+        p.modes = 400;
+    }
+    let fmu = load_built("MultiDimIsolator", "modes");
+    let i = fmu.instantiate("modes").unwrap();
+    assert_eq!(i.set_integer(&[("plate.nModes", 400)]), OK);
+    assert_eq!(
+        i.set_real(&[("excitation.Fx", 1.0), ("excitation.Fz", 1.0), ("excitation.My", 1.0)]),
+        OK
+    );
+    assert_eq!(i.set_boolean(&[("excitation.startSteady", true)]), OK);
+    assert_eq!(i.setup(0.0, None), OK);
+    assert_eq!(i.enter_init(), OK);
+    assert_eq!(i.exit_init(), OK, "{:?}", i.take_log());
+    let model = Model::new(&cfg).unwrap();
+    let force = Vector6::from_fn(|k, _| C64::new([1.0, 0.0, 1.0, 0.0, 1.0, 0.0][k], 0.0));
+    let r = model.solve(120.0, &force).unwrap();
+    let worst = steady_deviation(
+        &i,
+        120.0,
+        &[
+            ("limb[{k}].f", r.axial_force),
+            ("joint[{k}].v", r.joint_velocity),
+            ("joint[{k}].F", r.joint_force),
+        ],
+    );
+    assert!(worst < 1e-11, "{worst:e}");
+}
+
 /// Steps `i` 200 times by 0.1 ms from 0 and returns the largest deviation
 /// of the outputs named by each pattern (`{k}` = 1…6) from the steady state
 /// `Re(X e^{j2πf0 t})` of their amplitudes X, relative to each group's
