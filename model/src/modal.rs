@@ -366,21 +366,9 @@ pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<ModalForm, Error> {
         let norm = T.columns(o, w).norm().max(1e-300);
         T.columns_mut(o, w).scale_mut(1.0 / norm);
     }
-    // verify A T = T A_z (T A_z block by block)
+    // verify A T = T A_z
     let mut r = A * &T;
-    for b in &blocks {
-        match *b {
-            Block::Real { offset, sigma } => r.column_mut(offset).axpy(-sigma, &T.column(offset), 1.0),
-            Block::Pair { offset, sigma, omega } => {
-                // [t1 t2] [[σ, ω], [−ω, σ]] = [σ t1 − ω t2, ω t1 + σ t2]
-                let (t1, t2) = (T.column(offset).into_owned(), T.column(offset + 1).into_owned());
-                r.column_mut(offset).axpy(-sigma, &t1, 1.0);
-                r.column_mut(offset).axpy(omega, &t2, 1.0);
-                r.column_mut(offset + 1).axpy(-omega, &t1, 1.0);
-                r.column_mut(offset + 1).axpy(-sigma, &t2, 1.0);
-            }
-        }
-    }
+    subtract_blocks(&mut r, &T, &blocks);
     let resid = r.norm() / (scale * T.norm());
     let Tinv = T.clone().try_inverse();
     // the 1-norm condition number (within a factor n of the 2-norm one)
@@ -408,6 +396,24 @@ pub(crate) fn real_modal_form(A: &DMatrix<f64>) -> Result<ModalForm, Error> {
     }
     let Tinv = Tinv.expect("a finite condition number");
     Ok((blocks, T, Tinv))
+}
+
+/// `R ← R − T A_z`, block by block: a real pole scales its column, a pair
+/// `[t1 t2] [[σ, ω], [−ω, σ]] = [σ t1 − ω t2, ω t1 + σ t2]` mixes its two
+/// (the residual `A T − T A_z` of a modal form from `R = A T`).
+pub(crate) fn subtract_blocks(R: &mut DMatrix<f64>, T: &DMatrix<f64>, blocks: &[Block]) {
+    for b in blocks {
+        match *b {
+            Block::Real { offset, sigma } => R.column_mut(offset).axpy(-sigma, &T.column(offset), 1.0),
+            Block::Pair { offset, sigma, omega } => {
+                let (t1, t2) = (T.column(offset), T.column(offset + 1));
+                R.column_mut(offset).axpy(-sigma, &t1, 1.0);
+                R.column_mut(offset).axpy(omega, &t2, 1.0);
+                R.column_mut(offset + 1).axpy(-omega, &t1, 1.0);
+                R.column_mut(offset + 1).axpy(-sigma, &t2, 1.0);
+            }
+        }
+    }
 }
 
 /// Solves `A_zᵀ P + P A_z = −Q` for block-diagonal A_z, block by block.

@@ -29,7 +29,7 @@
 #![allow(non_snake_case)]
 
 use crate::C64;
-use crate::modal::{Block, CLUSTER_REL, ModalForm, balance, real_modal_form};
+use crate::modal::{Block, CLUSTER_REL, ModalForm, balance, real_modal_form, subtract_blocks};
 use crate::portable;
 use nalgebra::{DMatrix, DVector};
 
@@ -619,12 +619,20 @@ impl Partition {
 }
 
 impl Partition {
-    /// G (p × q) at `z = μ_i + δ` from the core's poles, without pole i's own
-    /// term when `skip` (a start at a core pole itself).
-    fn core_sum(&self, i: usize, delta: C64, skip: bool) -> Vec<C64> {
+    /// G (p × q, from Z) over the core's poles, or H (q × p, from 0) over
+    /// the tail's, at `z = μ_i + δ`, without pole i's own term when `skip`
+    /// (a start at that pole itself). A core pole adds `y xᵀ / (z − λ)`, a
+    /// tail pole `x yᵀ / (z − μ)`, each with its conjugate.
+    fn pole_sum(&self, i: usize, delta: C64, skip: bool, tail: bool) -> Vec<C64> {
         let (p, q) = (self.p, self.q);
-        let mut G: Vec<C64> = (0..p * q).map(|e| C64::new(self.Z[(e / q, e % q)], 0.0)).collect();
-        for (k, pk) in self.poles.iter().enumerate().filter(|(_, pk)| pk.osc.is_none()) {
+        let (rows, cols) = if tail { (q, p) } else { (p, q) };
+        let mut S: Vec<C64> = if tail {
+            vec![C64::new(0.0, 0.0); q * p]
+        } else {
+            (0..p * q).map(|e| C64::new(self.Z[(e / q, e % q)], 0.0)).collect()
+        };
+        for (k, pk) in self.poles.iter().enumerate().filter(|(_, pk)| pk.osc.is_some() == tail) {
+            let (u, v) = if tail { (&pk.x, &pk.y) } else { (&pk.y, &pk.x) };
             let (a, ac) = self.offsets(i, delta, k);
             let terms: &[(C64, bool)] = if pk.real {
                 &[(a, false)]
@@ -635,44 +643,17 @@ impl Partition {
                 if skip && k == i && !conj {
                     continue;
                 }
+                let cj = |z: C64| if conj { z.conj() } else { z };
                 let w = C64::new(1.0, 0.0) / off;
-                for a_ in 0..p {
-                    let t = if conj { pk.y[a_].conj() } else { pk.y[a_] } * w;
-                    for b in 0..q {
-                        G[a_ * q + b] += t * if conj { pk.x[b].conj() } else { pk.x[b] };
+                for r in 0..rows {
+                    let t = cj(u[r]) * w;
+                    for c in 0..cols {
+                        S[r * cols + c] += t * cj(v[c]);
                     }
                 }
             }
         }
-        G
-    }
-
-    /// H (q × p) at `z = μ_i + δ` from the tail's poles, without pole i's own
-    /// term when `skip`.
-    fn tail_sum(&self, i: usize, delta: C64, skip: bool) -> Vec<C64> {
-        let (p, q) = (self.p, self.q);
-        let mut H = vec![C64::new(0.0, 0.0); q * p];
-        for (k, pk) in self.poles.iter().enumerate().filter(|(_, pk)| pk.osc.is_some()) {
-            let (a, ac) = self.offsets(i, delta, k);
-            let terms: &[(C64, bool)] = if pk.real {
-                &[(a, false)]
-            } else {
-                &[(a, false), (ac, true)]
-            };
-            for &(off, conj) in terms {
-                if skip && k == i && !conj {
-                    continue;
-                }
-                let w = C64::new(1.0, 0.0) / off;
-                for b in 0..q {
-                    let t = if conj { pk.x[b].conj() } else { pk.x[b] } * w;
-                    for a_ in 0..p {
-                        H[b * p + a_] += t * if conj { pk.y[a_].conj() } else { pk.y[a_] };
-                    }
-                }
-            }
-        }
-        H
+        S
     }
 
     /// Distance from pole k to the nearest other pole (and conjugate) not in
@@ -722,7 +703,7 @@ impl Partition {
             }
             let osc_of = |j: usize| self.tail_osc[self.poles[j].osc.expect("a tail pole")];
             let gap = self.gap(k, &cluster);
-            let G = self.core_sum(k, zero, false);
+            let G = self.pole_sum(k, zero, false, false);
             let s = |a: usize, b: usize| -> C64 {
                 let (pa, pb) = (&self.poles[a], &self.poles[b]);
                 (0..self.p)
@@ -765,7 +746,7 @@ impl Partition {
             }
         }
         for k in (0..np).filter(|&k| self.poles[k].osc.is_none()) {
-            let H = self.tail_sum(k, zero, true);
+            let H = self.pole_sum(k, zero, true, true);
             let pk = &self.poles[k];
             let mut dk: C64 = (0..self.q)
                 .map(|b| pk.x[b] * (0..self.p).map(|a| H[b * self.p + a] * pk.y[a]).sum::<C64>())
@@ -1029,18 +1010,7 @@ impl Partition {
         for (r, &s) in self.tail.iter().enumerate() {
             BT.row_mut(s).copy_from(&bottom.row(r));
         }
-        for b in &blocks {
-            match *b {
-                Block::Real { offset, sigma } => BT.column_mut(offset).axpy(-sigma, &Tb.column(offset), 1.0),
-                Block::Pair { offset, sigma, omega } => {
-                    let (t1, t2) = (Tb.column(offset).into_owned(), Tb.column(offset + 1).into_owned());
-                    BT.column_mut(offset).axpy(-sigma, &t1, 1.0);
-                    BT.column_mut(offset).axpy(omega, &t2, 1.0);
-                    BT.column_mut(offset + 1).axpy(-omega, &t1, 1.0);
-                    BT.column_mut(offset + 1).axpy(-sigma, &t2, 1.0);
-                }
-            }
-        }
+        subtract_blocks(&mut BT, &Tb, &blocks);
         let resid = BT.norm() / (B.norm() * Tb.norm());
         let exact = resid < 1e-12;
         if !exact {
