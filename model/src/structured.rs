@@ -50,8 +50,9 @@ pub(crate) struct Oscillator {
 /// Below this many oscillators the dense path is as fast.
 const MIN_OSCILLATORS: usize = 24;
 
-/// A tail mode whose first-order shift exceeds this fraction of the distance
-/// to the nearest other pole goes into the core.
+/// A root's start from its pole's first-order shift is kept within this
+/// fraction of the distance to the next pole: a larger shift is no good
+/// start, and Aberth's iteration goes the rest of the way.
 const RHO: f64 = 0.25;
 
 /// At most this many columns in P and Q: beyond, the coupling is not low
@@ -674,10 +675,12 @@ impl Partition {
 
     /// Each root's starting offset from its pole — the tail's modes shifted
     /// to first order by `yᵀ G(μ) x` (a degenerate pair by the eigenvalues of
-    /// that 2 × 2 matrix), the core's poles to second order by `xᵀ H(λ) y` —
-    /// or the tail oscillators that belong in the core: shifted by more than
-    /// [`RHO`] of their distance to the next pole, not coupled, or a pair
-    /// the coupling does not split.
+    /// that 2 × 2 matrix), the core's poles to second order by `xᵀ H(λ) y`,
+    /// each kept within [`RHO`] of the distance to the next pole — or the
+    /// tail oscillators that belong in the core: not coupled at all (their
+    /// pole is a root the secular equation does not see), three or more of
+    /// one frequency, or a pair the coupling does not split (a repeated
+    /// root, the dense path's clustering).
     fn starts(&self) -> Result<Vec<C64>, Vec<usize>> {
         let np = self.poles.len();
         let zero = C64::new(0.0, 0.0);
@@ -1154,7 +1157,8 @@ fn structured(
         let st = part.starts();
         match st {
             Ok(mut deltas) => {
-                if let Some(w) = &omegas {
+                // (no coupling at all: every root is its pole, exactly)
+                if let Some(w) = omegas.as_ref().filter(|_| part.p * part.q > 0) {
                     part.undamped_starts(w, &mut deltas);
                 }
                 part.iterate(&mut deltas)?;
@@ -1319,6 +1323,45 @@ mod tests {
         let r = realisation(&cfg);
         let form = modal_form(&r.A, &r.oscillators, r.undamped()).expect("a modal form");
         assert_exact(&r, &form, "symmetric hexapod");
+    }
+
+    #[test]
+    fn uncoupled_oscillators_are_their_own_modes() {
+        // A block diagonal (no core, P and Q empty): every root is its pole
+        // and every eigenvector the oscillator's own, exactly
+        let m = 30;
+        let mut A = DMatrix::<f64>::zeros(2 * m, 2 * m);
+        let osc: Vec<Oscillator> = (0..m)
+            .map(|j| {
+                let (k, c) = ((1.0 + j as f64).powi(2) * 1e4, 0.02 * (1.0 + j as f64) * 1e2);
+                A[(j, m + j)] = 1.0;
+                A[(m + j, j)] = -k;
+                A[(m + j, m + j)] = -c;
+                Oscillator {
+                    pos: j,
+                    vel: m + j,
+                    k,
+                    c,
+                }
+            })
+            .collect();
+        let M = DMatrix::<f64>::identity(m, m);
+        let K = DMatrix::from_fn(m, m, |i, j| if i == j { osc[i].k } else { 0.0 });
+        let (blocks, T, Tinv) = structured(&A, &osc, Some((&M, &K))).expect("structured path");
+        let mut R = &A * &T;
+        subtract_blocks(&mut R, &T, &blocks);
+        assert!(R.amax() < 1e-12 * A.amax(), "residual {:e}", R.amax());
+        assert!((&Tinv * &T - DMatrix::<f64>::identity(2 * m, 2 * m)).amax() < 1e-12);
+        for b in &blocks {
+            let Block::Pair { sigma, omega, .. } = *b else {
+                panic!("a real pole")
+            };
+            let (k, c) = (sigma * sigma + omega * omega, -2.0 * sigma);
+            assert!(
+                osc.iter()
+                    .any(|o| (o.k - k).abs() < 1e-12 * k && (o.c - c).abs() < 1e-12 * o.c)
+            );
+        }
     }
 
     #[test]
