@@ -483,23 +483,19 @@ impl PlateFoundation {
         }
         let PlateMatrices { M, K, C, Bq, Wq } = plate_matrices(p, &jm)?;
         let nq = M.nrows();
-        let minv = M
-            .clone()
-            .cholesky()
-            .ok_or_else(|| {
-                Error::field(
-                    "foundation.joint_masses",
-                    "the plate's mass matrix is not positive definite",
-                )
-            })?
-            .inverse();
+        let minv = crate::statespace::mass_solver(&M).ok_or_else(|| {
+            Error::field(
+                "foundation.joint_masses",
+                "the plate's mass matrix is not positive definite",
+            )
+        })?;
         let n = 2 * nq;
         let mut A = DMatrix::<f64>::zeros(n, n);
         A.view_mut((0, nq), (nq, nq)).copy_from(&DMatrix::identity(nq, nq));
-        A.view_mut((nq, 0), (nq, nq)).copy_from(&(-&minv * &K));
-        A.view_mut((nq, nq), (nq, nq)).copy_from(&(-&minv * &C));
+        A.view_mut((nq, 0), (nq, nq)).copy_from(&(-minv(K.clone())));
+        A.view_mut((nq, nq), (nq, nq)).copy_from(&(-minv(C)));
         let mut B = DMatrix::<f64>::zeros(n, 6);
-        B.view_mut((nq, 0), (nq, 6)).copy_from(&(&minv * &Bq));
+        B.view_mut((nq, 0), (nq, 6)).copy_from(&minv(Bq));
         let mut Cy = DMatrix::<f64>::zeros(6, n);
         Cy.view_mut((0, nq), (6, nq)).copy_from(&Wq);
         // the modes are uncoupled oscillators but for the joints (docs/model.md §5)

@@ -148,7 +148,7 @@ pub(crate) fn balance(A: &DMatrix<f64>) -> Vec<f64> {
 /// of the modal form: the repeated poles of a symmetric mount, split only by
 /// rounding (amplified by the state matrix's non-normality: 1e-10 for
 /// mirror-symmetric hexapods on the paper's plate).
-pub(crate) const CLUSTER_REL: f64 = 1e-8;
+const CLUSTER_REL: f64 = 1e-8;
 
 /// The real modal form `A = T A_z T⁻¹`: the blocks of A_z, T and T⁻¹.
 pub(crate) type ModalForm = (Vec<Block>, DMatrix<f64>, DMatrix<f64>);

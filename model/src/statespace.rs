@@ -208,30 +208,8 @@ impl Realisation {
         let qb_va = -(&Cbb_inv * &Cba);
         let qb_qb = -(&Cbb_inv * &Kbb);
         let qb_u = &Cbb_inv * &Bb;
-        // M⁻¹ X: a diagonal M (no joint masses on the plate's modes) scales
-        // the rows, else its Cholesky factor solves
-        let diagonal = (0..na).all(|i| (0..na).all(|j| i == j || Maa[(i, j)] == 0.0));
-        let not_definite = || Error::field("foundation.joint_masses", "the mass matrix is not positive definite");
-        let chol = if diagonal {
-            if !(0..na).all(|i| Maa[(i, i)] > 0.0) {
-                return Err(not_definite());
-            }
-            None
-        } else {
-            Some(Maa.clone().cholesky().ok_or_else(not_definite)?)
-        };
-        let minv = |X: DMatrix<f64>| -> DMatrix<f64> {
-            match &chol {
-                None => {
-                    let mut X = X;
-                    for i in 0..na {
-                        X.row_mut(i).scale_mut(1.0 / Maa[(i, i)]);
-                    }
-                    X
-                }
-                Some(c) => c.solve(&X),
-            }
-        };
+        let minv = mass_solver(&Maa)
+            .ok_or_else(|| Error::field("foundation.joint_masses", "the mass matrix is not positive definite"))?;
         // state x = [q_a; v_a; q_b]
         let nx = 2 * na + nb;
         let mut A = DMatrix::zeros(nx, nx);
@@ -541,6 +519,30 @@ pub(crate) fn plate_matrices(p: &crate::plate::ClampedPlate, jm: &[f64; 6]) -> R
         M += Wq.transpose() * DMatrix::from_diagonal(&DVector::from_row_slice(jm)) * &Wq;
     }
     Ok(PlateMatrices { M, K, C, Bq, Wq })
+}
+
+/// `X ↦ M⁻¹ X` for a symmetric positive definite M: a diagonal M (no joint
+/// masses on the plate's modes) scales the rows, any other is solved by its
+/// Cholesky factor — never an explicit inverse. None if M is not positive
+/// definite.
+pub(crate) fn mass_solver(M: &DMatrix<f64>) -> Option<impl Fn(DMatrix<f64>) -> DMatrix<f64> + '_> {
+    let n = M.nrows();
+    let diagonal = (0..n).all(|i| (0..n).all(|j| i == j || M[(i, j)] == 0.0));
+    let chol = if diagonal {
+        (0..n).all(|i| M[(i, i)] > 0.0).then_some(None)?
+    } else {
+        Some(M.clone().cholesky()?)
+    };
+    Some(move |X: DMatrix<f64>| match &chol {
+        None => {
+            let mut X = X;
+            for i in 0..n {
+                X.row_mut(i).scale_mut(1.0 / M[(i, i)]);
+            }
+            X
+        }
+        Some(c) => c.solve(&X),
+    })
 }
 
 /// Undamped natural frequencies (Hz) of the plate with its joint masses and

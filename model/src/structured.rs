@@ -29,7 +29,7 @@
 #![allow(non_snake_case)]
 
 use crate::C64;
-use crate::modal::{Block, CLUSTER_REL, ModalForm, balance, real_modal_form, subtract_blocks};
+use crate::modal::{Block, ModalForm, balance, real_modal_form, subtract_blocks};
 use crate::portable;
 use nalgebra::{DMatrix, DVector};
 
@@ -784,18 +784,27 @@ impl Partition {
     }
 
     /// Aberth's iteration (Gauss–Seidel order) on every root with a nonzero
-    /// offset, to round-off of the offset.
+    /// offset, to round-off of the offset, then one sweep more.
     fn iterate(&self, deltas: &mut [C64]) -> Option<()> {
         let zero = C64::new(0.0, 0.0);
         let active: Vec<usize> = (0..deltas.len()).filter(|&k| deltas[k] != zero).collect();
         let mut done = vec![false; deltas.len()];
+        let mut last = vec![f64::INFINITY; deltas.len()];
         let mut polish = false;
-        for _ in 0..60 {
+        // a budget of evaluations, not of sweeps: a few close roots may
+        // converge only linearly after all others are done, and each later
+        // sweep costs only them; past it, the dense path is cheaper
+        let mut budget = 40 * active.len() + 100;
+        loop {
             let mut all = true;
             for &i in &active {
                 if done[i] && !polish {
                     continue;
                 }
+                if budget == 0 {
+                    return None;
+                }
+                budget -= 1;
                 // at a root hit to the last bit the value may overflow: a
                 // converged root stays where it is
                 let Some(v) = self.aberth_value(i, deltas[i], deltas) else {
@@ -814,9 +823,15 @@ impl Partition {
                 }
                 deltas[i] = new;
                 let z = self.poles[i].mu + new;
-                // converged: the offset to its own last digits, or the root to
-                // eight units in the last place (the evaluation's noise there)
-                if cabs(step) <= 1e-14 * cabs(new) || cabs(step) <= 8.0 * f64::EPSILON * cabs(z) {
+                // converged: the offset to its own last digits, the root to
+                // eight units in the last place, or steps that stopped
+                // shrinking near there (the evaluation's noise at that root)
+                let (size, previous) = (cabs(step), last[i]);
+                last[i] = size;
+                if size <= 1e-14 * cabs(new)
+                    || size <= 8.0 * f64::EPSILON * cabs(z)
+                    || (size <= 1e-11 * cabs(z) && size >= 0.5 * previous)
+                {
                     done[i] = true;
                 } else {
                     all = false;
@@ -829,7 +844,6 @@ impl Partition {
                 polish = true;
             }
         }
-        None
     }
 
     /// The right and left eigenvectors (over all n states, `lᵀ x = 1`) of
@@ -1014,8 +1028,10 @@ impl Partition {
             BT.row_mut(s).copy_from(&bottom.row(r));
         }
         subtract_blocks(&mut BT, &Tb, &blocks);
-        let resid = BT.norm() / (B.norm() * Tb.norm());
-        let exact = resid < 1e-12;
+        // every column an eigenvector to 1e-12 of ‖B‖ (repeated poles are
+        // welcome where their vectors are: the oscillators' own, exactly)
+        let bn = B.norm();
+        let exact = (0..n).all(|c| BT.column(c).norm() <= 1e-12 * bn * Tb.column(c).norm());
         if !exact {
             return None;
         }
@@ -1053,15 +1069,6 @@ impl Partition {
         let conditioned = cond < 1e10;
         if !conditioned {
             return None;
-        }
-        // no two eigenvalues of one cluster (repeated poles are the dense path's)
-        let eig: Vec<C64> = (0..self.poles.len()).map(|i| self.poles[i].mu + deltas[i]).collect();
-        for i in 0..eig.len() {
-            for j in 0..i {
-                if cabs(eig[i] - eig[j]) <= CLUSTER_REL * cabs(eig[i]).max(1e-300) {
-                    return None;
-                }
-            }
         }
         Some((blocks, T, Tinv))
     }
