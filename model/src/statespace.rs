@@ -59,8 +59,8 @@ pub struct Realisation {
     /// With the preload stiffness: the transverse forces it adds on the
     /// plate at the joints, `F_C,g = −K_g[w, ·] [q_S; w]` over q (6 × n).
     pub preload_force: Option<DMatrix<f64>>,
-    /// The plate's modes as uncoupled oscillators in A (the structured
-    /// modal form's tail, docs/model.md §5, the structured modal form).
+    /// The plate's modes as oscillators in A (the tail of the structured
+    /// modal form, docs/model.md §5).
     pub(crate) oscillators: Vec<crate::structured::Oscillator>,
 }
 

@@ -1074,8 +1074,10 @@ impl Partition {
     }
 }
 
-/// The undamped natural frequencies `ω` (K φ = ω² M φ), ascending, or None
-/// if M is not positive definite or an ω² is not positive.
+/// The undamped natural frequencies `ω` (K φ = ω² M φ), ascending, from the
+/// symmetric part of K (the preload's geometric stiffness is not symmetric)
+/// and as `√|ω²|` (a mount the preload makes unstable has negative ones):
+/// starts, not results. None if M is not positive definite.
 fn undamped_frequencies(M: &DMatrix<f64>, K: &DMatrix<f64>) -> Option<Vec<f64>> {
     let n = M.nrows();
     if K.shape() != (n, n) || n == 0 {
@@ -1093,19 +1095,18 @@ fn undamped_frequencies(M: &DMatrix<f64>, K: &DMatrix<f64>) -> Option<Vec<f64>> 
         L.solve_lower_triangular(&X.transpose())?
     };
     let S = (&S + S.transpose()) * 0.5;
-    let mut w2: Vec<f64> = S.symmetric_eigenvalues().iter().copied().collect();
-    w2.sort_by(f64::total_cmp);
+    let w2 = S.symmetric_eigenvalues();
     if !w2.iter().all(|x| x.is_finite()) {
         return None;
     }
-    let mut w: Vec<f64> = w2.into_iter().map(|x| x.abs().sqrt()).collect();
+    let mut w: Vec<f64> = w2.iter().map(|x| x.abs().sqrt()).collect();
     w.sort_by(f64::total_cmp);
     Some(w)
 }
 
 impl Partition {
-    /// Starts from the undamped natural frequencies where every root is a
-    /// pair: the k-th frequency for the k-th pole by size, with that pole's
+    /// Starts from the undamped natural frequencies where every pole is a
+    /// complex pair: the k-th frequency for the k-th pole by size, with that pole's
     /// damping ratio. Strong coupling (heavy joint masses on a stiff
     /// residual spring) moves the plate's poles by more than their spacing;
     /// from its own pole, a root would crawl there over many sweeps, from
@@ -1161,16 +1162,14 @@ fn structured(
     let omegas = undamped.and_then(|(M, K)| undamped_frequencies(M, K));
     for _ in 0..8 {
         let part = Partition::new(&B, osc, &lam, &in_tail)?;
-        let st = part.starts();
-        match st {
+        match part.starts() {
             Ok(mut deltas) => {
                 // (no coupling at all: every root is its pole, exactly)
                 if let Some(w) = omegas.as_ref().filter(|_| part.p * part.q > 0) {
                     part.undamped_starts(w, &mut deltas);
                 }
                 part.iterate(&mut deltas)?;
-                let r = part.finish(&B, &d, &deltas);
-                return r;
+                return part.finish(&B, &d, &deltas);
             }
             Err(bad) => {
                 for m in bad {
