@@ -1054,13 +1054,20 @@ impl Partition {
             T.columns_mut(o, w).scale_mut(1.0 / norm);
             Tinv.rows_mut(o, w).scale_mut(norm);
         }
-        // T⁻¹ is the inverse: T⁻¹ (T v) = v for two fixed vectors
-        for seed in [1usize, 2] {
-            let v = DVector::from_fn(n, |r, _| 1.0 + (((r * 7919 + seed * 104_729) % 2003) as f64) / 2003.0);
-            let back = &Tinv * (&T * &v);
-            let err = (&back - &v).amax() / v.amax();
-            let inverse = err < 1e-10;
-            if !inverse {
+        // T⁻¹ is the inverse: T⁻¹ (T v) = v for two fixed vectors. Nearly
+        // repeated roots (a nearly symmetric mount) can leave a left vector
+        // inexact where the right ones verify: then T is inverted outright,
+        // O(n³) but far cheaper than the dense Schur form
+        let inverts = |Tinv: &DMatrix<f64>| {
+            [1usize, 2].iter().all(|seed| {
+                let v = DVector::from_fn(n, |r, _| 1.0 + (((r * 7919 + seed * 104_729) % 2003) as f64) / 2003.0);
+                let back = Tinv * (&T * &v);
+                (&back - &v).amax() / v.amax() < 1e-10
+            })
+        };
+        if !inverts(&Tinv) {
+            Tinv = T.clone().try_inverse()?;
+            if !inverts(&Tinv) {
                 return None;
             }
         }
@@ -1309,11 +1316,11 @@ mod tests {
         assert_exact(&r, &form, "paper without the undamped starts");
     }
 
-    #[test]
-    fn whatever_path_is_taken_the_form_is_exact() {
-        // a mirror-symmetric hexapod's repeated poles are the dense path's
-        // (the structured one declines them); the form is exact either way
-        let mut cfg = with_modes(IsolatorConfig::paper(), 60);
+    /// A mirror-symmetric 6-3 hexapod on the paper's plate (tops on
+    /// r = 0.13 m, bottom pairs on r = 0.22 m at ±0.45 rad, 3e6 N/m and
+    /// 300 N·s/m), its symmetry broken by moving B1 by `delta` in x.
+    fn hexapod(modes: usize, delta: f64) -> IsolatorConfig {
+        let mut cfg = with_modes(IsolatorConfig::paper(), modes);
         for (j, phi) in [90.0f64, 210.0, 330.0].iter().enumerate() {
             let p = phi.to_radians();
             cfg.top[j] = nalgebra::Vector3::new(0.13 * p.cos(), 0.13 * p.sin(), -0.37);
@@ -1325,8 +1332,25 @@ mod tests {
                 cfg.limbs[2 * j + s].damping = 300.0;
             }
         }
+        cfg.bottom[0].x += delta;
         cfg.source.centre = None;
-        let r = realisation(&cfg);
+        cfg
+    }
+
+    #[test]
+    fn a_nearly_symmetric_mount_takes_the_structured_path_too() {
+        // nearly repeated roots leave some left vectors inexact at 400
+        // modes: T is then inverted outright, and the form stays exact
+        let r = realisation(&hexapod(400, 1e-3));
+        let form = structured(&r.A, &r.oscillators, r.undamped()).expect("the structured path");
+        assert_exact(&r, &form, "hexapod broken by 1e-3, 400 modes");
+    }
+
+    #[test]
+    fn whatever_path_is_taken_the_form_is_exact() {
+        // a mirror-symmetric hexapod's repeated poles are the dense path's
+        // (the structured one declines them); the form is exact either way
+        let r = realisation(&hexapod(60, 0.0));
         let form = modal_form(&r.A, &r.oscillators, r.undamped()).expect("a modal form");
         assert_exact(&r, &form, "symmetric hexapod");
     }
