@@ -306,6 +306,12 @@ pub struct Instance {
     /// Each value reference's slot if it is a Real (a compact copy of the
     /// table's, for fmi2GetReal's loop).
     real_slots: Vec<Option<Slot>>,
+    /// The lists of outputs only read so far (at most [`READ_PLANS`]):
+    /// their value references, the outputs they read and whether a costly
+    /// one is among them. An importer reads the same lists every step (an
+    /// FMI 3.0 one, one per array); each is then one comparison and one
+    /// copy or gathering pass (per instance, like everything here).
+    read_plans: Vec<ReadPlan>,
     defaults: Params,
     params: Params,
     inputs: Vec<f64>,
@@ -443,6 +449,7 @@ impl Instance {
             n_states,
             table,
             real_slots,
+            read_plans: Vec::with_capacity(READ_PLANS),
             params: defaults.clone(),
             defaults,
             inputs: vec![0.0; kind.n_inputs()],
@@ -706,6 +713,23 @@ impl Instance {
     /// fmi2GetReal.
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmiError> {
         const F: &str = "fmi2GetReal";
+        if let Some(k) = self.read_plans.iter().position(|p| p.vrs == vrs) {
+            let plans = std::mem::take(&mut self.read_plans);
+            let plan = &plans[k];
+            let len = plan.outputs.len();
+            let read = self.outputs(F, plan.all).map(|y| match plan.run {
+                // all of them in order, or a run of them: one copy
+                Some(k0) if values.len() >= len => values[..len].copy_from_slice(&y[k0..k0 + len]),
+                _ => {
+                    for (out, &k) in values.iter_mut().zip(&plan.outputs) {
+                        *out = y[k as usize];
+                    }
+                }
+            });
+            self.read_plans = plans;
+            read?;
+            return self.finite(F, vrs, values);
+        }
         let cheap = self.kind_cheap_outputs();
         // outputs only (what a master reads every step): one pass to see
         // which, the outputs computed once, one pass to copy them
@@ -721,10 +745,28 @@ impl Instance {
         }
         if outputs_only && !vrs.is_empty() {
             self.outputs(F, all)?;
+            // remembered while there is room (no allocation once full)
+            let remember = self.read_plans.len() < READ_PLANS;
+            let mut outputs = Vec::with_capacity(if remember { vrs.len() } else { 0 });
             for (vr, out) in vrs.iter().zip(values.iter_mut()) {
                 if let Some(Slot::Output(k)) = self.real_slots[*vr as usize] {
                     *out = self.y[k];
+                    if remember {
+                        outputs.push(k as u32);
+                    }
                 }
+            }
+            let run = match outputs.windows(2).all(|p| p[1] == p[0] + 1) {
+                true => outputs.first().map(|&k| k as usize),
+                false => None,
+            };
+            if remember && outputs.len() == vrs.len() {
+                self.read_plans.push(ReadPlan {
+                    vrs: vrs.to_vec(),
+                    outputs,
+                    run,
+                    all,
+                });
             }
             return self.finite(F, vrs, values);
         }
@@ -1452,6 +1494,19 @@ impl Instance {
         self.cache = None;
         Ok(())
     }
+}
+
+/// How many lists of outputs an instance remembers ([`Instance::read_plans`]).
+const READ_PLANS: usize = 32;
+
+/// See [`Instance::read_plans`].
+#[derive(Debug, Clone)]
+struct ReadPlan {
+    vrs: Vec<u32>,
+    outputs: Vec<u32>,
+    /// The first output, if they are consecutive outputs.
+    run: Option<usize>,
+    all: bool,
 }
 
 /// The index of the first NaN or infinity in `x`. The common case, all

@@ -220,6 +220,8 @@ pub struct IsolatorDynamics {
     /// in-plane parts and the resultant on the foundation).
     s: [Vector3<f64>; 6],
     a: [Vector3<f64>; 6],
+    /// `A_i × S_i`: the moment about the plate centre per unit axial force.
+    a_x_s: [Vector3<f64>; 6],
     /// With the preload stiffness, per limb: the arm `B_j − c`, `f⁰_i` and
     /// `L_i` (the static force turns with the limb, docs/model.md §3.1).
     preload: Option<[(Vector3<f64>, f64, f64); 6]>,
@@ -239,6 +241,7 @@ impl IsolatorDynamics {
             stepper: Stepper::new(td, t0, [0.0; 6], false),
             s: model.geometry.S,
             a: model.config.bottom,
+            a_x_s: std::array::from_fn(|i| model.config.bottom[i].cross(&model.geometry.S[i])),
             preload: model.preload.as_ref().map(|_| {
                 let g = &model.geometry;
                 std::array::from_fn(|i| {
@@ -293,6 +296,18 @@ impl IsolatorDynamics {
     /// turns with the limb: `+ (f⁰_i/L_i)(I − S_i S_iᵀ) δd_i` at A_i, and
     /// the moment `+ δA_i × f⁰_i S_i` as A_i moves.
     fn fill_linear(&self, r: &[f64; N_ROWS], y: &mut [f64]) {
+        let fc = self.joint_forces(r);
+        self.fill_linear_with(r, &fc, y);
+    }
+
+    /// The joint forces `F_C` at rows `r`.
+    fn joint_forces(&self, r: &[f64; N_ROWS]) -> [f64; 6] {
+        let m = self.model();
+        std::array::from_fn(|i| m.joint_force_at(i, r))
+    }
+
+    /// [`Self::fill_linear`] with the joint forces `fc` at `r` given.
+    fn fill_linear_with(&self, r: &[f64; N_ROWS], fc: &[f64; 6], y: &mut [f64]) {
         use layout::*;
         let [vs, vc, e, ed, qs, qc] = ROW_OFFSETS;
         let (k, c, _) = self.model().limb_constants();
@@ -302,27 +317,34 @@ impl IsolatorDynamics {
             Vector3::new(r[qs], r[qs + 1], r[qs + 2]),
             Vector3::new(r[qs + 3], r[qs + 4], r[qs + 5]),
         );
+        let y = &mut y[..SYS_RESULTANT + 6];
+        let mut axial = [0.0; 6];
         for i in 0..6 {
-            y[SYS_TWIST + i] = r[vs + i];
-            y[SYS_JOINT_V + i] = r[vc + i];
-            let fi = k[i] * r[e + i] + c[i] * r[ed + i];
-            y[SYS_AXIAL + i] = fi;
-            y[SYS_JOINT_F + i] = self.model().joint_force_at(i, r);
-            y[SYS_DISPLACEMENT + i] = r[qs + i];
-            y[SYS_ELONGATION + i] = r[e + i];
-            y[SYS_ELONGATION_RATE + i] = r[ed + i];
-            y[SYS_JOINT_W + i] = r[qc + i];
+            axial[i] = k[i] * r[e + i] + c[i] * r[ed + i];
+        }
+        y[SYS_TWIST..SYS_TWIST + 6].copy_from_slice(&r[vs..vs + 6]);
+        y[SYS_JOINT_V..SYS_JOINT_V + 6].copy_from_slice(&r[vc..vc + 6]);
+        y[SYS_AXIAL..SYS_AXIAL + 6].copy_from_slice(&axial);
+        y[SYS_JOINT_F..SYS_JOINT_F + 6].copy_from_slice(fc);
+        y[SYS_DISPLACEMENT..SYS_DISPLACEMENT + 6].copy_from_slice(&r[qs..qs + 6]);
+        y[SYS_ELONGATION..SYS_ELONGATION + 6].copy_from_slice(&r[e..e + 6]);
+        y[SYS_ELONGATION_RATE..SYS_ELONGATION_RATE + 6].copy_from_slice(&r[ed..ed + 6]);
+        y[SYS_JOINT_W..SYS_JOINT_W + 6].copy_from_slice(&r[qc..qc + 6]);
+        for (i, &fi) in axial.iter().enumerate() {
             let mut fv = self.s[i] * fi;
-            if let Some(p) = &self.preload {
-                let (arm, f0, length) = p[i];
-                let (df, shift) = crate::preload::turned_force(&self.s[i], &arm, f0, length, &du, &dth, r[qc + i]);
-                fv += df;
-                moment += shift;
+            match &self.preload {
+                Some(p) => {
+                    let (arm, f0, length) = p[i];
+                    let (df, shift) = crate::preload::turned_force(&self.s[i], &arm, f0, length, &du, &dth, r[qc + i]);
+                    fv += df;
+                    moment += shift + self.a[i].cross(&fv);
+                }
+                // the force along the limb: A_i × S_i f_i
+                None => moment += self.a_x_s[i] * fi,
             }
             y[SYS_JOINT_F_INPLANE + 2 * i] = fv.x;
             y[SYS_JOINT_F_INPLANE + 2 * i + 1] = fv.y;
             force += fv;
-            moment += self.a[i].cross(&fv);
         }
         y[SYS_RESULTANT..SYS_RESULTANT + 3].copy_from_slice(force.as_slice());
         y[SYS_RESULTANT + 3..SYS_RESULTANT + 6].copy_from_slice(moment.as_slice());
@@ -331,15 +353,14 @@ impl IsolatorDynamics {
     /// The quadratic outputs at rows `r` and total wrench `f`: the powers
     /// `F_S·v_S`, `F_C·v_C`, `Σ c ė²` and the stored energy
     /// `½ v_Sᵀ M_S v_S + ½ Σ k e²`.
-    fn quadratic(&self, r: &[f64; N_ROWS], f: &[f64; 6]) -> ([f64; 3], f64) {
+    fn quadratic(&self, r: &[f64; N_ROWS], fc: &[f64; 6], f: &[f64; 6]) -> ([f64; 3], f64) {
         let [vs, vc, e, ed, _, _] = ROW_OFFSETS;
         let (k, c, _) = self.model().limb_constants();
         let ms = self.model().source_mass();
         let (mut p, mut stored) = ([0.0; 3], 0.0);
         for i in 0..6 {
-            let fc = self.model().joint_force_at(i, r);
             p[0] += f[i] * r[vs + i];
-            p[1] += fc * r[vc + i];
+            p[1] += fc[i] * r[vc + i];
             p[2] += c[i] * r[ed + i] * r[ed + i];
             stored += 0.5 * ms[i] * r[vs + i] * r[vs + i] + 0.5 * k[i] * r[e + i] * r[e + i];
         }
@@ -403,23 +424,31 @@ impl Dynamics for IsolatorDynamics {
         let u = six(u);
         let n = self.m();
         let t = self.time();
-        let m = self.model().clone();
-        let f = m.total_wrench(&u, t);
-        let r = match &self.cont {
+        let (f, rate) = match &self.cont {
+            Some(_) => (self.model().total_wrench(&u, t), self.model().excitation_rate(t)),
+            None => self.stepper.excitation_now(&u),
+        };
+        let mut r = [0.0; N_ROWS];
+        let acc = match &self.cont {
             Some((z, _)) => {
-                let mut r = [0.0; N_ROWS];
-                m.total_rows(z, &f, &mut r);
-                r
+                self.stepper.model().total_rows(z, &f, &mut r);
+                None
             }
             None => {
                 // the inputs now; their rate stays what the last step used
-                let r = self.stepper.rate();
-                self.stepper.set_input_rate(u, r);
-                self.stepper.rows()
+                let rate_now = self.stepper.rate();
+                self.stepper.set_input_rate(u, rate_now);
+                if all {
+                    Some(self.stepper.rows_and_accelerations(&f, &rate, &mut r))
+                } else {
+                    self.stepper.rows_into(&mut r);
+                    None
+                }
             }
         };
-        self.fill_linear(&r, y);
-        let (p, stored) = self.quadratic(&r, &f);
+        let fc = self.joint_forces(&r);
+        self.fill_linear_with(&r, &fc, y);
+        let (p, stored) = self.quadratic(&r, &fc, &f);
         y[SYS_POWER..SYS_POWER + 3].copy_from_slice(&p);
         y[SYS_STORED] = stored;
         if !all {
@@ -431,15 +460,15 @@ impl Dynamics for IsolatorDynamics {
             None => self.stepper.energies_at(&r),
         };
         y[SYS_ENERGY..SYS_ENERGY + 3].copy_from_slice(&e);
-        // accelerations under the inputs held now
-        let rate = m.excitation_rate(t);
-        if self.cont.is_some() {
-            self.load_z();
-            self.accelerations(&self.scratch[..n], &f, &rate, y);
-        } else {
-            let (a_s, a_c) = self.stepper.accelerations_now(&f, &rate);
-            y[SYS_ACCEL..SYS_ACCEL + 6].copy_from_slice(&a_s);
-            y[SYS_JOINT_A..SYS_JOINT_A + 6].copy_from_slice(&a_c);
+        match acc {
+            Some((a_s, a_c)) => {
+                y[SYS_ACCEL..SYS_ACCEL + 6].copy_from_slice(&a_s);
+                y[SYS_JOINT_A..SYS_JOINT_A + 6].copy_from_slice(&a_c);
+            }
+            None => {
+                self.load_z();
+                self.accelerations(&self.scratch[..n], &f, &rate, y);
+            }
         }
     }
 
@@ -463,7 +492,7 @@ impl Dynamics for IsolatorDynamics {
         m.total_rows(z, &f, &mut r);
         m.total_rows(zd, &fd, &mut rd);
         self.fill_linear(&rd, dy);
-        let (p, _) = self.quadratic(&r, &f);
+        let (p, _) = self.quadratic(&r, &self.joint_forces(&r), &f);
         let (dp, dstored) = self.quadratic_change(&r, &f, &rd, &fd);
         dy[SYS_POWER..SYS_POWER + 3].copy_from_slice(&dp);
         dy[SYS_STORED] = dstored;

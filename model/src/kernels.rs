@@ -76,17 +76,169 @@ impl Kernels {
         modal_rate_body(az, bz, z, f, out)
     }
 
-    /// `wᵀ P w` for the symmetric column-major `n × n` matrix `p`
-    /// (`n = w.len()`), read over its upper triangle only:
-    /// `Σ_j w_j (P_jj w_j + 2 Σ_{i<j} P_ij w_i)`.
+    /// `out += R w` and `rates += R_v (T w)` in one pass over the
+    /// column-major `24 × w.len()` matrix `r`, `R_v` its first twelve rows
+    /// and `T` tridiagonal ([`tridiagonal_body`]; `(T w)_j` formed column by
+    /// column): the output rows and the velocity rows' rates (`T = A_z`:
+    /// the accelerations) for one read of the rows.
     #[inline]
-    pub(crate) fn quad(self, p: &[f64], w: &[f64]) -> f64 {
+    pub(crate) fn rows_and_rates(
+        self,
+        r: &[f64],
+        t: &[Vec<f64>; 3],
+        w: &[f64],
+        out: &mut [f64; 24],
+        rates: &mut [f64; 12],
+    ) {
+        assert!(r.len() >= 24 * w.len() && t.iter().all(|d| d.len() >= w.len()));
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is set only where the processor has AVX2 and FMA.
+            return unsafe { rows_and_rates_avx2(r, t, w, out, rates) };
+        }
+        rows_and_rates_body(r, t, w, out, rates)
+    }
+
+    /// `out = T z` for a tridiagonal T ([`tridiagonal_body`]); both
+    /// compilations give the same bits.
+    #[inline]
+    pub(crate) fn tridiagonal(self, t: &[Vec<f64>; 3], z: &[f64], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is set only where the processor has AVX2 and FMA.
+            return unsafe { tridiagonal_avx2(t, z, out) };
+        }
+        tridiagonal_body(t, z, out)
+    }
+
+    /// `A w` for the column-major `4 × w.len()` matrix `a` ([`dot4_body`]);
+    /// both compilations give the same bits.
+    #[inline]
+    pub(crate) fn dot4(self, a: &[f64], w: &[f64]) -> [f64; 4] {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is set only where the processor has AVX2 and FMA.
+            return unsafe { dot4_avx2(a, w) };
+        }
+        dot4_body(a, w)
+    }
+
+    /// `wᵀ P w` for the symmetric matrix packed in `p` ([`PackedSym`],
+    /// `w.len()` its order): `Σ_j w_j Σ_{i ≤ j} P'_ij w_i` with the packed
+    /// weights `P'_ij = 2 P_ij` (i < j), `P_jj` (i = j).
+    #[inline]
+    pub(crate) fn quad(self, p: &PackedSym, w: &[f64]) -> f64 {
+        assert_eq!(w.len(), p.n, "the packed form's order");
         #[cfg(target_arch = "x86_64")]
         if self.wide {
             // SAFETY: `wide` is set only where the processor has AVX2 and FMA.
             return unsafe { quad_avx2(p, w) };
         }
         quad_body(p, w)
+    }
+}
+
+/// `f64` values starting on a 64-byte boundary (a cache line), so that the
+/// kernels' 32-byte loads of a column never straddle two lines (a quarter
+/// slower where they do, for the 84-state paper preset).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Aligned {
+    lines: Vec<Line>,
+    len: usize,
+}
+
+#[repr(C, align(64))]
+#[derive(Debug, Clone, Copy, Default)]
+struct Line([f64; 8]);
+
+impl Aligned {
+    /// A copy of `v`.
+    pub(crate) fn from_slice(v: &[f64]) -> Aligned {
+        let mut lines = vec![Line::default(); v.len().div_ceil(8)];
+        for (line, chunk) in lines.iter_mut().zip(v.chunks(8)) {
+            line.0[..chunk.len()].copy_from_slice(chunk);
+        }
+        Aligned { lines, len: v.len() }
+    }
+
+    pub(crate) fn as_mut_slice(&mut self) -> &mut [f64] {
+        // SAFETY: as in `as_slice`, and `&mut self` is the only reference.
+        unsafe { std::slice::from_raw_parts_mut(self.lines.as_mut_ptr() as *mut f64, self.len) }
+    }
+
+    pub(crate) fn as_slice(&self) -> &[f64] {
+        // SAFETY: `lines` holds `8 lines.len() >= len` contiguous f64
+        // (`Line` is `repr(C)` of `[f64; 8]`, its size a multiple of its
+        // alignment), initialised; an empty Vec's pointer is aligned and
+        // non-null, valid for a slice of length 0.
+        unsafe { std::slice::from_raw_parts(self.lines.as_ptr() as *const f64, self.len) }
+    }
+}
+
+/// Columns per group of the packed symmetric form: eight, then (if four
+/// remain) one group of four, then the last `n mod 4` columns one by one.
+const GROUP: usize = 8;
+
+/// The upper triangle of a symmetric `n × n` matrix laid out for
+/// [`Kernels::quad`]: columns in groups (eight, one of four, then single
+/// columns: [`GROUP`]), each group's rows `0..j0 + g` in chunks of four
+/// rows, a chunk holding the four rows of each of the group's columns in
+/// turn; the entries weighted `2 P_ij` above the diagonal, `P_jj` on it, 0
+/// below it (within a group's last chunk), so that the kernel is one run of
+/// fused multiply-adds over contiguous, aligned memory: 3,856 values for
+/// n = 84 (3,570 distinct), against the 7,056 of the full matrix.
+#[derive(Debug, Clone)]
+pub(crate) struct PackedSym {
+    data: Aligned,
+    n: usize,
+}
+
+impl PackedSym {
+    /// Packs the symmetric column-major `n × n` matrix `p` (its upper
+    /// triangle is read).
+    pub(crate) fn new(p: &[f64], n: usize) -> PackedSym {
+        assert_eq!(p.len(), n * n, "an n × n matrix");
+        let weight = |i: usize, j: usize| -> f64 {
+            match i.cmp(&j) {
+                std::cmp::Ordering::Less => 2.0 * p[j * n + i],
+                std::cmp::Ordering::Equal => p[j * n + j],
+                std::cmp::Ordering::Greater => 0.0,
+            }
+        };
+        let mut v = Vec::new();
+        let mut j0 = 0;
+        while let Some(g) = group_at(j0, n) {
+            for r in (0..j0 + g).step_by(4) {
+                for c in 0..g {
+                    for l in 0..4 {
+                        v.push(weight(r + l, j0 + c));
+                    }
+                }
+            }
+            j0 += g;
+        }
+        for j in j0..n {
+            for i in 0..=j {
+                v.push(weight(i, j));
+            }
+        }
+        PackedSym {
+            data: Aligned::from_slice(&v),
+            n,
+        }
+    }
+}
+
+/// The width of the column group starting at `j0` of an order-`n` packed
+/// form (None where single columns follow).
+#[inline(always)]
+fn group_at(j0: usize, n: usize) -> Option<usize> {
+    if j0 + GROUP <= n {
+        Some(GROUP)
+    } else if j0 + 4 <= n {
+        Some(4)
+    } else {
+        None
     }
 }
 
@@ -100,24 +252,12 @@ fn modal_rate_avx2(az: &[Vec<f64>; 3], bz: &[f64], z: &[f64], f: &[f64; 6], out:
 }
 
 /// `out = A_z z + B_z f` over `n = z.len()` states: A_z tridiagonal
-/// (`az` = diagonal, superdiagonal, subdiagonal), B_z column-major n × 6,
-/// the columns of zero inputs skipped.
+/// ([`tridiagonal_body`]), B_z column-major n × 6, the columns of zero
+/// inputs skipped.
 #[inline(always)]
 fn modal_rate_body(az: &[Vec<f64>; 3], bz: &[f64], z: &[f64], f: &[f64; 6], out: &mut [f64]) {
     let n = z.len();
-    let [d, up, low] = az;
-    let (d, up, low, out) = (&d[..n], &up[..n], &low[..n], &mut out[..n]);
-    for i in 0..n {
-        out[i] = d[i] * z[i];
-    }
-    // two passes, not one: a pass writing out[i − 1] and out[i] would
-    // carry a dependence from one element to the next and not vectorise
-    for i in 1..n {
-        out[i - 1] += up[i - 1] * z[i];
-    }
-    for i in 1..n {
-        out[i] += low[i] * z[i - 1];
-    }
+    tridiagonal_body(az, z, &mut out[..n]);
     for j in 0..6 {
         if f[j] != 0.0 {
             let col = &bz[j * n..(j + 1) * n];
@@ -126,6 +266,147 @@ fn modal_rate_body(az: &[Vec<f64>; 3], bz: &[f64], z: &[f64], f: &[f64; 6], out:
             }
         }
     }
+}
+
+/// [`tridiagonal_body`] compiled for AVX2 (the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn tridiagonal_avx2(t: &[Vec<f64>; 3], z: &[f64], out: &mut [f64]) {
+    tridiagonal_body(t, z, out)
+}
+
+/// `out = T z` for the tridiagonal `T` of `n = z.len()` rows (`t` =
+/// diagonal, superdiagonal, subdiagonal, each n long: entry i of the
+/// superdiagonal multiplies `z[i + 1]`, of the subdiagonal `z[i − 1]`),
+/// each row as `(d_i z_i + u_i z_{i+1}) + l_i z_{i−1}`, in one pass that
+/// reads z shifted (no row depends on another, so it vectorises).
+#[inline(always)]
+fn tridiagonal_body(t: &[Vec<f64>; 3], z: &[f64], out: &mut [f64]) {
+    let n = z.len();
+    let [d, up, low] = t;
+    let (d, up, low, out) = (&d[..n], &up[..n], &low[..n], &mut out[..n]);
+    match n {
+        0 => {}
+        1 => out[0] = d[0] * z[0],
+        _ => {
+            out[0] = d[0] * z[0] + up[0] * z[1];
+            let m = n - 1;
+            let rows = out[1..m]
+                .iter_mut()
+                .zip(&d[1..m])
+                .zip(&up[1..m])
+                .zip(&low[1..m])
+                .zip(&z[1..m])
+                .zip(&z[2..])
+                .zip(&z[..m - 1]);
+            for ((((((o, d), u), l), zi), zn), zp) in rows {
+                *o = (d * zi + u * zn) + l * zp;
+            }
+            out[m] = d[m] * z[m] + low[m] * z[m - 1];
+        }
+    }
+}
+
+/// Row `j` of `T w` for the tridiagonal `T` ([`tridiagonal_body`]'s order).
+#[inline(always)]
+fn tridiagonal_row(t: &[Vec<f64>; 3], w: &[f64], j: usize) -> f64 {
+    let mut x = t[0][j] * w[j];
+    if j + 1 < w.len() {
+        x += t[1][j] * w[j + 1];
+    }
+    if j > 0 {
+        x += t[2][j] * w[j - 1];
+    }
+    x
+}
+
+/// [`Kernels::rows_and_rates`]: column by column, the 24 rows times `w_j`,
+/// the first 12 times `(T w)_j`.
+#[inline(always)]
+fn rows_and_rates_body(r: &[f64], t: &[Vec<f64>; 3], w: &[f64], out: &mut [f64; 24], rates: &mut [f64; 12]) {
+    let (mut acc, mut acc_r) = (*out, *rates);
+    for (j, col) in r.chunks_exact(24).take(w.len()).enumerate() {
+        let (wj, tj) = (w[j], tridiagonal_row(t, w, j));
+        for k in 0..24 {
+            acc[k] += col[k] * wj;
+        }
+        for k in 0..12 {
+            acc_r[k] += col[k] * tj;
+        }
+    }
+    (*out, *rates) = (acc, acc_r);
+}
+
+/// [`rows_and_rates_body`] in nine AVX2 registers of sums (six for the
+/// rows, three for the rates), fused multiply-adds.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn rows_and_rates_avx2(r: &[f64], t: &[Vec<f64>; 3], w: &[f64], out: &mut [f64; 24], rates: &mut [f64; 12]) {
+    use std::arch::x86_64::*;
+    // SAFETY (all loads and stores): out has 24 entries, rates 12, every
+    // column of r 24 from `col` (chunks_exact).
+    unsafe {
+        let mut a = [_mm256_setzero_pd(); 6];
+        let mut b = [_mm256_setzero_pd(); 3];
+        for k in 0..6 {
+            a[k] = _mm256_loadu_pd(out.as_ptr().add(4 * k));
+        }
+        for k in 0..3 {
+            b[k] = _mm256_loadu_pd(rates.as_ptr().add(4 * k));
+        }
+        for (j, col) in r.chunks_exact(24).take(w.len()).enumerate() {
+            let (wv, tv) = (_mm256_set1_pd(w[j]), _mm256_set1_pd(tridiagonal_row(t, w, j)));
+            let c = col.as_ptr();
+            let (c0, c1, c2) = (_mm256_loadu_pd(c), _mm256_loadu_pd(c.add(4)), _mm256_loadu_pd(c.add(8)));
+            a[0] = _mm256_fmadd_pd(c0, wv, a[0]);
+            a[1] = _mm256_fmadd_pd(c1, wv, a[1]);
+            a[2] = _mm256_fmadd_pd(c2, wv, a[2]);
+            b[0] = _mm256_fmadd_pd(c0, tv, b[0]);
+            b[1] = _mm256_fmadd_pd(c1, tv, b[1]);
+            b[2] = _mm256_fmadd_pd(c2, tv, b[2]);
+            a[3] = _mm256_fmadd_pd(_mm256_loadu_pd(c.add(12)), wv, a[3]);
+            a[4] = _mm256_fmadd_pd(_mm256_loadu_pd(c.add(16)), wv, a[4]);
+            a[5] = _mm256_fmadd_pd(_mm256_loadu_pd(c.add(20)), wv, a[5]);
+        }
+        for k in 0..6 {
+            _mm256_storeu_pd(out.as_mut_ptr().add(4 * k), a[k]);
+        }
+        for k in 0..3 {
+            _mm256_storeu_pd(rates.as_mut_ptr().add(4 * k), b[k]);
+        }
+    }
+}
+
+/// [`dot4_body`] compiled for AVX2 (the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn dot4_avx2(a: &[f64], w: &[f64]) -> [f64; 4] {
+    dot4_body(a, w)
+}
+
+/// `A w` for the column-major `4 × n` matrix `a` (`n = w.len()`): the
+/// columns in four interleaved sets of partial sums (four independent
+/// chains of additions instead of one), multiplied and added separately.
+#[inline(always)]
+fn dot4_body(a: &[f64], w: &[f64]) -> [f64; 4] {
+    let n = w.len();
+    let a = &a[..4 * n];
+    let mut acc = [[0.0f64; 4]; 4];
+    let mut cols = a.chunks_exact(16).zip(w.chunks_exact(4));
+    for (c, x) in &mut cols {
+        for k in 0..4 {
+            for r in 0..4 {
+                acc[k][r] += c[4 * k + r] * x[k];
+            }
+        }
+    }
+    let done = n / 4 * 4;
+    for j in done..n {
+        for r in 0..4 {
+            acc[j - done][r] += a[4 * j + r] * w[j];
+        }
+    }
+    std::array::from_fn(|r| (acc[0][r] + acc[1][r]) + (acc[2][r] + acc[3][r]))
 }
 
 /// [`gemv_add_body`] with the `M` rows in `M / 4` AVX2 registers.
@@ -179,85 +460,70 @@ fn gemv_add_avx2<const M: usize>(a: &[f64], w: &[f64], out: &mut [f64; M]) {
     }
 }
 
-/// The weights of the rows `j0..j0 + 4` of column `j0 + c` in a block of
-/// four columns: 2 above the diagonal (the strict upper triangle counts for
-/// the lower one too), 1 on it, 0 below it.
-const IN_BLOCK: [[f64; 4]; 4] = [
-    [1.0, 0.0, 0.0, 0.0],
-    [2.0, 1.0, 0.0, 0.0],
-    [2.0, 2.0, 1.0, 0.0],
-    [2.0, 2.0, 2.0, 1.0],
-];
-
 /// [`quad_body`] with four lanes in each AVX2 register and fused
-/// multiply-adds.
+/// multiply-adds: eight (or four) columns' sums in as many registers, one
+/// load of `w` per chunk serving them all.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn quad_avx2(p: &[f64], w: &[f64]) -> f64 {
+fn quad_avx2(p: &PackedSym, w: &[f64]) -> f64 {
     use std::arch::x86_64::*;
     // (no closures or array::from_fn here: they would be compiled without
     // AVX2 and not inlined)
     let n = w.len();
-    let full = n / 4 * 4;
-    let mut g = _mm256_setzero_pd();
-    let mut j0 = 0;
-    while j0 < full {
-        let col = |c: usize| -> *const f64 { p[(j0 + c) * n..(j0 + c) * n + j0 + 4].as_ptr() };
-        let cols = [col(0), col(1), col(2), col(3)];
-        // two sets of partial sums (rows 8k.. and 8k + 4..): eight
-        // independent chains of fused multiply-adds
-        let mut a = [_mm256_setzero_pd(); 4];
-        let mut b = [_mm256_setzero_pd(); 4];
+    let data = p.data.as_slice();
+    let mut g = [_mm256_setzero_pd(); 4];
+    let (mut j0, mut off) = (0, 0);
+    while let Some(width) = group_at(j0, n) {
+        let rows = j0 + width;
+        assert!(off + width * rows <= data.len() && rows <= n, "the packed layout");
+        let base = data[off..].as_ptr();
+        let mut a = [_mm256_setzero_pd(); GROUP];
         let mut r = 0;
-        while r + 8 <= j0 {
-            // SAFETY: every column pointer above has j0 + 4 entries from it,
-            // w has n >= j0 + 4, and r + 8 <= j0.
-            unsafe {
-                let wv = _mm256_loadu_pd(w.as_ptr().add(r));
-                let wu = _mm256_loadu_pd(w.as_ptr().add(r + 4));
-                a[0] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[0].add(r)), wv, a[0]);
-                a[1] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[1].add(r)), wv, a[1]);
-                a[2] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[2].add(r)), wv, a[2]);
-                a[3] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[3].add(r)), wv, a[3]);
-                b[0] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[0].add(r + 4)), wu, b[0]);
-                b[1] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[1].add(r + 4)), wu, b[1]);
-                b[2] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[2].add(r + 4)), wu, b[2]);
-                b[3] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[3].add(r + 4)), wu, b[3]);
+        // SAFETY (loads below): the group's chunks are the `width · rows`
+        // values from `base` (asserted above), r + 4 <= rows <= n for `w`;
+        // every chunk starts on a multiple of 4 values from the aligned
+        // start of `data` (groups hold multiples of 16 values), so the
+        // aligned loads are aligned.
+        if width == GROUP {
+            while r < rows {
+                unsafe {
+                    let wv = _mm256_loadu_pd(w.as_ptr().add(r));
+                    let q = base.add(GROUP * r);
+                    a[0] = _mm256_fmadd_pd(_mm256_load_pd(q), wv, a[0]);
+                    a[1] = _mm256_fmadd_pd(_mm256_load_pd(q.add(4)), wv, a[1]);
+                    a[2] = _mm256_fmadd_pd(_mm256_load_pd(q.add(8)), wv, a[2]);
+                    a[3] = _mm256_fmadd_pd(_mm256_load_pd(q.add(12)), wv, a[3]);
+                    a[4] = _mm256_fmadd_pd(_mm256_load_pd(q.add(16)), wv, a[4]);
+                    a[5] = _mm256_fmadd_pd(_mm256_load_pd(q.add(20)), wv, a[5]);
+                    a[6] = _mm256_fmadd_pd(_mm256_load_pd(q.add(24)), wv, a[6]);
+                    a[7] = _mm256_fmadd_pd(_mm256_load_pd(q.add(28)), wv, a[7]);
+                }
+                r += 4;
             }
-            r += 8;
-        }
-        if r < j0 {
-            // SAFETY: as above, r + 4 <= j0.
-            unsafe {
-                let wv = _mm256_loadu_pd(w.as_ptr().add(r));
-                a[0] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[0].add(r)), wv, a[0]);
-                a[1] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[1].add(r)), wv, a[1]);
-                a[2] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[2].add(r)), wv, a[2]);
-                a[3] = _mm256_fmadd_pd(_mm256_loadu_pd(cols[3].add(r)), wv, a[3]);
-            }
-        }
-        let a = [
-            _mm256_add_pd(a[0], b[0]),
-            _mm256_add_pd(a[1], b[1]),
-            _mm256_add_pd(a[2], b[2]),
-            _mm256_add_pd(a[3], b[3]),
-        ];
-        // the block's own rows, weighted, and each column's sum times its w_j
-        // SAFETY: as above (rows j0..j0 + 4 of each column, of w).
-        unsafe {
-            let wb = _mm256_loadu_pd(w.as_ptr().add(j0));
-            for c in 0..4 {
-                let m = _mm256_mul_pd(_mm256_loadu_pd(IN_BLOCK[c].as_ptr()), wb);
-                let wj = _mm256_set1_pd(w[j0 + c]);
-                let t = _mm256_fmadd_pd(_mm256_loadu_pd(cols[c].add(j0)), m, _mm256_add_pd(a[c], a[c]));
-                g = _mm256_fmadd_pd(t, wj, g);
+        } else {
+            while r < rows {
+                unsafe {
+                    let wv = _mm256_loadu_pd(w.as_ptr().add(r));
+                    let q = base.add(4 * r);
+                    a[0] = _mm256_fmadd_pd(_mm256_load_pd(q), wv, a[0]);
+                    a[1] = _mm256_fmadd_pd(_mm256_load_pd(q.add(4)), wv, a[1]);
+                    a[2] = _mm256_fmadd_pd(_mm256_load_pd(q.add(8)), wv, a[2]);
+                    a[3] = _mm256_fmadd_pd(_mm256_load_pd(q.add(12)), wv, a[3]);
+                }
+                r += 4;
             }
         }
-        j0 += 4;
+        for c in 0..width {
+            let wj = _mm256_set1_pd(w[j0 + c]);
+            g[c % 4] = _mm256_fmadd_pd(a[c], wj, g[c % 4]);
+        }
+        off += width * rows;
+        j0 += width;
     }
+    let g = _mm256_add_pd(_mm256_add_pd(g[0], g[1]), _mm256_add_pd(g[2], g[3]));
     let h = _mm_add_pd(_mm256_castpd256_pd128(g), _mm256_extractf128_pd::<1>(g));
     let s = _mm_cvtsd_f64(h) + _mm_cvtsd_f64(_mm_unpackhi_pd(h, h));
-    quad_tail(p, w, full, s)
+    quad_tail(&data[off..], w, j0, s)
 }
 
 #[inline(always)]
@@ -271,58 +537,53 @@ fn gemv_add_body<const M: usize>(a: &[f64], w: &[f64], out: &mut [f64; M]) {
     *out = acc;
 }
 
-/// The columns `full..n` (fewer than four) added to the sum, one by one.
+/// The single columns `j0..n` (fewer than four) of the packed form, whose
+/// weighted rows `0..=j` follow one another in `rest`, added to `s`.
 #[inline(always)]
-fn quad_tail(p: &[f64], w: &[f64], full: usize, mut s: f64) -> f64 {
-    let n = w.len();
-    for j in full..n {
-        let mut d = 0.0;
-        for i in 0..j {
-            d += p[j * n + i] * w[i];
-        }
-        s += w[j] * (2.0 * d + p[j * n + j] * w[j]);
+fn quad_tail(rest: &[f64], w: &[f64], j0: usize, mut s: f64) -> f64 {
+    let mut off = 0;
+    for j in j0..w.len() {
+        let col = &rest[off..off + j + 1];
+        let d: f64 = col.iter().zip(w).map(|(p, x)| p * x).sum();
+        s += w[j] * d;
+        off += j + 1;
     }
     s
 }
 
-/// `Σ_j w_j (2 Σ_{i<j} P_ij w_i + P_jj w_j)`, four columns at a time: the
-/// rows above the block of columns `j0..j0 + 4` as two sets of four partial
-/// sums per column (alternate groups of four rows; one load of `w` serves
-/// four columns), the block's own rows
-/// weighted by [`IN_BLOCK`], every column's partial sums times its `w_j`
-/// into four lanes summed once at the end.
+/// `Σ_j w_j Σ_i P'_ij w_i` over the packed form ([`PackedSym`]): each
+/// group's columns as four-lane partial sums over its chunks, times their
+/// `w_j` into four sets of lanes summed once at the end, as the AVX2
+/// compilation does (without fused operations).
 #[inline(always)]
-fn quad_body(p: &[f64], w: &[f64]) -> f64 {
+fn quad_body(p: &PackedSym, w: &[f64]) -> f64 {
     let n = w.len();
-    let full = n / 4 * 4;
-    let mut g = [0.0f64; 4];
-    for j0 in (0..full).step_by(4) {
-        // the rows in two sets of partial sums, as the AVX2 compilation
-        let (mut a, mut b) = ([[0.0f64; 4]; 4], [[0.0f64; 4]; 4]);
-        for r in (0..j0).step_by(4) {
-            let acc = if r % 8 == 4 { &mut b } else { &mut a };
-            for c in 0..4 {
-                let pc = &p[(j0 + c) * n + r..][..4];
+    let data = p.data.as_slice();
+    let mut g = [[0.0f64; 4]; 4];
+    let (mut j0, mut off) = (0, 0);
+    while let Some(width) = group_at(j0, n) {
+        let rows = j0 + width;
+        let block = &data[off..off + width * rows];
+        let mut a = [[0.0f64; 4]; GROUP];
+        for (r, chunk) in block.chunks_exact(4 * width).enumerate() {
+            let wr = &w[4 * r..4 * r + 4];
+            for c in 0..width {
                 for l in 0..4 {
-                    acc[c][l] += pc[l] * w[r + l];
+                    a[c][l] += chunk[4 * c + l] * wr[l];
                 }
             }
         }
-        for c in 0..4 {
+        for c in 0..width {
             for l in 0..4 {
-                a[c][l] += b[c][l];
+                g[c % 4][l] += a[c][l] * w[j0 + c];
             }
         }
-        for c in 0..4 {
-            let wj = w[j0 + c];
-            let pc = &p[(j0 + c) * n + j0..][..4];
-            for l in 0..4 {
-                let m = IN_BLOCK[c][l] * w[j0 + l];
-                g[l] += (pc[l] * m + 2.0 * a[c][l]) * wj;
-            }
-        }
+        off += width * rows;
+        j0 += width;
     }
-    quad_tail(p, w, full, (g[0] + g[2]) + (g[1] + g[3]))
+    let lane = |l: usize| (g[0][l] + g[1][l]) + (g[2][l] + g[3][l]);
+    let s = (lane(0) + lane(2)) + (lane(1) + lane(3));
+    quad_tail(&data[off..], w, j0, s)
 }
 
 #[cfg(test)]
@@ -398,7 +659,10 @@ mod tests {
 
     #[test]
     fn quadratic_forms_equal_the_plain_sums_in_both_compilations() {
-        for n in [1usize, 7, 8, 9, 84, 101] {
+        // every layout: single columns only, one group of four, groups of
+        // eight with and without a group of four, with and without single
+        // columns after them
+        for n in [1usize, 3, 4, 7, 8, 9, 12, 13, 15, 84, 87, 101] {
             let a = values(n * n, 1 + n as u64);
             let b = values(n * n, 2 + n as u64);
             // symmetric P = A + Aᵀ, Q = B + Bᵀ
@@ -426,9 +690,10 @@ mod tests {
             };
             for m in [&p, &q] {
                 let (s, scale) = plain(m);
-                let fast = Kernels::detect().quad(m, &w);
+                let packed = PackedSym::new(m, n);
+                let fast = Kernels::detect().quad(&packed, &w);
                 assert!((fast - s).abs() <= 1e-14 * scale, "n = {n}: {fast} against {s}");
-                let base = Kernels::baseline().quad(m, &w);
+                let base = Kernels::baseline().quad(&packed, &w);
                 assert!(
                     (base - s).abs() <= 1e-14 * scale,
                     "n = {n}: baseline {base} against {s}"

@@ -32,9 +32,9 @@
 
 use crate::C64;
 use crate::error::Error;
-use crate::kernels::Kernels;
+use crate::kernels::{Aligned, Kernels, PackedSym};
 pub use crate::modal::Block;
-use crate::modal::{advance, block_exponentials, block_solve, lyapunov};
+use crate::modal::{DECAYED, block_exponentials, block_solve, lyapunov};
 use crate::portable;
 use crate::statespace::Realisation;
 use crate::system::Model;
@@ -49,6 +49,8 @@ const R_E: usize = 12;
 const R_ED: usize = 18;
 const R_QS: usize = 24;
 const R_QC: usize = 30;
+/// The rows of [`TimeDomainModel::base_rows`], in this order.
+const BASE: [usize; 4] = [R_VS, R_VC, R_QS, R_QC];
 
 /// Step sizes whose coefficients are kept (least recently used replaced).
 const CACHE_SLOTS: usize = 4;
@@ -81,7 +83,7 @@ pub struct TimeDomainModel {
     /// Lyapunov matrix of the power into the foundation (transient part).
     /// (The limbs' dissipation needs none: it closes the power balance of
     /// source and limbs, [`StepperState::diss_offset`].)
-    P_out: DMatrix<f64>,
+    P_out: PackedSym,
     k: [f64; 6],
     c: [f64; 6],
     d: [f64; 6],
@@ -96,8 +98,6 @@ pub struct TimeDomainModel {
     t_inverse: DMatrix<f64>,
     /// `B_z = T⁻¹ B` (modal input matrix of the source wrench).
     Bz: DMatrix<f64>,
-    /// Feedthrough of the output rows, `y = R z + Ru u`.
-    Ru: DMatrix<f64>,
     /// A scale of each modal coordinate (docs/fmus.md §5).
     nominal: Vec<f64>,
     /// The rows v_S, F_C, ė, v_C over z (24 × n, column-major) and their
@@ -106,11 +106,27 @@ pub struct TimeDomainModel {
     power_feed: Vec<f64>,
     /// How the source wrench accelerates the source (rows 0..6) and the
     /// joints (6..12) at once, from the physical realisation (`V_x B`:
-    /// exact zeros stay zeros, unlike `R B_z` through the modal basis).
-    acc_feed: [[f64; 6]; 12],
-    /// `R_v A_z` (12 × n, column-major): the velocity rows v_S, v_C of the
-    /// modal rate, for the accelerations.
-    RvA: Vec<f64>,
+    /// exact zeros stay zeros, unlike `R B_z` through the modal basis);
+    /// per input, 12 rows.
+    acc_feed: [[f64; 12]; 6],
+    /// The rows the others follow from, v_S, v_C, q_S, q_C over z (24 × n,
+    /// column-major, aligned; [`BASE`]): the elongations are
+    /// `e = J_S q_S − D q_C` and their rates `ė = J_S v_S − D v_C` exactly
+    /// (docs/model.md §5), so a read multiplies 24 rows, not 36, and the
+    /// accelerations `R_v A_z w` reuse the first twelve.
+    base_rows: Aligned,
+    /// The same rows of `RAB`, `RA2B`, `Ru` (per input, 24 each) and of the
+    /// steady phasors `Y` (real and imaginary parts).
+    base_ab: [[f64; 24]; 6],
+    base_a2b: [[f64; 24]; 6],
+    base_feed: [[f64; 24]; 6],
+    base_y: [[f64; 24]; 2],
+    /// `J_S` (row i: limb i's elongation per source displacement).
+    js: [[f64; 6]; 6],
+    /// The joint forces per unit held input, `F_u = FU u` (the static load).
+    fu: [[f64; 6]; 6],
+    /// The velocity rows' feedthrough `Ru_v` (per input, 12 rows).
+    ru_v: [[f64; 12]; 6],
     /// `R_v A_z A_z⁻¹B_z`, `R_v A_z A_z⁻²B_z` and `R_v A_z Z`: the same rows
     /// of the held input's, the ramp's and the steady state's parts of z,
     /// so the accelerations need not form z (row-major 12 × 6; 12).
@@ -186,6 +202,11 @@ struct Steady {
     g_out: DVector<C64>,
     /// Steady amplitudes of the joint forces and velocities.
     fc: [C64; 6],
+    /// `a·V̂_S`, `F̂_C·V̂_C*` and `F̂_C·V̂_C`: the steady state's own powers
+    /// (`½ Re` of the first two are the mean powers in and out).
+    av: C64,
+    fv_h: C64,
+    fv_s: C64,
 }
 
 impl Steady {
@@ -199,15 +220,36 @@ impl Steady {
 #[derive(Debug, Clone)]
 struct Coefficients {
     h: f64,
-    /// Per block: `[e11, e12, e21, e22]` of `e^{A_b h}` (real blocks use e11).
-    e: Vec<[f64; 4]>,
-    /// `∫₀ʰ e^{jΩτ} g_in e^{A_z τ} dτ`.
-    c_in: DVector<C64>,
-    /// `∫₀ʰ e^{jΩτ} g_out e^{A_z τ} dτ`.
-    c_out: DVector<C64>,
+    /// `e^{A_z h}` as a tridiagonal matrix (diagonal, super- and
+    /// subdiagonal; [`tridiagonal_of`]).
+    e: [Vec<f64>; 3],
+    /// `c_in = ∫₀ʰ e^{jΩτ} g_in e^{A_z τ} dτ` and `c_out` (the same with
+    /// g_out) as a column-major 4 × n matrix: rows Re c_in, Im c_in,
+    /// Re c_out, Im c_out.
+    c_io: Aligned,
     /// Per block: `∫₀ʰ e^{A_b τ} dτ` (for inputs ramping over the step).
     i1: Vec<[f64; 4]>,
     used: u64,
+}
+
+/// The block-diagonal matrix of 1 × 1 and 2 × 2 blocks `b` (per block
+/// `[b11, b12, b21, b22]`, a real block's in b11) over `n` states as a
+/// tridiagonal one: diagonal, superdiagonal (`b12` at a pair's first
+/// row), subdiagonal (`b21` at its second), zeros between the blocks.
+fn tridiagonal_of(blocks: &[Block], n: usize, b: &[[f64; 4]]) -> [Vec<f64>; 3] {
+    let mut t = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+    for (block, b) in blocks.iter().zip(b) {
+        match *block {
+            Block::Real { offset, .. } => t[0][offset] = b[0],
+            Block::Pair { offset, .. } => {
+                t[0][offset] = b[0];
+                t[0][offset + 1] = b[3];
+                t[1][offset] = b[1];
+                t[2][offset + 1] = b[2];
+            }
+        }
+    }
+    t
 }
 
 /// `(e^{s h} − 1)/s`, accurate also for |s h| ≪ 1.
@@ -265,6 +307,7 @@ impl TimeDomainModel {
         let Rvc = R.rows(R_VC, 6).into_owned();
         let Qo = RF.transpose() * &Rvc;
         let P_out = lyapunov(&blocks, &((&Qo + Qo.transpose()) * 0.5));
+        let P_out = PackedSym::new(P_out.as_slice(), n);
         let ms: [f64; 6] = std::array::from_fn(|k| model.source.M[(k, k)]);
         let excitation = match excitation {
             Some(e) if e.amplitude.iter().any(|&x| x != 0.0) => {
@@ -311,6 +354,9 @@ impl TimeDomainModel {
                 let vc = DVector::from_fn(6, |i, _| Y[R_VC + i]);
                 let g_out = RF.map(|x| C64::new(x, 0.0)).transpose() * vc
                     + Rvc.map(|x| C64::new(x, 0.0)).transpose() * DVector::from_row_slice(&fc);
+                let av = (0..6).map(|i| Y[R_VS + i] * e.amplitude[i]).sum();
+                let fv_h = (0..6).map(|i| fc[i] * Y[R_VC + i].conj()).sum();
+                let fv_s = (0..6).map(|i| fc[i] * Y[R_VC + i]).sum();
                 Some(Steady {
                     omega,
                     hz: e.frequency_hz,
@@ -320,6 +366,9 @@ impl TimeDomainModel {
                     g_in: DVector::from_iterator(n, g_in.iter().copied()),
                     g_out,
                     fc,
+                    av,
+                    fv_h,
+                    fv_s,
                 })
             }
             Some(e) => {
@@ -351,8 +400,8 @@ impl TimeDomainModel {
             .collect();
         let vxb = &real.Vx * &B6;
         let wvxb = &real.Wq * &vxb;
-        let acc_feed: [[f64; 6]; 12] =
-            std::array::from_fn(|r| std::array::from_fn(|j| if r < 6 { vxb[(r, j)] } else { wvxb[(r - 6, j)] }));
+        let acc_feed: [[f64; 12]; 6] =
+            std::array::from_fn(|j| std::array::from_fn(|r| if r < 6 { vxb[(r, j)] } else { wvxb[(r - 6, j)] }));
         // R_v A_z, block by block: a real pole scales its column, a pair
         // [[σ, ω], [−ω, σ]] mixes its two
         let mut RvA = vec![0.0; 12 * n];
@@ -381,21 +430,43 @@ impl TimeDomainModel {
                 .as_ref()
                 .map_or(C64::new(0.0, 0.0), |ex: &Steady| rva(r, &|j| ex.Z[j]))
         });
-        let mut az_tridiagonal = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
-        for b in &blocks {
-            match *b {
-                Block::Real { offset, sigma } => az_tridiagonal[0][offset] = sigma,
-                Block::Pair { offset, sigma, omega } => {
-                    az_tridiagonal[0][offset] = sigma;
-                    az_tridiagonal[0][offset + 1] = sigma;
-                    az_tridiagonal[1][offset] = omega;
-                    az_tridiagonal[2][offset + 1] = -omega;
-                }
-            }
-        }
+        let az_blocks: Vec<[f64; 4]> = blocks
+            .iter()
+            .map(|b| match *b {
+                Block::Real { sigma, .. } => [sigma, 0.0, 0.0, 0.0],
+                Block::Pair { sigma, omega, .. } => [sigma, omega, -omega, sigma],
+            })
+            .collect();
+        let az_tridiagonal = tridiagonal_of(&blocks, n, &az_blocks);
+        let base = |r: usize| BASE[r / 6] + r % 6;
+        let base_rows: Vec<f64> = (0..n)
+            .flat_map(|j| (0..24).map(move |r| (r, j)))
+            .map(|(r, j)| R[(base(r), j)])
+            .collect();
+        let base_ab = std::array::from_fn(|j| std::array::from_fn(|r| RAB[(base(r), j)]));
+        let base_a2b = std::array::from_fn(|j| std::array::from_fn(|r| RA2B[(base(r), j)]));
+        let base_feed = std::array::from_fn(|j| std::array::from_fn(|r| Rux[(base(r), j)]));
+        let y_of = |r: usize| excitation.as_ref().map_or(C64::new(0.0, 0.0), |ex| ex.Y[base(r)]);
+        let base_y = [std::array::from_fn(|r| y_of(r).re), std::array::from_fn(|r| y_of(r).im)];
+        let js = std::array::from_fn(|i| std::array::from_fn(|k| model.J_S[(i, k)]));
+        let ru_v =
+            std::array::from_fn(|j| std::array::from_fn(|r| Rux[(if r < 6 { R_VS + r } else { R_VC + r - 6 }, j)]));
+        let fu = std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                real.d[i] * (real.k[i] * -RAB[(R_E + i, j)] + c[i] * -RAB[(R_ED + i, j)])
+                    + preload.as_ref().map_or(0.0, |p| p.force(i, 0.0, |r| -RAB[(r, j)]))
+            })
+        });
         Ok(TimeDomainModel {
             az_tridiagonal,
-            RvA,
+            base_rows: Aligned::from_slice(&base_rows),
+            base_ab,
+            base_a2b,
+            base_feed,
+            base_y,
+            js,
+            fu,
+            ru_v,
             rva_ab,
             rva_a2b,
             rva_z,
@@ -417,7 +488,6 @@ impl TimeDomainModel {
             t_matrix: T,
             t_inverse: Tinv,
             Bz,
-            Ru: Rux,
             power_rows,
             power_feed,
             acc_feed,
@@ -441,7 +511,7 @@ impl TimeDomainModel {
     }
 
     fn coefficients(&self, h: f64) -> Coefficients {
-        let e = block_exponentials(&self.blocks, h);
+        let e = tridiagonal_of(&self.blocks, self.n, &block_exponentials(&self.blocks, h));
         let mut c_in = DVector::<C64>::zeros(self.n);
         let mut c_out = DVector::<C64>::zeros(self.n);
         let om = self.excitation.as_ref().map(|s| s.omega).unwrap_or(0.0);
@@ -484,11 +554,13 @@ impl TimeDomainModel {
                 }
             })
             .collect();
+        let c_io: Vec<f64> = (0..self.n)
+            .flat_map(|i| [c_in[i].re, c_in[i].im, c_out[i].re, c_out[i].im])
+            .collect();
         Coefficients {
             h,
             e,
-            c_in,
-            c_out,
+            c_io: Aligned::from_slice(&c_io),
             i1,
             used: 0,
         }
@@ -497,13 +569,15 @@ impl TimeDomainModel {
     /// `wᵀ P_out w`, the Lyapunov form of the power into the foundation, in
     /// one pass over the upper triangle (allocation-free).
     fn quad_out(&self, w: &[f64]) -> f64 {
-        self.kernels.quad(self.P_out.as_slice(), w)
+        self.kernels.quad(&self.P_out, w)
     }
 
     /// Joint forces of the held input alone (the static load), `F_u`.
     fn static_joint_force(&self, u: &[f64; 6]) -> [f64; 6] {
-        let row = |r: usize| -> f64 { -(0..6).map(|j| self.RAB[(r, j)] * u[j]).sum::<f64>() };
-        std::array::from_fn(|i| self.joint_force_of(i, row))
+        if *u == [0.0; 6] {
+            return [0.0; 6];
+        }
+        std::array::from_fn(|i| (0..6).map(|j| self.fu[i][j] * u[j]).sum())
     }
 
     /// `F_C,i = S_iz (k_i e_i + c_i ė_i)` (+ the preload's share) of rows
@@ -546,24 +620,74 @@ impl TimeDomainModel {
     /// All output rows at modal deviation `w`, held input `u` and steady
     /// phasor `rot = e^{jΩt}`.
     fn rows(&self, w: &[f64], u: &[f64; 6], rate: &[f64; 6], rot: C64, out: &mut [f64; ROWS]) {
-        *out = [0.0; ROWS];
-        self.kernels.gemv_add(self.R.as_slice(), w, out);
-        for j in 0..6 {
-            if u[j] != 0.0 {
-                for r in 0..ROWS {
-                    out[r] -= self.RAB[(r, j)] * u[j];
-                }
-            }
-            if rate[j] != 0.0 {
-                for r in 0..ROWS {
-                    out[r] -= self.RA2B[(r, j)] * rate[j];
+        let mut b = [0.0; 24];
+        self.kernels.gemv_add(self.base_rows.as_slice(), w, &mut b);
+        self.held_parts(&mut b, u, rate, rot);
+        self.derive_rows(&b, out);
+    }
+
+    /// The rows and the accelerations' modal part `R_v A_z z` at modal
+    /// deviation `w` (as [`Self::rows`]), in one pass over the rows.
+    fn rows_and_rates(&self, w: &[f64], u: &[f64; 6], rate: &[f64; 6], rot: C64, out: &mut [f64; ROWS]) -> [f64; 12] {
+        let (mut b, mut a) = ([0.0; 24], [0.0; 12]);
+        self.kernels
+            .rows_and_rates(self.base_rows.as_slice(), &self.az_tridiagonal, w, &mut b, &mut a);
+        self.held_parts(&mut b, u, rate, rot);
+        self.derive_rows(&b, out);
+        // z = w − A_z⁻¹B_z u − A_z⁻²B_z r + Re(Z e^{jΩt})
+        if u.iter().chain(rate).any(|&x| x != 0.0) {
+            for (i, ai) in a.iter_mut().enumerate() {
+                for j in 0..6 {
+                    *ai -= self.rva_ab[i][j] * u[j] + self.rva_a2b[i][j] * rate[j];
                 }
             }
         }
-        if let Some(ex) = &self.excitation {
-            for r in 0..ROWS {
-                out[r] += (ex.Y[r] * rot).re;
+        if self.excitation.is_some() {
+            for (ai, x) in a.iter_mut().zip(&self.rva_z) {
+                *ai += x.re * rot.re - x.im * rot.im;
             }
+        }
+        a
+    }
+
+    /// The base rows' parts of the held input `u`, its rate and the steady
+    /// state (`− RAB u − RA2B r + Re(Y e^{jΩt})`) added to `b`.
+    fn held_parts(&self, b: &mut [f64; 24], u: &[f64; 6], rate: &[f64; 6], rot: C64) {
+        for j in 0..6 {
+            if u[j] != 0.0 {
+                for r in 0..24 {
+                    b[r] -= self.base_ab[j][r] * u[j];
+                }
+            }
+            if rate[j] != 0.0 {
+                for r in 0..24 {
+                    b[r] -= self.base_a2b[j][r] * rate[j];
+                }
+            }
+        }
+        if self.excitation.is_some() {
+            let [re, im] = &self.base_y;
+            for r in 0..24 {
+                b[r] += re[r] * rot.re - im[r] * rot.im;
+            }
+        }
+    }
+
+    /// All rows from the base rows `b` (v_S, v_C, q_S, q_C): the
+    /// elongations `e = J_S q_S − D q_C` and their rates
+    /// `ė = J_S v_S − D v_C` (docs/model.md §5, Eq. 2's kinematics).
+    fn derive_rows(&self, b: &[f64; 24], out: &mut [f64; ROWS]) {
+        for (k, &r0) in BASE.iter().enumerate() {
+            out[r0..r0 + 6].copy_from_slice(&b[6 * k..6 * k + 6]);
+        }
+        for i in 0..6 {
+            let (mut e, mut ed) = (0.0, 0.0);
+            for k in 0..6 {
+                e += self.js[i][k] * b[12 + k];
+                ed += self.js[i][k] * b[k];
+            }
+            out[R_E + i] = e - self.d[i] * b[18 + i];
+            out[R_ED + i] = ed - self.d[i] * b[6 + i];
         }
     }
 
@@ -704,9 +828,8 @@ impl Stepper {
         let cache = (0..CACHE_SLOTS)
             .map(|_| Coefficients {
                 h: f64::NAN,
-                e: vec![[0.0; 4]; model.blocks.len()],
-                c_in: DVector::zeros(n),
-                c_out: DVector::zeros(n),
+                e: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+                c_io: Aligned::from_slice(&vec![0.0; 4 * n]),
                 i1: vec![[0.0; 4]; model.blocks.len()],
                 used: 0,
             })
@@ -812,6 +935,12 @@ impl Stepper {
         self.current_rows()
     }
 
+    /// [`Stepper::rows`] into `out`.
+    pub fn rows_into(&self, out: &mut [f64; ROWS]) {
+        self.model
+            .rows(&self.state.w, &self.state.u, &self.state.r, self.rot(), out);
+    }
+
     fn current_rows(&self) -> [f64; ROWS] {
         let mut y = [0.0; ROWS];
         self.model
@@ -889,9 +1018,10 @@ impl Stepper {
         let fresh = self.model.coefficients(h);
         let slot = &mut self.cache[k];
         slot.h = fresh.h;
-        slot.e.copy_from_slice(&fresh.e);
-        slot.c_in.copy_from(&fresh.c_in);
-        slot.c_out.copy_from(&fresh.c_out);
+        for (to, from) in slot.e.iter_mut().zip(&fresh.e) {
+            to.copy_from_slice(from);
+        }
+        slot.c_io.as_mut_slice().copy_from_slice(fresh.c_io.as_slice());
         slot.i1.copy_from_slice(&fresh.i1);
         slot.used = self.clock;
         k
@@ -920,12 +1050,8 @@ impl Stepper {
             } else {
                 portable::cis(ex.phase(st.t))
             };
-            let mut ci = C64::new(0.0, 0.0);
-            let mut co = C64::new(0.0, 0.0);
-            for (i, wi) in st.w.iter().enumerate() {
-                ci += c.c_in[i] * *wi;
-                co += c.c_out[i] * *wi;
-            }
+            let [ci_re, ci_im, co_re, co_im] = self.model.kernels.dot4(c.c_io.as_slice(), &st.w);
+            let (ci, co) = (C64::new(ci_re, ci_im), C64::new(co_re, co_im));
             st.e_in += (rot * ci).re;
             st.e_out += (rot * co).re;
             // steady × steady, analytic: ∫ Re(A e^{jΩt}) Re(B e^{jΩt}) dt
@@ -936,22 +1062,17 @@ impl Stepper {
             let rot1 = portable::cis(ex.phase(t1));
             self.rot_memo = (t1, rot1);
             let osc = (rot1 * rot1 - rot * rot) / C64::new(0.0, two);
-            let mut av = C64::new(0.0, 0.0); // a·V
-            for i in 0..6 {
-                av += ex.Y[R_VS + i] * ex.a[i];
-            }
             // a cos Ωt · Re(V e^{jΩt}) = ½Re(aV) + ½Re(aV e^{2jΩt})
-            st.e_in += 0.5 * av.re * h + 0.5 * (av * osc).re;
-            let mut fv_h = C64::new(0.0, 0.0); // F̂·V̂*
-            let mut fv_s = C64::new(0.0, 0.0); // F̂·V̂
-            for i in 0..6 {
-                let v = ex.Y[R_VC + i];
-                fv_h += ex.fc[i] * v.conj();
-                fv_s += ex.fc[i] * v;
-            }
-            st.e_out += 0.5 * fv_h.re * h + 0.5 * (fv_s * osc).re;
+            st.e_in += 0.5 * ex.av.re * h + 0.5 * (ex.av * osc).re;
+            st.e_out += 0.5 * ex.fv_h.re * h + 0.5 * (ex.fv_s * osc).re;
         }
-        advance(&self.model.blocks, &c.e, &mut st.w);
+        // w ← e^{A_z h} w (a tridiagonal product into the spare vector, which
+        // then becomes w); what has decayed below DECAYED becomes 0
+        self.model.kernels.tridiagonal(&c.e, &st.w, &mut self.scratch);
+        for x in self.scratch.iter_mut() {
+            *x = if x.abs() < DECAYED { 0.0 } else { *x };
+        }
+        std::mem::swap(&mut st.w, &mut self.scratch);
         st.t += h;
         if ramp {
             for j in 0..6 {
@@ -1047,11 +1168,10 @@ impl Stepper {
     /// and the internal excitation.
     pub fn sample(&self) -> Sample {
         let m = &self.model;
-        let t = self.state.t;
-        let y = self.current_rows();
+        let (f, rate) = self.excitation_now(&self.state.u);
+        let mut y = [0.0; ROWS];
         let mut s = Sample::default();
-        (s.source_acceleration, s.joint_acceleration) =
-            self.accelerations_now(&m.total_wrench(&self.state.u, t), &m.excitation_rate(t));
+        (s.source_acceleration, s.joint_acceleration) = self.rows_and_accelerations(&f, &rate, &mut y);
         for i in 0..6 {
             s.source_velocity[i] = y[R_VS + i];
             s.joint_velocity[i] = y[R_VC + i];
@@ -1065,23 +1185,32 @@ impl Stepper {
     /// deviation directly: `R_v A_z z = R_v A_z w − R_v A_z (A_z⁻¹B_z u +
     /// A_z⁻²B_z r) + Re(R_v A_z Z e^{jΩt})` (allocation-free; no z formed).
     pub fn accelerations_now(&self, f: &[f64; 6], fd: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
+        self.rows_and_accelerations(f, fd, &mut [0.0; ROWS])
+    }
+
+    /// The total wrench `u + a cos Ωt` for the held input `u` and the
+    /// excitation's rate `−a Ω sin Ωt`, now: [`TimeDomainModel::total_wrench`]
+    /// and [`TimeDomainModel::excitation_rate`] at the stepper's time, from
+    /// the `e^{jΩt}` the last step ended on (one sine and cosine fewer).
+    pub fn excitation_now(&self, u: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
+        match &self.model.excitation {
+            Some(ex) => {
+                let rot = self.rot();
+                (
+                    std::array::from_fn(|i| u[i] + ex.a[i] * rot.re),
+                    std::array::from_fn(|i| -ex.a[i] * ex.omega * rot.im),
+                )
+            }
+            None => (*u, [0.0; 6]),
+        }
+    }
+
+    /// The output rows now into `rows` ([`Stepper::rows`]) and the
+    /// accelerations ([`Stepper::accelerations_now`]), in one pass over the
+    /// rows.
+    pub fn rows_and_accelerations(&self, f: &[f64; 6], fd: &[f64; 6], rows: &mut [f64; ROWS]) -> ([f64; 6], [f64; 6]) {
         let m = &self.model;
-        let mut a = [0.0f64; 12];
-        m.kernels.gemv_add(&m.RvA, &self.state.w[..m.n], &mut a);
-        let (u, r) = (&self.state.u, &self.state.r);
-        if u.iter().chain(r).any(|&x| x != 0.0) {
-            for (i, ai) in a.iter_mut().enumerate() {
-                for j in 0..6 {
-                    *ai -= m.rva_ab[i][j] * u[j] + m.rva_a2b[i][j] * r[j];
-                }
-            }
-        }
-        if m.excitation.is_some() {
-            let rot = self.rot();
-            for (ai, x) in a.iter_mut().zip(&m.rva_z) {
-                *ai += x.re * rot.re - x.im * rot.im;
-            }
-        }
+        let a = m.rows_and_rates(&self.state.w, &self.state.u, &self.state.r, self.rot(), rows);
         m.with_feedthrough(a, f, fd)
     }
 
@@ -1176,12 +1305,17 @@ impl TimeDomainModel {
     /// The output rows `R z + Ru f` for the total wrench `f`, in the
     /// order v_S, v_C, e, ė, q_S, q_C (6 each).
     pub fn total_rows(&self, z: &[f64], f: &[f64; 6], out: &mut [f64; ROWS]) {
-        *out = [0.0; ROWS];
-        self.kernels.gemv_add(self.R.as_slice(), z, out);
+        let mut b = [0.0; 24];
+        self.kernels.gemv_add(self.base_rows.as_slice(), &z[..self.n], &mut b);
+        self.add_feedthrough(&mut b, f);
+        self.derive_rows(&b, out);
+    }
+
+    fn add_feedthrough(&self, b: &mut [f64; 24], f: &[f64; 6]) {
         for j in 0..6 {
             if f[j] != 0.0 {
-                for r in 0..ROWS {
-                    out[r] += self.Ru[(r, j)] * f[j];
+                for r in 0..24 {
+                    b[r] += self.base_feed[j][r] * f[j];
                 }
             }
         }
@@ -1209,26 +1343,35 @@ impl TimeDomainModel {
     /// (`V_x B f`, docs/model.md §5). For the rates of the accelerations pass
     /// `(ż, ḟ, f̈)` for `(z, f, ḟ)`.
     pub fn accelerations(&self, z: &[f64], f: &[f64; 6], fd: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
-        // R_v A_z z on the twelve velocity rows (allocation-free)
-        let mut a = [0.0f64; 12];
-        self.kernels.gemv_add(&self.RvA, z, &mut a);
+        // R_v A_z z on the twelve velocity rows (allocation-free; the 24
+        // rows the same pass gives are not needed here)
+        let (mut b, mut a) = ([0.0f64; 24], [0.0f64; 12]);
+        self.kernels.rows_and_rates(
+            self.base_rows.as_slice(),
+            &self.az_tridiagonal,
+            &z[..self.n],
+            &mut b,
+            &mut a,
+        );
         self.with_feedthrough(a, f, fd)
     }
 
     /// The accelerations of `R_v A_z z` (12 rows): with the wrench's and
     /// its rate's feedthrough, split into source and joints.
-    fn with_feedthrough(&self, a: [f64; 12], f: &[f64; 6], fd: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
-        let mut a_s = [0.0; 6];
-        let mut a_c = [0.0; 6];
-        for i in 0..6 {
-            a_s[i] = a[i];
-            a_c[i] = a[6 + i];
-            for j in 0..6 {
-                a_s[i] += self.acc_feed[i][j] * f[j] + self.Ru[(R_VS + i, j)] * fd[j];
-                a_c[i] += self.acc_feed[6 + i][j] * f[j] + self.Ru[(R_VC + i, j)] * fd[j];
+    fn with_feedthrough(&self, mut a: [f64; 12], f: &[f64; 6], fd: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
+        for j in 0..6 {
+            if f[j] != 0.0 {
+                for r in 0..12 {
+                    a[r] += self.acc_feed[j][r] * f[j];
+                }
+            }
+            if fd[j] != 0.0 {
+                for r in 0..12 {
+                    a[r] += self.ru_v[j][r] * fd[j];
+                }
             }
         }
-        (a_s, a_c)
+        (std::array::from_fn(|i| a[i]), std::array::from_fn(|i| a[6 + i]))
     }
 
     /// The physical first-order state `x = T z` (docs/model.md §5:
