@@ -703,6 +703,65 @@ mod tests {
     }
 
     #[test]
+    fn four_row_products_are_the_plain_sums_bit_for_bit_in_both_compilations() {
+        for n in [0usize, 1, 3, 4, 5, 84, 87] {
+            let a = values(4 * n, 11 + n as u64);
+            let w = values(n, 12 + n as u64);
+            // the same four interleaved chains, summed in the same order
+            let mut acc = [[0.0f64; 4]; 4];
+            for j in 0..n {
+                for r in 0..4 {
+                    acc[j % 4][r] += a[4 * j + r] * w[j];
+                }
+            }
+            let expected: [f64; 4] = std::array::from_fn(|r| (acc[0][r] + acc[1][r]) + (acc[2][r] + acc[3][r]));
+            for k in [Kernels::baseline(), Kernels::detect()] {
+                let got = k.dot4(&a, &w);
+                for r in 0..4 {
+                    assert_eq!(got[r].to_bits(), expected[r].to_bits(), "n = {n}, row {r}, {k:?}");
+                    let plain: f64 = (0..n).map(|j| a[4 * j + r] * w[j]).sum();
+                    assert!(
+                        (got[r] - plain).abs() <= 1e-13,
+                        "n = {n}, row {r}: {} against {plain}",
+                        got[r]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rows_and_their_rates_equal_the_plain_products_in_both_compilations() {
+        for n in [1usize, 2, 3, 84, 87] {
+            let r = values(24 * n, 21 + n as u64);
+            let w = values(n, 22 + n as u64);
+            let t = [values(n, 23), values(n, 24), values(n, 25)];
+            // T w row by row, then R w and R_v (T w) as plain sums
+            let tw: Vec<f64> = (0..n)
+                .map(|i| {
+                    t[0][i] * w[i]
+                        + if i + 1 < n { t[1][i] * w[i + 1] } else { 0.0 }
+                        + if i > 0 { t[2][i] * w[i - 1] } else { 0.0 }
+                })
+                .collect();
+            let start: [f64; 24] = std::array::from_fn(|k| k as f64);
+            let start_r: [f64; 12] = std::array::from_fn(|k| -(k as f64));
+            for k in [Kernels::baseline(), Kernels::detect()] {
+                let (mut out, mut rates) = (start, start_r);
+                k.rows_and_rates(&r, &t, &w, &mut out, &mut rates);
+                for row in 0..24 {
+                    let plain = start[row] + (0..n).map(|j| r[24 * j + row] * w[j]).sum::<f64>();
+                    assert!((out[row] - plain).abs() <= 1e-13, "n = {n}, row {row}, {k:?}");
+                }
+                for row in 0..12 {
+                    let plain = start_r[row] + (0..n).map(|j| r[24 * j + row] * tw[j]).sum::<f64>();
+                    assert!((rates[row] - plain).abs() <= 1e-13, "n = {n}, rate {row}, {k:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn matrix_vector_product_equals_the_plain_sum_in_both_compilations() {
         fn check<const M: usize>(n: usize) {
             let a = values(M * n, 5 + n as u64);

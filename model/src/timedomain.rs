@@ -1516,6 +1516,35 @@ mod tests {
     }
 
     #[test]
+    fn the_rows_derived_from_the_base_rows_are_the_realisations_rows() {
+        // e = J_S q_S − D q_C and ė = J_S v_S − D v_C against the rows of
+        // the realisation itself (L P_q, L V_x through T), with the plate's
+        // joint DOFs and without (the joints on the modes), at a random
+        // modal state
+        use crate::config::FoundationKind;
+        let mut no_residual = crate::IsolatorConfig::paper();
+        if let FoundationKind::ClampedPlate(p) = &mut no_residual.foundation.kind {
+            p.residual_flexibility = false;
+        }
+        for cfg in [crate::IsolatorConfig::paper(), no_residual] {
+            let td = TimeDomainModel::new(&Model::new(&cfg).expect("model"), None).expect("realisation");
+            let n = td.n;
+            let z: Vec<f64> = (0..n).map(|j| ((7 * j + 3) as f64).sin() * td.nominal[j]).collect();
+            let mut rows = [0.0; ROWS];
+            td.total_rows(&z, &[0.0; 6], &mut rows);
+            for r in 0..ROWS {
+                let terms = (0..n).map(|j| td.R[(r, j)] * z[j]);
+                let (direct, scale) = terms.fold((0.0, 0.0), |(s, a), x: f64| (s + x, a + x.abs()));
+                assert!(
+                    (rows[r] - direct).abs() <= 1e-12 * scale,
+                    "row {r}: {} against {direct} (scale {scale:.3e})",
+                    rows[r]
+                );
+            }
+        }
+    }
+
+    #[test]
     fn the_excitation_phase_is_periodic_and_reduced_however_long_the_run() {
         let td = paper_excited(128.0);
         let ex = td.excitation.as_ref().expect("excited");
