@@ -253,19 +253,59 @@ fn modal_rate_avx2(az: &[Vec<f64>; 3], bz: &[f64], z: &[f64], f: &[f64; 6], out:
 
 /// `out = A_z z + B_z f` over `n = z.len()` states: A_z tridiagonal
 /// ([`tridiagonal_body`]), B_z column-major n × 6, the columns of zero
-/// inputs skipped.
+/// inputs skipped; each row's terms added in this order, all in one pass.
 #[inline(always)]
 fn modal_rate_body(az: &[Vec<f64>; 3], bz: &[f64], z: &[f64], f: &[f64; 6], out: &mut [f64]) {
     let n = z.len();
-    tridiagonal_body(az, z, &mut out[..n]);
+    let (mut cols, mut fs, mut k) = ([&bz[..0]; 6], [0.0; 6], 0);
     for j in 0..6 {
         if f[j] != 0.0 {
-            let col = &bz[j * n..(j + 1) * n];
-            for i in 0..n {
-                out[i] += col[i] * f[j];
-            }
+            (cols[k], fs[k], k) = (&bz[j * n..(j + 1) * n], f[j], k + 1);
         }
     }
+    let out = &mut out[..n];
+    match k {
+        0 => with_columns::<0>(az, z, &[], &[], out),
+        1 => with_columns::<1>(az, z, &cols[..1], &fs[..1], out),
+        2 => with_columns::<2>(az, z, &cols[..2], &fs[..2], out),
+        3 => with_columns::<3>(az, z, &cols[..3], &fs[..3], out),
+        4 => with_columns::<4>(az, z, &cols[..4], &fs[..4], out),
+        5 => with_columns::<5>(az, z, &cols[..5], &fs[..5], out),
+        _ => with_columns::<6>(az, z, &cols[..6], &fs[..6], out),
+    }
+}
+
+/// `out = T z + Σ_k cols_k f_k`, each row as [`tridiagonal_body`]'s sum
+/// and then the `K` columns' terms in turn, in one pass: `K` fixed so that
+/// the row's sum unrolls and the pass over the rows vectorises.
+#[inline(always)]
+fn with_columns<const K: usize>(t: &[Vec<f64>; 3], z: &[f64], cols: &[&[f64]], f: &[f64], out: &mut [f64]) {
+    let n = out.len();
+    if n < 3 {
+        tridiagonal_body(t, z, out);
+        for (i, o) in out.iter_mut().enumerate() {
+            for k in 0..K {
+                *o += cols[k][i] * f[k];
+            }
+        }
+        return;
+    }
+    let cols: [&[f64]; K] = std::array::from_fn(|k| &cols[k][..n]);
+    let f: [f64; K] = std::array::from_fn(|k| f[k]);
+    let [d, up, low] = t;
+    let (d, up, low, z) = (&d[..n], &up[..n], &low[..n], &z[..n]);
+    let row = |i: usize, x: f64| -> f64 {
+        let mut x = x;
+        for k in 0..K {
+            x += cols[k][i] * f[k];
+        }
+        x
+    };
+    out[0] = row(0, d[0] * z[0] + up[0] * z[1]);
+    for i in 1..n - 1 {
+        out[i] = row(i, (d[i] * z[i] + up[i] * z[i + 1]) + low[i] * z[i - 1]);
+    }
+    out[n - 1] = row(n - 1, d[n - 1] * z[n - 1] + low[n - 1] * z[n - 2]);
 }
 
 /// [`tridiagonal_body`] compiled for AVX2 (the same bits).

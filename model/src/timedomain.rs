@@ -49,6 +49,9 @@ const R_E: usize = 12;
 const R_ED: usize = 18;
 const R_QS: usize = 24;
 const R_QC: usize = 30;
+/// Rows of [`TimeDomainModel::power_rows`] (18 and two zero rows: a
+/// multiple of four for the kernel).
+const POWER_ROWS: usize = 20;
 /// The rows of [`TimeDomainModel::base_rows`], in this order.
 const BASE: [usize; 4] = [R_VS, R_VC, R_QS, R_QC];
 
@@ -100,9 +103,10 @@ pub struct TimeDomainModel {
     Bz: DMatrix<f64>,
     /// A scale of each modal coordinate (docs/fmus.md §5).
     nominal: Vec<f64>,
-    /// The rows v_S, F_C, ė, v_C over z (24 × n, column-major) and their
-    /// feedthrough (24 × 6, column-major too): what the three powers need.
-    power_rows: Vec<f64>,
+    /// The rows v_S, v_C, F_C and two zero rows over z (20 × n,
+    /// column-major) and their feedthrough (20 × 6, column-major too): what
+    /// the three powers need (ė follows from v_S and v_C).
+    power_rows: Aligned,
     power_feed: Vec<f64>,
     /// How the source wrench accelerates the source (rows 0..6) and the
     /// joints (6..12) at once, from the physical realisation (`V_x B`:
@@ -378,24 +382,25 @@ impl TimeDomainModel {
             None => None,
         };
         let nominal = modal_nominals(&AinvB, excitation.as_ref().map(|e| &e.Z));
-        // v_S, F_C = d (k e + c ė), ė, v_C over z, row-major
+        // v_S, v_C, F_C = d (k e + c ė) and two zero rows over z, row-major
+        // (ė = J_S v_S − D v_C follows from the first twelve)
         let prow = |r: usize, j: usize, M: &DMatrix<f64>| -> f64 {
             match r {
                 0..=5 => M[(R_VS + r, j)],
-                6..=11 => {
-                    let i = r - 6;
+                6..=11 => M[(R_VC + r - 6, j)],
+                12..=17 => {
+                    let i = r - 12;
                     real.d[i] * (real.k[i] * M[(R_E + i, j)] + c[i] * M[(R_ED + i, j)]) + geo(i, M, j)
                 }
-                12..=17 => M[(R_ED + r - 12, j)],
-                _ => M[(R_VC + r - 18, j)],
+                _ => 0.0,
             }
         };
         let power_rows: Vec<f64> = (0..n)
-            .flat_map(|j| (0..24).map(move |r| (r, j)))
+            .flat_map(|j| (0..POWER_ROWS).map(move |r| (r, j)))
             .map(|(r, j)| prow(r, j, &R))
             .collect();
         let power_feed: Vec<f64> = (0..6)
-            .flat_map(|j| (0..24).map(move |r| (r, j)))
+            .flat_map(|j| (0..POWER_ROWS).map(move |r| (r, j)))
             .map(|(r, j)| prow(r, j, &Rux))
             .collect();
         let vxb = &real.Vx * &B6;
@@ -488,7 +493,7 @@ impl TimeDomainModel {
             t_matrix: T,
             t_inverse: Tinv,
             Bz,
-            power_rows,
+            power_rows: Aligned::from_slice(&power_rows),
             power_feed,
             acc_feed,
             kernels: Kernels::detect(),
@@ -1325,14 +1330,18 @@ impl TimeDomainModel {
     /// under the total wrench `f` (docs/model.md §5): `F_S·v_S`, `F_C·v_C`,
     /// `Σ c_i ė_i²`. Allocation-free; one 24-row matrix-vector product.
     pub fn powers(&self, z: &[f64], f: &[f64; 6]) -> [f64; 3] {
-        let mut r = [0.0f64; 24];
-        self.kernels.gemv_add(&self.power_rows, &z[..self.n], &mut r);
+        let mut r = [0.0f64; POWER_ROWS];
+        self.kernels.gemv_add(self.power_rows.as_slice(), &z[..self.n], &mut r);
         self.kernels.gemv_add(&self.power_feed, f, &mut r);
         let mut p = [0.0; 3];
         for i in 0..6 {
+            let mut ed = -self.d[i] * r[6 + i];
+            for k in 0..6 {
+                ed += self.js[i][k] * r[k];
+            }
             p[0] += f[i] * r[i];
-            p[1] += r[6 + i] * r[18 + i];
-            p[2] += self.c[i] * r[12 + i] * r[12 + i];
+            p[1] += r[12 + i] * r[6 + i];
+            p[2] += self.c[i] * ed * ed;
         }
         p
     }
