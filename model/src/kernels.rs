@@ -1,8 +1,9 @@
-//! The dense kernels of the time-domain outputs — the output rows `R w`
-//! (36 × n), the acceleration rows `R_v A_z z` (12 × n), the power rows of
-//! the model-exchange energy states (24 × n) and the Lyapunov form of the
-//! energy into the foundation `wᵀ P_out w` (n × n, docs/model.md §5) — and of the
-//! model-exchange right-hand side `A_z z + B_z f`, each in a portable
+//! The dense kernels of the time-domain outputs — the base output rows
+//! `R w` (24 × n) with the accelerations `R_v A_z w` from the same pass, the
+//! power rows of the model-exchange energy states (20 × n) and the Lyapunov
+//! form of the energy into the foundation `wᵀ P_out w` (n × n, packed,
+//! docs/model.md §5) — and of the step `e^{A_z h} w` and the model-exchange
+//! right-hand side `A_z z + B_z f` (tridiagonal), each in a portable
 //! version (baseline x86-64, SSE2, and every other architecture) and, chosen
 //! at run time where the processor has them, an AVX2 and FMA version.
 //!
@@ -10,12 +11,13 @@
 //! fused multiply-adds (AVX2 and FMA came together, in 2013, and every
 //! x86-64 processor an importer runs today has both), four lanes at a time,
 //! over the same partial sums. The results therefore
-//! agree to round-off between the two versions, not bit for bit (except the
-//! right-hand side's, element-wise and without fused operations, which
-//! agree bit for bit); they
-//! are outputs only (the state is advanced by other code), and the same
-//! processor always takes the same path, so the Linux and Windows binaries
-//! still give the same bits on one machine. Other architectures run the
+//! agree to round-off between the two versions, not bit for bit. The
+//! exceptions are element-wise and without fused operations and agree bit
+//! for bit: the right-hand side, the step's tridiagonal product and its
+//! four-row sums (the excitation's energy terms), which advance the state;
+//! so the fused kernels give outputs only, and the same processor always
+//! takes the same path, so the Linux and Windows binaries still give the
+//! same bits on one machine. Other architectures run the
 //! baseline code. The choice is made when a model is assembled and kept in
 //! it ([`Kernels::detect`]); there is no global state of ours.
 
