@@ -96,9 +96,25 @@ impl Kernels {
         #[cfg(target_arch = "x86_64")]
         if self.wide {
             // SAFETY: `wide` is set only where the processor has AVX2 and FMA.
-            return unsafe { rows_and_rates_avx2(r, t, w, out, rates) };
+            return unsafe { rows_and_rates_avx2::<true>(r, t, w, out, rates) };
         }
-        rows_and_rates_body(r, t, w, out, rates)
+        rows_and_rates_body::<true>(r, t, w, out, rates)
+    }
+
+    /// `out += R w` for the column-major `24 × w.len()` matrix `r`: the
+    /// rows of [`Kernels::rows_and_rates`] without the rates, summed in the
+    /// same order (the same bits: a read with the accelerations and one
+    /// without agree).
+    #[inline]
+    pub(crate) fn rows(self, r: &[f64], w: &[f64], out: &mut [f64; 24]) {
+        assert!(r.len() >= 24 * w.len());
+        let (t, mut rates) = (&[Vec::new(), Vec::new(), Vec::new()], [0.0; 12]);
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is set only where the processor has AVX2 and FMA.
+            return unsafe { rows_and_rates_avx2::<false>(r, t, w, out, &mut rates) };
+        }
+        rows_and_rates_body::<false>(r, t, w, out, &mut rates)
     }
 
     /// `out = T z` for a tridiagonal T ([`tridiagonal_body`]); both
@@ -363,27 +379,43 @@ fn tridiagonal_row(t: &[Vec<f64>; 3], w: &[f64], j: usize) -> f64 {
 }
 
 /// [`Kernels::rows_and_rates`]: column by column, the 24 rows times `w_j`,
-/// the first 12 times `(T w)_j`.
+/// the first 12 times `(T w)_j` if `RATES` (`t` is not read otherwise).
 #[inline(always)]
-fn rows_and_rates_body(r: &[f64], t: &[Vec<f64>; 3], w: &[f64], out: &mut [f64; 24], rates: &mut [f64; 12]) {
+fn rows_and_rates_body<const RATES: bool>(
+    r: &[f64],
+    t: &[Vec<f64>; 3],
+    w: &[f64],
+    out: &mut [f64; 24],
+    rates: &mut [f64; 12],
+) {
     let (mut acc, mut acc_r) = (*out, *rates);
     for (j, col) in r.chunks_exact(24).take(w.len()).enumerate() {
-        let (wj, tj) = (w[j], tridiagonal_row(t, w, j));
+        let wj = w[j];
         for k in 0..24 {
             acc[k] += col[k] * wj;
         }
-        for k in 0..12 {
-            acc_r[k] += col[k] * tj;
+        if RATES {
+            let tj = tridiagonal_row(t, w, j);
+            for k in 0..12 {
+                acc_r[k] += col[k] * tj;
+            }
         }
     }
     (*out, *rates) = (acc, acc_r);
 }
 
 /// [`rows_and_rates_body`] in nine AVX2 registers of sums (six for the
-/// rows, three for the rates), fused multiply-adds.
+/// rows, three for the rates), fused multiply-adds; the rows' sums are the
+/// same with `RATES` or without.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn rows_and_rates_avx2(r: &[f64], t: &[Vec<f64>; 3], w: &[f64], out: &mut [f64; 24], rates: &mut [f64; 12]) {
+fn rows_and_rates_avx2<const RATES: bool>(
+    r: &[f64],
+    t: &[Vec<f64>; 3],
+    w: &[f64],
+    out: &mut [f64; 24],
+    rates: &mut [f64; 12],
+) {
     use std::arch::x86_64::*;
     // SAFETY (all loads and stores): out has 24 entries, rates 12, every
     // column of r 24 from `col` (chunks_exact).
@@ -397,15 +429,18 @@ fn rows_and_rates_avx2(r: &[f64], t: &[Vec<f64>; 3], w: &[f64], out: &mut [f64; 
             b[k] = _mm256_loadu_pd(rates.as_ptr().add(4 * k));
         }
         for (j, col) in r.chunks_exact(24).take(w.len()).enumerate() {
-            let (wv, tv) = (_mm256_set1_pd(w[j]), _mm256_set1_pd(tridiagonal_row(t, w, j)));
+            let wv = _mm256_set1_pd(w[j]);
             let c = col.as_ptr();
             let (c0, c1, c2) = (_mm256_loadu_pd(c), _mm256_loadu_pd(c.add(4)), _mm256_loadu_pd(c.add(8)));
             a[0] = _mm256_fmadd_pd(c0, wv, a[0]);
             a[1] = _mm256_fmadd_pd(c1, wv, a[1]);
             a[2] = _mm256_fmadd_pd(c2, wv, a[2]);
-            b[0] = _mm256_fmadd_pd(c0, tv, b[0]);
-            b[1] = _mm256_fmadd_pd(c1, tv, b[1]);
-            b[2] = _mm256_fmadd_pd(c2, tv, b[2]);
+            if RATES {
+                let tv = _mm256_set1_pd(tridiagonal_row(t, w, j));
+                b[0] = _mm256_fmadd_pd(c0, tv, b[0]);
+                b[1] = _mm256_fmadd_pd(c1, tv, b[1]);
+                b[2] = _mm256_fmadd_pd(c2, tv, b[2]);
+            }
             a[3] = _mm256_fmadd_pd(_mm256_loadu_pd(c.add(12)), wv, a[3]);
             a[4] = _mm256_fmadd_pd(_mm256_loadu_pd(c.add(16)), wv, a[4]);
             a[5] = _mm256_fmadd_pd(_mm256_loadu_pd(c.add(20)), wv, a[5]);
@@ -791,6 +826,13 @@ mod tests {
             for k in [Kernels::baseline(), Kernels::detect()] {
                 let (mut out, mut rates) = (start, start_r);
                 k.rows_and_rates(&r, &t, &w, &mut out, &mut rates);
+                // the rows without the rates are the same, bit for bit (a read
+                // with the accelerations and one without agree)
+                let mut rows = start;
+                k.rows(&r, &w, &mut rows);
+                for row in 0..24 {
+                    assert_eq!(out[row].to_bits(), rows[row].to_bits(), "n = {n}, row {row}, {k:?}");
+                }
                 for row in 0..24 {
                     let plain = start[row] + (0..n).map(|j| r[24 * j + row] * w[j]).sum::<f64>();
                     assert!((out[row] - plain).abs() <= 1e-13, "n = {n}, row {row}, {k:?}");

@@ -626,7 +626,7 @@ impl TimeDomainModel {
     /// phasor `rot = e^{jΩt}`.
     fn rows(&self, w: &[f64], u: &[f64; 6], rate: &[f64; 6], rot: C64, out: &mut [f64; ROWS]) {
         let mut b = [0.0; 24];
-        self.kernels.gemv_add(self.base_rows.as_slice(), w, &mut b);
+        self.kernels.rows(self.base_rows.as_slice(), w, &mut b);
         self.held_parts(&mut b, u, rate, rot);
         self.derive_rows(&b, out);
     }
@@ -680,7 +680,8 @@ impl TimeDomainModel {
 
     /// All rows from the base rows `b` (v_S, v_C, q_S, q_C): the
     /// elongations `e = J_S q_S − D q_C` and their rates
-    /// `ė = J_S v_S − D v_C` (docs/model.md §5, Eq. 2's kinematics).
+    /// `ė = J_S v_S − D v_C` (docs/model.md §5; `J_S`, the limbs' lines about
+    /// c, of Eq. 22).
     fn derive_rows(&self, b: &[f64; 24], out: &mut [f64; ROWS]) {
         for (k, &r0) in BASE.iter().enumerate() {
             out[r0..r0 + 6].copy_from_slice(&b[6 * k..6 * k + 6]);
@@ -1311,7 +1312,7 @@ impl TimeDomainModel {
     /// order v_S, v_C, e, ė, q_S, q_C (6 each).
     pub fn total_rows(&self, z: &[f64], f: &[f64; 6], out: &mut [f64; ROWS]) {
         let mut b = [0.0; 24];
-        self.kernels.gemv_add(self.base_rows.as_slice(), &z[..self.n], &mut b);
+        self.kernels.rows(self.base_rows.as_slice(), &z[..self.n], &mut b);
         self.add_feedthrough(&mut b, f);
         self.derive_rows(&b, out);
     }
@@ -1328,7 +1329,8 @@ impl TimeDomainModel {
 
     /// The three powers `[p_in, p_out, p_diss]` at total modal state `z`
     /// under the total wrench `f` (docs/model.md §5): `F_S·v_S`, `F_C·v_C`,
-    /// `Σ c_i ė_i²`. Allocation-free; one 24-row matrix-vector product.
+    /// `Σ c_i ė_i²`. Allocation-free; one 20-row matrix-vector product (ė from
+    /// the velocity rows, `J_S v_S − D v_C`).
     pub fn powers(&self, z: &[f64], f: &[f64; 6]) -> [f64; 3] {
         let mut r = [0.0f64; POWER_ROWS];
         self.kernels.gemv_add(self.power_rows.as_slice(), &z[..self.n], &mut r);
