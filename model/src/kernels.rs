@@ -270,8 +270,8 @@ fn modal_rate_avx2(az: &[Vec<f64>; 3], bz: &[f64], z: &[f64], f: &[f64; 6], out:
 }
 
 /// `out = A_z z + B_z f` over `n = z.len()` states: A_z tridiagonal
-/// ([`tridiagonal_body`]), B_z column-major n × 6, the columns of zero
-/// inputs skipped; each row's terms added in this order, all in one pass.
+/// ([`with_columns`]), B_z column-major n × 6, the columns of zero inputs
+/// skipped; each row's terms added in this order, all in one pass.
 #[inline(always)]
 fn modal_rate_body(az: &[Vec<f64>; 3], bz: &[f64], z: &[f64], f: &[f64; 6], out: &mut [f64]) {
     let n = z.len();
@@ -293,25 +293,19 @@ fn modal_rate_body(az: &[Vec<f64>; 3], bz: &[f64], z: &[f64], f: &[f64; 6], out:
     }
 }
 
-/// `out = T z + Σ_k cols_k f_k`, each row as [`tridiagonal_body`]'s sum
-/// and then the `K` columns' terms in turn, in one pass: `K` fixed so that
-/// the row's sum unrolls and the pass over the rows vectorises.
+/// `out = T z + Σ_k cols_k f_k` for the tridiagonal `T` of `n = z.len()`
+/// rows (`t` = diagonal, superdiagonal, subdiagonal, each n long: entry i
+/// of the superdiagonal multiplies `z[i + 1]`, of the subdiagonal
+/// `z[i − 1]`), each row as `(d_i z_i + u_i z_{i+1}) + l_i z_{i−1}` and then
+/// the `K` columns' terms in turn, in one pass that reads z shifted (no row
+/// depends on another, so it vectorises; `K` fixed so that the row's sum
+/// unrolls).
 #[inline(always)]
 fn with_columns<const K: usize>(t: &[Vec<f64>; 3], z: &[f64], cols: &[&[f64]], f: &[f64], out: &mut [f64]) {
-    let n = out.len();
-    if n < 3 {
-        tridiagonal_body(t, z, out);
-        for (i, o) in out.iter_mut().enumerate() {
-            for k in 0..K {
-                *o += cols[k][i] * f[k];
-            }
-        }
-        return;
-    }
+    let n = z.len();
     let cols: [&[f64]; K] = std::array::from_fn(|k| &cols[k][..n]);
     let f: [f64; K] = std::array::from_fn(|k| f[k]);
-    let [d, up, low] = t;
-    let (d, up, low, z) = (&d[..n], &up[..n], &low[..n], &z[..n]);
+    let out = &mut out[..n];
     let row = |i: usize, x: f64| -> f64 {
         let mut x = x;
         for k in 0..K {
@@ -319,11 +313,19 @@ fn with_columns<const K: usize>(t: &[Vec<f64>; 3], z: &[f64], cols: &[&[f64]], f
         }
         x
     };
-    out[0] = row(0, d[0] * z[0] + up[0] * z[1]);
+    if n < 3 {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = row(i, tridiagonal_row(t, z, i));
+        }
+        return;
+    }
+    let [d, up, low] = t;
+    let (d, up, low) = (&d[..n], &up[..n], &low[..n]);
+    out[0] = row(0, tridiagonal_row(t, z, 0));
     for i in 1..n - 1 {
         out[i] = row(i, (d[i] * z[i] + up[i] * z[i + 1]) + low[i] * z[i - 1]);
     }
-    out[n - 1] = row(n - 1, d[n - 1] * z[n - 1] + low[n - 1] * z[n - 2]);
+    out[n - 1] = row(n - 1, tridiagonal_row(t, z, n - 1));
 }
 
 /// [`tridiagonal_body`] compiled for AVX2 (the same bits).
@@ -333,39 +335,13 @@ fn tridiagonal_avx2(t: &[Vec<f64>; 3], z: &[f64], out: &mut [f64]) {
     tridiagonal_body(t, z, out)
 }
 
-/// `out = T z` for the tridiagonal `T` of `n = z.len()` rows (`t` =
-/// diagonal, superdiagonal, subdiagonal, each n long: entry i of the
-/// superdiagonal multiplies `z[i + 1]`, of the subdiagonal `z[i − 1]`),
-/// each row as `(d_i z_i + u_i z_{i+1}) + l_i z_{i−1}`, in one pass that
-/// reads z shifted (no row depends on another, so it vectorises).
+/// `out = T z` for a tridiagonal `T` ([`with_columns`] without columns).
 #[inline(always)]
 fn tridiagonal_body(t: &[Vec<f64>; 3], z: &[f64], out: &mut [f64]) {
-    let n = z.len();
-    let [d, up, low] = t;
-    let (d, up, low, out) = (&d[..n], &up[..n], &low[..n], &mut out[..n]);
-    match n {
-        0 => {}
-        1 => out[0] = d[0] * z[0],
-        _ => {
-            out[0] = d[0] * z[0] + up[0] * z[1];
-            let m = n - 1;
-            let rows = out[1..m]
-                .iter_mut()
-                .zip(&d[1..m])
-                .zip(&up[1..m])
-                .zip(&low[1..m])
-                .zip(&z[1..m])
-                .zip(&z[2..])
-                .zip(&z[..m - 1]);
-            for ((((((o, d), u), l), zi), zn), zp) in rows {
-                *o = (d * zi + u * zn) + l * zp;
-            }
-            out[m] = d[m] * z[m] + low[m] * z[m - 1];
-        }
-    }
+    with_columns::<0>(t, z, &[], &[], out)
 }
 
-/// Row `j` of `T w` for the tridiagonal `T` ([`tridiagonal_body`]'s order).
+/// Row `j` of `T w` for the tridiagonal `T` ([`with_columns`]' order).
 #[inline(always)]
 fn tridiagonal_row(t: &[Vec<f64>; 3], w: &[f64], j: usize) -> f64 {
     let mut x = t[0][j] * w[j];
@@ -721,6 +697,28 @@ mod tests {
                     for i in 0..n {
                         reference[i] += bz[j * n + i] * f[j];
                     }
+                }
+            }
+            // the block rate alone (the step's tridiagonal product)
+            let mut alone = vec![0.0; n];
+            for &(o, sigma, omega) in &blocks {
+                match omega {
+                    None => alone[o] = sigma * z[o],
+                    Some(w) => {
+                        alone[o] = sigma * z[o] + w * z[o + 1];
+                        alone[o + 1] = -w * z[o] + sigma * z[o + 1];
+                    }
+                }
+            }
+            for k in [Kernels::baseline(), Kernels::detect()] {
+                let mut out = vec![f64::NAN; n];
+                k.tridiagonal(&az, z, &mut out);
+                for i in 0..n {
+                    assert_eq!(
+                        out[i].to_bits(),
+                        alone[i].to_bits(),
+                        "n = {n}, state {i}, {k:?} (no inputs)"
+                    );
                 }
             }
             for k in [Kernels::baseline(), Kernels::detect()] {
