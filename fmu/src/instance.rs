@@ -323,8 +323,9 @@ pub struct Instance {
     stepper: Option<Engine>,
     /// Outputs of the current instant (and whether the costly ones are in).
     cache: Option<bool>,
-    /// The outputs' buffer (valid while `cache` is set).
-    y: Vec<f64>,
+    /// The outputs' buffer (valid while `cache` is set): the model's
+    /// outputs first, [`Y_CAP`] values in all.
+    y: Box<[f64; Y_CAP]>,
     /// A retune changed the continuous states' coordinates since the last
     /// fmi2NewDiscreteStates.
     states_changed: bool,
@@ -460,7 +461,7 @@ impl Instance {
             assembled: None,
             stepper: None,
             cache: None,
-            y: vec![0.0; kind.n_outputs()],
+            y: Box::new([0.0; Y_CAP]),
             states_changed: false,
             states: Vec::new(),
         };
@@ -665,7 +666,7 @@ impl Instance {
 
     /// The outputs at the current time, cached until the next step or set;
     /// the costly ones (energies) are computed only when one is asked for.
-    fn outputs(&mut self, function: &str, all: bool) -> Result<&[f64], FmiError> {
+    fn outputs(&mut self, function: &str, all: bool) -> Result<&[f64; Y_CAP], FmiError> {
         let fresh = match self.cache {
             Some(had_all) => all && !had_all,
             None => true,
@@ -673,7 +674,8 @@ impl Instance {
         if fresh {
             self.current(function)?;
             let e = self.stepper.as_mut().expect("current() made one");
-            e.dynamics.outputs(&self.inputs, &mut self.y, all);
+            let n = self.kind.n_outputs();
+            e.dynamics.outputs(&self.inputs, &mut self.y[..n], all);
             self.cache = Some(all);
         }
         Ok(&self.y)
@@ -721,8 +723,11 @@ impl Instance {
                 // all of them in order, or a run of them: one copy
                 Some(k0) if values.len() >= len => values[..len].copy_from_slice(&y[k0..k0 + len]),
                 _ => {
+                    // every index is an output's, below the model's count
+                    // and so below Y_CAP, a power of two: the mask changes
+                    // none and lets the loop go without bounds checks
                     for (out, &k) in values.iter_mut().zip(&plan.outputs) {
-                        *out = y[k as usize];
+                        *out = y[k as usize & (Y_CAP - 1)];
                     }
                 }
             });
@@ -1499,6 +1504,16 @@ impl Instance {
 /// How many lists of outputs an instance remembers ([`Instance::read_plans`]).
 const READ_PLANS: usize = 32;
 
+/// Room in the outputs' buffer: a power of two no model's outputs exceed.
+const Y_CAP: usize = 128;
+const _: () = assert!(
+    Y_CAP.is_power_of_two()
+        && isolator_model::dynamics::layout::SYS_OUTPUTS <= Y_CAP
+        && isolator_model::dynamics::layout::MOUNT_OUTPUTS <= Y_CAP
+        && isolator_model::dynamics::layout::SOURCE_OUTPUTS <= Y_CAP
+        && isolator_model::dynamics::layout::PLATE_OUTPUTS <= Y_CAP
+);
+
 /// See [`Instance::read_plans`].
 #[derive(Debug, Clone)]
 struct ReadPlan {
@@ -1511,19 +1526,48 @@ struct ReadPlan {
 
 /// The index of the first NaN or infinity in `x`. The common case, all
 /// finite, is one branch-free pass: `0 v` is ±0 for a finite v and NaN
-/// otherwise, summed in four lanes the compiler vectorises (a search that
+/// otherwise, summed in eight lanes the compiler vectorises (a search that
 /// stops at the first bad value cannot be, and took a tenth of a model-
-/// exchange right-hand side).
+/// exchange right-hand side), in AVX registers where the processor has
+/// them (half the instructions of the baseline's SSE2 ones).
 fn first_non_finite(x: &[f64]) -> Option<usize> {
-    let mut acc = [0.0f64; 4];
-    let mut chunks = x.chunks_exact(4);
-    for c in &mut chunks {
-        for k in 0..4 {
-            acc[k] += c[k] * 0.0;
-        }
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the processor has AVX (std's query, made once, just above).
+        return unsafe { first_non_finite_avx(x) };
     }
-    let tail: f64 = chunks.remainder().iter().map(|v| v * 0.0).sum();
-    if acc.iter().sum::<f64>() + tail == 0.0 {
+    first_non_finite_body(x)
+}
+
+/// [`first_non_finite_body`] compiled for AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn first_non_finite_avx(x: &[f64]) -> Option<usize> {
+    first_non_finite_body(x)
+}
+
+#[inline(always)]
+fn first_non_finite_body(x: &[f64]) -> Option<usize> {
+    let n = x.len();
+    let clean = if n >= 8 {
+        let mut acc = [0.0f64; 8];
+        for c in x.chunks_exact(8) {
+            for k in 0..8 {
+                acc[k] += c[k] * 0.0;
+            }
+        }
+        // the last eight again (overlapping the last whole eight, which
+        // cannot change the verdict): no scalar tail
+        let last = &x[n - 8..];
+        for k in 0..8 {
+            acc[k] += last[k] * 0.0;
+        }
+        // (lane by lane across the two halves first, as the registers hold them)
+        ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7])) == 0.0
+    } else {
+        x.iter().all(|v| v.is_finite())
+    };
+    if clean {
         return None;
     }
     x.iter().position(|v| !v.is_finite())
@@ -1536,17 +1580,27 @@ mod tests {
 
     #[test]
     fn first_non_finite_finds_every_bad_value_at_every_place() {
-        for n in 0..11 {
-            let x: Vec<f64> = (0..n).map(|k| [1e308, -3.5, 0.0, 5e-324][k % 4]).collect();
-            assert_eq!(super::first_non_finite(&x), None, "length {n}");
-            for at in 0..n {
-                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-                    let mut y = x.clone();
-                    y[at] = bad;
-                    if at + 1 < n {
-                        y[n - 1] = f64::NAN;
+        // both compilations (the AVX one where the processor has it)
+        type Search = fn(&[f64]) -> Option<usize>;
+        let mut kinds: Vec<(&str, Search)> = vec![("baseline", |x| super::first_non_finite_body(x))];
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the processor has AVX.
+            kinds.push(("avx", |x| unsafe { super::first_non_finite_avx(x) }));
+        }
+        for (kind, first) in kinds {
+            for n in 0..27 {
+                let x: Vec<f64> = (0..n).map(|k| [1e308, -3.5, 0.0, 5e-324][k % 4]).collect();
+                assert_eq!(first(&x), None, "{kind}, length {n}");
+                for at in 0..n {
+                    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                        let mut y = x.clone();
+                        y[at] = bad;
+                        if at + 1 < n {
+                            y[n - 1] = f64::NAN;
+                        }
+                        assert_eq!(first(&y), Some(at), "{kind}, length {n}, {bad} at {at}");
                     }
-                    assert_eq!(super::first_non_finite(&y), Some(at), "length {n}, {bad} at {at}");
                 }
             }
         }

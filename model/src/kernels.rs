@@ -80,8 +80,8 @@ impl Kernels {
 
     /// `out += R w` and `rates += R_v (T w)` in one pass over the
     /// column-major `24 × w.len()` matrix `r`, `R_v` its first twelve rows
-    /// and `T` tridiagonal ([`tridiagonal_body`]; `(T w)_j` formed column by
-    /// column): the output rows and the velocity rows' rates (`T = A_z`:
+    /// and `T` tridiagonal ([`tridiagonal_body`]; `(T w)_j` formed a block
+    /// of columns at a time, [`tridiagonal_part`]): the output rows and the velocity rows' rates (`T = A_z`:
     /// the accelerations) for one read of the rows.
     #[inline]
     pub(crate) fn rows_and_rates(
@@ -354,8 +354,37 @@ fn tridiagonal_row(t: &[Vec<f64>; 3], w: &[f64], j: usize) -> f64 {
     x
 }
 
+/// Columns of [`Kernels::rows_and_rates`] taken at a time: `(T w)_j` for
+/// a block of them first (one vectorised pass, [`tridiagonal_part`]), then
+/// the block's columns of the rows.
+const BLOCK: usize = 128;
+
+/// `(T w)_j` for `j` in `j0..j0 + out.len()`, each as [`tridiagonal_row`]
+/// sums it (the same bits), the interior rows in one pass that vectorises.
+#[inline(always)]
+fn tridiagonal_part(t: &[Vec<f64>; 3], w: &[f64], j0: usize, out: &mut [f64]) {
+    let (n, m) = (w.len(), out.len());
+    let lo = if j0 == 0 { 1 } else { 0 };
+    let hi = if j0 + m == n { m.saturating_sub(1).max(lo) } else { m };
+    if lo > 0 && m > 0 {
+        out[0] = tridiagonal_row(t, w, j0);
+    }
+    if hi < m {
+        out[m - 1] = tridiagonal_row(t, w, j0 + m - 1);
+    }
+    if lo < hi {
+        let (a, b) = (j0 + lo, j0 + hi);
+        let (d, up, low) = (&t[0][a..b], &t[1][a..b], &t[2][a..b]);
+        let (wc, wu, wl) = (&w[a..b], &w[a + 1..b + 1], &w[a - 1..b - 1]);
+        for (k, o) in out[lo..hi].iter_mut().enumerate() {
+            *o = (d[k] * wc[k] + up[k] * wu[k]) + low[k] * wl[k];
+        }
+    }
+}
+
 /// [`Kernels::rows_and_rates`]: column by column, the 24 rows times `w_j`,
-/// the first 12 times `(T w)_j` if `RATES` (`t` is not read otherwise).
+/// the first 12 times `(T w)_j` if `RATES` (`t` is not read otherwise;
+/// `(T w)_j` formed [`BLOCK`] columns at a time).
 #[inline(always)]
 fn rows_and_rates_body<const RATES: bool>(
     r: &[f64],
@@ -365,15 +394,20 @@ fn rows_and_rates_body<const RATES: bool>(
     rates: &mut [f64; 12],
 ) {
     let (mut acc, mut acc_r) = (*out, *rates);
-    for (j, col) in r.chunks_exact(24).take(w.len()).enumerate() {
-        let wj = w[j];
-        for k in 0..24 {
-            acc[k] += col[k] * wj;
-        }
+    let mut tw = [0.0f64; BLOCK];
+    for (b, (cols, ws)) in r.chunks(24 * BLOCK).zip(w.chunks(BLOCK)).enumerate() {
         if RATES {
-            let tj = tridiagonal_row(t, w, j);
-            for k in 0..12 {
-                acc_r[k] += col[k] * tj;
+            tridiagonal_part(t, w, b * BLOCK, &mut tw[..ws.len()]);
+        }
+        for (j, col) in cols.chunks_exact(24).take(ws.len()).enumerate() {
+            let wj = ws[j];
+            for k in 0..24 {
+                acc[k] += col[k] * wj;
+            }
+            if RATES {
+                for k in 0..12 {
+                    acc_r[k] += col[k] * tw[j];
+                }
             }
         }
     }
@@ -404,22 +438,28 @@ fn rows_and_rates_avx2<const RATES: bool>(
         for k in 0..3 {
             b[k] = _mm256_loadu_pd(rates.as_ptr().add(4 * k));
         }
-        for (j, col) in r.chunks_exact(24).take(w.len()).enumerate() {
-            let wv = _mm256_set1_pd(w[j]);
-            let c = col.as_ptr();
-            let (c0, c1, c2) = (_mm256_loadu_pd(c), _mm256_loadu_pd(c.add(4)), _mm256_loadu_pd(c.add(8)));
-            a[0] = _mm256_fmadd_pd(c0, wv, a[0]);
-            a[1] = _mm256_fmadd_pd(c1, wv, a[1]);
-            a[2] = _mm256_fmadd_pd(c2, wv, a[2]);
+        let mut tw = [0.0f64; BLOCK];
+        for (blk, (cols, ws)) in r.chunks(24 * BLOCK).zip(w.chunks(BLOCK)).enumerate() {
             if RATES {
-                let tv = _mm256_set1_pd(tridiagonal_row(t, w, j));
-                b[0] = _mm256_fmadd_pd(c0, tv, b[0]);
-                b[1] = _mm256_fmadd_pd(c1, tv, b[1]);
-                b[2] = _mm256_fmadd_pd(c2, tv, b[2]);
+                tridiagonal_part(t, w, blk * BLOCK, &mut tw[..ws.len()]);
             }
-            a[3] = _mm256_fmadd_pd(_mm256_loadu_pd(c.add(12)), wv, a[3]);
-            a[4] = _mm256_fmadd_pd(_mm256_loadu_pd(c.add(16)), wv, a[4]);
-            a[5] = _mm256_fmadd_pd(_mm256_loadu_pd(c.add(20)), wv, a[5]);
+            for (j, col) in cols.chunks_exact(24).take(ws.len()).enumerate() {
+                let wv = _mm256_set1_pd(ws[j]);
+                let c = col.as_ptr();
+                let (c0, c1, c2) = (_mm256_loadu_pd(c), _mm256_loadu_pd(c.add(4)), _mm256_loadu_pd(c.add(8)));
+                a[0] = _mm256_fmadd_pd(c0, wv, a[0]);
+                a[1] = _mm256_fmadd_pd(c1, wv, a[1]);
+                a[2] = _mm256_fmadd_pd(c2, wv, a[2]);
+                if RATES {
+                    let tv = _mm256_set1_pd(tw[j]);
+                    b[0] = _mm256_fmadd_pd(c0, tv, b[0]);
+                    b[1] = _mm256_fmadd_pd(c1, tv, b[1]);
+                    b[2] = _mm256_fmadd_pd(c2, tv, b[2]);
+                }
+                a[3] = _mm256_fmadd_pd(_mm256_loadu_pd(c.add(12)), wv, a[3]);
+                a[4] = _mm256_fmadd_pd(_mm256_loadu_pd(c.add(16)), wv, a[4]);
+                a[5] = _mm256_fmadd_pd(_mm256_loadu_pd(c.add(20)), wv, a[5]);
+            }
         }
         for k in 0..6 {
             _mm256_storeu_pd(out.as_mut_ptr().add(4 * k), a[k]);
@@ -473,26 +513,31 @@ fn gemv_add_avx2<const M: usize>(a: &[f64], w: &[f64], out: &mut [f64; M]) {
         acc[k] = unsafe { _mm256_loadu_pd(out.as_ptr().add(4 * k)) };
     }
     if M <= 24 {
-        // two columns at a time into two sets of sums (at most twelve
-        // registers): twice the independent chains of fused multiply-adds
+        // four columns at a time into two sets of sums (at most twelve
+        // registers): twice the independent chains of fused multiply-adds,
+        // half the loop's overhead of two columns at a time
         let mut odd = [_mm256_setzero_pd(); 6];
-        let mut pairs = a.chunks_exact(2 * M).zip(w.chunks_exact(2));
-        for (cols, ws) in &mut pairs {
-            let (wv, wu) = (_mm256_set1_pd(ws[0]), _mm256_set1_pd(ws[1]));
+        let mut quads = a.chunks_exact(4 * M).zip(w.chunks_exact(4));
+        for (cols, ws) in &mut quads {
+            let (w0, w1) = (_mm256_set1_pd(ws[0]), _mm256_set1_pd(ws[1]));
+            let (w2, w3) = (_mm256_set1_pd(ws[2]), _mm256_set1_pd(ws[3]));
             for k in 0..M / 4 {
-                // SAFETY: cols has 2 M entries.
+                // SAFETY: cols has 4 M entries.
                 unsafe {
-                    acc[k] = _mm256_fmadd_pd(_mm256_loadu_pd(cols.as_ptr().add(4 * k)), wv, acc[k]);
-                    odd[k] = _mm256_fmadd_pd(_mm256_loadu_pd(cols.as_ptr().add(M + 4 * k)), wu, odd[k]);
+                    let c = cols.as_ptr().add(4 * k);
+                    acc[k] = _mm256_fmadd_pd(_mm256_loadu_pd(c), w0, acc[k]);
+                    odd[k] = _mm256_fmadd_pd(_mm256_loadu_pd(c.add(M)), w1, odd[k]);
+                    acc[k] = _mm256_fmadd_pd(_mm256_loadu_pd(c.add(2 * M)), w2, acc[k]);
+                    odd[k] = _mm256_fmadd_pd(_mm256_loadu_pd(c.add(3 * M)), w3, odd[k]);
                 }
             }
         }
-        let done = w.len() / 2 * 2;
-        if done < w.len() && a.len() >= (done + 1) * M {
-            let wv = _mm256_set1_pd(w[done]);
+        let done = w.len() / 4 * 4;
+        for j in done..w.len().min(a.len() / M) {
+            let wv = _mm256_set1_pd(w[j]);
             for k in 0..M / 4 {
-                // SAFETY: column `done` has M entries (checked above).
-                acc[k] = _mm256_fmadd_pd(unsafe { _mm256_loadu_pd(a.as_ptr().add(done * M + 4 * k)) }, wv, acc[k]);
+                // SAFETY: column `j` has M entries (j < a.len() / M).
+                acc[k] = _mm256_fmadd_pd(unsafe { _mm256_loadu_pd(a.as_ptr().add(j * M + 4 * k)) }, wv, acc[k]);
             }
         }
         for k in 0..M / 4 {
@@ -807,7 +852,7 @@ mod tests {
 
     #[test]
     fn rows_and_their_rates_equal_the_plain_products_in_both_compilations() {
-        for n in [1usize, 2, 3, 84, 87] {
+        for n in [1usize, 2, 3, 84, 87, 127, 128, 129, 256, 257] {
             let r = values(24 * n, 21 + n as u64);
             let w = values(n, 22 + n as u64);
             let t = [values(n, 23), values(n, 24), values(n, 25)];
@@ -868,10 +913,11 @@ mod tests {
             }
         }
         // the output rows, the power rows and the acceleration rows, with
-        // even and odd column counts (the two-column path's last column)
-        for n in [1, 83, 84] {
+        // every remainder of the four-column path's last columns
+        for n in [1, 2, 3, 4, 5, 6, 83, 84, 85, 86, 87] {
             check::<36>(n);
             check::<24>(n);
+            check::<20>(n);
             check::<12>(n);
         }
     }

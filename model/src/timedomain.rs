@@ -125,8 +125,10 @@ pub struct TimeDomainModel {
     base_a2b: [[f64; 24]; 6],
     base_feed: [[f64; 24]; 6],
     base_y: [[f64; 24]; 2],
-    /// `J_S` (row i: limb i's elongation per source displacement).
-    js: [[f64; 6]; 6],
+    /// `J_S` by columns (column k: the six limbs' elongations per unit of
+    /// the source's displacement k), so that products with it run over the
+    /// limbs in vector lanes.
+    js_cols: [[f64; 6]; 6],
     /// The joint forces per unit held input, `F_u = FU u` (the static load).
     fu: [[f64; 6]; 6],
     /// The velocity rows' feedthrough `Ru_v` (per input, 12 rows).
@@ -453,7 +455,7 @@ impl TimeDomainModel {
         let base_feed = std::array::from_fn(|j| std::array::from_fn(|r| Rux[(base(r), j)]));
         let y_of = |r: usize| excitation.as_ref().map_or(C64::new(0.0, 0.0), |ex| ex.Y[base(r)]);
         let base_y = [std::array::from_fn(|r| y_of(r).re), std::array::from_fn(|r| y_of(r).im)];
-        let js = std::array::from_fn(|i| std::array::from_fn(|k| model.J_S[(i, k)]));
+        let js_cols = std::array::from_fn(|k| std::array::from_fn(|i| model.J_S[(i, k)]));
         let ru_v =
             std::array::from_fn(|j| std::array::from_fn(|r| Rux[(if r < 6 { R_VS + r } else { R_VC + r - 6 }, j)]));
         let fu = std::array::from_fn(|i| {
@@ -469,7 +471,7 @@ impl TimeDomainModel {
             base_a2b,
             base_feed,
             base_y,
-            js,
+            js_cols,
             fu,
             ru_v,
             rva_ab,
@@ -686,14 +688,17 @@ impl TimeDomainModel {
         for (k, &r0) in BASE.iter().enumerate() {
             out[r0..r0 + 6].copy_from_slice(&b[6 * k..6 * k + 6]);
         }
-        for i in 0..6 {
-            let (mut e, mut ed) = (0.0, 0.0);
-            for k in 0..6 {
-                e += self.js[i][k] * b[12 + k];
-                ed += self.js[i][k] * b[k];
+        // each limb's sum over k in order, the limbs side by side
+        let (mut e, mut ed) = ([0.0f64; 6], [0.0f64; 6]);
+        for (k, col) in self.js_cols.iter().enumerate() {
+            for i in 0..6 {
+                e[i] += col[i] * b[12 + k];
+                ed[i] += col[i] * b[k];
             }
-            out[R_E + i] = e - self.d[i] * b[18 + i];
-            out[R_ED + i] = ed - self.d[i] * b[6 + i];
+        }
+        for i in 0..6 {
+            out[R_E + i] = e[i] - self.d[i] * b[18 + i];
+            out[R_ED + i] = ed[i] - self.d[i] * b[6 + i];
         }
     }
 
@@ -1335,12 +1340,15 @@ impl TimeDomainModel {
         let mut r = [0.0f64; POWER_ROWS];
         self.kernels.gemv_add(self.power_rows.as_slice(), &z[..self.n], &mut r);
         self.kernels.gemv_add(&self.power_feed, f, &mut r);
+        let mut ed: [f64; 6] = std::array::from_fn(|i| -self.d[i] * r[6 + i]);
+        for (k, col) in self.js_cols.iter().enumerate() {
+            for i in 0..6 {
+                ed[i] += col[i] * r[k];
+            }
+        }
         let mut p = [0.0; 3];
         for i in 0..6 {
-            let mut ed = -self.d[i] * r[6 + i];
-            for k in 0..6 {
-                ed += self.js[i][k] * r[k];
-            }
+            let ed = ed[i];
             p[0] += f[i] * r[i];
             p[1] += r[12 + i] * r[6 + i];
             p[2] += self.c[i] * ed * ed;
