@@ -1526,48 +1526,19 @@ struct ReadPlan {
 
 /// The index of the first NaN or infinity in `x`. The common case, all
 /// finite, is one branch-free pass: `0 v` is ±0 for a finite v and NaN
-/// otherwise, summed in eight lanes the compiler vectorises (a search that
+/// otherwise, summed in four lanes the compiler vectorises (a search that
 /// stops at the first bad value cannot be, and took a tenth of a model-
-/// exchange right-hand side), in AVX registers where the processor has
-/// them (half the instructions of the baseline's SSE2 ones).
+/// exchange right-hand side).
 fn first_non_finite(x: &[f64]) -> Option<usize> {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: the processor has AVX (std's query, made once, just above).
-        return unsafe { first_non_finite_avx(x) };
+    let mut acc = [0.0f64; 4];
+    let mut chunks = x.chunks_exact(4);
+    for c in &mut chunks {
+        for k in 0..4 {
+            acc[k] += c[k] * 0.0;
+        }
     }
-    first_non_finite_body(x)
-}
-
-/// [`first_non_finite_body`] compiled for AVX.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-fn first_non_finite_avx(x: &[f64]) -> Option<usize> {
-    first_non_finite_body(x)
-}
-
-#[inline(always)]
-fn first_non_finite_body(x: &[f64]) -> Option<usize> {
-    let n = x.len();
-    let clean = if n >= 8 {
-        let mut acc = [0.0f64; 8];
-        for c in x.chunks_exact(8) {
-            for k in 0..8 {
-                acc[k] += c[k] * 0.0;
-            }
-        }
-        // the last eight again (overlapping the last whole eight, which
-        // cannot change the verdict): no scalar tail
-        let last = &x[n - 8..];
-        for k in 0..8 {
-            acc[k] += last[k] * 0.0;
-        }
-        // (lane by lane across the two halves first, as the registers hold them)
-        ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7])) == 0.0
-    } else {
-        x.iter().all(|v| v.is_finite())
-    };
-    if clean {
+    let tail: f64 = chunks.remainder().iter().map(|v| v * 0.0).sum();
+    if acc.iter().sum::<f64>() + tail == 0.0 {
         return None;
     }
     x.iter().position(|v| !v.is_finite())
@@ -1580,27 +1551,17 @@ mod tests {
 
     #[test]
     fn first_non_finite_finds_every_bad_value_at_every_place() {
-        // both compilations (the AVX one where the processor has it)
-        type Search = fn(&[f64]) -> Option<usize>;
-        let mut kinds: Vec<(&str, Search)> = vec![("baseline", |x| super::first_non_finite_body(x))];
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx") {
-            // SAFETY: the processor has AVX.
-            kinds.push(("avx", |x| unsafe { super::first_non_finite_avx(x) }));
-        }
-        for (kind, first) in kinds {
-            for n in 0..27 {
-                let x: Vec<f64> = (0..n).map(|k| [1e308, -3.5, 0.0, 5e-324][k % 4]).collect();
-                assert_eq!(first(&x), None, "{kind}, length {n}");
-                for at in 0..n {
-                    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-                        let mut y = x.clone();
-                        y[at] = bad;
-                        if at + 1 < n {
-                            y[n - 1] = f64::NAN;
-                        }
-                        assert_eq!(first(&y), Some(at), "{kind}, length {n}, {bad} at {at}");
+        for n in 0..11 {
+            let x: Vec<f64> = (0..n).map(|k| [1e308, -3.5, 0.0, 5e-324][k % 4]).collect();
+            assert_eq!(super::first_non_finite(&x), None, "length {n}");
+            for at in 0..n {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut y = x.clone();
+                    y[at] = bad;
+                    if at + 1 < n {
+                        y[n - 1] = f64::NAN;
                     }
+                    assert_eq!(super::first_non_finite(&y), Some(at), "length {n}, {bad} at {at}");
                 }
             }
         }

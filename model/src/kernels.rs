@@ -81,8 +81,8 @@ impl Kernels {
     /// `out += R w` and `rates += R_v (T w)` in one pass over the
     /// column-major `24 × w.len()` matrix `r`, `R_v` its first twelve rows
     /// and `T` tridiagonal ([`tridiagonal_body`]; `(T w)_j` formed a block
-    /// of columns at a time, [`tridiagonal_part`]): the output rows and the velocity rows' rates (`T = A_z`:
-    /// the accelerations) for one read of the rows.
+    /// of columns at a time): the output rows and the velocity rows' rates
+    /// (`T = A_z`: the accelerations) for one read of the rows.
     #[inline]
     pub(crate) fn rows_and_rates(
         self,
@@ -283,49 +283,63 @@ fn modal_rate_body(az: &[Vec<f64>; 3], bz: &[f64], z: &[f64], f: &[f64; 6], out:
     }
     let out = &mut out[..n];
     match k {
-        0 => with_columns::<0>(az, z, &[], &[], out),
-        1 => with_columns::<1>(az, z, &cols[..1], &fs[..1], out),
-        2 => with_columns::<2>(az, z, &cols[..2], &fs[..2], out),
-        3 => with_columns::<3>(az, z, &cols[..3], &fs[..3], out),
-        4 => with_columns::<4>(az, z, &cols[..4], &fs[..4], out),
-        5 => with_columns::<5>(az, z, &cols[..5], &fs[..5], out),
-        _ => with_columns::<6>(az, z, &cols[..6], &fs[..6], out),
+        0 => with_columns::<0>(az, z, &[], &[], 0, out),
+        1 => with_columns::<1>(az, z, &cols[..1], &fs[..1], 0, out),
+        2 => with_columns::<2>(az, z, &cols[..2], &fs[..2], 0, out),
+        3 => with_columns::<3>(az, z, &cols[..3], &fs[..3], 0, out),
+        4 => with_columns::<4>(az, z, &cols[..4], &fs[..4], 0, out),
+        5 => with_columns::<5>(az, z, &cols[..5], &fs[..5], 0, out),
+        _ => with_columns::<6>(az, z, &cols[..6], &fs[..6], 0, out),
     }
 }
 
-/// `out = T z + Σ_k cols_k f_k` for the tridiagonal `T` of `n = z.len()`
-/// rows (`t` = diagonal, superdiagonal, subdiagonal, each n long: entry i
-/// of the superdiagonal multiplies `z[i + 1]`, of the subdiagonal
-/// `z[i − 1]`), each row as `(d_i z_i + u_i z_{i+1}) + l_i z_{i−1}` and then
-/// the `K` columns' terms in turn, in one pass that reads z shifted (no row
-/// depends on another, so it vectorises; `K` fixed so that the row's sum
-/// unrolls).
+/// Rows `j0..j0 + out.len()` of `T z + Σ_k cols_k f_k` for the
+/// tridiagonal `T` of `n = z.len()` rows (`t` = diagonal, superdiagonal,
+/// subdiagonal, each n long: entry i of the superdiagonal multiplies
+/// `z[i + 1]`, of the subdiagonal `z[i − 1]`), each row as
+/// `(d_i z_i + u_i z_{i+1}) + l_i z_{i−1}` ([`tridiagonal_row`] at the
+/// first and last rows of T) and then the `K` columns' terms in turn, the
+/// interior rows in one pass that reads z shifted (no row depends on
+/// another, so it vectorises; `K` fixed so that the row's sum unrolls).
 #[inline(always)]
-fn with_columns<const K: usize>(t: &[Vec<f64>; 3], z: &[f64], cols: &[&[f64]], f: &[f64], out: &mut [f64]) {
-    let n = z.len();
-    let cols: [&[f64]; K] = std::array::from_fn(|k| &cols[k][..n]);
+fn with_columns<const K: usize>(t: &[Vec<f64>; 3], z: &[f64], cols: &[&[f64]], f: &[f64], j0: usize, out: &mut [f64]) {
+    let (n, m) = (z.len(), out.len());
+    if m == 0 {
+        return;
+    }
     let f: [f64; K] = std::array::from_fn(|k| f[k]);
-    let out = &mut out[..n];
-    let row = |i: usize, x: f64| -> f64 {
-        let mut x = x;
+    // (a function, not a closure: a closure would be compiled without the
+    // caller's AVX2 and not inlined)
+    #[inline(always)]
+    fn edge<const K: usize>(t: &[Vec<f64>; 3], z: &[f64], cols: &[&[f64]], f: &[f64; K], i: usize) -> f64 {
+        let mut x = tridiagonal_row(t, z, i);
         for k in 0..K {
             x += cols[k][i] * f[k];
         }
         x
-    };
-    if n < 3 {
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = row(i, tridiagonal_row(t, z, i));
+    }
+    // out[lo..hi] are interior rows of T (row 0 and row n − 1 are not)
+    let lo = usize::from(j0 == 0);
+    let hi = if j0 + m == n { (m - 1).max(lo) } else { m };
+    if lo > 0 {
+        out[0] = edge(t, z, cols, &f, j0);
+    }
+    if hi < m {
+        out[m - 1] = edge(t, z, cols, &f, j0 + m - 1);
+    }
+    if lo < hi {
+        let (a, b) = (j0 + lo, j0 + hi);
+        let (d, up, low) = (&t[0][a..b], &t[1][a..b], &t[2][a..b]);
+        let (zc, zu, zl) = (&z[a..b], &z[a + 1..b + 1], &z[a - 1..b - 1]);
+        let cols: [&[f64]; K] = std::array::from_fn(|k| &cols[k][a..b]);
+        for (r, o) in out[lo..hi].iter_mut().enumerate() {
+            let mut x = (d[r] * zc[r] + up[r] * zu[r]) + low[r] * zl[r];
+            for k in 0..K {
+                x += cols[k][r] * f[k];
+            }
+            *o = x;
         }
-        return;
     }
-    let [d, up, low] = t;
-    let (d, up, low) = (&d[..n], &up[..n], &low[..n]);
-    out[0] = row(0, tridiagonal_row(t, z, 0));
-    for i in 1..n - 1 {
-        out[i] = row(i, (d[i] * z[i] + up[i] * z[i + 1]) + low[i] * z[i - 1]);
-    }
-    out[n - 1] = row(n - 1, tridiagonal_row(t, z, n - 1));
 }
 
 /// [`tridiagonal_body`] compiled for AVX2 (the same bits).
@@ -338,7 +352,7 @@ fn tridiagonal_avx2(t: &[Vec<f64>; 3], z: &[f64], out: &mut [f64]) {
 /// `out = T z` for a tridiagonal `T` ([`with_columns`] without columns).
 #[inline(always)]
 fn tridiagonal_body(t: &[Vec<f64>; 3], z: &[f64], out: &mut [f64]) {
-    with_columns::<0>(t, z, &[], &[], out)
+    with_columns::<0>(t, z, &[], &[], 0, &mut out[..z.len()])
 }
 
 /// Row `j` of `T w` for the tridiagonal `T` ([`with_columns`]' order).
@@ -355,32 +369,9 @@ fn tridiagonal_row(t: &[Vec<f64>; 3], w: &[f64], j: usize) -> f64 {
 }
 
 /// Columns of [`Kernels::rows_and_rates`] taken at a time: `(T w)_j` for
-/// a block of them first (one vectorised pass, [`tridiagonal_part`]), then
-/// the block's columns of the rows.
+/// a block of them first (one vectorised pass, [`with_columns`] without
+/// columns), then the block's columns of the rows.
 const BLOCK: usize = 128;
-
-/// `(T w)_j` for `j` in `j0..j0 + out.len()`, each as [`tridiagonal_row`]
-/// sums it (the same bits), the interior rows in one pass that vectorises.
-#[inline(always)]
-fn tridiagonal_part(t: &[Vec<f64>; 3], w: &[f64], j0: usize, out: &mut [f64]) {
-    let (n, m) = (w.len(), out.len());
-    let lo = if j0 == 0 { 1 } else { 0 };
-    let hi = if j0 + m == n { m.saturating_sub(1).max(lo) } else { m };
-    if lo > 0 && m > 0 {
-        out[0] = tridiagonal_row(t, w, j0);
-    }
-    if hi < m {
-        out[m - 1] = tridiagonal_row(t, w, j0 + m - 1);
-    }
-    if lo < hi {
-        let (a, b) = (j0 + lo, j0 + hi);
-        let (d, up, low) = (&t[0][a..b], &t[1][a..b], &t[2][a..b]);
-        let (wc, wu, wl) = (&w[a..b], &w[a + 1..b + 1], &w[a - 1..b - 1]);
-        for (k, o) in out[lo..hi].iter_mut().enumerate() {
-            *o = (d[k] * wc[k] + up[k] * wu[k]) + low[k] * wl[k];
-        }
-    }
-}
 
 /// [`Kernels::rows_and_rates`]: column by column, the 24 rows times `w_j`,
 /// the first 12 times `(T w)_j` if `RATES` (`t` is not read otherwise;
@@ -397,7 +388,7 @@ fn rows_and_rates_body<const RATES: bool>(
     let mut tw = [0.0f64; BLOCK];
     for (b, (cols, ws)) in r.chunks(24 * BLOCK).zip(w.chunks(BLOCK)).enumerate() {
         if RATES {
-            tridiagonal_part(t, w, b * BLOCK, &mut tw[..ws.len()]);
+            with_columns::<0>(t, w, &[], &[], b * BLOCK, &mut tw[..ws.len()]);
         }
         for (j, col) in cols.chunks_exact(24).take(ws.len()).enumerate() {
             let wj = ws[j];
@@ -441,7 +432,7 @@ fn rows_and_rates_avx2<const RATES: bool>(
         let mut tw = [0.0f64; BLOCK];
         for (blk, (cols, ws)) in r.chunks(24 * BLOCK).zip(w.chunks(BLOCK)).enumerate() {
             if RATES {
-                tridiagonal_part(t, w, blk * BLOCK, &mut tw[..ws.len()]);
+                with_columns::<0>(t, w, &[], &[], blk * BLOCK, &mut tw[..ws.len()]);
             }
             for (j, col) in cols.chunks_exact(24).take(ws.len()).enumerate() {
                 let wv = _mm256_set1_pd(ws[j]);
@@ -703,7 +694,7 @@ mod tests {
     fn the_modal_rate_is_the_block_rate_bit_for_bit_in_both_compilations() {
         // A_z from blocks (pairs, with real poles between them so that the
         // pairs sit at odd offsets too), against the block-by-block product
-        for n in [1usize, 2, 5, 84, 87] {
+        for n in [1usize, 2, 3, 5, 84, 87] {
             let v = values(4 * n + 6 * n + 6, n as u64);
             let mut az = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
             let mut blocks = Vec::new();
