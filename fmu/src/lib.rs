@@ -1,6 +1,6 @@
 //! # isolator-fmu
 //!
-//! The isolator of `isolator-model` as FMI 2.0 FMUs (co-simulation and
+//! The isolator of `isolator-model` as FMI 2.0 and FMI 3.0 FMUs (co-simulation and
 //! model exchange in one binary): `MultiDimIsolator` and its three
 //! components. Layers:
 //!
@@ -10,7 +10,8 @@
 //!   [`isolator_model::dynamics::Dynamics`] per FMU;
 //! * [`instance`] — one instance as safe Rust: the state machines,
 //!   parameters, inputs, model exchange and co-simulation;
-//! * `ffi` — the 44 `extern "C"` functions, a thin shim around [`instance`];
+//! * `ffi` and `ffi3` — the 44 fmi2 and the 75 fmi3 `extern "C"` functions,
+//!   two thin shims around [`instance`];
 //! * [`state`] — serialized FMU states; [`location`] — the resource URI as
 //!   a POSIX or Windows folder.
 //!

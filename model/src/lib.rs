@@ -7,48 +7,47 @@
 //! the project's `docs/model.md`: SI units, z down, axial forces positive in
 //! tension, complex amplitudes with e^{jωt}.
 //!
-//! * [`config`] — the TOML description and its validation.
-//! * [`geometry`] — limb lines, G and the axial force solution (Eq. 1–11).
-//! * [`system`] — source α, limbs β, foundation γ, both couplings (Eq. 29–37),
-//!   power flows (Eq. 38–39).
-//! * [`preload`] — the geometric stiffness of the static preload (optional).
-//! * [`plate`], [`bessel`] — the clamped plate's modes, Green's function and
-//!   residual flexibility.
-//! * [`sweep`] — allocation-free frequency sweeps.
-//! * [`statespace`] — the time-domain realisation (M, C, K; first-order form)
-//!   and the coupled system's modes.
-//! * [`experiment`], [`rig`] — power flow from measured force and
-//!   acceleration (Welch), and a virtual hammer-test rig.
-//! * [`timedomain`] — its exact stepping under held inputs and an internal
-//!   cosine excitation, with exact energies.
+//! The crate is in five folders, one floor each; every module keeps its
+//! path at the crate root (`isolator_model::system`, …) through the
+//! re-exports below. The map of the whole project is ARCHITECTURE.md.
+//!
+//! * [`numerics`] — Bessel functions, 6×6 elimination, real modal forms
+//!   (dense and structured), the output kernels, portable elementary
+//!   functions.
+//! * [`description`] — what an isolator is: [`config`] (the TOML and its
+//!   validation), [`geometry`] (G and the axial forces, Eq. 1–11),
+//!   [`preload`] (its geometric stiffness), [`tabulated`] (a foundation as a
+//!   table).
+//! * [`frequency`] — [`system`] (α, β, γ, both couplings, Eq. 22–39),
+//!   [`plate`] (the clamped plate), [`statics`] (the static state),
+//!   [`sweep`] (allocation-free sweeps).
+//! * [`time`] — [`statespace`] (M, C, K; modes), [`timedomain`] (exact
+//!   stepping, energies), [`dynamics`] (the FMUs' one contract),
+//!   [`components`] (mount, source, plate for co-simulation), [`rig`] (the
+//!   virtual hammer test).
+//! * [`experiment`] — power flow from measured force and acceleration
+//!   (Welch): recordings, the estimator, the experiment description.
+//! * [`error`] — the one error type.
 
-// Unsafe code is denied everywhere but in `kernels`, whose two calls into
-// the AVX2 compilation are guarded by the run-time feature check.
+// Unsafe code is denied everywhere but in `numerics::kernels`: its calls
+// into the AVX2+FMA compilation are guarded by the run-time feature check,
+// its aligned buffers are viewed as slices, and its loads and stores are
+// the intrinsics' own.
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod bessel;
-pub mod components;
-pub mod config;
-mod dense6;
-pub mod dynamics;
+pub mod description;
 pub mod error;
 pub mod experiment;
-pub mod geometry;
-#[allow(unsafe_code)]
-mod kernels;
-pub(crate) mod modal;
-pub mod plate;
-pub mod portable;
-pub mod preload;
-pub mod rig;
-pub mod statespace;
-pub mod statics;
-mod structured;
-pub mod sweep;
-pub mod system;
-pub mod tabulated;
-pub mod timedomain;
+pub mod frequency;
+pub mod numerics;
+pub mod time;
+
+pub use description::{config, geometry, preload, tabulated};
+pub use frequency::{plate, statics, sweep, system};
+pub use numerics::{bessel, portable};
+pub(crate) use numerics::{dense6, kernels, modal, structured};
+pub use time::{components, dynamics, rig, statespace, timedomain};
 
 /// The names of a wrench's six components at a point, in the project's
 /// order (forces, then moments; Eq. 12): the one spelling every crate uses.

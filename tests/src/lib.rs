@@ -1,7 +1,8 @@
-//! A loader harness for FMI 2.0 FMUs (co-simulation and model exchange):
-//! unpacks an `.fmu` safely, reads its modelDescription.xml, resolves
-//! variables by name, loads the binary and drives it exactly as an importer
-//! does — through the 44 C functions only.
+//! A loader harness for FMI 2.0 and FMI 3.0 FMUs (co-simulation and model
+//! exchange): unpacks an `.fmu` safely, reads its modelDescription.xml,
+//! resolves variables by name, loads the binary and drives it exactly as an
+//! importer does — through the C functions only (the 44 of FMI 2.0 here,
+//! the 75 of FMI 3.0 in [`fmi3`]).
 
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 

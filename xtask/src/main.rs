@@ -62,6 +62,24 @@ fn run(cmd: &mut Command) -> Result<(), String> {
     }
 }
 
+/// Runs `cmd`, its standard error shown only if it fails.
+fn quiet(cmd: &mut Command) -> Result<(), String> {
+    let out = cmd
+        .stdout(std::process::Stdio::inherit())
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
+    if out.status.success() {
+        Ok(())
+    } else {
+        Err(format!(
+            "{cmd:?} failed with {}:\n{}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        ))
+    }
+}
+
 /// The options of `fmu`, `cosim` and `demo`: `--config FILE` and
 /// `--platforms LIST` (`None`: every platform the tools can build).
 struct Options {
@@ -169,26 +187,32 @@ fn demo(args: &[String]) -> Result<(), String> {
     println!("\n== 3. the mobility model: the harmonic case ==\n");
     run(Command::new(&exe).args(&config).arg("case"))?;
     println!();
-    run(Command::new(&exe)
-        .args(&config)
-        .args([
-            "sweep", "--from", "0.5", "--to", "200", "--points", "4000", "--log", "--csv",
-        ])
-        .arg(out.join("sweep.csv")))?;
-    run(Command::new(&exe)
-        .args(&config)
-        .args([
-            "plot",
-            "--from",
-            "0.5",
-            "--to",
-            "200",
-            "--points",
-            "4000",
-            "--log",
-            "--out-dir",
-        ])
-        .arg(&out))?;
+    // the case above has shown the preset's warnings; the sweep and the
+    // plot would repeat them, so their stderr is shown only if they fail
+    quiet(
+        Command::new(&exe)
+            .args(&config)
+            .args([
+                "sweep", "--from", "0.5", "--to", "200", "--points", "4000", "--log", "--csv",
+            ])
+            .arg(out.join("sweep.csv")),
+    )?;
+    quiet(
+        Command::new(&exe)
+            .args(&config)
+            .args([
+                "plot",
+                "--from",
+                "0.5",
+                "--to",
+                "200",
+                "--points",
+                "4000",
+                "--log",
+                "--out-dir",
+            ])
+            .arg(&out),
+    )?;
     println!("\nfigures, sweep and FMU time series in {}", out.display());
     Ok(())
 }

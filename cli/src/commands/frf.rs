@@ -400,7 +400,7 @@ fn uff(set: &Set, freqs: &[f64], origin: &str) -> String {
 /// `isolator frf`: computes the four sets and writes `<set>.csv` and
 /// `<set>.uff` into `--out`; nothing is written if any frequency fails.
 pub fn frf_cmd(model: &Model, origin: &str, a: &FrfArgs) -> Result<(), Error> {
-    let (lo, hi) = crate::default_band(model);
+    let (lo, hi) = super::default_band(model);
     let (from, to) = (a.from.unwrap_or(lo), a.to.unwrap_or(hi));
     let freqs = frequencies(from, to, a.points, a.log)?;
     let sets = compute(model, &freqs)?;

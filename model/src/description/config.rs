@@ -1,4 +1,4 @@
-//! Isolator descriptions as data: the TOML schema (docs/model.md §2), its
+//! Isolator descriptions as data: the TOML schema (docs/configuration.md), its
 //! validation, and the paper preset embedded from `presets/paper.toml`.
 //!
 //! Every error names the field as a TOML path and, when the description came
@@ -11,11 +11,11 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// The paper preset (docs/model.md §2), as shipped in `presets/paper.toml`.
-pub const PAPER_PRESET_TOML: &str = include_str!("../../presets/paper.toml");
+pub const PAPER_PRESET_TOML: &str = include_str!("../../../presets/paper.toml");
 
 /// A reading of the paper preset: Table 1's stiffnesses as N/mm
 /// (presets/paper-n-per-mm.toml, docs/table1.md).
-pub const PAPER_N_PER_MM_TOML: &str = include_str!("../../presets/paper-n-per-mm.toml");
+pub const PAPER_N_PER_MM_TOML: &str = include_str!("../../../presets/paper-n-per-mm.toml");
 
 /// The shipped presets, by name.
 pub const PRESETS: [(&str, &str); 2] = [("paper", PAPER_PRESET_TOML), ("paper-n-per-mm", PAPER_N_PER_MM_TOML)];
