@@ -9,7 +9,7 @@ use isolator_model::dynamics::Dynamics;
 
 pub use isolator_model::dynamics::Saved as EngineState;
 
-pub use fmu_schema::variables::{state_count, which};
+pub use fmu_schema::variables::which;
 
 /// The assembled model of one instance.
 pub struct Engine {
@@ -29,8 +29,17 @@ impl Engine {
     /// Assembles the model of `kind` for `params` (its config named
     /// `name`), at rest at `t0` with inputs `u`; returns a line for the log
     /// as well.
-    pub fn new(kind: ModelKind, params: &Params, name: &str, t0: f64, u: &[f64]) -> Result<(Engine, String), Error> {
-        let (mut dynamics, log) = fmu_schema::variables::assemble(kind, params, name, t0)?;
+    /// `built` is the model of `params` where the caller has it (it is
+    /// not built again).
+    pub fn new(
+        kind: ModelKind,
+        params: &Params,
+        name: &str,
+        t0: f64,
+        u: &[f64],
+        built: Option<&isolator_model::Model>,
+    ) -> Result<(Engine, String), Error> {
+        let (mut dynamics, log) = fmu_schema::variables::assemble(kind, params, name, t0, built)?;
         dynamics.restart(t0, u, false);
         Ok((Engine { dynamics }, log))
     }

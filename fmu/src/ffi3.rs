@@ -9,10 +9,10 @@
 
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
-use crate::ffi::{Host, KIND, cstr, guarded, load_config, ok, slice, slice_mut};
+use crate::boundary::{Host, cstr, guarded, load_config, ok, slice, slice_mut};
 use crate::fmi2::fmi2Status;
 use crate::fmi3::*;
-use crate::instance::{Api, FmiError, Instance, Interface, Logger, Phase, guid_of, mask};
+use crate::instance::{Api, FmiError, Instance, Interface, Logger, Phase, UNNAMED, guid_of, mask};
 use crate::variables::{Kind, Slot};
 use fmu_schema::fmi3::{Role, Table3, Var3, table3};
 use std::ffi::c_void;
@@ -277,8 +277,8 @@ unsafe fn instantiate(
 ) -> fmi3Instance {
     unsafe {
         let r = catch_unwind(|| {
-            let name = cstr(instanceName).unwrap_or_else(|| KIND.identifier().into());
-            let logger = Logger::new3(logMessage, env, &name, loggingOn != 0, function);
+            let name = cstr(instanceName).unwrap_or_else(|| UNNAMED.into());
+            let logger = Logger::new3(logMessage, env, &name, loggingOn != 0);
             let shown = logger.all_on();
             let fail = |msg: String| {
                 shown.log(fmi2Status::Error, "logStatusError", &msg);
@@ -287,11 +287,11 @@ unsafe fn instantiate(
             let Some(token) = cstr(instantiationToken) else {
                 return fail(format!("{function}: instantiationToken is NULL"));
             };
-            let cfg = match load_config(cstr(resourcePath).as_deref()) {
+            let cfg = match load_config(Api::Fmi3, cstr(resourcePath).as_deref()) {
                 Ok(c) => c,
                 Err(e) => return fail(format!("{function}: {e}")),
             };
-            match Instance::new_in(Api::Fmi3, interface, KIND, &name, &token, (&cfg.0, cfg.1), logger) {
+            match Instance::for_guid(Api::Fmi3, interface, &name, &token, (&cfg.0, cfg.1), logger) {
                 Ok(inst) => {
                     let t3 = table3(&inst.rows());
                     Box::into_raw(Box::new(Instance3::new(
@@ -372,7 +372,7 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     _unlockPreemption: fmi3UnlockPreemptionCallback,
 ) -> fmi3Instance {
     let _ = catch_unwind(|| {
-        let logger = Logger::new3(logMessage, instanceEnvironment, KIND.identifier(), true, "-");
+        let logger = Logger::new3(logMessage, instanceEnvironment, UNNAMED, true);
         logger.log(
             fmi2Status::Error,
             "logStatusError",
@@ -408,7 +408,7 @@ pub unsafe extern "C" fn fmi3SetDebugLogging(
             for p in cats {
                 names.push(cstr(*p).ok_or_else(|| FmiError::error(format!("{F}: a category is NULL")))?);
             }
-            w.inst.logger.set(loggingOn != 0, &names).map(ok)
+            w.inst.logger.set("fmi3SetDebugLogging", loggingOn != 0, &names).map(ok)
         })
     }
 }

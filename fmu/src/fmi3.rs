@@ -1,6 +1,5 @@
 //! The C types of the FMI 3.0 API (fmi3PlatformTypes.h,
-//! fmi3FunctionTypes.h), and the FMI 3.0 names of what the shared
-//! [`crate::instance`] layer says in FMI 2.0 words.
+//! fmi3FunctionTypes.h).
 
 #![allow(non_camel_case_types, non_snake_case, dead_code)]
 
@@ -48,82 +47,3 @@ pub type fmi3IntermediateUpdateCallback = Option<
 pub type fmi3ClockUpdateCallback = Option<unsafe extern "C" fn(fmi3InstanceEnvironment)>;
 pub type fmi3LockPreemptionCallback = Option<unsafe extern "C" fn()>;
 pub type fmi3UnlockPreemptionCallback = Option<unsafe extern "C" fn()>;
-
-/// The FMI 3.0 name of an FMI 2.0 function (or term) in a message.
-fn renamed(word: &str, instantiate: &'static str) -> Option<&'static str> {
-    Some(match word {
-        "fmi2Instantiate" => instantiate,
-        "fmi2GetReal" => "fmi3GetFloat64",
-        "fmi2SetReal" => "fmi3SetFloat64",
-        "fmi2GetInteger" => "fmi3GetInt32",
-        "fmi2SetInteger" => "fmi3SetInt32",
-        "fmi2SetupExperiment" => "fmi3EnterInitializationMode",
-        "fmi2GetDerivatives" => "fmi3GetContinuousStateDerivatives",
-        "fmi2NewDiscreteStates" => "fmi3UpdateDiscreteStates",
-        "fmi2GetRealOutputDerivatives" => "fmi3GetOutputDerivatives",
-        "fmi2SetRealInputDerivatives" => "fmi3SetFloat64 (der(…))",
-        "fmi2GetFMUstate" => "fmi3GetFMUState",
-        "fmi2SetFMUstate" => "fmi3SetFMUState",
-        "fmi2FreeFMUstate" => "fmi3FreeFMUState",
-        "fmi2SerializedFMUstateSize" => "fmi3SerializedFMUStateSize",
-        "fmi2SerializeFMUstate" => "fmi3SerializeFMUState",
-        "fmi2DeSerializeFMUstate" => "fmi3DeserializeFMUState",
-        "fmuResourceLocation" => "resourcePath",
-        "fmi2Error" => "fmi3Error",
-        "fmi2Discard" => "fmi3Discard",
-        "fmi2OK" => "fmi3OK",
-        "FMUstate" => "FMUState",
-        _ => return None,
-    })
-}
-
-/// `message` in FMI 3.0 words: every FMI 2.0 function name replaced by its
-/// FMI 3.0 counterpart (`fmi2Foo` → `fmi3Foo` where the name is kept).
-pub fn in_fmi3_words(message: &str, instantiate: &'static str) -> String {
-    let mut out = String::with_capacity(message.len() + 16);
-    let mut rest = message;
-    while !rest.is_empty() {
-        let start = rest.find(|c: char| c.is_ascii_alphanumeric()).unwrap_or(rest.len());
-        out.push_str(&rest[..start]);
-        rest = &rest[start..];
-        let end = rest.find(|c: char| !c.is_ascii_alphanumeric()).unwrap_or(rest.len());
-        let word = &rest[..end];
-        match renamed(word, instantiate) {
-            Some(r) => out.push_str(r),
-            None if word.starts_with("fmi2") => {
-                out.push_str("fmi3");
-                out.push_str(&word[4..]);
-            }
-            None => out.push_str(word),
-        }
-        rest = &rest[end..];
-    }
-    out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::in_fmi3_words;
-
-    #[test]
-    fn messages_speak_fmi3() {
-        assert_eq!(
-            in_fmi3_words(
-                "fmi2SetReal: limb.k[3] = -1: must be > 0 (see fmi2GetReal)",
-                "fmi3InstantiateCoSimulation"
-            ),
-            "fmi3SetFloat64: limb.k[3] = -1: must be > 0 (see fmi3GetFloat64)"
-        );
-        assert_eq!(
-            in_fmi3_words(
-                "fmi2Instantiate: fmuResourceLocation \"x\"",
-                "fmi3InstantiateModelExchange"
-            ),
-            "fmi3InstantiateModelExchange: resourcePath \"x\""
-        );
-        assert_eq!(
-            in_fmi3_words("fmi2EnterEventMode first", "-"),
-            "fmi3EnterEventMode first"
-        );
-    }
-}

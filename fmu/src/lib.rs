@@ -18,8 +18,9 @@
 //! What an importer reads (modelDescription.xml, documentation) is rendered
 //! by the packager (`cargo xtask fmu`) from the same tables.
 
+pub mod boundary;
 pub mod engine;
-pub mod ffi;
+pub mod ffi2;
 pub mod ffi3;
 mod fmi2;
 pub mod fmi3;

@@ -306,13 +306,13 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
 mod tests {
     use super::*;
     use crate::instance::{Instance, Logger, guid_of};
-    use crate::variables::{ModelKind, table_for};
+    use crate::variables::{ModelKind, describe};
     use isolator_model::IsolatorConfig;
 
     fn instance() -> (Instance, String) {
         let cfg = IsolatorConfig::paper();
         let kind = ModelKind::MultiDimIsolator;
-        let (_, table) = table_for(kind, &cfg).unwrap();
+        let table = describe(kind, &cfg, false).unwrap().rows;
         let guid = guid_of(kind, &table);
         let logger = Logger::new(None, std::ptr::null_mut(), "t", false);
         (Instance::new(kind, "t", &guid, &cfg, logger).unwrap(), guid)

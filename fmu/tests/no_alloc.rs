@@ -4,42 +4,21 @@
 //! model exchange). Counted by a global
 //! allocator that exists only in this test binary.
 
-use isolator_fmu::ffi::*;
+use isolator_fmu::ffi2::*;
 use isolator_fmu::ffi3::*;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        unsafe {
-            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-            System.alloc(layout)
-        }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+use test_support::allocations_in;
 
 #[global_allocator]
-static A: Counting = Counting;
-
-fn allocations_in(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    f();
-    ALLOCATIONS.load(Ordering::SeqCst) - before
-}
+static A: test_support::Counting = test_support::Counting;
 
 // one test function: the counter is global to the binary
 #[test]
 fn the_hot_loop_of_either_api_allocates_nothing() {
-    use isolator_fmu::variables::{Causality, ModelKind, table_for};
+    use isolator_fmu::variables::{Causality, ModelKind, describe};
     use isolator_model::IsolatorConfig;
-    let (_, rows) = table_for(ModelKind::MultiDimIsolator, &IsolatorConfig::paper()).unwrap();
+    let rows = describe(ModelKind::MultiDimIsolator, &IsolatorConfig::paper(), false)
+        .unwrap()
+        .rows;
     let inputs: Vec<u32> = rows
         .iter()
         .filter(|v| v.causality == Causality::Input)

@@ -6,13 +6,15 @@
 //! uncached path gives (a list mixing an output with a parameter), bit for
 //! bit, at every step.
 
-use isolator_fmu::ffi::*;
-use isolator_fmu::variables::{Causality, ModelKind, table_for};
+use isolator_fmu::ffi2::*;
+use isolator_fmu::variables::{Causality, ModelKind, describe};
 use isolator_model::IsolatorConfig;
 
 #[test]
 fn remembered_output_lists_read_what_the_uncached_path_reads() {
-    let (_, rows) = table_for(ModelKind::MultiDimIsolator, &IsolatorConfig::paper()).unwrap();
+    let rows = describe(ModelKind::MultiDimIsolator, &IsolatorConfig::paper(), false)
+        .unwrap()
+        .rows;
     let by = |c: Causality| -> Vec<u32> { rows.iter().filter(|v| v.causality == c).map(|v| v.vr).collect() };
     let (inputs, outputs) = (by(Causality::Input), by(Causality::Output));
     let parameter = rows

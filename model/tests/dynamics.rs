@@ -10,21 +10,7 @@ use isolator_model::timedomain::CosineExcitation;
 use isolator_model::{IsolatorConfig, Model};
 use nalgebra::DMatrix;
 use num_complex::Complex64 as C64;
-
-/// A deterministic pseudo-random sequence in [−1, 1).
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
-    fn vec(&mut self, n: usize, scale: &[f64]) -> Vec<f64> {
-        (0..n).map(|i| self.next() * scale[i % scale.len()]).collect()
-    }
-}
+use test_support::Lcg;
 
 const EXCITATION: CosineExcitation = CosineExcitation {
     frequency_hz: 120.0,
@@ -71,8 +57,8 @@ fn random_point(d: &mut dyn Dynamics, rng: &mut Lcg) -> (Vec<f64>, Vec<f64>) {
     let n = d.n_states();
     let mut nominal = vec![0.0; n];
     d.nominals(&mut nominal);
-    let x = rng.vec(n, &nominal);
-    let u = rng.vec(d.n_inputs(), &[1.0, 0.5, 2.0]);
+    let x = rng.signed_vec(n, &nominal);
+    let u = rng.signed_vec(d.n_inputs(), &[1.0, 0.5, 2.0]);
     (x, u)
 }
 
@@ -94,7 +80,7 @@ fn max_abs(v: &[f64]) -> f64 {
 /// rounding), at random points, in random directions.
 #[test]
 fn directional_derivatives_match_central_differences() {
-    let mut rng = Lcg(7);
+    let mut rng = Lcg::new(7);
     for (name, mut d) in every_model() {
         d.set_time(0.0123);
         for _ in 0..5 {
@@ -102,8 +88,8 @@ fn directional_derivatives_match_central_differences() {
             let n = d.n_states();
             let mut nominal = vec![0.0; n];
             d.nominals(&mut nominal);
-            let dx = rng.vec(n, &nominal);
-            let du = rng.vec(d.n_inputs(), &[1.0]);
+            let dx = rng.signed_vec(n, &nominal);
+            let du = rng.signed_vec(d.n_inputs(), &[1.0]);
             d.set_states(&u, &x);
             let mut jr = vec![0.0; n];
             let mut jy = vec![0.0; d.n_outputs()];
@@ -202,10 +188,10 @@ fn jacobians_give_the_realisations_frequency_response() {
 /// arrives where the stepper does, states and outputs, for held inputs.
 #[test]
 fn model_exchange_follows_the_exact_stepper() {
-    let mut rng = Lcg(11);
+    let mut rng = Lcg::new(11);
     for (name, mut cs) in every_model() {
         let ni = cs.n_inputs();
-        let u = rng.vec(ni, &[1.0, 0.5, 2.0]);
+        let u = rng.signed_vec(ni, &[1.0, 0.5, 2.0]);
         let zero = vec![0.0; ni];
         cs.restart(0.0, &u, false);
         for _ in 0..20 {
@@ -270,10 +256,10 @@ fn model_exchange_follows_the_exact_stepper() {
 /// from it equals stepping on without the detour.
 #[test]
 fn the_representation_switch_is_invisible() {
-    let mut rng = Lcg(3);
+    let mut rng = Lcg::new(3);
     for (name, mut a) in every_model() {
         let ni = a.n_inputs();
-        let u = rng.vec(ni, &[1.0, 0.5, 2.0]);
+        let u = rng.signed_vec(ni, &[1.0, 0.5, 2.0]);
         let du = vec![0.0; ni];
         a.restart(0.0, &u, true);
         for _ in 0..7 {
@@ -431,12 +417,12 @@ fn the_isolators_outputs_are_consistent() {
 /// same piecewise-linear input does — states, the three energies, outputs.
 #[test]
 fn ramping_inputs_are_stepped_exactly() {
-    let mut rng = Lcg(23);
+    let mut rng = Lcg::new(23);
     for (name, mut cs) in every_model() {
         let ni = cs.n_inputs();
         let n = cs.n_states();
         let scale: Vec<f64> = (0..ni).map(|k| if k % 3 == 2 { 2.0 } else { 1.0 }).collect();
-        let mut u: Vec<f64> = rng.vec(ni, &scale);
+        let mut u: Vec<f64> = rng.signed_vec(ni, &scale);
         cs.restart(0.0, &u, false);
         let mut me = cs.boxed();
         let mut x = vec![0.0; n];
@@ -444,7 +430,7 @@ fn ramping_inputs_are_stepped_exactly() {
         let h = 2e-3;
         let mut t = 0.0;
         for _ in 0..12 {
-            let du: Vec<f64> = rng.vec(ni, &[200.0, 100.0, 400.0]);
+            let du: Vec<f64> = rng.signed_vec(ni, &[200.0, 100.0, 400.0]);
             cs.step(h, &u, &du);
             // the reference: RK4 on ẋ = f(t, x, u + du τ)
             let sub = 400;

@@ -6,33 +6,10 @@ use isolator_model::sweep::{SweepPoint, frequencies, sweep_into};
 use isolator_model::timedomain::{CosineExcitation, Stepper, TimeDomainModel};
 use isolator_model::{C64, IsolatorConfig, Model};
 use nalgebra::Vector6;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        unsafe {
-            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-            System.alloc(layout)
-        }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+use test_support::allocations_in;
 
 #[global_allocator]
-static A: Counting = Counting;
-
-fn allocations_in(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    f();
-    ALLOCATIONS.load(Ordering::SeqCst) - before
-}
+static A: test_support::Counting = test_support::Counting;
 
 // one test function: the counter is global to the binary
 #[test]

@@ -10,6 +10,7 @@ use isolator_model::{C64, Model, Response};
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
 use std::sync::Arc;
+use test_support::Lcg;
 
 const F0: f64 = 120.0;
 const A: [f64; 6] = [1.0, 0.0, 1.0, 0.0, 1.0, 0.0];
@@ -183,11 +184,8 @@ fn held_inputs_give_the_exact_zero_order_hold_solution() {
     let h = 2e-3;
     let (phi, gam) = d.zoh(h);
     let (phi_fine, gam_fine) = d.zoh(h / 64.0);
-    let mut seed = 7u64;
-    let mut rnd = || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-    };
+    let mut rng = Lcg::new(7);
+    let mut rnd = || rng.centred();
     let mut worst: f64 = 0.0;
     let mut scale: f64 = 0.0;
     let mut e_diss_quadrature = 0.0;
@@ -375,11 +373,8 @@ fn with_the_preload_stiffness_the_dissipated_energy_is_the_quadrature_of_its_pow
     let td = Arc::new(TimeDomainModel::new(&model, None).unwrap());
     assert!(td.has_preload());
     let mut s = Stepper::new(td, 0.0, [0.0; 6], false);
-    let mut seed = 11u64;
-    let mut rnd = || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-    };
+    let mut rng = Lcg::new(11);
+    let mut rnd = || rng.centred();
     let h = 2e-3;
     const SUB: usize = 256;
     let (phi_fine, gam_fine) = d.zoh(h / SUB as f64);

@@ -389,11 +389,11 @@ pub fn is_input(table: &[Variable], r: usize) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::variables::{ModelKind, table_for};
+    use crate::variables::{ModelKind, describe};
     use isolator_model::IsolatorConfig;
 
     fn t3(kind: ModelKind) -> (Vec<Variable>, Table3) {
-        let (_, t) = table_for(kind, &IsolatorConfig::paper()).unwrap();
+        let t = describe(kind, &IsolatorConfig::paper(), false).unwrap().rows;
         let t3 = table3(&t);
         (t, t3)
     }

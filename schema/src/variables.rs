@@ -224,8 +224,20 @@ impl Field {
     }
 }
 
-/// A [`Field`] from a place in [`Params`]: `field!(Real, |i| k[i])`.
+/// A [`Field`] from a place in [`Params`]: `field!(Real, |i| k[i])`; with
+/// `gives flag` (`field!(Real, gives centre_given, |i| centre[i])`) setting
+/// the value also sets the Boolean `flag` of [`Params`]: the parameters own
+/// what a value given implies, so no caller compares variable names.
 macro_rules! field {
+    ($kind:ident, gives $flag:ident, |$i:ident| $($place:tt)+) => {
+        |index: usize| {
+            Field::$kind(
+                |p: &Params, $i: usize| { let _ = $i; &p.$($place)+ },
+                |p: &mut Params, $i: usize| { let _ = $i; p.$flag = true; &mut p.$($place)+ },
+                index,
+            )
+        }
+    };
     ($kind:ident, |$i:ident| $($place:tt)+) => {
         |index: usize| {
             Field::$kind(
@@ -711,12 +723,6 @@ fn rate_unit(unit: &'static str) -> &'static str {
         "J" => "W",
         _ => "",
     }
-}
-
-/// The table of `MultiDimIsolator` with the defaults of `p` and
-/// `n_states` continuous states.
-pub fn table(p: &Params, n_states: usize) -> Vec<Variable> {
-    table_of(ModelKind::MultiDimIsolator, p, n_states)
 }
 
 /// The table of `kind` with the defaults of `p`; `n_states` is the number
@@ -1255,7 +1261,7 @@ impl Builder<'_> {
                      height/2), and following it (setting any of source.c.* gives it)",
                     XYZ[a]
                 ),
-                field!(Real, |i| centre[i])(a),
+                field!(Real, gives centre_given, |i| centre[i])(a),
                 Range::Finite,
                 Some(("source.centre", None)),
             );
@@ -1486,20 +1492,6 @@ pub fn which(kind: ModelKind) -> isolator_model::dynamics::Which {
     }
 }
 
-/// The number of continuous states FMU `kind` has with parameters `p`
-/// (without assembling the model).
-pub fn state_count(kind: ModelKind, p: &Params) -> Result<usize, Error> {
-    let model = isolator_model::Model::new(&p.to_config(kind.identifier()))?;
-    Ok(isolator_model::dynamics::state_count(which(kind), &model))
-}
-
-/// The default parameters of FMU `kind` built from `config`: the
-/// components take the config's values too, with the joint masses made
-/// explicit for the plate (its own parameters, not the source's preload).
-pub fn defaults_of(kind: ModelKind, config: &IsolatorConfig) -> Result<Params, Error> {
-    defaults_with(kind, config, false)
-}
-
 /// The resource that makes an FMU's internal excitation default to its
 /// config's amplitudes (instead of 0): for SSP tools that ignore parameter
 /// sets (docs/fmus.md §4).
@@ -1529,59 +1521,91 @@ pub fn parse_defaults(text: &str) -> Result<bool, String> {
     Ok(excited)
 }
 
-/// [`defaults_of`], with the internal excitation's amplitudes the config's
-/// if `excitation_from_config`.
-pub fn defaults_with(kind: ModelKind, config: &IsolatorConfig, excitation_from_config: bool) -> Result<Params, Error> {
-    let mut p = Params::from_config(config)?;
-    if excitation_from_config {
-        p.exc_amplitude = config.excitation.amplitude;
+/// What FMU `kind` built from `config` is: its default parameters, the
+/// model of those parameters, its number of continuous states, its variable
+/// table (FMI 2.0 rows) and the warnings its static state gives. With
+/// `excited` the internal excitation's amplitudes default to the config's
+/// (else 0, docs/fmus.md §2); the components take the config's values too,
+/// with the joint masses made explicit for the plate (its own parameters,
+/// not the source's preload). The one question the packager and the FMU
+/// ask of a configuration; the model is built once, and an instance whose
+/// parameters stay the defaults steps this very model.
+pub fn describe(kind: ModelKind, config: &IsolatorConfig, excited: bool) -> Result<Description, Error> {
+    let mut defaults = Params::from_config(config)?;
+    if excited {
+        defaults.exc_amplitude = config.excitation.amplitude;
     }
     if kind == ModelKind::PlateFoundation {
-        if p.rigid {
+        if defaults.rigid {
             return Err(Error::field(
                 "foundation.kind",
                 "the PlateFoundation FMU needs kind = \"clamped-plate\"",
             ));
         }
-        p.static_joint_masses = false;
+        defaults.static_joint_masses = false;
     }
-    Ok(p)
+    let model = isolator_model::Model::new(&defaults.to_config(kind.identifier()))?;
+    let n_states = isolator_model::dynamics::state_count(which(kind), &model);
+    let warnings = isolator_model::statics::static_warnings(&model);
+    let rows = table_of(kind, &defaults, n_states);
+    Ok(Description {
+        kind,
+        defaults,
+        model: std::sync::Arc::new(model),
+        n_states,
+        rows,
+        warnings,
+    })
 }
 
-/// The defaults and the variable table of FMU `kind` built from `config`.
-pub fn table_for(kind: ModelKind, config: &IsolatorConfig) -> Result<(Params, Vec<Variable>), Error> {
-    table_with(kind, config, false)
-}
-
-/// [`table_for`] with the excitation from the config if `excited`.
-pub fn table_with(kind: ModelKind, config: &IsolatorConfig, excited: bool) -> Result<(Params, Vec<Variable>), Error> {
-    let p = defaults_with(kind, config, excited)?;
-    let n = state_count(kind, &p)?;
-    let t = table_of(kind, &p, n);
-    Ok((p, t))
+/// What [`describe`] tells of one FMU.
+#[derive(Debug, Clone)]
+pub struct Description {
+    /// Which FMU.
+    pub kind: ModelKind,
+    /// Its default parameters.
+    pub defaults: Params,
+    /// The model of the defaults (`defaults.to_config(kind.identifier())`).
+    pub model: std::sync::Arc<isolator_model::Model>,
+    /// Its number of continuous states with the defaults.
+    pub n_states: usize,
+    /// Its variable table, FMI 2.0 rows.
+    pub rows: Vec<Variable>,
+    /// What the static state of the defaults warns of.
+    pub warnings: Option<String>,
 }
 
 /// Assembles the model of FMU `kind` for `params` (its config named
-/// `name`) at rest at `t0`; returns a line for the log as well.
+/// `name`) at rest at `t0`; returns a line for the log as well. `built` is
+/// the model of these very parameters where the caller has it (the
+/// defaults' of [`describe`]): it is not built again.
 pub fn assemble(
     kind: ModelKind,
     params: &Params,
     name: &str,
     t0: f64,
+    built: Option<&isolator_model::Model>,
 ) -> Result<(Box<dyn isolator_model::dynamics::Dynamics>, String), Error> {
     use isolator_model::components::{Mount, RigidSource};
     use isolator_model::dynamics::{Dynamics, IsolatorDynamics, MountDynamics, PlateDynamics, SourceDynamics};
     use isolator_model::timedomain::CosineExcitation;
-    let cfg = params.to_config(name);
-    cfg.validate()?;
-    let model = isolator_model::Model::new(&cfg)?;
+    let fresh;
+    let model = match built {
+        Some(m) => m,
+        None => {
+            let cfg = params.to_config(name);
+            cfg.validate()?;
+            fresh = isolator_model::Model::new(&cfg)?;
+            &fresh
+        }
+    };
     let excitation = CosineExcitation {
         frequency_hz: params.exc_frequency,
         amplitude: params.exc_amplitude,
     };
     Ok(match kind {
         ModelKind::MultiDimIsolator => {
-            let d = IsolatorDynamics::new(&model, excitation, t0)?;
+            let d = IsolatorDynamics::new(model, excitation, t0)?;
             let log = format!(
                 "{} states, {} plate modes, G condition number {:.3}",
                 d.model().n_states(),
@@ -1597,21 +1621,21 @@ pub fn assemble(
             );
             (
                 Box::new(MountDynamics {
-                    mount: Mount::new(&model)?,
+                    mount: Mount::new(model)?,
                     t: t0,
                 }),
                 log,
             )
         }
         ModelKind::RigidSource => {
-            let mut s = RigidSource::new(&model, params.exc_frequency, params.exc_amplitude)?;
+            let mut s = RigidSource::new(model, params.exc_frequency, params.exc_amplitude)?;
             s.time = t0;
             let m = s.mass();
             let log = format!("mass {:.4} kg, J = [{:.5}, {:.5}, {:.5}] kg.m2", m[0], m[3], m[4], m[5]);
             (Box::new(SourceDynamics(s)), log)
         }
         ModelKind::PlateFoundation => {
-            let d = PlateDynamics::new(&model, t0)?;
+            let d = PlateDynamics::new(model, t0)?;
             let log = format!("{} states, {} plate modes", d.n_states(), model.plate_mode_count());
             (Box::new(d), log)
         }

@@ -7,6 +7,7 @@
 //! (default 150; more to fuzz harder).
 
 use fmi_harness::*;
+use test_support::Lcg;
 
 use Phase::*;
 
@@ -20,25 +21,10 @@ struct Stored {
     stop: bool,
 }
 
-/// A small deterministic generator (64-bit LCG, the high bits).
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> u32 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 33) as u32
-    }
-    fn below(&mut self, n: u32) -> u32 {
-        self.next() % n
-    }
-}
-
 const STOP: f64 = 0.05;
 
 fn run_sequence(fmu: &Fmu, seed: u64, calls: usize) -> usize {
-    let mut rng = Lcg(seed);
+    let mut rng = Lcg::new(seed);
     let i = fmu.instantiate("seq").unwrap();
     let input = fmu.md.names_with("input")[0].clone();
     let output = fmu.md.names_with("output")[0].clone();

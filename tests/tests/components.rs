@@ -7,7 +7,7 @@
 
 use fmi_harness::*;
 use isolator_fmu::instance::guid_of;
-use isolator_fmu::variables::{ModelKind, table_for};
+use isolator_fmu::variables::{ModelKind, describe};
 use isolator_model::{C64, IsolatorConfig, Model};
 use nalgebra::Vector3;
 use std::f64::consts::PI;
@@ -38,7 +38,7 @@ fn each_component_has_the_model_description_of_its_table() {
     for kind in COMPONENTS {
         let id = kind.identifier();
         let fmu = load_built(id, "md");
-        let (_, t) = table_for(kind, &cfg).unwrap();
+        let t = describe(kind, &cfg, false).unwrap().rows;
         assert_eq!(fmu.md.co_simulation.model_identifier, id);
         assert_eq!(fmu.md.model_name, id);
         assert_eq!(fmu.md.guid, guid_of(kind, &t), "{id}");
@@ -53,14 +53,32 @@ fn each_component_has_the_model_description_of_its_table() {
                 x.name
             );
         }
-        // the binary refuses another component's GUID
+        // one binary serves the four FMUs: another component's GUID makes
+        // it that component (the GUID names the model), a GUID of none of
+        // them is refused
         for other in COMPONENTS.iter().filter(|k| **k != kind) {
-            let g = guid_of(*other, &table_for(*other, &cfg).unwrap().1);
+            let g = guid_of(*other, &describe(*other, &cfg, false).unwrap().rows);
+            let i = fmu
+                .instantiate_with("x", &g, 1, Some(&fmu.resource_uri()))
+                .unwrap_or_else(|log| panic!("{id}'s binary refused {}'s GUID: {log:?}", other.identifier()));
+            let said = format!("fmi2Instantiate: {} instance", other.identifier());
             assert!(
-                fmu.instantiate_with("x", &g, 1, Some(&fmu.resource_uri())).is_err(),
-                "{id} took {g}"
+                i.take_log().iter().any(|m| m.message.starts_with(&said)),
+                "{id} as {}",
+                other.identifier()
             );
         }
+        let forged = format!("{{{}}}", "0".repeat(8) + "-0000-0000-0000-" + &"0".repeat(12));
+        let refused = fmu
+            .instantiate_with("x", &forged, 1, Some(&fmu.resource_uri()))
+            .err()
+            .unwrap_or_else(|| panic!("{id} took the GUID {forged}"));
+        assert!(
+            refused
+                .iter()
+                .any(|m| m.message.contains("Wrong GUID") && m.message.contains(id)),
+            "{refused:?}"
+        );
     }
 }
 

@@ -10,10 +10,11 @@
 use fmi_harness::fmi3::*;
 use fmi_harness::*;
 use fmu_schema::fmi3::{Role, Table3, table3};
-use fmu_schema::variables::{Causality, ModelKind, Variable, table_for};
+use fmu_schema::variables::{Causality, ModelKind, Variable, describe};
 use isolator_model::{C64, IsolatorConfig, Model};
 use nalgebra::Vector6;
 use std::f64::consts::PI;
+use test_support::XorShift64;
 
 struct Pair {
     fmu2: Fmu,
@@ -23,24 +24,13 @@ struct Pair {
 }
 
 fn pair(kind: ModelKind, tag: &str) -> Pair {
-    let (_, rows) = table_for(kind, &IsolatorConfig::paper()).unwrap();
+    let rows = describe(kind, &IsolatorConfig::paper(), false).unwrap().rows;
     let t3 = table3(&rows);
     Pair {
         fmu2: load_built(kind.identifier(), tag),
         fmu3: load_built3(kind.identifier(), tag),
         rows,
         t3,
-    }
-}
-
-/// A pseudo-random sequence in [-1, 1).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        2.0 * ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 1.0
     }
 }
 
@@ -146,7 +136,7 @@ fn co_simulation_equals_the_fmi2_sibling_to_the_bit_held_and_ramped() {
     for kind in ModelKind::ALL {
         let p = pair(kind, "cs3");
         let n_in = p.rows_of(Causality::Input).len();
-        let mut rng = Rng(0x9e37_79b9_7f4a_7c15 ^ kind as u64);
+        let mut rng = XorShift64::new(0x9e37_79b9_7f4a_7c15 ^ kind as u64);
         let mut worst_ramp_effect: f64 = 0.0;
         for ramped in [false, true] {
             let i2 = p.fmu2.instantiate("cs2").unwrap();
@@ -158,8 +148,8 @@ fn co_simulation_equals_the_fmi2_sibling_to_the_bit_held_and_ramped() {
             let (h, mut t) = (1e-3, 0.0);
             for k in 0..60 {
                 if k % 10 == 0 {
-                    let u: Vec<f64> = (0..n_in).map(|_| rng.next()).collect();
-                    let du: Vec<f64> = (0..n_in).map(|_| 50.0 * rng.next()).collect();
+                    let u: Vec<f64> = (0..n_in).map(|_| rng.signed()).collect();
+                    let du: Vec<f64> = (0..n_in).map(|_| 50.0 * rng.signed()).collect();
                     p.set_inputs(&i2, &i3, &u, ramped.then_some(&du[..]));
                     let rows: Vec<u32> = p.rows_of(Causality::Input).iter().map(|r| *r as u32).collect();
                     assert_eq!(held.set_real_vr(&rows, &u), OK);
@@ -305,16 +295,16 @@ fn model_exchange_equals_the_fmi2_sibling_at_any_state() {
         assert_eq!(i3.enter_continuous_time_mode(), OK);
         let n = p.fmu2.n_states();
         assert_eq!(i3.n_states(), n);
-        let mut rng = Rng(77 + kind as u64);
+        let mut rng = XorShift64::new(77 + kind as u64);
         let n_in = p.rows_of(Causality::Input).len();
         let mut nominal = vec![0.0; n];
         assert_eq!(i3.get_nominals(&mut nominal), OK);
         assert!(nominal.iter().all(|s| *s > 0.0));
         for _ in 0..5 {
-            let u: Vec<f64> = (0..n_in).map(|_| rng.next()).collect();
+            let u: Vec<f64> = (0..n_in).map(|_| rng.signed()).collect();
             p.set_inputs(&i2, &i3, &u, None);
-            let x: Vec<f64> = nominal.iter().map(|s| s * rng.next()).collect();
-            let t = 0.01 * (rng.next() + 1.0);
+            let x: Vec<f64> = nominal.iter().map(|s| s * rng.signed()).collect();
+            let t = 0.01 * (rng.signed() + 1.0);
             assert_eq!(i2.set_time(t), OK);
             assert_eq!(i3.set_time(t), OK);
             assert_eq!(i2.set_states(&x), OK);
@@ -382,9 +372,9 @@ fn adjoint_derivatives_are_the_transpose_of_the_directional_ones_and_these_are_f
         }
     }
     assert_eq!(i3.set_f64(&[("source.F", &[0.0; 3]), ("source.M", &[0.0; 3])]), OK);
-    let mut rng = Rng(5);
+    let mut rng = XorShift64::new(5);
     for _ in 0..3 {
-        let w: Vec<f64> = (0..nu).map(|_| rng.next()).collect();
+        let w: Vec<f64> = (0..nu).map(|_| rng.signed()).collect();
         let (s, a) = i3.adjoint(&unknowns, &[f, m], &w, 6);
         assert_eq!(s, OK, "{:?}", i3.take_log());
         for c in 0..6 {
@@ -556,9 +546,9 @@ fn output_derivatives_are_the_fmi2_siblings() {
     i2.initialize(0.0);
     i3.initialize(0.0);
     let n_in = p.rows_of(Causality::Input).len();
-    let mut rng = Rng(11);
-    let u: Vec<f64> = (0..n_in).map(|_| rng.next()).collect();
-    let du: Vec<f64> = (0..n_in).map(|_| rng.next()).collect();
+    let mut rng = XorShift64::new(11);
+    let u: Vec<f64> = (0..n_in).map(|_| rng.signed()).collect();
+    let du: Vec<f64> = (0..n_in).map(|_| rng.signed()).collect();
     p.set_inputs(&i2, &i3, &u, Some(&du));
     assert_eq!(i3.do_step(0.0, 1e-3).status, OK);
     assert_eq!(i2.do_step(0.0, 1e-3), OK);
@@ -670,5 +660,22 @@ fn logging_speaks_fmi3_and_follows_the_categories() {
     assert!(i.take_log().is_empty(), "events logged with logging off");
     i.assert_error_naming(i.do_step(0.0, -1.0).status, &["fmi3DoStep", "communicationStepSize"]);
     let i = fmu.instantiate_cs("cats").unwrap();
-    i.assert_error_naming(i.set_debug_logging(true, &["logNoSuch"]), &["logNoSuch", "logEvents"]);
+    i.assert_error_naming(
+        i.set_debug_logging(true, &["logNoSuch"]),
+        &["fmi3SetDebugLogging", "logNoSuch", "logEvents"],
+    );
+    // the core words its messages in the caller's API (none is rewritten
+    // afterwards): a refused token, as model exchange and co-simulation
+    for (me, instantiate) in [
+        (false, "fmi3InstantiateCoSimulation"),
+        (true, "fmi3InstantiateModelExchange"),
+    ] {
+        let refused = fmu
+            .instantiate("wrong", "{00000000-0000-0000-0000-000000000000}", me, false)
+            .err()
+            .expect("a wrong instantiation token is refused");
+        let said = format!("{instantiate}: Wrong instantiationToken");
+        assert!(refused.iter().any(|m| m.message.starts_with(&said)), "{refused:?}");
+        assert!(refused.iter().all(|m| !m.message.contains("fmi2")), "{refused:?}");
+    }
 }

@@ -10,6 +10,7 @@ use fmi_harness::*;
 use isolator_model::{C64, IsolatorConfig, Model};
 use nalgebra::Vector6;
 use std::f64::consts::PI;
+use test_support::XorShift64;
 
 const ALL: [&str; 4] = ["MultiDimIsolator", "IsolatorMount", "RigidSource", "PlateFoundation"];
 
@@ -234,13 +235,8 @@ fn corrupted_serialized_states_are_refused_through_the_c_api() {
         }
         let s = i.get_state();
         let bytes = i.serialize(s);
-        let mut x = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        };
+        let mut rng = XorShift64::new(0x9e37_79b9_7f4a_7c15);
+        let mut next = || rng.next_u64();
         for _ in 0..500 {
             let mut b = bytes.clone();
             let bit = (next() % (8 * b.len() as u64)) as usize;

@@ -3,7 +3,7 @@
 //! against the variable table.
 
 use fmi_harness::*;
-use isolator_fmu::variables::{Causality, Kind, ModelKind, Start, table_for};
+use isolator_fmu::variables::{Causality, Kind, ModelKind, Start, describe};
 use isolator_model::IsolatorConfig;
 use std::ptr::null_mut;
 
@@ -15,7 +15,7 @@ fn every_fmi2_function_is_exported_and_identifies_itself() {
     assert_eq!(p.to_str().unwrap(), "default");
     let v = unsafe { std::ffi::CStr::from_ptr((fmu.fns.fmi2GetVersion)()) };
     assert_eq!(v.to_str().unwrap(), "2.0");
-    assert_eq!(isolator_fmu::ffi::EXPORTED.len(), 44);
+    assert_eq!(isolator_fmu::ffi2::EXPORTED.len(), 44);
 }
 
 #[test]
@@ -244,7 +244,9 @@ fn model_errors_at_initialization_name_the_parameters() {
 #[test]
 fn the_model_description_matches_the_variable_table() {
     let fmu = load_default("md");
-    let (_, t) = table_for(ModelKind::MultiDimIsolator, &IsolatorConfig::paper()).unwrap();
+    let t = describe(ModelKind::MultiDimIsolator, &IsolatorConfig::paper(), false)
+        .unwrap()
+        .rows;
     let md = &fmu.md;
     assert_eq!(md.fmi_version, "2.0");
     assert_eq!(md.naming.as_deref(), Some("structured"));

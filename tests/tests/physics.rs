@@ -10,6 +10,7 @@ use fmi_harness::*;
 use isolator_model::{C64, IsolatorConfig, Model};
 use nalgebra::{DVector, Vector6};
 use std::f64::consts::PI;
+use test_support::Lcg;
 
 const F0: f64 = 120.0;
 
@@ -140,11 +141,8 @@ fn piecewise_constant_inputs_give_the_exact_held_input_solution() {
     let i = fmu.instantiate("held").unwrap();
     i.initialize(0.0);
     let mut x = DVector::zeros(2 * exact.n);
-    let mut seed = 11u64;
-    let mut rnd = || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-    };
+    let mut rng = Lcg::new(11);
+    let mut rnd = || rng.centred();
     let names = [
         "source.Fx",
         "source.Fy",
@@ -204,11 +202,8 @@ fn ramped_inputs_give_the_exact_first_order_hold_solution() {
     let vrs: Vec<u32> = names.iter().map(|n| fmu.vr(n)).collect();
     let mut x = DVector::zeros(2 * exact.n);
     let mut u = [0.0; 6];
-    let mut seed = 5u64;
-    let mut rnd = || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-    };
+    let mut rng = Lcg::new(5);
+    let mut rnd = || rng.centred();
     let mut r = [0.0; 6];
     let (mut worst, mut scale) = (0.0f64, 0.0f64);
     for k in 0..300 {

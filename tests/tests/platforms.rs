@@ -11,7 +11,7 @@
 
 use fmi_harness::binaries;
 use fmi_harness::*;
-use isolator_fmu::ffi::EXPORTED;
+use isolator_fmu::ffi2::EXPORTED;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
@@ -264,7 +264,7 @@ fn the_fmi3_archives_carry_the_fmi2_binaries_which_export_both_apis() {
                 .find(|(n, _)| n == &format!("binaries/{old}/{file}"))
                 .unwrap_or_else(|| panic!("{id}: {name} has no FMI 2.0 twin"));
             assert!(twin.1 == *data, "{id}: {name} is not the FMI 2.0 binary {old}/{file}");
-            let both: Vec<&str> = EXPORTED.iter().chain(&isolator_fmu::ffi::EXPORTED3).copied().collect();
+            let both: Vec<&str> = EXPORTED.iter().chain(&isolator_fmu::ffi2::EXPORTED3).copied().collect();
             assert_eq!(both.len(), 44 + 75);
             binaries::check(old, data, &both, None).unwrap_or_else(|e| panic!("{id} {name}: {e}"));
             folders.push(old.to_string());

@@ -197,7 +197,7 @@ type Column = (usize, Vec<f64>, Vec<f64>);
 /// entry vanishes by accident of the point. The system is linear (the
 /// powers quadratic), so the pattern is the same everywhere.
 pub fn structure(kind: ModelKind, p: &Params, table: &[Variable]) -> Result<Structure, String> {
-    let (mut d, _) = assemble(kind, p, "structure", 0.0).map_err(|e| e.to_string())?;
+    let (mut d, _) = assemble(kind, p, "structure", 0.0, None).map_err(|e| e.to_string())?;
     let (n, ni, no) = (d.n_states(), d.n_inputs(), d.n_outputs());
     let declared = table.iter().filter(|v| v.state.is_some()).count();
     if declared != n {

@@ -1,7 +1,8 @@
 //! `cargo xtask fmu`: builds the four FMUs in `target/fmu/` (docs/fmus.md §1) from
 //! their variable tables (plain Rust data, the library is never loaded), the
-//! template in `modelDescription-template/`, the compiled cdylibs (one per
-//! modelIdentifier, selected by a cargo feature) and the config, then the
+//! template in `modelDescription-template/`, the compiled cdylib (one per
+//! platform, the same binary in all four: the GUID an importer passes says
+//! which model an instance is) and the config, then the
 //! SSP `IsolatorSystem.ssp` wiring the three components. Reproducible: fixed
 //! entry order, timestamps and permissions, and a generation date from
 //! SOURCE_DATE_EPOCH or the last commit.
@@ -14,7 +15,7 @@ use crate::ssp;
 use fmi_harness::binaries;
 use fmu_schema::api::{EXPORTED, EXPORTED3};
 use fmu_schema::guid::guid_of;
-use fmu_schema::variables::{EXCITED_CONTENT, EXCITED_RESOURCE, ModelKind, table_with};
+use fmu_schema::variables::{EXCITED_CONTENT, EXCITED_RESOURCE, ModelKind, describe};
 use isolator_model::IsolatorConfig;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -110,17 +111,18 @@ pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets) -> Resu
     let mut built = Vec::new();
     let mut archives = Vec::new();
     let mut archives3 = Vec::new();
-    let mut source_binaries = None;
+    // one library per platform serves the four FMUs
+    let compiled = compile(root, epoch, targets)?;
     for kind in ModelKind::ALL {
-        let (b, bytes, compiled) = build_one(
-            root,
+        let fmu = root.join("target/fmu").join(format!("{}.fmu", kind.identifier()));
+        let (b, bytes) = pack(
             kind,
-            &config,
-            &config_text,
-            &config_path,
+            (&config, &config_text, &config_path),
             &template,
-            (&date, epoch),
-            targets,
+            &date,
+            &compiled,
+            false,
+            Some(&fmu),
         )?;
         let fmu3 = out3.join(format!("{}.fmu", kind.identifier()));
         let sources = (&config, config_text.as_str(), config_path.as_path());
@@ -132,15 +134,11 @@ pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets) -> Resu
         archives3.push((kind, bytes3));
         built.push(b);
         archives.push((kind, bytes));
-        if kind == ModelKind::RigidSource {
-            source_binaries = Some(compiled);
-        }
     }
     let ssp_bytes = ssp::archive(&config, &archives, &date, false)?;
     write_atomically(&out_dir.join("IsolatorSystem.ssp"), &ssp_bytes)?;
     // the same system for tools that ignore parameter sets: the source's
     // own defaults carry the config's excitation
-    let compiled = source_binaries.ok_or("RigidSource was not built")?;
     let (_, excited) = pack(
         ModelKind::RigidSource,
         (&config, &config_text, &config_path),
@@ -163,36 +161,8 @@ pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets) -> Resu
 /// The binaries of one FMU: per platform, the bytes and what they need.
 type Compiled = Vec<(Platform, Vec<u8>, String)>;
 
-/// Compiles the cdylib of `kind` and packs its FMU; returns it and the bytes
-/// (and the binaries, for variants of the same FMU).
-#[allow(clippy::too_many_arguments)]
-fn build_one(
-    root: &Path,
-    kind: ModelKind,
-    config: &IsolatorConfig,
-    config_text: &str,
-    config_path: &Path,
-    template: &str,
-    (date, epoch): (&str, i64),
-    targets: &Targets,
-) -> Result<(Built, Vec<u8>, Compiled), String> {
-    let compiled = compile(root, kind, epoch, targets)?;
-    let fmu = root.join("target/fmu").join(format!("{}.fmu", kind.identifier()));
-    let (built, bytes) = pack(
-        kind,
-        (config, config_text, config_path),
-        template,
-        date,
-        &compiled,
-        false,
-        Some(&fmu),
-    )?;
-    Ok((built, bytes, compiled))
-}
-
-/// The binaries of `kind` for every platform of `targets`, each checked.
-fn compile(root: &Path, kind: ModelKind, epoch: i64, targets: &Targets) -> Result<Compiled, String> {
-    let id = kind.identifier();
+/// The FMU library for every platform of `targets`, each checked.
+fn compile(root: &Path, epoch: i64, targets: &Targets) -> Result<Compiled, String> {
     // Its own target folder, with the machine's paths remapped, so that the
     // binary does not depend on where the checkout or the registry lives.
     let target = root.join("target/fmu-build");
@@ -204,22 +174,16 @@ fn compile(root: &Path, kind: ModelKind, epoch: i64, targets: &Targets) -> Resul
         format!("--remap-path-prefix={}=/cargo", cargo_home.display()),
     ]
     .join("\u{1f}");
-    let features: &[&str] = match kind {
-        ModelKind::MultiDimIsolator => &[],
-        ModelKind::IsolatorMount => &["mount"],
-        ModelKind::RigidSource => &["source"],
-        ModelKind::PlateFoundation => &["plate"],
-    };
     let mut out = Vec::new();
     for &platform in &targets.platforms {
-        let lib = platforms::build_library(root, &target, &flags, platform, targets.cross.as_ref(), features)?;
+        let lib = platforms::build_library(root, &target, &flags, platform, targets.cross.as_ref())?;
         let mut binary = std::fs::read(&lib).map_err(|e| format!("cannot read {}: {e}", lib.display()))?;
         platforms::stamp(platform, &mut binary, epoch)?;
         // never pack a binary an importer could not load
         let floor = (platform == Platform::Linux64 && targets.cross.is_some()).then_some(platforms::GLIBC_FLOOR);
         let exports: Vec<&str> = EXPORTED.iter().chain(&EXPORTED3).copied().collect();
         let summary = binaries::check(platform.folder(), &binary, &exports, floor)
-            .map_err(|e| format!("{id}: the {} binary is not fit to ship: {e}", platform.folder()))?;
+            .map_err(|e| format!("the {} binary is not fit to ship: {e}", platform.folder()))?;
         out.push((platform, binary, summary));
     }
     Ok(out)
@@ -238,7 +202,8 @@ fn pack(
     write: Option<&Path>,
 ) -> Result<(Built, Vec<u8>), String> {
     let id = kind.identifier();
-    let (params, table) = table_with(kind, config, excited)
+    let (params, table) = describe(kind, config, excited)
+        .map(|d| (d.defaults, d.rows))
         .map_err(|e| format!("{}: this isolator cannot be the FMU {id}: {e}", config_path.display()))?;
     let guid = guid_of(kind, &table);
     let xml = description::render(template, kind, &params, &table, &guid, date)?;
@@ -296,7 +261,8 @@ fn pack3(
     write: Option<&Path>,
 ) -> Result<Vec<u8>, String> {
     let id = kind.identifier();
-    let (params, table) = table_with(kind, config, excited)
+    let (params, table) = describe(kind, config, excited)
+        .map(|d| (d.defaults, d.rows))
         .map_err(|e| format!("{}: this isolator cannot be the FMU {id}: {e}", config_path.display()))?;
     let elements = fmu_schema::fmi3::element_table(&table);
     let token = guid_of(kind, &elements);

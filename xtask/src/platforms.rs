@@ -197,8 +197,8 @@ pub fn choose(
     }
 }
 
-/// Runs one cargo build of the FMU library for `platform` with `features`
-/// into `target_dir`; returns the library's path. The cross build's output
+/// Runs one cargo build of the FMU library for `platform` into
+/// `target_dir`; returns the library's path. The cross build's output
 /// (zig's notes about the macOS SDK it does not need) is shown only if the
 /// build fails.
 pub fn build_library(
@@ -207,7 +207,6 @@ pub fn build_library(
     rustflags: &str,
     platform: Platform,
     cross: Option<&Cross>,
-    features: &[&str],
 ) -> Result<PathBuf, String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut cmd;
@@ -236,9 +235,6 @@ pub fn build_library(
         .env("CARGO_ENCODED_RUSTFLAGS", rustflags)
         .env_remove("RUSTFLAGS")
         .args(["--quiet", "--release", "--package", "isolator-fmu", "--lib"]);
-    if !features.is_empty() {
-        cmd.args(["--features", &features.join(",")]);
-    }
     let out = cmd.output().map_err(|e| format!("cannot run {cmd:?}: {e}"))?;
     if !out.status.success() {
         return Err(format!(

@@ -12,7 +12,7 @@
 
 use crate::archive::zip_bytes;
 use crate::xml::{Xml, close, document, empty, open};
-use fmu_schema::variables::{Causality, Kind, ModelKind, Slot, Start, UNITS, Variable, table_with};
+use fmu_schema::variables::{Causality, Kind, ModelKind, Slot, Start, UNITS, Variable, describe};
 use isolator_model::IsolatorConfig;
 
 /// The element name of each component in the system.
@@ -201,8 +201,9 @@ fn root_attributes<'a>(
 pub fn ssd(config: &IsolatorConfig, date: &str, excited: bool) -> Result<String, String> {
     let mut tables = Vec::new();
     for (name, kind) in COMPONENTS {
-        let (_, mut table) =
-            table_with(kind, config, excited && kind == ModelKind::RigidSource).map_err(|e| e.to_string())?;
+        let (_, mut table) = describe(kind, config, excited && kind == ModelKind::RigidSource)
+            .map(|d| (d.defaults, d.rows))
+            .map_err(|e| e.to_string())?;
         // the system's parameter set carries the config's excitation (the
         // FMU's own default amplitude is 0)
         if kind == ModelKind::RigidSource {
@@ -372,7 +373,9 @@ pub fn archive3(config: &IsolatorConfig, archives: &[(ModelKind, Vec<u8>)], date
     use fmu_schema::fmi3::{Role, table3};
     let mut comps = Vec::new();
     for (name, kind) in COMPONENTS {
-        let (_, rows) = table_with(kind, config, kind == ModelKind::RigidSource).map_err(|e| e.to_string())?;
+        let (_, rows) = describe(kind, config, kind == ModelKind::RigidSource)
+            .map(|d| (d.defaults, d.rows))
+            .map_err(|e| e.to_string())?;
         let t3 = table3(&rows);
         comps.push((name, kind, rows, t3));
     }

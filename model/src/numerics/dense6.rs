@@ -106,11 +106,8 @@ mod tests {
     fn solves_a_pivoting_system_to_round_off() {
         // zero leading pivot forces a row swap
         let mut a: M6 = [[C64::new(0.0, 0.0); 6]; 6];
-        let mut seed = 12345u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut rng = test_support::Lcg::new(12345);
+        let mut rnd = || rng.centred();
         for i in 0..6 {
             for j in 0..6 {
                 a[i][j] = C64::new(rnd(), rnd());

@@ -681,13 +681,8 @@ mod tests {
 
     /// A deterministic pseudo-random sequence in (−1, 1).
     fn values(n: usize, seed: u64) -> Vec<f64> {
-        let mut s = seed;
-        (0..n)
-            .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-            })
-            .collect()
+        let mut rng = test_support::Lcg::new(seed);
+        (0..n).map(|_| rng.signed()).collect()
     }
 
     #[test]

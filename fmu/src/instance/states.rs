@@ -1,0 +1,124 @@
+//! FMU states: snapshots of an instance, their checks, and restoring them.
+
+use super::*;
+
+impl Instance {
+    /// Checks every parameter and input of `s` as if the importer had set
+    /// it (a restored state is trusted no more than a set value).
+    pub(super) fn check_snapshot(&self, function: &str, s: &Snapshot) -> Result<(), FmiError> {
+        for v in self.table.iter() {
+            match (v.slot, v.kind) {
+                (Slot::Param(p), Kind::Real) => Self::check_real(function, v, p.real(&s.params))?,
+                (Slot::Param(p), Kind::Integer) => Self::check_integer(function, v, p.integer(&s.params))?,
+                (Slot::Input(k), _) => {
+                    Self::check_real(function, v, s.inputs[k])?;
+                    if !s.rates[k].is_finite() {
+                        return Err(FmiError::error(format!(
+                            "{function}: the derivative of {} = {}: must be finite",
+                            v.name, s.rates[k]
+                        )));
+                    }
+                }
+                _ => {}
+            }
+        }
+        for (what, x) in [("start time", s.start), ("stop time", s.stop.unwrap_or(0.0))] {
+            if !x.is_finite() {
+                return Err(FmiError::error(format!(
+                    "{function}: the state's {what} {x} is not finite"
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// A new FMU state holding `snap`, owned by this instance until
+    /// [`Instance::free_state`] or the instance is freed.
+    pub fn new_state(&mut self, snap: Snapshot) -> *mut Snapshot {
+        let p = Box::into_raw(Box::new(snap));
+        self.states.push(p as usize);
+        p
+    }
+
+    /// The FMU state at `p`, if this instance made it and it was not freed.
+    pub fn state_at(&mut self, p: *mut std::ffi::c_void, function: &str) -> Result<&mut Snapshot, FmiError> {
+        if p.is_null() || !self.states.contains(&(p as usize)) {
+            return Err(FmiError::error(format!(
+                "{function}: the FMUstate {p:?} is not a live FMU state of this instance"
+            )));
+        }
+        // SAFETY: registered, so a live Box<Snapshot> of this instance.
+        Ok(unsafe { &mut *(p as *mut Snapshot) })
+    }
+
+    /// Frees the FMU state at `p` (fmi2FreeFMUstate).
+    pub fn free_state(&mut self, p: *mut std::ffi::c_void) -> Result<(), FmiError> {
+        self.state_at(p, self.says(Call::FreeFmuState))?;
+        self.states.retain(|q| *q != p as usize);
+        // SAFETY: it was registered (checked above) and is now unregistered.
+        drop(unsafe { Box::from_raw(p as *mut Snapshot) });
+        Ok(())
+    }
+
+    /// fmi2GetFMUstate.
+    pub fn snapshot(&mut self) -> Snapshot {
+        Snapshot {
+            phase: self.phase,
+            params: self.params.clone(),
+            inputs: self.inputs.clone(),
+            rates: self.rates.clone(),
+            start: self.start,
+            stop: self.stop,
+            terminated: self.terminated,
+            stepper: self.stepper.as_mut().map(|s| s.state()),
+        }
+    }
+
+    /// fmi2SetFMUstate.
+    pub fn restore(&mut self, s: &Snapshot) -> Result<(), FmiError> {
+        let function = self.says(Call::SetFmuState);
+        if s.inputs.len() != self.inputs.len() || s.rates.len() != self.rates.len() {
+            return Err(FmiError::error(format!(
+                "{function}: the state has {} inputs, this FMU has {}",
+                s.inputs.len(),
+                self.inputs.len()
+            )));
+        }
+        self.check_snapshot(function, s)?;
+        let foreign = match self.interface {
+            // (FMI 3.0 co-simulation has an event mode too)
+            Interface::CoSimulation => {
+                s.phase == Phase::ContinuousTime || (s.phase == Phase::EventMode && self.api == Api::Fmi2)
+            }
+            Interface::ModelExchange => matches!(s.phase, Phase::StepComplete | Phase::StepFailed),
+        };
+        if foreign {
+            return Err(FmiError::error(format!(
+                "{function}: the state was taken in {:?} of the other interface; this instance is {:?}",
+                s.phase, self.interface
+            )));
+        }
+        self.params = s.params.clone();
+        self.inputs.copy_from_slice(&s.inputs);
+        self.rates.copy_from_slice(&s.rates);
+        self.start = s.start;
+        self.stop = s.stop;
+        self.terminated = s.terminated;
+        self.cache = None;
+        self.stepper = match &s.stepper {
+            None => None,
+            Some(st) => {
+                let mut stepper = self.fresh_stepper(function)?;
+                stepper
+                    .set_state(st)
+                    .map_err(|e| FmiError::error(format!("{function}: {e}")))?;
+                Some(stepper)
+            }
+        };
+        self.phase = match s.phase {
+            Phase::Error | Phase::Fatal => Phase::Error,
+            p => p,
+        };
+        Ok(())
+    }
+}
