@@ -1,5 +1,6 @@
 //! The 44 FMI 2.0 functions (common, co-simulation and model exchange),
-//! exported unprefixed from the cdylib. Every function is the same thin shim: null checks →
+//! exported unprefixed from the cdylib, the FMI 3.0 shim's sibling over
+//! [`crate::boundary`]. Every function is the same thin shim: null checks →
 //! `catch_unwind` → "is this call legal in this state" → a safe
 //! [`Instance`] method returning `Result` → `fmi2Status`, the error text going
 //! to the importer's logger. No panic crosses the C boundary.

@@ -3,9 +3,9 @@
 //! [`Instance3`]: the instance (whose rows are named as FMI 3.0 array
 //! elements) and the FMI 3.0 variables ([`fmu_schema::fmi3`]), through which
 //! every value reference is expanded to its rows in serialization order.
-//! The shim is the FMI 2.0 one's: null checks → `catch_unwind` → "is this
-//! call legal now" → a safe method → the status; no panic crosses the C
-//! boundary. FMI 3.0's status values are FMI 2.0's.
+//! The shim is the FMI 2.0 one's sibling over [`crate::boundary`]: null
+//! checks → `catch_unwind` → "is this call legal now" → a safe method →
+//! the status; no panic crosses the C boundary. FMI 3.0's status values are FMI 2.0's.
 
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 

@@ -259,15 +259,9 @@ fn every_function_in_every_state_as_the_table_says() {
                 i.take_log();
                 let status = call(&i, t, s);
                 let refused = i.logged(&["Illegal call sequence"]);
-                if allowed.contains(&phase) {
-                    assert!(!refused, "{id}: {name} in {phase:?} is allowed: {:?}", i.take_log());
-                } else {
-                    assert!(
-                        status == ERROR && refused,
-                        "{id}: {name} in {phase:?} must be refused: status {status}, {:?}",
-                        i.take_log()
-                    );
-                }
+                assert_state_table_case((id, name, phase), allowed.contains(&phase), status, refused, || {
+                    i.take_log()
+                });
                 checked += 1;
             }
         }

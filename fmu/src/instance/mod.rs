@@ -1,7 +1,10 @@
-//! One FMU instance: the FMI 2.0 co-simulation and model-exchange state
-//! machines, parameters, inputs and the model, as safe methods returning
-//! `Result`. The `extern "C"` layer (`ffi.rs`) only checks pointers, catches
-//! panics and maps the result to `fmi2Status`.
+//! One FMU instance: the FMI 2.0 and FMI 3.0 co-simulation and
+//! model-exchange state machines, parameters, inputs and the model, as
+//! safe methods returning `Result`, split by job (this file: the phases and
+//! their masks, the instance and its instantiation; `lifecycle`,
+//! `get_set`, `cosim`, `exchange`, `states`, `logger`, `words`). The
+//! `extern "C"` shims (`ffi2.rs`, `ffi3.rs`) only check pointers, catch
+//! panics (through `boundary`) and map the result to a status.
 
 use crate::engine::{Engine, EngineState};
 use crate::fmi2::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};

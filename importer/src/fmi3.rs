@@ -1,4 +1,4 @@
-//! The loader harness for FMI 3.0 FMUs: reads an FMI 3.0
+//! The FMI 3.0 importer: reads an FMI 3.0
 //! modelDescription.xml (array variables, `ModelStructure`), loads the
 //! binary of this platform's FMI 3.0 folder and drives it through the
 //! fmi3 functions, as an importer does. Values are passed serialized
@@ -6,9 +6,10 @@
 
 #![allow(non_snake_case, missing_docs)]
 
-use crate::{ERROR, EXTENSION, LogMessage, Scratch, unpack};
+use crate::loader::{LogMessage, Scratch, Str, record, resolve, unpack};
+use crate::{ERROR, EXTENSION};
 use quick_xml::events::Event;
-use std::ffi::{CStr, CString, c_char, c_void};
+use std::ffi::{CString, c_void};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -23,7 +24,6 @@ pub const PLATFORM3: &str = if cfg!(windows) {
     "x86_64-linux"
 };
 
-type Str = *const c_char;
 type Inst = *mut c_void;
 
 /// One variable of an FMI 3.0 model description.
@@ -260,23 +260,6 @@ pub struct Functions3 {
     pub fmi3DoStep: unsafe extern "C" fn(Inst, f64, f64, u8, *mut u8, *mut u8, *mut u8, *mut f64) -> i32,
 }
 
-unsafe fn symbol<T: Copy>(lib: &libloading::Library, name: &str) -> Result<T, String> {
-    unsafe {
-        let mut c = name.as_bytes().to_vec();
-        c.push(0);
-        let s: libloading::Symbol<T> = lib
-            .get(c.as_slice())
-            .map_err(|e| format!("{name} is not exported: {e}"))?;
-        Ok(*s)
-    }
-}
-
-macro_rules! resolve3 {
-    ($lib:expr_2021, $($name:ident),* $(,)?) => {
-        Functions3 { $($name: symbol(&$lib, stringify!($name))?),* }
-    };
-}
-
 /// An unpacked, loaded FMI 3.0 FMU.
 pub struct Fmu3 {
     pub md: Md3,
@@ -291,51 +274,20 @@ unsafe impl Sync for Fmu3 {}
 unsafe impl Send for Fmu3 {}
 
 unsafe extern "C" fn log3(env: *mut c_void, status: i32, category: Str, message: Str) {
-    unsafe {
-        if env.is_null() {
-            return;
-        }
-        let log = &*(env as *const Mutex<Vec<LogMessage>>);
-        let text = |p: Str| {
-            if p.is_null() {
-                String::new()
-            } else {
-                CStr::from_ptr(p).to_string_lossy().into_owned()
-            }
-        };
-        if let Ok(mut l) = log.lock() {
-            l.push(LogMessage {
-                status,
-                category: text(category),
-                message: text(message),
-            });
-        }
-    }
-}
-
-/// `target/fmu/fmi3/<file>` of this workspace.
-pub fn built3(file: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../target/fmu/fmi3")
-        .join(file)
-}
-
-/// Loads `target/fmu/fmi3/<model_identifier>.fmu` into a fresh folder,
-/// removed when the FMU is dropped.
-pub fn load_built3(model_identifier: &str, tag: &str) -> Fmu3 {
-    let p = built3(&format!("{model_identifier}.fmu"));
-    assert!(
-        p.exists(),
-        "{} is missing: build it with `cargo xtask fmu`",
-        p.display()
-    );
-    let scratch = Scratch::new(tag);
-    let mut fmu = Fmu3::load(&p, scratch.path()).unwrap_or_else(|e| panic!("{e}"));
-    fmu.scratch = Some(scratch);
-    fmu
+    // SAFETY: the FMU passes the environment it was given (our log) and
+    // NUL-terminated strings, as the callback's contract says
+    unsafe { record(env, status, category, message) }
 }
 
 impl Fmu3 {
+    /// As [`Fmu3::load`], into `scratch`, which is removed once this FMU
+    /// (and so its binary) is dropped.
+    pub fn load_scratch(fmu: &Path, scratch: Scratch) -> Result<Fmu3, String> {
+        let mut f = Fmu3::load(fmu, scratch.path())?;
+        f.scratch = Some(scratch);
+        Ok(f)
+    }
+
     /// Unpacks `fmu` into `dir` and loads its binary for this platform.
     pub fn load(fmu: &Path, dir: &Path) -> Result<Fmu3, String> {
         unpack(fmu, dir)?;
@@ -351,7 +303,8 @@ impl Fmu3 {
         // SAFETY: loading the FMU's own binary, as every importer does.
         let lib = unsafe { libloading::Library::new(&so) }.map_err(|e| format!("{}: {e}", so.display()))?;
         let fns = unsafe {
-            resolve3!(
+            resolve!(
+                Functions3,
                 lib,
                 fmi3GetVersion,
                 fmi3InstantiateModelExchange,
