@@ -444,7 +444,9 @@ impl Params {
                 ));
             }
         }
-        let model = isolator_model::Model::new(cfg)?;
+        // the centre of mass and the joint masses, without the plate's modes
+        // (the model of the parameters is built once, from them: `describe`)
+        let statics = isolator_model::system::Statics::of(cfg)?;
         let p = plate.unwrap_or(PlateConfig {
             radius: 0.32,
             thickness: 0.003,
@@ -464,7 +466,7 @@ impl Params {
             top: std::array::from_fn(|j| v(&cfg.top[j])),
             bottom: std::array::from_fn(|i| v(&cfg.bottom[i])),
             source: [cfg.source.radius, cfg.source.height, cfg.source.density],
-            centre: v(&model.source.centre),
+            centre: v(&statics.centre),
             centre_given: cfg.source.centre.is_some(),
             rigid: matches!(cfg.foundation.kind, FoundationKind::Rigid),
             plate: [
@@ -478,7 +480,7 @@ impl Params {
             n_modes: p.modes as i32,
             residual: p.residual_flexibility,
             static_joint_masses: cfg.foundation.joint_masses == JointMasses::Static,
-            joint_mass: model.joint_mass,
+            joint_mass: statics.joint_mass,
             exc_frequency: cfg.excitation.frequency,
             exc_amplitude: [0.0; 6],
             start_steady: false,
@@ -1531,31 +1533,74 @@ pub fn parse_defaults(text: &str) -> Result<bool, String> {
 /// ask of a configuration; the model is built once, and an instance whose
 /// parameters stay the defaults steps this very model.
 pub fn describe(kind: ModelKind, config: &IsolatorConfig, excited: bool) -> Result<Description, Error> {
-    let mut defaults = Params::from_config(config)?;
-    if excited {
-        defaults.exc_amplitude = config.excitation.amplitude;
-    }
-    if kind == ModelKind::PlateFoundation {
-        if defaults.rigid {
-            return Err(Error::field(
-                "foundation.kind",
-                "the PlateFoundation FMU needs kind = \"clamped-plate\"",
-            ));
+    Describer::new(config, excited).describe(kind)
+}
+
+/// [`describe`] for several FMUs of one configuration: the parameters of
+/// the configuration are taken once, and a model is built once per
+/// distinct set of defaults (the whole system, the mount and the source
+/// share theirs; the plate's joint masses are its own parameters).
+pub struct Describer<'c> {
+    config: &'c IsolatorConfig,
+    excited: bool,
+    base: Option<Params>,
+    models: Vec<(Params, std::sync::Arc<isolator_model::Model>)>,
+}
+
+impl<'c> Describer<'c> {
+    /// For `config`; with `excited` the excitation's amplitudes default to
+    /// the config's.
+    pub fn new(config: &'c IsolatorConfig, excited: bool) -> Self {
+        Describer {
+            config,
+            excited,
+            base: None,
+            models: Vec::new(),
         }
-        defaults.static_joint_masses = false;
     }
-    let model = isolator_model::Model::new(&defaults.to_config(kind.identifier()))?;
-    let n_states = isolator_model::dynamics::state_count(which(kind), &model);
-    let warnings = isolator_model::statics::static_warnings(&model);
-    let rows = table_of(kind, &defaults, n_states);
-    Ok(Description {
-        kind,
-        defaults,
-        model: std::sync::Arc::new(model),
-        n_states,
-        rows,
-        warnings,
-    })
+
+    /// What FMU `kind` of the configuration is (see [`describe`]).
+    pub fn describe(&mut self, kind: ModelKind) -> Result<Description, Error> {
+        let mut defaults = match &self.base {
+            Some(p) => p.clone(),
+            None => {
+                let mut p = Params::from_config(self.config)?;
+                if self.excited {
+                    p.exc_amplitude = self.config.excitation.amplitude;
+                }
+                self.base = Some(p.clone());
+                p
+            }
+        };
+        if kind == ModelKind::PlateFoundation {
+            if defaults.rigid {
+                return Err(Error::field(
+                    "foundation.kind",
+                    "the PlateFoundation FMU needs kind = \"clamped-plate\"",
+                ));
+            }
+            defaults.static_joint_masses = false;
+        }
+        let model = match self.models.iter().find(|(p, _)| *p == defaults) {
+            Some((_, m)) => std::sync::Arc::clone(m),
+            None => {
+                let m = std::sync::Arc::new(isolator_model::Model::new(&defaults.to_config(kind.identifier()))?);
+                self.models.push((defaults.clone(), std::sync::Arc::clone(&m)));
+                m
+            }
+        };
+        let n_states = isolator_model::dynamics::state_count(which(kind), &model);
+        let warnings = isolator_model::statics::static_warnings(&model);
+        let rows = table_of(kind, &defaults, n_states);
+        Ok(Description {
+            kind,
+            defaults,
+            model,
+            n_states,
+            rows,
+            warnings,
+        })
+    }
 }
 
 /// What [`describe`] tells of one FMU.
@@ -1640,4 +1685,58 @@ pub fn assemble(
             (Box::new(d), log)
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_model_per_distinct_set_of_defaults() {
+        let cfg = IsolatorConfig::paper();
+        let mut d = Describer::new(&cfg, false);
+        let sys = d.describe(ModelKind::MultiDimIsolator).unwrap();
+        let mount = d.describe(ModelKind::IsolatorMount).unwrap();
+        let source = d.describe(ModelKind::RigidSource).unwrap();
+        let plate = d.describe(ModelKind::PlateFoundation).unwrap();
+        // the system, the mount and the source have the same defaults: one model
+        assert!(std::sync::Arc::ptr_eq(&sys.model, &mount.model));
+        assert!(std::sync::Arc::ptr_eq(&sys.model, &source.model));
+        // the plate's joint masses are its own parameters: its own model, the
+        // same masses
+        assert!(!std::sync::Arc::ptr_eq(&sys.model, &plate.model));
+        assert!(!plate.defaults.static_joint_masses && sys.defaults.static_joint_masses);
+        assert_eq!(plate.defaults.joint_mass, sys.defaults.joint_mass);
+        assert_eq!(plate.model.joint_mass, sys.model.joint_mass);
+        // and each is what a describer of its own gives
+        for (k, shared) in [(ModelKind::IsolatorMount, &mount), (ModelKind::PlateFoundation, &plate)] {
+            let alone = describe(k, &cfg, false).unwrap();
+            assert_eq!(alone.defaults, shared.defaults);
+            assert_eq!(alone.n_states, shared.n_states);
+            assert_eq!(alone.rows.len(), shared.rows.len());
+            assert_eq!(
+                crate::guid::guid_of(k, &alone.rows),
+                crate::guid::guid_of(k, &shared.rows)
+            );
+        }
+    }
+
+    #[test]
+    fn setting_the_centre_of_mass_gives_it() {
+        let cfg = IsolatorConfig::paper();
+        let d = describe(ModelKind::MultiDimIsolator, &cfg, false).unwrap();
+        let mut p = d.defaults.clone();
+        assert!(!p.centre_given);
+        let row = |name: &str| d.rows.iter().find(|v| v.name == name).unwrap().clone();
+        let Slot::Param(k) = row("limb[1].k").slot else {
+            panic!("limb[1].k is a parameter")
+        };
+        k.set_real(&mut p, 1e6);
+        assert!(!p.centre_given, "another parameter gives nothing");
+        let Slot::Param(cz) = row("source.c.z").slot else {
+            panic!("source.c.z is a parameter")
+        };
+        cz.set_real(&mut p, -0.5);
+        assert!(p.centre_given && p.centre[2] == -0.5);
+    }
 }

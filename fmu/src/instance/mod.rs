@@ -307,8 +307,7 @@ impl Identity {
     fn of(
         (api, interface): (Api, Interface),
         kind: ModelKind,
-        config: &IsolatorConfig,
-        excited: bool,
+        describer: &mut variables::Describer,
     ) -> Result<Identity, FmiError> {
         let unusable = |e: Error| {
             FmiError::error(format!(
@@ -323,7 +322,7 @@ impl Identity {
             rows,
             warnings,
             ..
-        } = variables::describe(kind, config, excited).map_err(unusable)?;
+        } = describer.describe(kind).map_err(unusable)?;
         let table = Arc::new(match api {
             Api::Fmi2 => rows,
             Api::Fmi3 => fmu_schema::fmi3::element_table(&rows),
@@ -379,7 +378,7 @@ impl Instance {
         (config, excited): (&IsolatorConfig, bool),
         logger: Logger,
     ) -> Result<Self, FmiError> {
-        let who = Identity::of((api, interface), kind, config, excited)?;
+        let who = Identity::of((api, interface), kind, &mut variables::Describer::new(config, excited))?;
         if guid != who.guid {
             return Err(FmiError::error(format!(
                 "{}: Wrong {} {guid}: this FMU ({}) has {}",
@@ -407,8 +406,10 @@ impl Instance {
         logger: Logger,
     ) -> Result<Self, FmiError> {
         let mut own = Vec::with_capacity(ModelKind::ALL.len());
+        // one model per distinct set of defaults, however many kinds are tried
+        let mut describer = variables::Describer::new(config, excited);
         for kind in ModelKind::ALL {
-            match Identity::of((api, interface), kind, config, excited) {
+            match Identity::of((api, interface), kind, &mut describer) {
                 Ok(who) if who.guid == guid => return Ok(Self::from_identity(api, interface, who, name, logger)),
                 Ok(who) => own.push(format!("{} {}", kind.identifier(), who.guid)),
                 // the whole system's errors are the configuration's own

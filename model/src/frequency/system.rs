@@ -175,6 +175,72 @@ pub fn force_transmissibility(force: &Vector6<C64>, transmitted: &Vector6<f64>) 
     })
 }
 
+/// The rigid-body part of an isolator's assembly, without its foundation:
+/// the geometry (Eq. 1–11), the source and its centre of mass c, the axial
+/// forces under the source's weight (Eq. 11) and the joint masses the
+/// paper puts on the plate (§2.3, `m_i = f_i⁰ S_iz / g`). What
+/// [`Model::new`] starts from, and all a caller needs who wants these
+/// values without the plate's modes (the FMU's parameter defaults).
+#[derive(Debug, Clone)]
+pub struct Statics {
+    /// The limb lines, G and the axial force solution.
+    pub geometry: Geometry,
+    /// The rigid source.
+    pub source: Source,
+    /// Its centre of mass c (given, or on the axis h/2 above the top joints).
+    pub centre: Vector3<f64>,
+    /// Axial forces under the source's weight, N (tension positive).
+    pub static_axial_force: Vector6<f64>,
+    /// The joint masses on the foundation, kg.
+    pub joint_mass: [f64; 6],
+}
+
+impl Statics {
+    /// The statics of `config`, validated first (the errors of
+    /// [`IsolatorConfig::validate`] and of the joint masses).
+    pub fn of(config: &IsolatorConfig) -> Result<Statics, Error> {
+        config.validate()?;
+        let top_joint = std::array::from_fn(|i| config.limbs[i].top_joint);
+        let geometry = Geometry::new(config.top, config.bottom, top_joint)?;
+        let s = &config.source;
+        let centre = s
+            .centre
+            .unwrap_or_else(|| Vector3::new(0.0, 0.0, config.top[0].z - 0.5 * s.height));
+        let source = Source::cylinder(s.radius, s.height, s.density, centre);
+        let d = geometry.d_vector();
+        let weight = Vector6::new(0.0, 0.0, source.mass * STANDARD_GRAVITY, 0.0, 0.0, 0.0);
+        let static_axial_force = geometry.axial_forces(&wrench_about_origin(&centre, &weight));
+        let joint_mass = match config.foundation.joint_masses {
+            JointMasses::None => [0.0; 6],
+            JointMasses::Given(m) => m,
+            JointMasses::Static => {
+                let m: [f64; 6] = std::array::from_fn(|i| static_axial_force[i] * d[i] / STANDARD_GRAVITY);
+                if let Some(i) = m.iter().position(|&x| x < 0.0) {
+                    return Err(Error::field(
+                        "foundation.joint_masses",
+                        format!(
+                            "\"static\" gives a negative mass at joint A{} ({:.4} kg): limb {} is in tension \
+                             ({:.3} N) under the source's weight; give six masses explicitly or \"none\"",
+                            i + 1,
+                            m[i],
+                            i + 1,
+                            static_axial_force[i]
+                        ),
+                    ));
+                }
+                m
+            }
+        };
+        Ok(Statics {
+            geometry,
+            source,
+            centre,
+            static_axial_force,
+            joint_mass,
+        })
+    }
+}
+
 /// The isolator, assembled from its description.
 #[derive(Debug, Clone)]
 pub struct Model {
@@ -226,39 +292,15 @@ impl Model {
     /// # Ok::<(), isolator_model::Error>(())
     /// ```
     pub fn new(config: &IsolatorConfig) -> Result<Self, Error> {
-        config.validate()?;
-        let top_joint = std::array::from_fn(|i| config.limbs[i].top_joint);
-        let geometry = Geometry::new(config.top, config.bottom, top_joint)?;
-        let s = &config.source;
-        let centre = s
-            .centre
-            .unwrap_or_else(|| Vector3::new(0.0, 0.0, config.top[0].z - 0.5 * s.height));
-        let source = Source::cylinder(s.radius, s.height, s.density, centre);
+        let Statics {
+            geometry,
+            source,
+            centre,
+            static_axial_force,
+            joint_mass,
+        } = Statics::of(config)?;
         let J_S = geometry.plucker_about(&centre);
         let d = geometry.d_vector();
-        let weight = Vector6::new(0.0, 0.0, source.mass * STANDARD_GRAVITY, 0.0, 0.0, 0.0);
-        let static_axial_force = geometry.axial_forces(&wrench_about_origin(&centre, &weight));
-        let joint_mass = match config.foundation.joint_masses {
-            JointMasses::None => [0.0; 6],
-            JointMasses::Given(m) => m,
-            JointMasses::Static => {
-                let m: [f64; 6] = std::array::from_fn(|i| static_axial_force[i] * d[i] / STANDARD_GRAVITY);
-                if let Some(i) = m.iter().position(|&x| x < 0.0) {
-                    return Err(Error::field(
-                        "foundation.joint_masses",
-                        format!(
-                            "\"static\" gives a negative mass at joint A{} ({:.4} kg): limb {} is in tension \
-                             ({:.3} N) under the source's weight; give six masses explicitly or \"none\"",
-                            i + 1,
-                            m[i],
-                            i + 1,
-                            static_axial_force[i]
-                        ),
-                    ));
-                }
-                m
-            }
-        };
         let limbs = std::array::from_fn(|i| {
             let l = &config.limbs[i];
             Limb {
