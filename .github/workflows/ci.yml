@@ -7,7 +7,10 @@
 # crate) natively: each unpacks the FMUs, loads the binary of its own
 # platform and drives it through the FMI 2.0 and FMI 3.0 C API as an
 # importer on that system does. The same 120 Hz case must give the same
-# numbers as on Linux (ISOLATOR_COMPARE_WITH). scripts/lint-workflows
+# numbers as on Linux (ISOLATOR_COMPARE_WITH). They also install the
+# Python package's wheel for their platform, built on Linux by cargo xtask
+# wheel, and run its pytest suite against a natively built isolator
+# command. scripts/lint-workflows
 # checks this file with actionlint.
 name: CI
 
@@ -77,6 +80,7 @@ jobs:
           path: |
             target/fmu/
             target/platform-records/
+            target/wheels/
           if-no-files-found: error
           retention-days: 7
           # the archives are zip files already
@@ -133,6 +137,18 @@ jobs:
           echo "ISOLATOR_C_IMPORTER=$(cygpath -w "$PWD/target/c-importer/importer.exe")" >> "$GITHUB_ENV"
       - name: cargo test --package isolator-fmi-harness (binaries/win64)
         run: cargo test --release --package isolator-fmi-harness
+      # the wheel cross-built on Linux, installed and tested here, against
+      # the isolator command built natively
+      - uses: actions/setup-python@v6
+        with:
+          python-version: "3.12"
+      - name: The Python package's wheel for this platform, and its tests
+        run: |
+          cargo build --release --package isolator-cli
+          python -m pip install --disable-pip-version-check -r tests/python/requirements.txt
+          python -m pip install --disable-pip-version-check --no-deps target/wheels/isolator-*-win_amd64.whl
+          cd tests/python/package
+          ISOLATOR_CLI="$PWD/../../../target/release/isolator.exe" python -m pytest -q -p no:cacheprovider
 
   # The harness on macOS itself, where the Linux job can only inspect the
   # darwin64 dylibs: dlopen of the universal dylib's arm64 slice (Apple
@@ -178,3 +194,15 @@ jobs:
         run: >-
           cargo test --release --package isolator-fmi-harness --
           --skip a_c_importer_with_a_variadic_logger_runs_the_fmu
+      # the wheel cross-built on Linux, installed and tested here, against
+      # the isolator command built natively
+      - uses: actions/setup-python@v6
+        with:
+          python-version: "3.12"
+      - name: The Python package's wheel for this platform, and its tests
+        run: |
+          cargo build --release --package isolator-cli
+          python -m pip install --disable-pip-version-check -r tests/python/requirements.txt
+          python -m pip install --disable-pip-version-check --no-deps target/wheels/isolator-*-macosx_11_0_universal2.whl
+          cd tests/python/package
+          ISOLATOR_CLI="$PWD/../../../target/release/isolator" python -m pytest -q -p no:cacheprovider

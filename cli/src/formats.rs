@@ -2,107 +2,17 @@
 //! of a harmonic case, the sweep's CSV and NumPy files, the Modelica class
 //! of the state-space model.
 
-use isolator_model::sweep::{SweepPoint, degrees, modulus};
-use isolator_model::system::force_transmissibility;
-use isolator_model::{C64, Error, Model, Response};
+pub(crate) use isolator_model::documents::{sweep_columns, sweep_row};
+use isolator_model::sweep::SweepPoint;
+use isolator_model::{C64, Error, Model};
 pub(crate) use isolator_model::{TWIST, WRENCH};
 use nalgebra::Vector6;
 use rayon::prelude::*;
 use std::path::Path;
 pub(crate) const TWIST_UNIT: [&str; 6] = ["m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"];
 
-pub(crate) fn cjson(z: &C64) -> serde_json::Value {
-    serde_json::json!([z.re, z.im])
-}
-
-pub(crate) fn vjson(v: &Vector6<C64>) -> serde_json::Value {
-    serde_json::Value::Array(v.iter().map(cjson).collect())
-}
-
-/// The `case --json` object.
-pub(crate) fn case_json(r: &Response) -> serde_json::Value {
-    serde_json::json!({
-        "frequency_hz": r.frequency_hz,
-        "axial_force": vjson(&r.axial_force),
-        "source_velocity": vjson(&r.source_velocity),
-        "joint_velocity": vjson(&r.joint_velocity),
-        "joint_force": vjson(&r.joint_force),
-        "power_in": r.power_in,
-        "power_out": r.power_out,
-        "power_dissipated": r.power_dissipated,
-        "transmissibility": r.transmissibility,
-    })
-}
-
 pub(crate) fn polar(z: &C64) -> String {
     format!("{:>12.5e} ∠{:>8.2}°", z.norm(), z.arg().to_degrees())
-}
-
-/// The sweep's columns: magnitudes, then (appended, so that the first 24
-/// columns keep their places) the phases of the complex quantities, the
-/// moduli of the transmitted resultant `W_C` and the force transmissibility
-/// `T_F,k = |W_C,k| / |F_S,k|` of each excited direction.
-pub(crate) fn sweep_columns(force: &Vector6<C64>) -> Vec<String> {
-    const UNIT: [&str; 6] = ["N", "N", "N", "N m", "N m", "N m"];
-    let mut c: Vec<String> = [
-        "frequency [Hz]",
-        "P_in [W]",
-        "P_out [W]",
-        "P_diss [W]",
-        "T_P [1]",
-        "T_P [dB]",
-    ]
-    .map(String::from)
-    .into();
-    for (name, unit) in [
-        ("|f", "| [N]"),
-        ("|v_C", "| [m/s]"),
-        ("|F_C", "| [N]"),
-        ("arg f", " [deg]"),
-        ("arg v_C", " [deg]"),
-        ("arg F_C", " [deg]"),
-    ] {
-        c.extend((1..=6).map(|i| format!("{name}{i}{unit}")));
-    }
-    for (k, name) in WRENCH.iter().enumerate() {
-        c.push(format!("|W_C {name}| [{}]", UNIT[k]));
-    }
-    // the directions with a T_F are those force_transmissibility gives one
-    let excited = force_transmissibility(force, &Vector6::from_element(1.0));
-    c.extend(
-        (0..6)
-            .filter(|&k| excited[k].is_some())
-            .map(|k| format!("T_F {} [1]", WRENCH[k])),
-    );
-    c
-}
-
-/// One sweep point's values in the order of [`sweep_columns`]; `T_P [dB]`
-/// is NaN where T_P ≤ 0 (a lossless foundation's rounding around 0).
-pub(crate) fn sweep_row(p: &SweepPoint, force: &Vector6<C64>, out: &mut Vec<f64>) {
-    out.clear();
-    out.extend([
-        p.frequency_hz,
-        p.power_in,
-        p.power_out,
-        p.power_dissipated,
-        p.transmissibility,
-        if p.transmissibility > 0.0 {
-            10.0 * p.transmissibility.log10()
-        } else {
-            f64::NAN
-        },
-    ]);
-    let amplitudes = [&p.axial_force, &p.joint_velocity, &p.joint_force];
-    for v in amplitudes {
-        out.extend(v.iter().map(modulus));
-    }
-    for v in amplitudes {
-        out.extend(v.iter().map(degrees));
-    }
-    let transmitted = Vector6::from(p.transmitted.map(|z| modulus(&z)));
-    out.extend_from_slice(transmitted.as_slice());
-    out.extend(force_transmissibility(force, &transmitted).iter().flatten());
 }
 
 /// The sweep's CSV ([`sweep_columns`]); a NaN is written as an empty field.

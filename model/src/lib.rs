@@ -15,18 +15,22 @@
 //!   (dense and structured), the output kernels, portable elementary
 //!   functions.
 //! * [`description`] — what an isolator is: [`config`] (the TOML and its
-//!   validation), [`geometry`] (G and the axial forces, Eq. 1–11),
+//!   validation), [`edit`] (changes by dotted paths), [`geometry`] (G and the axial forces, Eq. 1–11),
 //!   [`preload`] (its geometric stiffness), [`tabulated`] (a foundation as a
 //!   table).
 //! * [`frequency`] — [`system`] (α, β, γ, both couplings, Eq. 22–39),
 //!   [`plate`] (the clamped plate), [`statics`] (the static state),
-//!   [`sweep`] (allocation-free sweeps).
+//!   [`sweep`] (allocation-free sweeps), [`variants`] (many designs on one
+//!   grid).
 //! * [`time`] — [`statespace`] (M, C, K; modes), [`timedomain`] (exact
 //!   stepping, energies), [`dynamics`] (the FMUs' one contract),
 //!   [`components`] (mount, source, plate for co-simulation), [`rig`] (the
 //!   virtual hammer test).
 //! * [`experiment`] — power flow from measured force and acceleration
 //!   (Welch): recordings, the estimator, the experiment description.
+//! * [`documents`] — the results as JSON values (a case, the statics,
+//!   the modes, the state-space model): what the command prints and the
+//!   Python package returns.
 //! * [`error`] — the one error type.
 
 // Unsafe code is denied everywhere but in `numerics::kernels`: its calls
@@ -37,14 +41,15 @@
 #![warn(missing_docs)]
 
 pub mod description;
+pub mod documents;
 pub mod error;
 pub mod experiment;
 pub mod frequency;
 pub mod numerics;
 pub mod time;
 
-pub use description::{config, geometry, preload, tabulated};
-pub use frequency::{plate, statics, sweep, system};
+pub use description::{config, edit, geometry, preload, tabulated};
+pub use frequency::{plate, statics, sweep, system, variants};
 pub use numerics::{bessel, portable};
 pub(crate) use numerics::{dense6, kernels, modal, structured};
 pub use time::{components, dynamics, rig, statespace, timedomain};

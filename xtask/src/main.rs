@@ -9,6 +9,9 @@
 //! * `demo` — the README's main job on the built-in paper preset: builds the
 //!   `isolator` tool, runs the paper's 120 Hz case, and writes the sweep CSV
 //!   and the figures to `target/demo/`.
+//! * `wheel [--platforms P,…]` — the Python package as abi3 wheels in
+//!   `target/wheels/` (manylinux2014 x86-64, win_amd64, macOS universal2),
+//!   each checked.
 
 mod archive;
 mod cosim;
@@ -18,6 +21,7 @@ mod description3;
 mod package;
 mod platforms;
 mod ssp;
+mod wheel;
 mod xml;
 
 use std::path::{Path, PathBuf};
@@ -29,9 +33,10 @@ fn main() -> ExitCode {
         Some("demo") => demo(&args[1..]),
         Some("fmu") => fmu(&args[1..]).map(|_| ()),
         Some("cosim") => cosim(&args[1..]),
+        Some("wheel") => wheel(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             println!(
-                "usage: cargo xtask <task>\n\n  fmu [--config FILE] [--platforms linux64,win64,darwin64|all]\n                         build the four FMUs, IsolatorSystem.ssp and IsolatorSystemExcited.ssp in target/fmu/ (defaults: that isolator, else the paper preset;\n                         every platform when scripts/cross-env has installed the cross tools, else linux64 alone)\n  cosim                  co-simulate RigidSource + IsolatorMount + PlateFoundation and compare with MultiDimIsolator\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/"
+                "usage: cargo xtask <task>\n\n  fmu [--config FILE] [--platforms linux64,win64,darwin64|all]\n                         build the four FMUs, IsolatorSystem.ssp and IsolatorSystemExcited.ssp in target/fmu/ (defaults: that isolator, else the paper preset;\n                         every platform when scripts/cross-env has installed the cross tools, else linux64 alone)\n  cosim                  co-simulate RigidSource + IsolatorMount + PlateFoundation and compare with MultiDimIsolator\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/\n  wheel [--platforms linux64,win64,darwin64|all]\n                         the Python package as abi3 wheels in target/wheels/, checked (default: every platform the cross tools build)"
             );
             Ok(())
         }
@@ -156,6 +161,58 @@ fn fmu(args: &[String]) -> Result<package::Built, String> {
         .into_iter()
         .find(|b| b.kind == fmu_schema::variables::ModelKind::MultiDimIsolator)
         .ok_or_else(|| "MultiDimIsolator was not built".to_string())
+}
+
+fn wheel(args: &[String]) -> Result<(), String> {
+    let o = options(args)?;
+    if o.config.is_some() {
+        return Err("wheel takes no --config: the package reads its isolators at run time".into());
+    }
+    let root = root();
+    let cross = platforms::Cross::find(&root)
+        .ok_or("the wheels are linked by zig (the glibc 2.17 floor and the cross targets): run scripts/cross-env")?;
+    let (platforms, note) = platforms::choose(o.platforms.as_deref(), Some(&cross))?;
+    for (wheel, summary) in wheel::build(&root, &platforms, &cross)? {
+        println!(
+            "built {}: {summary}",
+            wheel.strip_prefix(&root).unwrap_or(&wheel).display()
+        );
+        // the stable ABI by abi3audit: no function outside CPython 3.9's limited API
+        let audit = Command::new(cross.bin().join("abi3audit"))
+            .args(["--strict", "--assume-minimum-abi3", "3.9"])
+            .arg(&wheel)
+            .output()
+            .map_err(|e| format!("cannot run abi3audit (scripts/cross-env installs it): {e}"))?;
+        if !audit.status.success() {
+            return Err(format!(
+                "abi3audit rejects {}:\n{}{}",
+                wheel.display(),
+                String::from_utf8_lossy(&audit.stdout),
+                String::from_utf8_lossy(&audit.stderr)
+            ));
+        }
+        println!("  abi3audit: only the limited API of CPython 3.9");
+        if wheel.to_string_lossy().contains("manylinux") {
+            let show = Command::new(cross.bin().join("auditwheel"))
+                .arg("show")
+                .arg(&wheel)
+                .output()
+                .map_err(|e| format!("cannot run auditwheel (scripts/cross-env installs it): {e}"))?;
+            let text = String::from_utf8_lossy(&show.stdout).replace('\n', " ");
+            if !show.status.success() || !text.contains("manylinux_2_17_x86_64") {
+                return Err(format!(
+                    "auditwheel does not find {} manylinux_2_17 (manylinux2014): {text}{}",
+                    wheel.display(),
+                    String::from_utf8_lossy(&show.stderr)
+                ));
+            }
+            println!("  auditwheel show: consistent with manylinux_2_17_x86_64 (manylinux2014)");
+        }
+    }
+    if let Some(n) = note {
+        println!("{n}");
+    }
+    Ok(())
 }
 
 fn cosim(args: &[String]) -> Result<(), String> {

@@ -158,6 +158,25 @@ pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets) -> Resu
     Ok(built)
 }
 
+/// The cross builds' target folder (the FMU library's, shared by the
+/// wheels of `cargo xtask wheel`: the model and its dependencies are
+/// compiled once for both).
+pub const BUILD_DIR: &str = "target/fmu-build";
+
+/// The `CARGO_ENCODED_RUSTFLAGS` of the cross builds: the checkout's and
+/// the registry's paths remapped, so that no binary depends on where they
+/// live on the machine that built it.
+pub fn remapped_paths(root: &Path) -> String {
+    let cargo_home = std::env::var("CARGO_HOME")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| PathBuf::from(std::env::var("HOME").unwrap_or_default()).join(".cargo"));
+    [
+        format!("--remap-path-prefix={}=/isolator", root.display()),
+        format!("--remap-path-prefix={}=/cargo", cargo_home.display()),
+    ]
+    .join("\u{1f}")
+}
+
 /// The binaries of one FMU: per platform, the bytes and what they need.
 type Compiled = Vec<(Platform, Vec<u8>, String)>;
 
@@ -165,15 +184,8 @@ type Compiled = Vec<(Platform, Vec<u8>, String)>;
 fn compile(root: &Path, epoch: i64, targets: &Targets) -> Result<Compiled, String> {
     // Its own target folder, with the machine's paths remapped, so that the
     // binary does not depend on where the checkout or the registry lives.
-    let target = root.join("target/fmu-build");
-    let cargo_home = std::env::var("CARGO_HOME")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| PathBuf::from(std::env::var("HOME").unwrap_or_default()).join(".cargo"));
-    let flags = [
-        format!("--remap-path-prefix={}=/isolator", root.display()),
-        format!("--remap-path-prefix={}=/cargo", cargo_home.display()),
-    ]
-    .join("\u{1f}");
+    let target = root.join(BUILD_DIR);
+    let flags = remapped_paths(root);
     let mut out = Vec::new();
     for &platform in &targets.platforms {
         let lib = platforms::build_library(root, &target, &flags, platform, targets.cross.as_ref())?;

@@ -138,6 +138,12 @@ impl Cross {
         Some(Cross { bin, installed })
     }
 
+    /// `target/cross/bin`: cargo-zigbuild, maturin, the wheel checkers,
+    /// and the Python that runs zig.
+    pub fn bin(&self) -> &Path {
+        &self.bin
+    }
+
     /// The rustup targets `platform` needs that are missing.
     pub fn missing(&self, platform: Platform) -> Vec<&'static str> {
         platform

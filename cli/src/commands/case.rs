@@ -33,7 +33,7 @@ pub(crate) fn case(model: &Model, a: &CaseArgs) -> Result<(), Error> {
     if a.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&case_json(&r)).expect("JSON of numbers")
+            serde_json::to_string_pretty(&isolator_model::documents::case(&r)).expect("JSON of numbers")
         );
         return Ok(());
     }

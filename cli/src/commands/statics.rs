@@ -19,25 +19,7 @@ pub(crate) fn statics(model: &Model, a: &StaticArgs) -> Result<(), Error> {
     let g = &model.geometry;
     let s = &model.source;
     if a.json {
-        let st = static_state(model);
-        let m6 = |m: &nalgebra::Matrix6<f64>| -> Vec<Vec<f64>> {
-            (0..6).map(|r| (0..6).map(|c| m[(r, c)]).collect()).collect()
-        };
-        let doc = serde_json::json!({
-            "mass": s.mass,
-            "centre": [s.centre.x, s.centre.y, s.centre.z],
-            "condition_number": g.condition_number,
-            "weight": st.weight.as_slice(),
-            "axial_force": st.axial.as_slice(),
-            "limb_length": g.length,
-            "limb_strain": st.strain,
-            "source_deflection": st.deflection.map(|d| d.as_slice().to_vec()),
-            "stiffness": m6(&st.stiffness),
-            "preload_stiffness": m6(&st.preload_stiffness),
-            "preload_eigenvalues": st.preload_eigenvalues,
-            "stable": st.stable,
-            "preload_stiffness_in_model": model.preload.is_some(),
-        });
+        let doc = isolator_model::documents::statics(model);
         println!(
             "{}",
             serde_json::to_string_pretty(&doc).map_err(|e| Error::field("static", e.to_string()))?

@@ -3,6 +3,8 @@
 
 // The TOML description and its validation (docs/configuration.md).
 pub mod config;
+// Changes to a description by dotted paths of its TOML.
+pub mod edit;
 // Limb lines, G and the axial force solution (Eq. 1–11).
 pub mod geometry;
 // The geometric stiffness of the static preload (docs/model.md §3.1).

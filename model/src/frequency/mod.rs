@@ -10,3 +10,5 @@ pub mod sweep;
 // Source α (Eq. 22), limbs β (Eq. 27), foundation γ (Eq. 28), both
 // couplings (Eq. 29–37), power flows (Eq. 38–39).
 pub mod system;
+// Many designs on one grid, with what they share assembled once.
+pub mod variants;

@@ -292,6 +292,28 @@ impl Model {
     /// # Ok::<(), isolator_model::Error>(())
     /// ```
     pub fn new(config: &IsolatorConfig) -> Result<Self, Error> {
+        Self::assemble(config, None)
+    }
+
+    /// [`Model::new`] for a variant of `base`: where `config`'s foundation
+    /// and bottom joints are `base`'s, the foundation substructure (the
+    /// plate's modes, their shapes at the joints, R) is `base`'s, cloned,
+    /// not computed again; the result is the same model to the bit.
+    pub fn sharing(config: &IsolatorConfig, base: &Model) -> Result<Self, Error> {
+        let same = config.foundation.kind == base.config.foundation.kind && config.bottom == base.config.bottom;
+        Self::assemble(config, same.then_some(&base.foundation))
+    }
+
+    /// Whether `self` and `other` have the same foundation mobility γ (Eq.
+    /// 28 with the joint masses) at every frequency: the same foundation on
+    /// the same bottom joints with the same joint masses.
+    pub fn same_foundation_as(&self, other: &Model) -> bool {
+        self.config.foundation.kind == other.config.foundation.kind
+            && self.config.bottom == other.config.bottom
+            && self.joint_mass == other.joint_mass
+    }
+
+    fn assemble(config: &IsolatorConfig, foundation: Option<&Foundation>) -> Result<Self, Error> {
         let Statics {
             geometry,
             source,
@@ -313,10 +335,13 @@ impl Model {
                 },
             }
         });
-        let foundation = match &config.foundation.kind {
-            FoundationKind::Rigid => Foundation::Rigid,
-            FoundationKind::ClampedPlate(p) => Foundation::Plate(Box::new(ClampedPlate::new(p, &config.bottom)?)),
-            FoundationKind::Tabulated { data, .. } => Foundation::Tabulated(data.clone()),
+        let foundation = match (foundation, &config.foundation.kind) {
+            (Some(shared), _) => shared.clone(),
+            (None, FoundationKind::Rigid) => Foundation::Rigid,
+            (None, FoundationKind::ClampedPlate(p)) => {
+                Foundation::Plate(Box::new(ClampedPlate::new(p, &config.bottom)?))
+            }
+            (None, FoundationKind::Tabulated { data, .. }) => Foundation::Tabulated(data.clone()),
         };
         let Minv = Matrix6::from_diagonal(&source.M.diagonal().map(|m| 1.0 / m));
         let JMinv = J_S * Minv;
@@ -817,7 +842,7 @@ fn singular(omega: f64, what: &str) -> Error {
     )
 }
 
-fn check_force(force: &Vector6<C64>) -> Result<(), Error> {
+pub(crate) fn check_force(force: &Vector6<C64>) -> Result<(), Error> {
     for k in 0..6 {
         if !(force[k].re.is_finite() && force[k].im.is_finite()) {
             return Err(Error::field(

@@ -1,0 +1,134 @@
+"""Benchmark of the Python package (figures in docs/verification.md).
+
+1. `Isolator.case` from Python against the Rust solve alone (the per-point
+   time of a long single-threaded sweep): what the call from Python costs.
+2. `sweep_variants` per variant at 400 frequencies (one thread, and all
+   cores) against a vectorised numpy implementation of the same equations
+   (the dual assembly of docs/model.md §4.2 over all frequencies at once,
+   batched 6x6 solves), with the plate's modes built once by the
+   independent model: once assembling each variant's foundation mobility
+   as a variant study in numpy would, once with it cached as the package
+   does.
+
+usage: python bench_package.py [--variants N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+import timeit
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+import reference_model as ref  # noqa: E402
+
+import isolator  # noqa: E402
+
+
+def best(f, number: int, repeat: int = 5) -> float:
+    """The best time of one call of f over `repeat` runs of `number` calls."""
+    return min(timeit.repeat(f, number=number, repeat=repeat)) / number
+
+
+class Vectorised:
+    """The paper preset's model (massless limbs, a clamped plate) over all
+    frequencies at once."""
+
+    def __init__(self, model: ref.Isolator) -> None:
+        self.m = model
+        self.B = np.zeros((6, 12))
+        self.B[:, :6] = model.JS
+        self.B[:, 6:] = -np.diag(model.Dz)
+
+    def gamma(self, w: np.ndarray) -> np.ndarray:
+        p = self.m.plate
+        dn = p.omegas[None, :] ** 2 - w[:, None] ** 2 + 1j * p.eta * p.omegas[None, :] * w[:, None]
+        gb = 1j * w[:, None, None] * (np.einsum("km,fk,kn->fmn", p.phi, 1.0 / dn, p.phi) + p.R[None])
+        if not np.any(self.m.jm):
+            return gb
+        return np.linalg.inv(np.linalg.inv(gb) + 1j * w[:, None, None] * np.diag(self.m.jm)[None])
+
+    def powers(self, w: np.ndarray, force: np.ndarray, k: np.ndarray, c: np.ndarray, gam=None):
+        n = w.size
+        Y = np.zeros((n, 12, 12), complex)
+        Y[:, :6, :6] = np.linalg.inv(self.m.MS)[None] / (1j * w[:, None, None])
+        Y[:, 6:, 6:] = self.gamma(w) if gam is None else gam
+        flex = 1j * w[:, None] / (k[None, :] + 1j * w[:, None] * c[None, :])
+        A = self.B[None] @ Y @ self.B.T[None]
+        A[:, range(6), range(6)] += flex
+        F = np.zeros((n, 12), complex)
+        F[:, :6] = force
+        YF = np.einsum("fij,fj->fi", Y, F)
+        lam = np.linalg.solve(A, (self.B[None] @ YF[..., None])[..., 0])
+        u = np.einsum("fij,fj->fi", Y, F - lam @ self.B)
+        vS, vC = u[:, :6], u[:, 6:]
+        FC = self.m.Dz[None] * lam
+        p_in = 0.5 * np.real(np.sum(np.conj(F[:, :6]) * vS, axis=1))
+        p_out = 0.5 * np.real(np.sum(np.conj(FC) * vC, axis=1))
+        return p_in, p_out, p_out / p_in
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--variants", type=int, default=400)
+    a = ap.parse_args()
+    iso = isolator.Isolator.preset("paper")
+    cores = os.cpu_count() or 1
+    print(f"isolator {isolator.__version__}, numpy {np.__version__}, {cores} cores")
+
+    # 1. the call from Python
+    t_case = best(lambda: iso.case(120.0), number=2000)
+    f_long = np.linspace(1.0, 200.0, 20000)
+    t_point = best(lambda: iso.sweep(f_long, threads=1), number=1, repeat=3) / f_long.size
+    print(f"case(120 Hz) from Python: {t_case * 1e6:.2f} us; the solve alone (a sweep's point, one thread): "
+          f"{t_point * 1e6:.2f} us; the call's overhead {(t_case - t_point) * 1e6:.2f} us")
+
+    # 2. variants
+    f = np.geomspace(1.0, 200.0, 400)
+    rng = np.random.default_rng(1)
+    k0 = np.array([3000.0, 1500.0, 1500.0, 1000.0, 1000.0, 1000.0])
+    ks = [k0 * rng.normal(1.0, 0.05, 6) for _ in range(a.variants)]
+    changes = [{"limbs.stiffness": k.tolist()} for k in ks]
+    t0 = time.perf_counter()
+    v1 = iso.sweep_variants(changes, f, threads=1)
+    t_one = (time.perf_counter() - t0) / a.variants
+    t0 = time.perf_counter()
+    vall = iso.sweep_variants(changes, f)
+    t_all = (time.perf_counter() - t0) / a.variants
+    assert np.array_equal(v1.transmissibility, vall.transmissibility)
+
+    model = ref.Isolator(tomllib.loads(iso.to_toml()))
+    vec = Vectorised(model)
+    w = 2 * math.pi * f
+    force = np.array([1.0, 0.0, 1.0, 0.0, 1.0, 0.0], complex)
+    c = model.c
+    m = min(a.variants, 100)
+    t0 = time.perf_counter()
+    for k in ks[:m]:
+        _, _, tp = vec.powers(w, force, k, c)
+    t_np = (time.perf_counter() - t0) / m
+    gam = vec.gamma(w)
+    t0 = time.perf_counter()
+    for i, k in enumerate(ks[:m]):
+        _, _, tp = vec.powers(w, force, k, c, gam)
+        if i == 0:
+            worst = float(np.max(np.abs(tp - v1.transmissibility[0]) / np.abs(v1.transmissibility[0])))
+    t_np_cached = (time.perf_counter() - t0) / m
+    print(f"sweep_variants, {a.variants} stiffness variants x {f.size} frequencies, per variant: "
+          f"{t_one * 1e3:.3f} ms on one thread, {t_all * 1e3:.3f} ms on {cores} cores")
+    print(f"vectorised numpy, per variant: {t_np * 1e3:.3f} ms assembling its foundation mobility, "
+          f"{t_np_cached * 1e3:.3f} ms with it cached (T_P agrees to {worst:.1e})")
+    print(f"speed-up, one thread: {t_np / t_one:.0f}x (numpy assembling), {t_np_cached / t_one:.0f}x (numpy cached); "
+          f"all cores: {t_np / t_all:.0f}x, {t_np_cached / t_all:.0f}x")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
