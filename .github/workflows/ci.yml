@@ -73,6 +73,10 @@ jobs:
           sudo DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends wine64 valgrind
       - name: scripts/test-all
         run: scripts/test-all
+      # the macOS wheel (universal2) for the macOS jobs; the test command
+      # builds and tests the Linux one
+      - name: cargo xtask wheel --platforms darwin64
+        run: cargo xtask wheel --platforms darwin64
       - name: Keep the FMUs for the Windows and macOS jobs
         uses: actions/upload-artifact@v6
         with:
@@ -137,16 +141,18 @@ jobs:
           echo "ISOLATOR_C_IMPORTER=$(cygpath -w "$PWD/target/c-importer/importer.exe")" >> "$GITHUB_ENV"
       - name: cargo test --package isolator-fmi-harness (binaries/win64)
         run: cargo test --release --package isolator-fmi-harness
-      # the wheel cross-built on Linux, installed and tested here, against
-      # the isolator command built natively
+      # no wheel is cross-built for Windows (xtask/src/wheel.rs says why):
+      # pip builds the package from the checkout with the native (MSVC)
+      # toolchain, as a Windows user does, and its tests run against the
+      # isolator command built natively
       - uses: actions/setup-python@v6
         with:
           python-version: "3.12"
-      - name: The Python package's wheel for this platform, and its tests
+      - name: pip install ./python, and the package's tests
         run: |
           cargo build --release --package isolator-cli
           python -m pip install --disable-pip-version-check -r tests/python/requirements.txt
-          python -m pip install --disable-pip-version-check --no-deps target/wheels/isolator-*-win_amd64.whl
+          python -m pip install --disable-pip-version-check ./python
           cd tests/python/package
           ISOLATOR_CLI="$PWD/../../../target/release/isolator.exe" python -m pytest -q -p no:cacheprovider
 

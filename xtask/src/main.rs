@@ -10,8 +10,8 @@
 //!   `isolator` tool, runs the paper's 120 Hz case, and writes the sweep CSV
 //!   and the figures to `target/demo/`.
 //! * `wheel [--platforms P,…]` — the Python package as abi3 wheels in
-//!   `target/wheels/` (manylinux2014 x86-64, win_amd64, macOS universal2),
-//!   each checked.
+//!   `target/wheels/` (manylinux2014 x86-64, macOS universal2), each
+//!   checked.
 
 mod archive;
 mod cosim;
@@ -36,7 +36,7 @@ fn main() -> ExitCode {
         Some("wheel") => wheel(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             println!(
-                "usage: cargo xtask <task>\n\n  fmu [--config FILE] [--platforms linux64,win64,darwin64|all]\n                         build the four FMUs, IsolatorSystem.ssp and IsolatorSystemExcited.ssp in target/fmu/ (defaults: that isolator, else the paper preset;\n                         every platform when scripts/cross-env has installed the cross tools, else linux64 alone)\n  cosim                  co-simulate RigidSource + IsolatorMount + PlateFoundation and compare with MultiDimIsolator\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/\n  wheel [--platforms linux64,win64,darwin64|all]\n                         the Python package as abi3 wheels in target/wheels/, checked (default: every platform the cross tools build)"
+                "usage: cargo xtask <task>\n\n  fmu [--config FILE] [--platforms linux64,win64,darwin64|all]\n                         build the four FMUs, IsolatorSystem.ssp and IsolatorSystemExcited.ssp in target/fmu/ (defaults: that isolator, else the paper preset;\n                         every platform when scripts/cross-env has installed the cross tools, else linux64 alone)\n  cosim                  co-simulate RigidSource + IsolatorMount + PlateFoundation and compare with MultiDimIsolator\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/\n  wheel [--platforms linux64,win64,darwin64|all]\n                         the Python package as abi3 wheels in target/wheels/ (linux64, darwin64), checked (default, and all: both)"
             );
             Ok(())
         }
@@ -171,7 +171,15 @@ fn wheel(args: &[String]) -> Result<(), String> {
     let root = root();
     let cross = platforms::Cross::find(&root)
         .ok_or("the wheels are linked by zig (the glibc 2.17 floor and the cross targets): run scripts/cross-env")?;
-    let (platforms, note) = platforms::choose(o.platforms.as_deref(), Some(&cross))?;
+    let (mut platforms, mut note) = platforms::choose(o.platforms.as_deref(), Some(&cross))?;
+    if o.platforms.is_none() || o.platforms.as_deref() == Some(&platforms::Platform::ALL[..]) {
+        // "every platform": those a wheel can be cross-built for
+        platforms.retain(|p| *p != platforms::Platform::Win64);
+        note = Some(note.map_or_else(
+            || format!("note: {}", wheel::WIN64),
+            |n| format!("{n}\nnote: {}", wheel::WIN64),
+        ));
+    }
     for (wheel, summary) in wheel::build(&root, &platforms, &cross)? {
         println!(
             "built {}: {summary}",
