@@ -66,7 +66,7 @@ class Vectorised:
         F = np.zeros((n, 12), complex)
         F[:, :6] = force
         YF = np.einsum("fij,fj->fi", Y, F)
-        lam = np.linalg.solve(A, (self.B[None] @ YF[..., None])[..., 0])
+        lam = np.linalg.solve(A, self.B[None] @ YF[..., None])[..., 0]
         u = np.einsum("fij,fj->fi", Y, F - lam @ self.B)
         vS, vC = u[:, :6], u[:, 6:]
         FC = self.m.Dz[None] * lam

@@ -56,6 +56,25 @@ def test_threads_do_not_change_a_bit(paper):
         assert same_bits(getattr(one, k), getattr(every, k)), k
 
 
+def test_four_python_threads_give_the_serial_results(paper):
+    """Sweeps and studies called from four Python threads at once (each
+    call releases the interpreter and runs on the shared pool) equal the
+    same calls one after the other."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    designs = [paper.replace(c) for c in study(4)]
+    serial = [d.sweep(FREQS) for d in designs]
+    serial_v = [paper.sweep_variants(study(3 + i), FREQS) for i in range(4)]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        together = list(pool.map(lambda d: d.sweep(FREQS), designs))
+        together_v = list(pool.map(lambda i: paper.sweep_variants(study(3 + i), FREQS), range(4)))
+    for a, b in zip(serial, together):
+        for k in ("transmissibility", "joint_force", "axial_force", "table"):
+            assert same_bits(getattr(a, k), getattr(b, k)), k
+    for a, b in zip(serial_v, together_v):
+        assert same_bits(a.power_out, b.power_out) and same_bits(a.transmissibility, b.transmissibility)
+
+
 def test_a_dask_cluster_of_two_processes_gives_the_same_bits(paper):
     distributed = pytest.importorskip("distributed")
     changes = study(10)
