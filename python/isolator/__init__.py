@@ -284,7 +284,25 @@ def _db(t: np.ndarray) -> np.ndarray:
         return np.where(t > 0, 10.0 * np.log10(np.where(t > 0, t, 1.0)), np.nan)
 
 
-class Case:
+class _Result:
+    """What the result classes share: made from the extension's dict by
+    their slots, pickled as the dict of their slots."""
+
+    __slots__ = ()
+
+    def __init__(self, data: Mapping[str, Any]) -> None:
+        for k in self.__slots__:
+            setattr(self, k, data[k])
+
+    def __getstate__(self):
+        return {k: getattr(self, k) for k in self.__slots__}
+
+    def __setstate__(self, state):
+        for k in self.__slots__:
+            setattr(self, k, state[k])
+
+
+class Case(_Result):
     """One harmonic case (the quantities of ``isolator case --json``).
 
     Attributes: ``frequency`` (Hz); ``force`` F_S, ``axial_force`` f (Eq. 31,
@@ -311,10 +329,6 @@ class Case:
         "transmissibility",
     )
 
-    def __init__(self, data: Mapping[str, Any]) -> None:
-        for k in self.__slots__:
-            setattr(self, k, data[k])
-
     @property
     def transmissibility_db(self) -> float:
         """10 log10 T_P (NaN where T_P <= 0: a foundation that takes no power)."""
@@ -328,13 +342,6 @@ class Case:
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(f > 0, np.sqrt(self.transmitted.real**2 + self.transmitted.imag**2) / np.where(f > 0, f, 1), np.nan)
 
-    def __getstate__(self):
-        return {k: getattr(self, k) for k in self.__slots__}
-
-    def __setstate__(self, state):
-        for k in self.__slots__:
-            setattr(self, k, state[k])
-
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Case) and all(np.array_equal(getattr(self, k), getattr(other, k)) for k in self.__slots__)
 
@@ -347,7 +354,7 @@ class Case:
         )
 
 
-class Sweep:
+class Sweep(_Result):
     """A frequency sweep: the quantities of :class:`Case` as arrays over
     frequency — ``frequency``, the powers and ``transmissibility`` of shape
     (n,), the complex amplitudes of shape (n, 6) — and the other columns of
@@ -373,10 +380,6 @@ class Sweep:
         "table",
     )
 
-    def __init__(self, data: Mapping[str, Any]) -> None:
-        for k in self.__slots__:
-            setattr(self, k, data[k])
-
     @property
     def transmissibility_db(self) -> np.ndarray:
         """10 log10 T_P, NaN where T_P <= 0."""
@@ -396,13 +399,6 @@ class Sweep:
             raise ImportError("Sweep.to_pandas needs pandas: pip install 'isolator[pandas]'") from e
         return pd.DataFrame(self.table, columns=list(self.columns))
 
-    def __getstate__(self):
-        return {k: getattr(self, k) for k in self.__slots__}
-
-    def __setstate__(self, state):
-        for k in self.__slots__:
-            setattr(self, k, state[k])
-
     def __repr__(self) -> str:
         n = len(self)
         if n == 0:
@@ -414,7 +410,7 @@ class Sweep:
         )
 
 
-class Variants:
+class Variants(_Result):
     """A variant study: ``power_in``, ``power_out``, ``power_dissipated``
     (W) and ``transmissibility`` as (variants, frequencies) arrays over the
     grid ``frequency``; ``changes`` the variants' changes as given."""
@@ -422,9 +418,7 @@ class Variants:
     __slots__ = ("frequency", "power_in", "power_out", "power_dissipated", "transmissibility", "changes")
 
     def __init__(self, data: Mapping[str, Any], changes: list) -> None:
-        for k in ("frequency", "power_in", "power_out", "power_dissipated", "transmissibility"):
-            setattr(self, k, data[k])
-        self.changes = changes
+        super().__init__({**data, "changes": changes})
 
     @property
     def transmissibility_db(self) -> np.ndarray:
@@ -452,13 +446,6 @@ class Variants:
                 "transmissibility": self.transmissibility.ravel(),
             }
         )
-
-    def __getstate__(self):
-        return {k: getattr(self, k) for k in self.__slots__}
-
-    def __setstate__(self, state):
-        for k in self.__slots__:
-            setattr(self, k, state[k])
 
     def __repr__(self) -> str:
         v, n = self.power_in.shape

@@ -523,7 +523,7 @@ impl Model {
                                 path: format!("changes[{i}]: {}", e.path),
                                 ..e
                             };
-                            let config = self.variant(changes).map_err(name)?;
+                            let (_, config) = self.variant(changes).map_err(name)?;
                             shared.powers_into(&config, &force, slot).map_err(name)?;
                             if let Some(k) = slot.iter().position(|p| {
                                 ![p.power_in, p.power_out, p.power_dissipated, p.transmissibility]
@@ -554,15 +554,15 @@ impl Model {
     /// The description with `changes`, read and validated (origin
     /// `replace`: the edited text is no file, so an error names the key,
     /// not a line).
-    fn variant(&self, changes: &[Change]) -> Result<IsolatorConfig, Error> {
-        let text = edit(&self.text, changes)?;
-        IsolatorConfig::from_toml_str(&text, "replace", self.base_dir.as_deref()).map_err(|e| Error { line: None, ..e })
-    }
-
-    fn replaced(&self, changes: &[Change]) -> Result<Model, Error> {
+    fn variant(&self, changes: &[Change]) -> Result<(String, IsolatorConfig), Error> {
         let text = edit(&self.text, changes)?;
         let config = IsolatorConfig::from_toml_str(&text, "replace", self.base_dir.as_deref())
             .map_err(|e| Error { line: None, ..e })?;
+        Ok((text, config))
+    }
+
+    fn replaced(&self, changes: &[Change]) -> Result<Model, Error> {
+        let (text, config) = self.variant(changes)?;
         let model = Assembled::sharing(&config, &self.model).map_err(|e| e.with_origin("replace"))?;
         Ok(Model {
             text,
