@@ -27,7 +27,7 @@ fn assembly(c: &mut Criterion) {
     });
 }
 
-criterion_main!(benches);
+criterion_main!(benches, variant_benches);
 /// Breakdown of a frequency point: the foundation alone.
 fn parts(c: &mut Criterion) {
     let model = Model::new(&IsolatorConfig::paper()).expect("paper preset");
@@ -124,3 +124,36 @@ fn assembly_by_modes(c: &mut Criterion) {
     }
     g.finish();
 }
+
+/// A limb-stiffness variant of the paper preset at 400 frequencies, piece
+/// by piece: the edited description read and validated (and the same
+/// change read directly), its model sharing the base's plate, and its
+/// powers over the grid by the springs' kernel.
+fn variants(c: &mut Criterion) {
+    use isolator_model::variants::{Powers, Shared};
+    let text = include_str!("../../presets/paper.toml");
+    let base = IsolatorConfig::from_toml_str(text, "paper", None).expect("paper preset");
+    let freqs = frequencies(5.0, 200.0, 400, true).expect("band");
+    let force = Vector6::from_fn(|k, _| C64::new([1.0, 0.0, 1.0, 0.0, 1.0, 0.0][k], 0.0));
+    let shared = Shared::new(Model::new(&base).expect("paper preset"), &freqs, &force).expect("grid");
+    let k: Vec<f64> = base.limbs.iter().map(|l| l.stiffness * 1.05).collect();
+    let value: toml_edit::Value = k.iter().copied().collect::<toml_edit::Array>().into();
+    let changes = vec![("limbs.stiffness".to_string(), Some(value))];
+    let edited = isolator_model::edit::edit(text, &changes).expect("edit");
+    let config = IsolatorConfig::from_toml_str(&edited, "replace", None).expect("variant");
+    c.bench_function("variant_edit", |b| {
+        b.iter(|| isolator_model::edit::edit(black_box(text), &changes))
+    });
+    c.bench_function("variant_read", |b| {
+        b.iter(|| IsolatorConfig::from_toml_str(black_box(&edited), "replace", None))
+    });
+    c.bench_function("variant_model", |b| b.iter(|| shared.model(black_box(&config))));
+    let mut out = vec![Powers::default(); freqs.len()];
+    c.bench_function("variant_powers_400", |b| {
+        b.iter(|| shared.powers_into(black_box(&config), &mut out))
+    });
+    c.bench_function("variant_springs", |b| {
+        b.iter(|| isolator_model::edit::limb_springs(black_box(&base), &changes))
+    });
+}
+criterion_group!(variant_benches, variants);

@@ -16,7 +16,7 @@ mod convert;
 use convert::{array, array1, complex6, json};
 use isolator_model::config::{IsolatorConfig, MAX_CONFIG_BYTES, PRESETS, read_text};
 use isolator_model::documents::{self, StateSpace, sweep_columns, sweep_row};
-use isolator_model::edit::{Change, edit};
+use isolator_model::edit::{Change, edit, limb_springs};
 use isolator_model::sweep::SweepPoint;
 use isolator_model::system::{Foundation, LimbModel};
 use isolator_model::variants::{Powers, Shared};
@@ -512,7 +512,7 @@ impl Model {
         let out = py
             .detach(|| -> Result<Vec<Powers>, Error> {
                 let force = self.force(force)?;
-                let shared = Shared::new(self.model.clone(), &freqs)?;
+                let shared = Shared::new(self.model.clone(), &freqs, &force)?;
                 let mut out = vec![Powers::default(); variants.len() * n];
                 on_threads(threads, || {
                     out.par_chunks_mut(n.max(1))
@@ -523,8 +523,12 @@ impl Model {
                                 path: format!("changes[{i}]: {}", e.path),
                                 ..e
                             };
-                            let (_, config) = self.variant(changes).map_err(name)?;
-                            shared.powers_into(&config, &force, slot).map_err(name)?;
+                            // the springs alone read directly, anything else through the text
+                            let config = match limb_springs(&self.model.config, changes) {
+                                Some(config) => config,
+                                None => self.variant(changes).map_err(name)?.1,
+                            };
+                            shared.powers_into(&config, slot).map_err(name)?;
                             if let Some(k) = slot.iter().position(|p| {
                                 ![p.power_in, p.power_out, p.power_dissipated, p.transmissibility]
                                     .iter()

@@ -5,6 +5,7 @@
 //! other ([`crate::config::IsolatorConfig::from_toml_str`]), so a change is
 //! validated exactly as a file would be.
 
+use crate::config::{IsolatorConfig, LimbConfig};
 use crate::error::Error;
 use toml_edit::{DocumentMut, Item, Table, Value};
 
@@ -29,6 +30,42 @@ pub fn edit(text: &str, changes: &[Change]) -> Result<String, Error> {
         set(&mut doc, path, value.clone())?;
     }
     Ok(doc.to_string())
+}
+
+/// `config` with `changes` applied directly, when every change sets the
+/// limbs' springs — `limbs.stiffness` or `limbs.damping` as an array of
+/// six numbers, or one element of either by its 0-based index — and the
+/// result passes [`IsolatorConfig::validate`]: the common variant of a
+/// study, read without writing and parsing the text again. `None` for any
+/// other change and for values the description refuses; the caller then
+/// takes [`edit`], whose reading names the key and the reason. Where it
+/// gives a description, it is the one [`edit`]'s text reads as (a test).
+pub fn limb_springs(config: &IsolatorConfig, changes: &[Change]) -> Option<IsolatorConfig> {
+    let number = |v: &Value| match v {
+        Value::Float(f) => Some(*f.value()),
+        Value::Integer(i) => Some(*i.value() as f64),
+        _ => None,
+    };
+    let mut out = config.clone();
+    for (path, value) in changes {
+        let (keys, indices) = parse(path).ok()?;
+        let field: fn(&mut LimbConfig) -> &mut f64 = match keys.as_slice() {
+            ["limbs", "stiffness"] => |l: &mut LimbConfig| &mut l.stiffness,
+            ["limbs", "damping"] => |l: &mut LimbConfig| &mut l.damping,
+            _ => return None,
+        };
+        match (indices.as_slice(), value.as_ref()?) {
+            ([], Value::Array(a)) if a.len() == 6 => {
+                for (limb, v) in out.limbs.iter_mut().zip(a.iter()) {
+                    *field(limb) = number(v)?;
+                }
+            }
+            ([i], v) if *i < 6 => *field(&mut out.limbs[*i]) = number(v)?,
+            _ => return None,
+        }
+    }
+    out.validate().ok()?;
+    Some(out)
 }
 
 /// A path's keys and the indices after the last one.

@@ -1,6 +1,8 @@
-"""Variant studies: each variant is exactly its own isolator's sweep, and
-the numbers do not depend on how the work is split (threads, a Dask
-cluster of worker processes); the interpreter is released meanwhile."""
+"""Variant studies: each variant is its own isolator's sweep (to the bit
+where it shares the foundation only, to round-off where only the limbs'
+springs change and the springs' kernel solves it), and the numbers do not
+depend on how the work is split (threads, a Dask cluster of worker
+processes); the interpreter is released meanwhile."""
 
 from __future__ import annotations
 
@@ -37,12 +39,18 @@ def study(n: int) -> list[dict]:
 
 def test_each_variant_is_its_own_sweep(paper):
     changes = study(12)
+    changes[0] = {"limbs.damping[4]": 0, "limbs.stiffness[0]": 2500}  # springs alone, by element
     v = paper.sweep_variants(changes, FREQS)
     assert v.transmissibility.shape == (12, FREQS.size) and len(v) == 12
     for i, c in enumerate(changes):
         s = paper.replace(c).sweep(FREQS)
+        springs = all(k.startswith(("limbs.stiffness", "limbs.damping")) for k in c)
         for k in ("power_in", "power_out", "power_dissipated", "transmissibility"):
-            assert same_bits(getattr(v, k)[i], getattr(s, k)), (i, k)
+            if springs:
+                # the springs' kernel: round-off of the pivoted solve
+                np.testing.assert_allclose(getattr(v, k)[i], getattr(s, k), rtol=1e-10, atol=0, err_msg=f"{i} {k}")
+            else:
+                assert same_bits(getattr(v, k)[i], getattr(s, k)), (i, k)
     assert v.changes == changes
 
 
