@@ -221,10 +221,14 @@ class Isolator:
         """The powers and T_P of many designs on one frequency grid:
         ``changes`` is a list of dicts as for :meth:`replace`, one per
         variant. What a variant does not change is assembled once (the
-        plate's modes, the foundation's mobility per frequency); the variants
-        run on ``threads`` threads (``None``: all cores) with the interpreter
-        released, or, with a ``dask.distributed`` ``client``, in chunks on
-        its workers. The numbers do not depend on how the work is split."""
+        plate's modes, the foundation's mobility per frequency; for a
+        variant of the massless limbs' ``stiffness`` and ``damping`` alone,
+        everything but the springs: one 6 x 6 elimination per frequency,
+        within round-off of ``replace(c).sweep(f)``, docs/model.md 4.3);
+        the variants run on ``threads`` threads (``None``: all cores) with
+        the interpreter released, or, with a ``dask.distributed``
+        ``client``, in chunks on its workers. The numbers do not depend on
+        how the work is split. Powers in W (Eq. 38-39), T_P = P_out/P_in."""
         if isinstance(changes, Mapping) or not isinstance(changes, Iterable):
             raise ValueError("changes: expected a list of dicts, one per variant")
         items = [_items(c, f"changes[{i}]") for i, c in enumerate(changes)]
