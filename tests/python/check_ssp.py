@@ -48,7 +48,9 @@ from fmpy.validation import validate_fmu
 from checks import Checks
 
 SCRATCH: list[pathlib.Path] = []
-T_END = 2.0
+# 60 periods of the 120 Hz excitation: both runs start from rest, so the window
+# compared need not be the steady state (the errors are those of 2 s to two digits)
+T_END = 0.5
 WINDOW = 2.0 / 120.0
 # how the rows are timed: as fmpy labels them (the step's start), and at
 # the step's end, where the values were read

@@ -16,14 +16,19 @@
 
 // Recorded time series and their file formats.
 mod recording;
-// Welch's estimator of the power spectra and the power flows.
+// What Welch's estimator is given and gives.
 mod estimator;
+// Welch's estimator of the power spectra and the power flows (the FFTs).
+#[cfg(feature = "welch")]
+mod welch;
 // The experiment description (TOML): tests, channels, conversions.
 mod spec;
 
-pub use estimator::{BATCHES, Channels, PowerSpectra, Welch, process, transmissibility_confidence};
+pub use estimator::{BATCHES, Channels, PowerSpectra, Welch, transmissibility_confidence};
 pub use recording::Recording;
 pub use spec::{ExperimentSpec, TABLE3_RY, TestSpec, conversion_index};
+#[cfg(feature = "welch")]
+pub use welch::process;
 
 use crate::error::Error;
 use crate::system::Model;

@@ -521,7 +521,10 @@ mod tests {
         );
         let p = block[1];
         let off = (p.power_in - p.power_out - p.power_dissipated).abs() / p.power_in.abs();
-        assert!(off.is_nan() || off > BALANCE, "the kernel alone at the vanishing pivot: {p:?}");
+        assert!(
+            off.is_nan() || off > BALANCE,
+            "the kernel alone at the vanishing pivot: {p:?}"
+        );
         let mut out = vec![Powers::default(); 3];
         shared.powers_into(&cfg, &mut out).unwrap();
         let r = Powers::from(&model.solve(f0, &force()).unwrap());
