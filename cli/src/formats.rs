@@ -56,29 +56,37 @@ pub(crate) fn sweep_csv(points: &[SweepPoint], force: &Vector6<C64>) -> String {
 /// the CSV is empty.
 pub(crate) fn sweep_npy(points: &[SweepPoint], force: &Vector6<C64>) -> Vec<u8> {
     let columns = sweep_columns(force);
-    let fields: Vec<String> = columns
+    let mut body = Vec::with_capacity(points.len() * columns.len());
+    let mut row = Vec::with_capacity(columns.len());
+    for p in points {
+        sweep_row(p, force, &mut row);
+        body.extend_from_slice(&row);
+    }
+    structured_npy(&columns, points.len(), &body)
+}
+
+/// A NumPy file (format 1.0) of a structured float64 array: `rows` records
+/// of the fields `names`, from `body` row by row.
+pub(crate) fn structured_npy(names: &[String], rows: usize, body: &[f64]) -> Vec<u8> {
+    debug_assert_eq!(body.len(), rows * names.len());
+    let fields: Vec<String> = names
         .iter()
         .map(|c| format!("('{}', '<f8')", c.replace('\\', "\\\\").replace('\'', "\\'")))
         .collect();
     let mut header = format!(
-        "{{'descr': [{}], 'fortran_order': False, 'shape': ({},), }}",
-        fields.join(", "),
-        points.len()
+        "{{'descr': [{}], 'fortran_order': False, 'shape': ({rows},), }}",
+        fields.join(", ")
     );
     // magic (6) + version (2) + length (2) + header, padded to 64 bytes
     let total = 10 + header.len() + 1;
     header.push_str(&" ".repeat((64 - total % 64) % 64));
     header.push('\n');
-    let mut out = Vec::with_capacity(10 + header.len() + points.len() * columns.len() * 8);
+    let mut out = Vec::with_capacity(10 + header.len() + body.len() * 8);
     out.extend_from_slice(b"\x93NUMPY\x01\x00");
     out.extend_from_slice(&(header.len() as u16).to_le_bytes());
     out.extend_from_slice(header.as_bytes());
-    let mut row = Vec::with_capacity(columns.len());
-    for p in points {
-        sweep_row(p, force, &mut row);
-        for v in &row {
-            out.extend_from_slice(&v.to_le_bytes());
-        }
+    for v in body {
+        out.extend_from_slice(&v.to_le_bytes());
     }
     out
 }

@@ -11,7 +11,7 @@ mod geometry_figure;
 pub(crate) use isolator_cli::{svg, write_atomic};
 
 use clap::{Parser, Subcommand};
-use commands::{case, frf, lab, modes, plot, preset, statespace, statics, sweep};
+use commands::{case, frf, lab, modes, plot, preset, statespace, statics, study, sweep};
 use isolator_model::statics::static_warnings;
 use isolator_model::{Error, IsolatorConfig, Model};
 use std::path::PathBuf;
@@ -60,6 +60,11 @@ enum Command {
     /// its substructures α, β, γ, as CSV and as Universal File Format
     /// dataset 58 (docs/frf.md).
     Frf(frf::FrfArgs),
+    /// A design study (docs/studies.md): Monte-Carlo tolerances or a grid
+    /// over any values of an isolator, judged by metrics and constraints;
+    /// writes variants.csv/.npy, summary.json, best.toml and figures to --out.
+    /// The study file names its isolator (--config does not apply).
+    Study(study::StudyArgs),
     /// Print a shipped preset's TOML (a starting point for your own config):
     /// `paper` (default, Table 1 as printed) or `paper-n-per-mm` (its
     /// stiffnesses read as N/mm, docs/table1.md).
@@ -89,6 +94,15 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<(), Error> {
     if let Command::Preset(a) = &cli.command {
         return preset::preset(cli.config.as_deref(), a);
+    }
+    if let Command::Study(a) = &cli.command {
+        if cli.config.is_some() {
+            return Err(Error::field(
+                "--config",
+                "a study names its isolator in the study file (`isolator = ...`); --config does not apply",
+            ));
+        }
+        return study::study(a);
     }
     let cfg = match &cli.config {
         Some(p) => IsolatorConfig::from_file(p)?,
@@ -121,6 +135,6 @@ fn run(cli: Cli) -> Result<(), Error> {
             };
             frf::frf_cmd(&model, &origin, &a)
         }
-        Command::Preset(_) => unreachable!("handled above"),
+        Command::Preset(_) | Command::Study(_) => unreachable!("handled above"),
     }
 }

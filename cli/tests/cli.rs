@@ -1002,3 +1002,131 @@ fn statespace_as_modelica_holds_the_same_matrices() {
     let out = isolator(&["statespace", "--out", dir.join("my-isolator.mo").to_str().unwrap()]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--out"));
 }
+
+/// `isolator study`: a grid over one limb's damping and the plate's loss
+/// factor writes its table (CSV and NumPy, one row per grid point), the
+/// summary, the best design (which `--config` reads back, and whose T_P is
+/// its row's) and the figures; bad arguments and bad studies exit non-zero
+/// naming the option or key.
+#[test]
+fn study_writes_its_table_summary_best_design_and_figures() {
+    let d = scratch("study");
+    let study = d.join("s.toml");
+    std::fs::write(
+        &study,
+        r#"
+isolator = "paper"
+frequencies = { from = 100.0, to = 140.0, points = 5 }
+[[vary]]
+path = "limbs.damping[0]"
+low = 100
+high = 900
+points = 3
+[[vary]]
+path = "foundation.loss_factor"
+low = 0.01
+high = 0.03
+points = 2
+[[metric]]
+name = "tp"
+kind = "transmissibility-db"
+[[metric]]
+name = "strain"
+kind = "max-strain"
+[run]
+method = "grid"
+minimise = "tp"
+"#,
+    )
+    .unwrap();
+    let out = d.join("out");
+    let o = isolator(&["study", study.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("variants.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(
+        lines[0],
+        "index,limbs.damping[0],foundation.loss_factor,tp,strain,feasible,reason"
+    );
+    assert_eq!(lines.len(), 7);
+    let rows: Vec<Vec<f64>> = lines[1..]
+        .iter()
+        .map(|l| l.split(',').take(6).map(|c| c.parse().unwrap()).collect())
+        .collect();
+    // the grid's points, the last value fastest; every row feasible
+    let grid: Vec<(f64, f64)> = rows.iter().map(|r| (r[1], r[2])).collect();
+    assert_eq!(grid[0], (100.0, 0.01));
+    assert_eq!(grid[1], (100.0, 0.03));
+    assert_eq!(grid[5], (900.0, 0.03));
+    assert!(rows.iter().all(|r| r[5] == 1.0));
+    // the limbs' static strain does not depend on damping or the plate's loss
+    assert!(rows.iter().all(|r| r[4] == rows[0][4]));
+    let npy = std::fs::read(out.join("variants.npy")).unwrap();
+    assert!(npy.starts_with(b"\x93NUMPY\x01\x00"));
+    assert_eq!(
+        npy.len() % 64,
+        6 * 6 * 8 % 64,
+        "a 64-byte aligned header, then 6 rows of 6 doubles"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["method"], "grid");
+    assert_eq!(summary["evaluated"], 6);
+    let tp: Vec<f64> = rows.iter().map(|r| r[3]).collect();
+    let best = tp.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)).unwrap().0;
+    assert_eq!(summary["best"]["index"], best);
+    assert_eq!(summary["metrics"]["tp"]["min"].as_f64().unwrap(), tp[best]);
+    for f in ["histograms.svg", "sensitivity.svg"] {
+        let svg = std::fs::read_to_string(out.join(f)).unwrap();
+        assert!(svg.starts_with("<svg") || svg.starts_with("<?xml"), "{f}");
+    }
+    // the best design reads back: its band mean of T_P over the grid is its row's
+    let best_toml = out.join("best.toml");
+    let mut sum = 0.0;
+    for f in [100.0, 110.0, 120.0, 130.0, 140.0] {
+        let o = isolator(&[
+            "--config",
+            best_toml.to_str().unwrap(),
+            "case",
+            "--freq",
+            &f.to_string(),
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        sum += 10.0 * v["transmissibility"].as_f64().unwrap().log10();
+    }
+    assert!((sum / 5.0 - tp[best]).abs() < 1e-9, "{} vs {}", sum / 5.0, tp[best]);
+    // bad arguments and a bad study
+    let o = isolator(&[
+        "study",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "0",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--threads: must be ≥ 1"));
+    let o = isolator(&[
+        "--config",
+        "presets/paper.toml",
+        "study",
+        study.to_str().unwrap(),
+        "--out",
+        "x",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--config: a study names its isolator"));
+    std::fs::write(
+        &study,
+        std::fs::read_to_string(&study)
+            .unwrap()
+            .replace("points = 2", "points = 2\nlog = 3"),
+    )
+    .unwrap();
+    let o = isolator(&["study", study.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("s.toml:") && e.contains("log"), "{e}");
+}

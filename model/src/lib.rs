@@ -7,7 +7,7 @@
 //! the project's `docs/model.md`: SI units, z down, axial forces positive in
 //! tension, complex amplitudes with e^{jωt}.
 //!
-//! The crate is in five folders, one floor each; every module keeps its
+//! The crate is in five folders (and the studies on top), one floor each; every module keeps its
 //! path at the crate root (`isolator_model::system`, …) through the
 //! re-exports below. The map of the whole project is ARCHITECTURE.md.
 //!
@@ -28,6 +28,8 @@
 //!   virtual hammer test).
 //! * [`experiment`] — power flow from measured force and acceleration
 //!   (Welch): recordings, the estimator, the experiment description.
+//! * [`study`] — design studies: Monte-Carlo tolerances and grids over
+//!   any value of the description, judged by metrics and constraints.
 //! * [`documents`] — the results as JSON values (a case, the statics,
 //!   the modes, the state-space model): what the command prints and the
 //!   Python package returns.
@@ -46,6 +48,7 @@ pub mod error;
 pub mod experiment;
 pub mod frequency;
 pub mod numerics;
+pub mod study;
 pub mod time;
 
 pub use description::{config, edit, geometry, preload, tabulated};

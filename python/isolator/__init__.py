@@ -28,7 +28,7 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["Isolator", "Case", "Sweep", "Variants", "presets", "__version__"]
+__all__ = ["Isolator", "Case", "Sweep", "Variants", "Study", "StudyResult", "presets", "__version__"]
 __version__ = _core.version()
 
 Changes = Mapping[str, Any]
@@ -461,3 +461,146 @@ class Variants(_Result):
             f"<Variants: {v} variants on {n} frequencies ({self.frequency[0]:g}-{self.frequency[-1]:g} Hz); "
             f"lowest mean T_P {mean[best]:.2f} dB: variant {best}>"
         )
+
+
+class Study:
+    """A design study (docs/studies.md): Monte-Carlo tolerances or a grid
+    over any values of an isolator's TOML, each variant judged by metrics
+    (band means of T_P in dB and of P_out in W, the static deflection in m,
+    the strain, the stability with the preload, the first natural frequency
+    in Hz) and constraints. The same study as ``isolator study``: the same
+    rows, summary and best design, bit for bit."""
+
+    __slots__ = ("_core",)
+
+    def __init__(self, core: "_core.Study") -> None:
+        self._core = core
+
+    @classmethod
+    def from_file(cls, path: Union[str, os.PathLike]) -> "Study":
+        """Reads a study file; its ``isolator`` path is relative to it."""
+        return cls(_core.Study.from_file(os.fspath(path)))
+
+    @classmethod
+    def from_toml(cls, text: str, base_dir: Union[str, os.PathLike, None] = None) -> "Study":
+        """Reads a study from its TOML; ``base_dir`` resolves its isolator's path."""
+        return cls(_core.Study(text, "<toml>", None if base_dir is None else os.fspath(base_dir)))
+
+    def __len__(self) -> int:
+        return len(self._core)
+
+    def run(self, threads: Optional[int] = None, client: Any = None) -> "StudyResult":
+        """Evaluates every variant: on ``threads`` threads (``None``: all
+        cores) with the interpreter released, or, with a
+        ``dask.distributed`` ``client``, in ranges on its workers (each
+        reads the study there). The rows do not depend on how the work is
+        split."""
+        import time
+
+        started = time.perf_counter()
+        n = len(self._core)
+        t = _threads(threads)
+        c = self._core
+        if c.optimises():
+            evaluate = None if client is None else (lambda first, values: _on_workers(client, c, first, values, t))
+            part = c.optimise(t, evaluate)
+            summary, best = c.finish(
+                part["numbers"], part["reasons"], time.perf_counter() - started, False, part["history"], part["converged"]
+            )
+            return StudyResult._of(c.columns(), part["numbers"], list(part["reasons"]), summary, best)
+        if client is None:
+            part = self._core.rows(0, n, t)
+            numbers, reasons = part["numbers"], list(part["reasons"])
+        else:
+            workers = max(1, sum(client.nthreads().values()))
+            size = max(1, math.ceil(n / (4 * workers)))
+            futures = [
+                client.submit(_study_rows, c.text, c.origin, c.base_dir, i, min(n, i + size), t, pure=False)
+                for i in range(0, n, size)
+            ]
+            parts = client.gather(futures)
+            numbers = np.concatenate([p["numbers"] for p in parts], axis=0)
+            reasons = [r for p in parts for r in p["reasons"]]
+        summary, best = c.finish(numbers, reasons, time.perf_counter() - started)
+        return StudyResult._of(c.columns(), numbers, reasons, summary, best)
+
+    def __reduce__(self):
+        c = self._core
+        return (_restore_study, (c.text, c.origin, c.base_dir))
+
+    def __repr__(self) -> str:
+        return repr(self._core)
+
+
+def _restore_study(text: str, origin: str, base_dir: Optional[str]) -> Study:
+    return Study(_core.Study(text, origin, base_dir))
+
+
+def _study_rows(text, origin, base_dir, start, stop, threads):
+    """One range of a study's variants on a worker: the study read there."""
+    return _core.Study(text, origin, base_dir).rows(start, stop, threads)
+
+
+def _study_rows_of(text, origin, base_dir, first, values, threads):
+    """Some of an optimiser's generation on a worker: the study read there."""
+    return _core.Study(text, origin, base_dir).rows_of(first, values, threads)
+
+
+def _on_workers(client, core, first, values, threads) -> dict:
+    """One generation of the optimiser in chunks on a Dask cluster, in order."""
+    workers = max(1, sum(client.nthreads().values()))
+    n = values.shape[0]
+    size = max(1, math.ceil(n / workers))
+    futures = [
+        client.submit(
+            _study_rows_of, core.text, core.origin, core.base_dir, first + i, values[i : i + size], threads, pure=False
+        )
+        for i in range(0, n, size)
+    ]
+    parts = client.gather(futures)
+    return {
+        "numbers": np.concatenate([p["numbers"] for p in parts], axis=0),
+        "reasons": [r for p in parts for r in p["reasons"]],
+    }
+
+
+class StudyResult:
+    """What a study gives: ``variants``, the table by column (``index``,
+    each varied value, each metric, ``feasible``: float64 arrays;
+    ``reason``: a list, ``None`` where feasible); ``summary``, the dict of
+    ``summary.json``; ``best``, the best design as an :class:`Isolator`
+    (``None`` without ``[run] minimise`` or a feasible variant)."""
+
+    __slots__ = ("variants", "summary", "best")
+
+    def __init__(self, variants: dict, summary: dict, best: Optional[Isolator]) -> None:
+        self.variants = variants
+        self.summary = summary
+        self.best = best
+
+    @classmethod
+    def _of(cls, columns, numbers, reasons, summary, best) -> "StudyResult":
+        variants = {name: numbers[:, k].copy() for k, name in enumerate(columns)}
+        variants["reason"] = list(reasons)
+        return cls(variants, summary, None if best is None else Isolator.from_toml(best))
+
+    def __len__(self) -> int:
+        return len(self.variants["index"])
+
+    def to_pandas(self):
+        """The variants' table as a DataFrame. Needs pandas."""
+        try:
+            import pandas as pd
+        except ImportError as e:  # pragma: no cover
+            raise ImportError("StudyResult.to_pandas needs pandas: pip install 'isolator[pandas]'") from e
+        return pd.DataFrame(self.variants)
+
+    def __getstate__(self):
+        return (self.variants, self.summary, self.best)
+
+    def __setstate__(self, state):
+        self.variants, self.summary, self.best = state
+
+    def __repr__(self) -> str:
+        feasible = int(np.sum(self.variants["feasible"])) if len(self) else 0
+        return f"<StudyResult: {len(self)} variants, {feasible} feasible{'' if self.best is None else ', best found'}>"

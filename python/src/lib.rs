@@ -12,6 +12,7 @@
 //! errors, and the checks below turn non-finite results into errors.
 
 mod convert;
+mod study;
 
 use convert::{array, array1, complex6, json};
 use isolator_model::config::{IsolatorConfig, MAX_CONFIG_BYTES, PRESETS, read_text};
@@ -607,6 +608,7 @@ fn version() -> &'static str {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
+    m.add_class::<study::Study>()?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;
     m.add_function(wrap_pyfunction!(preset_text, m)?)?;
     m.add_function(wrap_pyfunction!(version, m)?)?;

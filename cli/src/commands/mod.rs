@@ -10,6 +10,7 @@ pub(crate) mod plot;
 pub(crate) mod preset;
 pub(crate) mod statespace;
 pub(crate) mod statics;
+pub(crate) mod study;
 pub(crate) mod sweep;
 
 use crate::formats::*;

@@ -281,33 +281,7 @@ impl IsolatorConfig {
     /// Parses and validates a TOML description. `origin` names it in errors;
     /// `base_dir` resolves relative file names (tabulated foundations).
     pub fn from_toml_str(text: &str, origin: &str, base_dir: Option<&Path>) -> Result<Self, Error> {
-        let raw: RawConfig = toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|s| line_of(text, s.start));
-            let table = locate_serde_path(text, e.span());
-            let (path, msg) = match key_at(text, e.span()) {
-                Some((key, value)) => (
-                    if table.is_empty() {
-                        key.to_string()
-                    } else {
-                        format!("{table}.{key}")
-                    },
-                    plain_reason(e.message(), value),
-                ),
-                None => (
-                    table,
-                    match e.message().strip_prefix("unknown field ") {
-                        Some(rest) if header_at(text, e.span()) => format!("unknown table {rest}"),
-                        _ => e.message().to_string(),
-                    },
-                ),
-            };
-            Error {
-                origin: Some(origin.to_string()),
-                path,
-                line,
-                reason: msg,
-            }
-        })?;
+        let raw: RawConfig = toml::from_str(text).map_err(|e| toml_error(text, origin, &e))?;
         Self::from_raw(raw, base_dir).map_err(|e| attach_line(e, text, origin))
     }
 
@@ -635,6 +609,36 @@ fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<Fou
 /// 1-based line of byte offset `pos` in `text`.
 pub(crate) fn line_of(text: &str, pos: usize) -> usize {
     text[..pos.min(text.len())].bytes().filter(|&b| b == b'\n').count() + 1
+}
+
+/// A TOML reader's error as the project's: the origin, the line, the key
+/// as a dotted path (`limbs.stiffness`) and the reason in plain words.
+pub(crate) fn toml_error(text: &str, origin: &str, e: &toml::de::Error) -> Error {
+    let line = e.span().map(|s| line_of(text, s.start));
+    let table = locate_serde_path(text, e.span());
+    let (path, msg) = match key_at(text, e.span()) {
+        Some((key, value)) => (
+            if table.is_empty() {
+                key.to_string()
+            } else {
+                format!("{table}.{key}")
+            },
+            plain_reason(e.message(), value),
+        ),
+        None => (
+            table,
+            match e.message().strip_prefix("unknown field ") {
+                Some(rest) if header_at(text, e.span()) => format!("unknown table {rest}"),
+                _ => e.message().to_string(),
+            },
+        ),
+    };
+    Error {
+        origin: Some(origin.to_string()),
+        path,
+        line,
+        reason: msg,
+    }
 }
 
 /// Adds the line of `e.path` in `text` (if the field is written there) and the origin.

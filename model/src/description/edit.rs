@@ -68,6 +68,22 @@ pub fn limb_springs(config: &IsolatorConfig, changes: &[Change]) -> Option<Isola
     Some(out)
 }
 
+/// The value at `path` of `doc` (keys, then 0-based indices, as for
+/// [`edit`]), if there is one there.
+pub fn lookup<'a>(doc: &'a DocumentMut, path: &str) -> Option<&'a Value> {
+    let (keys, indices) = parse(path).ok()?;
+    let mut table: &dyn toml_edit::TableLike = doc.as_table();
+    let (last, inner) = keys.split_last()?;
+    for key in inner {
+        table = table.get(key)?.as_table_like()?;
+    }
+    let mut value = table.get(last)?.as_value()?;
+    for &i in &indices {
+        value = value.as_array()?.get(i)?;
+    }
+    Some(value)
+}
+
 /// A path's keys and the indices after the last one.
 fn parse(path: &str) -> Result<(Vec<&str>, Vec<usize>), Error> {
     let bad = || {
