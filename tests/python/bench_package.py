@@ -9,8 +9,12 @@
    independent model: once assembling each variant's foundation mobility
    as a variant study in numpy would, once with it cached as the package
    does.
+3. A design study: the Monte-Carlo of docs/studies.md (10,000 limb
+   stiffness variants of the paper preset at 400 frequencies, T_P's band
+   mean and the static deflection) in-process on every core, and on a Dask
+   LocalCluster of two worker processes (needs dask.distributed).
 
-usage: python bench_package.py [--variants N]
+usage: python bench_package.py [--variants N] [--study-samples N]
 """
 
 from __future__ import annotations
@@ -78,6 +82,7 @@ class Vectorised:
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--variants", type=int, default=400)
+    ap.add_argument("--study-samples", type=int, default=10000)
     a = ap.parse_args()
     iso = isolator.Isolator.preset("paper")
     cores = os.cpu_count() or 1
@@ -127,7 +132,47 @@ def main() -> int:
           f"{t_np_cached * 1e3:.3f} ms with it cached (T_P agrees to {worst:.1e})")
     print(f"speed-up, one thread: {t_np / t_one:.0f}x (numpy assembling), {t_np_cached / t_one:.0f}x (numpy cached); "
           f"all cores: {t_np / t_all:.0f}x, {t_np_cached / t_all:.0f}x")
+
+    # 3. a design study
+    study = isolator.Study.from_toml(STUDY.replace("SAMPLES", str(a.study_samples)))
+    t0 = time.perf_counter()
+    here = study.run()
+    t_here = time.perf_counter() - t0
+    line = f"study, {a.study_samples} Monte-Carlo variants x 400 frequencies: {t_here:.2f} s on {cores} cores"
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        print(line + " (no dask.distributed: no cluster figure)")
+        return 0
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
+        with Client(cl) as client:
+            study.run(client=client)  # the workers' first import
+            t0 = time.perf_counter()
+            remote = study.run(client=client)
+            t_remote = time.perf_counter() - t0
+    assert np.array_equal(here.variants["tp"], remote.variants["tp"], equal_nan=True)
+    print(line + f"; on a LocalCluster of 2 worker processes {t_remote:.2f} s ({t_remote / t_here:.2f}x), the same bits")
     return 0
+
+
+STUDY = """
+isolator = "paper"
+frequencies = { from = 1.0, to = 200.0, points = 400, log = true }
+[[vary]]
+path = "limbs.stiffness"
+relative_sd = 0.05
+[[metric]]
+name = "tp"
+kind = "transmissibility-db"
+band = [5.0, 60.0]
+[[metric]]
+name = "deflection"
+kind = "static-deflection"
+[run]
+method = "monte-carlo"
+samples = SAMPLES
+seed = 1
+"""
 
 
 if __name__ == "__main__":

@@ -188,7 +188,14 @@ fn compile(root: &Path, epoch: i64, targets: &Targets) -> Result<Compiled, Strin
     let flags = remapped_paths(root);
     let mut out = Vec::new();
     for &platform in &targets.platforms {
+        let started = std::time::Instant::now();
         let lib = platforms::build_library(root, &target, &flags, platform, targets.cross.as_ref())?;
+        // where the packager's time goes (not in the archive: its bytes are the build's alone)
+        eprintln!(
+            "  {}: the library compiled in {:.1} s",
+            platform.folder(),
+            started.elapsed().as_secs_f64()
+        );
         let mut binary = std::fs::read(&lib).map_err(|e| format!("cannot read {}: {e}", lib.display()))?;
         platforms::stamp(platform, &mut binary, epoch)?;
         // never pack a binary an importer could not load

@@ -375,13 +375,8 @@ fn vary(n: usize, v: &RawVary, doc: &toml_edit::DocumentMut, method: &str) -> Re
     let numbers = |key: &str, x: &Option<Numbers>| -> Result<Option<Vec<f64>>, Error> {
         let Some(x) = x else { return Ok(None) };
         let xs = match x {
-            Numbers::One(a) if scalar => vec![*a],
-            Numbers::One(_) => {
-                return Err(Error::field(
-                    at(key),
-                    format!("`{}` is an array of {len}: give {len} values", v.path),
-                ));
-            }
+            // one number for an array applies to every element
+            Numbers::One(a) => vec![*a; len],
             Numbers::Many(a) if !scalar && a.len() == len => a.clone(),
             Numbers::Many(a) => {
                 return Err(Error::field(
