@@ -1130,3 +1130,54 @@ minimise = "tp"
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("s.toml:") && e.contains("log"), "{e}");
 }
+
+/// Ctrl-C during a study: the variants done are written (the summary says
+/// it was interrupted and how many were evaluated, the table has those
+/// rows) and the command exits non-zero.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_study_keeps_what_is_done() {
+    let d = scratch("study-interrupted");
+    let study = d.join("s.toml");
+    std::fs::write(
+        &study,
+        r#"
+isolator = "paper"
+frequencies = { from = 1.0, to = 200.0, points = 2000 }
+[[vary]]
+path = "foundation.thickness"
+low = 0.0029
+high = 0.0031
+[[metric]]
+name = "tp"
+kind = "transmissibility-db"
+[run]
+method = "monte-carlo"
+samples = 1000000
+"#,
+    )
+    .unwrap();
+    let out = d.join("out");
+    let child = Command::new(env!("CARGO_BIN_EXE_isolator"))
+        .args(["study", study.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(3000));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("interrupted (Ctrl-C)"), "{e}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["interrupted"], true);
+    let evaluated = summary["evaluated"].as_u64().unwrap();
+    assert!(evaluated > 0 && evaluated < 1_000_000, "{evaluated}");
+    let csv = std::fs::read_to_string(out.join("variants.csv")).unwrap();
+    assert_eq!(csv.lines().count() as u64, evaluated + 1);
+}

@@ -481,3 +481,66 @@ fn the_optimiser_finds_a_feasible_local_optimum() {
     }
     assert!(start - fu < 0.1, "the polish gained {} dB", start - fu);
 }
+
+/// What a study cannot vary or name is refused when it is read: counts and
+/// indices, the excitation, a path varied twice, a metric named as a
+/// column; a normal spread in a grid is named at the key written; a
+/// method's typo before anything else.
+#[test]
+fn paths_and_names_a_study_refuses() {
+    let cases: [(&str, &str, &[&str]); 7] = [
+        (
+            "path = \"limbs.stiffness\"",
+            "path = \"foundation.modes\"",
+            &["vary[0].path", "whole numbers"],
+        ),
+        (
+            "path = \"limbs.stiffness\"",
+            "path = \"excitation.amplitude\"",
+            &["vary[0].path", "`force`"],
+        ),
+        (
+            "[[metric]]\nname = \"tp\"",
+            "[[vary]]\npath = \"limbs.stiffness\"\nrelative_sd = 0.1\n\n[[metric]]\nname = \"tp\"",
+            &["vary[1].path", "varied already by vary[0]"],
+        ),
+        (
+            "name = \"deflection\"",
+            "name = \"feasible\"",
+            &["metric[1].name", "a column of the variants' table"],
+        ),
+        (
+            "name = \"deflection\"",
+            "name = \"limbs.stiffness[2]\"",
+            &["metric[1].name", "a column"],
+        ),
+        (
+            "name = \"deflection\"",
+            "name = \"a,b\"",
+            &["metric[1].name", "without commas"],
+        ),
+        (
+            "method = \"monte-carlo\"",
+            "method = \"Grid\"",
+            &["run.method", "\"Grid\" is none of"],
+        ),
+    ];
+    for (from, to, want) in cases {
+        assert!(EXAMPLE.contains(from), "{from}");
+        let e = error(&EXAMPLE.replacen(from, to, 1));
+        for w in want {
+            assert!(e.contains(w), "{to}: {e}");
+        }
+    }
+    let grid = EXAMPLE
+        .replace(
+            "low = [9e5, 4.5e5, 4.5e5, 3e5, 3e5, 3e5]\nhigh = [9e6, 4.5e6, 4.5e6, 3e6, 3e6, 3e6]",
+            "relative_sd = 0.05",
+        )
+        .replace("method = \"monte-carlo\"\nsamples = 40\nseed = 1", "method = \"grid\"");
+    let e = error(&grid);
+    assert!(
+        e.contains("vary[0].relative_sd") && e.contains("needs low and high"),
+        "{e}"
+    );
+}

@@ -136,6 +136,16 @@ impl Study {
             )));
         }
         let points: Vec<Vec<f64>> = values.as_array().rows().into_iter().map(|r| r.to_vec()).collect();
+        if first.checked_add(points.len()).is_none_or(|end| end > self.study.len()) {
+            return Err(value_error(Error::field(
+                "first",
+                format!(
+                    "{first} + {} rows is beyond the study's {} evaluations",
+                    points.len(),
+                    self.study.len()
+                ),
+            )));
+        }
         let rows = py
             .detach(|| -> Result<Vec<Row>, Error> {
                 let ev = self.study.evaluator()?;

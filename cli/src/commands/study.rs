@@ -76,8 +76,20 @@ pub(crate) fn study(a: &StudyArgs) -> Result<(), Error> {
             let o = study.optimise(&mut |first, points| batch(first, points).into_iter().collect());
             (o.rows.clone(), Some(o))
         } else {
-            let points: Vec<Vec<f64>> = (0..n).map(|i| study.values(i)).collect();
-            (batch(0, &points).into_iter().flatten().collect(), None)
+            // each variant's values made where it is evaluated; after Ctrl-C
+            // the rest are skipped and only the rows done are kept
+            let rows = (0..n)
+                .into_par_iter()
+                .filter_map(|i| {
+                    if INTERRUPTED.load(Ordering::Relaxed) {
+                        return None;
+                    }
+                    let row = ev.row(i);
+                    pb.inc(1);
+                    Some(row)
+                })
+                .collect();
+            (rows, None)
         }
     };
     let (rows, optimisation) = match threads {
@@ -121,8 +133,11 @@ pub(crate) fn study(a: &StudyArgs) -> Result<(), Error> {
     }
     if let Some(o) = &optimisation {
         files.push((a.out.join("convergence.svg"), convergence_chart(&study, o).into_bytes()));
-        if let Some(b) = best {
-            files.push((a.out.join("best.svg"), best_chart(&study, b)?.into_bytes()));
+        // a figure that cannot be drawn costs only the figure, not the results
+        match best.map(|b| best_chart(&study, b)) {
+            Some(Ok(svg)) => files.push((a.out.join("best.svg"), svg.into_bytes())),
+            Some(Err(e)) => eprintln!("warning: best.svg not drawn: {e}"),
+            None => {}
         }
     }
     std::fs::create_dir_all(&a.out)

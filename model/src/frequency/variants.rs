@@ -8,7 +8,9 @@
 //! takes the base's foundation mobility γ (Eq. 28 with the joint masses),
 //! evaluated once per frequency for all of them. Either way each variant's
 //! results are those of its own [`Model::new`] and [`Model::solve`], to the
-//! bit: sharing saves work, it changes no number.
+//! bit: sharing saves work, it changes no number. A variant of the massless
+//! limbs' springs alone goes further (the springs' kernel below, docs/model.md
+//! §4.3): its results agree with its own solve to round-off, not to the bit.
 
 use crate::C64;
 use crate::config::IsolatorConfig;

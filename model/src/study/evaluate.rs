@@ -59,16 +59,17 @@ impl Evaluator<'_> {
 
     /// Variant `i`'s description: the base's with its values (the springs
     /// alone read directly, anything else through the edited text).
-    pub fn config(&self, values: &[f64]) -> Result<(String, IsolatorConfig), Error> {
+    pub fn config(&self, values: &[f64]) -> Result<IsolatorConfig, Error> {
         let s = self.study;
         let changes = s.changes(values);
-        let text = edit(&s.isolator_text, &changes)?;
-        let config = match limb_springs(&s.base, &changes) {
-            Some(c) => c,
-            None => IsolatorConfig::from_toml_str(&text, "variant", s.isolator_dir.as_deref())
-                .map_err(|e| Error { line: None, ..e })?,
-        };
-        Ok((text, config))
+        match limb_springs(&s.base, &changes) {
+            Some(c) => Ok(c),
+            None => {
+                let text = edit(&s.isolator_text, &changes)?;
+                IsolatorConfig::from_toml_str(&text, "variant", s.isolator_dir.as_deref())
+                    .map_err(|e| Error { line: None, ..e })
+            }
+        }
     }
 
     /// Variant `i` evaluated. A variant the isolator's validation refuses,
@@ -120,7 +121,7 @@ impl Evaluator<'_> {
 
     fn metrics_into(&self, values: &[f64], out: &mut [f64]) -> Result<(), Error> {
         let s = self.study;
-        let (_, config) = self.config(values)?;
+        let config = self.config(values)?;
         let n = s.frequencies.len();
         let mut powers = vec![Powers::default(); if self.powers { n } else { 0 }];
         // the mean over the excited directions of T_F,k at each frequency
@@ -143,7 +144,7 @@ impl Evaluator<'_> {
             let mean = |f: &dyn Fn(usize) -> f64| band().map(f).sum::<f64>() / m.in_band.len() as f64;
             *slot = match m.kind {
                 MetricKind::TransmissibilityDb => mean(&db),
-                MetricKind::PeakTransmissibilityDb => band().map(&db).fold(f64::NEG_INFINITY, f64::max),
+                MetricKind::PeakTransmissibilityDb => band().map(&db).fold(f64::NEG_INFINITY, nan_max),
                 MetricKind::PowerOut => mean(&|k| powers[k].power_out),
                 MetricKind::ForceTransmissibility => mean(&|k| tf[k]),
                 MetricKind::StaticDeflection | MetricKind::MaxStrain | MetricKind::Stable => {
@@ -173,10 +174,16 @@ impl Evaluator<'_> {
                         .iter()
                         .filter(|p| p.s.im > 0.0)
                         .map(|p| p.frequency_hz)
-                        .fold(f64::INFINITY, f64::min)
+                        .fold(f64::INFINITY, |a, b| -nan_max(-a, -b))
                 }
             };
         }
         Ok(())
     }
+}
+
+/// The larger of `a` and `b`, NaN if either is (`f64::max` would hide a
+/// NaN, and with it a frequency where the model has no answer).
+fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) }
 }

@@ -117,6 +117,12 @@ impl Study {
         };
         let base = IsolatorConfig::from_toml_str(&isolator_text, &isolator_origin, isolator_dir.as_deref())?;
         let force = match &raw.force {
+            None if base.excitation.amplitude.iter().all(|&x| x == 0.0) => {
+                return Err(Error::field(
+                    "force",
+                    "the isolator's [excitation] amplitude is zero: give the study's force (no power flows, T_P is undefined)",
+                ));
+            }
             None => Vector6::from_fn(|k, _| C64::new(base.excitation.amplitude[k], 0.0)),
             Some(f) => {
                 if f.len() != 6 {
@@ -152,6 +158,12 @@ impl Study {
             .parse()
             .map_err(|_| Error::field("isolator", "is not TOML"))?;
         let method = raw.run.method.as_str();
+        if !["monte-carlo", "grid", "optimise"].contains(&method) {
+            return Err(Error::field(
+                "run.method",
+                format!("\"{method}\" is none of monte-carlo, grid, optimise"),
+            ));
+        }
         let vary = raw
             .vary
             .iter()
@@ -161,6 +173,24 @@ impl Study {
         if vary.is_empty() {
             return Err(Error::field("vary", "a study needs at least one [[vary]]"));
         }
+        for (n, v) in vary.iter().enumerate() {
+            if let Some(m) = vary[..n].iter().position(|w| w.path == v.path) {
+                return Err(Error::field(
+                    format!("vary[{n}].path"),
+                    format!("`{}` is varied already by vary[{m}]", v.path),
+                ));
+            }
+        }
+        let value_columns: Vec<String> = vary
+            .iter()
+            .flat_map(|v| {
+                if v.scalar {
+                    vec![v.path.clone()]
+                } else {
+                    (1..=v.base.len()).map(|e| format!("{}[{e}]", v.path)).collect()
+                }
+            })
+            .collect();
         let mut names: Vec<&str> = Vec::new();
         let metrics = raw
             .metric
@@ -172,6 +202,27 @@ impl Study {
                     return Err(Error::field(
                         at("name"),
                         format!("\"{}\" is empty or given twice: each metric needs its own name", m.name),
+                    ));
+                }
+                if ["index", "feasible", "reason"].contains(&m.name.as_str()) || value_columns.contains(&m.name) {
+                    return Err(Error::field(
+                        at("name"),
+                        format!(
+                            "\"{}\" is a column of the variants' table already: choose another name",
+                            m.name
+                        ),
+                    ));
+                }
+                if m.name
+                    .chars()
+                    .any(|c| c == ',' || c == '"' || c == '\'' || c.is_control())
+                {
+                    return Err(Error::field(
+                        at("name"),
+                        format!(
+                            "{:?}: a column name without commas, quotes or control characters",
+                            m.name
+                        ),
                     ));
                 }
                 names.push(&m.name);
@@ -292,11 +343,13 @@ impl Study {
                 }
             }
             "grid" => {
-                if raw.run.samples.is_some() || raw.run.seed.is_some() {
-                    return Err(Error::field(
-                        "run",
-                        "a grid has no samples or seed: its size is the product of the [[vary]] points",
-                    ));
+                for (key, given) in [("samples", raw.run.samples.is_some()), ("seed", raw.run.seed.is_some())] {
+                    if given {
+                        return Err(Error::field(
+                            format!("run.{key}"),
+                            "a grid has no samples or seed: its size is the product of the [[vary]] points",
+                        ));
+                    }
                 }
                 Method::Grid
             }
@@ -370,6 +423,15 @@ impl Study {
 /// One `[[vary]]` entry against the base design's TOML.
 fn vary(n: usize, v: &RawVary, doc: &toml_edit::DocumentMut, method: &str) -> Result<Vary, Error> {
     let at = |k: &str| format!("vary[{n}].{k}");
+    if v.path == "excitation" || v.path.starts_with("excitation.") || v.path.starts_with("excitation[") {
+        return Err(Error::field(
+            at("path"),
+            format!(
+                "`{}`: the study's wrench is its `force` (the isolator's excitation is not varied)",
+                v.path
+            ),
+        ));
+    }
     let (base, scalar) = value_at(doc, &v.path).map_err(|reason| Error::field(at("path"), reason))?;
     let len = base.len();
     let numbers = |key: &str, x: &Option<Numbers>| -> Result<Option<Vec<f64>>, Error> {
@@ -441,7 +503,7 @@ fn vary(n: usize, v: &RawVary, doc: &toml_edit::DocumentMut, method: &str) -> Re
     match (method, &spread, v.points) {
         ("grid" | "optimise", Spread::Normal { .. }, _) => {
             return Err(Error::field(
-                at("low"),
+                at(if v.sd.is_some() { "sd" } else { "relative_sd" }),
                 format!("{method} needs low and high, not a standard deviation"),
             ));
         }
@@ -471,6 +533,19 @@ fn value_at(doc: &toml_edit::DocumentMut, path: &str) -> Result<(Vec<f64>, bool)
         _ => None,
     };
     let found = crate::edit::lookup(doc, path);
+    let whole = |v: &toml_edit::Value| match v {
+        toml_edit::Value::Integer(_) => true,
+        toml_edit::Value::Array(a) => a.iter().all(|x| x.is_integer()) && !a.is_empty(),
+        _ => false,
+    };
+    if let Some(v) = found
+        && whole(v)
+        && is_count(path)
+    {
+        return Err(format!(
+            "`{path}` holds whole numbers (a count or an index), which a study does not vary"
+        ));
+    }
     match found {
         Some(toml_edit::Value::Array(a)) => {
             let xs: Option<Vec<f64>> = a.iter().map(number).collect();
@@ -496,6 +571,13 @@ fn value_at(doc: &toml_edit::DocumentMut, path: &str) -> Result<(Vec<f64>, bool)
     }
 }
 
+/// Whether `path` names a key the isolator reads as a whole number (a
+/// count or an index): `foundation.modes`, `limbs.top_joint`.
+fn is_count(path: &str) -> bool {
+    let key = path.split('[').next().unwrap_or(path);
+    matches!(key, "foundation.modes" | "limbs.top_joint")
+}
+
 /// Every path of `doc` that holds a number or an array of numbers (rows of
 /// an array of arrays by index).
 fn numeric_paths(doc: &toml_edit::DocumentMut) -> Vec<String> {
@@ -509,6 +591,7 @@ fn numeric_paths(doc: &toml_edit::DocumentMut) -> Vec<String> {
             match item {
                 toml_edit::Item::Table(t) => walk(&p, t, out),
                 toml_edit::Item::Value(toml_edit::Value::InlineTable(t)) => walk(&p, t, out),
+                toml_edit::Item::Value(toml_edit::Value::Array(_)) if is_count(&p) => {}
                 toml_edit::Item::Value(toml_edit::Value::Array(a)) => {
                     if a.iter().all(|v| v.is_float() || v.is_integer()) {
                         out.push(p);
@@ -522,7 +605,7 @@ fn numeric_paths(doc: &toml_edit::DocumentMut) -> Vec<String> {
                         }
                     }
                 }
-                toml_edit::Item::Value(v) if v.is_float() || v.is_integer() => out.push(p),
+                toml_edit::Item::Value(v) if (v.is_float() || v.is_integer()) && !is_count(&p) => out.push(p),
                 _ => {}
             }
         }
