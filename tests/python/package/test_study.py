@@ -184,3 +184,77 @@ def test_the_optimiser_from_python_is_the_commands(cli, tmp_path):
             remote = study.run(client=client)
     for name in table.dtype.names:
         assert same_bits(table[name], remote.variants[name]), name
+
+
+ISSUE_OPTIMISE = """
+isolator = "paper-n-per-mm"
+force = [0, 0, 1, 0, 0.3, 0]
+frequencies = { from = 5.0, to = 200.0, points = 120, log = true }
+[[vary]]
+path = "limbs.stiffness"
+low = [9e5, 4.5e5, 4.5e5, 3e5, 3e5, 3e5]
+high = [9e6, 4.5e6, 4.5e6, 3e6, 3e6, 3e6]
+[[metric]]
+name = "tp"
+kind = "transmissibility-db"
+band = [5.0, 60.0]
+[[metric]]
+name = "deflection"
+kind = "static-deflection"
+[[constraint]]
+metric = "deflection"
+max = 2.4e-4
+[run]
+method = "optimise"
+minimise = "tp"
+budget = 3000
+seed = 1
+"""
+
+
+def test_the_optimum_holds_in_the_independent_model():
+    """The issue's optimisation, checked by the independent numpy model
+    (tests/python/reference_model.py): it gives the best design's T_P and
+    deflection, puts it several dB below the base design, and scipy's SLSQP
+    started there (the deflection limit as its constraint) gains less than
+    0.1 dB: a local optimum of the other implementation too."""
+    import tomllib
+
+    import reference_model as ref
+    from scipy.optimize import minimize
+
+    result = isolator.Study.from_toml(ISSUE_OPTIMISE).run()
+    v = result.variants
+    k = int(np.argmin(np.where(v["feasible"] == 1.0, v["tp"], np.inf)))
+    best = np.array([v[f"limbs.stiffness[{e}]"][k] for e in range(1, 7)])
+    model = ref.Isolator(tomllib.loads(isolator.Isolator.preset("paper-n-per-mm").to_toml()))
+    base = model.k.copy()
+    f = np.geomspace(5.0, 200.0, 120)
+    band = f[(f >= 5.0) & (f <= 60.0)]
+    force = np.array([0, 0, 1, 0, 0.3, 0], complex)
+    weight = np.array([0, 0, model.mass * 9.80665, 0, 0, 0])
+
+    def tp(stiffness):
+        model.k = np.asarray(stiffness, float)
+        return float(np.mean([10 * np.log10(model.solve(x, force)["transmissibility"]) for x in band]))
+
+    def deflection(stiffness):
+        K = model.JS.T @ np.diag(stiffness) @ model.JS
+        return float(np.linalg.norm(np.linalg.solve(K, weight)[:3]))
+
+    assert abs(tp(best) - v["tp"][k]) < 1e-9
+    assert abs(deflection(best) - v["deflection"][k]) < 1e-9 * v["deflection"][k]
+    assert tp(base) - tp(best) > 4.0, (tp(base), tp(best))
+    low = np.array([9e5, 4.5e5, 4.5e5, 3e5, 3e5, 3e5])
+    high = np.array([9e6, 4.5e6, 4.5e6, 3e6, 3e6, 3e6])
+    at = lambda x: low + np.clip(x, 0, 1) * (high - low)  # noqa: E731
+    r = minimize(
+        lambda x: tp(at(x)),
+        (best - low) / (high - low),
+        method="SLSQP",
+        bounds=[(0.0, 1.0)] * 6,
+        constraints=[{"type": "ineq", "fun": lambda x: 2.4 - 1e4 * deflection(at(x))}],
+        options={"maxiter": 30},
+    )
+    assert deflection(at(r.x)) <= 2.4e-4 * (1 + 1e-6)
+    assert v["tp"][k] - r.fun < 0.1, (v["tp"][k], r.fun, r.message)
