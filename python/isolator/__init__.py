@@ -494,7 +494,8 @@ class Study:
         cores) with the interpreter released, or, with a
         ``dask.distributed`` ``client``, in ranges on its workers (each
         reads the study there). The rows do not depend on how the work is
-        split."""
+        split. Ctrl-C (KeyboardInterrupt) stops a study in-process within
+        about a second; nothing is kept."""
         import time
 
         started = time.perf_counter()

@@ -14,6 +14,10 @@ use pyo3::types::PyDict;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
+/// Variants per detached call of [`Study::rows`]: between two, Python's
+/// signals are checked (Ctrl-C stops a study within about a second).
+const CHUNK: usize = 4096;
+
 /// A study (docs/studies.md) as read and checked.
 #[pyclass(frozen, module = "isolator._core")]
 pub struct Study {
@@ -103,12 +107,20 @@ impl Study {
                 format!("[{start}, {stop}) is not a range of the study's {n} variants"),
             )));
         }
-        let rows = py
-            .detach(|| -> Result<Vec<Row>, Error> {
-                let ev = self.study.evaluator()?;
-                on_threads(threads, || (start..stop).into_par_iter().map(|i| ev.row(i)).collect())
-            })
-            .map_err(value_error)?;
+        // in chunks, with Python's signals checked between them: Ctrl-C
+        // (KeyboardInterrupt) stops a long study within a chunk's time
+        let ev = py.detach(|| self.study.evaluator()).map_err(value_error)?;
+        let mut rows = Vec::with_capacity(stop - start);
+        let mut at = start;
+        while at < stop {
+            let end = stop.min(at + CHUNK);
+            let part: Vec<Row> = py
+                .detach(|| on_threads(threads, || (at..end).into_par_iter().map(|i| ev.row(i)).collect()))
+                .map_err(value_error)?;
+            rows.extend(part);
+            py.check_signals()?;
+            at = end;
+        }
         self.table(py, rows)
     }
 
@@ -174,22 +186,37 @@ impl Study {
         evaluate: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let o: Optimisation = match evaluate {
-            None => py
-                .detach(|| -> Result<Optimisation, Error> {
-                    let ev = self.study.evaluator()?;
-                    on_threads(threads, || {
-                        self.study.optimise(&mut |first, points| {
-                            Some(
-                                points
-                                    .par_iter()
-                                    .enumerate()
-                                    .map(|(k, v)| ev.row_of(first + k, v.clone()))
-                                    .collect(),
-                            )
-                        })
-                    })
-                })
-                .map_err(value_error)?,
+            None => {
+                // each generation detached, Python's signals checked between them
+                let ev = py.detach(|| self.study.evaluator()).map_err(value_error)?;
+                let mut failure = None;
+                let o = self.study.optimise(&mut |first, points| {
+                    let batch = || -> Vec<Row> {
+                        points
+                            .par_iter()
+                            .enumerate()
+                            .map(|(k, v)| ev.row_of(first + k, v.clone()))
+                            .collect()
+                    };
+                    match py.detach(|| on_threads(threads, batch)) {
+                        Ok(rows) => match py.check_signals() {
+                            Ok(()) => Some(rows),
+                            Err(e) => {
+                                failure = Some(e);
+                                None
+                            }
+                        },
+                        Err(e) => {
+                            failure = Some(value_error(e));
+                            None
+                        }
+                    }
+                });
+                if let Some(e) = failure {
+                    return Err(e);
+                }
+                o
+            }
             Some(f) => {
                 let width = self.study.value_columns().len();
                 let mut failure = None;

@@ -258,3 +258,23 @@ def test_the_optimum_holds_in_the_independent_model():
     )
     assert deflection(at(r.x)) <= 2.4e-4 * (1 + 1e-6)
     assert v["tp"][k] - r.fun < 0.1, (v["tp"][k], r.fun, r.message)
+
+
+def test_ctrl_c_stops_a_long_study():
+    """KeyboardInterrupt reaches a study running in the main thread within
+    a chunk's time (the rows run detached, Python's signals checked between
+    chunks)."""
+    import _thread
+    import threading
+    import time
+
+    study = isolator.Study.from_toml(STUDY.replace("samples = 60", "samples = 2000000"))
+    timer = threading.Timer(1.0, _thread.interrupt_main)
+    timer.start()
+    started = time.perf_counter()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            study.run()
+    finally:
+        timer.cancel()
+    assert time.perf_counter() - started < 30
