@@ -353,31 +353,14 @@ samples = 2
 
 /// The issue's design question as an optimisation: the least band mean of
 /// T_P (5–60 Hz) for limb stiffnesses within their bounds with the static
-/// deflection at most 2.4e-4 m, on the paper-n-per-mm preset.
-const OPTIMISE: &str = r#"
-isolator = "paper-n-per-mm"
-force = [0, 0, 1, 0, 0.3, 0]
-frequencies = { from = 5.0, to = 200.0, points = 120, log = true }
-[[vary]]
-path = "limbs.stiffness"
-low = [9e5, 4.5e5, 4.5e5, 3e5, 3e5, 3e5]
-high = [9e6, 4.5e6, 4.5e6, 3e6, 3e6, 3e6]
-[[metric]]
-name = "tp"
-kind = "transmissibility-db"
-band = [5.0, 60.0]
-[[metric]]
-name = "deflection"
-kind = "static-deflection"
-[[constraint]]
-metric = "deflection"
-max = 2.4e-4
-[run]
-method = "optimise"
-minimise = "tp"
-budget = 3000
-seed = 1
-"#;
+/// deflection at most 2.4e-4 m, on the paper-n-per-mm preset (the example's
+/// study on 120 frequencies).
+fn optimise_study() -> String {
+    EXAMPLE.replace("points = 60", "points = 120").replace(
+        "method = \"monte-carlo\"\nsamples = 40\nseed = 1",
+        "method = \"optimise\"\nminimise = \"tp\"\nbudget = 3000\nseed = 1",
+    )
+}
 
 /// The optimiser keeps to its budget and bounds, gives the same search
 /// whatever order its evaluations run in, ends feasible, and its answer is
@@ -387,7 +370,7 @@ seed = 1
 /// by several dB.
 #[test]
 fn the_optimiser_finds_a_feasible_local_optimum() {
-    let s = read(OPTIMISE).unwrap();
+    let s = read(&optimise_study()).unwrap();
     let ev = s.evaluator().unwrap();
     let mut serial = |first: usize, points: &[Vec<f64>]| {
         Some(

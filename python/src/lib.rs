@@ -167,6 +167,15 @@ impl Model {
     }
 }
 
+/// A description or study file: its text (at most [`MAX_CONFIG_BYTES`]),
+/// its name in errors and its folder (what its relative paths are
+/// relative to).
+fn read_file(path: &Path) -> PyResult<(String, String, Option<PathBuf>)> {
+    let origin = path.display().to_string();
+    let text = read_text(path, MAX_CONFIG_BYTES).map_err(|e| value_error(Error::field("", e).with_origin(&origin)))?;
+    Ok((text, origin, path.parent().map(Path::to_path_buf)))
+}
+
 /// An assembly error of a file gets the file's line of the field.
 fn relocate(e: Error, text: &str, origin: &str) -> Error {
     match e.line {
@@ -192,10 +201,7 @@ impl Model {
     /// Reads and assembles the description in the file `path`.
     #[staticmethod]
     fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Model> {
-        let origin = path.display().to_string();
-        let text =
-            read_text(&path, MAX_CONFIG_BYTES).map_err(|e| value_error(Error::field("", e).with_origin(&origin)))?;
-        let base = path.parent().map(Path::to_path_buf);
+        let (text, origin, base) = read_file(&path)?;
         py.detach(|| Model::read(text, origin, base)).map_err(value_error)
     }
 

@@ -6,13 +6,12 @@
 use crate::convert::{array, json};
 use crate::{on_threads, value_error};
 use isolator_model::Error;
-use isolator_model::config::{MAX_CONFIG_BYTES, read_text};
 use isolator_model::study::{Optimisation, Row, Study as Read};
 use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Variants per detached call of [`Study::rows`]: between two, Python's
 /// signals are checked (Ctrl-C stops a study within about a second).
@@ -48,10 +47,7 @@ impl Study {
     /// Reads the study file `path`.
     #[staticmethod]
     fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Study> {
-        let origin = path.display().to_string();
-        let text =
-            read_text(&path, MAX_CONFIG_BYTES).map_err(|e| value_error(Error::field("", e).with_origin(&origin)))?;
-        let base = path.parent().map(Path::to_path_buf);
+        let (text, origin, base) = crate::read_file(&path)?;
         Study::new(py, text, origin, base)
     }
 

@@ -57,18 +57,20 @@ pub(crate) fn study(a: &StudyArgs) -> Result<(), Error> {
     );
     // Monte-Carlo and grids: every variant on its own; the optimiser: a
     // generation (or polish step) at a time, each evaluated in parallel
+    // one variant, unless Ctrl-C came first
+    let one = |i: usize, values: Vec<f64>| -> Option<Row> {
+        if INTERRUPTED.load(Ordering::Relaxed) {
+            return None;
+        }
+        let row = ev.row_of(i, values);
+        pb.inc(1);
+        Some(row)
+    };
     let batch = |first: usize, points: &[Vec<f64>]| -> Vec<Option<Row>> {
         points
             .par_iter()
             .enumerate()
-            .map(|(k, v)| {
-                if INTERRUPTED.load(Ordering::Relaxed) {
-                    return None;
-                }
-                let row = ev.row_of(first + k, v.clone());
-                pb.inc(1);
-                Some(row)
-            })
+            .map(|(k, v)| one(first + k, v.clone()))
             .collect()
     };
     let search = || -> (Vec<Row>, Option<Optimisation>) {
@@ -78,17 +80,7 @@ pub(crate) fn study(a: &StudyArgs) -> Result<(), Error> {
         } else {
             // each variant's values made where it is evaluated; after Ctrl-C
             // the rest are skipped and only the rows done are kept
-            let rows = (0..n)
-                .into_par_iter()
-                .filter_map(|i| {
-                    if INTERRUPTED.load(Ordering::Relaxed) {
-                        return None;
-                    }
-                    let row = ev.row(i);
-                    pb.inc(1);
-                    Some(row)
-                })
-                .collect();
+            let rows = (0..n).into_par_iter().filter_map(|i| one(i, study.values(i))).collect();
             (rows, None)
         }
     };

@@ -228,15 +228,7 @@ impl Study {
     /// The varied values' column names: a scalar by its path, an array's
     /// elements by the path and the 1-based element (`limbs.stiffness[1]`).
     pub fn value_columns(&self) -> Vec<String> {
-        let mut c = Vec::new();
-        for v in &self.vary {
-            if v.scalar {
-                c.push(v.path.clone());
-            } else {
-                c.extend((1..=v.base.len()).map(|e| format!("{}[{e}]", v.path)));
-            }
-        }
-        c
+        value_columns(&self.vary)
     }
 
     /// The grid points of every varied element, in column order.
@@ -318,6 +310,19 @@ impl Study {
             })
             .collect()
     }
+}
+
+/// The column names of `vary`'s values ([`Study::value_columns`]).
+fn value_columns(vary: &[Vary]) -> Vec<String> {
+    let mut c = Vec::new();
+    for v in vary {
+        if v.scalar {
+            c.push(v.path.clone());
+        } else {
+            c.extend((1..=v.base.len()).map(|e| format!("{}[{e}]", v.path)));
+        }
+    }
+    c
 }
 
 /// A variant's own random stream: SplitMix64 from the seed and the

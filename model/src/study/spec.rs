@@ -181,16 +181,7 @@ impl Study {
                 ));
             }
         }
-        let value_columns: Vec<String> = vary
-            .iter()
-            .flat_map(|v| {
-                if v.scalar {
-                    vec![v.path.clone()]
-                } else {
-                    (1..=v.base.len()).map(|e| format!("{}[{e}]", v.path)).collect()
-                }
-            })
-            .collect();
+        let value_columns = super::value_columns(&vary);
         let mut names: Vec<&str> = Vec::new();
         let metrics = raw
             .metric
@@ -379,12 +370,7 @@ impl Study {
                     seed: raw.run.seed.unwrap_or(1),
                 }
             }
-            other => {
-                return Err(Error::field(
-                    "run.method",
-                    format!("\"{other}\" is none of monte-carlo, grid, optimise"),
-                ));
-            }
+            _ => unreachable!("run.method is checked before the [[vary]] entries"),
         };
         if raw.run.budget.is_some() && !matches!(method, Method::Optimise { .. }) {
             return Err(Error::field("run.budget", "a budget is for method = \"optimise\""));
