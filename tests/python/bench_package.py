@@ -78,6 +78,36 @@ class Vectorised:
         p_out = 0.5 * np.real(np.sum(np.conj(FC) * vC, axis=1))
         return p_in, p_out, p_out / p_in
 
+    def sweep(self, w: np.ndarray, force: np.ndarray, k: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """Every column of `isolator sweep` (massless limbs), as one table."""
+        n = w.size
+        Y = np.zeros((n, 12, 12), complex)
+        Y[:, :6, :6] = np.linalg.inv(self.m.MS)[None] / (1j * w[:, None, None])
+        Y[:, 6:, 6:] = self.gamma(w)
+        flex = 1j * w[:, None] / (k[None, :] + 1j * w[:, None] * c[None, :])
+        A = self.B[None] @ Y @ self.B.T[None]
+        A[:, range(6), range(6)] += flex
+        F = np.zeros((n, 12), complex)
+        F[:, :6] = force
+        YF = np.einsum("fij,fj->fi", Y, F)
+        lam = np.linalg.solve(A, self.B[None] @ YF[..., None])[..., 0]
+        u = np.einsum("fij,fj->fi", Y, F - lam @ self.B)
+        vS, vC = u[:, :6], u[:, 6:]
+        FC = self.m.Dz[None] * lam
+        p_in = 0.5 * np.real(np.sum(np.conj(F[:, :6]) * vS, axis=1))
+        p_out = 0.5 * np.real(np.sum(np.conj(FC) * vC, axis=1))
+        edot = vS @ self.m.JS.T - self.m.Dz[None] * vC
+        p_diss = 0.5 * np.sum(c[None] * np.abs(edot) ** 2, axis=1)
+        tp = p_out / p_in
+        wc = np.abs(lam @ self.m.JS)
+        live = np.abs(force) > 0
+        tf = wc[:, live] / np.abs(force[live])[None]
+        cols = [w / (2 * math.pi), p_in, p_out, p_diss, tp, 10 * np.log10(tp)]
+        table = np.column_stack(cols + [np.abs(lam), np.abs(vC), np.abs(FC),
+                                        np.angle(lam, deg=True), np.angle(vC, deg=True),
+                                        np.angle(FC, deg=True), wc, tf])
+        return table
+
 
 def main() -> int:
     ap = argparse.ArgumentParser()
@@ -95,7 +125,23 @@ def main() -> int:
     print(f"case(120 Hz) from Python: {t_case * 1e6:.2f} us; the solve alone (a sweep's point, one thread): "
           f"{t_point * 1e6:.2f} us; the call's overhead {(t_case - t_point) * 1e6:.2f} us")
 
-    # 2. variants
+    # 2. the full sweep, every column, against numpy computing the same table
+    model = ref.Isolator(tomllib.loads(iso.to_toml()))
+    vec = Vectorised(model)
+    force = np.array([1.0, 0.0, 1.0, 0.0, 1.0, 0.0], complex)
+    f_sw = np.geomspace(0.5, 200.0, 10000)
+    t_sweep = best(lambda: iso.sweep(f_sw, force=force.tolist(), threads=1), number=1, repeat=5) / f_sw.size
+    t_np_sweep = best(lambda: vec.sweep(2 * math.pi * f_sw, force, model.k, model.c), number=1, repeat=5) / f_sw.size
+    ours = iso.sweep(f_sw, force=force.tolist(), threads=1).table
+    theirs = vec.sweep(2 * math.pi * f_sw, force, model.k, model.c)
+    assert ours.shape == theirs.shape, (ours.shape, theirs.shape)
+    mags = [c for c in range(ours.shape[1]) if not 24 <= c < 42]
+    agree = float(np.max(np.abs(ours[:, mags] - theirs[:, mags]) / np.maximum(np.abs(theirs[:, mags]), 1e-300)))
+    print(f"sweep, {f_sw.size} frequencies, every column, per point: {t_sweep * 1e6:.2f} us (one thread, "
+          f"Isolator.sweep), vectorised numpy {t_np_sweep * 1e6:.2f} us: {t_np_sweep / t_sweep:.0f}x "
+          f"(the table agrees to {agree:.1e})")
+
+    # 3. variants
     f = np.geomspace(1.0, 200.0, 400)
     rng = np.random.default_rng(1)
     k0 = np.array([3000.0, 1500.0, 1500.0, 1000.0, 1000.0, 1000.0])
@@ -109,10 +155,7 @@ def main() -> int:
     t_all = (time.perf_counter() - t0) / a.variants
     assert np.array_equal(v1.transmissibility, vall.transmissibility)
 
-    model = ref.Isolator(tomllib.loads(iso.to_toml()))
-    vec = Vectorised(model)
     w = 2 * math.pi * f
-    force = np.array([1.0, 0.0, 1.0, 0.0, 1.0, 0.0], complex)
     c = model.c
     m = min(a.variants, 100)
     t0 = time.perf_counter()
@@ -133,7 +176,7 @@ def main() -> int:
     print(f"speed-up, one thread: {t_np / t_one:.0f}x (numpy assembling), {t_np_cached / t_one:.0f}x (numpy cached); "
           f"all cores: {t_np / t_all:.0f}x, {t_np_cached / t_all:.0f}x")
 
-    # 3. a design study
+    # 4. a design study
     study = isolator.Study.from_toml(STUDY.replace("SAMPLES", str(a.study_samples)))
     t0 = time.perf_counter()
     here = study.run()
