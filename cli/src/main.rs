@@ -4,6 +4,27 @@
 //! the subcommands themselves; each lives in `commands/` (its options and
 //! its work), the file writers in `formats`.
 
+/// `println!` that gives a full or closed stdout back as an error naming
+/// stdout (`?` in a function returning `Result<_, Error>`), not a panic.
+macro_rules! outln {
+    () => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout()).map_err($crate::stdout_error)?
+    }};
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout(), $($t)*).map_err($crate::stdout_error)?
+    }};
+}
+
+/// `print!` as [`outln`] writes it.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout(), $($t)*).map_err($crate::stdout_error)?
+    }};
+}
+
 mod commands;
 mod formats;
 mod geometry_figure;
@@ -82,13 +103,25 @@ fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = Cli::parse();
-    match run(cli) {
+    // what is still buffered is written now, its error reported like any other
+    let flushed = |r: Result<(), Error>| {
+        use std::io::Write as _;
+        r.and_then(|()| std::io::stdout().flush().map_err(stdout_error))
+    };
+    match flushed(run(cli)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(2)
         }
     }
+}
+
+/// The error of a write to stdout (a full disk, a device error). A closed
+/// stdout is not one: the Rust runtime opens /dev/null in its place, so
+/// the output is discarded as with `> /dev/null`.
+fn stdout_error(e: std::io::Error) -> Error {
+    Error::field("stdout", format!("cannot write the output: {e}"))
 }
 
 fn run(cli: Cli) -> Result<(), Error> {

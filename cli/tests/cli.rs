@@ -515,7 +515,7 @@ fn limits_and_write_errors_are_reported_not_suffered() {
         let out = isolator(&["case", "--config", "/dev/zero"]);
         assert_eq!(out.status.code(), Some(2));
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.contains("/dev/zero") && err.contains("larger than"), "{err}");
+        assert!(err.contains("/dev/zero") && err.contains("NUL byte at byte 0"), "{err}");
     }
     // an encoding error names its position
     let d = scratch("utf8");
@@ -1180,4 +1180,139 @@ samples = 1000000
     assert!(evaluated > 0 && evaluated < 1_000_000, "{evaluated}");
     let csv = std::fs::read_to_string(out.join("variants.csv")).unwrap();
     assert_eq!(csv.lines().count() as u64, evaluated + 1);
+}
+
+/// What the command was asked is honoured or refused, in every mode: a
+/// full stdout is an error (exit 2, naming stdout), never a panic; the
+/// static wrench reaches the JSON (and its bad values are refused there);
+/// a one-frequency band of many points, a tone above the sampling's
+/// Nyquist frequency, a noise that would overflow, an experiment band
+/// without a frequency of its spectra and a pool of 10⁵ threads are
+/// refused naming their option; a tabulated foundation or a recording
+/// that never ends (/dev/zero) is refused where it stops being text, not
+/// read until memory runs out.
+#[test]
+fn options_are_honoured_or_refused_in_every_mode() {
+    let fails = |args: &[&str], name: &str| {
+        let out = isolator(args);
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(name) && !err.contains("panicked"), "{args:?}: {err}");
+        err
+    };
+    #[cfg(unix)]
+    for args in [
+        &["case"][..],
+        &["case", "--json"],
+        &["static"],
+        &["static", "--json"],
+        &["modes"],
+        &["preset", "paper"],
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_isolator"))
+            .args(args)
+            .stdout(std::fs::File::create("/dev/full").unwrap())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("stdout") && !err.contains("panicked"), "{args:?}: {err}");
+    }
+    // the wrench's axial forces in JSON: the weight given as the wrench is the
+    // weight's solution, and a wrench twice as large gives twice the forces
+    let json = |args: &[&str]| -> serde_json::Value {
+        let out = isolator(args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let plain = json(&["static", "--json"]);
+    assert!(plain.get("axial_force_under_wrench").is_none());
+    let weight = plain["mass"].as_f64().unwrap() * 9.80665;
+    let w = format!("0,0,{weight},0,0,0");
+    let w2 = format!("0,0,{},0,0,0", 2.0 * weight);
+    let one = json(&["static", "--json", "--wrench", &w]);
+    let two = json(&["static", "--json", "--wrench", &w2]);
+    let f0: Vec<f64> = serde_json::from_value(plain["axial_force"].clone()).unwrap();
+    let f1: Vec<f64> = serde_json::from_value(one["axial_force_under_wrench"].clone()).unwrap();
+    let f2: Vec<f64> = serde_json::from_value(two["axial_force_under_wrench"].clone()).unwrap();
+    let scale = f0.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    for i in 0..6 {
+        assert!((f1[i] - f0[i]).abs() <= 1e-9 * scale, "{f1:?} vs {f0:?}");
+        assert!((f2[i] - 2.0 * f0[i]).abs() <= 1e-9 * scale, "{f2:?} vs {f0:?}");
+    }
+    fails(&["static", "--json", "--wrench", "nan,0,0,0,0,0"], "--wrench");
+    fails(&["static", "--json", "--wrench", "1,2"], "--wrench");
+    let d = scratch("refused");
+    let csv = d.join("s.csv");
+    let csv = csv.to_str().unwrap();
+    fails(
+        &["sweep", "--from", "10", "--to", "10", "--points", "5", "--csv", csv],
+        "--points",
+    );
+    fails(
+        &["sweep", "--points", "5", "--threads", "100000", "--csv", csv],
+        "--threads",
+    );
+    assert!(!Path::new(csv).exists());
+    let vt = d.join("vt");
+    let vt = vt.to_str().unwrap();
+    fails(
+        &["virtual-test", "--tone", "1e9", "--duration", "1", "--out-dir", vt],
+        "--tone",
+    );
+    fails(
+        &["virtual-test", "--noise", "1e308", "--duration", "1", "--out-dir", vt],
+        "--noise",
+    );
+    let desc = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/hammer-test/experiment.toml");
+    let out_dir = d.join("exp");
+    let err = fails(
+        &[
+            "experiment",
+            desc.to_str().unwrap(),
+            "--out-dir",
+            out_dir.to_str().unwrap(),
+            "--from",
+            "1e-300",
+            "--to",
+            "1e-299",
+        ],
+        "--from/--to",
+    );
+    assert!(err.contains("none of the spectra's frequencies"), "{err}");
+    assert!(!out_dir.exists());
+    #[cfg(unix)]
+    {
+        let preset =
+            std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../presets/paper.toml")).unwrap();
+        let (a, b) = (
+            preset.find("[foundation]").unwrap(),
+            preset.find("[excitation]").unwrap(),
+        );
+        let cfg = d.join("zero.toml");
+        std::fs::write(
+            &cfg,
+            format!(
+                "{}[foundation]\nkind = \"tabulated\"\nfile = \"/dev/zero\"\n\n{}",
+                &preset[..a],
+                &preset[b..]
+            ),
+        )
+        .unwrap();
+        let err = fails(&["case", "--config", cfg.to_str().unwrap()], "/dev/zero");
+        assert!(err.contains("not a text file"), "{err}");
+        let spec = std::fs::read_to_string(&desc).unwrap().replace("z.csv", "/dev/zero");
+        let zero = d.join("zero-experiment.toml");
+        std::fs::write(&zero, spec).unwrap();
+        let err = fails(
+            &[
+                "experiment",
+                zero.to_str().unwrap(),
+                "--out-dir",
+                out_dir.to_str().unwrap(),
+            ],
+            "/dev/zero",
+        );
+        assert!(err.contains("not a text file"), "{err}");
+    }
 }

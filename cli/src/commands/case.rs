@@ -31,17 +31,17 @@ pub(crate) fn case(model: &Model, a: &CaseArgs) -> Result<(), Error> {
         return Err(overflow(a.force.is_some()));
     }
     if a.json {
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&isolator_model::documents::case(&r)).expect("JSON of numbers")
         );
         return Ok(());
     }
-    println!("isolator \"{}\" at {} Hz", model.config.name, r.frequency_hz);
-    println!("(amplitude ∠ phase of e^{{jωt}}; SI units; z down; axial force + in tension)\n");
-    println!("source at its centre of mass");
+    outln!("isolator \"{}\" at {} Hz", model.config.name, r.frequency_hz);
+    outln!("(amplitude ∠ phase of e^{{jωt}}; SI units; z down; axial force + in tension)\n");
+    outln!("source at its centre of mass");
     for k in 0..6 {
-        println!(
+        outln!(
             "  {:<2} = {:>10}   {:<2} = {}  {}",
             WRENCH[k],
             format!("{}", r.force[k].re),
@@ -50,9 +50,9 @@ pub(crate) fn case(model: &Model, a: &CaseArgs) -> Result<(), Error> {
             TWIST_UNIT[k]
         );
     }
-    println!("\nlimb  top  axial force f [N]        joint  velocity v_C [m/s]     force on plate F_C [N]");
+    outln!("\nlimb  top  axial force f [N]        joint  velocity v_C [m/s]     force on plate F_C [N]");
     for i in 0..6 {
-        println!(
+        outln!(
             "  {}   B{}  {}   A{}   {}   {}",
             i + 1,
             model.geometry.top_joint[i] + 1,
@@ -62,19 +62,19 @@ pub(crate) fn case(model: &Model, a: &CaseArgs) -> Result<(), Error> {
             polar(&r.joint_force[i])
         );
     }
-    println!("\npower into the source      P_in   = {:.6e} W", r.power_in);
-    println!("power into the foundation  P_out  = {:.6e} W", r.power_out);
-    println!("power dissipated in limbs  P_diss = {:.6e} W", r.power_dissipated);
+    outln!("\npower into the source      P_in   = {:.6e} W", r.power_in);
+    outln!("power into the foundation  P_out  = {:.6e} W", r.power_out);
+    outln!("power dissipated in limbs  P_diss = {:.6e} W", r.power_dissipated);
     // below 1e-15 (−150 dB) T_P is rounding of a foundation that takes no
     // power, whatever its sign
     if r.transmissibility > 1e-15 {
-        println!(
+        outln!(
             "power transmissibility     T_P    = {:.6e} ({:.2} dB)",
             r.transmissibility,
             r.transmissibility_db()
         );
     } else {
-        println!(
+        outln!(
             "power transmissibility     T_P    = {:.6e} (no dB: the foundation takes no power — lossless, to \
              rounding)",
             r.transmissibility

@@ -315,21 +315,22 @@ pub fn experiment_cmd(fallback: &Model, a: &ExperimentArgs) -> Result<(), Error>
     };
     let mut parts = Vec::new();
     let mut files: Vec<(String, String)> = Vec::new();
-    println!(
+    outln!(
         "experiment {} on \"{}\": Welch, Hann, {} s segments, overlap {}",
         a.description.display(),
         model.config.name,
         spec.welch.segment,
         spec.welch.overlap
     );
-    println!(
+    outln!(
         "\n  test  segments  bins with coherence ≥ 0.9 ({}–{} Hz)  max |ΔT_P| there  max |ΔP_in|/P_in there",
-        a.from, a.to
+        a.from,
+        a.to
     );
     for t in &spec.tests {
         let origin = t.file.display().to_string();
-        let text = std::fs::read_to_string(&t.file)
-            .map_err(|e| Error::field("file", format!("cannot read: {e}")).with_origin(&origin))?;
+        let text = isolator_model::config::read_text(&t.file, isolator_model::config::MAX_RECORDING_BYTES)
+            .map_err(|e| Error::field("file", e).with_origin(&origin))?;
         let rec = Recording::parse(&text, &origin)?;
         let sp = process(
             model,
@@ -341,10 +342,22 @@ pub fn experiment_cmd(fallback: &Model, a: &ExperimentArgs) -> Result<(), Error>
             spec.conversion[conversion_index(t.direction)],
         )?;
         let (n, all, wdb, win) = agreement(&sp, a.from, a.to);
+        if all == 0 {
+            let df = sp.frequency.get(1).copied().unwrap_or(0.0) - sp.frequency.first().copied().unwrap_or(0.0);
+            return Err(Error::field(
+                "--from/--to",
+                format!(
+                    "{}–{} Hz holds none of the spectra's frequencies (0 to {} Hz every {df} Hz)",
+                    a.from,
+                    a.to,
+                    sp.frequency.last().copied().unwrap_or(0.0)
+                ),
+            ));
+        }
         if n == 0 {
             // nothing to compare: say why instead of printing zeros
             let seconds = rec.time.last().copied().unwrap_or(0.0) - rec.time.first().copied().unwrap_or(0.0);
-            println!(
+            outln!(
                 "  {:<4}  {:>8}  none of {all}: no bin reaches coherence 0.9 — record longer (this one is {seconds:.1} s, \
                  {} segments of {} s; `isolator virtual-test` records 120 s) or use longer segments",
                 t.direction.name(),
@@ -353,7 +366,7 @@ pub fn experiment_cmd(fallback: &Model, a: &ExperimentArgs) -> Result<(), Error>
                 spec.welch.segment
             );
         } else {
-            println!(
+            outln!(
                 "  {:<4}  {:>8}  {:>5} of {:<5}                        {:>8.3} dB        {:>8.4}",
                 t.direction.name(),
                 sp.segments,
@@ -378,9 +391,13 @@ pub fn experiment_cmd(fallback: &Model, a: &ExperimentArgs) -> Result<(), Error>
     if parts.len() > 1 {
         let c = PowerSpectra::combine(&parts)?;
         let (n, all, wdb, win) = agreement(&c, a.from, a.to);
-        println!(
+        outln!(
             "  all   {:>8}  {:>5} of {:<5}                        {:>8.3} dB        {:>8.4}",
-            c.segments, n, all, wdb, win
+            c.segments,
+            n,
+            all,
+            wdb,
+            win
         );
         let names: Vec<&str> = spec.tests.iter().map(|t| t.direction.name()).collect();
         let (p, tr) = figures(&c, &format!("tests {} combined", names.join(" + ")), a.from, a.to);

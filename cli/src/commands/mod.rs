@@ -86,10 +86,25 @@ pub(crate) fn short(x: f64) -> String {
     if t == "-0" { "0".into() } else { t }
 }
 
+/// `--threads` checked: at least 1, at most four per core (16 at least):
+/// more only add overhead, and a pool of 10⁵ threads takes minutes to start.
+pub(crate) fn threads(n: Option<usize>) -> Result<Option<usize>, Error> {
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let most = (4 * cores).max(16);
+    match n {
+        Some(0) => Err(Error::field("--threads", "must be ≥ 1")),
+        Some(n) if n > most => Err(Error::field(
+            "--threads",
+            format!("must be ≤ {most} (four per core of the {cores} here, 16 at least), got {n}"),
+        )),
+        n => Ok(n),
+    }
+}
+
 /// Adds the config file's line to an assembly error.
 pub(crate) fn relocate(e: Error, path: &Path) -> Error {
     let origin = path.display().to_string();
-    match std::fs::read_to_string(path) {
+    match isolator_model::config::read_text(path, isolator_model::config::MAX_CONFIG_BYTES) {
         Ok(text) if e.line.is_none() => Error {
             line: isolator_model::config::locate(&text, &e.path),
             ..e
@@ -164,8 +179,7 @@ pub(crate) fn run_sweep(model: &Model, band: &BandArgs) -> Result<Vec<SweepPoint
                 Ok(())
             })
     };
-    match band.threads {
-        Some(0) => return Err(Error::field("--threads", "must be ≥ 1")),
+    match threads(band.threads)? {
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()

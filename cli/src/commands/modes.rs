@@ -25,17 +25,17 @@ pub(crate) fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
     if a.json {
         return modes_json(model);
     }
-    println!("isolator \"{}\": natural frequencies\n", model.config.name);
+    outln!("isolator \"{}\": natural frequencies\n", model.config.name);
     match &model.foundation {
         Foundation::Plate(p) => {
-            println!(
+            outln!(
                 "bare clamped plate ({} modes kept, residual flexibility {}):",
                 p.modes.len(),
                 if p.config.residual_flexibility { "on" } else { "off" }
             );
-            println!("   #   m  n  λ²          f [Hz]");
+            outln!("   #   m  n  λ²          f [Hz]");
             for (k, md) in p.modes.iter().enumerate().take(a.count) {
-                println!(
+                outln!(
                     "  {:>2}  {:>2} {:>2}  {:<10.4}  {:.3}{}",
                     k + 1,
                     md.m,
@@ -50,30 +50,30 @@ pub(crate) fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
                 );
             }
             let fj = plate_with_joint_masses_hz(model)?;
-            println!("\nplate with joint masses {:?} kg:", round4(&model.joint_mass));
+            outln!("\nplate with joint masses {:?} kg:", round4(&model.joint_mass));
             for (k, f) in fj.iter().enumerate().take(a.count) {
-                println!("  {:>2}  {:.3} Hz", k + 1, f);
+                outln!("  {:>2}  {:.3} Hz", k + 1, f);
             }
         }
-        Foundation::Rigid => println!("rigid foundation: no foundation modes"),
+        Foundation::Rigid => outln!("rigid foundation: no foundation modes"),
         Foundation::Tabulated(_) => {
-            println!("tabulated foundation: its modes are not known to the model")
+            outln!("tabulated foundation: its modes are not known to the model")
         }
     }
-    println!();
+    outln!();
     match Realisation::new(model) {
         Ok(real) => {
             let shapes = real.mode_shapes()?;
-            println!(
+            outln!(
                 "coupled system ({} first-order states): poles with Im(s) ≥ 0, and where each mode's kinetic \
                  energy is",
                 real.n_states()
             );
-            println!("   #   f_n [Hz]      ζ         s [1/s]                    source  plate  joints  mode");
+            outln!("   #   f_n [Hz]      ζ         s [1/s]                    source  plate  joints  mode");
             for (k, m) in shapes.iter().enumerate().take(a.count) {
                 let p = &m.pole;
                 let s = format!("{:.4} {:+.4}j", p.s.re, p.s.im);
-                println!(
+                outln!(
                     "  {:>2}  {:<12.4}  {:<8.5}  {:<25}  {:>5.1}%  {:>4.1}%  {:>5.1}%  {}{}",
                     k + 1,
                     p.frequency_hz,
@@ -92,8 +92,8 @@ pub(crate) fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
                 );
             }
             match preload_growing(model, &shapes) {
-                Some(0) => println!("\nwith the preload's geometric stiffness every mode is stable"),
-                Some(n) => println!(
+                Some(0) => outln!("\nwith the preload's geometric stiffness every mode is stable"),
+                Some(n) => outln!(
                     "\nwith the preload's geometric stiffness {n} poles grow: the source would tip or buckle under \
                      its weight{}",
                     if model.preload.is_some() {
@@ -105,7 +105,7 @@ pub(crate) fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
                 None => {}
             }
         }
-        Err(e) => println!("coupled system: no time-domain realisation ({e})"),
+        Err(e) => outln!("coupled system: no time-domain realisation ({e})"),
     }
     Ok(())
 }
@@ -113,7 +113,7 @@ pub(crate) fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
 /// `isolator modes --json`.
 pub(crate) fn modes_json(model: &Model) -> Result<(), Error> {
     let doc = isolator_model::documents::modes(model)?;
-    println!(
+    outln!(
         "{}",
         serde_json::to_string_pretty(&doc).map_err(|e| Error::field("modes", e.to_string()))?
     );

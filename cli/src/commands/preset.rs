@@ -31,6 +31,6 @@ pub(crate) fn preset(config: Option<&Path>, a: &PresetArgs) -> Result<(), Error>
             ),
         ));
     };
-    print!("{text}");
+    out!("{text}");
     Ok(())
 }

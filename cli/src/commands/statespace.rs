@@ -23,7 +23,7 @@ pub(crate) fn statespace(model: &Model, a: &StatespaceArgs) -> Result<(), Error>
         serde_json::to_string_pretty(&doc).map_err(|e| Error::field("statespace", e.to_string()))?
     };
     write_atomic(&a.out, text.as_bytes())?;
-    println!(
+    outln!(
         "wrote {}: {} states, {} inputs, {} outputs",
         a.out.display(),
         ss.a.nrows(),

@@ -10,7 +10,9 @@ pub(crate) struct StaticArgs {
     pub(crate) wrench: Option<String>,
     /// One JSON object (SI units; twists vx, vy, vz, ωx, ωy, ωz at the centre
     /// of mass): `mass`, `centre`, `condition_number`, `axial_force`,
-    /// `limb_length`, `limb_strain`, `source_deflection`, `stiffness`.
+    /// `limb_length`, `limb_strain`, `source_deflection`, `stiffness`; with
+    /// `--wrench`, also `wrench` and `axial_force_under_wrench` (N, the
+    /// wrench's alone, as the table's column).
     #[arg(long)]
     pub(crate) json: bool,
 }
@@ -18,36 +20,7 @@ pub(crate) struct StaticArgs {
 pub(crate) fn statics(model: &Model, a: &StaticArgs) -> Result<(), Error> {
     let g = &model.geometry;
     let s = &model.source;
-    if a.json {
-        let doc = isolator_model::documents::statics(model);
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&doc).map_err(|e| Error::field("static", e.to_string()))?
-        );
-        return Ok(());
-    }
-    println!(
-        "isolator \"{}\": static axial force solution (Eq. 11, f = G⁻¹ W)\n",
-        model.config.name
-    );
-    println!(
-        "source: m = {:.6} kg, Ixx = Iyy = {:.6} kg·m², Izz = {:.6} kg·m², c = ({}, {}, {}) m",
-        s.mass,
-        s.inertia[0],
-        s.inertia[2],
-        short(s.centre.x),
-        short(s.centre.y),
-        short(s.centre.z)
-    );
-    println!("G condition number (2-norm): {:.4}\n", g.condition_number);
-    let weight = Vector6::new(
-        0.0,
-        0.0,
-        s.mass * isolator_model::config::STANDARD_GRAVITY,
-        0.0,
-        0.0,
-        0.0,
-    );
+    // read first: refused in either mode
     let extra = match &a.wrench {
         Some(w) => Some(parse_six("--wrench", w)?),
         None => None,
@@ -56,15 +29,49 @@ pub(crate) fn statics(model: &Model, a: &StaticArgs) -> Result<(), Error> {
         let w = Vector6::from_row_slice(&w);
         g.axial_forces(&isolator_model::geometry::wrench_about_origin(&s.centre, &w))
     });
-    let f0 = g.axial_forces(&isolator_model::geometry::wrench_about_origin(&s.centre, &weight));
-    print!("limb  top  length [m]  S_i (unit line vector, up)      f under weight [N]  joint mass [kg]");
-    if fw.is_some() {
-        print!("  f under wrench [N]");
+    if a.json {
+        let mut doc = isolator_model::documents::statics(model);
+        if let (Some(w), Some(f), Some(obj)) = (extra, fw, doc.as_object_mut()) {
+            obj.insert("wrench".into(), serde_json::json!(w));
+            obj.insert("axial_force_under_wrench".into(), serde_json::json!(f.as_slice()));
+        }
+        outln!(
+            "{}",
+            serde_json::to_string_pretty(&doc).map_err(|e| Error::field("static", e.to_string()))?
+        );
+        return Ok(());
     }
-    println!();
+    outln!(
+        "isolator \"{}\": static axial force solution (Eq. 11, f = G⁻¹ W)\n",
+        model.config.name
+    );
+    outln!(
+        "source: m = {:.6} kg, Ixx = Iyy = {:.6} kg·m², Izz = {:.6} kg·m², c = ({}, {}, {}) m",
+        s.mass,
+        s.inertia[0],
+        s.inertia[2],
+        short(s.centre.x),
+        short(s.centre.y),
+        short(s.centre.z)
+    );
+    outln!("G condition number (2-norm): {:.4}\n", g.condition_number);
+    let weight = Vector6::new(
+        0.0,
+        0.0,
+        s.mass * isolator_model::config::STANDARD_GRAVITY,
+        0.0,
+        0.0,
+        0.0,
+    );
+    let f0 = g.axial_forces(&isolator_model::geometry::wrench_about_origin(&s.centre, &weight));
+    out!("limb  top  length [m]  S_i (unit line vector, up)      f under weight [N]  joint mass [kg]");
+    if fw.is_some() {
+        out!("  f under wrench [N]");
+    }
+    outln!();
     for i in 0..6 {
         let si = g.S[i];
-        print!(
+        out!(
             "  {}   B{}  {:.6}   ({:>9.6}, {:>9.6}, {:>9.6})   {:>14.6}      {:>10.6}",
             i + 1,
             g.top_joint[i] + 1,
@@ -76,17 +83,17 @@ pub(crate) fn statics(model: &Model, a: &StaticArgs) -> Result<(), Error> {
             model.joint_mass[i]
         );
         if let Some(fw) = &fw {
-            print!("  {:>14.6}", fw[i]);
+            out!("  {:>14.6}", fw[i]);
         }
-        println!();
+        outln!();
     }
-    println!(
+    outln!(
         "\nsum of joint masses {:.6} kg (source mass {:.6} kg); negative f is compression",
         model.joint_mass.iter().sum::<f64>(),
         s.mass
     );
     let st = static_state(model);
-    println!(
+    outln!(
         "limb strain under the weight (elongation / length): {}",
         st.strain
             .iter()
@@ -95,7 +102,7 @@ pub(crate) fn statics(model: &Model, a: &StaticArgs) -> Result<(), Error> {
             .join(", ")
     );
     if let Some(d) = st.deflection {
-        println!(
+        outln!(
             "source deflection under the weight on a rigid base: ({}) mm, ({}) mrad",
             (0..3)
                 .map(|i| format!("{:.3}", 1e3 * d[i]))
@@ -107,7 +114,7 @@ pub(crate) fn statics(model: &Model, a: &StaticArgs) -> Result<(), Error> {
                 .join(", ")
         );
     }
-    println!(
+    outln!(
         "eigenvalues of K + K_g (the mount's stiffness at c on a rigid base with the preload's geometric \
          stiffness): {}; {}",
         st.preload_eigenvalues
@@ -122,7 +129,7 @@ pub(crate) fn statics(model: &Model, a: &StaticArgs) -> Result<(), Error> {
         }
     );
     if let Some(w) = static_warnings(model) {
-        println!("\n{w}");
+        outln!("\n{w}");
     }
     Ok(())
 }

@@ -7,7 +7,6 @@ use isolator_model::study::{Optimisation, Row, Study, rank_correlation};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The most worker threads `--threads` takes.
-const MAX_THREADS: usize = 1024;
 
 #[derive(Args)]
 pub(crate) struct StudyArgs {
@@ -34,13 +33,7 @@ extern "C" fn on_interrupt(_: libc::c_int) {
 
 pub(crate) fn study(a: &StudyArgs) -> Result<(), Error> {
     let study = Study::from_file(&a.study)?;
-    let threads = match a.threads {
-        Some(0) => return Err(Error::field("--threads", "must be ≥ 1")),
-        Some(n) if n > MAX_THREADS => {
-            return Err(Error::field("--threads", format!("must be ≤ {MAX_THREADS}, got {n}")));
-        }
-        t => t,
-    };
+    let threads = threads(a.threads)?;
     let ev = study.evaluator()?;
     let n = study.len();
     let started = std::time::Instant::now();

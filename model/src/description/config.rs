@@ -243,16 +243,39 @@ fn points<const N: usize>(path: &str, v: &[Vec<f64>]) -> Result<[Vector3<f64>; N
 /// The largest isolator description read (a real one is a few kB).
 pub const MAX_CONFIG_BYTES: u64 = 16 << 20;
 
+/// The largest tabulated foundation mobility read (10⁵ frequencies of the
+/// 73 columns are about 180 MB).
+pub const MAX_TABLE_BYTES: u64 = 256 << 20;
+
+/// The largest experiment recording read (a 120 s test at 2 kHz with its
+/// 14 channels is about 80 MB).
+pub const MAX_RECORDING_BYTES: u64 = 1 << 30;
+
 /// The text of `path`, at most `max` bytes (a device such as /dev/zero, or a
-/// wrong file, is refused instead of read without bound), as UTF-8; an
-/// encoding error names its line and column.
+/// wrong file, is refused instead of read without bound: a NUL byte, which
+/// no text holds, ends the read where it is met), as UTF-8; an encoding
+/// error names its line and column.
 pub fn read_text(path: &Path, max: u64) -> Result<String, String> {
     use std::io::Read;
     let file = std::fs::File::open(path).map_err(|e| format!("cannot read the file: {e}"))?;
+    let mut reader = file.take(max + 1);
     let mut bytes = Vec::new();
-    file.take(max + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| format!("cannot read the file: {e}"))?;
+    let mut chunk = vec![0u8; 1 << 20];
+    loop {
+        let n = match reader.read(&mut chunk) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(format!("cannot read the file: {e}")),
+        };
+        if let Some(k) = chunk[..n].iter().position(|&b| b == 0) {
+            let at = bytes.len() + k;
+            bytes.extend_from_slice(&chunk[..k]);
+            let line = bytes.iter().filter(|b| **b == b'\n').count() + 1;
+            return Err(format!("not a text file: a NUL byte at byte {at} (line {line})"));
+        }
+        bytes.extend_from_slice(&chunk[..n]);
+    }
     if bytes.len() as u64 > max {
         return Err(format!("the file is larger than {max} bytes; is it the right file?"));
     }

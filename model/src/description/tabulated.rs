@@ -32,8 +32,8 @@ impl TabulatedMobility {
     /// Reads the CSV file described in the module documentation.
     pub fn from_file(path: &Path) -> Result<Self, Error> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::field("", format!("cannot read the file: {e}")).with_origin(&origin))?;
+        let text = crate::config::read_text(path, crate::config::MAX_TABLE_BYTES)
+            .map_err(|e| Error::field("", e).with_origin(&origin))?;
         let mut t = Self::parse(&text).map_err(|e| e.with_origin(&origin))?;
         t.source = Some(origin);
         Ok(t)

@@ -91,8 +91,8 @@ impl ExperimentSpec {
     /// Reads an experiment description file.
     pub fn from_file(path: &std::path::Path) -> Result<Self, Error> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::field("", format!("cannot read the file: {e}")).with_origin(&origin))?;
+        let text = crate::config::read_text(path, crate::config::MAX_CONFIG_BYTES)
+            .map_err(|e| Error::field("", e).with_origin(&origin))?;
         Self::from_toml_str(&text, &origin, path.parent())
     }
 

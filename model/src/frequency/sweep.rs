@@ -75,6 +75,12 @@ pub fn frequencies(from: f64, to: f64, points: usize, log: bool) -> Result<Vec<f
             format!("must be finite and ≥ --from ({from} Hz), got {to}"),
         ));
     }
+    if to == from && points > 1 {
+        return Err(Error::field(
+            "--points",
+            format!("--from = --to ({from} Hz) is one frequency: 1 point, got {points}"),
+        ));
+    }
     if points == 0 || (points == 1 && to != from) {
         return Err(Error::field(
             "--points",

@@ -118,9 +118,22 @@ pub fn virtual_test(model: &Model, direction: Direction, o: &RigOptions) -> Resu
     )?;
     check(
         "--noise",
-        o.noise.is_finite() && o.noise >= 0.0,
-        format!("must be ≥ 0, got {}", o.noise),
+        o.noise.is_finite() && (0.0..=1e3).contains(&o.noise),
+        format!(
+            "must be 0 to 1000 (a fraction of each channel's RMS; more leaves nothing to measure), got {:e}",
+            o.noise
+        ),
     )?;
+    if let Some(f) = o.tone {
+        check(
+            "--tone",
+            f.is_finite() && f > 0.0 && f < o.rate / 2.0,
+            format!(
+                "must be in (0, rate/2 = {} Hz), the band the sampling holds, got {f}",
+                o.rate / 2.0
+            ),
+        )?;
+    }
     let samples = (o.duration * o.rate).round() as usize;
     check(
         "--duration",
