@@ -10,6 +10,7 @@
 //! | `file:/opt/x/resources`, `file://localhost/opt/x` | `/opt/x…` | — |
 //! | `file:///C:/Sim/My%20FMU/resources/` | — | `C:\Sim\My FMU\resources\` |
 //! | `file:/C:/…`, `file://localhost/C:/…`, `file:///C|/…` | — | `C:\…` |
+//! | `file:////tmp/x/resources` (an empty host, the path `//tmp/x/…`) | `/tmp/x/resources` | `\\tmp\x\resources` |
 //! | `file://server/share/x`, `file:////server/share/x` | — | `\\server\share\x` |
 //!
 //! Percent-escapes are decoded as UTF-8 bytes (`%C3%BC` is `ü`); a bare
@@ -94,8 +95,9 @@ pub fn resource_folder_in(uri: &str, style: PathStyle) -> Result<String, String>
         return Err("a file: URI with a query or fragment is not a folder".into());
     }
     // split the authority (host) from the path
-    let (host, path) = if let Some(r) = rest.strip_prefix("////") {
-        // file:////server/share: a UNC path written into the path part
+    let (host, path) = if let (PathStyle::Windows, Some(r)) = (style, rest.strip_prefix("////")) {
+        // file:////server/share: a UNC path written into the path part (a
+        // Windows convention; on POSIX a path that begins with // is local)
         let (h, p) = r.split_once('/').unwrap_or((r, ""));
         (h.to_string(), format!("/{p}"))
     } else if let Some(r) = rest.strip_prefix("//") {
@@ -126,7 +128,9 @@ pub fn resource_folder_in(uri: &str, style: PathStyle) -> Result<String, String>
                     "it names the host \"{host}\"; only local folders can be opened"
                 ));
             }
-            Ok(path)
+            // file:////tmp/x (an empty authority and the path //tmp/x, as
+            // containers write it): the local /tmp/x
+            Ok(format!("/{}", path.trim_start_matches('/')))
         }
         PathStyle::Windows => {
             let p = path.replace('/', "\\");
@@ -166,6 +170,9 @@ mod tests {
             "file://localhost/opt/fmu/resources",
             "FILE:///opt/fmu/resources",
             "/opt/fmu/resources",
+            // as fmu-manipulation-toolbox's container passes it
+            "file:////opt/fmu/resources",
+            "file://///opt/fmu/resources",
         ] {
             assert_eq!(posix(u).as_deref(), Ok("/opt/fmu/resources"), "{u}");
         }
