@@ -5,11 +5,31 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// Runs the command; whatever a test expects of it, it exits 0 (done) or 2
+/// (refused, with its message), never by a panic (101) or a signal.
 fn isolator(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_isolator"))
+    let out = Command::new(env!("CARGO_BIN_EXE_isolator"))
         .args(args)
         .output()
-        .expect("runs")
+        .expect("runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        matches!(out.status.code(), Some(0 | 2)) && !err.contains("panicked"),
+        "{args:?}: {:?}: {err}",
+        out.status
+    );
+    out
+}
+
+/// [`isolator`] for a command that must succeed.
+fn ok(args: &[&str]) -> Output {
+    let out = isolator(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
 }
 
 /// A fresh folder for one test's files, removed when the test ends (passed
@@ -97,7 +117,7 @@ fn case_options_override_frequency_and_force() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["frequency_hz"].as_f64(), Some(60.0));
     // linear: twice the force of a unit vertical case gives four times the power
-    let unit = isolator(&["case", "--json", "--freq", "60", "--force", "0,0,1,0,0,0"]);
+    let unit = ok(&["case", "--json", "--freq", "60", "--force", "0,0,1,0,0,0"]);
     let u: serde_json::Value = serde_json::from_slice(&unit.stdout).unwrap();
     let ratio = v["power_in"].as_f64().unwrap() / u["power_in"].as_f64().unwrap();
     assert!((ratio - 4.0).abs() < 1e-12, "{ratio}");
@@ -105,7 +125,7 @@ fn case_options_override_frequency_and_force() {
 
 #[test]
 fn table_output_names_quantities_and_units() {
-    let out = isolator(&["case"]);
+    let out = ok(&["case"]);
     let s = String::from_utf8(out.stdout).unwrap();
     for w in ["P_in", "P_out", "P_diss", "T_P", "dB", "axial force f [N]", "m/s"] {
         assert!(s.contains(w), "{w} missing from\n{s}");
@@ -115,7 +135,7 @@ fn table_output_names_quantities_and_units() {
 #[test]
 fn bad_inputs_exit_non_zero_with_field_and_line() {
     let d = scratch("bad");
-    let preset = String::from_utf8(isolator(&["preset"]).stdout).unwrap();
+    let preset = String::from_utf8(ok(&["preset"]).stdout).unwrap();
     let bad = preset.replace("thickness = 0.003", "thickness = -0.003");
     let line = bad.lines().position(|l| l.starts_with("thickness")).unwrap() + 1;
     let f = d.join("bad.toml");
@@ -331,10 +351,10 @@ fn plot_writes_the_papers_figures() {
 
 #[test]
 fn static_and_modes_report_the_papers_numbers() {
-    let s = String::from_utf8(isolator(&["static", "--wrench", "0,0,100,0,0,0"]).stdout).unwrap();
+    let s = String::from_utf8(ok(&["static", "--wrench", "0,0,100,0,0,0"]).stdout).unwrap();
     assert!(s.contains("G condition number"), "{s}");
     assert!(s.contains("f under wrench"), "{s}");
-    let m = String::from_utf8(isolator(&["modes"]).stdout).unwrap();
+    let m = String::from_utf8(ok(&["modes"]).stdout).unwrap();
     // Leissa's first clamped-plate eigenvalue and the 84-state coupled system
     assert!(m.contains("10.2158"), "{m}");
     assert!(m.contains("84 first-order states"), "{m}");
@@ -594,7 +614,7 @@ fn the_exported_state_space_model_has_the_mobility_models_frequency_response() {
         (a.nrows(), a.nrows(), a.nrows(), (24, 12))
     );
     // y(jω) = C (jωI − A)⁻¹ B u + D u at the case's frequency and wrench
-    let case: serde_json::Value = serde_json::from_slice(&isolator(&["case", "--json"]).stdout).unwrap();
+    let case: serde_json::Value = serde_json::from_slice(&ok(&["case", "--json"]).stdout).unwrap();
     let omega = 2.0 * std::f64::consts::PI * case["frequency_hz"].as_f64().unwrap();
     let n = a.nrows();
     let mut sys = a.map(|x| Complex::new(-x, 0.0));
@@ -731,7 +751,7 @@ fn static_json_tells_the_static_state_and_the_preset_is_warned_about() {
         1,
         "{err}"
     );
-    let text = String::from_utf8_lossy(&isolator(&["static"]).stdout).to_string();
+    let text = String::from_utf8_lossy(&ok(&["static"]).stdout).to_string();
     assert!(
         text.contains("limb strain under the weight") && text.contains("-37.0 %"),
         "{text}"
@@ -765,7 +785,7 @@ struct ScaledPreset {
 
 fn d_scaled_stiffness(factor: f64) -> ScaledPreset {
     let dir = scratch(&format!("scaled{factor}"));
-    let preset = String::from_utf8(isolator(&["preset"]).stdout).unwrap();
+    let preset = String::from_utf8(ok(&["preset"]).stdout).unwrap();
     let scaled: String = preset
         .lines()
         .map(|l| {

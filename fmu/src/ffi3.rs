@@ -1276,7 +1276,18 @@ pub unsafe extern "C" fn fmi3DoStep(
                     "{F}: eventHandlingNeeded, terminateSimulation or earlyReturn is NULL"
                 )));
             }
-            let s = w.inst.do_step(currentCommunicationPoint, communicationStepSize)?;
+            let s = match w.inst.do_step(currentCommunicationPoint, communicationStepSize) {
+                Ok(s) => s,
+                Err(e) if e.status == fmi2Status::Discard => {
+                    // a refused step: nothing moved, the simulation may go on
+                    *eventHandlingNeeded = 0;
+                    *terminateSimulation = 0;
+                    *earlyReturn = 0;
+                    put(lastSuccessfulTime, w.inst.time());
+                    return Err(e);
+                }
+                Err(e) => return Err(e),
+            };
             // the stop time inside the step: the FMU stopped there and asks to
             // end the simulation (FMI 3.0 has no stepFailed state)
             let stopped = s == fmi2Status::Discard;

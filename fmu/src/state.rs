@@ -103,31 +103,7 @@ pub fn serialize(guid: &str, s: &Snapshot) -> Vec<u8> {
     w.u(guid.len() as u64);
     w.0.extend_from_slice(guid.as_bytes());
     w.u(phase_code(s.phase));
-    let p = &s.params;
-    w.fs(&p.k);
-    w.fs(&p.c);
-    for t in p.top_joint {
-        w.i(t);
-    }
-    for t in &p.top {
-        w.fs(t);
-    }
-    for b in &p.bottom {
-        w.fs(b);
-    }
-    w.fs(&p.source);
-    w.fs(&p.centre);
-    w.b(p.centre_given);
-    w.b(p.rigid);
-    w.fs(&p.plate);
-    w.i(p.n_modes);
-    w.b(p.residual);
-    w.b(p.static_joint_masses);
-    w.fs(&p.joint_mass);
-    w.f(p.exc_frequency);
-    w.fs(&p.exc_amplitude);
-    w.b(p.start_steady);
-    w.b(p.preload_stiffness);
+    write_params(&mut w, &s.params);
     w.u(s.inputs.len() as u64);
     w.fs(&s.inputs);
     w.fs(&s.rates);
@@ -165,6 +141,41 @@ pub fn serialize(guid: &str, s: &Snapshot) -> Vec<u8> {
     let sum = checksum(&w.0);
     w.u(sum);
     w.0
+}
+
+/// The bytes of `p` as a serialized state holds them: equal bytes are the
+/// same values, bit for bit (NaN included).
+pub(crate) fn params_bytes(p: &Params) -> Vec<u8> {
+    let mut w = W(Vec::with_capacity(512));
+    write_params(&mut w, p);
+    w.0
+}
+
+fn write_params(w: &mut W, p: &Params) {
+    w.fs(&p.k);
+    w.fs(&p.c);
+    for t in p.top_joint {
+        w.i(t);
+    }
+    for t in &p.top {
+        w.fs(t);
+    }
+    for b in &p.bottom {
+        w.fs(b);
+    }
+    w.fs(&p.source);
+    w.fs(&p.centre);
+    w.b(p.centre_given);
+    w.b(p.rigid);
+    w.fs(&p.plate);
+    w.i(p.n_modes);
+    w.b(p.residual);
+    w.b(p.static_joint_masses);
+    w.fs(&p.joint_mass);
+    w.f(p.exc_frequency);
+    w.fs(&p.exc_amplitude);
+    w.b(p.start_steady);
+    w.b(p.preload_stiffness);
 }
 
 /// A snapshot from bytes made by [`serialize`] for the FMU with `guid`.
@@ -367,5 +378,72 @@ mod tests {
             "{}",
             e.message
         );
+    }
+
+    /// A state with a valid checksum but forged content is refused before
+    /// any work, in every FMU: a value none of its parameters sets (the
+    /// plate's mode count in the components without a plate parameter, a
+    /// joint coordinate of the plate in the source), and a non-finite
+    /// number in the model's state; a genuine state with other parameter
+    /// values restores into a fresh instance.
+    #[test]
+    fn forged_states_are_refused_in_every_fmu() {
+        let cfg = IsolatorConfig::paper();
+        for kind in [
+            ModelKind::MultiDimIsolator,
+            ModelKind::IsolatorMount,
+            ModelKind::RigidSource,
+            ModelKind::PlateFoundation,
+        ] {
+            let table = describe(kind, &cfg, false).unwrap().rows;
+            let guid = guid_of(kind, &table);
+            let fresh = || {
+                Instance::new(
+                    kind,
+                    "t",
+                    &guid,
+                    &cfg,
+                    Logger::new(None, std::ptr::null_mut(), "t", false),
+                )
+                .unwrap()
+            };
+            let mut i = fresh();
+            i.setup_experiment(0.0, None).unwrap();
+            i.enter_initialization();
+            i.exit_initialization().unwrap();
+            let genuine = deserialize(&guid, &serialize(&guid, &i.snapshot())).unwrap();
+            assert!(fresh().restore(&genuine).is_ok(), "{kind:?}");
+            let exposed = |name: &str| table.iter().any(|v| v.name == name);
+            let mut forged = genuine.clone();
+            if !exposed("plate.nModes") {
+                forged.params.n_modes = 20_000;
+            } else if !exposed("limb[1].k") {
+                forged.params.k[0] *= 2.0;
+            }
+            if forged.params != genuine.params {
+                let started = std::time::Instant::now();
+                let e = fresh()
+                    .restore(&deserialize(&guid, &serialize(&guid, &forged)).unwrap())
+                    .unwrap_err();
+                assert!(
+                    started.elapsed().as_secs_f64() < 1.0,
+                    "{kind:?}: refused only after the work"
+                );
+                assert!(e.message.contains("not a state of this FMU"), "{kind:?}: {}", e.message);
+            } else {
+                assert_eq!(
+                    kind,
+                    ModelKind::MultiDimIsolator,
+                    "every parameter a parameter only of the system"
+                );
+            }
+            let mut nan = genuine.clone();
+            match nan.stepper.as_mut().expect("initialised") {
+                EngineState::Component { x, .. } => x[0] = f64::NAN,
+                EngineState::Isolator(st) => st.w[3] = f64::INFINITY,
+            }
+            let e = fresh().restore(&nan).unwrap_err();
+            assert!(e.message.contains("must be finite"), "{kind:?}: {}", e.message);
+        }
     }
 }

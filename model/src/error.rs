@@ -46,11 +46,22 @@ impl fmt::Display for Error {
             (None, Some(l)) => write!(f, "line {l}: ")?,
             (None, None) => {}
         }
-        if self.path.is_empty() {
-            write!(f, "{}", self.reason)
-        } else {
-            write!(f, "{}: {}", self.path, self.reason)
+        if !self.path.is_empty() {
+            write!(f, "{}: ", readable(&self.path))?;
         }
+        write!(f, "{}", readable(&self.reason))
+    }
+}
+
+/// The most characters of a path or a reason an error shows (a message
+/// quoting a whole pathological file would otherwise be megabytes long).
+pub const SHOWN: usize = 2000;
+
+/// `s`, cut after [`SHOWN`] characters with how much was left out.
+fn readable(s: &str) -> std::borrow::Cow<'_, str> {
+    match s.char_indices().nth(SHOWN) {
+        None => s.into(),
+        Some((at, _)) => format!("{} … ({} more characters)", &s[..at], s[at..].chars().count()).into(),
     }
 }
 
@@ -84,4 +95,26 @@ pub(crate) fn finite(path: &str, value: f64) -> Result<f64, Error> {
         return Err(Error::field(path, format!("must be finite, got {value}")));
     }
     Ok(value)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A megabyte-long reason is shown cut, with the count of what was
+    /// left out; a short one whole.
+    #[test]
+    fn long_errors_are_cut_to_a_readable_length() {
+        let e = Error::field("foundation.file", "ü".repeat(1_000_000)).with_origin("big.toml");
+        let shown = e.to_string();
+        assert!(shown.chars().count() < SHOWN + 100, "{}", shown.len());
+        assert!(shown.starts_with("big.toml: foundation.file: üü"));
+        assert!(
+            shown.ends_with(&format!("… ({} more characters)", 1_000_000 - SHOWN)),
+            "{}",
+            &shown[shown.len() - 60..]
+        );
+        let short = Error::field("limbs.stiffness[2]", "must be > 0, got -1");
+        assert_eq!(short.to_string(), "limbs.stiffness[2]: must be > 0, got -1");
+    }
 }

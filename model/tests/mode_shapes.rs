@@ -7,6 +7,7 @@
 
 use isolator_model::statespace::Realisation;
 use isolator_model::{IsolatorConfig, Model};
+use nalgebra::{Matrix6, Vector3, Vector6};
 
 #[test]
 fn kinetic_energy_shares_sum_to_one_and_the_modes_are_the_poles() {
@@ -52,6 +53,42 @@ fn the_static_strain_warning_speaks_only_for_large_strains() {
     use isolator_model::statics::{static_state, strain_warning};
     let paper = Model::new(&IsolatorConfig::paper()).unwrap();
     let st = static_state(&paper);
+    // the strains against an independent solve of G f = W (Eq. 11) written
+    // out here from the preset's numbers: line vectors S_i = (B − A)/|B − A|,
+    // G's columns [S_i; A_i × S_i], the weight m g (z down) at the centre of
+    // mass, e_i = f_i / (k_i L_i)
+    let cfg = IsolatorConfig::paper();
+    let s = &cfg.source;
+    let mass = s.density * std::f64::consts::PI * s.radius * s.radius * s.height;
+    let cm = s
+        .centre
+        .unwrap_or(Vector3::new(0.0, 0.0, cfg.top[0].z - 0.5 * s.height));
+    let mut g = Matrix6::zeros();
+    let mut len = [0.0; 6];
+    for i in 0..6 {
+        let d = cfg.top[cfg.limbs[i].top_joint] - cfg.bottom[i];
+        len[i] = d.norm();
+        let si = d / len[i];
+        let m = cfg.bottom[i].cross(&si);
+        for r in 0..3 {
+            g[(r, i)] = si[r];
+            g[(r + 3, i)] = m[r];
+        }
+    }
+    let weight = Vector3::new(0.0, 0.0, mass * 9.80665);
+    let moment = cm.cross(&weight);
+    let w = Vector6::new(weight.x, weight.y, weight.z, moment.x, moment.y, moment.z);
+    let f = g.lu().solve(&w).unwrap();
+    for i in 0..6 {
+        let e = f[i] / (cfg.limbs[i].stiffness * len[i]);
+        assert!(
+            (st.strain[i] - e).abs() <= 1e-9 * e.abs().max(1e-3),
+            "limb {}: {} vs {e}",
+            i + 1,
+            st.strain[i]
+        );
+    }
+    // and the figure the docs quote (a pin of the output checked just above)
     let worst = st.strain.iter().fold(0.0f64, |m, e| m.max(e.abs()));
     assert!((0.36..0.38).contains(&worst));
     assert!(

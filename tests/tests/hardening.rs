@@ -209,18 +209,99 @@ fn fmu_states_are_the_instances_own() {
     }
 }
 
+/// An input that would overflow the model's state (the energies it
+/// integrates) is refused at the step with Discard naming the input, and the
+/// instance steps on once the input is sound; so is a step of 1e308 s, and
+/// one too small to change the time.
 #[test]
-fn an_output_that_overflows_is_an_error_naming_it_and_the_input() {
+fn a_step_that_would_overflow_is_discarded_naming_its_cause() {
     let fmu = load_default("overflow");
     let i = fmu.instantiate("overflow").unwrap();
     i.initialize(0.0);
     assert_eq!(i.set_real(&[("source.Fz", 1e308)]), OK);
+    assert_eq!(i.do_step(0.0, 1e-3), DISCARD);
+    let log = format!("{:?}", i.take_log());
+    assert!(log.contains("source.Fz") && log.contains("refused"), "{log}");
+    assert_eq!(i.set_real(&[("source.Fz", 1.0)]), OK);
+    assert_eq!(i.do_step(0.0, 1e308), DISCARD);
+    let log = format!("{:?}", i.take_log());
+    assert!(log.contains("communicationStepSize"), "{log}");
     assert_eq!(i.do_step(0.0, 1e-3), OK);
-    let mut y = [0.0];
-    i.assert_error_naming(
-        i.get_real_vr(&[fmu.vr("power.in")], &mut y),
-        &["power.in", "overflows double precision", "source.Fz = 1e308"],
-    );
+    assert_eq!(i.do_step(1e-3, 1e-300), DISCARD);
+    assert!(format!("{:?}", i.take_log()).contains("does not advance"));
+    assert_eq!(i.do_step(1e-3, 1e-3), OK);
+    let outputs: Vec<u32> = fmu.md.names_with("output").iter().map(|n| fmu.vr(n)).collect();
+    let mut y = vec![f64::NAN; outputs.len()];
+    assert_eq!(i.get_real_vr(&outputs, &mut y), OK);
+    assert!(y.iter().all(|x| x.is_finite()));
+}
+
+/// A serialized state whose content is changed and whose checksum is made
+/// to match again (what anyone can do: the checksum is FNV-1a) is refused
+/// or restored, never a crash or a hang: each restore takes what a genuine
+/// one takes, and the instance is restored from the genuine state after it.
+#[test]
+fn forged_serialized_states_are_refused_or_harmless() {
+    fn fnv1a(bytes: &[u8]) -> u64 {
+        bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+            (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+        })
+    }
+    let (mut refused, mut taken) = (0, 0);
+    for id in ALL {
+        let fmu = load_built(id, "forged");
+        let i = fmu.instantiate("forged").unwrap();
+        i.initialize(0.0);
+        for k in 0..5 {
+            assert_eq!(i.do_step(k as f64 * 1e-3, 1e-3), OK);
+        }
+        let genuine = i.get_state();
+        let bytes = i.serialize(genuine);
+        let body = u64::from_le_bytes(bytes[8..16].try_into().unwrap()) as usize;
+        let outputs: Vec<u32> = fmu.md.names_with("output").iter().map(|n| fmu.vr(n)).collect();
+        let mut rng = XorShift64::new(0x5eed_f0e9 + id.len() as u64);
+        for n in 0..300 {
+            let mut b = bytes.clone();
+            // past the magic, the length and the GUID's length
+            let at = 24 + (rng.next_u64() as usize % (body - 24));
+            b[at] = match n % 3 {
+                0 => rng.next_u64() as u8,
+                1 => 0xff,
+                _ => b[at] ^ 0x80,
+            };
+            let sum = fnv1a(&b[..body]);
+            b[body..body + 8].copy_from_slice(&sum.to_le_bytes());
+            let started = std::time::Instant::now();
+            match i.deserialize(&b) {
+                Err(_) => refused += 1,
+                Ok(forged) => {
+                    let s = i.set_state(forged);
+                    assert!(s == OK || s == ERROR, "{id}: byte {at}: status {s}");
+                    if s == OK {
+                        taken += 1;
+                        let mut t = f64::NAN;
+                        // SAFETY: a live instance of this FMU.
+                        unsafe { (fmu.fns.fmi2GetRealStatus)(i.c, 2, &mut t) };
+                        let _ = i.do_step(t, 1e-3);
+                        let mut y = vec![0.0; outputs.len()];
+                        let _ = i.get_real_vr(&outputs, &mut y);
+                    } else {
+                        refused += 1;
+                    }
+                    assert_eq!(i.free_state(forged), OK);
+                }
+            }
+            assert!(
+                started.elapsed().as_secs_f64() < 2.0,
+                "{id}: byte {at} of the state: {:.1} s",
+                started.elapsed().as_secs_f64()
+            );
+            i.take_log();
+            assert_eq!(i.set_state(genuine), OK, "{id}: the genuine state after byte {at}");
+        }
+    }
+    println!("forged states: {refused} refused, {taken} restored (values still in range)");
+    assert!(refused > 0 && taken > 0, "{refused} refused, {taken} restored");
 }
 
 #[test]
@@ -265,14 +346,6 @@ fn corrupted_serialized_states_are_refused_through_the_c_api() {
         let back = i.deserialize(&bytes).unwrap();
         assert_eq!(i.set_state(back), OK, "{id}");
     }
-}
-
-#[test]
-#[ignore = "soak: 10^8 steps, about half a minute; run with --ignored"]
-fn a_hundred_million_steps_stay_on_the_periodic_solution() {
-    let (early, late) = drift_over(100_000_000, 1e-4);
-    println!("first 1000 steps: {early:.2e}, last 1000 of 1e8: {late:.2e} of the amplitude");
-    assert!(late < early + time_resolution(1e4), "grows from {early:e} to {late:e}");
 }
 
 /// What double-precision time itself allows at `t` seconds: the phase of

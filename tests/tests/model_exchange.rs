@@ -440,3 +440,32 @@ fn model_exchange_states_round_trip() {
         cs.assert_error_naming(cs.set_state(back), &["other interface"]);
     }
 }
+
+/// Derivatives that overflow under states the importer set are an error
+/// naming the state whose derivative it is and the largest state, not the
+/// output that happens to be that derivative (an energy's is a power).
+#[test]
+fn overflowing_derivatives_name_the_states() {
+    let mut named = 0;
+    for id in ALL {
+        let fmu = load_built(id, "me-overflow");
+        let n = fmu.n_states();
+        let i = fmu.instantiate_me("overflow").unwrap();
+        i.initialize_me(0.0);
+        let mut x = vec![0.0; n];
+        assert_eq!(i.get_states(&mut x), OK);
+        for v in x.iter_mut() {
+            *v = 1e300;
+        }
+        assert_eq!(i.set_states(&x), OK);
+        let mut dx = vec![0.0; n];
+        let s = i.get_derivatives(&mut dx);
+        if s == OK {
+            assert!(dx.iter().all(|d| d.is_finite()), "{id}");
+            continue;
+        }
+        i.assert_error_naming(s, &["the derivative of the state", "the largest state is", "overflows"]);
+        named += 1;
+    }
+    assert!(named > 0, "no FMU's derivatives overflowed at states of 1e300");
+}

@@ -139,10 +139,16 @@ pub(crate) fn parse_six(name: &str, s: &str) -> Result<[f64; 6], Error> {
 }
 
 pub(crate) fn force_of(model: &Model, arg: &Option<String>) -> Result<Vector6<C64>, Error> {
-    let a = match arg {
-        Some(s) => parse_six("--force", s)?,
-        None => model.config.excitation.amplitude,
+    let (a, name) = match arg {
+        Some(s) => (parse_six("--force", s)?, "--force"),
+        None => (model.config.excitation.amplitude, "excitation.amplitude"),
     };
+    if a.iter().all(|&x| x == 0.0) {
+        return Err(Error::field(
+            name,
+            "all six components are 0: nothing excites the source, and T_P = P_out/P_in would be 0/0",
+        ));
+    }
     Ok(Vector6::from_fn(|k, _| C64::new(a[k], 0.0)))
 }
 

@@ -3,6 +3,12 @@
 
 use super::*;
 
+/// Steps longer than this (s, about 30 years) are taken from a saved state.
+const RISKY_STEP: f64 = 1e9;
+
+/// Inputs (N, N·m, m/s) larger than this are taken from a saved state.
+const RISKY_INPUT: f64 = 1e100;
+
 impl Instance {
     /// fmi2DoStep. Returns fmi2Discard when the step would pass the stop
     /// time: the instance then stops exactly there.
@@ -29,6 +35,16 @@ impl Instance {
                 "{function}: currentCommunicationPoint + communicationStepSize = {t} + {h} overflows"
             )));
         }
+        if t + h <= t {
+            // refused, the instance where it was (Discard keeps it usable)
+            return Err(FmiError {
+                status: fmi2Status::Discard,
+                message: format!(
+                    "{function}: communicationStepSize {h:e} does not advance the time {t} (t + h rounds to t); \
+                     the step is refused"
+                ),
+            });
+        }
         stepper.set_time(t);
         let now = t;
         self.cache = None;
@@ -46,7 +62,54 @@ impl Instance {
                 return Ok(fmi2Status::Discard);
             }
         }
+        // A step far beyond any physical one, or inputs near the largest
+        // double, can overflow the model's arithmetic: such a step is taken
+        // from a saved state and undone if it left a number that is not
+        // finite (the ordinary step saves nothing).
+        let largest = self
+            .inputs
+            .iter()
+            .zip(&self.rates)
+            .map(|(u, r)| u.abs().max((r * h).abs()))
+            .fold(0.0, f64::max);
+        let risky = h > RISKY_STEP || largest > RISKY_INPUT;
+        let saved = risky.then(|| stepper.dynamics.save());
         stepper.dynamics.step(h, &self.inputs, &self.rates);
+        if let Some(before) = saved {
+            let after = stepper.dynamics.save();
+            if let Some((what, x)) = super::states::not_finite(&after) {
+                stepper
+                    .dynamics
+                    .restore(&before)
+                    .map_err(|e| FmiError::error(format!("{function}: {e}")))?;
+                let cause = if largest > RISKY_INPUT {
+                    let k = (0..self.inputs.len())
+                        .max_by(|&a, &b| {
+                            let m = |i: usize| self.inputs[i].abs().max((self.rates[i] * h).abs());
+                            m(a).total_cmp(&m(b))
+                        })
+                        .unwrap_or(0);
+                    let name = self
+                        .table
+                        .iter()
+                        .find(|v| matches!(v.slot, Slot::Input(j) if j == k))
+                        .map_or_else(|| format!("input {k}"), |v| v.name.clone());
+                    format!(
+                        "the input {name} = {:e} (or its ramp over the step) is too large",
+                        self.inputs[k]
+                    )
+                } else {
+                    format!("communicationStepSize {h:e} is too large for the model's arithmetic")
+                };
+                return Err(FmiError {
+                    status: fmi2Status::Discard,
+                    message: format!(
+                        "{function}: the step from {now} would make the {what} {x}: {cause}; the step is refused \
+                         and the FMU stays at {now}"
+                    ),
+                });
+            }
+        }
         Ok(fmi2Status::OK)
     }
 
@@ -117,5 +180,84 @@ impl Instance {
         }
         self.cache = None;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::variables::{ModelKind, describe};
+    use isolator_model::IsolatorConfig;
+
+    /// A step that would overflow the model's arithmetic (1e308 s, or an
+    /// input of 1e308) or that does not advance the time is refused with
+    /// Discard naming its cause, and the instance steps on from where it
+    /// was, in every FMU; a long but sound step (1e6 s) is taken.
+    #[test]
+    fn steps_that_would_overflow_are_refused_and_the_instance_goes_on() {
+        let cfg = IsolatorConfig::paper();
+        let mut refused = 0;
+        for kind in [
+            ModelKind::MultiDimIsolator,
+            ModelKind::IsolatorMount,
+            ModelKind::RigidSource,
+            ModelKind::PlateFoundation,
+        ] {
+            let table = describe(kind, &cfg, false).unwrap().rows;
+            let guid = guid_of(kind, &table);
+            let logger = Logger::new(None, std::ptr::null_mut(), "t", false);
+            let mut i = Instance::new(kind, "t", &guid, &cfg, logger).unwrap();
+            i.setup_experiment(0.0, None).unwrap();
+            i.enter_initialization();
+            i.exit_initialization().unwrap();
+            let outputs: Vec<u32> = table
+                .iter()
+                .filter(|v| v.causality == Causality::Output)
+                .map(|v| v.vr)
+                .collect();
+            let input = table
+                .iter()
+                .find(|v| v.causality == Causality::Input)
+                .expect("an input");
+            let finite = |i: &mut Instance| {
+                let mut y = vec![0.0; outputs.len()];
+                i.get_real(&outputs, &mut y).unwrap();
+                y.iter().all(|x| x.is_finite())
+            };
+            let e = i.do_step(0.0, 1e308).unwrap_err();
+            assert_eq!(e.status, fmi2Status::Discard, "{kind:?}: {}", e.message);
+            assert!(e.message.contains("communicationStepSize"), "{kind:?}: {}", e.message);
+            assert_eq!(i.do_step(0.0, 1e-3).unwrap(), fmi2Status::OK, "{kind:?}");
+            assert!(finite(&mut i), "{kind:?}");
+            let e = i.do_step(1e-3, 1e-30).unwrap_err();
+            assert!(
+                e.status == fmi2Status::Discard && e.message.contains("does not advance"),
+                "{}",
+                e.message
+            );
+            i.set_real(&[input.vr], &[1e308]).unwrap();
+            let mut t = 1e-3;
+            match i.do_step(t, 1e-3) {
+                Err(e) => {
+                    assert_eq!(e.status, fmi2Status::Discard, "{kind:?}: {}", e.message);
+                    assert!(e.message.contains(&input.name), "{kind:?}: {}", e.message);
+                    refused += 1;
+                }
+                Ok(_) => {
+                    // the state stayed finite: what overflows is an output,
+                    // named with the input when it is read
+                    t += 1e-3;
+                    let mut y = vec![0.0; outputs.len()];
+                    if let Err(e) = i.get_real(&outputs, &mut y) {
+                        assert!(e.message.contains(&input.name), "{kind:?}: {}", e.message);
+                    }
+                }
+            }
+            i.set_real(&[input.vr], &[1.0]).unwrap();
+            assert_eq!(i.do_step(t, 1e-3).unwrap(), fmi2Status::OK, "{kind:?}");
+            assert_eq!(i.do_step(t + 1e-3, 1e6).unwrap(), fmi2Status::OK, "{kind:?}");
+            assert!(finite(&mut i), "{kind:?}");
+        }
+        assert!(refused > 0, "no FMU refused an input of 1e308 at the step");
     }
 }

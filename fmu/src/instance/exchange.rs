@@ -140,13 +140,27 @@ impl Instance {
             _ => dx.copy_from_slice(&self.derivative_vector(function)?),
         }
         if let Some(k) = first_non_finite(dx) {
-            let vr = self
-                .table
-                .iter()
-                .find(|v| v.derivative == Some(k))
-                .map(|v| v.vr)
-                .unwrap_or(0);
-            return Err(self.overflow(function, vr, dx[k]));
+            // named by the state: its derivative may be an output (the
+            // energies' derivatives are the powers), but the states are
+            // what the importer set
+            let x = self.state_vector(function)?;
+            let state = |j: usize| {
+                self.table
+                    .iter()
+                    .find(|v| v.state == Some(j))
+                    .map_or_else(|| format!("state {j}"), |v| v.name.clone())
+            };
+            let largest = (0..x.len()).max_by(|&a, &b| x[a].abs().total_cmp(&x[b].abs()));
+            let cause = match largest {
+                Some(j) => format!("; the largest state is {} = {:e}", state(j), x[j]),
+                None => String::new(),
+            };
+            return Err(FmiError::error(format!(
+                "{function}: the derivative of the state {} is {}: it overflows double precision (states, \
+                 inputs or parameters too large){cause}",
+                state(k),
+                dx[k]
+            )));
         }
         Ok(())
     }

@@ -22,6 +22,31 @@ impl Instance {
                 _ => {}
             }
         }
+        // what no importer can set is this FMU's own in any genuine state (a
+        // count such as the plate's modes in a component that has no plate
+        // parameter would otherwise size the work of the restore)
+        let mut own = self.params.clone();
+        for v in self.table.iter() {
+            if let Slot::Param(p) = v.slot {
+                match v.kind {
+                    Kind::Real => p.set_real(&mut own, p.real(&s.params)),
+                    Kind::Integer => p.set_integer(&mut own, p.integer(&s.params)),
+                    Kind::Boolean => p.set_boolean(&mut own, p.boolean(&s.params)),
+                }
+            }
+        }
+        own.derive();
+        if crate::state::params_bytes(&own) != crate::state::params_bytes(&s.params) {
+            return Err(FmiError::error(format!(
+                "{function}: the state's values of what this FMU does not expose as parameters differ from its own: \
+                 not a state of this FMU (forged or damaged)"
+            )));
+        }
+        if let Some((what, x)) = s.stepper.as_ref().and_then(not_finite) {
+            return Err(FmiError::error(format!(
+                "{function}: the state's {what} is {x}: every restored number must be finite"
+            )));
+        }
         for (what, x) in [("start time", s.start), ("stop time", s.stop.unwrap_or(0.0))] {
             if !x.is_finite() {
                 return Err(FmiError::error(format!(
@@ -121,4 +146,26 @@ impl Instance {
         };
         Ok(())
     }
+}
+
+/// The first number of a model's saved state that is not finite, named
+/// (the time, or the index among its other numbers), if any.
+pub(crate) fn not_finite(st: &crate::engine::EngineState) -> Option<(String, f64)> {
+    let (t, values): (f64, Vec<f64>) = match st {
+        crate::engine::EngineState::Component { t, x } => (*t, x.clone()),
+        crate::engine::EngineState::Isolator(st) => {
+            let mut v = st.w.clone();
+            v.extend_from_slice(&st.u);
+            v.extend_from_slice(&st.r);
+            v.extend([st.t0, st.e_in, st.diss_offset, st.e_out, st.vo_mark, st.stored0]);
+            v.extend_from_slice(&st.qc_mark);
+            v.extend_from_slice(&st.qs_mark);
+            (st.t, v)
+        }
+    };
+    if !t.is_finite() {
+        return Some(("time".into(), t));
+    }
+    let k = values.iter().position(|x| !x.is_finite())?;
+    Some((format!("value {k} of the model's state"), values[k]))
 }

@@ -832,12 +832,26 @@ fn mat_vec(a: &Matrix6<C64>, x: &Vector6<C64>) -> Vector6<C64> {
     y
 }
 
+/// A system that cannot be solved at one frequency, named by what it
+/// belongs to (the foundation's values, or the isolator's as a whole), not
+/// by the frequency: a frequency is only where the values show it.
 fn singular(omega: f64, what: &str) -> Error {
+    let field = if what.starts_with("the foundation") {
+        "foundation"
+    } else {
+        "isolator"
+    };
     Error::field(
-        "frequency",
+        field,
         format!(
-            "{what} is singular at {:.6} Hz (an undamped resonance?)",
-            omega / (2.0 * PI)
+            "{what} is singular at {:.6} Hz: an undamped resonance there, or values too extreme for double \
+             precision (check the values of the {}: dimensions, density, modulus, loss factor, stiffness, damping)",
+            omega / (2.0 * PI),
+            if field == "foundation" {
+                "foundation and, with static joint masses, the source's weight"
+            } else {
+                "source, limbs and foundation"
+            }
         ),
     )
 }

@@ -679,6 +679,25 @@ fn quad_body(p: &PackedSym, w: &[f64]) -> f64 {
 mod tests {
     use super::*;
 
+    /// The "both compilations" tests below compare the baseline with the
+    /// processor's choice: where that is the baseline too, they test one
+    /// compilation only. Which one ran is asserted (the wide one exactly
+    /// where an x86-64 processor has AVX2 and FMA), and said on stderr when
+    /// it is the baseline alone.
+    #[test]
+    fn the_wide_compilation_is_the_one_tested_where_the_processor_has_it() {
+        let wide = Kernels::detect().wide;
+        #[cfg(target_arch = "x86_64")]
+        {
+            let has = std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma");
+            assert_eq!(wide, has, "the kernels' choice is not the processor's features");
+        }
+        if !wide {
+            eprintln!("NOTE: the AVX2+FMA kernels were not tested here: the processor runs the baseline only");
+        }
+        assert!(!Kernels::baseline().wide);
+    }
+
     /// A deterministic pseudo-random sequence in (−1, 1).
     fn values(n: usize, seed: u64) -> Vec<f64> {
         let mut rng = test_support::Lcg::new(seed);
