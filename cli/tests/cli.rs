@@ -1260,6 +1260,32 @@ fn options_are_honoured_or_refused_in_every_mode() {
         assert!((f1[i] - f0[i]).abs() <= 1e-9 * scale, "{f1:?} vs {f0:?}");
         assert!((f2[i] - 2.0 * f0[i]).abs() <= 1e-9 * scale, "{f2:?} vs {f0:?}");
     }
+    // a zero wrench is refused naming it (T_P would be 0/0), not called an overflow
+    let err = fails(&["case", "--force", "0,0,0,0,0,0"], "--force");
+    assert!(
+        err.contains("all six components are 0") && !err.contains("overflow"),
+        "{err}"
+    );
+    // a foundation too thin for double precision is the foundation's fault, not the frequency's
+    let preset = String::from_utf8(ok(&["preset"]).stdout).unwrap();
+    let thin = preset
+        .lines()
+        .map(|l| {
+            if l.starts_with("thickness") {
+                "thickness = 1e-200".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let d0 = scratch("thin");
+    std::fs::write(d0.join("thin.toml"), thin).unwrap();
+    let err = fails(
+        &["case", "--config", d0.join("thin.toml").to_str().unwrap()],
+        "foundation: the foundation",
+    );
+    assert!(!err.contains("frequency:"), "{err}");
     fails(&["static", "--json", "--wrench", "nan,0,0,0,0,0"], "--wrench");
     fails(&["static", "--json", "--wrench", "1,2"], "--wrench");
     let d = scratch("refused");
