@@ -26,6 +26,14 @@ container's variable list must start with an independent `time` at value
 reference 0 (the binary maps value reference k to the (k-1)-th mapped
 variable). The check asks for first order and for the forces within 1 %.
 
+Last, a second importer's container: fmu-manipulation-toolbox's
+`fmucontainer` builds one FMU of IsolatorSystemExcited.ssp at a fixed step
+(it passes its embedded FMUs resource URIs of the form file:////tmp/…,
+which the FMUs take as the local /tmp/…). Its outputs are the system's
+connectors, named as MultiDimIsolator's; every exchanged value is one step
+late (Jacobi), so the check asks for first order as labelled and, with the
+step's lag taken out, for the forces within 1 % at h = 5e-5 s.
+
 usage: python check_ssp.py path/to/IsolatorSystem.ssp path/to/MultiDimIsolator.fmu
 """
 
@@ -35,6 +43,7 @@ import copy
 import math
 import pathlib
 import shutil
+import subprocess
 import sys
 import tempfile
 import zipfile
@@ -217,6 +226,38 @@ def main() -> int:
         check(0.8 < order < 1.3, f"the container converges at first order in {g}: observed order {order:.2f}")
     for g in ["bottom-joint forces", "axial forces"]:
         check(cerr[5e-5][g] < 0.01, f"the container at h = 5e-5 s: {g} within 1 % ({cerr[5e-5][g]:.2e})")
+
+    # fmu-manipulation-toolbox's container of the excited SSP
+    same = {g: (mo, mo) for g, (_, mo) in groups.items()}
+    terr = {}
+    for h in steps:
+        tmp = pathlib.Path(tempfile.mkdtemp(prefix="isolator-toolbox-"))
+        SCRATCH.append(tmp)
+        shutil.copy(excited, tmp)
+        tool = pathlib.Path(sys.executable).with_name("fmucontainer")
+        run = subprocess.run(
+            [str(tool), "-container", f"{pathlib.Path(excited).name}:{h}", "-fmu-directory", str(tmp)],
+            capture_output=True,
+            text=True,
+        )
+        fmu = tmp / "IsolatorSystemExcited.fmu"
+        built = run.returncode == 0 and fmu.is_file()
+        check(built, f"fmucontainer builds the container at h = {h:.0e} s")
+        if not built:
+            print(run.stdout[-2000:], run.stderr[-2000:])
+            return check.summary()
+        res = simulate_fmu(str(fmu), stop_time=T_END, step_size=h, output_interval=h, validate=False)
+        for label, shift in {"as labelled": 0.0, "one step late": -1.0}.items():
+            for g, e in group_errors(res, res["time"] + shift * h, refs[h], same).items():
+                terr[(h, label, g)] = e
+        print(f"     toolbox container, h = {h:.0e} s: " + ", ".join(
+            f"{g} {terr[(h, 'as labelled', g)]:.2e} ({terr[(h, 'one step late', g)]:.2e} one step late)" for g in groups))
+    for g in groups:
+        order = math.log(terr[(1e-4, "as labelled", g)] / terr[(5e-5, "as labelled", g)]) / math.log(2.0)
+        check(0.8 < order < 1.3, f"the toolbox container converges at first order in {g}: observed order {order:.2f}")
+    for g in ["bottom-joint forces", "axial forces"]:
+        e = terr[(5e-5, "one step late", g)]
+        check(e < 0.01, f"the toolbox container at h = 5e-5 s, one step late: {g} within 1 % ({e:.2e})")
     return check.summary()
 
 
