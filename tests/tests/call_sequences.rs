@@ -1,6 +1,8 @@
 //! Random FMI 2.0 call sequences against a state-machine oracle: every
 //! FMU, a seeded generator of lifecycle calls, steps (right and wrong
-//! communication points, past the stop time), Get/Set, FMU states and
+//! communication points, past the stop time, of 1e308 s and of the largest
+//! double, and steps too small to advance the time after them), Get/Set,
+//! FMU states (also forged: content changed, checksum made to match) and
 //! resets; after each call the status must be what the standard's state
 //! table says for the oracle's state, and the FMU's time what the oracle
 //! expects. `ISOLATOR_SEQUENCES` sets the number of sequences per FMU
@@ -71,10 +73,21 @@ fn run_sequence(fmu: &Fmu, seed: u64, calls: usize) -> usize {
                 (s, if ok { OK } else { ERROR })
             }
             3..=5 => {
-                // a step: usually from the right point, sometimes not
-                let h = [0.004, 0.01, 0.017][rng.below(3) as usize];
-                let wrong = op == 5 && rng.below(2) == 0;
-                let t = if wrong { time + 1e-3 } else { time };
+                // a step: usually from the right point, sometimes not, and
+                // rarely one of 1e308 s or of the largest double
+                let huge = op == 4 && rng.below(8) == 0;
+                let h = if huge {
+                    [1e308, f64::MAX][rng.below(2) as usize]
+                } else {
+                    [0.004, 0.01, 0.017][rng.below(3) as usize]
+                };
+                let t = if op == 5 && rng.below(2) == 0 {
+                    time + 1e-3
+                } else {
+                    time
+                };
+                // (after a huge step, time + 1e-3 is the time itself)
+                let wrong = t != time;
                 let s = i.do_step(t, h);
                 let expected = if phase != StepComplete || wrong {
                     phase = Error;
@@ -83,6 +96,19 @@ fn run_sequence(fmu: &Fmu, seed: u64, calls: usize) -> usize {
                     phase = StepFailed;
                     time = STOP;
                     DISCARD
+                } else if !(t + h).is_finite() {
+                    phase = Error;
+                    ERROR
+                } else if t + h <= t {
+                    // refused: the time would not advance; nothing changes
+                    DISCARD
+                } else if huge {
+                    // exact for a component whose state settles, refused
+                    // (nothing changes) where a number would overflow
+                    if s == OK {
+                        time = t + h;
+                    }
+                    if s == OK { OK } else { DISCARD }
                 } else {
                     time = t + h;
                     OK
@@ -152,6 +178,25 @@ fn run_sequence(fmu: &Fmu, seed: u64, calls: usize) -> usize {
                 if rng.below(4) == 0 {
                     // through bytes, as a master that writes states to disk
                     let bytes = i.serialize(st.state);
+                    if rng.below(3) == 0 {
+                        // first a forgery of them: one byte changed and the
+                        // checksum made to match; refused, or restored (and
+                        // then replaced by the genuine state below)
+                        let mut forged = bytes.clone();
+                        let body = u64::from_le_bytes(forged[8..16].try_into().unwrap()) as usize;
+                        let at = 24 + rng.below((body - 24) as u32) as usize;
+                        forged[at] ^= 1 + rng.below(255) as u8;
+                        let sum = forged[..body].iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+                            (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+                        });
+                        forged[body..body + 8].copy_from_slice(&sum.to_le_bytes());
+                        if let Ok(f) = i.deserialize(&forged) {
+                            let s = i.set_state(f);
+                            assert!(s == OK || s == ERROR, "{context}: a forged state (byte {at}): {s}");
+                            assert_eq!(i.free_state(f), OK, "{context}");
+                        }
+                        i.take_log();
+                    }
                     let back = i
                         .deserialize(&bytes)
                         .unwrap_or_else(|e| panic!("{context}: deserialize {e}"));
