@@ -60,7 +60,7 @@ fn steady_start_equals_the_mobility_model_at_every_step_size() {
             let t = s.time();
             worst = worst.max(steady_error(&s.outputs(), &r, t));
         }
-        assert!(worst < 1e-6, "h = {h}: {worst:e}");
+        assert!(worst < 1e-9, "h = {h}: {worst:e}");
     }
 }
 
@@ -91,7 +91,7 @@ fn steady_energies_over_whole_periods_match_the_mobility_powers() {
         }
         let t = s.time();
         let o = s.outputs();
-        assert_harmonic_energies(&o, &r, t, &format!("h {h}"), 1e-6);
+        assert_harmonic_energies(&o, &r, t, &format!("h {h}"), 1e-9);
         // instantaneous powers average to the harmonic ones: p_in = F_S·v_S at t
         let fs = A.map(|a| a * (2.0 * PI * F0 * t).cos());
         let p: f64 = (0..6).map(|i| fs[i] * o.source_velocity[i]).sum();

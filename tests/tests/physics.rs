@@ -91,7 +91,7 @@ fn steady_120_hz_equals_the_mobility_model_at_every_communication_point() {
                 worst = worst.max((yv - (a * rot).re).abs() / scale[n / 6]);
             }
         }
-        assert!(worst < 1e-6, "h = {h}: {worst:e}");
+        assert!(worst < 1e-9, "h = {h}: {worst:e}");
     }
 }
 
