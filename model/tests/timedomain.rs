@@ -76,6 +76,8 @@ fn a_start_from_rest_settles_onto_the_steady_state() {
     for _ in 0..60_000 {
         s.step(h); // 300 s: the 0.145 Hz mode decays by e^{-18}
     }
+    // what is left of the transient (e^-18 ≈ 1.5e-8 of the start's), not
+    // round-off, sets this tolerance
     assert!(steady_error(&s.outputs(), &r, s.time()) < 1e-6);
 }
 
