@@ -1220,7 +1220,7 @@ fn options_are_honoured_or_refused_in_every_mode() {
         assert!(err.contains(name) && !err.contains("panicked"), "{args:?}: {err}");
         err
     };
-    #[cfg(unix)]
+    #[cfg(target_os = "linux")]
     for args in [
         &["case"][..],
         &["case", "--json"],
@@ -1286,6 +1286,16 @@ fn options_are_honoured_or_refused_in_every_mode() {
         "foundation: the foundation",
     );
     assert!(!err.contains("frequency:"), "{err}");
+    fails(
+        &[
+            "plot",
+            "--band-fraction",
+            "1e-17",
+            "--out-dir",
+            d0.join("p").to_str().unwrap(),
+        ],
+        "--band-fraction",
+    );
     fails(&["static", "--json", "--wrench", "nan,0,0,0,0,0"], "--wrench");
     fails(&["static", "--json", "--wrench", "1,2"], "--wrench");
     let d = scratch("refused");

@@ -146,10 +146,13 @@ pub(crate) fn load_config(api: Api, resources: Option<&str>) -> Result<(Isolator
     let file = folder.join("config.toml");
     let config = IsolatorConfig::from_file(&file).map_err(|e| format!("cannot read the FMU's configuration: {e}"))?;
     let defaults = folder.join(crate::variables::EXCITED_RESOURCE);
-    let excited = match std::fs::read_to_string(&defaults) {
-        Ok(text) => crate::variables::parse_defaults(&text)?,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => false,
-        Err(e) => return Err(format!("cannot read {}: {e}", defaults.display())),
+    // the FMU's own resource, read within the descriptions' bound
+    let excited = if defaults.exists() {
+        let text = isolator_model::config::read_text(&defaults, isolator_model::config::MAX_CONFIG_BYTES)
+            .map_err(|e| format!("cannot read {}: {e}", defaults.display()))?;
+        crate::variables::parse_defaults(&text)?
+    } else {
+        false
     };
     Ok((config, excited))
 }

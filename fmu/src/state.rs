@@ -317,7 +317,7 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
 mod tests {
     use super::*;
     use crate::instance::{Instance, Logger, guid_of};
-    use crate::variables::{ModelKind, describe};
+    use crate::variables::{Causality, Kind, ModelKind, describe};
     use isolator_model::IsolatorConfig;
 
     fn instance() -> (Instance, String) {
@@ -383,9 +383,9 @@ mod tests {
     /// A state with a valid checksum but forged content is refused before
     /// any work, in every FMU: a value none of its parameters sets (the
     /// plate's mode count in the components without a plate parameter, a
-    /// joint coordinate of the plate in the source), and a non-finite
-    /// number in the model's state; a genuine state with other parameter
-    /// values restores into a fresh instance.
+    /// limb's stiffness in the plate), and a non-finite number in the
+    /// model's state; a genuine state with other parameter values (and its
+    /// derived centre of mass) restores into a fresh instance.
     #[test]
     fn forged_states_are_refused_in_every_fmu() {
         let cfg = IsolatorConfig::paper();
@@ -407,6 +407,31 @@ mod tests {
                 )
                 .unwrap()
             };
+            // a genuine state of other parameter values (every non-zero real
+            // parameter changed by 0.1 %, the centre of mass derived again)
+            // restores into a fresh instance of the defaults
+            let mut other = fresh();
+            for v in table.iter().filter(|v| v.causality == Causality::Parameter) {
+                if let (Kind::Real, crate::variables::Start::Real(x)) = (v.kind, v.start)
+                    && x != 0.0
+                {
+                    other
+                        .set_real(&[v.vr], &[x * 1.001])
+                        .unwrap_or_else(|e| panic!("{kind:?}: {}", e.message));
+                }
+            }
+            if let Some(v) = table.iter().find(|v| v.name == "source.centreGiven") {
+                other.set_boolean(&[v.vr], &[false]).unwrap();
+            }
+            other.setup_experiment(0.0, None).unwrap();
+            other.enter_initialization();
+            other
+                .exit_initialization()
+                .unwrap_or_else(|e| panic!("{kind:?}: {}", e.message));
+            let changed = deserialize(&guid, &serialize(&guid, &other.snapshot())).unwrap();
+            fresh()
+                .restore(&changed)
+                .unwrap_or_else(|e| panic!("{kind:?}: a genuine state refused: {}", e.message));
             let mut i = fresh();
             i.setup_experiment(0.0, None).unwrap();
             i.enter_initialization();

@@ -112,7 +112,7 @@ mod tests {
         assert!(
             shown.ends_with(&format!("… ({} more characters)", 1_000_000 - SHOWN)),
             "{}",
-            &shown[shown.len() - 60..]
+            shown.chars().skip(shown.chars().count() - 60).collect::<String>()
         );
         let short = Error::field("limbs.stiffness[2]", "must be > 0, got -1");
         assert_eq!(short.to_string(), "limbs.stiffness[2]: must be > 0, got -1");

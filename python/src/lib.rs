@@ -131,6 +131,18 @@ impl Model {
     /// The wrench: `force` as given (six complex numbers, finite), or the
     /// config's excitation.
     fn force(&self, force: Option<Vec<C64>>) -> Result<Vector6<C64>, Error> {
+        let f = self.given_force(force)?;
+        if f.iter().all(|z| *z == C64::new(0.0, 0.0)) {
+            return Err(Error::field(
+                "force",
+                "all six components are 0: nothing excites the source, and T_P = P_out/P_in would be 0/0",
+            ));
+        }
+        Ok(f)
+    }
+
+    /// The wrench as given, or the description's excitation.
+    fn given_force(&self, force: Option<Vec<C64>>) -> Result<Vector6<C64>, Error> {
         match force {
             None => Ok(Vector6::from_fn(|k, _| {
                 C64::new(self.model.config.excitation.amplitude[k], 0.0)

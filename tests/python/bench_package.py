@@ -137,6 +137,7 @@ def main() -> int:
     assert ours.shape == theirs.shape, (ours.shape, theirs.shape)
     mags = [c for c in range(ours.shape[1]) if not 24 <= c < 42]
     agree = float(np.max(np.abs(ours[:, mags] - theirs[:, mags]) / np.maximum(np.abs(theirs[:, mags]), 1e-300)))
+    assert agree < 1e-9, f"the sweep's table and numpy's differ by {agree:.1e}: not the same quantities"
     print(f"sweep, {f_sw.size} frequencies, every column, per point: {t_sweep * 1e6:.2f} us (one thread, "
           f"Isolator.sweep), vectorised numpy {t_np_sweep * 1e6:.2f} us: {t_np_sweep / t_sweep:.0f}x "
           f"(the table agrees to {agree:.1e})")

@@ -429,6 +429,35 @@ fn fmu_states_round_trip_and_serialize_into_a_new_instance() {
     assert!(j.logged(&["fmi3DeserializeFMUState"]), "{:?}", j.take_log());
 }
 
+/// fmi3DoStep refuses a step that would overflow the model's arithmetic
+/// (1e308 s) or not advance the time with fmi3Discard: nothing moved, the
+/// simulation not asked to end, no early return, lastSuccessfulTime the
+/// current time; the next step is taken.
+#[test]
+fn a_step_that_would_overflow_is_discarded_and_the_instance_steps_on() {
+    const DISCARD3: i32 = 2;
+    let fmu = load_built3("MultiDimIsolator", "overflow3");
+    let i = fmu.instantiate_cs("overflow").unwrap();
+    i.initialize(0.0);
+    let s = i.do_step(0.0, 1e-3);
+    assert_eq!(s.status, OK, "{:?}", i.take_log());
+    for h in [1e308, 1e-300] {
+        let s = i.do_step(1e-3, h);
+        let log = format!("{:?}", i.take_log());
+        assert_eq!(s.status, DISCARD3, "h = {h}: {log}");
+        assert!(
+            !s.terminate && !s.early_return && !s.event_handling_needed,
+            "h = {h}: {s:?}"
+        );
+        assert_eq!(s.last_successful_time, 1e-3, "h = {h}");
+        assert!(log.contains("refused"), "h = {h}: {log}");
+        assert_eq!(i.get_f64(&["time"]), [1e-3]);
+    }
+    let s = i.do_step(1e-3, 1e-3);
+    assert_eq!(s.status, OK, "{:?}", i.take_log());
+    assert_eq!(i.get_f64(&["time"]), [2e-3]);
+}
+
 #[test]
 fn the_stop_time_ends_the_simulation_exactly_there() {
     let fmu = load_built3("IsolatorMount", "stop3");

@@ -123,8 +123,18 @@ pub(crate) fn plot(model: &Model, a: &PlotArgs) -> Result<(), Error> {
         ));
     }
     let force = force_of(model, &a.band.force)?;
+    let (lo, hi) = (f0 * (1.0 - a.band_fraction), f0 * (1.0 + a.band_fraction));
+    if lo >= hi {
+        return Err(Error::field(
+            "--band-fraction",
+            format!(
+                "{} is too small a band about {f0} Hz for double precision",
+                a.band_fraction
+            ),
+        ));
+    }
     // fine enough that the lightly damped plate resonances stay round
-    let lf = frequencies(f0 * (1.0 - a.band_fraction), f0 * (1.0 + a.band_fraction), 4001, false)?;
+    let lf = frequencies(lo, hi, 4001, false)?;
     let responses: Vec<Response> = lf
         .par_iter()
         .map(|f| model.solve(*f, &force))

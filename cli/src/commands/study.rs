@@ -6,8 +6,6 @@ use super::*;
 use isolator_model::study::{Optimisation, Row, Study, rank_correlation};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// The most worker threads `--threads` takes.
-
 #[derive(Args)]
 pub(crate) struct StudyArgs {
     /// The study (TOML, docs/studies.md).

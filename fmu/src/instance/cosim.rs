@@ -48,69 +48,68 @@ impl Instance {
         stepper.set_time(t);
         let now = t;
         self.cache = None;
-        if let Some(stop) = self.stop {
-            let ttol = (1e-9 * stop.abs()).max(1e-6 * h);
-            if now + h > stop + ttol {
-                let rest = stop - now;
-                if rest > 0.0 {
-                    stepper.dynamics.step(rest, &self.inputs, &self.rates);
-                }
-                self.terminated = true;
-                self.phase = Phase::StepFailed;
-                let msg = format!("{function}: step from {now} by {h} passes the stop time {stop}; stopped there");
-                self.logger.log(fmi2Status::Discard, "logStatusDiscard", &msg);
-                return Ok(fmi2Status::Discard);
-            }
+        // the step taken: to the stop time when the step passes it
+        let stop_at = self
+            .stop
+            .filter(|&stop| now + h > stop + (1e-9 * stop.abs()).max(1e-6 * h));
+        let len = stop_at.map_or(h, |stop| stop - now);
+        if len > 0.0 {
+            self.checked_step(function, now, len)?;
         }
-        // A step far beyond any physical one, or inputs near the largest
-        // double, can overflow the model's arithmetic: such a step is taken
-        // from a saved state and undone if it left a number that is not
-        // finite (the ordinary step saves nothing).
-        let largest = self
-            .inputs
-            .iter()
-            .zip(&self.rates)
-            .map(|(u, r)| u.abs().max((r * h).abs()))
-            .fold(0.0, f64::max);
-        let risky = h > RISKY_STEP || largest > RISKY_INPUT;
-        let saved = risky.then(|| stepper.dynamics.save());
-        stepper.dynamics.step(h, &self.inputs, &self.rates);
-        if let Some(before) = saved {
-            let after = stepper.dynamics.save();
-            if let Some((what, x)) = super::states::not_finite(&after) {
-                stepper
-                    .dynamics
-                    .restore(&before)
-                    .map_err(|e| FmiError::error(format!("{function}: {e}")))?;
-                let cause = if largest > RISKY_INPUT {
-                    let k = (0..self.inputs.len())
-                        .max_by(|&a, &b| {
-                            let m = |i: usize| self.inputs[i].abs().max((self.rates[i] * h).abs());
-                            m(a).total_cmp(&m(b))
-                        })
-                        .unwrap_or(0);
-                    let name = self
-                        .table
-                        .iter()
-                        .find(|v| matches!(v.slot, Slot::Input(j) if j == k))
-                        .map_or_else(|| format!("input {k}"), |v| v.name.clone());
-                    format!(
-                        "the input {name} = {:e} (or its ramp over the step) is too large",
-                        self.inputs[k]
-                    )
-                } else {
-                    format!("communicationStepSize {h:e} is too large for the model's arithmetic")
-                };
-                return Err(FmiError {
-                    status: fmi2Status::Discard,
-                    message: format!(
-                        "{function}: the step from {now} would make the {what} {x}: {cause}; the step is refused \
-                         and the FMU stays at {now}"
-                    ),
-                });
-            }
+        if let Some(stop) = stop_at {
+            self.terminated = true;
+            self.phase = Phase::StepFailed;
+            let msg = format!("{function}: step from {now} by {h} passes the stop time {stop}; stopped there");
+            self.logger.log(fmi2Status::Discard, "logStatusDiscard", &msg);
+            return Ok(fmi2Status::Discard);
         }
         Ok(fmi2Status::OK)
+    }
+
+    /// One step of `h` from `now`. A step far beyond any physical one, or
+    /// inputs near the largest double, can overflow the model's arithmetic:
+    /// such a step is taken from a saved state and undone if it left a
+    /// number of the state that is not finite, refused with Discard naming
+    /// the cause (the ordinary step saves nothing).
+    fn checked_step(&mut self, function: &str, now: f64, h: f64) -> Result<(), FmiError> {
+        let stepper = self.stepper.as_mut().expect("StepComplete has a stepper");
+        let size = |u: &f64, r: &f64| u.abs().max((r * h).abs());
+        let largest = (0..self.inputs.len())
+            .max_by(|&a, &b| size(&self.inputs[a], &self.rates[a]).total_cmp(&size(&self.inputs[b], &self.rates[b])));
+        let big_input = largest.filter(|&k| size(&self.inputs[k], &self.rates[k]) > RISKY_INPUT);
+        let saved = (h > RISKY_STEP || big_input.is_some()).then(|| stepper.dynamics.save());
+        stepper.dynamics.step(h, &self.inputs, &self.rates);
+        let Some(before) = saved else { return Ok(()) };
+        let Some((what, x)) = super::states::not_finite(&stepper.dynamics.save()) else {
+            return Ok(());
+        };
+        stepper
+            .dynamics
+            .restore(&before)
+            .map_err(|e| FmiError::error(format!("{function}: {e}")))?;
+        let cause = match big_input {
+            Some(k) => {
+                let name = self
+                    .table
+                    .iter()
+                    .find(|v| matches!(v.slot, Slot::Input(j) if j == k))
+                    .map_or_else(|| format!("input {k}"), |v| v.name.clone());
+                format!(
+                    "the input {name} = {:e} (or its ramp over the step) is too large",
+                    self.inputs[k]
+                )
+            }
+            None => format!(
+                "a step of {h:e} s (communicationStepSize, or to the stop time) is too large for the model's arithmetic"
+            ),
+        };
+        Err(FmiError {
+            status: fmi2Status::Discard,
+            message: format!(
+                "{function}: the step from {now} would make the {what} {x}: {cause}; the step is refused and \
+                 the FMU stays at {now}"
+            ),
+        })
     }
 
     /// fmi2GetRealOutputDerivatives: first time derivatives of outputs at
@@ -192,7 +191,9 @@ mod tests {
     /// A step that would overflow the model's arithmetic (1e308 s, or an
     /// input of 1e308) or that does not advance the time is refused with
     /// Discard naming its cause, and the instance steps on from where it
-    /// was, in every FMU; a long but sound step (1e6 s) is taken.
+    /// was, in every FMU, also for the step that ends at the stop time; a
+    /// long but sound step is taken (1e6 s, and 1e10 s through the saved
+    /// state).
     #[test]
     fn steps_that_would_overflow_are_refused_and_the_instance_goes_on() {
         let cfg = IsolatorConfig::paper();
@@ -256,7 +257,44 @@ mod tests {
             i.set_real(&[input.vr], &[1.0]).unwrap();
             assert_eq!(i.do_step(t, 1e-3).unwrap(), fmi2Status::OK, "{kind:?}");
             assert_eq!(i.do_step(t + 1e-3, 1e6).unwrap(), fmi2Status::OK, "{kind:?}");
+            // longer than the saved-state threshold and sound: taken
+            assert_eq!(i.do_step(t + 1e-3 + 1e6, 1e10).unwrap(), fmi2Status::OK, "{kind:?}");
             assert!(finite(&mut i), "{kind:?}");
+            // the last step, cut at the stop time, is checked the same way
+            let mut j = Instance::new(
+                kind,
+                "t",
+                &guid,
+                &cfg,
+                Logger::new(None, std::ptr::null_mut(), "t", false),
+            )
+            .unwrap();
+            j.setup_experiment(0.0, Some(0.01)).unwrap();
+            j.enter_initialization();
+            j.exit_initialization().unwrap();
+            j.set_real(&[input.vr], &[1e308]).unwrap();
+            match j.do_step(0.0, 1.0) {
+                Err(e) => {
+                    assert!(
+                        e.status == fmi2Status::Discard && e.message.contains(&input.name),
+                        "{}",
+                        e.message
+                    );
+                    assert!(!j.terminated, "{kind:?}: a refused step does not stop the instance");
+                    j.set_real(&[input.vr], &[1.0]).unwrap();
+                    assert_eq!(j.do_step(0.0, 1.0).unwrap(), fmi2Status::Discard, "{kind:?}");
+                }
+                Ok(s) => assert_eq!(s, fmi2Status::Discard, "{kind:?}"),
+            }
+            assert!(
+                j.terminated && (j.time() - 0.01).abs() < 1e-15,
+                "{kind:?}: stopped at the stop time"
+            );
+            // (an accepted input of 1e308 overflows only outputs, named when read)
+            let mut y = vec![0.0; outputs.len()];
+            if let Err(e) = j.get_real(&outputs, &mut y) {
+                assert!(e.message.contains(&input.name), "{kind:?}: {}", e.message);
+            }
         }
         assert!(refused > 0, "no FMU refused an input of 1e308 at the step");
     }

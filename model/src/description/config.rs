@@ -272,7 +272,9 @@ pub fn read_text(path: &Path, max: u64) -> Result<String, String> {
             let at = bytes.len() + k;
             bytes.extend_from_slice(&chunk[..k]);
             let line = bytes.iter().filter(|b| **b == b'\n').count() + 1;
-            return Err(format!("not a text file: a NUL byte at byte {at} (line {line})"));
+            return Err(format!(
+                "not a text file: a NUL byte at byte {at} (line {line}); binary, or UTF-16 text (save it as UTF-8)"
+            ));
         }
         bytes.extend_from_slice(&chunk[..n]);
     }

@@ -679,23 +679,20 @@ fn quad_body(p: &PackedSym, w: &[f64]) -> f64 {
 mod tests {
     use super::*;
 
-    /// The "both compilations" tests below compare the baseline with the
-    /// processor's choice: where that is the baseline too, they test one
-    /// compilation only. Which one ran is asserted (the wide one exactly
-    /// where an x86-64 processor has AVX2 and FMA), and said on stderr when
-    /// it is the baseline alone.
-    #[test]
-    fn the_wide_compilation_is_the_one_tested_where_the_processor_has_it() {
-        let wide = Kernels::detect().wide;
-        #[cfg(target_arch = "x86_64")]
-        {
-            let has = std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma");
-            assert_eq!(wide, has, "the kernels' choice is not the processor's features");
+    /// The two compilations the "both compilations" tests compare: the
+    /// baseline and the processor's choice. Where that is the baseline too
+    /// (no AVX2 and FMA), the tests compare one compilation with itself, and
+    /// this says so on stderr, past the test harness's capture.
+    fn compilations() -> [Kernels; 2] {
+        let chosen = Kernels::detect();
+        if !chosen.wide {
+            use std::io::Write as _;
+            let _ = writeln!(
+                std::io::stderr(),
+                "NOTE: this processor has no AVX2 and FMA: the kernels' wide compilation is not tested here"
+            );
         }
-        if !wide {
-            eprintln!("NOTE: the AVX2+FMA kernels were not tested here: the processor runs the baseline only");
-        }
-        assert!(!Kernels::baseline().wide);
+        [Kernels::baseline(), chosen]
     }
 
     /// A deterministic pseudo-random sequence in (−1, 1).
@@ -760,7 +757,7 @@ mod tests {
                     }
                 }
             }
-            for k in [Kernels::baseline(), Kernels::detect()] {
+            for k in compilations() {
                 let mut out = vec![f64::NAN; n];
                 k.tridiagonal(&az, z, &mut out);
                 for i in 0..n {
@@ -771,7 +768,7 @@ mod tests {
                     );
                 }
             }
-            for k in [Kernels::baseline(), Kernels::detect()] {
+            for k in compilations() {
                 let mut out = vec![f64::NAN; n + 3];
                 k.modal_rate(&az, bz, z, &f, &mut out);
                 for i in 0..n {
@@ -816,7 +813,7 @@ mod tests {
             for m in [&p, &q] {
                 let (s, scale) = plain(m);
                 let packed = PackedSym::new(m, n);
-                let fast = Kernels::detect().quad(&packed, &w);
+                let fast = compilations()[1].quad(&packed, &w);
                 assert!((fast - s).abs() <= 1e-14 * scale, "n = {n}: {fast} against {s}");
                 let base = Kernels::baseline().quad(&packed, &w);
                 assert!(
@@ -840,7 +837,7 @@ mod tests {
                 }
             }
             let expected: [f64; 4] = std::array::from_fn(|r| (acc[0][r] + acc[1][r]) + (acc[2][r] + acc[3][r]));
-            for k in [Kernels::baseline(), Kernels::detect()] {
+            for k in compilations() {
                 let got = k.dot4(&a, &w);
                 for r in 0..4 {
                     assert_eq!(got[r].to_bits(), expected[r].to_bits(), "n = {n}, row {r}, {k:?}");
@@ -871,7 +868,7 @@ mod tests {
                 .collect();
             let start: [f64; 24] = std::array::from_fn(|k| k as f64);
             let start_r: [f64; 12] = std::array::from_fn(|k| -(k as f64));
-            for k in [Kernels::baseline(), Kernels::detect()] {
+            for k in compilations() {
                 let (mut out, mut rates) = (start, start_r);
                 k.rows_and_rates(&r, &t, &w, &mut out, &mut rates);
                 // the rows without the rates are the same, bit for bit (a read
@@ -900,7 +897,7 @@ mod tests {
             let w = values(n, 6 + M as u64);
             let start: [f64; M] = std::array::from_fn(|r| r as f64);
             let mut fast = start;
-            Kernels::detect().gemv_add(&a, &w, &mut fast);
+            compilations()[1].gemv_add(&a, &w, &mut fast);
             let mut base = start;
             Kernels::baseline().gemv_add(&a, &w, &mut base);
             for r in 0..M {

@@ -89,6 +89,8 @@ def test_bad_text_and_files_say_where(tmp_path):
         (lambda i: i.case(10.0, [1.0, 2.0]), "force: expected six"),
         (lambda i: i.case(10.0, [1.0, 0, 0, 0, 0, math.nan]), "force[5]: must be finite"),
         (lambda i: i.case(10.0, [1e308, 0, 1e308, 0, 1e308, 0]), "force"),
+        (lambda i: i.case(10.0, [0, 0, 0, 0, 0, 0]), "force: all six components are 0"),
+        (lambda i: i.sweep([10.0], force=[0j] * 6), "force: all six components are 0"),
         (lambda i: i.sweep([10.0, -1.0]), "frequencies_hz[1]"),
         (lambda i: i.sweep([[1.0, 2.0]]), "1-D"),
         (lambda i: i.sweep(["a"]), "frequencies_hz"),
