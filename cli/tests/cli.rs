@@ -453,6 +453,20 @@ fn experiment_errors_name_the_file_and_line() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("x.csv:3: channel F: must be finite"), "{err}");
     assert!(!d.join("o").exists(), "nothing written");
+    // a type error names its key and line, as in an isolator description
+    std::fs::write(
+        &desc,
+        "[welch]\nsegment = \"4\"\n\n[[test]]\ndirection = \"x\"\nfile = \"x.csv\"\n",
+    )
+    .unwrap();
+    let out = isolator(&[
+        "experiment",
+        desc.to_str().unwrap(),
+        "--out-dir",
+        d.join("o").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("e.toml:2: welch.segment: expected a number"), "{err}");
 }
 
 #[test]

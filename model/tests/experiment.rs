@@ -67,6 +67,8 @@ fn a_virtual_test_recovers_the_model_where_coherence_is_high() {
         let sp = run(&model, d, 0.0, 11 + k as u64);
         let (n, all, wdb, win, _) = score(&sp);
         assert!(n * 2 > all, "{}: only {n} of {all} bins have coherence ≥ 0.9", d.name());
+        // an estimate from a finite record (Welch, Hann windows: bias and
+        // variance, not round-off), hence a tolerance in dB
         assert!(wdb < 1.0, "{}: T_P off by {wdb} dB where coherence ≥ 0.9", d.name());
         assert!(win < 0.05, "{}: P_in off by {win} where coherence ≥ 0.9", d.name());
         // Table 3-style split: the limbs' shares add up to P_in

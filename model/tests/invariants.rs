@@ -276,6 +276,13 @@ fn residual_flexibility_completes_the_static_compliance() {
         p.modal_static_compliance().trace() / p.static_compliance.trace()
     };
     let (r30, r60, r240) = (ratio(30), ratio(60), ratio(240));
+    // r30 and r60 are pins of the code's own output (the figures
+    // docs/verification.md quotes); what ties them to the physics is
+    // independent of the code: the exact identity above (the modal sum and
+    // R make the closed-form static Green's function) and the approach to 1
+    // below, and the numpy reference's plate (tests/python/reference_model.py,
+    // its own Bessel roots and Green's function) gives the same mobilities
+    // to round-off in tests/python/check_cli.py
     assert!((0.90..0.93).contains(&r30), "30 modes: {r30}");
     assert!((0.94..0.965).contains(&r60), "60 modes: {r60}");
     // the modal sum tends to the exact Green's function

@@ -79,12 +79,8 @@ struct RawChannels {
 impl ExperimentSpec {
     /// Parses an experiment description (TOML); `base` resolves file names.
     pub fn from_toml_str(text: &str, origin: &str, base: Option<&std::path::Path>) -> Result<Self, Error> {
-        let raw: RawExperiment = toml::from_str(text).map_err(|e| Error {
-            origin: Some(origin.to_string()),
-            path: String::new(),
-            line: e.span().map(|s| crate::config::line_of(text, s.start)),
-            reason: e.message().to_string(),
-        })?;
+        // a type error names its key, as in an isolator description
+        let raw: RawExperiment = toml::from_str(text).map_err(|e| crate::config::toml_error(text, origin, &e))?;
         Self::from_raw(raw, base).map_err(|e| crate::config::attach_line(e, text, origin))
     }
 
