@@ -316,17 +316,13 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::instance::{Instance, Logger, guid_of};
-    use crate::variables::{Causality, Kind, ModelKind, describe};
+    use crate::instance::{Instance, test_instance};
+    use crate::variables::{Causality, Kind, ModelKind};
     use isolator_model::IsolatorConfig;
 
     fn instance() -> (Instance, String) {
-        let cfg = IsolatorConfig::paper();
-        let kind = ModelKind::MultiDimIsolator;
-        let table = describe(kind, &cfg, false).unwrap().rows;
-        let guid = guid_of(kind, &table);
-        let logger = Logger::new(None, std::ptr::null_mut(), "t", false);
-        (Instance::new(kind, "t", &guid, &cfg, logger).unwrap(), guid)
+        let (i, _, guid) = test_instance(ModelKind::MultiDimIsolator, &IsolatorConfig::paper());
+        (i, guid)
     }
 
     #[test]
@@ -389,24 +385,9 @@ mod tests {
     #[test]
     fn forged_states_are_refused_in_every_fmu() {
         let cfg = IsolatorConfig::paper();
-        for kind in [
-            ModelKind::MultiDimIsolator,
-            ModelKind::IsolatorMount,
-            ModelKind::RigidSource,
-            ModelKind::PlateFoundation,
-        ] {
-            let table = describe(kind, &cfg, false).unwrap().rows;
-            let guid = guid_of(kind, &table);
-            let fresh = || {
-                Instance::new(
-                    kind,
-                    "t",
-                    &guid,
-                    &cfg,
-                    Logger::new(None, std::ptr::null_mut(), "t", false),
-                )
-                .unwrap()
-            };
+        for kind in ModelKind::ALL {
+            let (_, table, guid) = test_instance(kind, &cfg);
+            let fresh = || test_instance(kind, &cfg).0;
             // a genuine state of other parameter values (every non-zero real
             // parameter changed by 0.1 %, the centre of mass derived again)
             // restores into a fresh instance of the defaults

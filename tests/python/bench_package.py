@@ -59,7 +59,9 @@ class Vectorised:
             return gb
         return np.linalg.inv(np.linalg.inv(gb) + 1j * w[:, None, None] * np.diag(self.m.jm)[None])
 
-    def powers(self, w: np.ndarray, force: np.ndarray, k: np.ndarray, c: np.ndarray, gam=None):
+    def solve(self, w: np.ndarray, force: np.ndarray, k: np.ndarray, c: np.ndarray, gam=None):
+        """The dual assembly at every frequency: the source wrench F, the
+        source and joint velocities, the axial forces and the joint forces."""
         n = w.size
         Y = np.zeros((n, 12, 12), complex)
         Y[:, :6, :6] = np.linalg.inv(self.m.MS)[None] / (1j * w[:, None, None])
@@ -72,33 +74,25 @@ class Vectorised:
         YF = np.einsum("fij,fj->fi", Y, F)
         lam = np.linalg.solve(A, self.B[None] @ YF[..., None])[..., 0]
         u = np.einsum("fij,fj->fi", Y, F - lam @ self.B)
-        vS, vC = u[:, :6], u[:, 6:]
-        FC = self.m.Dz[None] * lam
-        p_in = 0.5 * np.real(np.sum(np.conj(F[:, :6]) * vS, axis=1))
+        return F[:, :6], u[:, :6], u[:, 6:], lam, self.m.Dz[None] * lam
+
+    @staticmethod
+    def powers_of(FS, vS, vC, FC):
+        """P_in (Eq. 38), P_out (Eq. 39) and T_P of a solution."""
+        p_in = 0.5 * np.real(np.sum(np.conj(FS) * vS, axis=1))
         p_out = 0.5 * np.real(np.sum(np.conj(FC) * vC, axis=1))
         return p_in, p_out, p_out / p_in
 
+    def powers(self, w: np.ndarray, force: np.ndarray, k: np.ndarray, c: np.ndarray, gam=None):
+        FS, vS, vC, _, FC = self.solve(w, force, k, c, gam)
+        return self.powers_of(FS, vS, vC, FC)
+
     def sweep(self, w: np.ndarray, force: np.ndarray, k: np.ndarray, c: np.ndarray) -> np.ndarray:
         """Every column of `isolator sweep` (massless limbs), as one table."""
-        n = w.size
-        Y = np.zeros((n, 12, 12), complex)
-        Y[:, :6, :6] = np.linalg.inv(self.m.MS)[None] / (1j * w[:, None, None])
-        Y[:, 6:, 6:] = self.gamma(w)
-        flex = 1j * w[:, None] / (k[None, :] + 1j * w[:, None] * c[None, :])
-        A = self.B[None] @ Y @ self.B.T[None]
-        A[:, range(6), range(6)] += flex
-        F = np.zeros((n, 12), complex)
-        F[:, :6] = force
-        YF = np.einsum("fij,fj->fi", Y, F)
-        lam = np.linalg.solve(A, self.B[None] @ YF[..., None])[..., 0]
-        u = np.einsum("fij,fj->fi", Y, F - lam @ self.B)
-        vS, vC = u[:, :6], u[:, 6:]
-        FC = self.m.Dz[None] * lam
-        p_in = 0.5 * np.real(np.sum(np.conj(F[:, :6]) * vS, axis=1))
-        p_out = 0.5 * np.real(np.sum(np.conj(FC) * vC, axis=1))
+        FS, vS, vC, lam, FC = self.solve(w, force, k, c)
+        p_in, p_out, tp = self.powers_of(FS, vS, vC, FC)
         edot = vS @ self.m.JS.T - self.m.Dz[None] * vC
         p_diss = 0.5 * np.sum(c[None] * np.abs(edot) ** 2, axis=1)
-        tp = p_out / p_in
         wc = np.abs(lam @ self.m.JS)
         live = np.abs(force) > 0
         tf = wc[:, live] / np.abs(force[live])[None]

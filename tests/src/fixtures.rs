@@ -62,3 +62,24 @@ pub fn load_built3(model_identifier: &str, tag: &str) -> Fmu3 {
     );
     Fmu3::load_scratch(&p, Scratch::new(tag)).unwrap_or_else(|e| panic!("{e}"))
 }
+
+/// `bytes`, a serialized FMU state, with byte `at` set to `value` and its
+/// checksum (64-bit FNV-1a over the state's own length, after it) made to
+/// match again: a forgery anyone can make, which only the FMU's validation
+/// of the content can refuse.
+pub fn forged_state(bytes: &[u8], at: usize, value: u8) -> Vec<u8> {
+    let mut b = bytes.to_vec();
+    let body = u64::from_le_bytes(b[8..16].try_into().expect("8 bytes")) as usize;
+    b[at] = value;
+    let sum = b[..body].iter().fold(0xcbf2_9ce4_8422_2325u64, |h, x| {
+        (h ^ *x as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    b[body..body + 8].copy_from_slice(&sum.to_le_bytes());
+    b
+}
+
+/// Where a forgery of `bytes` may change a byte: past the magic, the
+/// state's length and the GUID's length, before the checksum.
+pub fn forgeable(bytes: &[u8]) -> std::ops::Range<usize> {
+    24..u64::from_le_bytes(bytes[8..16].try_into().expect("8 bytes")) as usize
+}

@@ -22,5 +22,5 @@ mod fixtures;
 pub mod isolator_system;
 mod verdicts;
 
-pub use fixtures::{built, default_fmu_path, load_built, load_default};
+pub use fixtures::{built, default_fmu_path, forgeable, forged_state, load_built, load_default};
 pub use verdicts::assert_state_table_case;

@@ -182,14 +182,9 @@ fn run_sequence(fmu: &Fmu, seed: u64, calls: usize) -> usize {
                         // first a forgery of them: one byte changed and the
                         // checksum made to match; refused, or restored (and
                         // then replaced by the genuine state below)
-                        let mut forged = bytes.clone();
-                        let body = u64::from_le_bytes(forged[8..16].try_into().unwrap()) as usize;
-                        let at = 24 + rng.below((body - 24) as u32) as usize;
-                        forged[at] ^= 1 + rng.below(255) as u8;
-                        let sum = forged[..body].iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-                            (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01b3)
-                        });
-                        forged[body..body + 8].copy_from_slice(&sum.to_le_bytes());
+                        let room = forgeable(&bytes);
+                        let at = room.start + rng.below(room.len() as u32) as usize;
+                        let forged = forged_state(&bytes, at, bytes[at] ^ (1 + rng.below(255) as u8));
                         if let Ok(f) = i.deserialize(&forged) {
                             let s = i.set_state(f);
                             assert!(s == OK || s == ERROR, "{context}: a forged state (byte {at}): {s}");

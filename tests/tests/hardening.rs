@@ -242,11 +242,6 @@ fn a_step_that_would_overflow_is_discarded_naming_its_cause() {
 /// one takes, and the instance is restored from the genuine state after it.
 #[test]
 fn forged_serialized_states_are_refused_or_harmless() {
-    fn fnv1a(bytes: &[u8]) -> u64 {
-        bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-            (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01b3)
-        })
-    }
     let (mut refused, mut taken) = (0, 0);
     for id in ALL {
         let fmu = load_built(id, "forged");
@@ -257,20 +252,17 @@ fn forged_serialized_states_are_refused_or_harmless() {
         }
         let genuine = i.get_state();
         let bytes = i.serialize(genuine);
-        let body = u64::from_le_bytes(bytes[8..16].try_into().unwrap()) as usize;
+        let room = forgeable(&bytes);
         let outputs: Vec<u32> = fmu.md.names_with("output").iter().map(|n| fmu.vr(n)).collect();
         let mut rng = XorShift64::new(0x5eed_f0e9 + id.len() as u64);
         for n in 0..300 {
-            let mut b = bytes.clone();
-            // past the magic, the length and the GUID's length
-            let at = 24 + (rng.next_u64() as usize % (body - 24));
-            b[at] = match n % 3 {
+            let at = room.start + (rng.next_u64() as usize % room.len());
+            let value = match n % 3 {
                 0 => rng.next_u64() as u8,
                 1 => 0xff,
-                _ => b[at] ^ 0x80,
+                _ => bytes[at] ^ 0x80,
             };
-            let sum = fnv1a(&b[..body]);
-            b[body..body + 8].copy_from_slice(&sum.to_le_bytes());
+            let b = forged_state(&bytes, at, value);
             let started = std::time::Instant::now();
             match i.deserialize(&b) {
                 Err(_) => refused += 1,

@@ -185,7 +185,8 @@ impl Instance {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::variables::{ModelKind, describe};
+    use crate::instance::test_instance;
+    use crate::variables::ModelKind;
     use isolator_model::IsolatorConfig;
 
     /// A step that would overflow the model's arithmetic (1e308 s, or an
@@ -198,16 +199,8 @@ mod tests {
     fn steps_that_would_overflow_are_refused_and_the_instance_goes_on() {
         let cfg = IsolatorConfig::paper();
         let mut refused = 0;
-        for kind in [
-            ModelKind::MultiDimIsolator,
-            ModelKind::IsolatorMount,
-            ModelKind::RigidSource,
-            ModelKind::PlateFoundation,
-        ] {
-            let table = describe(kind, &cfg, false).unwrap().rows;
-            let guid = guid_of(kind, &table);
-            let logger = Logger::new(None, std::ptr::null_mut(), "t", false);
-            let mut i = Instance::new(kind, "t", &guid, &cfg, logger).unwrap();
+        for kind in ModelKind::ALL {
+            let (mut i, table, _) = test_instance(kind, &cfg);
             i.setup_experiment(0.0, None).unwrap();
             i.enter_initialization();
             i.exit_initialization().unwrap();
@@ -261,14 +254,7 @@ mod tests {
             assert_eq!(i.do_step(t + 1e-3 + 1e6, 1e10).unwrap(), fmi2Status::OK, "{kind:?}");
             assert!(finite(&mut i), "{kind:?}");
             // the last step, cut at the stop time, is checked the same way
-            let mut j = Instance::new(
-                kind,
-                "t",
-                &guid,
-                &cfg,
-                Logger::new(None, std::ptr::null_mut(), "t", false),
-            )
-            .unwrap();
+            let mut j = test_instance(kind, &cfg).0;
             j.setup_experiment(0.0, Some(0.01)).unwrap();
             j.enter_initialization();
             j.exit_initialization().unwrap();

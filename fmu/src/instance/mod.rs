@@ -616,6 +616,18 @@ fn first_non_finite(x: &[f64]) -> Option<usize> {
     x.iter().position(|v| !v.is_finite())
 }
 
+/// A fresh instance of `kind` for `cfg`, as an importer's instantiate
+/// makes it (no logger callback), with its variable table and GUID: the
+/// unit tests' one way to make one.
+#[cfg(test)]
+pub(crate) fn test_instance(kind: ModelKind, cfg: &IsolatorConfig) -> (Instance, Vec<Variable>, String) {
+    let table = variables::describe(kind, cfg, false).expect("a valid description").rows;
+    let guid = guid_of(kind, &table);
+    let logger = Logger::new(None, std::ptr::null_mut(), "t", false);
+    let i = Instance::new(kind, "t", &guid, cfg, logger).expect("instantiates");
+    (i, table, guid)
+}
+
 #[cfg(test)]
 mod tests {
     use super::assembly_error;

@@ -151,21 +151,28 @@ impl Instance {
 /// The first number of a model's saved state that is not finite, named
 /// (the time, or the index among its other numbers), if any.
 pub(crate) fn not_finite(st: &crate::engine::EngineState) -> Option<(String, f64)> {
-    let (t, values): (f64, Vec<f64>) = match st {
-        crate::engine::EngineState::Component { t, x } => (*t, x.clone()),
-        crate::engine::EngineState::Isolator(st) => {
-            let mut v = st.w.clone();
-            v.extend_from_slice(&st.u);
-            v.extend_from_slice(&st.r);
-            v.extend([st.t0, st.e_in, st.diss_offset, st.e_out, st.vo_mark, st.stored0]);
-            v.extend_from_slice(&st.qc_mark);
-            v.extend_from_slice(&st.qs_mark);
-            (st.t, v)
-        }
+    let (t, values): (f64, Vec<&[f64]>) = match st {
+        crate::engine::EngineState::Component { t, x } => (*t, vec![x.as_slice()]),
+        crate::engine::EngineState::Isolator(st) => (
+            st.t,
+            vec![
+                &st.w,
+                &st.u,
+                &st.r,
+                std::slice::from_ref(&st.t0),
+                std::slice::from_ref(&st.e_in),
+                std::slice::from_ref(&st.diss_offset),
+                std::slice::from_ref(&st.e_out),
+                std::slice::from_ref(&st.vo_mark),
+                std::slice::from_ref(&st.stored0),
+                &st.qc_mark,
+                &st.qs_mark,
+            ],
+        ),
     };
     if !t.is_finite() {
         return Some(("time".into(), t));
     }
-    let k = values.iter().position(|x| !x.is_finite())?;
-    Some((format!("value {k} of the model's state"), values[k]))
+    let (k, x) = values.into_iter().flatten().enumerate().find(|(_, x)| !x.is_finite())?;
+    Some((format!("value {k} of the model's state"), *x))
 }
