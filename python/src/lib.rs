@@ -13,15 +13,15 @@
 
 mod convert;
 mod study;
+mod sweep;
 
 use convert::{array, array1, complex6, json};
 use isolator_model::config::{IsolatorConfig, MAX_CONFIG_BYTES, PRESETS, read_text};
-use isolator_model::documents::{self, StateSpace, sweep_columns, sweep_row};
+use isolator_model::documents::{self, StateSpace, sweep_columns};
 use isolator_model::edit::{Change, edit, limb_springs};
-use isolator_model::sweep::SweepPoint;
 use isolator_model::system::{Foundation, LimbModel};
 use isolator_model::variants::{Powers, Shared};
-use isolator_model::{C64, Error, Model as Assembled, Response};
+use isolator_model::{C64, Error, Model as Assembled};
 use nalgebra::Vector6;
 use numpy::{PyReadonlyArray1, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -90,18 +90,6 @@ fn overflow(force_given: bool, at: f64) -> Error {
     )
 }
 
-fn finite_response(r: &Response) -> bool {
-    let c = |z: &C64| z.re.is_finite() && z.im.is_finite();
-    r.source_velocity.iter().all(c)
-        && r.axial_force.iter().all(c)
-        && r.joint_velocity.iter().all(c)
-        && r.joint_force.iter().all(c)
-        && r.transmitted_wrench.iter().all(c)
-        && [r.power_in, r.power_out, r.power_dissipated, r.transmissibility]
-            .iter()
-            .all(|x| x.is_finite())
-}
-
 /// Runs `work` on `threads` threads (all cores if `None`).
 fn on_threads<T: Send>(threads: Option<usize>, work: impl FnOnce() -> T + Send) -> Result<T, Error> {
     match threads {
@@ -163,19 +151,6 @@ impl Model {
                 Ok(Vector6::from_column_slice(&v))
             }
         }
-    }
-
-    /// The response at each frequency, in parallel, checked finite.
-    fn responses(&self, freqs: &[f64], force: &Vector6<C64>, given: bool) -> Result<Vec<Response>, Error> {
-        let out: Vec<Response> = freqs
-            .par_iter()
-            .with_min_len(64)
-            .map(|&f| self.model.solve(f, force))
-            .collect::<Result<_, _>>()?;
-        if let Some(r) = out.iter().find(|r| !finite_response(r)) {
-            return Err(overflow(given, r.frequency_hz));
-        }
-        Ok(out)
     }
 }
 
@@ -288,7 +263,7 @@ impl Model {
                 let f = frequency("frequency_hz", frequency_hz)?;
                 let force = self.force(force)?;
                 let r = self.model.solve(f, &force)?;
-                if !finite_response(&r) {
+                if !sweep::finite(&r) {
                     return Err(overflow(given, f));
                 }
                 Ok(r)
@@ -321,49 +296,36 @@ impl Model {
     ) -> PyResult<Bound<'py, PyDict>> {
         let freqs = frequencies(&frequencies_hz).map_err(value_error)?;
         let given = force.is_some();
-        let (rs, force, columns, table) = py
-            .detach(|| {
+        let (a, force, columns) = py
+            .detach(|| -> Result<_, Error> {
                 let force = self.force(force)?;
-                let rs = on_threads(threads, || self.responses(&freqs, &force, given))??;
                 let columns = sweep_columns(&force);
-                let mut table = Vec::with_capacity(rs.len() * columns.len());
-                let mut row = Vec::with_capacity(columns.len());
-                for r in &rs {
-                    sweep_row(&SweepPoint::from(r), &force, &mut row);
-                    table.extend_from_slice(&row);
-                }
-                Ok((rs, force, columns, table))
+                let a = on_threads(threads, || sweep::sweep(&self.model, &freqs, &force, columns.len()))?.map_err(
+                    |stop| match stop {
+                        sweep::Stop::Failed(e) => e,
+                        sweep::Stop::Overflow(at) => overflow(given, at),
+                    },
+                )?;
+                Ok((a, force, columns))
             })
             .map_err(value_error)?;
-        let n = rs.len();
-        let d = PyDict::new(py);
-        let scalar = |f: &dyn Fn(&Response) -> f64| rs.iter().map(f).collect::<Vec<f64>>();
-        let vector = |f: &dyn Fn(&Response) -> &Vector6<C64>| -> Vec<C64> {
-            rs.iter().flat_map(|r| f(r).iter().copied()).collect()
-        };
-        d.set_item("frequency", array1(py, scalar(&|r| r.frequency_hz)))?;
-        d.set_item("power_in", array1(py, scalar(&|r| r.power_in)))?;
-        d.set_item("power_out", array1(py, scalar(&|r| r.power_out)))?;
-        d.set_item("power_dissipated", array1(py, scalar(&|r| r.power_dissipated)))?;
-        d.set_item("transmissibility", array1(py, scalar(&|r| r.transmissibility)))?;
-        d.set_item("force", complex6(py, &force))?;
-        d.set_item("axial_force", array(py, vector(&|r| &r.axial_force), &[n, 6])?)?;
-        d.set_item("source_velocity", array(py, vector(&|r| &r.source_velocity), &[n, 6])?)?;
-        d.set_item("joint_velocity", array(py, vector(&|r| &r.joint_velocity), &[n, 6])?)?;
-        d.set_item("joint_force", array(py, vector(&|r| &r.joint_force), &[n, 6])?)?;
-        d.set_item("transmitted", array(py, vector(&|r| &r.transmitted_wrench), &[n, 6])?)?;
-        let tf: Vec<f64> = rs
-            .iter()
-            .flat_map(|r| {
-                // |W_C,k| as the command's table takes it (sqrt of the norm's square)
-                let w = r.transmitted_wrench.map(|z| isolator_model::sweep::modulus(&z));
-                isolator_model::system::force_transmissibility(&r.force, &w).map(|t| t.unwrap_or(f64::NAN))
-            })
-            .collect();
-        d.set_item("force_transmissibility", array(py, tf, &[n, 6])?)?;
+        let n = a.frequency.len();
         let width = columns.len();
+        let d = PyDict::new(py);
+        d.set_item("frequency", array1(py, a.frequency))?;
+        d.set_item("power_in", array1(py, a.power_in))?;
+        d.set_item("power_out", array1(py, a.power_out))?;
+        d.set_item("power_dissipated", array1(py, a.power_dissipated))?;
+        d.set_item("transmissibility", array1(py, a.transmissibility))?;
+        d.set_item("force", complex6(py, &force))?;
+        d.set_item("axial_force", array(py, a.axial_force, &[n, 6])?)?;
+        d.set_item("source_velocity", array(py, a.source_velocity, &[n, 6])?)?;
+        d.set_item("joint_velocity", array(py, a.joint_velocity, &[n, 6])?)?;
+        d.set_item("joint_force", array(py, a.joint_force, &[n, 6])?)?;
+        d.set_item("transmitted", array(py, a.transmitted, &[n, 6])?)?;
+        d.set_item("force_transmissibility", array(py, a.force_transmissibility, &[n, 6])?)?;
         d.set_item("columns", columns)?;
-        d.set_item("table", array(py, table, &[n, width])?)?;
+        d.set_item("table", array(py, a.table, &[n, width])?)?;
         Ok(d)
     }
 

@@ -64,7 +64,9 @@ pub(crate) fn solve6<const R: usize>(a: &mut M6, b: &mut [[C64; R]; 6]) -> bool 
             let (xr, xi) = (ar[i][k], ai[i][k]);
             let lr = xr * vr - xi * vi;
             let li = xr * vi + xi * vr;
-            for j in k + 1..6 {
+            // whole rows (a fixed trip count the compiler unrolls): the
+            // columns ≤ k of rows below k are never read again
+            for j in 0..6 {
                 ar[i][j] -= lr * rowr[j] - li * rowi[j];
                 ai[i][j] -= lr * rowi[j] + li * rowr[j];
             }

@@ -64,6 +64,30 @@ def test_threads_do_not_change_a_bit(paper):
         assert same_bits(getattr(one, k), getattr(every, k)), k
 
 
+def test_a_sweep_is_the_same_on_any_number_of_threads(paper):
+    """The sweep's points are written in place in chunks of frequencies on
+    the pool's threads: every array is the single thread's, to the bit, and
+    a failure names the first frequency in the order given."""
+    f = np.geomspace(0.5, 200.0, 1001)  # several chunks and a short last one
+    one = paper.sweep(f, threads=1)
+    for threads in (2, 3, None):
+        other = paper.sweep(f, threads=threads)
+        for k in ("frequency", "power_in", "power_out", "power_dissipated", "transmissibility", "axial_force",
+                  "source_velocity", "joint_velocity", "joint_force", "transmitted", "force_transmissibility",
+                  "table"):
+            assert same_bits(getattr(one, k), getattr(other, k)), (threads, k)
+    # each row of the table is that frequency's own case
+    for k in (0, 127, 128, 1000):
+        c = paper.case(f[k])
+        assert same_bits(one.table[k, 1:3], np.array([c.power_in, c.power_out])), k
+        assert same_bits(one.joint_velocity[k], c.joint_velocity), k
+    # a force that overflows everywhere: the first frequency is named, whatever the threads
+    for threads in (1, None):
+        with pytest.raises(ValueError) as e:
+            paper.sweep(f[::-1], force=[1e200, 0, 0, 0, 0, 0], threads=threads)
+        assert "at 200 Hz the results overflow" in str(e.value), str(e.value)
+
+
 def test_four_python_threads_give_the_serial_results(paper):
     """Sweeps and studies called from four Python threads at once (each
     call releases the interpreter and runs on the shared pool) equal the
