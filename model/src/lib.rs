@@ -51,7 +51,7 @@ pub mod numerics;
 pub mod study;
 pub mod time;
 
-pub use description::{config, edit, geometry, preload, tabulated};
+pub use description::{config, edit, geometry, preload, tabulated, uff};
 pub use frequency::{plate, statics, sweep, system, variants};
 pub use numerics::{bessel, portable};
 pub(crate) use numerics::{dense6, kernels, modal, structured};

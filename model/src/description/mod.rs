@@ -11,3 +11,5 @@ pub mod geometry;
 pub mod preload;
 // A foundation given as a table of its 6×6 transverse mobility.
 pub mod tabulated;
+// Universal files: nodes and normal modes of a finite-element or test model.
+pub mod uff;
