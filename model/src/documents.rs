@@ -37,17 +37,34 @@ fn rows(m: &DMatrix<f64>) -> Value {
         .into()
 }
 
+/// The three components of each joint's vector, `[[x, y, z]; 6]`, each a
+/// `[re, im]` pair.
+fn xyz6(v: &[nalgebra::Vector3<C64>; 6]) -> Value {
+    Value::Array(
+        v.iter()
+            .map(|p| Value::Array(p.iter().map(complex).collect()))
+            .collect(),
+    )
+}
+
 /// One harmonic case (`isolator case --json`): the frequency, the axial
 /// forces f (Eq. 31), the source's twist v_S (Eq. 32), the joints'
-/// transverse velocities v_C (Eq. 33) and forces F_C (Eq. 34), the powers
-/// (Eq. 38–39) and T_P.
-pub fn case(r: &Response) -> Value {
+/// transverse velocities v_C (Eq. 33) and forces F_C (Eq. 34) — on a
+/// modal foundation, whose joints move in three directions, each joint's
+/// x, y, z (six lists of three) — the powers (Eq. 38–39) and T_P.
+pub fn case(model: &Model, r: &Response) -> Value {
+    let modal = matches!(model.foundation, Foundation::Modal(_));
+    let (velocity, force) = if modal {
+        (xyz6(&r.joint_velocity_xyz), xyz6(&r.joint_force_xyz))
+    } else {
+        (complex6(&r.joint_velocity), complex6(&r.joint_force))
+    };
     json!({
         "frequency_hz": r.frequency_hz,
         "axial_force": complex6(&r.axial_force),
         "source_velocity": complex6(&r.source_velocity),
-        "joint_velocity": complex6(&r.joint_velocity),
-        "joint_force": complex6(&r.joint_force),
+        "joint_velocity": velocity,
+        "joint_force": force,
         "power_in": r.power_in,
         "power_out": r.power_out,
         "power_dissipated": r.power_dissipated,

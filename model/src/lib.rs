@@ -51,8 +51,8 @@ pub mod numerics;
 pub mod study;
 pub mod time;
 
-pub use description::{config, edit, geometry, preload, tabulated, uff};
-pub use frequency::{plate, statics, sweep, system, variants};
+pub use description::{config, edit, geometry, modal_foundation, preload, tabulated, uff};
+pub use frequency::{modal_mobility, plate, statics, sweep, system, variants};
 pub use numerics::{bessel, portable};
 pub(crate) use numerics::{dense6, kernels, modal, structured};
 pub use time::{components, dynamics, rig, statespace, timedomain};

@@ -435,6 +435,13 @@ impl Params {
                     "a tabulated foundation has no time-domain realisation; the FMU needs \"clamped-plate\" or \"rigid\"",
                 ));
             }
+            FoundationKind::Modal(_) => {
+                return Err(Error::field(
+                    "foundation.kind",
+                    "FMUs of a modal foundation are not available yet (its time domain comes first); \
+                     the FMU needs \"clamped-plate\" or \"rigid\" for now",
+                ));
+            }
         };
         for (i, l) in cfg.limbs.iter().enumerate() {
             if l.mass > 0.0 {

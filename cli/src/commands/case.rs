@@ -33,7 +33,7 @@ pub(crate) fn case(model: &Model, a: &CaseArgs) -> Result<(), Error> {
     if a.json {
         outln!(
             "{}",
-            serde_json::to_string_pretty(&isolator_model::documents::case(&r)).expect("JSON of numbers")
+            serde_json::to_string_pretty(&isolator_model::documents::case(model, &r)).expect("JSON of numbers")
         );
         return Ok(());
     }

@@ -59,6 +59,19 @@ pub(crate) fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
         Foundation::Tabulated(_) => {
             outln!("tabulated foundation: its modes are not known to the model")
         }
+        Foundation::Modal(m) => {
+            outln!("modal foundation ({} modes kept from its file):", m.data.omega.len());
+            outln!("   #   mode  f [Hz]      ζ");
+            for (k, (w, z)) in m.data.omega.iter().zip(&m.data.zeta).enumerate().take(a.count) {
+                outln!(
+                    "  {:>2}  {:>4}  {:<10.3}  {:.4}",
+                    k + 1,
+                    m.data.numbers[k],
+                    w / (2.0 * std::f64::consts::PI),
+                    z
+                );
+            }
+        }
     }
     outln!();
     match Realisation::new(model) {

@@ -100,6 +100,9 @@ pub enum FoundationKind {
     Rigid,
     /// Clamped thin circular plate (docs/model.md §3).
     ClampedPlate(PlateConfig),
+    /// Normal modes read from a universal file at six joint nodes, the
+    /// joints moving in three directions (docs/foundations.md).
+    Modal(Box<crate::modal_foundation::ModalConfig>),
     /// A 6×6 joint mobility read from a CSV file, interpolated in frequency.
     Tabulated {
         /// The file, as resolved when the config was read.
@@ -177,7 +180,7 @@ struct RawSource {
 #[serde(deny_unknown_fields)]
 struct RawJoints {
     top: Vec<Vec<f64>>,
-    bottom: Vec<Vec<f64>>,
+    bottom: Option<Vec<Vec<f64>>>,
 }
 
 #[derive(Deserialize)]
@@ -205,6 +208,9 @@ struct RawFoundation {
     residual_flexibility: Option<bool>,
     joint_masses: Option<toml::Value>,
     file: Option<String>,
+    joint_nodes: Option<Vec<i64>>,
+    damping_ratio: Option<f64>,
+    static_compliance: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -323,7 +329,23 @@ impl IsolatorConfig {
             centre,
         };
         let top: [Vector3<f64>; 3] = points("joints.top", &raw.joints.top)?;
-        let bottom: [Vector3<f64>; 6] = points("joints.bottom", &raw.joints.bottom)?;
+        let foundation = foundation_from_raw(&raw.foundation, base_dir)?;
+        let bottom: [Vector3<f64>; 6] = match (&raw.joints.bottom, &foundation.kind) {
+            (Some(b), kind) => {
+                let bottom = points("joints.bottom", b)?;
+                if let FoundationKind::Modal(m) = kind {
+                    crate::modal_foundation::check_joints(&bottom, m)?;
+                }
+                bottom
+            }
+            (None, FoundationKind::Modal(m)) => m.data.nodes,
+            (None, _) => {
+                return Err(Error::field(
+                    "joints.bottom",
+                    "missing: six bottom joints [x, y, z] (only a modal foundation's nodes can stand in for them)",
+                ));
+            }
+        };
 
         let l = &raw.limbs;
         if l.top_joint.len() != 6 {
@@ -359,8 +381,6 @@ impl IsolatorConfig {
                 mass: non_negative(&format!("limbs.mass[{i}]"), mass[i])?,
             };
         }
-
-        let foundation = foundation_from_raw(&raw.foundation, base_dir)?;
 
         let excitation = match &raw.excitation {
             None => Excitation {
@@ -417,8 +437,10 @@ impl IsolatorConfig {
                 }
             }
         }
+        // a modal foundation's joints are where its nodes are
+        let on_mid_plane = !matches!(self.foundation.kind, FoundationKind::Modal(_));
         for (i, p) in self.bottom.iter().enumerate() {
-            if p.z.abs() > 1e-9 * scale {
+            if on_mid_plane && p.z.abs() > 1e-9 * scale {
                 return Err(Error::field(
                     format!("joints.bottom[{i}]"),
                     format!(
@@ -472,6 +494,16 @@ impl IsolatorConfig {
                 }
             }
         }
+        if let FoundationKind::Modal(m) = &self.foundation.kind {
+            crate::modal_foundation::check_joints(&self.bottom, m)?;
+            if self.preload_stiffness {
+                return Err(Error::field(
+                    "limbs.preload_stiffness",
+                    "not available with a modal foundation yet (the preload's geometric stiffness is written \
+                     for joints that move transversely only); remove it or use \"clamped-plate\"",
+                ));
+            }
+        }
         if let JointMasses::Given(m) = self.foundation.joint_masses {
             for (i, v) in m.iter().enumerate() {
                 non_negative(&format!("foundation.joint_masses[{i}]"), *v)?;
@@ -509,6 +541,9 @@ fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<Fou
             "modes" => f.modes.is_some(),
             "residual_flexibility" => f.residual_flexibility.is_some(),
             "file" => f.file.is_some(),
+            "joint_nodes" => f.joint_nodes.is_some(),
+            "damping_ratio" => f.damping_ratio.is_some(),
+            "static_compliance" => f.static_compliance.is_some(),
             _ => false,
         }
     };
@@ -523,7 +558,10 @@ fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<Fou
         }
         Ok(())
     };
+    const MODAL_KEYS: [&str; 3] = ["joint_nodes", "damping_ratio", "static_compliance"];
     let joint_masses = match &f.joint_masses {
+        // a modal foundation's joints carry what its model has (default none)
+        None if f.kind == "modal" => JointMasses::None,
         None => JointMasses::Static,
         Some(toml::Value::String(s)) if s == "static" => JointMasses::Static,
         Some(toml::Value::String(s)) if s == "none" => JointMasses::None,
@@ -555,10 +593,12 @@ fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<Fou
         "rigid" => {
             not_for("rigid", &PLATE_KEYS)?;
             not_for("rigid", &["file"])?;
+            not_for("rigid", &MODAL_KEYS)?;
             FoundationKind::Rigid
         }
         "tabulated" => {
             not_for("tabulated", &PLATE_KEYS)?;
+            not_for("tabulated", &MODAL_KEYS)?;
             let Some(name) = &f.file else {
                 return Err(Error::field(
                     "foundation.file",
@@ -579,6 +619,7 @@ fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<Fou
         }
         "clamped-plate" => {
             not_for("clamped-plate", &["file"])?;
+            not_for("clamped-plate", &MODAL_KEYS)?;
             let need = |k: &str, v: Option<f64>| -> Result<f64, Error> {
                 v.ok_or_else(|| Error::field(format!("foundation.{k}"), "missing: kind = \"clamped-plate\" needs it"))
             };
@@ -618,10 +659,91 @@ fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<Fou
                 residual_flexibility: f.residual_flexibility.unwrap_or(true),
             })
         }
+        "modal" => {
+            not_for("modal", &PLATE_KEYS[..7])?;
+            not_for("modal", &["residual_flexibility"])?;
+            let resolve = |name: &str| match base_dir {
+                Some(d) if Path::new(name).is_relative() => d.join(name),
+                _ => PathBuf::from(name),
+            };
+            let Some(name) = &f.file else {
+                return Err(Error::field(
+                    "foundation.file",
+                    "kind = \"modal\" needs file = \"model.unv\" (a universal file: datasets 164, 15 or 2411, 55)",
+                ));
+            };
+            let Some(nodes) = &f.joint_nodes else {
+                return Err(Error::field(
+                    "foundation.joint_nodes",
+                    "kind = \"modal\" needs joint_nodes = [n1, …, n6], the file's node labels of A1…A6",
+                ));
+            };
+            let joint_nodes: [i64; 6] = nodes.as_slice().try_into().map_err(|_| {
+                Error::field(
+                    "foundation.joint_nodes",
+                    format!("expected 6 node labels (one per bottom joint), got {}", nodes.len()),
+                )
+            })?;
+            for a in 0..6 {
+                for b in a + 1..6 {
+                    if joint_nodes[a] == joint_nodes[b] {
+                        return Err(Error::field(
+                            format!("foundation.joint_nodes[{b}]"),
+                            format!("node {} is joint A{} already", joint_nodes[b], a + 1),
+                        ));
+                    }
+                }
+            }
+            let modes = match f.modes {
+                None => None,
+                Some(n) if (1..=crate::modal_foundation::MAX_MODES as i64).contains(&n) => Some(n as usize),
+                Some(n) => {
+                    return Err(Error::field(
+                        "foundation.modes",
+                        format!("must be between 1 and {}, got {n}", crate::modal_foundation::MAX_MODES),
+                    ));
+                }
+            };
+            let damping_ratio = match f.damping_ratio {
+                None => None,
+                Some(z) if (0.0..1.0).contains(&z) => Some(z),
+                Some(z) => {
+                    return Err(Error::field(
+                        "foundation.damping_ratio",
+                        format!("must be in [0, 1), got {z}"),
+                    ));
+                }
+            };
+            let file = resolve(name);
+            let in_file = |e: Error| Error {
+                origin: Some(file.display().to_string()),
+                ..e
+            };
+            let text = read_text(&file, MAX_TABLE_BYTES).map_err(|e| Error::field("foundation.file", e))?;
+            let uff = crate::uff::UffModal::parse(&text).map_err(in_file)?;
+            let mut data = crate::modal_foundation::ModalData::from_uff(&uff, &joint_nodes, modes, damping_ratio)
+                .map_err(|e| if e.path.starts_with("dataset") { in_file(e) } else { e })?;
+            let static_compliance_file = match f.static_compliance.as_deref() {
+                None | Some("none") => None,
+                Some(name) => {
+                    let path = resolve(name);
+                    data.static_compliance = Some(crate::modal_foundation::read_compliance(&path)?);
+                    Some(path)
+                }
+            };
+            FoundationKind::Modal(Box::new(crate::modal_foundation::ModalConfig {
+                file,
+                joint_nodes,
+                modes,
+                damping_ratio,
+                static_compliance_file,
+                data,
+            }))
+        }
         other => {
             return Err(Error::field(
                 "foundation.kind",
-                format!("expected \"clamped-plate\", \"rigid\" or \"tabulated\", got \"{other}\""),
+                format!("expected \"clamped-plate\", \"rigid\", \"tabulated\" or \"modal\", got \"{other}\""),
             ));
         }
     };

@@ -11,5 +11,7 @@ pub mod geometry;
 pub mod preload;
 // A foundation given as a table of its 6×6 transverse mobility.
 pub mod tabulated;
+// A foundation given by its normal modes at the joints.
+pub mod modal_foundation;
 // Universal files: nodes and normal modes of a finite-element or test model.
 pub mod uff;

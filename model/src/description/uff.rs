@@ -11,10 +11,12 @@
 //!   not used), with the mode's frequency (Hz), modal mass and viscous
 //!   damping ratio.
 //!
-//! Fixed-width fields are read as the format writes them (I10, E13.5,
-//! D25.17; a Fortran `D` exponent is an `E`), so values that touch
-//! ("-1.00000E+00-2.00000E+00") are read apart. Other datasets are
-//! skipped. Every error names the dataset, its line and what is wrong.
+//! Numbers separated by blanks are read as they are (a file written with
+//! wider fields keeps every digit); otherwise the fixed-width fields are
+//! read as the format writes them (I10, E13.5, D25.17; a Fortran `D`
+//! exponent is an `E`), so values that touch ("-1.000000E+00-2.000000E+00")
+//! are read apart. Other datasets are skipped. Every error names the
+//! dataset, its line and what is wrong.
 
 use crate::error::Error;
 use std::collections::BTreeMap;
@@ -137,7 +139,15 @@ impl<'a> Reader<'a> {
 
     fn reals(&mut self, what: &str, width: usize, need: usize) -> Result<(usize, Vec<f64>), Error> {
         let (n, l) = self.next(what)?;
-        let f = fields(l, width);
+        // blank-separated numbers as they are (a file written wider, to full
+        // precision), else the format's fixed fields (which may touch)
+        let blank: Vec<&str> = l.split_whitespace().collect();
+        let readable = |x: &&str| x.replace(['D', 'd'], "E").parse::<f64>().is_ok();
+        let f = if blank.len() >= need && blank.iter().all(readable) {
+            blank
+        } else {
+            fields(l, width)
+        };
         if f.len() < need {
             return Err(self.error(n, format!("{what}: expected {need} numbers, got {:?}", l.trim())));
         }
@@ -407,14 +417,26 @@ impl UffModal {
 }
 
 /// Writes a universal file of `nodes` (dataset 2411) and real normal
-/// `modes` (dataset 55, three translations per node) in SI units (dataset
-/// 164): what the tests and examples give the reader.
-pub fn write(nodes: &[(i64, [f64; 3])], modes: &[UffMode]) -> String {
+/// `modes` (dataset 55, three translations per node) in `units` (dataset
+/// 164), every number to full precision (fields 25 wide, blank-separated):
+/// what the tests and examples give the reader.
+pub fn write(units: Units, nodes: &[(i64, [f64; 3])], modes: &[UffMode]) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let _ = writeln!(s, "    -1\n   164");
-    let _ = writeln!(s, "{:>10}{:<20}{:>10}", 1, "SI", 2);
-    let _ = writeln!(s, "{}{}{}", d25(1.0), d25(1.0), d25(1.0));
+    let si = units
+        == Units {
+            length: 1.0,
+            force: 1.0,
+        };
+    let _ = writeln!(
+        s,
+        "{:>10}{:<20}{:>10}",
+        if si { 1 } else { 0 },
+        if si { "SI" } else { "user" },
+        2
+    );
+    let _ = writeln!(s, "{}{}{}", d25(units.length), d25(units.force), d25(1.0));
     let _ = writeln!(s, "{}", d25(273.15));
     let _ = writeln!(s, "    -1\n    -1\n  2411");
     for (label, x) in nodes {
@@ -432,18 +454,23 @@ pub fn write(nodes: &[(i64, [f64; 3])], modes: &[UffMode]) -> String {
         let _ = writeln!(
             s,
             "{}{}{}{}",
-            e13(m.frequency_hz),
-            e13(m.modal_mass),
-            e13(m.damping_ratio),
-            e13(0.0)
+            e25(m.frequency_hz),
+            e25(m.modal_mass),
+            e25(m.damping_ratio),
+            e25(0.0)
         );
         for (label, v) in &m.shape {
             let _ = writeln!(s, "{label:>10}");
-            let _ = writeln!(s, "{}{}{}", e13(v[0]), e13(v[1]), e13(v[2]));
+            let _ = writeln!(s, "{}{}{}", e25(v[0]), e25(v[1]), e25(v[2]));
         }
         let _ = writeln!(s, "    -1");
     }
     s
+}
+
+/// `x` as 1PE25.16: every digit of a double.
+fn e25(x: f64) -> String {
+    fortran(x, 16, 25)
 }
 
 /// `x` as Fortran's 1PE13.5 writes it (`-1.23457E+00`).
@@ -480,6 +507,10 @@ mod tests {
             line: 0,
         };
         write(
+            Units {
+                length: 1.0,
+                force: 1.0,
+            },
             &nodes,
             &[
                 mode(1, 12.5, [[0.0, 0.0, 1.0], [-0.5, 0.25, 2.0]]),
@@ -513,9 +544,15 @@ mod tests {
         assert_eq!(e13(-1.0), " -1.00000E+00");
         assert_eq!(e13(1.5e-7), "  1.50000E-07");
         assert_eq!(d25(-1.0), "  -1.0000000000000000D+00");
-        let text = two_modes().replace("  0.00000E+00  1.50000E-07", "-1.000000E+00-2.000000E+00");
-        let u = UffModal::parse(&text).expect("reads");
-        assert_eq!(u.modes[1].shape[&7], [-1.0, -2.0, 3.0]);
+        // the last node's values as E13.5 writes them, and with fields that touch
+        let last = two_modes().lines().rev().nth(1).map(str::to_string).unwrap_or_default();
+        for (line, want) in [
+            (format!("{}{}{}", e13(0.0), e13(1.5e-7), e13(3.0)), [0.0, 1.5e-7, 3.0]),
+            ("-1.000000E+00-2.000000E+00  3.00000E+00".to_string(), [-1.0, -2.0, 3.0]),
+        ] {
+            let u = UffModal::parse(&two_modes().replace(&last, &line)).expect("reads");
+            assert_eq!(u.modes[1].shape[&7], want, "{line}");
+        }
     }
 
     fn fails(text: &str, says: &[&str]) {
@@ -547,7 +584,7 @@ mod tests {
         );
         // NaN
         fails(
-            &good.replacen(" -5.00000E-01", "          NaN", 1),
+            &good.replacen(&e25(-0.5), "  NaN", 1),
             &["dataset 55", "line", "not a finite number"],
         );
         // no modes at all
@@ -561,7 +598,11 @@ mod tests {
         fails(&cut, &["dataset 55", "record 10"]);
         // a zero modal mass, a local coordinate system
         fails(
-            &good.replacen("  2.00000E+00  1.00000E-02", "  0.00000E+00  1.00000E-02", 1),
+            &good.replacen(
+                &format!("{}{}", e25(2.0), e25(0.01)),
+                &format!("{}{}", e25(0.0), e25(0.01)),
+                1,
+            ),
             &["modal mass must be > 0"],
         );
         fails(

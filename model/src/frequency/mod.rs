@@ -1,6 +1,8 @@
 //! The frequency domain: the substructures, their coupling, power flow and
 //! sweeps.
 
+// A foundation's normal modes at joints that move in three directions.
+pub mod modal_mobility;
 // The clamped circular plate: modes, Green's function, residual flexibility (Eq. 28).
 pub mod plate;
 // The static state under the source's weight on a rigid base.

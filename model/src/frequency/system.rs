@@ -9,6 +9,7 @@ use crate::config::{FoundationKind, IsolatorConfig, JointMasses, STANDARD_GRAVIT
 use crate::dense6::{M6, solve6};
 use crate::error::Error;
 use crate::geometry::{Geometry, wrench_about_origin};
+use crate::modal_mobility::{ModalFoundation, Projected};
 use crate::plate::ClampedPlate;
 use crate::tabulated::TabulatedMobility;
 use nalgebra::{DMatrix, DVector, Matrix6, SMatrix, SVector, Vector3, Vector6};
@@ -111,6 +112,8 @@ pub enum Foundation {
     Plate(Box<ClampedPlate>),
     /// Tabulated mobility.
     Tabulated(TabulatedMobility),
+    /// Normal modes at the joints, which move in three directions.
+    Modal(Box<ModalFoundation>),
 }
 
 /// Complex amplitudes and powers of one harmonic case (docs/model.md §1 signs,
@@ -148,6 +151,32 @@ pub struct Response {
     pub power_dissipated: f64,
     /// Power transmissibility `T_P = P_out / P_in` (Fig. 8).
     pub transmissibility: f64,
+    /// The velocity of bottom joint i in x, y, z (m/s): a modal
+    /// foundation's joints move in three directions; the plate's and a
+    /// tabulated foundation's only along z, `(0, 0, v_C,i)`.
+    pub joint_velocity_xyz: [Vector3<C64>; 6],
+    /// The force limb i exerts on the foundation at joint i, `f_bot,i S_i`
+    /// (N), in-plane components included (the plate takes those without
+    /// moving: it is rigid in its plane).
+    pub joint_force_xyz: [Vector3<C64>; 6],
+}
+
+/// The source's twist and the limbs' top and bottom axial forces,
+/// `(v_S, f_top, f_bot)`.
+type Ends = (Vector6<C64>, Vector6<C64>, Vector6<C64>);
+
+/// What the foundation's joints do, as [`Model::finish`] takes it.
+struct Joints {
+    /// z components of the velocities (`Response::joint_velocity`).
+    velocity: Vector6<C64>,
+    /// z components of the forces (`Response::joint_force`).
+    force: Vector6<C64>,
+    /// The bottom ends' velocities along the limbs, `S_i · v_A,i`.
+    along: Vector6<C64>,
+    /// `P_out = ½ Re Σ F_A,iᴴ v_A,i` (Eq. 39), W.
+    power_out: f64,
+    velocity_xyz: [Vector3<C64>; 6],
+    force_xyz: [Vector3<C64>; 6],
 }
 
 impl Response {
@@ -265,6 +294,8 @@ pub struct Model {
     /// The geometric stiffness of the static preload over `[u; θ; w]`
     /// (docs/model.md §3.1), when `[limbs] preload_stiffness` is on.
     pub preload: Option<crate::preload::GeometricStiffness>,
+    /// A modal foundation projected on the limbs' directions.
+    projected: Option<Projected>,
     /// `J_S M_S⁻¹ J_Sᵀ` (α22 = this / jω).
     Q: Matrix6<f64>,
     /// `J_S M_S⁻¹` (α21 = this / jω).
@@ -342,6 +373,11 @@ impl Model {
                 Foundation::Plate(Box::new(ClampedPlate::new(p, &config.bottom)?))
             }
             (None, FoundationKind::Tabulated { data, .. }) => Foundation::Tabulated(data.clone()),
+            (None, FoundationKind::Modal(m)) => Foundation::Modal(Box::new(ModalFoundation::new(&m.data))),
+        };
+        let projected = match &foundation {
+            Foundation::Modal(m) => Some(Projected::new(m, &geometry.S)),
+            _ => None,
         };
         let Minv = Matrix6::from_diagonal(&source.M.diagonal().map(|m| 1.0 / m));
         let JMinv = J_S * Minv;
@@ -361,6 +397,7 @@ impl Model {
             static_axial_force,
             joint_mass,
             preload,
+            projected,
             Q,
             JMinv,
             all_massless,
@@ -388,6 +425,13 @@ impl Model {
             Foundation::Rigid => return Ok(gb),
             Foundation::Plate(p) => p.mobility_into(omega, &mut gb),
             Foundation::Tabulated(t) => gb = t.at(omega / (2.0 * PI))?,
+            Foundation::Modal(_) => {
+                return Err(Error::field(
+                    "foundation.kind",
+                    "a modal foundation's joints move in three directions: it has no 6×6 transverse \
+                     mobility (its 18×18 one is Model::modal_mobility); not available for kind = \"modal\" yet",
+                ));
+            }
         }
         if self.joint_mass.iter().all(|&m| m == 0.0) {
             return Ok(gb);
@@ -431,8 +475,77 @@ impl Model {
         }
         let omega = Self::omega(f_hz)?;
         check_force(force)?;
+        if let (Foundation::Modal(m), Some(p)) = (&self.foundation, &self.projected) {
+            return self.solve_modal(f_hz, omega, force, m, p);
+        }
         let gamma = self.foundation_mobility(omega)?;
         self.solve_with_gamma(f_hz, omega, force, &gamma)
+    }
+
+    /// The 18×18 mobility of a modal foundation at the joints, with the
+    /// joint masses (x, y, z of A1, then A2, …; docs/foundations.md);
+    /// `None` for the other foundations.
+    pub fn modal_mobility(&self, f_hz: f64) -> Result<Option<crate::modal_mobility::C18>, Error> {
+        let omega = Self::omega(f_hz)?;
+        match &self.foundation {
+            Foundation::Modal(m) => Ok(Some(if self.joint_mass.iter().all(|&x| x == 0.0) {
+                m.mobility(omega)
+            } else {
+                m.mobility_with_masses(omega, &self.joint_mass)?
+            })),
+            _ => Ok(None),
+        }
+    }
+
+    /// [`Model::solve`] on a modal foundation: the limbs see `D γ₃ Dᵀ`
+    /// (summed over the projected shapes without joint masses, from the
+    /// 18×18 γ₃ with them), the joints move in three directions.
+    fn solve_modal(
+        &self,
+        f_hz: f64,
+        omega: f64,
+        force: &Vector6<C64>,
+        m: &ModalFoundation,
+        p: &Projected,
+    ) -> Result<Response, Error> {
+        let masses = self.joint_mass.iter().any(|&x| x > 0.0);
+        let (gax, gamma3) = if masses {
+            let g = m.mobility_with_masses(omega, &self.joint_mass)?;
+            let d = crate::modal_mobility::d_matrix(&p.directions).map(|x| C64::new(x, 0.0));
+            (d * g * d.transpose(), Some((g, d)))
+        } else {
+            (p.axial(omega), None)
+        };
+        let (v_s, f_top, f_bot) = self.coupled(omega, force, &gax)?;
+        let velocity_xyz = match &gamma3 {
+            Some((g, d)) => {
+                let v = g * (d.transpose() * f_bot);
+                std::array::from_fn(|i| Vector3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2]))
+            }
+            None => p.joint_velocities(m, omega, &f_bot),
+        };
+        let s = &p.directions;
+        let force_xyz: [Vector3<C64>; 6] = std::array::from_fn(|i| s[i].map(|x| C64::new(x, 0.0)) * f_bot[i]);
+        let along = Vector6::from_fn(|i, _| {
+            velocity_xyz[i][0] * s[i].x + velocity_xyz[i][1] * s[i].y + velocity_xyz[i][2] * s[i].z
+        });
+        let power_out = 0.5
+            * (0..6)
+                .map(|i| {
+                    (0..3)
+                        .map(|k| (force_xyz[i][k].conj() * velocity_xyz[i][k]).re)
+                        .sum::<f64>()
+                })
+                .sum::<f64>();
+        let joints = Joints {
+            velocity: Vector6::from_fn(|i, _| velocity_xyz[i][2]),
+            force: Vector6::from_fn(|i, _| force_xyz[i][2]),
+            along,
+            power_out,
+            velocity_xyz,
+            force_xyz,
+        };
+        Ok(self.finish(f_hz, force, v_s, f_top, f_bot, joints))
     }
 
     /// [`Model::solve`] with the foundation's γ already evaluated.
@@ -444,7 +557,6 @@ impl Model {
         gamma: &Matrix6<C64>,
     ) -> Result<Response, Error> {
         let d = &self.d;
-        let inv_jw = C64::new(0.0, -1.0 / omega);
         // γ_ax = D γ D
         let mut gax = *gamma;
         for i in 0..6 {
@@ -452,15 +564,58 @@ impl Model {
                 gax[(i, j)] *= d[i] * d[j];
             }
         }
+        let (v_s, f_top, f_bot) = self.coupled(omega, force, &gax)?;
+        let joint_force = Vector6::from_fn(|i, _| f_bot[i] * d[i]);
+        let joint_velocity = mat_vec(gamma, &joint_force); // Eq. 33
+        Ok(self.finish(
+            f_hz,
+            force,
+            v_s,
+            f_top,
+            f_bot,
+            self.transverse(joint_velocity, joint_force, &f_bot),
+        ))
+    }
+
+    /// The joints of a foundation that moves along z only (the plate, a
+    /// tabulated one, a rigid one): `F_C,i = S_iz f_bot,i`, `v_C = γ F_C`.
+    fn transverse(&self, velocity: Vector6<C64>, force: Vector6<C64>, f_bot: &Vector6<C64>) -> Joints {
+        let s = &self.geometry.S;
+        let zero = C64::new(0.0, 0.0);
+        Joints {
+            along: Vector6::from_fn(|i, _| self.d[i] * velocity[i]),
+            power_out: 0.5
+                * force
+                    .iter()
+                    .zip(velocity.iter())
+                    .map(|(f, v)| (f.conj() * v).re)
+                    .sum::<f64>(),
+            velocity_xyz: std::array::from_fn(|i| Vector3::new(zero, zero, velocity[i])),
+            force_xyz: std::array::from_fn(|i| s[i].map(|x| C64::new(x, 0.0)) * f_bot[i]),
+            velocity,
+            force,
+        }
+    }
+
+    /// The coupled solve in axial coordinates (docs/model.md §4) with the
+    /// foundation as the limbs see it, `γ_ax`: `(v_S, f_top, f_bot)`.
+    fn coupled(
+        &self,
+        omega: f64,
+        force: &Vector6<C64>,
+        gax: &Matrix6<C64>,
+    ) -> Result<Ends, Error> {
+        let inv_jw = C64::new(0.0, -1.0 / omega);
         // Ξ (F_C,ax = Ξ F_B1) and P (v_B1 = P F_B1), row by limb kind
         let (xi, p) = if self.all_massless {
-            let mut p = gax;
+            let mut p = *gax;
             for i in 0..6 {
                 p[(i, i)] += self.limbs[i].flexibility(omega);
             }
-            (Matrix6::identity(), p)
+            (None, p)
         } else {
-            self.xi_and_p(omega, &gax)?
+            let (xi, p) = self.xi_and_p(omega, gax)?;
+            (Some(xi), p)
         };
         // Θ = −(P + α22)⁻¹ α21, F_A = Θ F_S
         let mut a: M6 = [[C64::new(0.0, 0.0); 6]; 6];
@@ -479,7 +634,10 @@ impl Model {
         let f_a = Vector6::from_fn(|i, _| rhs[i][0]);
         let f_top = -f_a;
         // F_C,ax = −Ξ Θ F_S (Eq. 34); Ξ = I for massless limbs
-        let f_bot = if self.all_massless { f_top } else { mat_vec(&xi, &f_top) };
+        let f_bot = match &xi {
+            None => f_top,
+            Some(xi) => mat_vec(xi, &f_top),
+        };
         // v_S = α11 F_S + α12 F_A (Eq. 32)
         let mut r#gen = *force;
         for k in 0..6 {
@@ -488,9 +646,7 @@ impl Model {
             }
         }
         let v_s = Vector6::from_fn(|k, _| r#gen[k] * inv_jw / self.source.M[(k, k)]);
-        let joint_force = Vector6::from_fn(|i, _| f_bot[i] * d[i]);
-        let joint_velocity = mat_vec(gamma, &joint_force); // Eq. 33
-        Ok(self.finish(f_hz, omega, force, v_s, f_top, f_bot, joint_velocity, joint_force))
+        Ok((v_s, f_top, f_bot))
     }
 
     /// Rows of Ξ and P for a mix of rod and massless limbs:
@@ -538,17 +694,17 @@ impl Model {
         Ok((xi, p))
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// The response from the source's twist, the limbs' end forces and
+    /// what the joints do: the elongation rates, P_in (Eq. 38), P_out (Eq.
+    /// 39), the power dissipated in the limbs and the transmitted wrench.
     fn finish(
         &self,
         f_hz: f64,
-        omega: f64,
         force: &Vector6<C64>,
         v_s: Vector6<C64>,
         f_top: Vector6<C64>,
         f_bot: Vector6<C64>,
-        joint_velocity: Vector6<C64>,
-        joint_force: Vector6<C64>,
+        joints: Joints,
     ) -> Response {
         let mut v_top = Vector6::zeros();
         for i in 0..6 {
@@ -558,18 +714,12 @@ impl Model {
             }
             v_top[i] = s;
         }
-        let v_bot = Vector6::from_fn(|i, _| self.d[i] * joint_velocity[i]);
+        let v_bot = joints.along;
         let elongation_rate = v_top - v_bot;
         let power_in = 0.5
             * force
                 .iter()
                 .zip(v_s.iter())
-                .map(|(f, v)| (f.conj() * v).re)
-                .sum::<f64>();
-        let power_out = 0.5
-            * joint_force
-                .iter()
-                .zip(joint_velocity.iter())
                 .map(|(f, v)| (f.conj() * v).re)
                 .sum::<f64>();
         let mut power_dissipated = 0.0;
@@ -580,7 +730,6 @@ impl Model {
                 LimbModel::Rod { .. } => 0.5 * ((f_top[i].conj() * v_top[i]).re - (f_bot[i].conj() * v_bot[i]).re),
             };
         }
-        let _ = omega;
         Response {
             frequency_hz: f_hz,
             force: *force,
@@ -588,13 +737,15 @@ impl Model {
             axial_force: f_top,
             axial_force_bottom: f_bot,
             elongation_rate,
-            joint_velocity,
-            joint_force,
+            joint_velocity: joints.velocity,
+            joint_force: joints.force,
             transmitted_wrench: self.J_S.map(|x| C64::new(x, 0.0)).transpose() * f_bot,
             power_in,
-            power_out,
+            power_out: joints.power_out,
             power_dissipated,
-            transmissibility: power_out / power_in,
+            transmissibility: joints.power_out / power_in,
+            joint_velocity_xyz: joints.velocity_xyz,
+            joint_force_xyz: joints.force_xyz,
         }
     }
 
@@ -662,7 +813,8 @@ impl Model {
         if let Some((fc, _)) = &geometric {
             joint_force += fc;
         }
-        let mut r = self.finish(f_hz, omega, force, v_s, f_top, f_bot, joint_velocity, joint_force);
+        let joints = self.transverse(joint_velocity, joint_force, &f_bot);
+        let mut r = self.finish(f_hz, force, v_s, f_top, f_bot, joints);
         if let Some((_, w)) = geometric {
             r.transmitted_wrench += w;
         }

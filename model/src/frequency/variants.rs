@@ -72,8 +72,11 @@ impl Shared {
             .map(|(k, &f)| Model::omega(f).map_err(|e| Error::field(format!("frequencies[{k}]"), e.reason)))
             .collect::<Result<Vec<_>, _>>()?;
         crate::system::check_force(force)?;
+        // a modal foundation is solved through its projection per model
+        let modal = matches!(base.foundation, crate::system::Foundation::Modal(_));
         let gamma = match base.preload {
             Some(_) => None,
+            None if modal => None,
             None => Some(
                 omegas
                     .iter()

@@ -122,6 +122,13 @@ impl Realisation {
                     "a tabulated foundation has no time-domain realisation; use \"clamped-plate\" or \"rigid\"",
                 ));
             }
+            Foundation::Modal(_) => {
+                return Err(Error::field(
+                    "foundation.kind",
+                    "the time domain of a modal foundation (joints moving in three directions) is not \
+                     available yet; the frequency domain is (case, sweep, study)",
+                ));
+            }
         };
         let n = 6 + n_modes + n_joint;
         let (e0, w0) = (6, 6 + n_modes);

@@ -1,0 +1,243 @@
+//! A foundation given by its normal modes (`[foundation] kind = "modal"`,
+//! docs/foundations.md): a finite-element or test model's universal file
+//! read at the six joint nodes, in SI, the shapes mass-normalised, the
+//! three translations of each joint kept (a frame or a deck is not rigid in
+//! its own plane), with an optional static compliance at the joints for the
+//! residual flexibility of the modes left out.
+
+use crate::error::Error;
+use crate::uff::UffModal;
+use nalgebra::{SMatrix, Vector3};
+use std::path::{Path, PathBuf};
+
+/// The 18 joint directions: x, y, z of A1, then of A2, … (the order of
+/// the static compliance's rows and columns).
+pub const JOINT_DOFS: usize = 18;
+
+/// An 18×18 real matrix over [`JOINT_DOFS`].
+pub type M18 = SMatrix<f64, JOINT_DOFS, JOINT_DOFS>;
+
+/// The modal data at the joints, as the model uses them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModalData {
+    /// The file's mode numbers, of the modes kept (lowest frequency first).
+    pub numbers: Vec<i64>,
+    /// Natural frequencies ω_r, rad/s.
+    pub omega: Vec<f64>,
+    /// Viscous damping ratios ζ_r: `d_r = ω_r² − ω² + 2jζ_r ω_r ω`.
+    pub zeta: Vec<f64>,
+    /// Mass-normalised translations at the joints, `shapes[r][i]` at A_i:
+    /// the file's shape over √(modal mass), in 1/√kg, so that
+    /// `Σ_r φ_r φ_rᵀ/ω_r²` is a compliance in m/N.
+    pub shapes: Vec<[Vector3<f64>; 6]>,
+    /// The joint nodes' coordinates, m.
+    pub nodes: [Vector3<f64>; 6],
+    /// The static compliance between the joints' 18 directions, m/N, if
+    /// given (the residual flexibility is this minus the kept modes' share).
+    pub static_compliance: Option<M18>,
+}
+
+/// `[foundation] kind = "modal"` as read.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModalConfig {
+    /// The universal file, as resolved.
+    pub file: PathBuf,
+    /// The node labels of A1…A6.
+    pub joint_nodes: [i64; 6],
+    /// `modes = N`: the lowest N kept (all if `None`).
+    pub modes: Option<usize>,
+    /// `damping_ratio`: every mode's ζ, replacing the file's, if given.
+    pub damping_ratio: Option<f64>,
+    /// `static_compliance = "file.csv"`, as resolved, if given.
+    pub static_compliance_file: Option<PathBuf>,
+    /// What the files hold at the joints.
+    pub data: ModalData,
+}
+
+/// The most modes one foundation keeps.
+pub const MAX_MODES: usize = 20_000;
+
+impl ModalData {
+    /// The modal data of `uff` at `joint_nodes`: the lowest `modes` (all
+    /// if `None`), SI (dataset 164's factors), shapes divided by √(modal
+    /// mass), ζ replaced by `damping_ratio` if given. `file` names the
+    /// universal file in errors.
+    pub fn from_uff(
+        uff: &UffModal,
+        joint_nodes: &[i64; 6],
+        modes: Option<usize>,
+        damping_ratio: Option<f64>,
+    ) -> Result<ModalData, Error> {
+        let Some(units) = uff.units else {
+            return Err(Error::field(
+                "foundation.file",
+                "no units dataset (164): the nodes, shapes and modal masses could be in any units; \
+                 add a dataset 164 (SI: code 1 with the factors 1)",
+            ));
+        };
+        let mut nodes = [Vector3::zeros(); 6];
+        for (i, id) in joint_nodes.iter().enumerate() {
+            let Some(x) = uff.nodes.get(id) else {
+                return Err(Error::field(
+                    format!("foundation.joint_nodes[{i}]"),
+                    format!(
+                        "node {id} (joint A{}) is not among the file's {} nodes (datasets 15 or 2411)",
+                        i + 1,
+                        uff.nodes.len()
+                    ),
+                ));
+            };
+            nodes[i] = Vector3::from(*x) / units.length;
+        }
+        let mut order: Vec<usize> = (0..uff.modes.len()).collect();
+        order.sort_by(|&a, &b| uff.modes[a].frequency_hz.total_cmp(&uff.modes[b].frequency_hz));
+        let keep = modes.unwrap_or(order.len());
+        if keep > order.len() {
+            return Err(Error::field(
+                "foundation.modes",
+                format!("the file has {} normal modes, {keep} asked for", order.len()),
+            ));
+        }
+        let mut data = ModalData {
+            numbers: Vec::with_capacity(keep),
+            omega: Vec::with_capacity(keep),
+            zeta: Vec::with_capacity(keep),
+            shapes: Vec::with_capacity(keep),
+            nodes,
+            static_compliance: None,
+        };
+        let mass_factor = units.mass();
+        for &k in order.iter().take(keep) {
+            let m = &uff.modes[k];
+            let scale = 1.0 / (units.length * (m.modal_mass / mass_factor).sqrt());
+            let mut shape = [Vector3::zeros(); 6];
+            for (i, id) in joint_nodes.iter().enumerate() {
+                let Some(v) = m.shape.get(id) else {
+                    return Err(Error {
+                        origin: None,
+                        path: format!("dataset 55 (mode {})", m.number),
+                        line: Some(m.line),
+                        reason: format!("the mode gives no values at node {id} (joint A{})", i + 1),
+                    });
+                };
+                shape[i] = Vector3::from(*v) * scale;
+                if !shape[i].iter().all(|x| x.is_finite()) {
+                    return Err(Error {
+                        origin: None,
+                        path: format!("dataset 55 (mode {})", m.number),
+                        line: Some(m.line),
+                        reason: "the mass-normalised shape leaves double precision".into(),
+                    });
+                }
+            }
+            data.numbers.push(m.number);
+            data.omega.push(2.0 * std::f64::consts::PI * m.frequency_hz);
+            data.zeta.push(damping_ratio.unwrap_or(m.damping_ratio));
+            data.shapes.push(shape);
+        }
+        Ok(data)
+    }
+
+    /// The modes' share of the static compliance, `Σ_r φ_r φ_rᵀ/ω_r²`, m/N.
+    pub fn modal_static_compliance(&self) -> M18 {
+        let mut s = M18::zeros();
+        for (phi, w) in self.shapes.iter().zip(&self.omega) {
+            let v: SMatrix<f64, JOINT_DOFS, 1> = SMatrix::from_fn(|k, _| phi[k / 3][k % 3]);
+            s += v * v.transpose() / (w * w);
+        }
+        s
+    }
+
+    /// The residual flexibility of the modes left out,
+    /// `R = G_st − Σ_r φ_r φ_rᵀ/ω_r²` (zero without a static compliance).
+    pub fn residual(&self) -> M18 {
+        match &self.static_compliance {
+            Some(g) => g - self.modal_static_compliance(),
+            None => M18::zeros(),
+        }
+    }
+}
+
+/// Checks the bottom joints `bottom` against the joint nodes of `m` (to
+/// 1e-6 m: the file and the description must describe the same joints).
+pub fn check_joints(bottom: &[Vector3<f64>; 6], m: &ModalConfig) -> Result<(), Error> {
+    for (i, (b, n)) in bottom.iter().zip(&m.data.nodes).enumerate() {
+        let off = (b - n).norm();
+        if off > 1e-6 {
+            return Err(Error::field(
+                format!("joints.bottom[{i}]"),
+                format!(
+                    "A{} at {:?} m is {off:.3e} m from its node {} at {:?} m in {} (more than 1e-6 m); \
+                     give the node's coordinates or leave joints.bottom out",
+                    i + 1,
+                    b.as_slice(),
+                    m.joint_nodes[i],
+                    n.as_slice(),
+                    m.file.display()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Reads an 18×18 static compliance (m/N): 18 rows of 18 comma-separated
+/// numbers, `#` comment lines, the directions x, y, z of A1, then A2, …
+pub fn read_compliance(path: &Path) -> Result<M18, Error> {
+    let origin = path.display().to_string();
+    let text = crate::config::read_text(path, crate::config::MAX_CONFIG_BYTES)
+        .map_err(|e| Error::field("foundation.static_compliance", e).with_origin(&origin))?;
+    parse_compliance(&text).map_err(|e| e.with_origin(&origin))
+}
+
+/// [`read_compliance`] of a text.
+pub fn parse_compliance(text: &str) -> Result<M18, Error> {
+    let mut m = M18::zeros();
+    let mut row = 0;
+    for (n, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let at = |reason: String| Error {
+            origin: None,
+            path: "foundation.static_compliance".into(),
+            line: Some(n + 1),
+            reason,
+        };
+        if row == JOINT_DOFS {
+            return Err(at(format!("more than {JOINT_DOFS} rows")));
+        }
+        let cells: Vec<&str> = t.split(',').map(str::trim).collect();
+        if cells.len() != JOINT_DOFS {
+            return Err(at(format!("expected {JOINT_DOFS} numbers, got {}", cells.len())));
+        }
+        for (j, c) in cells.iter().enumerate() {
+            let v: f64 = c
+                .parse()
+                .ok()
+                .filter(|v: &f64| v.is_finite())
+                .ok_or_else(|| at(format!("column {}: \"{c}\" is not a finite number", j + 1)))?;
+            m[(row, j)] = v;
+        }
+        row += 1;
+    }
+    if row != JOINT_DOFS {
+        return Err(Error::field(
+            "foundation.static_compliance",
+            format!("expected {JOINT_DOFS} rows (x, y, z of A1…A6), got {row}"),
+        ));
+    }
+    let asym = (0..JOINT_DOFS)
+        .flat_map(|i| (0..JOINT_DOFS).map(move |j| (i, j)))
+        .map(|(i, j)| (m[(i, j)] - m[(j, i)]).abs())
+        .fold(0.0, f64::max);
+    let scale = m.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    if asym > 1e-6 * scale {
+        return Err(Error::field(
+            "foundation.static_compliance",
+            format!("not symmetric (a static compliance is, by reciprocity): |G_ij − G_ji| up to {asym:.3e} m/N"),
+        ));
+    }
+    Ok(m)
+}

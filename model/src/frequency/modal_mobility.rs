@@ -1,0 +1,187 @@
+//! The mobility of a modal foundation (docs/foundations.md): the joints
+//! move in three directions, `v_A = γ₃ F_A` with the 18×18
+//!
+//! `γ₃(ω) = jω [Σ_r φ_r φ_rᵀ / d_r(ω) + R]`, `d_r = ω_r² − ω² + 2jζ_r ω_r ω`,
+//!
+//! (the plate's Eq. 28 with the joints' three translations: φ_r the
+//! mass-normalised shape at the joints, R the residual flexibility). A
+//! limb pushes its bottom joint with `f_i S_i` and its elongation takes
+//! `S_i · v_A,i`, so the limbs see the projection `D γ₃ Dᵀ` (6×6, row i of
+//! D is S_iᵀ at joint i's three columns) — the plate's `γ_ax = D γ D` with
+//! the in-plane motion in it. Without joint masses that projection is
+//! summed directly over the projected shapes `ψ_r,i = S_i · φ_r(A_i)`
+//! (21 products per mode, as the plate's); with joint masses the 18×18
+//! `γ₃ = (I + jω γ₃,b M)⁻¹ γ₃,b` is formed first, M the masses in all three
+//! directions.
+
+use crate::C64;
+use crate::error::Error;
+use crate::modal_foundation::{JOINT_DOFS, M18, ModalData};
+use crate::plate::UPPER;
+use nalgebra::{Matrix6, SMatrix, Vector3, Vector6};
+
+/// An 18×18 complex matrix over the joints' directions.
+pub type C18 = SMatrix<C64, JOINT_DOFS, JOINT_DOFS>;
+
+const J: C64 = C64::new(0.0, 1.0);
+
+/// The modal foundation as the model evaluates it.
+#[derive(Debug, Clone)]
+pub struct ModalFoundation {
+    /// The modal data at the joints.
+    pub data: ModalData,
+    /// `R = G_st − Σ φ φᵀ/ω_r²` (zero without a static compliance), m/N.
+    pub residual: M18,
+}
+
+impl ModalFoundation {
+    /// The foundation of `data`.
+    pub fn new(data: &ModalData) -> ModalFoundation {
+        ModalFoundation {
+            residual: data.residual(),
+            data: data.clone(),
+        }
+    }
+
+    /// `d_r(ω)` of mode r.
+    fn denominator(&self, r: usize, omega: f64) -> C64 {
+        let wn = self.data.omega[r];
+        C64::new(wn * wn - omega * omega, 2.0 * self.data.zeta[r] * wn * omega)
+    }
+
+    /// The bare foundation's 18×18 mobility `γ₃,b(ω)` (module docs).
+    pub fn mobility(&self, omega: f64) -> C18 {
+        let mut g = self.residual.map(|x| C64::new(x, 0.0));
+        for (r, phi) in self.data.shapes.iter().enumerate() {
+            let inv = 1.0 / self.denominator(r, omega);
+            for a in 0..JOINT_DOFS {
+                let pa = phi[a / 3][a % 3] * inv;
+                for b in 0..JOINT_DOFS {
+                    g[(a, b)] += pa * phi[b / 3][b % 3];
+                }
+            }
+        }
+        g * (J * omega)
+    }
+
+    /// The mobility with joint masses `mass` (kg, each in x, y and z):
+    /// `γ₃ = (I + jω γ₃,b M)⁻¹ γ₃,b`.
+    pub fn mobility_with_masses(&self, omega: f64, mass: &[f64; 6]) -> Result<C18, Error> {
+        let gb = self.mobility(omega);
+        let mut a = C18::identity();
+        for i in 0..JOINT_DOFS {
+            for j in 0..JOINT_DOFS {
+                a[(i, j)] += J * omega * gb[(i, j)] * mass[j / 3];
+            }
+        }
+        a.lu().solve(&gb).ok_or_else(|| {
+            Error::field(
+                "foundation",
+                format!(
+                    "the foundation with its joint masses is singular at {} Hz",
+                    omega / (2.0 * std::f64::consts::PI)
+                ),
+            )
+        })
+    }
+}
+
+/// The modal foundation projected on one isolator's limb directions.
+#[derive(Debug, Clone)]
+pub struct Projected {
+    /// `(ω_r, ζ_r, packed upper triangle of ψ_r ψ_rᵀ padded to 24)`.
+    terms: Vec<(f64, f64, [f64; 24])>,
+    /// ψ_r (`ψ_r,i = S_i · φ_r(A_i)`).
+    psi: Vec<[f64; 6]>,
+    /// `D R Dᵀ`, m/N.
+    residual: Matrix6<f64>,
+    /// `R Dᵀ` (18×6), m/N.
+    residual_columns: SMatrix<f64, JOINT_DOFS, 6>,
+    /// The limb directions S_i.
+    pub directions: [Vector3<f64>; 6],
+}
+
+impl Projected {
+    /// The projection of `f` on the limb directions `s`.
+    pub fn new(f: &ModalFoundation, s: &[Vector3<f64>; 6]) -> Projected {
+        let psi: Vec<[f64; 6]> = f
+            .data
+            .shapes
+            .iter()
+            .map(|phi| std::array::from_fn(|i| s[i].dot(&phi[i])))
+            .collect();
+        let terms = psi
+            .iter()
+            .zip(f.data.omega.iter().zip(&f.data.zeta))
+            .map(|(p, (&w, &z))| {
+                let outer = std::array::from_fn(|k| if k < 21 { p[UPPER[k].0] * p[UPPER[k].1] } else { 0.0 });
+                (w, z, outer)
+            })
+            .collect();
+        let d = d_matrix(s);
+        let residual_columns = f.residual * d.transpose();
+        Projected {
+            terms,
+            psi,
+            residual: d * residual_columns,
+            residual_columns,
+            directions: *s,
+        }
+    }
+
+    /// `D γ₃ Dᵀ` without joint masses (module docs). Allocation-free.
+    pub fn axial(&self, omega: f64) -> Matrix6<C64> {
+        let mut re = [0.0; 24];
+        let mut im = [0.0; 24];
+        let w2 = omega * omega;
+        for (wn, zeta, o) in &self.terms {
+            let (dr, di) = (wn * wn - w2, 2.0 * zeta * wn * omega);
+            let s = 1.0 / (dr * dr + di * di);
+            let (ir, ii) = (dr * s, -di * s);
+            for k in 0..24 {
+                re[k] += ir * o[k];
+                im[k] += ii * o[k];
+            }
+        }
+        let jw = C64::new(0.0, omega);
+        let mut out = Matrix6::zeros();
+        for (k, &(i, j)) in UPPER.iter().enumerate() {
+            let v = jw * C64::new(re[k] + self.residual[(i, j)], im[k]);
+            out[(i, j)] = v;
+            out[(j, i)] = v;
+        }
+        out
+    }
+
+    /// The joints' velocities `v_A = γ₃ Dᵀ f` under the limbs' bottom
+    /// forces `f` (along S_i), without joint masses. Allocation-free.
+    pub fn joint_velocities(&self, f: &ModalFoundation, omega: f64, force: &Vector6<C64>) -> [Vector3<C64>; 6] {
+        let mut v = [Vector3::<C64>::zeros(); 6];
+        for (r, (psi, phi)) in self.psi.iter().zip(&f.data.shapes).enumerate() {
+            let mut q = C64::new(0.0, 0.0);
+            for i in 0..6 {
+                q += force[i] * psi[i];
+            }
+            let q = q / f.denominator(r, omega);
+            for i in 0..6 {
+                for k in 0..3 {
+                    v[i][k] += q * phi[i][k];
+                }
+            }
+        }
+        let rf = self.residual_columns.map(|x| C64::new(x, 0.0)) * force;
+        let jw = C64::new(0.0, omega);
+        std::array::from_fn(|i| Vector3::from_fn(|k, _| jw * (v[i][k] + rf[3 * i + k])))
+    }
+}
+
+/// D (6×18): row i is S_iᵀ at joint i's three columns.
+pub fn d_matrix(s: &[Vector3<f64>; 6]) -> SMatrix<f64, 6, JOINT_DOFS> {
+    let mut d = SMatrix::<f64, 6, JOINT_DOFS>::zeros();
+    for i in 0..6 {
+        for k in 0..3 {
+            d[(i, 3 * i + k)] = s[i][k];
+        }
+    }
+    d
+}

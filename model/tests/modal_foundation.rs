@@ -1,0 +1,406 @@
+//! A foundation from modal data (`kind = "modal"`, docs/foundations.md):
+//! the clamped plate written as a universal file gives the plate's results
+//! to round-off (whatever the file's units and modal masses), a foundation
+//! that moves in its plane takes power the transverse-only model cannot
+//! see, the power balances, γ₃ is reciprocal, and bad descriptions are
+//! refused naming the field.
+
+mod common;
+
+use common::*;
+use isolator_model::config::IsolatorConfig;
+use isolator_model::system::Foundation;
+use isolator_model::uff::{self, UffMode, Units};
+use isolator_model::{C64, Model};
+use nalgebra::Vector6;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+const FREQS: [f64; 7] = [0.7, 5.0, 23.0, 37.5, 61.0, 120.0, 200.0];
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("isolator-modal-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("scratch folder");
+    d
+}
+
+/// The paper preset's text with its `[foundation]` table replaced.
+fn with_foundation(foundation: &str, keep_bottom: bool) -> String {
+    let text = isolator_model::config::PAPER_PRESET_TOML;
+    let start = text.find("[foundation]").expect("a foundation table");
+    let end = text.find("[excitation]").expect("an excitation table");
+    let mut t = format!("{}{foundation}\n\n{}", &text[..start], &text[end..]);
+    if !keep_bottom {
+        let b = t.find("bottom = ").expect("bottom joints");
+        let e = b + t[b..].find("]]").expect("their end") + 2;
+        t.replace_range(b..e, "");
+    }
+    t
+}
+
+/// The paper's plate as a universal file in `units` with modal masses
+/// `mass` (file units), node labels 11…16 at the joints and one node
+/// elsewhere, and its static compliance as the 18×18 CSV; returns the
+/// `[foundation]` table that reads them.
+fn plate_files(dir: &Path, units: Units, mass: f64, joint_masses: &str) -> String {
+    let base = Model::new(&paper()).expect("paper");
+    let Foundation::Plate(p) = &base.foundation else {
+        panic!("the paper stands on a plate")
+    };
+    let bottom = &base.config.bottom;
+    let mut nodes: Vec<(i64, [f64; 3])> = (0..6)
+        .map(|i| (11 + i as i64, (bottom[i] * units.length).into()))
+        .collect();
+    nodes.push((99, [0.01 * units.length, 0.02 * units.length, 0.0]));
+    let scale = units.length * (mass / units.mass()).sqrt();
+    let modes: Vec<UffMode> = p
+        .modes
+        .iter()
+        .zip(&p.phi)
+        .enumerate()
+        .map(|(r, (md, phi))| {
+            let mut shape: BTreeMap<i64, [f64; 3]> =
+                (0..6).map(|i| (11 + i as i64, [0.0, 0.0, phi[i] * scale])).collect();
+            shape.insert(99, [0.0, 0.0, 0.3 * scale]);
+            UffMode {
+                number: 100 + r as i64,
+                frequency_hz: md.omega / (2.0 * std::f64::consts::PI),
+                modal_mass: mass,
+                damping_ratio: p.config.loss_factor / 2.0,
+                shape,
+                line: 0,
+            }
+        })
+        .collect();
+    std::fs::write(dir.join("plate.unv"), uff::write(units, &nodes, &modes)).expect("write the file");
+    let mut csv = String::from("# the plate's static compliance at the joints, m/N: x, y, z of A1, then A2, ...\n");
+    for a in 0..18 {
+        let row: Vec<String> = (0..18)
+            .map(|b| {
+                let v = if a % 3 == 2 && b % 3 == 2 {
+                    p.static_compliance[(a / 3, b / 3)]
+                } else {
+                    0.0
+                };
+                format!("{v:e}")
+            })
+            .collect();
+        csv.push_str(&row.join(", "));
+        csv.push('\n');
+    }
+    std::fs::write(dir.join("static.csv"), csv).expect("write the compliance");
+    format!(
+        "[foundation]\nkind = \"modal\"\nfile = \"plate.unv\"\njoint_nodes = [11, 12, 13, 14, 15, 16]\n\
+         static_compliance = \"static.csv\"\njoint_masses = {joint_masses}\n"
+    )
+}
+
+fn read(dir: &Path, text: &str) -> Result<IsolatorConfig, isolator_model::Error> {
+    IsolatorConfig::from_toml_str(text, "modal.toml", Some(dir))
+}
+
+#[test]
+fn the_plate_written_as_modal_data_is_the_plate() {
+    let si = Units {
+        length: 1.0,
+        force: 1.0,
+    };
+    let mm = Units {
+        length: 1000.0,
+        force: 1.0,
+    };
+    for (name, units, mass, masses, keep_bottom) in [
+        ("si", si, 1.0, "\"static\"", true),
+        ("mm", mm, 2.5e-3, "\"static\"", false),
+        ("none", si, 4.0, "\"none\"", true),
+    ] {
+        let dir = scratch(name);
+        let table = plate_files(&dir, units, mass, masses);
+        let modal = Model::new(&read(&dir, &with_foundation(&table, keep_bottom)).expect("reads")).expect("assembles");
+        let mut cfg = paper();
+        if masses == "\"none\"" {
+            cfg.foundation.joint_masses = isolator_model::config::JointMasses::None;
+        }
+        let plate = Model::new(&cfg).expect("paper");
+        assert_eq!(modal.joint_mass, plate.joint_mass, "{name}");
+        let mut worst: f64 = 0.0;
+        for f in FREQS {
+            let a = modal.solve(f, &general_force()).expect("modal");
+            let b = plate.solve(f, &general_force()).expect("plate");
+            for (x, y) in [
+                (a.power_in, b.power_in),
+                (a.power_out, b.power_out),
+                (a.power_dissipated, b.power_dissipated),
+                (a.transmissibility, b.transmissibility),
+            ] {
+                worst = worst.max(rel_scalar(x, y));
+            }
+            for (x, y) in [
+                (&a.axial_force, &b.axial_force),
+                (&a.joint_velocity, &b.joint_velocity),
+                (&a.joint_force, &b.joint_force),
+                (&a.source_velocity, &b.source_velocity),
+                (&a.transmitted_wrench, &b.transmitted_wrench),
+            ] {
+                worst = worst.max(rel(x, y));
+            }
+            // rigid in its plane: the joints move along z only, as the plate's
+            for i in 0..6 {
+                assert!(
+                    a.joint_velocity_xyz[i][0] == C64::new(0.0, 0.0),
+                    "{name} {f} Hz A{}",
+                    i + 1
+                );
+                assert!(
+                    a.joint_velocity_xyz[i][1] == C64::new(0.0, 0.0),
+                    "{name} {f} Hz A{}",
+                    i + 1
+                );
+                let scale = b.joint_force_xyz.iter().map(|v| v.norm()).fold(0.0, f64::max);
+                worst = worst.max((a.joint_force_xyz[i] - b.joint_force_xyz[i]).norm() / scale);
+                assert_eq!(
+                    b.joint_velocity_xyz[i][2], b.joint_velocity[i],
+                    "the plate's joints move along z"
+                );
+            }
+        }
+        eprintln!("{name}: the modal path agrees with the plate path to {worst:.1e}");
+        assert!(
+            worst < 1e-10,
+            "{name}: the modal path differs from the plate's by {worst:e}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
+
+/// Twelve modes of a foundation that is not rigid in its plane (shapes in
+/// all three directions at every joint), as a universal file in SI.
+fn flexible_files(dir: &Path, in_plane: f64, transverse: f64) -> String {
+    let base = paper();
+    let nodes: Vec<(i64, [f64; 3])> = (0..6).map(|i| (1 + i as i64, base.bottom[i].into())).collect();
+    let mut seed = 12345u64;
+    let mut rnd = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    };
+    let modes: Vec<UffMode> = (0..12)
+        .map(|r| UffMode {
+            number: r + 1,
+            frequency_hz: 8.0 + 14.0 * r as f64,
+            modal_mass: 3.0,
+            damping_ratio: 0.015,
+            shape: (1..=6)
+                .map(|n| (n, [in_plane * rnd(), in_plane * rnd(), transverse * rnd()]))
+                .collect(),
+            line: 0,
+        })
+        .collect();
+    std::fs::write(
+        dir.join("frame.unv"),
+        uff::write(
+            Units {
+                length: 1.0,
+                force: 1.0,
+            },
+            &nodes,
+            &modes,
+        ),
+    )
+    .expect("write");
+    "[foundation]\nkind = \"modal\"\nfile = \"frame.unv\"\njoint_nodes = [1, 2, 3, 4, 5, 6]\n".to_string()
+}
+
+#[test]
+fn a_foundation_that_moves_in_its_plane_balances_its_power_and_is_reciprocal() {
+    let dir = scratch("frame");
+    let table = flexible_files(&dir, 1.0, 1.0);
+    for masses in ["\"none\"", "[0.3, 0.2, 0.2, 0.1, 0.1, 0.1]"] {
+        let text = with_foundation(&format!("{table}joint_masses = {masses}\n"), true);
+        let model = Model::new(&read(&dir, &text).expect("reads")).expect("assembles");
+        for f in FREQS {
+            let r = model.solve(f, &general_force()).expect("solves");
+            // what goes in is dissipated in the limbs or goes into the foundation (3-D)
+            let balance = (r.power_in - r.power_out - r.power_dissipated).abs() / r.power_in;
+            assert!(balance < 1e-9, "{masses} {f} Hz: power balance off by {balance:e}");
+            assert!(r.power_out > 0.0, "{masses} {f} Hz: a damped foundation takes power");
+            // P_out from the 3-D joint forces and velocities, as Eq. 39 with three directions
+            let p3: f64 = 0.5
+                * (0..6)
+                    .map(|i| (r.joint_force_xyz[i].dot(&r.joint_velocity_xyz[i].conjugate())).re)
+                    .sum::<f64>();
+            assert!((p3 - r.power_out).abs() <= 1e-12 * r.power_out.abs(), "{f} Hz");
+            // γ₃ is symmetric (reciprocity), with the joint masses too
+            let g = model.modal_mobility(f).expect("mobility").expect("modal");
+            let scale = g.iter().map(|z| z.norm()).fold(0.0, f64::max);
+            let asym = (0..18)
+                .flat_map(|a| (0..18).map(move |b| (a, b)))
+                .map(|(a, b)| (g[(a, b)] - g[(b, a)]).norm())
+                .fold(0.0, f64::max);
+            assert!(asym < 1e-12 * scale, "{masses} {f} Hz: γ₃ asymmetric by {asym:e}");
+        }
+    }
+    // the same modes without their in-plane parts: the power into the
+    // foundation changes, so the in-plane motion is not negligible here
+    let transverse_dir = scratch("frame-z");
+    let z_only = flexible_files(&transverse_dir, 0.0, 1.0);
+    let full = Model::new(&read(&dir, &with_foundation(&table, true)).expect("reads")).expect("assembles");
+    let flat = Model::new(&read(&transverse_dir, &with_foundation(&z_only, true)).expect("reads")).expect("assembles");
+    let (a, b) = (
+        full.solve(61.0, &paper_force()).expect("solves"),
+        flat.solve(61.0, &paper_force()).expect("solves"),
+    );
+    assert!(
+        rel_scalar(b.power_out, a.power_out) > 0.05,
+        "{} vs {}",
+        a.power_out,
+        b.power_out
+    );
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_dir_all(&transverse_dir).ok();
+}
+
+#[test]
+fn stiff_modes_approach_the_rigid_foundation() {
+    let dir = scratch("stiff");
+    let base = paper();
+    let nodes: Vec<(i64, [f64; 3])> = (0..6).map(|i| (1 + i as i64, base.bottom[i].into())).collect();
+    let modes: Vec<UffMode> = (0..3)
+        .map(|r| UffMode {
+            number: r + 1,
+            frequency_hz: 1e7 * (1.0 + r as f64),
+            modal_mass: 1.0,
+            damping_ratio: 0.01,
+            shape: (1..=6).map(|n| (n, [0.3, -0.2 * r as f64, 1.0])).collect(),
+            line: 0,
+        })
+        .collect();
+    std::fs::write(
+        dir.join("stiff.unv"),
+        uff::write(
+            Units {
+                length: 1.0,
+                force: 1.0,
+            },
+            &nodes,
+            &modes,
+        ),
+    )
+    .expect("write");
+    let text = with_foundation(
+        "[foundation]\nkind = \"modal\"\nfile = \"stiff.unv\"\njoint_nodes = [1, 2, 3, 4, 5, 6]\n",
+        true,
+    );
+    let modal = Model::new(&read(&dir, &text).expect("reads")).expect("assembles");
+    let rigid = Model::new(&rigid(paper())).expect("rigid");
+    for f in FREQS {
+        let (a, b) = (
+            modal.solve(f, &general_force()).expect("modal"),
+            rigid.solve(f, &general_force()).expect("rigid"),
+        );
+        assert!(rel(&a.axial_force, &b.axial_force) < 1e-9, "{f} Hz");
+        assert!(rel_scalar(a.power_in, b.power_in) < 1e-9, "{f} Hz");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_modal_descriptions_name_the_field() {
+    let dir = scratch("bad");
+    let table = plate_files(
+        &dir,
+        Units {
+            length: 1.0,
+            force: 1.0,
+        },
+        1.0,
+        "\"none\"",
+    );
+    let fails = |text: String, path: &str, says: &str| {
+        let e = read(&dir, &text).expect_err("refused");
+        assert!(
+            e.path.contains(path) && e.to_string().contains(says),
+            "{e} should name {path} and say {says:?}"
+        );
+    };
+    fails(
+        with_foundation(&table.replace("11, 12", "11, 77"), true),
+        "foundation.joint_nodes[1]",
+        "node 77",
+    );
+    fails(
+        with_foundation(&table.replace("11, 12", "11, 11"), true),
+        "foundation.joint_nodes[1]",
+        "A1 already",
+    );
+    fails(
+        with_foundation(&table.replace("plate.unv", "gone.unv"), true),
+        "foundation.file",
+        "cannot read",
+    );
+    fails(
+        with_foundation(&(table.clone() + "modes = 31\n"), true),
+        "foundation.modes",
+        "has 30 normal modes",
+    );
+    fails(
+        with_foundation(&(table.clone() + "damping_ratio = 1.5\n"), true),
+        "foundation.damping_ratio",
+        "[0, 1)",
+    );
+    fails(
+        with_foundation(&(table.clone() + "thickness = 0.003\n"), true),
+        "foundation.thickness",
+        "not used",
+    );
+    fails(
+        with_foundation(
+            &table.replace("kind = \"modal\"\nfile = \"plate.unv\"\n", "kind = \"modal\"\n"),
+            true,
+        ),
+        "foundation.file",
+        "needs file",
+    );
+    // the joints of the description and the file's nodes must agree
+    let moved = with_foundation(&table, true).replacen("-0.039384", "-0.039", 1);
+    fails(moved, "joints.bottom[0]", "from its node 11");
+    let preload = with_foundation(&table, true).replace("top_joint = [", "preload_stiffness = true\ntop_joint = [");
+    fails(preload, "limbs.preload_stiffness", "modal foundation");
+    // the static compliance: its size and its symmetry
+    std::fs::write(dir.join("short.csv"), "1, 2\n").expect("write");
+    fails(
+        with_foundation(&table.replace("static.csv", "short.csv"), true),
+        "foundation.static_compliance",
+        "18 numbers",
+    );
+    // fewer modes kept: the residual takes up what they leave (the plate's own rule)
+    let kept = Model::new(&read(&dir, &with_foundation(&(table.clone() + "modes = 12\n"), true)).expect("reads"))
+        .expect("assembles");
+    let Foundation::Modal(m) = &kept.foundation else {
+        panic!("modal")
+    };
+    assert_eq!(m.data.omega.len(), 12);
+    assert!(
+        m.data.omega.windows(2).all(|w| w[0] <= w[1]),
+        "the lowest modes, in order"
+    );
+    // the time domain and the FMU's parameters say it is not there yet, by name
+    let e = isolator_model::statespace::Realisation::new(&kept).expect_err("no time domain yet");
+    assert!(e.path == "foundation.kind" && e.reason.contains("modal"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_sweep_on_a_modal_foundation_is_its_cases() {
+    let dir = scratch("sweep");
+    let table = flexible_files(&dir, 0.5, 1.0);
+    let model = Model::new(&read(&dir, &with_foundation(&table, true)).expect("reads")).expect("assembles");
+    let freqs = isolator_model::sweep::frequencies(1.0, 150.0, 50, true).expect("grid");
+    let mut out = vec![isolator_model::sweep::SweepPoint::default(); freqs.len()];
+    isolator_model::sweep::sweep_into(&model, &paper_force(), &freqs, &mut out).expect("sweeps");
+    for (f, p) in freqs.iter().zip(&out) {
+        let r = model.solve(*f, &paper_force()).expect("case");
+        assert_eq!(p.transmissibility, r.transmissibility);
+        assert_eq!(Vector6::from(p.joint_velocity), r.joint_velocity);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
