@@ -314,7 +314,10 @@ class Case(_Result):
     of mass (Eq. 32: vx, vy, vz in m/s, then ωx, ωy, ωz in rad/s),
     ``joint_velocity`` v_C (Eq. 33, transverse, +z down, m/s), ``joint_force``
     F_C on the foundation (Eq. 34, N), ``transmitted`` the resultant wrench on
-    the foundation about the centre of mass: complex arrays of shape (6,);
+    the foundation about the centre of mass: complex arrays of shape (6,) —
+    on a modal foundation, whose joints move in three directions,
+    ``joint_velocity`` and ``joint_force`` are (6, 3): x, y, z of each joint,
+    the force the limb's full ``f_i S_i``;
     ``power_in`` (Eq. 38), ``power_out`` (Eq. 39), ``power_dissipated`` (W)
     and ``transmissibility`` T_P = P_out/P_in: floats.
     """
@@ -361,7 +364,9 @@ class Case(_Result):
 class Sweep(_Result):
     """A frequency sweep: the quantities of :class:`Case` as arrays over
     frequency — ``frequency``, the powers and ``transmissibility`` of shape
-    (n,), the complex amplitudes of shape (n, 6) — and the other columns of
+    (n,), the complex amplitudes of shape (n, 6), the joints' (n, 6, 3) on a
+    modal foundation (the table's ``v_C``, ``F_C`` columns are then their
+    z components) — and the other columns of
     ``isolator sweep``: ``transmitted`` (n, 6, the resultant on the
     foundation, complex; the CSV's ``|W_C …|`` are its moduli) and
     ``force_transmissibility`` (n, 6, NaN in a direction not excited).

@@ -229,6 +229,7 @@ impl Model {
             Foundation::Rigid => "rigid foundation".to_string(),
             Foundation::Plate(p) => format!("clamped plate, {} modes", p.modes.len()),
             Foundation::Tabulated(t) => format!("tabulated foundation, {} frequencies", t.frequency.len()),
+            Foundation::Modal(f) => format!("modal foundation, {} modes", f.data.omega.len()),
         };
         let k: Vec<String> = m.config.limbs.iter().map(|l| l.stiffness.to_string()).collect();
         format!(
@@ -274,8 +275,14 @@ impl Model {
         d.set_item("force", complex6(py, &r.force))?;
         d.set_item("axial_force", complex6(py, &r.axial_force))?;
         d.set_item("source_velocity", complex6(py, &r.source_velocity))?;
-        d.set_item("joint_velocity", complex6(py, &r.joint_velocity))?;
-        d.set_item("joint_force", complex6(py, &r.joint_force))?;
+        if sweep::per_joint(&self.model) == 3 {
+            let xyz = |v: &[nalgebra::Vector3<C64>; 6]| v.iter().flat_map(|p| p.iter().copied()).collect::<Vec<C64>>();
+            d.set_item("joint_velocity", array(py, xyz(&r.joint_velocity_xyz), &[6, 3])?)?;
+            d.set_item("joint_force", array(py, xyz(&r.joint_force_xyz), &[6, 3])?)?;
+        } else {
+            d.set_item("joint_velocity", complex6(py, &r.joint_velocity))?;
+            d.set_item("joint_force", complex6(py, &r.joint_force))?;
+        }
         d.set_item("transmitted", complex6(py, &r.transmitted_wrench))?;
         d.set_item("power_in", r.power_in)?;
         d.set_item("power_out", r.power_out)?;
@@ -320,8 +327,9 @@ impl Model {
         d.set_item("force", complex6(py, &force))?;
         d.set_item("axial_force", array(py, a.axial_force, &[n, 6])?)?;
         d.set_item("source_velocity", array(py, a.source_velocity, &[n, 6])?)?;
-        d.set_item("joint_velocity", array(py, a.joint_velocity, &[n, 6])?)?;
-        d.set_item("joint_force", array(py, a.joint_force, &[n, 6])?)?;
+        let joints: &[usize] = if a.per_joint == 3 { &[n, 6, 3] } else { &[n, 6] };
+        d.set_item("joint_velocity", array(py, a.joint_velocity, joints)?)?;
+        d.set_item("joint_force", array(py, a.joint_force, joints)?)?;
         d.set_item("transmitted", array(py, a.transmitted, &[n, 6])?)?;
         d.set_item("force_transmissibility", array(py, a.force_transmissibility, &[n, 6])?)?;
         d.set_item("columns", columns)?;

@@ -16,9 +16,13 @@ use rayon::prelude::*;
 const CHUNK: usize = 128;
 
 /// The arrays of a sweep of `n` frequencies, row-major: `(n, 6)` for the
-/// complex amplitudes and the force transmissibility, `(n, width)` for the
-/// table of `isolator sweep`'s columns.
+/// complex amplitudes and the force transmissibility — `(n, 6, 3)` for the
+/// joints' velocities and forces on a modal foundation, whose joints move
+/// in three directions — `(n, width)` for the table of `isolator sweep`'s
+/// columns.
 pub(crate) struct Arrays {
+    /// 3 where the joints move in three directions, else 1.
+    pub per_joint: usize,
     pub frequency: Vec<f64>,
     pub power_in: Vec<f64>,
     pub power_out: Vec<f64>,
@@ -36,6 +40,7 @@ pub(crate) struct Arrays {
 /// One chunk's rows of every array.
 struct Rows<'a> {
     first: usize,
+    per_joint: usize,
     frequency: &'a mut [f64],
     power_in: &'a mut [f64],
     power_out: &'a mut [f64],
@@ -59,14 +64,15 @@ fn split(rows: Rows<'_>, k: usize, width: usize) -> (Rows<'_>, Rows<'_>) {
     let (tp, tp2) = rows.transmissibility.split_at_mut(k);
     let (af, af2) = rows.axial_force.split_at_mut(6 * k);
     let (sv, sv2) = rows.source_velocity.split_at_mut(6 * k);
-    let (jv, jv2) = rows.joint_velocity.split_at_mut(6 * k);
-    let (jf, jf2) = rows.joint_force.split_at_mut(6 * k);
+    let (jv, jv2) = rows.joint_velocity.split_at_mut(6 * rows.per_joint * k);
+    let (jf, jf2) = rows.joint_force.split_at_mut(6 * rows.per_joint * k);
     let (tw, tw2) = rows.transmitted.split_at_mut(6 * k);
     let (tf, tf2) = rows.force_transmissibility.split_at_mut(6 * k);
     let (t, t2) = rows.table.split_at_mut(width * k);
     (
         Rows {
             first: rows.first,
+            per_joint: rows.per_joint,
             frequency: f,
             power_in: pi,
             power_out: po,
@@ -82,6 +88,7 @@ fn split(rows: Rows<'_>, k: usize, width: usize) -> (Rows<'_>, Rows<'_>) {
         },
         Rows {
             first: rows.first + k,
+            per_joint: rows.per_joint,
             frequency: f2,
             power_in: pi2,
             power_out: po2,
@@ -109,8 +116,16 @@ impl Rows<'_> {
         let six = 6 * i..6 * i + 6;
         self.axial_force[six.clone()].copy_from_slice(r.axial_force.as_slice());
         self.source_velocity[six.clone()].copy_from_slice(r.source_velocity.as_slice());
-        self.joint_velocity[six.clone()].copy_from_slice(r.joint_velocity.as_slice());
-        self.joint_force[six.clone()].copy_from_slice(r.joint_force.as_slice());
+        if self.per_joint == 3 {
+            for j in 0..6 {
+                let at = 18 * i + 3 * j..18 * i + 3 * j + 3;
+                self.joint_velocity[at.clone()].copy_from_slice(r.joint_velocity_xyz[j].as_slice());
+                self.joint_force[at].copy_from_slice(r.joint_force_xyz[j].as_slice());
+            }
+        } else {
+            self.joint_velocity[six.clone()].copy_from_slice(r.joint_velocity.as_slice());
+            self.joint_force[six.clone()].copy_from_slice(r.joint_force.as_slice());
+        }
         self.transmitted[six.clone()].copy_from_slice(r.transmitted_wrench.as_slice());
         // |W_C,k| as the command's table takes it (sqrt of the norm's square)
         let w = r.transmitted_wrench.map(|z| modulus(&z));
@@ -125,13 +140,19 @@ impl Rows<'_> {
     }
 }
 
+/// How many directions a joint's velocity and force have in the arrays: 3
+/// on a modal foundation, 1 (z) on the others.
+pub(crate) fn per_joint(model: &Model) -> usize {
+    if matches!(model.foundation, isolator_model::system::Foundation::Modal(_)) { 3 } else { 1 }
+}
+
 /// Whether every number of `r` is finite.
 pub(crate) fn finite(r: &Response) -> bool {
     let c = |z: &C64| z.re.is_finite() && z.im.is_finite();
     r.source_velocity.iter().all(c)
         && r.axial_force.iter().all(c)
-        && r.joint_velocity.iter().all(c)
-        && r.joint_force.iter().all(c)
+        && r.joint_velocity_xyz.iter().all(|v| v.iter().all(c))
+        && r.joint_force_xyz.iter().all(|v| v.iter().all(c))
         && r.transmitted_wrench.iter().all(c)
         && [r.power_in, r.power_out, r.power_dissipated, r.transmissibility]
             .iter()
@@ -151,7 +172,9 @@ pub(crate) enum Stop {
 pub(crate) fn sweep(model: &Model, freqs: &[f64], force: &Vector6<C64>, width: usize) -> Result<Arrays, Stop> {
     let n = freqs.len();
     let zero = C64::new(0.0, 0.0);
+    let per_joint = per_joint(model);
     let mut a = Arrays {
+        per_joint,
         frequency: vec![0.0; n],
         power_in: vec![0.0; n],
         power_out: vec![0.0; n],
@@ -159,8 +182,8 @@ pub(crate) fn sweep(model: &Model, freqs: &[f64], force: &Vector6<C64>, width: u
         transmissibility: vec![0.0; n],
         axial_force: vec![zero; 6 * n],
         source_velocity: vec![zero; 6 * n],
-        joint_velocity: vec![zero; 6 * n],
-        joint_force: vec![zero; 6 * n],
+        joint_velocity: vec![zero; 6 * per_joint * n],
+        joint_force: vec![zero; 6 * per_joint * n],
         transmitted: vec![zero; 6 * n],
         force_transmissibility: vec![0.0; 6 * n],
         table: vec![0.0; width * n],
@@ -168,6 +191,7 @@ pub(crate) fn sweep(model: &Model, freqs: &[f64], force: &Vector6<C64>, width: u
     let mut chunks = Vec::with_capacity(n.div_ceil(CHUNK));
     let mut rest = Rows {
         first: 0,
+        per_joint,
         frequency: &mut a.frequency,
         power_in: &mut a.power_in,
         power_out: &mut a.power_out,
