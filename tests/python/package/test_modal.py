@@ -1,0 +1,84 @@
+"""A modal foundation from Python (docs/foundations.md): the example
+frame's joints move in three directions, and the package's cases and
+sweeps are the command's, bit for bit, with the joints' (6, 3) and
+(n, 6, 3) arrays; a study runs on it."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from conftest import ROOT
+
+sys.path.insert(0, str(ROOT / "examples" / "frame-foundation"))
+import frame as fe  # noqa: E402
+
+import isolator  # noqa: E402
+
+
+def same_bits(a, b) -> bool:
+    a, b = np.ascontiguousarray(a), np.ascontiguousarray(b)
+    return a.shape == b.shape and a.dtype == b.dtype and np.array_equal(a.view(np.uint8), b.view(np.uint8))
+
+
+def cplx(a) -> np.ndarray:
+    a = np.asarray(a, float)
+    return a[..., 0] + 1j * a[..., 1]
+
+
+def test_the_frame_from_python_is_the_commands(run_json, tmp_path):
+    fe.write_all(tmp_path, 30)
+    iso = isolator.Isolator.from_file(tmp_path / "frame.toml")
+    assert "modal foundation, 30 modes" in repr(iso)
+    for f in (12.0, 46.5, 150.0):
+        c = iso.case(f)
+        want = run_json("case", "--config", str(tmp_path / "frame.toml"), "--freq", repr(f), "--json")
+        assert c.joint_velocity.shape == (6, 3) and c.joint_force.shape == (6, 3)
+        assert same_bits(c.joint_velocity, cplx(want["joint_velocity"])), f
+        assert same_bits(c.joint_force, cplx(want["joint_force"])), f
+        assert c.power_out == want["power_out"]
+        # the joints move in their plane: the in-plane velocities are not small
+        assert np.abs(c.joint_velocity[:, :2]).max() > 0.05 * np.abs(c.joint_velocity[:, 2]).max()
+        # P_out over the three directions (Eq. 39 with the joints' x, y, z)
+        p = 0.5 * np.real(np.sum(np.conj(c.joint_force) * c.joint_velocity))
+        assert abs(p - c.power_out) <= 1e-12 * abs(c.power_out)
+    freqs = np.geomspace(5.0, 200.0, 300)
+    s = iso.sweep(freqs)
+    assert s.joint_velocity.shape == (300, 6, 3) and s.joint_force.shape == (300, 6, 3)
+    one = iso.case(freqs[200])
+    assert same_bits(s.joint_velocity[200], one.joint_velocity)
+    assert same_bits(iso.sweep(freqs, threads=1).joint_force, s.joint_force)
+    # the table's v_C columns are the z components
+    assert same_bits(s.table[:, 12], np.sqrt(s.joint_velocity[:, 0, 2].real**2 + s.joint_velocity[:, 0, 2].imag**2))
+
+
+def test_a_study_on_a_modal_foundation_runs(tmp_path):
+    fe.write_all(tmp_path, 20)
+    study = isolator.Study.from_toml(
+        """
+isolator = "frame.toml"
+frequencies = { from = 5.0, to = 200.0, points = 40, log = true }
+[[vary]]
+path = "limbs.stiffness"
+relative_sd = 0.05
+[[metric]]
+name = "tp"
+kind = "transmissibility-db"
+band = [5.0, 200.0]
+[run]
+method = "monte-carlo"
+samples = 6
+seed = 3
+""",
+        base_dir=tmp_path,
+    )
+    r = study.run(threads=1)
+    assert r.variants["tp"].shape == (6,) and np.isfinite(r.variants["tp"]).all()
+    # each variant is its own isolator's sweep on the frame
+    base = isolator.Isolator.from_file(tmp_path / "frame.toml")
+    f = np.geomspace(5.0, 200.0, 40)
+    for i in range(2):
+        k = [r.variants[f"limbs.stiffness[{j}]"][i] for j in range(1, 7)]
+        tp = base.replace({"limbs.stiffness": k}).sweep(f).transmissibility
+        assert abs(10 * np.log10(tp).mean() - r.variants["tp"][i]) < 1e-9
