@@ -428,8 +428,8 @@ impl Model {
             Foundation::Modal(_) => {
                 return Err(Error::field(
                     "foundation.kind",
-                    "a modal foundation's joints move in three directions: it has no 6×6 transverse \
-                     mobility (its 18×18 one is Model::modal_mobility); not available for kind = \"modal\" yet",
+                    "a modal foundation's joints move in three directions, so it has no 6×6 transverse \
+                     mobility: what needs one (frf, the coupled mobility) is not available for kind = \"modal\" yet",
                 ));
             }
         }
