@@ -10,7 +10,9 @@ written here (the joints move in x, y and z; limb i pushes its joint with
 f_i S_i) — to 1e-9. Then a universal file written by pyuff (the standard
 E13.5 fields, six significant digits) is read by the command to the
 precision it carries, against the full-precision file (and not better:
-the check would not see the rounding if the file were not the one read).
+the check would not see the rounding if the file were not the one read);
+and examples/frame-foundation/op2_to_unv.py turns a pyNastran-written OP2
+of the frame's modes into a file that does the same to single precision.
 
 usage: python check_modal.py path/to/isolator
 """
@@ -28,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).parent
-sys.path.insert(0, str(HERE.parent.parent / "examples" / "frame-foundation"))
+sys.path.insert(0, str(HERE.parent.parent / "examples" / "frame-foundation"))  # frame, op2_to_unv
 import frame as fe  # noqa: E402
 
 FREQS = [3.0, 17.0, 46.5, 80.0, 127.7, 200.0, 333.0]
@@ -161,7 +163,49 @@ def main() -> int:
         failures += not ok
         print(f"{'ok ' if ok else 'FAIL'} pyuff's universal file (E13.5, 40 modes) gives the full-precision "
               f"file's cases to {e5:.1e} (the six digits it keeps: < 2.5e-4, and not read exactly: > 1e-7)")
+        failures += not nastran(cli, out, frame)
     return 1 if failures else 0
+
+
+def nastran(cli: str, out: Path, frame: fe.Frame) -> bool:
+    """op2_to_unv.py on an OP2 file of the frame's lowest 40 modes (written by
+    pyNastran, single precision as Nastran writes it) and a bulk data file of
+    its grids: the cases equal the full-precision file's to that precision."""
+    try:
+        from pyNastran.op2.op2 import OP2
+        from pyNastran.op2.tables.oug.oug_eigenvectors import RealEigenvectorArray
+    except ImportError:
+        print("FAIL pyNastran is not installed (tests/python/requirements-nodeps.txt)")
+        return False
+    import op2_to_unv
+
+    w, phi = frame.modes()
+    labels = frame.labels
+    bulk = ["SOL 103", "CEND", "BEGIN BULK"]
+    bulk += [f"GRID,{n},," + ",".join(repr(float(x)) for x in frame.coords[n]) for n in labels]
+    (out / "wide" / "frame.bdf").write_text("\n".join(bulk + ["ENDDATA"]) + "\n")
+    grid = np.zeros((len(labels), 2), dtype="int32")
+    grid[:, 0], grid[:, 1] = labels, 1
+    data = np.array([[[0.0] * 6 if n in (11, 12, 13, 14) else [phi[frame.dof(n, k), r] for k in range(6)]
+                      for n in labels] for r in range(40)], dtype="float32")
+    table = RealEigenvectorArray.add_modal_case("OUGV1", grid, data, 1, np.arange(1, 41), w[:40] ** 2,
+                                                w[:40] / (2 * math.pi))
+    op2 = OP2(debug=None)
+    op2.set_mode("msc")  # the writer asks which Nastran wrote it
+    op2.eigenvectors[1] = table
+    op2.write_op2(str(out / "wide" / "frame.op2"), nastran_format="msc")
+    n = op2_to_unv.convert(out / "wide" / "frame.op2", out / "wide" / "frame.bdf", out / "wide" / "nastran.unv",
+                           list(range(1, 7)), 1.0, 1.0, fe.DAMPING_RATIO)
+    text = (out / "wide" / "frame.toml").read_text().replace('"frame.unv"', '"nastran.unv"')
+    (out / "wide" / "nastran.toml").write_text(text)
+    e = max(worst(case(cli, out / "wide" / "nastran.toml", f),
+                  {k: cplx(v) if isinstance(v, list) else v
+                   for k, v in case(cli, out / "wide" / "frame.toml", f).items()}) for f in FREQS)
+    # single precision (6e-8), a frequency's rounding counted ~1/ζ = 50 times near a resonance
+    ok = n == 40 and 1e-9 < e < 50 * 6e-8 * 4
+    print(f"{'ok ' if ok else 'FAIL'} op2_to_unv.py: a pyNastran-written OP2 of {n} modes (single precision) "
+          f"gives the full-precision file's cases to {e:.1e} (< 1.2e-5, and not exactly: > 1e-9)")
+    return ok
 
 
 if __name__ == "__main__":
