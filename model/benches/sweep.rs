@@ -27,7 +27,7 @@ fn assembly(c: &mut Criterion) {
     });
 }
 
-criterion_main!(benches, variant_benches);
+criterion_main!(benches, variant_benches, modal_benches);
 /// Breakdown of a frequency point: the foundation alone.
 fn parts(c: &mut Criterion) {
     let model = Model::new(&IsolatorConfig::paper()).expect("paper preset");
@@ -157,3 +157,53 @@ fn variants(c: &mut Criterion) {
     });
 }
 criterion_group!(variant_benches, variants);
+
+/// A modal foundation of 500 modes (shapes in all three directions at the
+/// paper preset's joints, 5 Hz to about 2 kHz, no joint masses): a sweep
+/// point, and the assembly of the model from its data.
+fn modal_500(c: &mut Criterion) {
+    use isolator_model::config::{FoundationKind, JointMasses};
+    use isolator_model::modal_foundation::{ModalConfig, ModalData};
+    let mut cfg = IsolatorConfig::paper();
+    let mut seed = 7u64;
+    let mut rnd = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    };
+    let n = 500;
+    let data = ModalData {
+        numbers: (1..=n as i64).collect(),
+        omega: (0..n)
+            .map(|r| 2.0 * std::f64::consts::PI * (5.0 + 4.0 * r as f64))
+            .collect(),
+        zeta: vec![0.02; n],
+        shapes: (0..n)
+            .map(|_| std::array::from_fn(|_| nalgebra::Vector3::new(rnd(), rnd(), rnd())))
+            .collect(),
+        nodes: cfg.bottom,
+        static_compliance: None,
+    };
+    cfg.foundation.kind = FoundationKind::Modal(Box::new(ModalConfig {
+        file: "bench.unv".into(),
+        joint_nodes: [1, 2, 3, 4, 5, 6],
+        modes: None,
+        damping_ratio: None,
+        static_compliance_file: None,
+        data,
+    }));
+    cfg.foundation.joint_masses = JointMasses::None;
+    let model = Model::new(&cfg).expect("a modal foundation");
+    let freqs = frequencies(0.5, 200.0, 10_000, true).expect("band");
+    let force = Vector6::from_fn(|k, _| C64::new([1.0, 0.0, 1.0, 0.0, 1.0, 0.0][k], 0.0));
+    let mut out = vec![SweepPoint::default(); freqs.len()];
+    c.bench_function("modal_500_10k", |b| {
+        b.iter(|| {
+            sweep_into(&model, black_box(&force), black_box(&freqs), &mut out).expect("sweep");
+            black_box(&out);
+        })
+    });
+    c.bench_function("assemble_modal_500", |b| {
+        b.iter(|| Model::new(black_box(&cfg)).expect("assembles"))
+    });
+}
+criterion_group!(modal_benches, modal_500);

@@ -16,6 +16,7 @@
 
 use crate::C64;
 use crate::error::Error;
+use crate::kernels::{Kernels, ModalRows};
 use crate::modal_foundation::{JOINT_DOFS, M18, ModalData};
 use crate::plate::UPPER;
 use nalgebra::{Matrix6, SMatrix, Vector3, Vector6};
@@ -86,63 +87,84 @@ impl ModalFoundation {
     }
 }
 
-/// The modal foundation projected on one isolator's limb directions.
+/// The modal foundation projected on one isolator's limb directions, laid
+/// out for the sums over the modes (each row contiguous over the modes).
 #[derive(Debug, Clone)]
 pub struct Projected {
-    /// `(ω_r, ζ_r, packed upper triangle of ψ_r ψ_rᵀ padded to 24)`.
-    terms: Vec<(f64, f64, [f64; 24])>,
-    /// ψ_r (`ψ_r,i = S_i · φ_r(A_i)`).
-    psi: Vec<[f64; 6]>,
+    /// Number of modes N.
+    n: usize,
+    /// ω_r², and 2ζ_r ω_r (so that `Im d_r = (2ζ_r ω_r) ω`).
+    wn2: Vec<f64>,
+    damp: Vec<f64>,
+    /// The 21 products `ψ_r,i ψ_r,j` (i ≤ j, [`UPPER`]'s order), 21 × N.
+    outer: Vec<f64>,
+    /// ψ (`ψ_r,i = S_i · φ_r(A_i)`), 6 × N.
+    psi: Vec<f64>,
+    /// φ at the joints' 18 directions, 18 × N.
+    phi: Vec<f64>,
     /// `D R Dᵀ`, m/N.
     residual: Matrix6<f64>,
     /// `R Dᵀ` (18×6), m/N.
     residual_columns: SMatrix<f64, JOINT_DOFS, 6>,
     /// The limb directions S_i.
     pub directions: [Vector3<f64>; 6],
+    kernels: Kernels,
 }
 
 impl Projected {
+    fn rows(&self) -> ModalRows<'_> {
+        ModalRows {
+            n: self.n,
+            wn2: &self.wn2,
+            damp: &self.damp,
+            outer: &self.outer,
+            psi: &self.psi,
+            phi: &self.phi,
+        }
+    }
+
     /// The projection of `f` on the limb directions `s`.
     pub fn new(f: &ModalFoundation, s: &[Vector3<f64>; 6]) -> Projected {
-        let psi: Vec<[f64; 6]> = f
-            .data
+        let d = &f.data;
+        let n = d.omega.len();
+        let psi_r: Vec<[f64; 6]> = d
             .shapes
             .iter()
             .map(|phi| std::array::from_fn(|i| s[i].dot(&phi[i])))
             .collect();
-        let terms = psi
-            .iter()
-            .zip(f.data.omega.iter().zip(&f.data.zeta))
-            .map(|(p, (&w, &z))| {
-                let outer = std::array::from_fn(|k| if k < 21 { p[UPPER[k].0] * p[UPPER[k].1] } else { 0.0 });
-                (w, z, outer)
-            })
-            .collect();
-        let d = d_matrix(s);
-        let residual_columns = f.residual * d.transpose();
+        let mut outer = vec![0.0; 21 * n];
+        let mut psi = vec![0.0; 6 * n];
+        let mut phi = vec![0.0; JOINT_DOFS * n];
+        for r in 0..n {
+            for (k, &(i, j)) in UPPER.iter().enumerate() {
+                outer[k * n + r] = psi_r[r][i] * psi_r[r][j];
+            }
+            for i in 0..6 {
+                psi[i * n + r] = psi_r[r][i];
+            }
+            for a in 0..JOINT_DOFS {
+                phi[a * n + r] = d.shapes[r][a / 3][a % 3];
+            }
+        }
+        let dm = d_matrix(s);
+        let residual_columns = f.residual * dm.transpose();
         Projected {
-            terms,
+            n,
+            wn2: d.omega.iter().map(|w| w * w).collect(),
+            damp: d.omega.iter().zip(&d.zeta).map(|(w, z)| 2.0 * z * w).collect(),
+            outer,
             psi,
-            residual: d * residual_columns,
+            phi,
+            residual: dm * residual_columns,
             residual_columns,
             directions: *s,
+            kernels: Kernels::detect(),
         }
     }
 
     /// `D γ₃ Dᵀ` without joint masses (module docs). Allocation-free.
     pub fn axial(&self, omega: f64) -> Matrix6<C64> {
-        let mut re = [0.0; 24];
-        let mut im = [0.0; 24];
-        let w2 = omega * omega;
-        for (wn, zeta, o) in &self.terms {
-            let (dr, di) = (wn * wn - w2, 2.0 * zeta * wn * omega);
-            let s = 1.0 / (dr * dr + di * di);
-            let (ir, ii) = (dr * s, -di * s);
-            for k in 0..24 {
-                re[k] += ir * o[k];
-                im[k] += ii * o[k];
-            }
-        }
+        let (re, im) = self.kernels.modal_axial(&self.rows(), omega);
         let jw = C64::new(0.0, omega);
         let mut out = Matrix6::zeros();
         for (k, &(i, j)) in UPPER.iter().enumerate() {
@@ -155,23 +177,13 @@ impl Projected {
 
     /// The joints' velocities `v_A = γ₃ Dᵀ f` under the limbs' bottom
     /// forces `f` (along S_i), without joint masses. Allocation-free.
-    pub fn joint_velocities(&self, f: &ModalFoundation, omega: f64, force: &Vector6<C64>) -> [Vector3<C64>; 6] {
-        let mut v = [Vector3::<C64>::zeros(); 6];
-        for (r, (psi, phi)) in self.psi.iter().zip(&f.data.shapes).enumerate() {
-            let mut q = C64::new(0.0, 0.0);
-            for i in 0..6 {
-                q += force[i] * psi[i];
-            }
-            let q = q / f.denominator(r, omega);
-            for i in 0..6 {
-                for k in 0..3 {
-                    v[i][k] += q * phi[i][k];
-                }
-            }
-        }
+    pub fn joint_velocities(&self, omega: f64, force: &Vector6<C64>) -> [Vector3<C64>; 6] {
+        let fr: [f64; 6] = std::array::from_fn(|i| force[i].re);
+        let fi: [f64; 6] = std::array::from_fn(|i| force[i].im);
+        let (re, im) = self.kernels.modal_velocity(&self.rows(), omega, &fr, &fi);
         let rf = self.residual_columns.map(|x| C64::new(x, 0.0)) * force;
         let jw = C64::new(0.0, omega);
-        std::array::from_fn(|i| Vector3::from_fn(|k, _| jw * (v[i][k] + rf[3 * i + k])))
+        std::array::from_fn(|i| Vector3::from_fn(|k, _| jw * (C64::new(re[3 * i + k], im[3 * i + k]) + rf[3 * i + k])))
     }
 }
 

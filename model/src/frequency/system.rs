@@ -522,7 +522,7 @@ impl Model {
                 let v = g * (d.transpose() * f_bot);
                 std::array::from_fn(|i| Vector3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2]))
             }
-            None => p.joint_velocities(m, omega, &f_bot),
+            None => p.joint_velocities(omega, &f_bot),
         };
         let s = &p.directions;
         let force_xyz: [Vector3<C64>; 6] = std::array::from_fn(|i| s[i].map(|x| C64::new(x, 0.0)) * f_bot[i]);
@@ -599,12 +599,7 @@ impl Model {
 
     /// The coupled solve in axial coordinates (docs/model.md §4) with the
     /// foundation as the limbs see it, `γ_ax`: `(v_S, f_top, f_bot)`.
-    fn coupled(
-        &self,
-        omega: f64,
-        force: &Vector6<C64>,
-        gax: &Matrix6<C64>,
-    ) -> Result<Ends, Error> {
+    fn coupled(&self, omega: f64, force: &Vector6<C64>, gax: &Matrix6<C64>) -> Result<Ends, Error> {
         let inv_jw = C64::new(0.0, -1.0 / omega);
         // Ξ (F_C,ax = Ξ F_B1) and P (v_B1 = P F_B1), row by limb kind
         let (xi, p) = if self.all_massless {

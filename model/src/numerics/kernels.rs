@@ -53,6 +53,36 @@ impl Kernels {
         Kernels { wide: false }
     }
 
+    /// A modal foundation's projected mobility sums `Σ_r ψψᵀ / d_r(ω)`
+    /// (re, im of the 21 entries, [`ModalRows`]); both compilations give
+    /// the same bits.
+    pub(crate) fn modal_axial(self, rows: &ModalRows<'_>, omega: f64) -> ([f64; 21], [f64; 21]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is set only where the processor has AVX2 and FMA.
+            return unsafe { modal_axial_avx2(rows, omega) };
+        }
+        modal_axial_body(rows, omega)
+    }
+
+    /// A modal foundation's joint velocities' sums `Σ_r φ_r (ψ_r · f)/d_r`
+    /// (re, im of the 18 directions) for the limbs' forces `f = fr + j fi`;
+    /// both compilations give the same bits.
+    pub(crate) fn modal_velocity(
+        self,
+        rows: &ModalRows<'_>,
+        omega: f64,
+        fr: &[f64; 6],
+        fi: &[f64; 6],
+    ) -> ([f64; 18], [f64; 18]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is set only where the processor has AVX2 and FMA.
+            return unsafe { modal_velocity_avx2(rows, omega, fr, fi) };
+        }
+        modal_velocity_body(rows, omega, fr, fi)
+    }
+
     /// `out += A w` for the column-major `M × w.len()` matrix `a`
     /// (`M` a multiple of 4, at most [`ROWS`]).
     #[inline]
@@ -923,4 +953,153 @@ mod tests {
             check::<12>(n);
         }
     }
+}
+
+// ---------------------------------------------------------------------------
+// A modal foundation's sums over its modes (frequency/modal_mobility.rs)
+
+/// A modal foundation's rows over its N modes, each contiguous over the
+/// modes: ω_r², 2ζ_r ω_r, the 21 products ψ_i ψ_j (21 × N), ψ (6 × N) and
+/// φ at the joints' 18 directions (18 × N).
+pub(crate) struct ModalRows<'a> {
+    pub n: usize,
+    pub wn2: &'a [f64],
+    pub damp: &'a [f64],
+    pub outer: &'a [f64],
+    pub psi: &'a [f64],
+    pub phi: &'a [f64],
+}
+
+/// Modes per block of the sums (the blocks' 1/d_r live on the stack).
+const MODAL_BLOCK: usize = 128;
+
+/// Lanes of the sums' partial accumulators: four AVX2 registers of four
+/// (independent chains, so the additions' latency does not bind), the
+/// same order of operations in both compilations.
+const MODAL_LANES: usize = 16;
+
+/// The modes' reciprocal denominators `1/d_r(ω)` of block `r0..r0 + m`.
+#[inline(always)]
+fn reciprocals(
+    p: &ModalRows<'_>,
+    omega: f64,
+    r0: usize,
+    m: usize,
+    ir: &mut [f64; MODAL_BLOCK],
+    ii: &mut [f64; MODAL_BLOCK],
+) {
+    let w2 = omega * omega;
+    let (wn2, damp) = (&p.wn2[r0..r0 + m], &p.damp[r0..r0 + m]);
+    for r in 0..m {
+        let (dr, di) = (wn2[r] - w2, damp[r] * omega);
+        let s = 1.0 / (dr * dr + di * di);
+        ir[r] = dr * s;
+        ii[r] = -di * s;
+    }
+}
+
+/// `re[l] += Σ_{r ≡ l mod MODAL_LANES} row[r] x[r]` and the same of `y`
+/// into `im`, over a block.
+#[inline(always)]
+fn dot2_into(row: &[f64], x: &[f64], y: &[f64], re: &mut [f64; MODAL_LANES], im: &mut [f64; MODAL_LANES]) {
+    let m = row.len();
+    let full = m - m % MODAL_LANES;
+    for ((a, b), c) in row[..full]
+        .chunks_exact(MODAL_LANES)
+        .zip(x[..full].chunks_exact(MODAL_LANES))
+        .zip(y[..full].chunks_exact(MODAL_LANES))
+    {
+        for l in 0..MODAL_LANES {
+            re[l] += a[l] * b[l];
+            im[l] += a[l] * c[l];
+        }
+    }
+    for r in full..m {
+        re[r - full] += row[r] * x[r];
+        im[r - full] += row[r] * y[r];
+    }
+}
+
+/// The sum of the lanes, pairwise.
+fn lanes(acc: &[f64; MODAL_LANES]) -> f64 {
+    let mut v = *acc;
+    let mut w = MODAL_LANES;
+    while w > 1 {
+        w /= 2;
+        for l in 0..w {
+            v[l] += v[l + w];
+        }
+    }
+    v[0]
+}
+
+/// `(Σ_r ψψᵀ Re 1/d_r, Σ_r ψψᵀ Im 1/d_r)` over the 21 entries.
+#[inline(always)]
+fn modal_axial_body(p: &ModalRows<'_>, omega: f64) -> ([f64; 21], [f64; 21]) {
+    let (mut re, mut im) = ([[0.0; MODAL_LANES]; 21], [[0.0; MODAL_LANES]; 21]);
+    let (mut ir, mut ii) = ([0.0; MODAL_BLOCK], [0.0; MODAL_BLOCK]);
+    let mut r0 = 0;
+    while r0 < p.n {
+        let m = MODAL_BLOCK.min(p.n - r0);
+        reciprocals(p, omega, r0, m, &mut ir, &mut ii);
+        for k in 0..21 {
+            let row = &p.outer[k * p.n + r0..k * p.n + r0 + m];
+            dot2_into(row, &ir[..m], &ii[..m], &mut re[k], &mut im[k]);
+        }
+        r0 += m;
+    }
+    (
+        std::array::from_fn(|k| lanes(&re[k])),
+        std::array::from_fn(|k| lanes(&im[k])),
+    )
+}
+
+/// `Σ_r φ_r (ψ_r · f)/d_r` over the 18 joint directions (re, im).
+#[inline(always)]
+fn modal_velocity_body(p: &ModalRows<'_>, omega: f64, fr: &[f64; 6], fi: &[f64; 6]) -> ([f64; 18], [f64; 18]) {
+    let (mut re, mut im) = ([[0.0; MODAL_LANES]; 18], [[0.0; MODAL_LANES]; 18]);
+    let (mut ir, mut ii) = ([0.0; MODAL_BLOCK], [0.0; MODAL_BLOCK]);
+    let (mut qr, mut qi) = ([0.0; MODAL_BLOCK], [0.0; MODAL_BLOCK]);
+    let mut r0 = 0;
+    while r0 < p.n {
+        let m = MODAL_BLOCK.min(p.n - r0);
+        reciprocals(p, omega, r0, m, &mut ir, &mut ii);
+        // q_r = (ψ_r · f) / d_r
+        let (mut sr, mut si) = ([0.0; MODAL_BLOCK], [0.0; MODAL_BLOCK]);
+        for i in 0..6 {
+            let row = &p.psi[i * p.n + r0..i * p.n + r0 + m];
+            for r in 0..m {
+                sr[r] += row[r] * fr[i];
+                si[r] += row[r] * fi[i];
+            }
+        }
+        for r in 0..m {
+            qr[r] = sr[r] * ir[r] - si[r] * ii[r];
+            qi[r] = sr[r] * ii[r] + si[r] * ir[r];
+        }
+        for a in 0..18 {
+            let row = &p.phi[a * p.n + r0..a * p.n + r0 + m];
+            dot2_into(row, &qr[..m], &qi[..m], &mut re[a], &mut im[a]);
+        }
+        r0 += m;
+    }
+    (
+        std::array::from_fn(|a| lanes(&re[a])),
+        std::array::from_fn(|a| lanes(&im[a])),
+    )
+}
+
+/// [`modal_axial_body`] compiled for AVX2: the same operations in the same order
+/// (Rust never fuses a multiply and an add), so the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn modal_axial_avx2(p: &ModalRows<'_>, omega: f64) -> ([f64; 21], [f64; 21]) {
+    modal_axial_body(p, omega)
+}
+
+/// [`modal_velocity_body`] compiled for AVX2 (the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn modal_velocity_avx2(p: &ModalRows<'_>, omega: f64, fr: &[f64; 6], fi: &[f64; 6]) -> ([f64; 18], [f64; 18]) {
+    modal_velocity_body(p, omega, fr, fi)
 }
