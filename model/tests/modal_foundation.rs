@@ -404,3 +404,76 @@ fn a_sweep_on_a_modal_foundation_is_its_cases() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_coupled_mobility_has_the_joints_three_directions() {
+    let dir = scratch("gamma");
+    let table = flexible_files(&dir, 1.0, 1.0);
+    for masses in ["\"none\"", "[0.3, 0.2, 0.2, 0.1, 0.1, 0.1]"] {
+        let text = with_foundation(&format!("{table}joint_masses = {masses}\n"), true);
+        let model = Model::new(&read(&dir, &text).expect("reads")).expect("assembles");
+        assert_eq!(model.joint_dofs(), 18);
+        for f in FREQS {
+            let g = model.coupled_mobility_matrix(f).expect("Γ");
+            assert_eq!(g.shape(), (24, 24));
+            // Γ [F_S; 0] is the case's [v_S; v_A]
+            let r = model.solve(f, &general_force()).expect("case");
+            let v = g.columns(0, 6) * general_force();
+            let mut want = Vec::with_capacity(24);
+            want.extend(r.source_velocity.iter().copied());
+            for i in 0..6 {
+                want.extend(r.joint_velocity_xyz[i].iter().copied());
+            }
+            let scale = want.iter().map(|z| z.norm()).fold(0.0, f64::max);
+            let off = (0..24).map(|k| (v[k] - want[k]).norm()).fold(0.0, f64::max) / scale;
+            assert!(off < 1e-10, "{masses} {f} Hz: Γ F differs from the case by {off:e}");
+            // reciprocity
+            let big = g.iter().map(|z| z.norm()).fold(0.0, f64::max);
+            let asym = (0..24)
+                .flat_map(|a| (0..24).map(move |b| (a, b)))
+                .map(|(a, b)| (g[(a, b)] - g[(b, a)]).norm())
+                .fold(0.0, f64::max);
+            assert!(asym < 1e-11 * big, "{masses} {f} Hz: Γ asymmetric by {asym:e}");
+        }
+    }
+    // the plate as modal data: its Γ's z block is the plate's Γ
+    let pdir = scratch("gamma-plate");
+    let ptable = plate_files(
+        &pdir,
+        Units {
+            length: 1.0,
+            force: 1.0,
+        },
+        1.0,
+        "\"static\"",
+    );
+    let modal = Model::new(&read(&pdir, &with_foundation(&ptable, true)).expect("reads")).expect("assembles");
+    let plate = Model::new(&paper()).expect("paper");
+    let z: Vec<usize> = (0..6).chain((0..6).map(|i| 6 + 3 * i + 2)).collect();
+    for f in [3.0, 40.0, 120.0] {
+        let (a, b) = (
+            modal.coupled_mobility_matrix(f).expect("modal Γ"),
+            plate.coupled_mobility_matrix(f).expect("Γ"),
+        );
+        let scale = b.iter().map(|x| x.norm()).fold(0.0, f64::max);
+        let off = (0..12)
+            .flat_map(|i| (0..12).map(move |j| (i, j)))
+            .map(|(i, j)| (a[(z[i], z[j])] - b[(i, j)]).norm())
+            .fold(0.0, f64::max)
+            / scale;
+        assert!(
+            off < 1e-10,
+            "{f} Hz: the plate's Γ through the modal path differs by {off:e}"
+        );
+        let g3 = modal.joint_mobility(f).expect("γ₃");
+        let g = plate.joint_mobility(f).expect("γ");
+        let off = (0..6)
+            .flat_map(|i| (0..6).map(move |j| (i, j)))
+            .map(|(i, j)| (g3[(3 * i + 2, 3 * j + 2)] - g[(i, j)]).norm())
+            .fold(0.0, f64::max)
+            / g.iter().map(|x| x.norm()).fold(0.0, f64::max);
+        assert!(off < 1e-10, "{f} Hz: γ₃'s z block differs from γ by {off:e}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_dir_all(&pdir).ok();
+}

@@ -180,7 +180,8 @@ class Isolator:
         """The coupled mobility Γ of Eq. 37, ``[v_S; v_C] = Γ [F_S; F_C]``, at
         each frequency: complex, shape (n, 12, 12), (frequency, output,
         input); rows and columns the source's six DOFs at its centre of mass,
-        then the six joints' transverse DOFs (docs/frf.md)."""
+        then the six joints' transverse DOFs (docs/frf.md) — on a modal
+        foundation x, y, z of each joint: shape (n, 24, 24)."""
         return self._core.mobility(_frequencies(frequencies_hz))
 
     def frf(self, frequencies_hz: Any) -> dict:
@@ -189,7 +190,9 @@ class Isolator:
         Eq. 22), ``limbs`` β (n, 6: a spring-damper's ė_i/f_i, a rod's point
         mobility β11, Eq. 27), ``limbs_transfer`` (n, 6: a rod's β12, NaN for
         a spring-damper), ``foundation`` γ with the joint masses (n, 6, 6,
-        Eq. 28), ``rod`` (which limbs are rods) and ``frequency``."""
+        Eq. 28), ``rod`` (which limbs are rods) and ``frequency``. On a modal
+        foundation the joints have x, y and z: ``coupled`` is (n, 24, 24),
+        ``foundation`` γ₃ (n, 18, 18), x, y, z of A1 first."""
         return self._core.frf(_frequencies(frequencies_hz))
 
     def static(self) -> dict:

@@ -344,13 +344,14 @@ impl Model {
         frequencies_hz: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let freqs = frequencies(&frequencies_hz).map_err(value_error)?;
+        let w = 6 + self.model.joint_dofs();
         let v = py
             .detach(|| -> Result<Vec<C64>, Error> {
                 let per: Vec<Vec<C64>> = freqs
                     .par_iter()
                     .map(|&f| {
-                        let g = self.model.coupled_mobility(f)?;
-                        Ok((0..144).map(|k| g[(k / 12, k % 12)]).collect())
+                        let g = self.model.coupled_mobility_matrix(f)?;
+                        Ok((0..w * w).map(|k| g[(k / w, k % w)]).collect())
                     })
                     .collect::<Result<_, Error>>()?;
                 let v: Vec<C64> = per.concat();
@@ -359,14 +360,14 @@ impl Model {
                         "mobility",
                         format!(
                             "Γ at {} Hz leaves double precision (a stiffness, damping or mass is too large or too small)",
-                            freqs[k / 144]
+                            freqs[k / (w * w)]
                         ),
                     )),
                     None => Ok(v),
                 }
             })
             .map_err(value_error)?;
-        array(py, v, &[freqs.len(), 12, 12])
+        array(py, v, &[freqs.len(), w, w])
     }
 
     /// The mobilities of `isolator frf` (docs/frf.md) at each frequency:
@@ -375,6 +376,7 @@ impl Model {
     fn frf<'py>(&self, py: Python<'py>, frequencies_hz: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyDict>> {
         let freqs = frequencies(&frequencies_hz).map_err(value_error)?;
         let m = &self.model;
+        let nj = m.joint_dofs();
         let nan = C64::new(f64::NAN, f64::NAN);
         let per = py
             .detach(|| -> Result<Vec<[Vec<C64>; 5]>, Error> {
@@ -382,9 +384,9 @@ impl Model {
                     .par_iter()
                     .map(|&f| {
                         let omega = Assembled::omega(f)?;
-                        let g = m.coupled_mobility(f)?;
+                        let g = m.coupled_mobility_matrix(f)?;
                         let a = m.source.mobility(omega);
-                        let found = m.foundation_mobility(omega)?;
+                        let found = m.joint_mobility(f)?;
                         let mut point = Vec::with_capacity(6);
                         let mut transfer = Vec::with_capacity(6);
                         for l in &m.limbs {
@@ -403,11 +405,11 @@ impl Model {
                             (0..n * n).map(|k| at(k / n, k % n)).collect()
                         };
                         let values = [
-                            all(12, &|r, c| g[(r, c)]),
+                            all(6 + nj, &|r, c| g[(r, c)]),
                             all(6, &|r, c| a[(r, c)]),
                             point,
                             transfer,
-                            all(6, &|r, c| found[(r, c)]),
+                            all(nj, &|r, c| found[(r, c)]),
                         ];
                         let bad = |z: &C64| !z.re.is_finite() || !z.im.is_finite();
                         if values[..3].iter().chain(&values[4..]).flatten().any(bad) {
@@ -428,11 +430,11 @@ impl Model {
         let column = |i: usize| -> Vec<C64> { per.iter().flat_map(|p| p[i].iter().copied()).collect() };
         let d = PyDict::new(py);
         d.set_item("frequency", array1(py, freqs.clone()))?;
-        d.set_item("coupled", array(py, column(0), &[n, 12, 12])?)?;
+        d.set_item("coupled", array(py, column(0), &[n, 6 + nj, 6 + nj])?)?;
         d.set_item("source", array(py, column(1), &[n, 6, 6])?)?;
         d.set_item("limbs", array(py, column(2), &[n, 6])?)?;
         d.set_item("limbs_transfer", array(py, column(3), &[n, 6])?)?;
-        d.set_item("foundation", array(py, column(4), &[n, 6, 6])?)?;
+        d.set_item("foundation", array(py, column(4), &[n, nj, nj])?)?;
         let rods: Vec<bool> = m
             .limbs
             .iter()

@@ -7,7 +7,8 @@ equal an independent computation that never forms a mode — the frame's
 direct dynamic compliance (K − ω²M + jωC)⁻¹ at the joints' 18
 translations, coupled to the source and the limbs by a 3-D dual assembly
 written here (the joints move in x, y and z; limb i pushes its joint with
-f_i S_i) — to 1e-9. Then a universal file written by pyuff (the standard
+f_i S_i) — to 1e-9, and so must `isolator frf`'s coupled mobility with the
+joints' three directions (its UFF 58, as pyuff reads it). Then a universal file written by pyuff (the standard
 E13.5 fields, six significant digits) is read by the command to the
 precision it carries, against the full-precision file (and not better:
 the check would not see the rounding if the file were not the one read);
@@ -75,7 +76,9 @@ class Direct:
         self.C = self.M @ phi @ np.diag(2 * zeta * w) @ phi.T @ self.M
         self.joints = frame.joint_dofs()
 
-    def solve(self, f_hz: float, FS: np.ndarray) -> dict:
+    def dual(self, f_hz: float):
+        """Y = blkdiag(Y_S, γ₃) from the direct compliance, the signed
+        interface Bm and the limbs' flexibilities."""
         w = 2 * math.pi * f_hz
         H = np.linalg.inv(self.K - w * w * self.M + 1j * w * self.C)
         gamma = 1j * w * H[np.ix_(self.joints, self.joints)]  # v_A = γ F_A, 18 x 18
@@ -87,6 +90,15 @@ class Direct:
             Bm[i, :6] = self.JS[i]
             Bm[i, 6 + 3 * i:9 + 3 * i] = -self.S[i]
         flex = 1j * w / (self.k + 1j * w * self.c)
+        return Y, Bm, flex
+
+    def coupled(self, f_hz: float) -> np.ndarray:
+        """Γ over [source; x, y, z of each joint] (24 x 24)."""
+        Y, Bm, flex = self.dual(f_hz)
+        return Y - Y @ Bm.T @ np.linalg.solve(Bm @ Y @ Bm.T + np.diag(flex), Bm @ Y)
+
+    def solve(self, f_hz: float, FS: np.ndarray) -> dict:
+        Y, Bm, flex = self.dual(f_hz)
         F = np.zeros(24, complex)
         F[:6] = FS
         lam = np.linalg.solve(Bm @ Y @ Bm.T + np.diag(flex), Bm @ Y @ F)
@@ -126,12 +138,23 @@ def main() -> int:
         failures += not ok
         print(f"{'ok ' if ok else 'FAIL'} the frame with all {frame.K.shape[0]} modes equals its direct dynamic "
               f"compliance coupled in 3-D: {e:.1e} (< 1e-9) over {len(FREQS)} frequencies")
+        # isolator frf: Γ with the joints' three directions, as pyuff reads its UFF 58
+        import pyuff
+
+        subprocess.run([cli, "frf", "--config", str(out / "frame.toml"), "--from", "3", "--to", "333", "--points", "9",
+                        "--log", "--out", str(out / "frf")], check=True, capture_output=True)
+        records = pyuff.UFF(str(out / "frf" / "coupled.uff")).read_sets()
+        dof = lambda node, d: d - 1 if node == 1 else 6 + 3 * (node - 11) + (d - 1)
+        freqs = records[0]["x"]
+        want = [direct.coupled(float(f)) for f in freqs]
+        scale = max(float(np.abs(g).max()) for g in want)
+        e_frf = max(float(np.max(np.abs(r["data"] - np.array([g[dof(r["rsp_node"], r["rsp_dir"]), dof(r["ref_node"], r["ref_dir"])]
+                                                           for g in want])))) for r in records) / scale
+        ok = len(records) == 576 and e_frf < 1e-9
+        failures += not ok
+        print(f"{'ok ' if ok else 'FAIL'} isolator frf: the coupled UFF 58 has {len(records)} records (24 x 24: the "
+              f"joints' x, y, z at nodes 11-16, directions 1-3) equal to the direct Γ to {e_frf:.1e} of its largest")
         # a pyuff-written file (E13.5) of the lowest 40 modes reads as the full-precision one, to its digits
-        try:
-            import pyuff
-        except ImportError:
-            print("FAIL pyuff is not installed (tests/python/requirements.txt)")
-            return 1
         w, phi = frame.modes()
         fe.write_all(out / "wide", 40)
         path = out / "wide" / "pyuff.unv"

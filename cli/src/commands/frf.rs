@@ -95,8 +95,25 @@ fn source_dofs() -> Vec<Dof> {
         .collect()
 }
 
-/// The bottom joints A1–A6: nodes 11–16, direction 3 (transverse, +z).
-fn joint_dofs() -> Vec<Dof> {
+/// The bottom joints A1–A6: nodes 11–16, direction 3 (transverse, +z);
+/// on a modal foundation, whose joints move in three directions, x, y, z
+/// of each (directions 1–3, `vA1_x`, `FA1_x`, …).
+fn joint_dofs(model: &Model) -> Vec<Dof> {
+    if model.joint_dofs() == 18 {
+        const AXIS: [&str; 3] = ["x", "y", "z"];
+        return (1..=6)
+            .flat_map(|i| {
+                (0..3).map(move |k| Dof {
+                    response: format!("vA{i}_{}", AXIS[k]),
+                    reference: format!("FA{i}_{}", AXIS[k]),
+                    entity: format!("JOINT_A{i}"),
+                    node: 10 + i,
+                    dir: k as i32 + 1,
+                    kind: Kind::Translation,
+                })
+            })
+            .collect();
+    }
     (1..=6)
         .map(|i| Dof {
             response: format!("vC{i}"),
@@ -190,7 +207,8 @@ fn frequencies(from: f64, to: f64, n: usize, log: bool) -> Result<Vec<f64>, Erro
 
 /// The four sets at `freqs`, computed in parallel over the frequencies.
 fn compute(model: &Model, freqs: &[f64]) -> Result<Vec<Set>, Error> {
-    let (s, j) = (source_dofs(), joint_dofs());
+    let (s, j) = (source_dofs(), joint_dofs(model));
+    let (nc, nj) = (6 + j.len(), j.len());
     let sj: Vec<Dof> = s.iter().chain(&j).cloned().collect();
     let mut limbs = Vec::new();
     for (i, l) in model.limbs.iter().enumerate() {
@@ -224,9 +242,9 @@ fn compute(model: &Model, freqs: &[f64]) -> Result<Vec<Set>, Error> {
         .par_iter()
         .map(|&f| -> Result<[Vec<C64>; 4], Error> {
             let omega = Model::omega(f)?;
-            let gamma = model.coupled_mobility(f)?;
+            let gamma = model.coupled_mobility_matrix(f)?;
             let alpha = model.source.mobility(omega);
-            let found = model.foundation_mobility(omega)?;
+            let found = model.joint_mobility(f)?;
             let mut beta = Vec::with_capacity(12);
             for l in &model.limbs {
                 match l.rod_mobility(omega) {
@@ -238,10 +256,10 @@ fn compute(model: &Model, freqs: &[f64]) -> Result<Vec<Set>, Error> {
                 (0..n * n).map(|k| at(k / n, k % n)).collect()
             };
             Ok([
-                rows(12, &|r, c| gamma[(r, c)]),
+                rows(nc, &|r, c| gamma[(r, c)]),
                 rows(6, &|r, c| alpha[(r, c)]),
                 beta,
-                rows(6, &|r, c| found[(r, c)]),
+                rows(nj, &|r, c| found[(r, c)]),
             ])
         })
         .collect::<Result<_, _>>()?;

@@ -865,6 +865,84 @@ impl Model {
         Ok(SMatrix::<C64, 12, 12>::from_fn(|i, j| full[(i, j)]))
     }
 
+    /// How many joint DOFs the coupled mobility has: 18 (x, y, z of each
+    /// joint) on a modal foundation, 6 (z) on the others.
+    pub fn joint_dofs(&self) -> usize {
+        if matches!(self.foundation, Foundation::Modal(_)) {
+            18
+        } else {
+            6
+        }
+    }
+
+    /// The foundation's mobility at the joints with the joint masses, over
+    /// [`Model::joint_dofs`]: γ (Eq. 28) or, on a modal foundation, γ₃
+    /// (docs/foundations.md).
+    pub fn joint_mobility(&self, f_hz: f64) -> Result<DMatrix<C64>, Error> {
+        match self.modal_mobility(f_hz)? {
+            Some(g) => Ok(DMatrix::from_fn(18, 18, |i, j| g[(i, j)])),
+            None => {
+                let g = self.foundation_mobility(Self::omega(f_hz)?)?;
+                Ok(DMatrix::from_fn(6, 6, |i, j| g[(i, j)]))
+            }
+        }
+    }
+
+    /// The coupled mobility Γ (Eq. 37) over the source's six DOFs and
+    /// [`Model::joint_dofs`] joint DOFs: [`Model::coupled_mobility`], or on
+    /// a modal foundation the same dual assembly with the joints' three
+    /// directions, `Y = blkdiag(Y_S, γ₃)`, row i of the interface
+    /// `[J_S,i, −S_iᵀ at joint i]` (massless limbs).
+    pub fn coupled_mobility_matrix(&self, f_hz: f64) -> Result<DMatrix<C64>, Error> {
+        let Some(p) = &self.projected else {
+            let g = self.coupled_mobility(f_hz)?;
+            return Ok(DMatrix::from_fn(12, 12, |i, j| g[(i, j)]));
+        };
+        if let Some(i) = self.limbs.iter().position(|l| l.model != LimbModel::SpringDamper) {
+            return Err(Error::field(
+                format!("limbs.mass[{i}]"),
+                "the coupled mobility of rod limbs on a modal foundation is not available yet; \
+                 case, sweep and study are",
+            ));
+        }
+        let omega = Self::omega(f_hz)?;
+        let g3 = self
+            .modal_mobility(f_hz)?
+            .ok_or_else(|| Error::field("foundation.kind", "not modal"))?;
+        let n = 24;
+        let mut y = DMatrix::<C64>::zeros(n, n);
+        let ys = self.source.mobility(omega);
+        for i in 0..6 {
+            for j in 0..6 {
+                y[(i, j)] = ys[(i, j)];
+            }
+        }
+        for i in 0..18 {
+            for j in 0..18 {
+                y[(6 + i, 6 + j)] = g3[(i, j)];
+            }
+        }
+        let mut b = DMatrix::<C64>::zeros(6, n);
+        for i in 0..6 {
+            for k in 0..6 {
+                b[(i, k)] = C64::new(self.J_S[(i, k)], 0.0);
+            }
+            for k in 0..3 {
+                b[(i, 6 + 3 * i + k)] = C64::new(-p.directions[i][k], 0.0);
+            }
+        }
+        let by = &b * &y;
+        let mut interface = &by * b.transpose();
+        for i in 0..6 {
+            interface[(i, i)] += self.limbs[i].flexibility(omega);
+        }
+        let x = interface
+            .lu()
+            .solve(&by)
+            .ok_or_else(|| singular(omega, "the interface problem"))?;
+        Ok(&y - by.transpose() * x)
+    }
+
     fn dual_matrices(&self, omega: f64, gamma: &Matrix6<C64>) -> Result<Dual, Error> {
         let rods: Vec<usize> = (0..6)
             .filter(|&i| self.limbs[i].rod_mobility(omega).is_some())

@@ -82,3 +82,21 @@ seed = 3
         k = [r.variants[f"limbs.stiffness[{j}]"][i] for j in range(1, 7)]
         tp = base.replace({"limbs.stiffness": k}).sweep(f).transmissibility
         assert abs(10 * np.log10(tp).mean() - r.variants["tp"][i]) < 1e-9
+
+
+def test_the_coupled_mobility_has_the_joints_three_directions(tmp_path):
+    fe.write_all(tmp_path, 30)
+    iso = isolator.Isolator.from_file(tmp_path / "frame.toml")
+    f = np.array([7.0, 46.5, 130.0])
+    g = iso.mobility(f)
+    assert g.shape == (3, 24, 24)
+    frf = iso.frf(f)
+    assert frf["coupled"].shape == (3, 24, 24) and frf["foundation"].shape == (3, 18, 18)
+    assert same_bits(frf["coupled"], g)
+    force = np.array([1.0, 0.0, 1.0, 0.0, 1.0, 0.0])
+    for k, fk in enumerate(f):
+        c = iso.case(fk, force.tolist())
+        v = g[k][:, :6] @ force
+        want = np.concatenate([c.source_velocity, c.joint_velocity.reshape(18)])
+        assert np.max(np.abs(v - want)) < 1e-10 * np.max(np.abs(want)), fk
+        assert np.max(np.abs(g[k] - g[k].T)) < 1e-11 * np.max(np.abs(g[k]))  # reciprocity
