@@ -179,7 +179,9 @@ pub fn preload_growing(model: &Model, shapes: &[ModeShape]) -> Option<usize> {
 }
 
 /// The natural frequencies (`isolator modes --json`): the bare plate's
-/// modes (m, n, λ², f), the plate's with the joint masses, and the coupled
+/// modes (m, n, λ², f), the plate's with the joint masses, a modal
+/// foundation's kept modes (`foundation_modes`: its file's mode number,
+/// frequency and damping ratio; empty for the other foundations), and the coupled
 /// system's poles (docs/model.md §5) with each mode's kinetic-energy shares
 /// and plain name; whether the preload's geometric stiffness makes a pole
 /// grow.
@@ -220,9 +222,23 @@ pub fn modes(model: &Model) -> Result<Value, Error> {
         })
         .collect();
     let growing = shapes.as_deref().and_then(|sh| preload_growing(model, sh));
+    // a modal foundation's kept modes, as its file gives them
+    let foundation_modes: Vec<Value> = match &model.foundation {
+        Foundation::Modal(m) => (0..m.data.omega.len())
+            .map(|r| {
+                json!({
+                    "mode": m.data.numbers[r],
+                    "frequency_hz": m.data.omega[r] / (2.0 * std::f64::consts::PI),
+                    "damping_ratio": m.data.zeta[r],
+                })
+            })
+            .collect(),
+        _ => Vec::new(),
+    };
     Ok(json!({
         "plate_modes": plate,
         "plate_with_joint_masses_hz": with_masses,
+        "foundation_modes": foundation_modes,
         "coupled": coupled,
         "preload": {
             "in_model": model.preload.is_some(),

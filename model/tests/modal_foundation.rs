@@ -383,6 +383,15 @@ fn bad_modal_descriptions_name_the_field() {
         m.data.omega.windows(2).all(|w| w[0] <= w[1]),
         "the lowest modes, in order"
     );
+    // modes --json lists them, from the file, in SI
+    let doc = isolator_model::documents::modes(&kept).expect("modes");
+    let listed = doc["foundation_modes"].as_array().expect("a list");
+    assert_eq!(listed.len(), 12);
+    for (r, v) in listed.iter().enumerate() {
+        let hz = v["frequency_hz"].as_f64().expect("Hz");
+        assert!((hz * 2.0 * std::f64::consts::PI - m.data.omega[r]).abs() <= 1e-12 * m.data.omega[r]);
+        assert_eq!(v["mode"].as_i64(), Some(m.data.numbers[r]));
+    }
     // the time domain and the FMU's parameters say it is not there yet, by name
     let e = isolator_model::statespace::Realisation::new(&kept).expect_err("no time domain yet");
     assert!(e.path == "foundation.kind" && e.reason.contains("modal"), "{e}");

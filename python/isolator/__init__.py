@@ -203,7 +203,8 @@ class Isolator:
 
     def modes(self) -> dict:
         """The natural frequencies, with the keys of ``isolator modes
-        --json``: ``plate_modes``, ``plate_with_joint_masses_hz``, ``coupled``
+        --json``: ``plate_modes``, ``plate_with_joint_masses_hz``,
+        ``foundation_modes`` (a modal foundation's kept modes), ``coupled``
         (each pole with its energy shares and name) and ``preload``."""
         return self._core.modes()
 
