@@ -971,7 +971,7 @@ pub(crate) struct ModalRows<'a> {
 }
 
 /// Modes per block of the sums (the blocks' 1/d_r live on the stack).
-const MODAL_BLOCK: usize = 128;
+const MODAL_BLOCK: usize = 512;
 
 /// Lanes of the sums' partial accumulators: four AVX2 registers of four
 /// (independent chains, so the additions' latency does not bind), the
@@ -1058,24 +1058,25 @@ fn modal_axial_body(p: &ModalRows<'_>, omega: f64) -> ([f64; 21], [f64; 21]) {
 #[inline(always)]
 fn modal_velocity_body(p: &ModalRows<'_>, omega: f64, fr: &[f64; 6], fi: &[f64; 6]) -> ([f64; 18], [f64; 18]) {
     let (mut re, mut im) = ([[0.0; MODAL_LANES]; 18], [[0.0; MODAL_LANES]; 18]);
-    let (mut ir, mut ii) = ([0.0; MODAL_BLOCK], [0.0; MODAL_BLOCK]);
     let (mut qr, mut qi) = ([0.0; MODAL_BLOCK], [0.0; MODAL_BLOCK]);
+    let w2 = omega * omega;
     let mut r0 = 0;
     while r0 < p.n {
         let m = MODAL_BLOCK.min(p.n - r0);
-        reciprocals(p, omega, r0, m, &mut ir, &mut ii);
-        // q_r = (ψ_r · f) / d_r
-        let (mut sr, mut si) = ([0.0; MODAL_BLOCK], [0.0; MODAL_BLOCK]);
-        for i in 0..6 {
-            let row = &p.psi[i * p.n + r0..i * p.n + r0 + m];
-            for r in 0..m {
-                sr[r] += row[r] * fr[i];
-                si[r] += row[r] * fi[i];
-            }
-        }
+        // q_r = (ψ_r · f) / d_r, mode by mode (the loop vectorises over r)
+        let psi: [&[f64]; 6] = std::array::from_fn(|i| &p.psi[i * p.n + r0..i * p.n + r0 + m]);
+        let (wn2, damp) = (&p.wn2[r0..r0 + m], &p.damp[r0..r0 + m]);
         for r in 0..m {
-            qr[r] = sr[r] * ir[r] - si[r] * ii[r];
-            qi[r] = sr[r] * ii[r] + si[r] * ir[r];
+            let (mut sr, mut si) = (psi[0][r] * fr[0], psi[0][r] * fi[0]);
+            for i in 1..6 {
+                sr += psi[i][r] * fr[i];
+                si += psi[i][r] * fi[i];
+            }
+            let (dr, di) = (wn2[r] - w2, damp[r] * omega);
+            let s = 1.0 / (dr * dr + di * di);
+            let (ir, ii) = (dr * s, -di * s);
+            qr[r] = sr * ir - si * ii;
+            qi[r] = sr * ii + si * ir;
         }
         for a in 0..18 {
             let row = &p.phi[a * p.n + r0..a * p.n + r0 + m];
