@@ -1,9 +1,9 @@
 """A Nastran normal-modes result (SOL 103) as the universal file that
 `[foundation] kind = "modal"` reads (docs/foundations.md).
 
-    python op2_to_unv.py model.op2 --bdf model.bdf -o model.unv
+    python op2_to_unv.py model.op2 --bdf model.bdf -o model.unv --damping-ratio 0.02
         [--nodes 101,102,...] [--length-factor 1000 --force-factor 1]
-        [--damping-ratio 0.02]
+        [--min-frequency 0.1]
 
 reads the eigenvectors of the OP2 file (PARAM,POST,-1; the DISP of the grids
 you need, at least the joints) and the grid points of the bulk data file,
@@ -14,8 +14,12 @@ masses of 1; with another normalisation the LAMA table's generalised masses
 are used when the OP2 has them. Nastran is unitless: give the factors that
 turn the model's units into SI as a universal file does (an SI value is the
 model's divided by the factor: mm-N-t-s is --length-factor 1000
---force-factor 1). Real modes carry no damping: --damping-ratio writes one
-for every mode (or set damping_ratio in the isolator's description).
+--force-factor 1). Real modes carry no damping: --damping-ratio (required)
+writes one for every mode (the isolator's damping_ratio can override it).
+Modes below --min-frequency (default 0.1 Hz) are the rigid-body modes of a
+free structure and are left out. The grids must give their displacements
+in the global frame (CD = 0 on the GRID cards): the universal file's shapes
+are global.
 
 Needs pyNastran (`pip install pyNastran`), which the project itself does
 not depend on.
@@ -58,7 +62,8 @@ def generalised_masses(op2, count: int) -> np.ndarray:
 
 
 def convert(op2_path: Path, bdf_path: Path, out: Path, nodes: list[int] | None, length: float, force: float,
-            zeta: float) -> int:
+            zeta: float, min_frequency: float = 0.1) -> int:
+    """Writes the universal file; returns the number of modes written."""
     from pyNastran.bdf.bdf import BDF
     from pyNastran.op2.op2 import OP2
 
@@ -67,6 +72,11 @@ def convert(op2_path: Path, bdf_path: Path, out: Path, nodes: list[int] | None, 
     bdf = BDF(debug=None)
     bdf.read_bdf(str(bdf_path), xref=True, punch=bdf_path.suffix.lower() == ".pch")
     numbers, eigns, ids, data = modes_of(op2)
+    local = sorted(int(n) for n in ids if int(n) in bdf.nodes and (bdf.nodes[int(n)].cd or 0) != 0
+                   and (nodes is None or int(n) in set(nodes)))
+    if local:
+        raise SystemExit(f"op2_to_unv: grids {local[:10]} give their displacements in a local frame (CD != 0); "
+                         "rerun Nastran with CD = 0 at these grids, or rotate the shapes into the global frame")
     keep = [k for k, n in enumerate(ids) if nodes is None or int(n) in set(nodes)]
     if nodes is not None:
         missing = sorted(set(nodes) - {int(ids[k]) for k in keep})
@@ -82,11 +92,14 @@ def convert(op2_path: Path, bdf_path: Path, out: Path, nodes: list[int] | None, 
         xyz = bdf.nodes[n].get_position()  # global coordinates
         lines += [f"{n:>10}{1:>10}{1:>10}{11:>10}", "".join(fortran(float(x)) for x in xyz)]
     lines.append("    -1")
+    written = 0
     for r, (number, eig) in enumerate(zip(numbers, eigns)):
-        if eig <= 0:
-            print(f"op2_to_unv: mode {number} (eigenvalue {eig:g}) is a rigid-body mode: left out", file=sys.stderr)
+        freq = math.sqrt(max(eig, 0.0)) / (2 * math.pi)
+        if freq < min_frequency:
+            print(f"op2_to_unv: mode {number} ({freq:.3g} Hz, below --min-frequency {min_frequency:g} Hz) is a "
+                  "rigid-body mode: left out", file=sys.stderr)
             continue
-        freq = math.sqrt(eig) / (2 * math.pi)
+        written += 1
         lines += ["    -1", "    55", f"Nastran mode {number}", str(op2_path.name), "NONE", "NONE", "NONE",
                   "".join(f"{v:>10}" for v in (1, 2, 3, 8, 2, 6)),
                   "".join(f"{v:>10}" for v in (2, 4, 1, int(number))),
@@ -95,7 +108,7 @@ def convert(op2_path: Path, bdf_path: Path, out: Path, nodes: list[int] | None, 
             lines += [f"{int(ids[k]):>10}", "".join(fortran(float(x)) for x in data[r, k])]
         lines.append("    -1")
     out.write_text("\n".join(lines) + "\n")
-    return len(numbers)
+    return written
 
 
 def main() -> int:
@@ -106,10 +119,12 @@ def main() -> int:
     ap.add_argument("--nodes", help="comma-separated grid ids to keep (default: every grid of the eigenvectors)")
     ap.add_argument("--length-factor", type=float, default=1.0)
     ap.add_argument("--force-factor", type=float, default=1.0)
-    ap.add_argument("--damping-ratio", type=float, default=0.0)
+    ap.add_argument("--damping-ratio", type=float, required=True,
+                    help="the viscous damping ratio of every mode (Nastran's real modes have none)")
+    ap.add_argument("--min-frequency", type=float, default=0.1, help="modes below it (Hz) are left out as rigid-body modes")
     a = ap.parse_args()
     nodes = None if a.nodes is None else [int(x) for x in a.nodes.split(",")]
-    n = convert(a.op2, a.bdf, a.out, nodes, a.length_factor, a.force_factor, a.damping_ratio)
+    n = convert(a.op2, a.bdf, a.out, nodes, a.length_factor, a.force_factor, a.damping_ratio, a.min_frequency)
     print(f"wrote {n} modes to {a.out}")
     return 0
 

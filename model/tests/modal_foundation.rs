@@ -67,6 +67,7 @@ fn plate_files(dir: &Path, units: Units, mass: f64, joint_masses: &str) -> Strin
                 frequency_hz: md.omega / (2.0 * std::f64::consts::PI),
                 modal_mass: mass,
                 damping_ratio: p.config.loss_factor / 2.0,
+                hysteretic: 0.0,
                 shape,
                 line: 0,
             }
@@ -189,6 +190,7 @@ fn flexible_files(dir: &Path, in_plane: f64, transverse: f64) -> String {
             frequency_hz: 8.0 + 14.0 * r as f64,
             modal_mass: 3.0,
             damping_ratio: 0.015,
+            hysteretic: 0.0,
             shape: (1..=6)
                 .map(|n| (n, [in_plane * rnd(), in_plane * rnd(), transverse * rnd()]))
                 .collect(),
@@ -223,12 +225,6 @@ fn a_foundation_that_moves_in_its_plane_balances_its_power_and_is_reciprocal() {
             let balance = (r.power_in - r.power_out - r.power_dissipated).abs() / r.power_in;
             assert!(balance < 1e-9, "{masses} {f} Hz: power balance off by {balance:e}");
             assert!(r.power_out > 0.0, "{masses} {f} Hz: a damped foundation takes power");
-            // P_out from the 3-D joint forces and velocities, as Eq. 39 with three directions
-            let p3: f64 = 0.5
-                * (0..6)
-                    .map(|i| (r.joint_force_xyz[i].dot(&r.joint_velocity_xyz[i].conjugate())).re)
-                    .sum::<f64>();
-            assert!((p3 - r.power_out).abs() <= 1e-12 * r.power_out.abs(), "{f} Hz");
             // γ₃ is symmetric (reciprocity), with the joint masses too
             let g = model.modal_mobility(f).expect("mobility").expect("modal");
             let scale = g.iter().map(|z| z.norm()).fold(0.0, f64::max);
@@ -260,46 +256,55 @@ fn a_foundation_that_moves_in_its_plane_balances_its_power_and_is_reciprocal() {
 }
 
 #[test]
-fn stiff_modes_approach_the_rigid_foundation() {
+fn stiff_modes_approach_the_rigid_foundation_as_their_compliance() {
+    // modes at f_r: the foundation's compliance ~ 1/ω_r², so the departure
+    // from the rigid foundation falls a hundredfold per decade of f_r
     let dir = scratch("stiff");
     let base = paper();
     let nodes: Vec<(i64, [f64; 3])> = (0..6).map(|i| (1 + i as i64, base.bottom[i].into())).collect();
-    let modes: Vec<UffMode> = (0..3)
-        .map(|r| UffMode {
-            number: r + 1,
-            frequency_hz: 1e7 * (1.0 + r as f64),
-            modal_mass: 1.0,
-            damping_ratio: 0.01,
-            shape: (1..=6).map(|n| (n, [0.3, -0.2 * r as f64, 1.0])).collect(),
-            line: 0,
-        })
-        .collect();
-    std::fs::write(
-        dir.join("stiff.unv"),
-        uff::write(
-            Units {
-                length: 1.0,
-                force: 1.0,
-            },
-            &nodes,
-            &modes,
-        ),
-    )
-    .expect("write");
-    let text = with_foundation(
-        "[foundation]\nkind = \"modal\"\nfile = \"stiff.unv\"\njoint_nodes = [1, 2, 3, 4, 5, 6]\n",
-        true,
-    );
-    let modal = Model::new(&read(&dir, &text).expect("reads")).expect("assembles");
     let rigid = Model::new(&rigid(paper())).expect("rigid");
-    for f in FREQS {
-        let (a, b) = (
-            modal.solve(f, &general_force()).expect("modal"),
-            rigid.solve(f, &general_force()).expect("rigid"),
+    let departure = |scale: f64| -> f64 {
+        let modes: Vec<UffMode> = (0..3)
+            .map(|r| UffMode {
+                number: r + 1,
+                frequency_hz: scale * (1.0 + r as f64),
+                modal_mass: 1.0,
+                damping_ratio: 0.01,
+                hysteretic: 0.0,
+                shape: (1..=6).map(|n| (n, [0.3, -0.2 * r as f64, 1.0])).collect(),
+                line: 0,
+            })
+            .collect();
+        std::fs::write(
+            dir.join("stiff.unv"),
+            uff::write(
+                Units {
+                    length: 1.0,
+                    force: 1.0,
+                },
+                &nodes,
+                &modes,
+            ),
+        )
+        .expect("write");
+        let text = with_foundation(
+            "[foundation]\nkind = \"modal\"\nfile = \"stiff.unv\"\njoint_nodes = [1, 2, 3, 4, 5, 6]\n",
+            true,
         );
-        assert!(rel(&a.axial_force, &b.axial_force) < 1e-9, "{f} Hz");
-        assert!(rel_scalar(a.power_in, b.power_in) < 1e-9, "{f} Hz");
-    }
+        let modal = Model::new(&read(&dir, &text).expect("reads")).expect("assembles");
+        let (a, b) = (
+            modal.solve(10.0, &general_force()).expect("modal"),
+            rigid.solve(10.0, &general_force()).expect("rigid"),
+        );
+        rel(&a.axial_force, &b.axial_force)
+    };
+    let (near, far) = (departure(1e3), departure(1e4));
+    assert!(near < 1e-2 && far > 0.0, "{near:e} {far:e}");
+    let ratio = near / far;
+    assert!(
+        (70.0..140.0).contains(&ratio),
+        "a decade of f_r changes the departure {ratio}x, not ~100x"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -13,7 +13,9 @@ E13.5 fields, six significant digits) is read by the command to the
 precision it carries, against the full-precision file (and not better:
 the check would not see the rounding if the file were not the one read);
 and examples/frame-foundation/op2_to_unv.py turns a pyNastran-written OP2
-of the frame's modes into a file that does the same to single precision.
+of the frame's modes into a file that does the same to single precision
+(a round trip through pyNastran's own writer: no generalised-mass table,
+rigid-body modes or local frames in it).
 
 usage: python check_modal.py path/to/isolator
 """
@@ -224,7 +226,9 @@ def nastran(cli: str, out: Path, frame: fe.Frame) -> bool:
     e = max(worst(case(cli, out / "wide" / "nastran.toml", f),
                   {k: cplx(v) if isinstance(v, list) else v
                    for k, v in case(cli, out / "wide" / "frame.toml", f).items()}) for f in FREQS)
-    # single precision (6e-8), a frequency's rounding counted ~1/ζ = 50 times near a resonance
+    # single precision (6e-8) in both the shapes and the eigenvalues, a
+    # frequency's rounding counted ~1/ζ = 50 times near a resonance: 3e-6,
+    # with a factor of 4 for the shapes' and the eigenvalues' roundings adding up
     ok = n == 40 and 1e-9 < e < 50 * 6e-8 * 4
     print(f"{'ok ' if ok else 'FAIL'} op2_to_unv.py: a pyNastran-written OP2 of {n} modes (single precision) "
           f"gives the full-precision file's cases to {e:.1e} (< 1.2e-5, and not exactly: > 1e-9)")

@@ -50,7 +50,14 @@ pub(crate) fn case(model: &Model, a: &CaseArgs) -> Result<(), Error> {
             TWIST_UNIT[k]
         );
     }
-    outln!("\nlimb  top  axial force f [N]        joint  velocity v_C [m/s]     force on plate F_C [N]");
+    if model.joint_dofs() == 18 {
+        outln!(
+            "\nlimb  top  axial force f [N]        joint  velocity z v_A,z [m/s]  force z on it F_A,z [N]\n\
+             (a modal foundation: the joints move in x, y and z too; case --json gives all three)"
+        );
+    } else {
+        outln!("\nlimb  top  axial force f [N]        joint  velocity v_C [m/s]     force on plate F_C [N]");
+    }
     for i in 0..6 {
         outln!(
             "  {}   B{}  {}   A{}   {}   {}",

@@ -728,6 +728,8 @@ fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<Fou
                 Some(name) => {
                     let path = resolve(name);
                     data.static_compliance = Some(crate::modal_foundation::read_compliance(&path)?);
+                    data.check_static_compliance()
+                        .map_err(|e| e.with_origin(path.display().to_string()))?;
                     Some(path)
                 }
             };

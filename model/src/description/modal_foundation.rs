@@ -89,6 +89,29 @@ impl ModalData {
             };
             nodes[i] = Vector3::from(*x) / units.length;
         }
+        if modes.is_none() && uff.modes.len() > MAX_MODES {
+            return Err(Error::field(
+                "foundation.modes",
+                format!(
+                    "the file has {} modes, more than {MAX_MODES}: keep the lowest with modes = N",
+                    uff.modes.len()
+                ),
+            ));
+        }
+        if damping_ratio.is_none()
+            && let Some(m) = uff.modes.iter().find(|m| m.hysteretic != 0.0 && m.damping_ratio == 0.0)
+        {
+            return Err(Error {
+                origin: None,
+                path: format!("dataset 55 (mode {})", m.number),
+                line: Some(m.line),
+                reason: format!(
+                    "the mode gives a hysteretic damping ratio ({}) and no viscous one; the model takes viscous \
+                     ratios: give foundation.damping_ratio",
+                    m.hysteretic
+                ),
+            });
+        }
         let mut order: Vec<usize> = (0..uff.modes.len()).collect();
         order.sort_by(|&a, &b| uff.modes[a].frequency_hz.total_cmp(&uff.modes[b].frequency_hz));
         let keep = modes.unwrap_or(order.len());
@@ -146,6 +169,44 @@ impl ModalData {
             s += v * v.transpose() / (w * w);
         }
         s
+    }
+
+    /// Checks the static compliance against the modes: a compliance has no
+    /// negative diagonal entry, and what the kept modes leave of it, the
+    /// residual R, is positive semi-definite (the modes left out can only
+    /// add flexibility) to 1e-9 of G's largest entry. A G in the wrong
+    /// units (mm/N for m/N) or of another structure fails here.
+    pub fn check_static_compliance(&self) -> Result<(), Error> {
+        let Some(g) = &self.static_compliance else {
+            return Ok(());
+        };
+        let scale = g.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        if let Some(k) = (0..JOINT_DOFS).find(|&k| g[(k, k)] < 0.0) {
+            return Err(Error::field(
+                "foundation.static_compliance",
+                format!(
+                    "its diagonal entry {} ({} of A{}) is negative: {:e} m/N",
+                    k + 1,
+                    ["x", "y", "z"][k % 3],
+                    k / 3 + 1,
+                    g[(k, k)]
+                ),
+            ));
+        }
+        let r = self.residual();
+        let r = (r + r.transpose()) * 0.5;
+        let low = r.symmetric_eigenvalues().iter().fold(f64::INFINITY, |a, &x| a.min(x));
+        if low.is_nan() || low < -1e-9 * scale {
+            return Err(Error::field(
+                "foundation.static_compliance",
+                format!(
+                    "the kept modes alone are more flexible at the joints than this static compliance: the \
+                     residual G − Σ φφᵀ/ω² has the eigenvalue {low:.3e} m/N (G's largest entry {scale:.3e} m/N); \
+                     check its units (m/N) and that it is the same structure at the same joints"
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// The residual flexibility of the modes left out,
@@ -240,4 +301,79 @@ pub fn parse_compliance(text: &str) -> Result<M18, Error> {
         ));
     }
     Ok(m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::uff::{UffMode, Units, write};
+    use std::collections::BTreeMap;
+
+    /// Six nodes 100 mm apart and one mode, in millimetres, newtons and
+    /// seconds (mass in tonnes, N·s²/mm), written out by hand.
+    fn mm_file(modal_mass: f64, hysteretic: f64, zeta: f64) -> UffModal {
+        let nodes: Vec<(i64, [f64; 3])> = (1..=6).map(|n| (n, [100.0 * n as f64, -50.0, 0.0])).collect();
+        let shape: BTreeMap<i64, [f64; 3]> = (1..=6).map(|n| (n, [10.0, 0.0, -2.0 * n as f64])).collect();
+        let mode = UffMode {
+            number: 7,
+            frequency_hz: 12.5,
+            modal_mass,
+            damping_ratio: zeta,
+            hysteretic,
+            shape,
+            line: 0,
+        };
+        UffModal::parse(&write(
+            Units {
+                length: 1000.0,
+                force: 1.0,
+            },
+            &nodes,
+            &[mode],
+        ))
+        .expect("reads")
+    }
+
+    #[test]
+    fn units_and_modal_mass_give_si_mass_normalised_shapes() {
+        // 2 t = 2000 kg of modal mass; 10 mm of x at node 1 = 0.01 m
+        let d = ModalData::from_uff(&mm_file(2.0, 0.0, 0.01), &[1, 2, 3, 4, 5, 6], None, None).expect("data");
+        assert_eq!(d.nodes[0], Vector3::new(0.1, -0.05, 0.0));
+        let want = 0.01 / 2000f64.sqrt();
+        assert!(
+            (d.shapes[0][0].x - want).abs() <= 1e-15 * want,
+            "{} vs {want}",
+            d.shapes[0][0].x
+        );
+        assert!((d.shapes[0][5].z - (-0.012 / 2000f64.sqrt())).abs() <= 1e-15);
+        assert_eq!((d.numbers[0], d.zeta[0]), (7, 0.01));
+        assert!((d.omega[0] - 2.0 * std::f64::consts::PI * 12.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn hysteretic_damping_alone_is_refused_unless_a_ratio_is_given() {
+        let u = mm_file(1.0, 0.04, 0.0);
+        let e = ModalData::from_uff(&u, &[1, 2, 3, 4, 5, 6], None, None).expect_err("refused");
+        assert!(e.path.contains("mode 7") && e.reason.contains("hysteretic"), "{e}");
+        let d = ModalData::from_uff(&u, &[1, 2, 3, 4, 5, 6], None, Some(0.02)).expect("the given ratio");
+        assert_eq!(d.zeta[0], 0.02);
+    }
+
+    #[test]
+    fn a_static_compliance_the_modes_exceed_is_refused() {
+        let mut d = ModalData::from_uff(&mm_file(2.0, 0.0, 0.01), &[1, 2, 3, 4, 5, 6], None, None).expect("data");
+        let modal = d.modal_static_compliance();
+        // the modes' own share plus a little: a residual that is positive
+        d.static_compliance = Some(modal + M18::identity() * 1e-9);
+        d.check_static_compliance().expect("consistent");
+        // the same in mm/N read as m/N (a thousandth): the modes exceed it
+        d.static_compliance = Some((modal + M18::identity() * 1e-9) * 1e-3);
+        let e = d.check_static_compliance().expect_err("refused");
+        assert!(e.reason.contains("eigenvalue") && e.reason.contains("units"), "{e}");
+        let mut g = modal + M18::identity() * 1e-9;
+        g[(4, 4)] = -1e-9;
+        d.static_compliance = Some(g);
+        let e = d.check_static_compliance().expect_err("refused");
+        assert!(e.reason.contains("y of A2") && e.reason.contains("negative"), "{e}");
+    }
 }

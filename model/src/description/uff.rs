@@ -48,6 +48,10 @@ pub struct UffMode {
     pub modal_mass: f64,
     /// Viscous damping ratio ζ.
     pub damping_ratio: f64,
+    /// Hysteretic damping ratio (record 8's fourth value; not used by the
+    /// model: a mode with it and no viscous ratio is refused unless the
+    /// description gives `damping_ratio`).
+    pub hysteretic: f64,
     /// Translations per node label (file units).
     pub shape: BTreeMap<i64, [f64; 3]>,
     /// The 1-based line of the dataset's first line (for messages).
@@ -123,8 +127,16 @@ impl<'a> Reader<'a> {
 
     fn ints(&mut self, what: &str, need: usize) -> Result<(usize, Vec<i64>), Error> {
         let (n, l) = self.next(what)?;
-        let f = fields(l, 10);
-        if f.len() < need {
+        // blank-separated as they are, else the format's I10 fields: a
+        // number wider than its field is refused, not split
+        let blank: Vec<&str> = l.split_whitespace().collect();
+        let f = if blank.len() >= need && blank.iter().all(|x| x.parse::<i64>().is_ok()) {
+            blank
+        } else {
+            fields(l, 10)
+        };
+        // exactly: a number wider than its field would otherwise read as two
+        if f.len() != need {
             return Err(self.error(n, format!("{what}: expected {need} integers (I10), got {:?}", l.trim())));
         }
         let mut v = Vec::with_capacity(f.len());
@@ -264,10 +276,19 @@ impl<'a> Reader<'a> {
             self.next(&format!("record {r} (an identification line)"))?;
         }
         let (n6, r6) = self.ints("record 6 (model type, analysis type, data characteristic, …)", 6)?;
-        let (analysis, characteristic, data_type, per_node) = (r6[1], r6[2], r6[4], r6[5]);
+        let (analysis, characteristic, specific, data_type, per_node) = (r6[1], r6[2], r6[3], r6[4], r6[5]);
         if analysis != 2 {
             self.skip()?;
             return Ok(None);
+        }
+        if matches!(specific, 11 | 12) {
+            return Err(self.error(
+                n6,
+                format!(
+                    "specific data type {specific} ({}): mode shapes are read as displacements (8, or 0/1 unknown)",
+                    if specific == 11 { "velocity" } else { "acceleration" }
+                ),
+            ));
         }
         if data_type == 5 {
             return Err(self.error(
@@ -292,6 +313,7 @@ impl<'a> Reader<'a> {
         let number = r7[3];
         let (n8, r8) = self.reals("record 8 (frequency, modal mass, damping ratios)", 13, 3)?;
         let (frequency_hz, modal_mass, damping_ratio) = (r8[0], r8[1], r8[2]);
+        let hysteretic = r8.get(3).copied().unwrap_or(0.0);
         if frequency_hz <= 0.0 {
             return Err(self.error(
                 n8,
@@ -324,6 +346,7 @@ impl<'a> Reader<'a> {
             frequency_hz,
             modal_mass,
             damping_ratio,
+            hysteretic,
             shape,
             line: self.start,
         }))
@@ -457,7 +480,7 @@ pub fn write(units: Units, nodes: &[(i64, [f64; 3])], modes: &[UffMode]) -> Stri
             e25(m.frequency_hz),
             e25(m.modal_mass),
             e25(m.damping_ratio),
-            e25(0.0)
+            e25(m.hysteretic)
         );
         for (label, v) in &m.shape {
             let _ = writeln!(s, "{label:>10}");
@@ -503,6 +526,7 @@ mod tests {
             frequency_hz: f,
             modal_mass: 2.0,
             damping_ratio: 0.01,
+            hysteretic: 0.0,
             shape: BTreeMap::from([(1, shape[0]), (7, shape[1])]),
             line: 0,
         };
@@ -615,5 +639,22 @@ mod tests {
         );
         // something that is not a universal file
         fails("hello\n", &["universal file", "opening -1"]);
+        // a mode number wider than its field is refused, not split
+        fails(
+            &good.replace(
+                "         2         4         1         2",
+                "         2         4         1 99999999999999999999999",
+            ),
+            &["dataset 55", "record 7"],
+        );
+        // velocity shapes are not displacements
+        fails(
+            &good.replacen(
+                "         1         2         2         8         2         3",
+                "         1         2         2        11         2         3",
+                1,
+            ),
+            &["specific data type 11", "velocity"],
+        );
     }
 }

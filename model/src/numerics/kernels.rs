@@ -855,6 +855,77 @@ mod tests {
     }
 
     #[test]
+    fn modal_sums_are_the_plain_sums_and_the_same_bits_in_both_compilations() {
+        // block edges: fewer modes than lanes, a block and a lane less, more than a block
+        for n in [1usize, 7, 16, 511, 513, 700] {
+            let wn2: Vec<f64> = values(n, 21 + n as u64).iter().map(|x| 1e4 * (1.5 + x)).collect();
+            let damp: Vec<f64> = values(n, 22 + n as u64).iter().map(|x| 2.0 + x).collect();
+            let psi = values(6 * n, 23 + n as u64);
+            let phi = values(18 * n, 24 + n as u64);
+            let outer: Vec<f64> = (0..21 * n)
+                .map(|kr| {
+                    let (k, r) = (kr / n, kr % n);
+                    let (i, j) = crate::plate::UPPER[k];
+                    psi[i * n + r] * psi[j * n + r]
+                })
+                .collect();
+            let rows = ModalRows {
+                n,
+                wn2: &wn2,
+                damp: &damp,
+                outer: &outer,
+                psi: &psi,
+                phi: &phi,
+            };
+            let omega = 97.0;
+            let fr = [0.3, -0.2, 1.0, 0.5, 0.0, -0.7];
+            let fi = [0.1, 0.0, -0.4, 0.2, 0.9, 0.3];
+            let inv = |r: usize| {
+                let d = crate::C64::new(wn2[r] - omega * omega, damp[r] * omega);
+                1.0 / d
+            };
+            let [a, b] = compilations();
+            let (ar, ai) = a.modal_axial(&rows, omega);
+            let (br, bi) = b.modal_axial(&rows, omega);
+            let (vr, vi) = a.modal_velocity(&rows, omega, &fr, &fi);
+            let (wr, wi) = b.modal_velocity(&rows, omega, &fr, &fi);
+            for k in 0..21 {
+                assert_eq!(
+                    (ar[k].to_bits(), ai[k].to_bits()),
+                    (br[k].to_bits(), bi[k].to_bits()),
+                    "n = {n}, k = {k}"
+                );
+                let plain: crate::C64 = (0..n).map(|r| inv(r) * outer[k * n + r]).sum();
+                let scale: f64 = (0..n)
+                    .map(|r| inv(r).norm() * outer[k * n + r].abs())
+                    .sum::<f64>()
+                    .max(1e-300);
+                assert!(
+                    (crate::C64::new(ar[k], ai[k]) - plain).norm() <= 1e-13 * scale,
+                    "n = {n}, k = {k}"
+                );
+            }
+            for q in 0..18 {
+                assert_eq!(
+                    (vr[q].to_bits(), vi[q].to_bits()),
+                    (wr[q].to_bits(), wi[q].to_bits()),
+                    "n = {n}, q = {q}"
+                );
+                let term = |r: usize| {
+                    let s: crate::C64 = (0..6).map(|i| crate::C64::new(fr[i], fi[i]) * psi[i * n + r]).sum();
+                    s * inv(r) * phi[q * n + r]
+                };
+                let plain: crate::C64 = (0..n).map(term).sum();
+                let scale: f64 = (0..n).map(|r| term(r).norm()).sum::<f64>().max(1e-300);
+                assert!(
+                    (crate::C64::new(vr[q], vi[q]) - plain).norm() <= 1e-13 * scale,
+                    "n = {n}, q = {q}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn four_row_products_are_the_plain_sums_bit_for_bit_in_both_compilations() {
         for n in [0usize, 1, 3, 4, 5, 84, 87] {
             let a = values(4 * n, 11 + n as u64);

@@ -98,13 +98,25 @@ impl Study {
     }
 
     /// A row's design as an isolator TOML every command reads: the base's
-    /// text with the row's values; a tabulated foundation's file by the path
-    /// it was found at, so that it reads from anywhere.
+    /// text with the row's values; a tabulated or modal foundation's files
+    /// by the paths they were found at, so that it reads from anywhere.
     pub fn design_toml(&self, r: &Row) -> Result<String, Error> {
         let mut changes = self.changes(&r.values);
-        if let crate::config::FoundationKind::Tabulated { file, .. } = &self.base.foundation.kind {
-            let path = std::path::absolute(file).unwrap_or_else(|_| file.clone());
-            changes.push(("foundation.file".into(), Some(path.display().to_string().into())));
+        let absolute = |file: &std::path::Path| -> toml_edit::Value {
+            let path = std::path::absolute(file).unwrap_or_else(|_| file.to_path_buf());
+            path.display().to_string().into()
+        };
+        match &self.base.foundation.kind {
+            crate::config::FoundationKind::Tabulated { file, .. } => {
+                changes.push(("foundation.file".into(), Some(absolute(file))));
+            }
+            crate::config::FoundationKind::Modal(m) => {
+                changes.push(("foundation.file".into(), Some(absolute(&m.file))));
+                if let Some(g) = &m.static_compliance_file {
+                    changes.push(("foundation.static_compliance".into(), Some(absolute(g))));
+                }
+            }
+            _ => {}
         }
         let text = crate::edit::edit(&self.isolator_text, &changes)?;
         Ok(format!(

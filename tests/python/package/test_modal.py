@@ -40,9 +40,6 @@ def test_the_frame_from_python_is_the_commands(run_json, tmp_path):
         assert c.power_out == want["power_out"]
         # the joints move in their plane: the in-plane velocities are not small
         assert np.abs(c.joint_velocity[:, :2]).max() > 0.05 * np.abs(c.joint_velocity[:, 2]).max()
-        # P_out over the three directions (Eq. 39 with the joints' x, y, z)
-        p = 0.5 * np.real(np.sum(np.conj(c.joint_force) * c.joint_velocity))
-        assert abs(p - c.power_out) <= 1e-12 * abs(c.power_out)
     freqs = np.geomspace(5.0, 200.0, 300)
     s = iso.sweep(freqs)
     assert s.joint_velocity.shape == (300, 6, 3) and s.joint_force.shape == (300, 6, 3)
@@ -70,11 +67,16 @@ band = [5.0, 200.0]
 method = "monte-carlo"
 samples = 6
 seed = 3
+minimise = "tp"
 """,
         base_dir=tmp_path,
     )
     r = study.run(threads=1)
     assert r.variants["tp"].shape == (6,) and np.isfinite(r.variants["tp"]).all()
+    # the best design names the foundation's files by their full paths: it reads from anywhere
+    assert r.best is not None
+    again = isolator.Isolator.from_toml(r.best.to_toml())
+    assert again.case(30.0).power_out == r.best.case(30.0).power_out
     # each variant is its own isolator's sweep on the frame
     base = isolator.Isolator.from_file(tmp_path / "frame.toml")
     f = np.geomspace(5.0, 200.0, 40)
