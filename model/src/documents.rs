@@ -53,8 +53,7 @@ fn xyz6(v: &[nalgebra::Vector3<C64>; 6]) -> Value {
 /// modal foundation, whose joints move in three directions, each joint's
 /// x, y, z (six lists of three) — the powers (Eq. 38–39) and T_P.
 pub fn case(model: &Model, r: &Response) -> Value {
-    let modal = matches!(model.foundation, Foundation::Modal(_));
-    let (velocity, force) = if modal {
+    let (velocity, force) = if model.joint_dofs() == 18 {
         (xyz6(&r.joint_velocity_xyz), xyz6(&r.joint_force_xyz))
     } else {
         (complex6(&r.joint_velocity), complex6(&r.joint_force))

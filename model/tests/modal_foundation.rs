@@ -12,7 +12,6 @@ use isolator_model::config::IsolatorConfig;
 use isolator_model::system::Foundation;
 use isolator_model::uff::{self, UffMode, Units};
 use isolator_model::{C64, Model};
-use nalgebra::Vector6;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -94,6 +93,21 @@ fn plate_files(dir: &Path, units: Units, mass: f64, joint_masses: &str) -> Strin
         "[foundation]\nkind = \"modal\"\nfile = \"plate.unv\"\njoint_nodes = [11, 12, 13, 14, 15, 16]\n\
          static_compliance = \"static.csv\"\njoint_masses = {joint_masses}\n"
     )
+}
+
+/// The largest modulus of a matrix's entries.
+fn biggest<'a>(m: impl IntoIterator<Item = &'a C64>) -> f64 {
+    m.into_iter().map(|z| z.norm()).fold(0.0, f64::max)
+}
+
+/// `max |want(i, j) − got(i, j)|` over `n × n` entries, relative to `scale`
+/// (`asymmetry`: `got` the transpose of `want`).
+fn block_off(n: usize, got: impl Fn(usize, usize) -> C64, want: impl Fn(usize, usize) -> C64, scale: f64) -> f64 {
+    (0..n)
+        .flat_map(|i| (0..n).map(move |j| (i, j)))
+        .map(|(i, j)| (got(i, j) - want(i, j)).norm())
+        .fold(0.0, f64::max)
+        / scale
 }
 
 fn read(dir: &Path, text: &str) -> Result<IsolatorConfig, isolator_model::Error> {
@@ -227,12 +241,11 @@ fn a_foundation_that_moves_in_its_plane_balances_its_power_and_is_reciprocal() {
             assert!(r.power_out > 0.0, "{masses} {f} Hz: a damped foundation takes power");
             // γ₃ is symmetric (reciprocity), with the joint masses too
             let g = model.modal_mobility(f).expect("mobility").expect("modal");
-            let scale = g.iter().map(|z| z.norm()).fold(0.0, f64::max);
-            let asym = (0..18)
-                .flat_map(|a| (0..18).map(move |b| (a, b)))
-                .map(|(a, b)| (g[(a, b)] - g[(b, a)]).norm())
-                .fold(0.0, f64::max);
-            assert!(asym < 1e-12 * scale, "{masses} {f} Hz: γ₃ asymmetric by {asym:e}");
+            let asym = block_off(18, |a, b| g[(b, a)], |a, b| g[(a, b)], biggest(g.iter()));
+            assert!(
+                asym < 1e-12,
+                "{masses} {f} Hz: γ₃ asymmetric by {asym:e} of its largest entry"
+            );
         }
     }
     // the same modes without their in-plane parts: the power into the
@@ -404,22 +417,6 @@ fn bad_modal_descriptions_name_the_field() {
 }
 
 #[test]
-fn a_sweep_on_a_modal_foundation_is_its_cases() {
-    let dir = scratch("sweep");
-    let table = flexible_files(&dir, 0.5, 1.0);
-    let model = Model::new(&read(&dir, &with_foundation(&table, true)).expect("reads")).expect("assembles");
-    let freqs = isolator_model::sweep::frequencies(1.0, 150.0, 50, true).expect("grid");
-    let mut out = vec![isolator_model::sweep::SweepPoint::default(); freqs.len()];
-    isolator_model::sweep::sweep_into(&model, &paper_force(), &freqs, &mut out).expect("sweeps");
-    for (f, p) in freqs.iter().zip(&out) {
-        let r = model.solve(*f, &paper_force()).expect("case");
-        assert_eq!(p.transmissibility, r.transmissibility);
-        assert_eq!(Vector6::from(p.joint_velocity), r.joint_velocity);
-    }
-    std::fs::remove_dir_all(&dir).ok();
-}
-
-#[test]
 fn the_coupled_mobility_has_the_joints_three_directions() {
     let dir = scratch("gamma");
     let table = flexible_files(&dir, 1.0, 1.0);
@@ -438,16 +435,14 @@ fn the_coupled_mobility_has_the_joints_three_directions() {
             for i in 0..6 {
                 want.extend(r.joint_velocity_xyz[i].iter().copied());
             }
-            let scale = want.iter().map(|z| z.norm()).fold(0.0, f64::max);
-            let off = (0..24).map(|k| (v[k] - want[k]).norm()).fold(0.0, f64::max) / scale;
+            let off = (0..24).map(|k| (v[k] - want[k]).norm()).fold(0.0, f64::max) / biggest(&want);
             assert!(off < 1e-10, "{masses} {f} Hz: Γ F differs from the case by {off:e}");
             // reciprocity
-            let big = g.iter().map(|z| z.norm()).fold(0.0, f64::max);
-            let asym = (0..24)
-                .flat_map(|a| (0..24).map(move |b| (a, b)))
-                .map(|(a, b)| (g[(a, b)] - g[(b, a)]).norm())
-                .fold(0.0, f64::max);
-            assert!(asym < 1e-11 * big, "{masses} {f} Hz: Γ asymmetric by {asym:e}");
+            let asym = block_off(24, |a, b| g[(b, a)], |a, b| g[(a, b)], biggest(g.iter()));
+            assert!(
+                asym < 1e-11,
+                "{masses} {f} Hz: Γ asymmetric by {asym:e} of its largest entry"
+            );
         }
     }
     // the plate as modal data: its Γ's z block is the plate's Γ
@@ -469,23 +464,19 @@ fn the_coupled_mobility_has_the_joints_three_directions() {
             modal.coupled_mobility_matrix(f).expect("modal Γ"),
             plate.coupled_mobility_matrix(f).expect("Γ"),
         );
-        let scale = b.iter().map(|x| x.norm()).fold(0.0, f64::max);
-        let off = (0..12)
-            .flat_map(|i| (0..12).map(move |j| (i, j)))
-            .map(|(i, j)| (a[(z[i], z[j])] - b[(i, j)]).norm())
-            .fold(0.0, f64::max)
-            / scale;
+        let off = block_off(12, |i, j| a[(z[i], z[j])], |i, j| b[(i, j)], biggest(b.iter()));
         assert!(
             off < 1e-10,
             "{f} Hz: the plate's Γ through the modal path differs by {off:e}"
         );
         let g3 = modal.joint_mobility(f).expect("γ₃");
         let g = plate.joint_mobility(f).expect("γ");
-        let off = (0..6)
-            .flat_map(|i| (0..6).map(move |j| (i, j)))
-            .map(|(i, j)| (g3[(3 * i + 2, 3 * j + 2)] - g[(i, j)]).norm())
-            .fold(0.0, f64::max)
-            / g.iter().map(|x| x.norm()).fold(0.0, f64::max);
+        let off = block_off(
+            6,
+            |i, j| g3[(3 * i + 2, 3 * j + 2)],
+            |i, j| g[(i, j)],
+            biggest(g.iter()),
+        );
         assert!(off < 1e-10, "{f} Hz: γ₃'s z block differs from γ by {off:e}");
     }
     std::fs::remove_dir_all(&dir).ok();

@@ -143,11 +143,7 @@ impl Rows<'_> {
 /// How many directions a joint's velocity and force have in the arrays: 3
 /// on a modal foundation, 1 (z) on the others.
 pub(crate) fn per_joint(model: &Model) -> usize {
-    if matches!(model.foundation, isolator_model::system::Foundation::Modal(_)) {
-        3
-    } else {
-        1
-    }
+    model.joint_dofs() / 6
 }
 
 /// Whether every number of `r` is finite.

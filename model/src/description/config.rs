@@ -331,13 +331,8 @@ impl IsolatorConfig {
         let top: [Vector3<f64>; 3] = points("joints.top", &raw.joints.top)?;
         let foundation = foundation_from_raw(&raw.foundation, base_dir)?;
         let bottom: [Vector3<f64>; 6] = match (&raw.joints.bottom, &foundation.kind) {
-            (Some(b), kind) => {
-                let bottom = points("joints.bottom", b)?;
-                if let FoundationKind::Modal(m) = kind {
-                    crate::modal_foundation::check_joints(&bottom, m)?;
-                }
-                bottom
-            }
+            // a modal foundation's nodes are checked against them in validate
+            (Some(b), _) => points("joints.bottom", b)?,
             (None, FoundationKind::Modal(m)) => m.data.nodes,
             (None, _) => {
                 return Err(Error::field(
@@ -517,6 +512,14 @@ impl IsolatorConfig {
     }
 }
 
+/// A file named in a description: relative to the description's folder.
+fn resolve(base_dir: Option<&Path>, name: &str) -> PathBuf {
+    match base_dir {
+        Some(d) if Path::new(name).is_relative() => d.join(name),
+        _ => PathBuf::from(name),
+    }
+}
+
 fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<FoundationConfig, Error> {
     const PLATE_KEYS: [&str; 9] = [
         "radius",
@@ -605,10 +608,7 @@ fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<Fou
                     "kind = \"tabulated\" needs file = \"mobility.csv\" (6×6 joint mobility against frequency)",
                 ));
             };
-            let path = match base_dir {
-                Some(d) if Path::new(name).is_relative() => d.join(name),
-                _ => PathBuf::from(name),
-            };
+            let path = resolve(base_dir, name);
             let data = TabulatedMobility::from_file(&path).map_err(|e| Error {
                 origin: None,
                 path: "foundation.file".into(),
@@ -662,10 +662,6 @@ fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<Fou
         "modal" => {
             not_for("modal", &PLATE_KEYS[..7])?;
             not_for("modal", &["residual_flexibility"])?;
-            let resolve = |name: &str| match base_dir {
-                Some(d) if Path::new(name).is_relative() => d.join(name),
-                _ => PathBuf::from(name),
-            };
             let Some(name) = &f.file else {
                 return Err(Error::field(
                     "foundation.file",
@@ -714,7 +710,7 @@ fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<Fou
                     ));
                 }
             };
-            let file = resolve(name);
+            let file = resolve(base_dir, name);
             let in_file = |e: Error| Error {
                 origin: Some(file.display().to_string()),
                 ..e
@@ -726,7 +722,7 @@ fn foundation_from_raw(f: &RawFoundation, base_dir: Option<&Path>) -> Result<Fou
             let static_compliance_file = match f.static_compliance.as_deref() {
                 None | Some("none") => None,
                 Some(name) => {
-                    let path = resolve(name);
+                    let path = resolve(base_dir, name);
                     data.static_compliance = Some(crate::modal_foundation::read_compliance(&path)?);
                     data.check_static_compliance()
                         .map_err(|e| e.with_origin(path.display().to_string()))?;

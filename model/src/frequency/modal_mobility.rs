@@ -108,6 +108,8 @@ pub struct Projected {
     residual_columns: SMatrix<f64, JOINT_DOFS, 6>,
     /// The limb directions S_i.
     pub directions: [Vector3<f64>; 6],
+    /// D ([`d_matrix`]) as complex numbers, for the 18×18 path.
+    pub(crate) d: SMatrix<C64, 6, JOINT_DOFS>,
     kernels: Kernels,
 }
 
@@ -158,6 +160,7 @@ impl Projected {
             residual: dm * residual_columns,
             residual_columns,
             directions: *s,
+            d: dm.map(|x| C64::new(x, 0.0)),
             kernels: Kernels::detect(),
         }
     }

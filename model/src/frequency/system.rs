@@ -511,15 +511,14 @@ impl Model {
         let masses = self.joint_mass.iter().any(|&x| x > 0.0);
         let (gax, gamma3) = if masses {
             let g = m.mobility_with_masses(omega, &self.joint_mass)?;
-            let d = crate::modal_mobility::d_matrix(&p.directions).map(|x| C64::new(x, 0.0));
-            (d * g * d.transpose(), Some((g, d)))
+            (p.d * g * p.d.transpose(), Some(g))
         } else {
             (p.axial(omega), None)
         };
         let (v_s, f_top, f_bot) = self.coupled(omega, force, &gax)?;
         let velocity_xyz = match &gamma3 {
-            Some((g, d)) => {
-                let v = g * (d.transpose() * f_bot);
+            Some(g) => {
+                let v = g * (p.d.transpose() * f_bot);
                 std::array::from_fn(|i| Vector3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2]))
             }
             None => p.joint_velocities(omega, &f_bot),
