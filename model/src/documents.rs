@@ -269,6 +269,10 @@ pub fn mode_name(model: &Model, m: &ModeShape) -> String {
             };
             format!("plate ({},{}){kind}", md.m, md.n)
         }
+        (Foundation::Modal(f), Some(k)) if k < f.data.numbers.len() => {
+            format!("foundation mode {}", f.data.numbers[k])
+        }
+        (Foundation::Modal(_), _) => "foundation".to_string(),
         _ => "plate".to_string(),
     };
     match m.kind() {
@@ -316,11 +320,14 @@ impl StateSpace {
         let (c, d) = real.output_matrices();
         let nq = real.Pq.nrows();
         let axes = ["x", "y", "z", "rx", "ry", "rz"];
+        // a modal foundation's joint rows are along the limbs (Realisation::d)
+        let modal = matches!(model.foundation, crate::system::Foundation::Modal(_));
+        let foundation = if modal { "foundation" } else { "plate" };
         let q_name = |i: usize| -> String {
             if i < 6 {
                 format!("source.{}", axes[i])
             } else if i < 6 + real.n_modes {
-                format!("plate.eta[{}]", i - 5)
+                format!("{foundation}.eta[{}]", i - 5)
             } else {
                 format!("joint[{}].w", i - 5 - real.n_modes)
             }
@@ -337,7 +344,7 @@ impl StateSpace {
             states.push(name);
         }
         let mut inputs: Vec<String> = WRENCH.iter().map(|w| format!("source.{w}")).collect();
-        inputs.extend((1..=6).map(|i| format!("plate.F[{i}]")));
+        inputs.extend((1..=6).map(|i| format!("{foundation}.F[{i}]")));
         let mut outputs: Vec<String> = TWIST.iter().map(|w| format!("source.{w}")).collect();
         outputs.extend((1..=6).map(|i| format!("limb[{i}].f")));
         outputs.extend((1..=6).map(|i| format!("joint[{i}].v")));
@@ -355,12 +362,18 @@ impl StateSpace {
 
     /// The document `isolator statespace --out FILE.json` writes.
     pub fn document(&self, model: &Model) -> Value {
+        let joints = if matches!(model.foundation, crate::system::Foundation::Modal(_)) {
+            "forces on the modal foundation at the joints along the limbs' axes S_i; outputs: the source's twist, \
+             the axial forces, the joints' velocities along the limbs (S_i · v_A,i) and the limbs' forces on the \
+             foundation along their axes (its 3-D force is that times S_i)"
+        } else {
+            "transverse forces on the plate at the joints; outputs: the source's twist, the axial forces, the \
+             joints' transverse velocities and the forces on the plate"
+        };
         json!({
-            "description": "linear state-space model of the isolator's time-domain realisation about the static \
-                equilibrium: dx/dt = A x + B u, y = C x + D u (SI units, global axes z down, axial forces + in \
-                tension; inputs: the wrench on the source at its centre of mass and transverse forces on the plate \
-                at the joints; outputs: the source's twist, the axial forces, the joints' transverse velocities and \
-                the forces on the plate)",
+            "description": format!("linear state-space model of the isolator's time-domain realisation about the \
+                static equilibrium: dx/dt = A x + B u, y = C x + D u (SI units, global axes z down, axial forces + \
+                in tension; inputs: the wrench on the source at its centre of mass and {joints})"),
             "config": model.config.name,
             "states": self.states,
             "inputs": self.inputs,

@@ -86,6 +86,25 @@ fn a_virtual_test_recovers_the_model_where_coherence_is_high() {
     );
 }
 
+/// With massless joints the joints are first-order states whose poles
+/// (4e4 1/s on the N/mm preset) are far faster than the rig's sub-steps:
+/// the recorded means must still be exact, or the measured P_out is
+/// biased (it was, by 4.3 dB in z, when the rig took a trapezoidal rule
+/// over its sub-steps).
+#[test]
+fn a_virtual_test_with_massless_joints_recovers_the_model() {
+    let mut cfg = IsolatorConfig::paper();
+    cfg.foundation.joint_masses = isolator_model::config::JointMasses::None;
+    for l in cfg.limbs.iter_mut() {
+        l.stiffness *= 1000.0; // the paper-n-per-mm preset's limbs
+    }
+    let model = Model::new(&cfg).unwrap();
+    let (n, all, wdb, win, _) = score(&run(&model, Direction::Z, 0.0, 5));
+    assert!(n * 2 > all, "only {n} of {all} bins have coherence ≥ 0.9");
+    assert!(wdb < 1.0, "T_P off by {wdb} dB where coherence ≥ 0.9");
+    assert!(win < 0.1, "P_in off by {win} where coherence ≥ 0.9");
+}
+
 #[test]
 fn noise_degrades_the_estimate_and_the_coherence_shows_where() {
     let model = paper();

@@ -410,9 +410,27 @@ fn bad_modal_descriptions_name_the_field() {
         assert!((hz * 2.0 * std::f64::consts::PI - m.data.omega[r]).abs() <= 1e-12 * m.data.omega[r]);
         assert_eq!(v["mode"].as_i64(), Some(m.data.numbers[r]));
     }
-    // the time domain and the FMU's parameters say it is not there yet, by name
-    let e = isolator_model::statespace::Realisation::new(&kept).expect_err("no time domain yet");
-    assert!(e.path == "foundation.kind" && e.reason.contains("modal"), "{e}");
+    // and the coupled modes of its time-domain realisation, as its poles
+    let poles = isolator_model::statespace::Realisation::new(&kept)
+        .expect("a realisation")
+        .poles()
+        .expect("poles");
+    let coupled = doc["coupled"].as_array().expect("coupled modes");
+    assert_eq!(coupled.len(), poles.len());
+    for (c, p) in coupled.iter().zip(&poles) {
+        assert!((c["frequency_hz"].as_f64().expect("Hz") - p.frequency_hz).abs() <= 1e-9 * p.frequency_hz);
+    }
+    // a residual with joint masses has no time domain here: refused by name
+    let both = with_foundation(
+        &table.replace("joint_masses = \"none\"", "joint_masses = \"static\""),
+        true,
+    );
+    let model = Model::new(&read(&dir, &both).expect("reads")).expect("assembles");
+    let e = isolator_model::statespace::Realisation::new(&model).expect_err("refused");
+    assert!(
+        e.path == "foundation.joint_masses" && e.reason.contains("residual"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -481,4 +499,246 @@ fn the_coupled_mobility_has_the_joints_three_directions() {
     }
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_dir_all(&pdir).ok();
+}
+
+/// The frame of [`flexible_files`] with a static compliance: its modes'
+/// part `Σ φ φᵀ/ω_r²` plus a positive definite residual of about a tenth
+/// of it; returns the `[foundation]` table.
+fn flexible_with_residual(dir: &Path) -> String {
+    let table = flexible_files(dir, 1.0, 1.0);
+    let cfg = read(dir, &with_foundation(&table, true)).expect("reads");
+    let isolator_model::config::FoundationKind::Modal(m) = &cfg.foundation.kind else {
+        panic!("modal")
+    };
+    let modal = m.data.modal_static_compliance();
+    let scale = modal.iter().fold(0.0, |a: f64, x| a.max(x.abs()));
+    let mut rng = test_support::Lcg::new(3);
+    let b = nalgebra::DMatrix::from_fn(18, 18, |_, _| rng.centred());
+    let extra = (&b * b.transpose() / 18.0 + nalgebra::DMatrix::identity(18, 18) * 0.5) * (0.1 * scale);
+    let mut csv = String::from("# the frame's static compliance at the joints, m/N\n");
+    for a in 0..18 {
+        let row: Vec<String> = (0..18)
+            .map(|c| format!("{:e}", modal[(a, c)] + extra[(a, c)]))
+            .collect();
+        csv.push_str(&row.join(", "));
+        csv.push('\n');
+    }
+    std::fs::write(dir.join("frame-static.csv"), csv).expect("write the compliance");
+    format!("{table}static_compliance = \"frame-static.csv\"\n")
+}
+
+/// `|a − b| / max|b|` over six complex amplitudes.
+fn off(a: &[C64], b: &[C64]) -> f64 {
+    let scale = b.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    a.iter().zip(b).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max) / scale
+}
+
+#[test]
+fn the_time_domain_of_a_modal_foundation_is_its_mobility_model() {
+    use isolator_model::statespace::{Realisation, response_vector};
+    use isolator_model::timedomain::{CosineExcitation, Stepper, TimeDomainModel};
+    use std::sync::Arc;
+    let dir = scratch("time");
+    let frame = flexible_files(&dir, 1.0, 1.0);
+    let residual = flexible_with_residual(&dir);
+    let plate = plate_files(
+        &dir,
+        Units {
+            length: 1.0,
+            force: 1.0,
+        },
+        1.0,
+        "\"none\"",
+    );
+    let masses = "joint_masses = [0.3, 0.2, 0.2, 0.1, 0.1, 0.1]\n";
+    for (name, table, states) in [
+        ("frame", frame.clone(), 2 * 18),
+        ("frame with joint masses", format!("{frame}{masses}"), 2 * 18),
+        ("frame with a residual", residual, 2 * 18 + 6),
+        ("plate as modal data", plate, 2 * 36 + 6),
+    ] {
+        let model = Model::new(&read(&dir, &with_foundation(&table, true)).expect("reads")).expect("assembles");
+        let real = Realisation::new(&model).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(real.n_states(), states, "{name}");
+        let s = &model.geometry.S;
+        // the realisation's frequency response is the 3-D mobility model's:
+        // its joint rows are the bottom ends' velocities and forces along the limbs
+        for f in FREQS {
+            let r = model.solve(f, &general_force()).expect("solves");
+            let y = response_vector(&real, f, &general_force()).expect("responds");
+            let along: Vec<C64> = (0..6)
+                .map(|i| (0..3).map(|k| r.joint_velocity_xyz[i][k] * s[i][k]).sum())
+                .collect();
+            let part = |k: usize| y.rows(6 * k, 6).iter().copied().collect::<Vec<C64>>();
+            for (what, got, want) in [
+                ("v_S", part(0), r.source_velocity.iter().copied().collect::<Vec<_>>()),
+                ("f", part(1), r.axial_force.iter().copied().collect()),
+                ("S·v_A", part(2), along),
+                ("F_C", part(3), r.axial_force_bottom.iter().copied().collect()),
+            ] {
+                let e = off(&got, &want);
+                assert!(e < 1e-9, "{name}: {what} at {f} Hz off by {e:e}");
+            }
+        }
+        // the exact stepper on its steady state: the mobility model at every
+        // step, and the energy into the foundation the 3-D P_out times t
+        let f0 = 61.0;
+        let amplitude = [1.0, 0.0, 1.0, 0.0, 1.0, 0.0];
+        let r = model
+            .solve(f0, &nalgebra::Vector6::from_fn(|k, _| C64::new(amplitude[k], 0.0)))
+            .expect("solves");
+        let td = Arc::new(
+            TimeDomainModel::new(
+                &model,
+                Some(CosineExcitation {
+                    frequency_hz: f0,
+                    amplitude,
+                }),
+            )
+            .expect("a time-domain model"),
+        );
+        let mut st = Stepper::new(td, 0.0, [0.0; 6], true);
+        let mut worst: f64 = 0.0;
+        for _ in 0..250 {
+            st.step(1.0 / (f0 * 25.0));
+            let o = st.outputs();
+            let rot = C64::from_polar(1.0, 2.0 * std::f64::consts::PI * f0 * st.time());
+            for (got, amp) in [(o.source_velocity, r.source_velocity), (o.axial_force, r.axial_force)] {
+                let scale = amp.iter().map(|z| z.norm()).fold(0.0, f64::max);
+                for i in 0..6 {
+                    worst = worst.max((got[i] - (amp[i] * rot).re).abs() / scale);
+                }
+            }
+        }
+        assert!(worst < 1e-8, "{name}: the steady state off by {worst:e}");
+        let (o, t) = (st.outputs(), st.time());
+        for (what, e, p) in [
+            ("E_in", o.energy_in, r.power_in),
+            ("E_out", o.energy_out, r.power_out),
+            ("E_diss", o.energy_dissipated, r.power_dissipated),
+        ] {
+            let e = (e - p * t).abs() / (r.power_in * t);
+            assert!(e < 1e-8, "{name}: {what} off by {e:e} of E_in");
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn the_plates_time_domain_through_the_modal_path_is_the_plates() {
+    use isolator_model::statespace::Realisation;
+    let dir = scratch("time-plate");
+    let table = plate_files(
+        &dir,
+        Units {
+            length: 1.0,
+            force: 1.0,
+        },
+        1.0,
+        "\"none\"",
+    );
+    let modal = Model::new(&read(&dir, &with_foundation(&table, true)).expect("reads")).expect("assembles");
+    let mut cfg = paper();
+    cfg.foundation.joint_masses = isolator_model::config::JointMasses::None;
+    let plate = Model::new(&cfg).expect("paper");
+    let (a, b) = (
+        Realisation::new(&modal).expect("modal"),
+        Realisation::new(&plate).expect("plate"),
+    );
+    // the same poles, to 1e-9 of each plus what an eigensolver promises
+    // absolutely (ε ‖A‖: the fastest pole sets the scale); the joint rows
+    // differ by S_iz (along the limb against transverse)
+    let (pa, pb) = (a.poles().expect("poles"), b.poles().expect("poles"));
+    assert_eq!(pa.len(), pb.len());
+    let fastest = pb.iter().map(|p| p.s.norm()).fold(0.0, f64::max);
+    for (x, y) in pa.iter().zip(&pb) {
+        let e = (x.s - y.s).norm();
+        assert!(
+            e < 1e-9 * y.s.norm() + 1e-12 * fastest,
+            "pole {} vs {}: {e:e}",
+            x.s,
+            y.s
+        );
+    }
+    for f in FREQS {
+        let (ha, hb) = (a.frequency_response(f).expect("H"), b.frequency_response(f).expect("H"));
+        for row in 0..24 {
+            // joint rows: along = S_iz × transverse velocity; F_C = f against S_iz f
+            let i = row % 6;
+            let factor = match row / 6 {
+                2 => plate.d[i],
+                3 => 1.0 / plate.d[i],
+                _ => 1.0,
+            };
+            let scale = (0..6)
+                .map(|c| hb[(row, c)].norm() * factor.abs())
+                .fold(1e-300, f64::max);
+            for c in 0..6 {
+                let e = (ha[(row, c)] - hb[(row, c)] * factor).norm() / scale;
+                assert!(e < 1e-9, "{f} Hz, H[{row}, {c}] off by {e:e}");
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn held_inputs_on_a_modal_foundation_step_exactly() {
+    use isolator_model::statespace::Realisation;
+    use isolator_model::timedomain::{Stepper, TimeDomainModel};
+    use nalgebra::{DMatrix, DVector};
+    use std::sync::Arc;
+    let dir = scratch("held");
+    let frame = flexible_files(&dir, 1.0, 1.0);
+    let residual = flexible_with_residual(&dir);
+    for (name, table) in [
+        (
+            "joint masses",
+            format!("{frame}joint_masses = [0.3, 0.2, 0.2, 0.1, 0.1, 0.1]\n"),
+        ),
+        ("a residual", residual),
+    ] {
+        let model = Model::new(&read(&dir, &with_foundation(&table, true)).expect("reads")).expect("assembles");
+        // the zero-order hold from the dense first-order form, exp([[A, B], [0, 0]] h)
+        // (the stepper goes through the real modal form instead)
+        let real = Realisation::new(&model).expect("a realisation");
+        let (cy, dy) = real.output_matrices();
+        let n = real.n_states();
+        let h = 2e-3;
+        let mut m = DMatrix::zeros(n + 6, n + 6);
+        m.view_mut((0, 0), (n, n)).copy_from(&(&real.A * h));
+        m.view_mut((0, n), (n, 6)).copy_from(&(real.B.columns(0, 6) * h));
+        let e = m.exp();
+        let (phi, gam) = (e.view((0, 0), (n, n)).into_owned(), e.view((0, n), (n, 6)).into_owned());
+        let td = Arc::new(TimeDomainModel::new(&model, None).expect("a time-domain model"));
+        let mut s = Stepper::new(td, 0.0, [0.0; 6], false);
+        let mut x = DVector::zeros(n);
+        let mut rng = test_support::Lcg::new(11);
+        let (mut worst, mut scale) = (0.0f64, 0.0f64);
+        let mut u = [0.0; 6];
+        for step in 0..400 {
+            if step % 25 == 0 {
+                u = std::array::from_fn(|k| if k < 3 { 20.0 } else { 1.0 } * rng.centred());
+                s.set_input(u);
+            }
+            let uv = DVector::from_row_slice(&u);
+            x = &phi * &x + &gam * &uv;
+            s.step(h);
+            let y = &cy * &x + dy.columns(0, 6) * &uv;
+            let o = s.outputs();
+            for i in 0..6 {
+                for (a, b) in [
+                    (o.source_velocity[i], y[i]),
+                    (o.axial_force[i], y[6 + i]),
+                    (o.joint_velocity[i], y[12 + i]),
+                    (o.joint_force[i], y[18 + i]),
+                ] {
+                    worst = worst.max((a - b).abs());
+                    scale = scale.max(b.abs());
+                }
+            }
+        }
+        assert!(worst < 1e-9 * scale, "{name}: off by {worst:e} of {scale:e}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }

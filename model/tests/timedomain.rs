@@ -409,3 +409,100 @@ fn with_the_preload_stiffness_the_dissipated_energy_is_the_quadrature_of_its_pow
         o.energy_out
     );
 }
+
+/// The sensors' accelerations are the time derivatives of the
+/// velocities (a central difference over ±h of the exact stepper, 1e-6 of
+/// their largest), and [`Stepper::step_mean`]'s means over a step are
+/// composite Simpson quadrature of the instantaneous samples over 2000
+/// sub-steps (1e-9) — with joint masses and without (then the joints are
+/// first-order states with poles near 4e4 1/s, far faster than the step),
+/// under held and ramped inputs and the internal excitation.
+#[test]
+fn sampled_accelerations_and_step_means_are_exact() {
+    use isolator_model::config::JointMasses;
+    use isolator_model::timedomain::Sample;
+    let mut none = paper();
+    none.foundation.joint_masses = JointMasses::None;
+    for k in none.limbs.iter_mut() {
+        k.stiffness *= 1000.0; // N/mm: the fast poles
+    }
+    let u = [3.0, -2.0, 40.0, 0.5, -0.3, 0.2];
+    for (name, cfg) in [("joint masses", paper()), ("massless joints", none)] {
+        let model = Model::new(&cfg).unwrap();
+        let start = || {
+            let mut s = Stepper::new(excited(&model), 0.0, [0.0; 6], false);
+            s.set_input(u);
+            for _ in 0..37 {
+                s.step(1.3e-3);
+            }
+            s
+        };
+        let s = start();
+        let h = 1e-6;
+        let mid = s.sample();
+        let mut ahead = s.clone();
+        ahead.step(h);
+        let mut early = Stepper::new(excited(&model), 0.0, [0.0; 6], false);
+        early.set_input(u);
+        for _ in 0..36 {
+            early.step(1.3e-3);
+        }
+        early.step(1.3e-3 - h);
+        let (a, b) = (ahead.sample(), early.sample());
+        for (what, got, va, vb) in [
+            ("source", mid.source_acceleration, a.source_velocity, b.source_velocity),
+            ("joint", mid.joint_acceleration, a.joint_velocity, b.joint_velocity),
+        ] {
+            let want: [f64; 6] = std::array::from_fn(|i| (va[i] - vb[i]) / (2.0 * h));
+            let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for i in 0..6 {
+                assert!(
+                    (got[i] - want[i]).abs() < 1e-6 * scale,
+                    "{name}: {what} acceleration {i}: {} vs {}",
+                    got[i],
+                    want[i]
+                );
+            }
+        }
+        // the means over one step of 5e-4 s, held and then ramped
+        for rate in [[0.0; 6], [500.0, 0.0, -3000.0, 10.0, 0.0, -20.0]] {
+            let mut fine = start();
+            let mut coarse = fine.clone();
+            fine.set_input_rate(u, rate);
+            coarse.set_input_rate(u, rate);
+            let (step, n) = (5e-4, 2000);
+            let mut samples: Vec<Sample> = vec![fine.sample()];
+            for _ in 0..n {
+                fine.step(step / n as f64);
+                samples.push(fine.sample());
+            }
+            let got = coarse.step_mean(step);
+            let simpson = |f: &dyn Fn(&Sample) -> f64| {
+                (f(&samples[0])
+                    + f(&samples[n])
+                    + (1..n)
+                        .map(|k| if k % 2 == 1 { 4.0 } else { 2.0 } * f(&samples[k]))
+                        .sum::<f64>())
+                    / (3.0 * n as f64)
+            };
+            let field = |s: &Sample, c: usize| -> [f64; 6] {
+                [
+                    s.source_velocity,
+                    s.joint_velocity,
+                    s.joint_force,
+                    s.source_acceleration,
+                    s.joint_acceleration,
+                ][c]
+            };
+            for (c, what) in ["v_S", "v_C", "F_C", "a_S", "a_C"].iter().enumerate() {
+                let want: [f64; 6] = std::array::from_fn(|i| simpson(&|s| field(s, c)[i]));
+                let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                for i in 0..6 {
+                    let e = (field(&got, c)[i] - want[i]).abs() / scale;
+                    assert!(e < 1e-9, "{name}, rate {:?}: mean {what}[{i}] off by {e:e}", rate[0]);
+                }
+            }
+            assert!(((coarse.time() - fine.time()) / step).abs() < 1e-9);
+        }
+    }
+}

@@ -82,7 +82,13 @@ pub(crate) fn modes(model: &Model, a: &ModesArgs) -> Result<(), Error> {
                  energy is",
                 real.n_states()
             );
-            outln!("   #   f_n [Hz]      ζ         s [1/s]                    source  plate  joints  mode");
+            // a modal foundation's share under "found" (its modes' coordinates)
+            let column = if matches!(model.foundation, Foundation::Modal(_)) {
+                "found"
+            } else {
+                "plate"
+            };
+            outln!("   #   f_n [Hz]      ζ         s [1/s]                    source  {column}  joints  mode");
             for (k, m) in shapes.iter().enumerate().take(a.count) {
                 let p = &m.pole;
                 let s = format!("{:.4} {:+.4}j", p.s.re, p.s.im);

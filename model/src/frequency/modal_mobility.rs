@@ -165,6 +165,38 @@ impl Projected {
         }
     }
 
+    /// Number of modes N.
+    pub fn n_modes(&self) -> usize {
+        self.n
+    }
+
+    /// `ψ_r,i = S_i · φ_r(A_i)`: mode r's displacement of joint i along
+    /// limb i's axis.
+    pub fn psi(&self, i: usize, r: usize) -> f64 {
+        self.psi[i * self.n + r]
+    }
+
+    /// Each mode's `(ω_r², 2ζ_r ω_r)`.
+    pub fn modes(&self) -> Vec<(f64, f64)> {
+        self.wn2.iter().copied().zip(self.damp.iter().copied()).collect()
+    }
+
+    /// Mode r's shape at joint direction a (x, y, z of A1, then A2, …).
+    pub fn phi(&self, a: usize, r: usize) -> f64 {
+        self.phi[a * self.n + r]
+    }
+
+    /// The residual flexibility along the limbs, `D R Dᵀ` (6×6), m/N.
+    pub fn axial_residual(&self) -> &Matrix6<f64> {
+        &self.residual
+    }
+
+    /// `R Dᵀ` (18×6), m/N: the joints' residual displacements under unit
+    /// forces along the limbs.
+    pub fn residual_columns(&self) -> &SMatrix<f64, JOINT_DOFS, 6> {
+        &self.residual_columns
+    }
+
     /// `D γ₃ Dᵀ` without joint masses (module docs). Allocation-free.
     pub fn axial(&self, omega: f64) -> Matrix6<C64> {
         let (re, im) = self.kernels.modal_axial(&self.rows(), omega);

@@ -864,6 +864,12 @@ impl Model {
         Ok(SMatrix::<C64, 12, 12>::from_fn(|i, j| full[(i, j)]))
     }
 
+    /// A modal foundation projected on the limbs' directions (`None` for
+    /// the other foundations).
+    pub(crate) fn projected(&self) -> Option<&Projected> {
+        self.projected.as_ref()
+    }
+
     /// How many joint DOFs the coupled mobility has: 18 (x, y, z of each
     /// joint) on a modal foundation, 6 (z) on the others.
     pub fn joint_dofs(&self) -> usize {

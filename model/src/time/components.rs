@@ -481,7 +481,7 @@ impl PlateFoundation {
                      (a massless joint on the residual spring is algebraic)",
             ));
         }
-        let PlateMatrices { M, K, C, Bq, Wq } = plate_matrices(p, &jm)?;
+        let PlateMatrices { M, K, C, Bq, Wq, .. } = plate_matrices(p, &jm)?;
         let nq = M.nrows();
         let minv = crate::statespace::mass_solver(&M).ok_or_else(|| {
             Error::field(

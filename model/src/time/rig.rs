@@ -6,7 +6,7 @@
 //!
 //! The force is applied as a staircase held over sub-steps at the value of
 //! the pulse at each sub-step's midpoint. Every channel, force included, is
-//! recorded as its mean over the sample interval: the same anti-aliasing
+//! recorded as its exact mean over the sample interval: the same anti-aliasing
 //! filter on all channels, as a real acquisition front end has, so that the
 //! phase between force and acceleration — on which the small real part of a
 //! driving-point mobility, and so the power, depends — is preserved.
@@ -185,8 +185,9 @@ pub fn virtual_test(model: &Model, direction: Direction, o: &RigOptions) -> Resu
     let mut first = 0;
     let weight = 1.0 / o.sub_steps as f64;
     // every channel is recorded as its mean over the sample interval (the
-    // same anti-aliasing filter on force and responses), by the trapezoidal
-    // rule over the sub-steps
+    // same anti-aliasing filter on force and responses): the mean of the
+    // sub-steps' exact means (Stepper::step_mean; a quadrature over the
+    // sub-steps misses the fast first-order poles of massless joints)
     let add = |acc: &mut [f64; 14], s: &crate::timedomain::Sample, w: f64| {
         acc[1] += w * if direction == Direction::RotY {
             s.source_acceleration[dof] * ru
@@ -222,9 +223,7 @@ pub fn virtual_test(model: &Model, direction: Direction, o: &RigOptions) -> Resu
             acc[0] += weight * f;
             u[dof] = lever * f;
             stepper.set_input(u);
-            add(&mut acc, &stepper.sample(), 0.5 * weight);
-            stepper.step(h);
-            add(&mut acc, &stepper.sample(), 0.5 * weight);
+            add(&mut acc, &stepper.step_mean(h), weight);
         }
         time.push(t + 0.5 * dt);
         for (d, v) in data.iter_mut().zip(acc) {

@@ -50,9 +50,12 @@ pub struct Realisation {
     pub k: [f64; 6],
     /// Limb dampings.
     pub c: [f64; 6],
-    /// `S_iz`.
+    /// The limb's force on the foundation per unit axial force in the
+    /// joint rows (`F_C = D f`, `e = J_S q_S − D w`): `S_iz` on the plate
+    /// (the joint rows are transverse), 1 on a modal foundation (the joint
+    /// rows are along the limb: `w_i = S_i · u_A,i`, `F_C,i = f_i`).
     pub d: [f64; 6],
-    /// Plate modes in q.
+    /// Foundation modes in q.
     pub n_modes: usize,
     /// Joint DOFs in q (6 with residual flexibility, else 0).
     pub n_joint: usize,
@@ -103,9 +106,8 @@ impl Realisation {
         }
         let k: [f64; 6] = std::array::from_fn(|i| model.limbs[i].stiffness);
         let c: [f64; 6] = std::array::from_fn(|i| model.limbs[i].damping);
-        let d = model.d;
-        let (n_modes, n_joint, plate) = match &model.foundation {
-            Foundation::Rigid => (0, 0, None),
+        let (n_modes, n_joint, foundation, d) = match &model.foundation {
+            Foundation::Rigid => (0, 0, None, model.d),
             Foundation::Plate(p) => {
                 if p.config.damping_model == DampingModel::Hysteretic {
                     return Err(Error::field(
@@ -114,20 +116,22 @@ impl Realisation {
                     ));
                 }
                 let nj = if p.config.residual_flexibility { 6 } else { 0 };
-                (p.modes.len(), nj, Some(p))
+                (p.modes.len(), nj, Some(plate_matrices(p, &model.joint_mass)?), model.d)
             }
             Foundation::Tabulated(_) => {
                 return Err(Error::field(
                     "foundation.kind",
-                    "a tabulated foundation has no time-domain realisation; use \"clamped-plate\" or \"rigid\"",
+                    "a tabulated foundation has no time-domain realisation; use \"clamped-plate\", \"modal\" or \"rigid\"",
                 ));
             }
             Foundation::Modal(_) => {
-                return Err(Error::field(
-                    "foundation.kind",
-                    "the time domain of a modal foundation (joints moving in three directions) is not \
-                     available yet; the frequency domain is (case, sweep, study)",
-                ));
+                let p = model
+                    .projected()
+                    .ok_or_else(|| Error::field("foundation.kind", "not projected"))?;
+                let fm = modal_matrices(p, &model.joint_mass)?;
+                let nj = fm.M.nrows() - p.n_modes();
+                // the limbs see the joints' displacements along their axes
+                (p.n_modes(), nj, Some(fm), [1.0; 6])
             }
         };
         let n = 6 + n_modes + n_joint;
@@ -145,10 +149,10 @@ impl Realisation {
                 L[(a, b)] = model.J_S[(a, b)];
             }
         }
-        if let Some(p) = plate {
-            // the plate with its joint masses over [η; w], placed after q_S;
-            // the limbs pull on the joints: e = J_S q_S − D w (or − D Φ_J η)
-            let pm = plate_matrices(p, &model.joint_mass)?;
+        if let Some(pm) = &foundation {
+            // the foundation with its joint masses over [η; w], placed after
+            // q_S; the limbs pull on the joints: e = J_S q_S − D w (or
+            // − D Φ_J η; on a modal foundation D = I and w, Φ_J along the limbs)
             let np = pm.M.nrows();
             M.view_mut((e0, e0), (np, np)).copy_from(&pm.M);
             Kp.view_mut((e0, e0), (np, np)).copy_from(&pm.K);
@@ -237,18 +241,18 @@ impl Realisation {
         A.view_mut((2 * na, na), (nb, na)).copy_from(&qb_va);
         A.view_mut((2 * na, 2 * na), (nb, nb)).copy_from(&qb_qb);
         B.view_mut((2 * na, 0), (nb, N_INPUTS)).copy_from(&qb_u);
-        let oscillators = match plate {
-            Some(p) => p
+        let oscillators = match &foundation {
+            Some(fm) => fm
                 .modes
                 .iter()
                 .enumerate()
-                .filter_map(|(m, md)| {
+                .filter_map(|(m, &(k, c))| {
                     let r = a_idx.iter().position(|&i| i == e0 + m)?;
                     Some(crate::structured::Oscillator {
                         pos: r,
                         vel: na + r,
-                        k: md.omega * md.omega,
-                        c: p.config.loss_factor * md.omega,
+                        k,
+                        c,
                     })
                 })
                 .collect(),
@@ -477,6 +481,8 @@ impl ModeShape {
 /// `Φ_J η`): `M = blkdiag(I, diag m)`, `K = diag(ω_n²) + Tᵀ R⁻¹ T`,
 /// `C = diag(η ω_n)`, transverse joint forces `Bq`, joint displacements `Wq`.
 pub(crate) struct PlateMatrices {
+    /// Each mode's `(ω_r², 2ζ_r ω_r)`, in the order of its coordinates.
+    pub modes: Vec<(f64, f64)>,
     pub M: DMatrix<f64>,
     pub K: DMatrix<f64>,
     pub C: DMatrix<f64>,
@@ -525,7 +531,80 @@ pub(crate) fn plate_matrices(p: &crate::plate::ClampedPlate, jm: &[f64; 6]) -> R
         }
         M += Wq.transpose() * DMatrix::from_diagonal(&DVector::from_row_slice(jm)) * &Wq;
     }
-    Ok(PlateMatrices { M, K, C, Bq, Wq })
+    let modes = p
+        .modes
+        .iter()
+        .map(|md| (md.omega * md.omega, p.config.loss_factor * md.omega))
+        .collect();
+    Ok(PlateMatrices { modes, M, K, C, Bq, Wq })
+}
+
+/// A modal foundation with its joint masses over `[η; w]`, seen along the
+/// limbs (docs/foundations.md §time domain): the limbs feel only
+/// `w_i = S_i · u_A,i = Σ_r ψ_r,i η_r + (D R Dᵀ f)_i`, so the plate's
+/// matrices hold with `ψ` for `Φ_J`, `D R Dᵀ` for R and `D = I`; external
+/// forces act at the joints along the limbs. Joint masses move the joints
+/// in three directions: without a residual they collapse onto the modes,
+/// `M = I + Φᵀ M₁₈ Φ` (Φ the 18 × N shapes at the joints); with one, the
+/// joints would need all 18 directions as DOFs, which is refused.
+pub(crate) fn modal_matrices(p: &crate::modal_mobility::Projected, jm: &[f64; 6]) -> Result<PlateMatrices, Error> {
+    let nm = p.n_modes();
+    let rp = p.axial_residual();
+    let residual = rp.iter().any(|&x| x != 0.0);
+    let masses = jm.iter().any(|&m| m != 0.0);
+    if residual && masses {
+        return Err(Error::field(
+            "foundation.joint_masses",
+            "the time domain of a modal foundation with both a residual compliance and joint masses is not \
+             available (the joints would move in all three directions as DOFs of their own); use \
+             joint_masses = \"none\" or static_compliance = \"none\"",
+        ));
+    }
+    let nj = if residual { 6 } else { 0 };
+    let n = nm + nj;
+    let mut M = DMatrix::<f64>::zeros(n, n);
+    let mut K = DMatrix::<f64>::zeros(n, n);
+    let mut C = DMatrix::<f64>::zeros(n, n);
+    let mut Bq = DMatrix::<f64>::zeros(n, 6);
+    let mut Wq = DMatrix::<f64>::zeros(6, n);
+    let modes = p.modes();
+    for (r, &(k, c)) in modes.iter().enumerate() {
+        M[(r, r)] = 1.0;
+        K[(r, r)] = k;
+        C[(r, r)] = c;
+    }
+    if residual {
+        let kr = rp.try_inverse().ok_or_else(|| {
+            Error::field(
+                "foundation.static_compliance",
+                "the residual compliance along the limbs, D R Dᵀ, is singular: the time domain needs it \
+                 invertible (or static_compliance = \"none\")",
+            )
+        })?;
+        let mut T = DMatrix::zeros(6, n);
+        for i in 0..6 {
+            T[(i, nm + i)] = 1.0;
+            for r in 0..nm {
+                T[(i, r)] = -p.psi(i, r);
+            }
+            Bq[(nm + i, i)] = 1.0;
+            Wq[(i, nm + i)] = 1.0;
+        }
+        K += T.transpose() * DMatrix::from_fn(6, 6, |i, j| kr[(i, j)]) * &T;
+    } else {
+        for i in 0..6 {
+            for r in 0..nm {
+                Bq[(r, i)] = p.psi(i, r);
+                Wq[(i, r)] = p.psi(i, r);
+            }
+        }
+        if masses {
+            let phi = DMatrix::from_fn(crate::modal_foundation::JOINT_DOFS, nm, |a, r| p.phi(a, r));
+            let m18 = DVector::from_fn(crate::modal_foundation::JOINT_DOFS, |a, _| jm[a / 3]);
+            M += phi.transpose() * DMatrix::from_diagonal(&m18) * &phi;
+        }
+    }
+    Ok(PlateMatrices { modes, M, K, C, Bq, Wq })
 }
 
 /// `X ↦ M⁻¹ X` for a symmetric positive definite M: a diagonal M (no joint

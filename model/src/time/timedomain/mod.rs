@@ -316,11 +316,13 @@ pub struct Sample {
     pub source_velocity: [f64; 6],
     /// Its time derivative `[ax, ay, az, αx, αy, αz]`.
     pub source_acceleration: [f64; 6],
-    /// Transverse joint velocities, m/s.
+    /// Transverse joint velocities, m/s (on a modal foundation along the
+    /// limbs, `S_i · v_A,i`: [`crate::statespace::Realisation::d`]).
     pub joint_velocity: [f64; 6],
-    /// Transverse joint accelerations, m/s².
+    /// Their time derivatives, m/s².
     pub joint_acceleration: [f64; 6],
-    /// Transverse forces on the foundation `F_C`, N.
+    /// Transverse forces on the foundation `F_C`, N (on a modal
+    /// foundation the limbs' forces along their axes).
     pub joint_force: [f64; 6],
 }
 
@@ -366,6 +368,8 @@ pub struct Stepper {
     clock: u64,
     /// `∫ w dτ` over a ramp step (no allocation per step).
     scratch: Vec<f64>,
+    /// The mean modal deviation over a step ([`Stepper::step_mean`]).
+    mean: Vec<f64>,
     /// `(t, e^{jΩt})` of the last step's end: the next step starts there,
     /// and reads at that time use it (the same bits as computing it again,
     /// since it is a function of t alone; not part of the state).

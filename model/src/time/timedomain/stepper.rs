@@ -67,6 +67,7 @@ impl Stepper {
                 stored0: 0.0,
             },
             scratch: vec![0.0; model.n],
+            mean: vec![0.0; model.n],
             model,
             cache,
             clock: 0,
@@ -393,6 +394,51 @@ impl Stepper {
             s.source_velocity[i] = y[R_VS + i];
             s.joint_velocity[i] = y[R_VC + i];
             s.joint_force[i] = m.joint_force_at(i, &y);
+        }
+        s
+    }
+
+    /// Advances by `h > 0` seconds as [`Stepper::step`] and returns what
+    /// sensors that average over the step see (allocation-free for a step
+    /// size among the last four used): the mean velocities and forces over
+    /// it and the mean accelerations, `Δv / h` — all exact, however fast
+    /// the model's poles (no quadrature). The modal deviation obeys
+    /// `ẇ = A_z w` under held and ramped inputs alike, so its mean is
+    /// `(∫₀ʰ e^{A_z τ} dτ) w₀ / h`, and the rows, linear in `w`, the input
+    /// and the steady phasor, take the means of all three.
+    pub fn step_mean(&mut self, h: f64) -> Sample {
+        let k = self.slot(h);
+        let m = self.model.clone();
+        let c = &self.cache[k];
+        let w = &self.state.w;
+        for (b, i1) in m.blocks.iter().zip(&c.i1) {
+            match *b {
+                Block::Real { offset, .. } => self.mean[offset] = i1[0] * w[offset] / h,
+                Block::Pair { offset, .. } => {
+                    let (w1, w2) = (w[offset], w[offset + 1]);
+                    self.mean[offset] = (i1[0] * w1 + i1[1] * w2) / h;
+                    self.mean[offset + 1] = (i1[2] * w1 + i1[3] * w2) / h;
+                }
+            }
+        }
+        let rot = match &m.excitation {
+            Some(ex) => self.rot() * phi1(C64::new(0.0, ex.omega), h) / h,
+            None => C64::new(1.0, 0.0),
+        };
+        let r = self.state.r;
+        let u: [f64; 6] = std::array::from_fn(|j| self.state.u[j] + 0.5 * r[j] * h);
+        let before = self.sample();
+        let mut y = [0.0; ROWS];
+        m.rows(&self.mean, &u, &r, rot, &mut y);
+        self.step(h);
+        let after = self.sample();
+        let mut s = Sample::default();
+        for i in 0..6 {
+            s.source_velocity[i] = y[R_VS + i];
+            s.joint_velocity[i] = y[R_VC + i];
+            s.joint_force[i] = m.joint_force_at(i, &y);
+            s.source_acceleration[i] = (after.source_velocity[i] - before.source_velocity[i]) / h;
+            s.joint_acceleration[i] = (after.joint_velocity[i] - before.joint_velocity[i]) / h;
         }
         s
     }
