@@ -246,6 +246,9 @@ pub fn deserialize(guid: &str, bytes: &[u8]) -> Result<Snapshot, String> {
         exc_amplitude: r.fs::<6>()?,
         start_steady: r.b()?,
         preload_stiffness: r.b()?,
+        // a modal foundation's data is the FMU's own, fixed: the instance
+        // restoring the state keeps its own (Instance::restore)
+        modal: None,
     };
     let n_inputs = r.u()? as usize;
     if n_inputs > 64 {

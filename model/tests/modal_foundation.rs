@@ -742,3 +742,47 @@ fn held_inputs_on_a_modal_foundation_step_exactly() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_self_contained_copy_reads_as_the_original() {
+    let dir = scratch("portable");
+    let table = flexible_with_residual(&dir) + "modes = 9\ndamping_ratio = 0.03\n";
+    let text = with_foundation(&table, true);
+    let cfg = read(&dir, &text).expect("reads");
+    let (copy, files) = cfg.self_contained(&text).expect("self-contained");
+    assert_eq!(files.len(), 2, "the modes and the static compliance");
+    // elsewhere, the original files gone from view
+    let there = scratch("portable-copy");
+    for (name, contents) in &files {
+        std::fs::write(there.join(name), contents).expect("write");
+    }
+    let back = read(&there, &copy).expect("the copy reads");
+    let (a, b) = match (&cfg.foundation.kind, &back.foundation.kind) {
+        (isolator_model::config::FoundationKind::Modal(a), isolator_model::config::FoundationKind::Modal(b)) => {
+            (&a.data, &b.data)
+        }
+        _ => panic!("modal"),
+    };
+    assert_eq!(a.numbers, b.numbers);
+    assert_eq!(a.numbers.len(), 9);
+    assert_eq!(a.shapes, b.shapes, "shapes to the bit");
+    assert_eq!(a.zeta, b.zeta);
+    assert_eq!(a.nodes, b.nodes);
+    assert_eq!(a.static_compliance, b.static_compliance, "compliance to the bit");
+    for (x, y) in a.omega.iter().zip(&b.omega) {
+        assert!((x - y).abs() <= 4.0 * f64::EPSILON * x, "{x} vs {y}");
+    }
+    let (ma, mb) = (Model::new(&cfg).expect("model"), Model::new(&back).expect("model"));
+    for f in FREQS {
+        let (ra, rb) = (
+            ma.solve(f, &general_force()).expect("solves"),
+            mb.solve(f, &general_force()).expect("solves"),
+        );
+        assert!(rel(&ra.source_velocity, &rb.source_velocity) < 1e-13, "{f} Hz");
+        assert!(rel_scalar(ra.power_out, rb.power_out) < 1e-12, "{f} Hz");
+    }
+    // the text's other keys, comments included, are as they were
+    assert!(copy.contains("modes = 9") && copy.contains("# N/m"), "{copy}");
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_dir_all(&there).ok();
+}

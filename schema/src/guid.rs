@@ -40,6 +40,17 @@ pub fn canonical(model_identifier: &str, table: &[Variable]) -> String {
     s
 }
 
+/// A 64-bit FNV-1a fingerprint of numbers, bit for bit (the modal data an
+/// FMU carries in its resources enters its variable table, and so its
+/// GUID, by this).
+pub fn fingerprint(numbers: impl IntoIterator<Item = f64>) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325;
+    for x in numbers {
+        h = fnv1a(&x.to_bits().to_le_bytes(), h);
+    }
+    h
+}
+
 /// `{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}` from two FNV-1a hashes.
 pub fn guid(model_identifier: &str, table: &[Variable]) -> String {
     let text = canonical(model_identifier, table);

@@ -411,6 +411,10 @@ pub struct Params {
     pub start_steady: bool,
     /// The preload's geometric stiffness (docs/model.md §3.1).
     pub preload_stiffness: bool,
+    /// A modal foundation (docs/foundations.md) instead of the plate: its
+    /// data, read from the FMU's resources; the plate's values are then
+    /// unused.
+    pub modal: Option<Box<isolator_model::modal_foundation::ModalConfig>>,
 }
 
 impl Params {
@@ -435,13 +439,7 @@ impl Params {
                     "a tabulated foundation has no time-domain realisation; the FMU needs \"clamped-plate\" or \"rigid\"",
                 ));
             }
-            FoundationKind::Modal(_) => {
-                return Err(Error::field(
-                    "foundation.kind",
-                    "FMUs of a modal foundation are not available yet (its time domain comes first); \
-                     the FMU needs \"clamped-plate\" or \"rigid\" for now",
-                ));
-            }
+            FoundationKind::Modal(_) => None,
         };
         for (i, l) in cfg.limbs.iter().enumerate() {
             if l.mass > 0.0 {
@@ -484,7 +482,10 @@ impl Params {
                 p.poisson_ratio,
                 p.loss_factor,
             ],
-            n_modes: p.modes as i32,
+            n_modes: match &cfg.foundation.kind {
+                FoundationKind::Modal(m) => m.data.omega.len() as i32,
+                _ => p.modes as i32,
+            },
             residual: p.residual_flexibility,
             static_joint_masses: cfg.foundation.joint_masses == JointMasses::Static,
             joint_mass: statics.joint_mass,
@@ -492,6 +493,10 @@ impl Params {
             exc_amplitude: [0.0; 6],
             start_steady: false,
             preload_stiffness: cfg.preload_stiffness,
+            modal: match &cfg.foundation.kind {
+                FoundationKind::Modal(m) => Some(m.clone()),
+                _ => None,
+            },
         })
     }
 
@@ -507,7 +512,9 @@ impl Params {
     /// The isolator these parameters describe.
     pub fn to_config(&self, name: &str) -> IsolatorConfig {
         let v = |a: &[f64; 3]| Vector3::new(a[0], a[1], a[2]);
-        let kind = if self.rigid {
+        let kind = if let Some(m) = &self.modal {
+            FoundationKind::Modal(m.clone())
+        } else if self.rigid {
             FoundationKind::Rigid
         } else {
             FoundationKind::ClampedPlate(PlateConfig {
@@ -752,7 +759,11 @@ pub fn table_of(kind: ModelKind, p: &Params, n_states: usize) -> Vec<Variable> {
             b.top_coordinates();
             b.bottom_coordinates();
             b.source_params();
-            b.plate_params(true);
+            if p.modal.is_some() {
+                b.modal_params();
+            } else {
+                b.plate_params(true);
+            }
             b.excitation_params(true);
             let modal = n_states.saturating_sub(3);
             let pairs: Vec<(usize, usize)> = energies.iter().zip(&powers).map(|(e, p)| (*e, *p)).collect();
@@ -997,11 +1008,21 @@ impl Builder<'_> {
     }
 
     fn joint_outputs(&mut self) {
+        // a modal foundation's joints move in three directions: what the
+        // limbs see of them is along their axes (docs/foundations.md)
+        let modal = self.p.modal.is_some();
         for i in 0..6 {
             self.out(
                 format!("joint[{}].v", i + 1),
                 "m/s",
-                format!("transverse velocity (+z, down) of bottom joint A{}", i + 1),
+                if modal {
+                    format!(
+                        "velocity of bottom joint A{0} along limb {0}'s axis, S_{0} · v_A{0}",
+                        i + 1
+                    )
+                } else {
+                    format!("transverse velocity (+z, down) of bottom joint A{}", i + 1)
+                },
                 layout::SYS_JOINT_V + i,
             );
         }
@@ -1009,11 +1030,76 @@ impl Builder<'_> {
             self.out(
                 format!("joint[{}].F", i + 1),
                 "N",
+                if modal {
+                    format!(
+                        "force limb {0} exerts on the foundation at A{0} along its axis (the 3-D force is this \
+                         times S_{0})",
+                        i + 1
+                    )
+                } else {
+                    format!(
+                        "transverse force (+z) the isolator exerts on the foundation at A{}",
+                        i + 1
+                    )
+                },
+                layout::SYS_JOINT_F + i,
+            );
+        }
+    }
+
+    /// A modal foundation's parameters: its joint masses (the modal data
+    /// itself is the FMU's resource, fixed when it is built).
+    fn modal_params(&mut self) {
+        if let Some(m) = &self.p.modal {
+            let d = &m.data;
+            let n = d.omega.len() as i32;
+            let numbers = d
+                .numbers
+                .iter()
+                .map(|&k| k as f64)
+                .chain(d.omega.iter().copied())
+                .chain(d.zeta.iter().copied())
+                .chain(d.shapes.iter().flat_map(|s| s.iter().flat_map(|v| [v.x, v.y, v.z])))
+                .chain(d.nodes.iter().flat_map(|v| [v.x, v.y, v.z]))
+                .chain(
+                    d.static_compliance
+                        .iter()
+                        .flat_map(|g| g.iter().copied().collect::<Vec<_>>()),
+                );
+            self.param(
+                "foundation.nModes".into(),
+                None,
                 format!(
-                    "transverse force (+z) the isolator exerts on the foundation at A{}",
+                    "modes of the modal foundation, from resources/{} (its data's fingerprint {:016x}; fixed \
+                     when the FMU is built)",
+                    isolator_model::modal_foundation::PORTABLE_FILE,
+                    crate::guid::fingerprint(numbers)
+                ),
+                field!(Integer, |i| n_modes)(0),
+                Range::Int(n, n),
+                None,
+            );
+        }
+        self.param(
+            "foundation.staticJointMasses".into(),
+            None,
+            "joint masses from the static preload m_i = f_i S_iz / g (else joint[i].mass)".into(),
+            field!(Boolean, |i| static_joint_masses)(0),
+            Range::Any,
+            Some(("foundation.joint_masses", None)),
+        );
+        for i in 0..6 {
+            self.param(
+                format!("joint[{}].mass", i + 1),
+                Some("kg"),
+                format!(
+                    "mass at bottom joint A{} in x, y and z when foundation.staticJointMasses is false (with a \
+                     residual compliance the time domain needs 0)",
                     i + 1
                 ),
-                layout::SYS_JOINT_F + i,
+                field!(Real, |i| joint_mass[i])(i),
+                Range::NonNegative,
+                Some(("foundation.joint_masses", Some(i))),
             );
         }
     }
@@ -1580,6 +1666,13 @@ impl<'c> Describer<'c> {
             }
         };
         if kind == ModelKind::PlateFoundation {
+            if defaults.modal.is_some() {
+                return Err(Error::field(
+                    "foundation.kind",
+                    "the PlateFoundation FMU needs kind = \"clamped-plate\" (a component FMU of a modal \
+                     foundation is not available yet; MultiDimIsolator is)",
+                ));
+            }
             if defaults.rigid {
                 return Err(Error::field(
                     "foundation.kind",
@@ -1658,12 +1751,20 @@ pub fn assemble(
     Ok(match kind {
         ModelKind::MultiDimIsolator => {
             let d = IsolatorDynamics::new(model, excitation, t0)?;
-            let log = format!(
-                "{} states, {} plate modes, G condition number {:.3}",
-                d.model().n_states(),
-                model.plate_mode_count(),
-                model.geometry.condition_number
-            );
+            let log = match &model.foundation {
+                isolator_model::system::Foundation::Modal(m) => format!(
+                    "{} states, {} foundation modes, G condition number {:.3}",
+                    d.model().n_states(),
+                    m.data.omega.len(),
+                    model.geometry.condition_number
+                ),
+                _ => format!(
+                    "{} states, {} plate modes, G condition number {:.3}",
+                    d.model().n_states(),
+                    model.plate_mode_count(),
+                    model.geometry.condition_number
+                ),
+            };
             (Box::new(d), log)
         }
         ModelKind::IsolatorMount => {
@@ -1697,6 +1798,61 @@ pub fn assemble(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The paper's isolator on a made-up modal foundation of three modes
+    /// at its bottom joints.
+    fn on_modal(nudge: f64) -> IsolatorConfig {
+        use isolator_model::modal_foundation::{ModalConfig, ModalData};
+        let mut cfg = IsolatorConfig::paper();
+        cfg.foundation.joint_masses = JointMasses::None;
+        let shape = |r: usize| -> [Vector3<f64>; 6] {
+            std::array::from_fn(|i| Vector3::new(0.1 * (r + i) as f64, -0.05 * i as f64, 0.3 + 0.01 * r as f64))
+        };
+        let mut shapes: Vec<_> = (0..3).map(shape).collect();
+        shapes[1][2].x += nudge;
+        cfg.foundation.kind = FoundationKind::Modal(Box::new(ModalConfig {
+            file: "deck.unv".into(),
+            joint_nodes: [1, 2, 3, 4, 5, 6],
+            modes: None,
+            damping_ratio: None,
+            static_compliance_file: None,
+            data: ModalData {
+                numbers: vec![7, 8, 9],
+                omega: vec![150.0, 400.0, 900.0],
+                zeta: vec![0.02; 3],
+                shapes,
+                nodes: cfg.bottom,
+                static_compliance: None,
+            },
+        }));
+        cfg
+    }
+
+    #[test]
+    fn a_modal_foundations_data_is_in_the_table_and_its_guid() {
+        let cfg = on_modal(0.0);
+        let p = Params::from_config(&cfg).expect("an FMU's parameters");
+        assert_eq!(
+            p.to_config("x").foundation.kind,
+            cfg.foundation.kind,
+            "the round trip keeps the data"
+        );
+        let d = describe(ModelKind::MultiDimIsolator, &cfg, false).expect("described");
+        let names: Vec<&str> = d.rows.iter().map(|v| v.name.as_str()).collect();
+        assert!(names.contains(&"foundation.nModes") && !names.iter().any(|n| n.starts_with("plate.")));
+        // 2 (6 + 3 modes) + 3 energies: no joint DOFs without a residual
+        assert_eq!(d.n_states, 21);
+        let guid = |c: &IsolatorConfig| {
+            let d = describe(ModelKind::MultiDimIsolator, c, false).expect("described");
+            crate::guid::guid_of(ModelKind::MultiDimIsolator, &d.rows)
+        };
+        // one shape value one part in 1e12 apart: another FMU, another GUID
+        assert_ne!(guid(&cfg), guid(&on_modal(1e-12)));
+        assert_eq!(guid(&cfg), guid(&on_modal(0.0)));
+        // the plate's component FMU refuses it, naming the kind
+        let e = describe(ModelKind::PlateFoundation, &cfg, false).expect_err("no plate");
+        assert_eq!(e.path, "foundation.kind");
+    }
 
     #[test]
     fn one_model_per_distinct_set_of_defaults() {

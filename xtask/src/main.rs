@@ -36,7 +36,7 @@ fn main() -> ExitCode {
         Some("wheel") => wheel(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             println!(
-                "usage: cargo xtask <task>\n\n  fmu [--config FILE] [--platforms linux64,win64,darwin64|all]\n                         build the four FMUs, IsolatorSystem.ssp and IsolatorSystemExcited.ssp in target/fmu/ (defaults: that isolator, else the paper preset;\n                         every platform when scripts/cross-env has installed the cross tools, else linux64 alone)\n  cosim                  co-simulate RigidSource + IsolatorMount + PlateFoundation and compare with MultiDimIsolator\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/\n  wheel [--platforms linux64,win64,darwin64|all]\n                         the Python package as abi3 wheels in target/wheels/ (linux64, darwin64), checked (default, and all: both)"
+                "usage: cargo xtask <task>\n\n  fmu [--config FILE] [--platforms linux64,win64,darwin64|all] [--out-dir DIR]\n                         build the four FMUs, IsolatorSystem.ssp and IsolatorSystemExcited.ssp in target/fmu/ (or DIR) (defaults: that isolator, else the paper preset;\n                         every platform when scripts/cross-env has installed the cross tools, else linux64 alone)\n  cosim                  co-simulate RigidSource + IsolatorMount + PlateFoundation and compare with MultiDimIsolator\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/\n  wheel [--platforms linux64,win64,darwin64|all]\n                         the Python package as abi3 wheels in target/wheels/ (linux64, darwin64), checked (default, and all: both)"
             );
             Ok(())
         }
@@ -90,6 +90,8 @@ fn quiet(cmd: &mut Command) -> Result<(), String> {
 struct Options {
     config: Option<PathBuf>,
     platforms: Option<Vec<platforms::Platform>>,
+    /// `fmu --out-dir DIR` (default target/fmu).
+    out_dir: Option<PathBuf>,
 }
 
 fn options(args: &[String]) -> Result<Options, String> {
@@ -97,10 +99,12 @@ fn options(args: &[String]) -> Result<Options, String> {
     let mut o = Options {
         config: None,
         platforms: None,
+        out_dir: None,
     };
     while let Some(a) = it.next() {
         match a.as_str() {
             "--config" => o.config = Some(PathBuf::from(it.next().ok_or("--config needs a file")?)),
+            "--out-dir" => o.out_dir = Some(PathBuf::from(it.next().ok_or("--out-dir needs a folder")?)),
             "--platforms" => {
                 let list = it.next().ok_or("--platforms needs a list such as linux64,win64")?;
                 o.platforms = Some(if list == "all" {
@@ -130,7 +134,9 @@ fn fmu(args: &[String]) -> Result<package::Built, String> {
         cross: cross.filter(|c| platforms.iter().all(|p| c.missing(*p).is_empty())),
         platforms,
     };
-    let built = package::build(&root, o.config.as_deref(), &targets)?;
+    let out_dir = o.out_dir.clone().unwrap_or_else(|| root.join("target/fmu"));
+    let built = package::build(&root, o.config.as_deref(), &targets, &out_dir)?;
+    let out = out_dir.strip_prefix(&root).unwrap_or(&out_dir).display().to_string();
     for b in &built {
         println!(
             "built {} ({} variables, GUID {})",
@@ -139,12 +145,22 @@ fn fmu(args: &[String]) -> Result<package::Built, String> {
             b.guid
         );
     }
-    println!("built target/fmu/IsolatorSystem.ssp (RigidSource, IsolatorMount, PlateFoundation)");
-    println!("built target/fmu/IsolatorSystemExcited.ssp (the same, the excitation in the source FMU's own defaults)");
-    println!(
-        "built target/fmu/fmi3/{{MultiDimIsolator,IsolatorMount,RigidSource,PlateFoundation}}.fmu (FMI 3.0, the same \
-         binaries) and target/fmu/fmi3/IsolatorSystem.ssp (SSP 2.0)"
-    );
+    if built
+        .iter()
+        .any(|b| b.kind == fmu_schema::variables::ModelKind::PlateFoundation)
+    {
+        println!("built {out}/IsolatorSystem.ssp (RigidSource, IsolatorMount, PlateFoundation)");
+        println!("built {out}/IsolatorSystemExcited.ssp (the same, the excitation in the source FMU's own defaults)");
+        println!(
+            "built {out}/fmi3/{{MultiDimIsolator,IsolatorMount,RigidSource,PlateFoundation}}.fmu (FMI 3.0, the same \
+             binaries) and {out}/fmi3/IsolatorSystem.ssp (SSP 2.0)"
+        );
+    } else {
+        println!(
+            "built {out}/fmi3/{{MultiDimIsolator,IsolatorMount,RigidSource}}.fmu (FMI 3.0, the same binaries); the \
+             modal foundation's data in each one's resources/"
+        );
+    }
     if let Some(b) = built.first() {
         for (p, summary) in &b.platforms {
             println!(

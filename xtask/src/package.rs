@@ -89,19 +89,22 @@ pub struct Targets {
 /// Builds the four FMUs and the SSP for `config_path` (default: the paper
 /// preset) with binaries for `targets`; returns the FMUs, the whole
 /// system's first.
-pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets) -> Result<Vec<Built>, String> {
+pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets, out_dir: &Path) -> Result<Vec<Built>, String> {
     let preset = root.join("presets/paper.toml");
     let config_path = config_path.map(Path::to_path_buf).unwrap_or(preset);
     let config_text =
         std::fs::read_to_string(&config_path).map_err(|e| format!("cannot read {}: {e}", config_path.display()))?;
     let config = IsolatorConfig::from_toml_str(&config_text, &config_path.display().to_string(), config_path.parent())
         .map_err(|e| e.to_string())?;
+    // a modal foundation's data travels in the resources, beside config.toml
+    let (config_text, extra) = config.self_contained(&config_text).map_err(|e| e.to_string())?;
+    let modal = !extra.is_empty();
     let template_path = root.join("modelDescription-template/modelDescription.xml.in");
     let template =
         std::fs::read_to_string(&template_path).map_err(|e| format!("cannot read {}: {e}", template_path.display()))?;
     let epoch = generation_epoch(root);
     let date = iso8601(epoch);
-    let out_dir = root.join("target/fmu");
+    let out_dir = out_dir.to_path_buf();
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
     let template3_path = root.join("modelDescription-template/modelDescription3.xml.in");
     let template3 = std::fs::read_to_string(&template3_path)
@@ -113,11 +116,16 @@ pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets) -> Resu
     let mut archives3 = Vec::new();
     // one library per platform serves the four FMUs
     let compiled = compile(root, epoch, targets)?;
+    let extra = extra.as_slice();
     for kind in ModelKind::ALL {
-        let fmu = root.join("target/fmu").join(format!("{}.fmu", kind.identifier()));
+        if modal && kind == ModelKind::PlateFoundation {
+            eprintln!("  a modal foundation: no PlateFoundation, and no SSP (its component FMU is not available yet)");
+            continue;
+        }
+        let fmu = out_dir.join(format!("{}.fmu", kind.identifier()));
         let (b, bytes) = pack(
             kind,
-            (&config, &config_text, &config_path),
+            (&config, &config_text, &config_path, extra),
             &template,
             &date,
             &compiled,
@@ -125,7 +133,7 @@ pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets) -> Resu
             Some(&fmu),
         )?;
         let fmu3 = out3.join(format!("{}.fmu", kind.identifier()));
-        let sources = (&config, config_text.as_str(), config_path.as_path());
+        let sources = (&config, config_text.as_str(), config_path.as_path(), extra);
         let mut bytes3 = pack3(kind, sources, &template3, &date, &compiled, false, Some(&fmu3))?;
         if kind == ModelKind::RigidSource {
             // the FMI 3.0 system's source carries the excitation itself
@@ -135,13 +143,28 @@ pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets) -> Resu
         built.push(b);
         archives.push((kind, bytes));
     }
+    if modal {
+        // what a build of another description left here would mix with these
+        for stale in [
+            out_dir.join("PlateFoundation.fmu"),
+            out_dir.join("IsolatorSystem.ssp"),
+            out_dir.join("IsolatorSystemExcited.ssp"),
+            out3.join("PlateFoundation.fmu"),
+            out3.join("IsolatorSystem.ssp"),
+        ] {
+            if stale.exists() {
+                std::fs::remove_file(&stale).map_err(|e| format!("cannot remove {}: {e}", stale.display()))?;
+            }
+        }
+        return Ok(built);
+    }
     let ssp_bytes = ssp::archive(&config, &archives, &date, false)?;
     write_atomically(&out_dir.join("IsolatorSystem.ssp"), &ssp_bytes)?;
     // the same system for tools that ignore parameter sets: the source's
     // own defaults carry the config's excitation
     let (_, excited) = pack(
         ModelKind::RigidSource,
-        (&config, &config_text, &config_path),
+        (&config, &config_text, &config_path, extra),
         &template,
         &date,
         &compiled,
@@ -176,6 +199,11 @@ pub fn remapped_paths(root: &Path) -> String {
     ]
     .join("\u{1f}")
 }
+
+/// What an FMU is packed from: the isolator, its description's text (as
+/// resources/config.toml), the description's path, and the files the text
+/// names (resources/ beside it: a modal foundation's data).
+type Sources<'a> = (&'a IsolatorConfig, &'a str, &'a Path, &'a [(String, String)]);
 
 /// The binaries of one FMU: per platform, the bytes and what they need.
 type Compiled = Vec<(Platform, Vec<u8>, String)>;
@@ -213,7 +241,7 @@ fn compile(root: &Path, epoch: i64, targets: &Targets) -> Result<Compiled, Strin
 /// it to `write` if given; returns it and the bytes.
 fn pack(
     kind: ModelKind,
-    (config, config_text, config_path): (&IsolatorConfig, &str, &Path),
+    (config, config_text, config_path, extra): Sources<'_>,
     template: &str,
     date: &str,
     compiled: &Compiled,
@@ -239,6 +267,9 @@ fn pack(
     }
     entries.push(("documentation/index.html".into(), docs.as_bytes(), 0o644));
     entries.push(("resources/config.toml".into(), config_text.as_bytes(), 0o644));
+    for (name, contents) in extra {
+        entries.push((format!("resources/{name}"), contents.as_bytes(), 0o644));
+    }
     let defaults = excited_file();
     if excited {
         entries.push((format!("resources/{EXCITED_RESOURCE}"), defaults.as_bytes(), 0o644));
@@ -272,7 +303,7 @@ fn pack(
 /// its bytes.
 fn pack3(
     kind: ModelKind,
-    (config, config_text, config_path): (&IsolatorConfig, &str, &Path),
+    (config, config_text, config_path, extra): Sources<'_>,
     template: &str,
     date: &str,
     compiled: &Compiled,
@@ -301,6 +332,9 @@ fn pack3(
     let docs = description3::documentation3(kind, &table, &token, &config.name, &listed);
     entries.push(("documentation/index.html".into(), docs.as_bytes(), 0o644));
     entries.push(("resources/config.toml".into(), config_text.as_bytes(), 0o644));
+    for (name, contents) in extra {
+        entries.push((format!("resources/{name}"), contents.as_bytes(), 0o644));
+    }
     let defaults = excited_file();
     if excited {
         entries.push((format!("resources/{EXCITED_RESOURCE}"), defaults.as_bytes(), 0o644));

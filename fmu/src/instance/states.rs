@@ -123,7 +123,10 @@ impl Instance {
                 s.phase, self.interface
             )));
         }
+        // the modal foundation's data is fixed with the FMU: the instance's own
+        let modal = self.params.modal.take();
         self.params = s.params.clone();
+        self.params.modal = modal;
         self.inputs.copy_from_slice(&s.inputs);
         self.rates.copy_from_slice(&s.rates);
         self.start = s.start;

@@ -296,6 +296,36 @@ pub fn read_text(path: &Path, max: u64) -> Result<String, String> {
 }
 
 impl IsolatorConfig {
+    /// `text` (this description's TOML) made self-contained: a modal
+    /// foundation's data written as files of their own
+    /// ([`crate::modal_foundation::ModalConfig::portable_files`]) and the
+    /// text's `foundation.file` and `foundation.static_compliance` naming
+    /// them, everything else of the text as it was. Returns the text and
+    /// the files (name, contents) to place in the same folder; any other
+    /// foundation keeps its text and needs no files.
+    pub fn self_contained(&self, text: &str) -> Result<(String, Vec<(String, String)>), Error> {
+        use crate::modal_foundation::{PORTABLE_COMPLIANCE, PORTABLE_FILE};
+        let FoundationKind::Modal(m) = &self.foundation.kind else {
+            return Ok((text.to_string(), Vec::new()));
+        };
+        let (unv, csv) = m.portable_files();
+        let mut files = vec![(PORTABLE_FILE.to_string(), unv)];
+        let compliance = match csv {
+            Some(c) => {
+                files.push((PORTABLE_COMPLIANCE.to_string(), c));
+                PORTABLE_COMPLIANCE
+            }
+            None => "none",
+        };
+        let text = crate::edit::edit(
+            text,
+            &[
+                ("foundation.file".into(), Some(PORTABLE_FILE.into())),
+                ("foundation.static_compliance".into(), Some(compliance.into())),
+            ],
+        )?;
+        Ok((text, files))
+    }
     /// The paper preset (docs/model.md §2).
     pub fn paper() -> Self {
         Self::from_toml_str(PAPER_PRESET_TOML, "paper preset", None).expect("the embedded paper preset is valid")

@@ -54,6 +54,53 @@ pub struct ModalConfig {
     pub data: ModalData,
 }
 
+/// The universal file of a self-contained copy ([`ModalConfig::portable_files`]).
+pub const PORTABLE_FILE: &str = "foundation.unv";
+
+/// The static compliance of a self-contained copy.
+pub const PORTABLE_COMPLIANCE: &str = "static_compliance.csv";
+
+impl ModalConfig {
+    /// What the model uses of this foundation, as files of their own (an
+    /// FMU carries them in its resources): a universal file of the six
+    /// joint nodes and the kept modes — SI, mass-normalised, the damping
+    /// ratios in use, the file's mode numbers, every digit — and the static
+    /// compliance as CSV (`None` without one). Read back they give the
+    /// same modal data, the frequencies to the round-off of their trip
+    /// through hertz (a test); the original files may then be gone.
+    pub fn portable_files(&self) -> (String, Option<String>) {
+        let d = &self.data;
+        let nodes: Vec<(i64, [f64; 3])> = (0..6).map(|i| (self.joint_nodes[i], d.nodes[i].into())).collect();
+        let modes: Vec<crate::uff::UffMode> = (0..d.omega.len())
+            .map(|r| crate::uff::UffMode {
+                number: d.numbers[r],
+                frequency_hz: d.omega[r] / (2.0 * std::f64::consts::PI),
+                modal_mass: 1.0,
+                damping_ratio: d.zeta[r],
+                hysteretic: 0.0,
+                shape: (0..6).map(|i| (self.joint_nodes[i], d.shapes[r][i].into())).collect(),
+                line: 0,
+            })
+            .collect();
+        let si = crate::uff::Units {
+            length: 1.0,
+            force: 1.0,
+        };
+        let unv = crate::uff::write(si, &nodes, &modes);
+        let csv = d.static_compliance.map(|g| {
+            let mut t =
+                String::from("# static compliance at the joints, m/N: rows and columns x, y, z of A1, then A2, ...\n");
+            for a in 0..JOINT_DOFS {
+                let row: Vec<String> = (0..JOINT_DOFS).map(|b| format!("{:e}", g[(a, b)])).collect();
+                t.push_str(&row.join(", "));
+                t.push('\n');
+            }
+            t
+        });
+        (unv, csv)
+    }
+}
+
 /// The most modes one foundation keeps.
 pub const MAX_MODES: usize = 20_000;
 

@@ -175,8 +175,11 @@ pub enum Which {
 /// three energies; the plate `2 (modes + joints)`; mount and source 6
 /// (joints: 6 with the residual flexibility, else 0).
 pub fn state_count(which: Which, model: &Model) -> usize {
-    let (modes, residual) = match &model.foundation {
-        crate::system::Foundation::Plate(p) => (p.modes.len(), p.config.residual_flexibility),
+    let (modes, residual) = match (&model.foundation, model.projected()) {
+        (crate::system::Foundation::Plate(p), _) => (p.modes.len(), p.config.residual_flexibility),
+        // the joints along the limbs are DOFs of their own with a residual
+        // (crate::statespace::modal_matrices)
+        (crate::system::Foundation::Modal(_), Some(p)) => (p.n_modes(), p.axial_residual().iter().any(|&x| x != 0.0)),
         _ => (0, false),
     };
     let joints = if residual { 6 } else { 0 };

@@ -1,0 +1,121 @@
+"""The FMU of an isolator on a modal foundation (docs/foundations.md), as
+fmpy drives it: `cargo xtask fmu --config frame.toml` of the example frame
+(40 modes and its static compliance: the joints along the limbs are
+first-order states with poles near 3.6e6 1/s) packs the foundation's data
+into the FMUs' resources, so the original files are moved away before any
+FMU is loaded. fmpy must validate every FMU built (FMI 2.0 and 3.0); the
+MultiDimIsolator, co-simulated from the 120 Hz steady state of its
+internal excitation, must equal the mobility model's complex amplitudes
+(`isolator case --json` on the original description) at every output
+point to 1e-6 of each group's amplitude — the source's twist, the axial
+forces, the joints' velocities along the limbs S_i · v_A,i and the limbs'
+forces on the foundation — and its energies over whole periods the 3-D
+P_in, P_out, P_diss times t, FMI 2.0 and FMI 3.0 alike; as model
+exchange (CVode at 1e-10, stiff: the joints' fast poles) the same.
+
+usage: python check_fmu_modal.py path/to/isolator
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+from check_fmi3 import column, fmi3_element
+from checks import Checks, steady_error
+
+HERE = Path(__file__).parent
+ROOT = HERE.parent.parent
+sys.path.insert(0, str(ROOT / "examples" / "frame-foundation"))
+import frame as fe  # noqa: E402
+
+TOL = 1e-6
+
+
+def cplx(a) -> np.ndarray:
+    a = np.asarray(a, float)
+    return a[..., 0] + 1j * a[..., 1]
+
+
+def groups_of(case: dict) -> dict:
+    """The 24 outputs in four groups with their amplitudes, the joints'
+    rows along the limbs: S_i from the 3-D force f_i S_i."""
+    f = cplx(case["axial_force"])
+    v3, f3 = cplx(case["joint_velocity"]), cplx(case["joint_force"])  # (6, 3)
+    s = np.real(f3 / f[:, None])
+    assert np.allclose(np.linalg.norm(s, axis=1), 1.0, atol=1e-12), "unit limb directions"
+    along = np.sum(s * v3, axis=1)
+    return {
+        "source": (["source.vx", "source.vy", "source.vz", "source.wx", "source.wy", "source.wz"],
+                   cplx(case["source_velocity"])),
+        "limb": ([f"limb[{i}].f" for i in range(1, 7)], f),
+        "joint.v": ([f"joint[{i}].v" for i in range(1, 7)], along),
+        "joint.F": ([f"joint[{i}].F" for i in range(1, 7)], f),
+    }
+
+
+def main() -> int:
+    cli = sys.argv[1]
+    check = Checks()
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp)
+        fe.write_all(out / "frame", 40)
+        config = out / "frame" / "frame.toml"
+        case = json.loads(subprocess.run([cli, "case", "--config", str(config), "--json"], check=True,
+                                         capture_output=True, text=True).stdout)
+        fmus = out / "fmu"
+        subprocess.run(["cargo", "xtask", "fmu", "--config", str(config), "--platforms", "linux64",
+                        "--out-dir", str(fmus)], check=True, capture_output=True, cwd=ROOT)
+        # nothing of the original description is needed any more
+        shutil.move(str(out / "frame"), str(out / "gone"))
+        built = sorted(fmus.glob("*.fmu")) + sorted((fmus / "fmi3").glob("*.fmu"))
+        names = sorted({p.name for p in built})
+        check(names == ["IsolatorMount.fmu", "MultiDimIsolator.fmu", "RigidSource.fmu"] and len(built) == 6,
+              f"cargo xtask fmu --config frame.toml: {len(built)} FMUs ({', '.join(names)}), FMI 2.0 and 3.0")
+        for fmu in built:
+            problems = validate_fmu(str(fmu))
+            check(not problems, f"fmpy validate {fmu.relative_to(out)}: {len(problems)} problems {problems[:2]}")
+        groups = groups_of(case)
+        names2 = [n for cols, _ in groups.values() for n in cols] + ["energy.in", "energy.out", "energy.diss"]
+        f0 = case["frequency_hz"]
+        start2 = {"excitation.frequency": f0, "excitation.Fx": 1.0, "excitation.Fz": 1.0, "excitation.My": 1.0,
+                  "excitation.startSteady": True}
+        start3 = {"excitation.frequency": f0, "excitation.F": [1.0, 0.0, 1.0], "excitation.M": [0.0, 1.0, 0.0],
+                  "excitation.startSteady": True}
+        fmu2, fmu3 = fmus / "MultiDimIsolator.fmu", fmus / "fmi3" / "MultiDimIsolator.fmu"
+        md3 = read_model_description(str(fmu3))
+        runs = [(fmu2, "CoSimulation", 12), (fmu3, "CoSimulation", 12), (fmu2, "ModelExchange", 3),
+                (fmu3, "ModelExchange", 3)]
+        for fmu, kind, periods in runs:
+            three = fmu == fmu3
+            outputs = sorted({fmi3_element(md3, n)[0] for n in names2}) if three else names2
+            extra = dict(solver="CVode", relative_tolerance=1e-10) if kind == "ModelExchange" else {}
+            res = simulate_fmu(str(fmu), fmi_type=kind, stop_time=periods / f0, output_interval=1.0 / (f0 * 25),
+                               start_values=start3 if three else start2, output=outputs, **extra)
+            got = {n: column(res, md3, n) if three else res[n] for n in names2}
+            got["time"] = res["time"]
+            worst = steady_error(got, groups, f0)
+            t = res["time"][-1]
+            rel = {
+                name: abs(got[col][-1] - case[key] * t) / abs(case["power_in"] * t)
+                for name, col, key in [("E_in", "energy.in", "power_in"), ("E_out", "energy.out", "power_out"),
+                                       ("E_diss", "energy.diss", "power_dissipated")]
+            }
+            tol = TOL
+            check(worst <= tol and all(r <= tol for r in rel.values()),
+                  f"{fmu.relative_to(out)} as {kind} from its 120 Hz steady state, {len(res['time'])} points: the "
+                  f"mobility model to {worst:.1e}; energies " + ", ".join(f"{n} {r:.1e}" for n, r in rel.items())
+                  + f" of E_in (< {tol:g})")
+    return check.summary()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
