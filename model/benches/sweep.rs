@@ -160,7 +160,12 @@ criterion_group!(variant_benches, variants);
 
 /// A modal foundation of 500 modes (shapes in all three directions at the
 /// paper preset's joints, 5 Hz to about 2 kHz, no joint masses): a sweep
-/// point, and the assembly of the model from its data.
+/// point, the assembly of the model from its data, and the time domain's
+/// assembly. The mass-normalised shapes at the joints are up to 0.05 /√kg,
+/// a structure of some hundred kilograms under the 80 kg source (ten times
+/// larger, a structure of a few kilograms, makes some of the modes
+/// overdamped through the limbs' dampers, which the structured modal form
+/// does not follow: the dense one then takes 9 s, docs/verification.md).
 fn modal_500(c: &mut Criterion) {
     use isolator_model::config::{FoundationKind, JointMasses};
     use isolator_model::modal_foundation::{ModalConfig, ModalData};
@@ -178,7 +183,7 @@ fn modal_500(c: &mut Criterion) {
             .collect(),
         zeta: vec![0.02; n],
         shapes: (0..n)
-            .map(|_| std::array::from_fn(|_| nalgebra::Vector3::new(rnd(), rnd(), rnd())))
+            .map(|_| std::array::from_fn(|_| nalgebra::Vector3::new(0.1 * rnd(), 0.1 * rnd(), 0.1 * rnd())))
             .collect(),
         nodes: cfg.bottom,
         static_compliance: None,
@@ -205,5 +210,13 @@ fn modal_500(c: &mut Criterion) {
     c.bench_function("assemble_modal_500", |b| {
         b.iter(|| Model::new(black_box(&cfg)).expect("assembles"))
     });
+    // the time domain's assembly: the realisation (2 × 506 states) in real
+    // modal form, its output rows and the Lyapunov form of the energy out
+    let mut g = c.benchmark_group("time_domain");
+    g.sample_size(10);
+    g.bench_function("assemble_time_domain_modal_500", |b| {
+        b.iter(|| isolator_model::timedomain::TimeDomainModel::new(black_box(&model), None).expect("assembles"))
+    });
+    g.finish();
 }
 criterion_group!(modal_benches, modal_500);
