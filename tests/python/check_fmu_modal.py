@@ -10,7 +10,8 @@ internal excitation, must equal the mobility model's complex amplitudes
 point to 1e-6 of each group's amplitude — the source's twist, the axial
 forces, the joints' velocities along the limbs S_i · v_A,i and the limbs'
 forces on the foundation — and its energies over whole periods the 3-D
-P_in, P_out, P_diss times t, FMI 2.0 and FMI 3.0 alike; as model
+P_in, P_out, P_diss times t, FMI 2.0 and FMI 3.0 alike (and a serialized
+state continues bit for bit in another instance); as model
 exchange (CVode at 1e-10, stiff: the joints' fast poles) the same.
 
 usage: python check_fmu_modal.py path/to/isolator
@@ -114,7 +115,53 @@ def main() -> int:
                   f"{fmu.relative_to(out)} as {kind} from its 120 Hz steady state, {len(res['time'])} points: the "
                   f"mobility model to {worst:.1e}; energies " + ", ".join(f"{n} {r:.1e}" for n, r in rel.items())
                   + f" of E_in (< {tol:g})")
+        # a serialized state of one instance continues bit for bit in another
+        # (the foundation's data is each instance's own, never in the state)
+        check(*restored(fmu2, f0))
     return check.summary()
+
+
+def restored(fmu: Path, f0: float) -> tuple[bool, str]:
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    outs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    unzipped = extract(str(fmu))
+    h = 1.0 / (f0 * 25)
+
+    def started(name: str) -> FMU2Slave:
+        s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="MultiDimIsolator", instanceName=name)
+        s.instantiate()
+        s.setupExperiment(startTime=0.0)
+        s.setReal([vr["excitation.frequency"], vr["excitation.Fz"], vr["excitation.My"]], [f0, 1.0, 1.0])
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        return s
+
+    a = started("a")
+    t = 0.0
+    for _ in range(40):
+        a.doStep(t, h)
+        t += h
+    a.setReal([vr["source.Fx"]], [3.0])
+    saved = a.serializeFMUstate(a.getFMUstate())
+    b = started("b")
+    b.setFMUstate(b.deSerializeFMUstate(saved))
+    worst = 0.0
+    for _ in range(40):
+        a.doStep(t, h)
+        b.doStep(t, h)
+        t += h
+        ya, yb = a.getReal(outs), b.getReal(outs)
+        worst = max(worst, max(abs(x - y) for x, y in zip(ya, yb)))
+    for s in (a, b):
+        s.terminate()
+        s.freeInstance()
+    shutil.rmtree(unzipped, ignore_errors=True)
+    return worst == 0.0, (f"a serialized state ({len(saved)} bytes) restored into a fresh instance continues bit "
+                          f"for bit over 40 steps, all {len(outs)} outputs (max difference {worst:g})")
 
 
 if __name__ == "__main__":
