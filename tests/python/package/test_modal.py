@@ -102,3 +102,32 @@ def test_the_coupled_mobility_has_the_joints_three_directions(tmp_path):
         want = np.concatenate([c.source_velocity, c.joint_velocity.reshape(18)])
         assert np.max(np.abs(v - want)) < 1e-10 * np.max(np.abs(want)), fk
         assert np.max(np.abs(g[k] - g[k].T)) < 1e-11 * np.max(np.abs(g[k]))  # reciprocity
+
+
+def test_the_time_domain_of_a_modal_foundation_from_python(tmp_path):
+    """statespace() on the frame (20 modes and its residual): numpy's own
+    C (jω − A)⁻¹ B + D is the mobility model's case — the source's twist,
+    the axial forces, the joints' velocities along the limbs S_i · v_A,i and
+    the limbs' forces — to 1e-9, and modes()'s coupled frequencies are
+    numpy's eigenvalues of A."""
+    fe.write_all(tmp_path, 20)
+    iso = isolator.Isolator.from_file(tmp_path / "frame.toml")
+    ss = iso.statespace()
+    a, b, c, d = ss["A"], ss["B"], ss["C"], ss["D"]
+    assert a.shape == (2 * (6 + 20 + 6) - 6,) * 2 and ss["inputs"][6] == "foundation.F[1]"
+    force = np.array([0.7, -0.4, 1.1, 0.02, -0.05, 0.03])
+    for f in (3.0, 46.5, 150.0):
+        w = 2 * np.pi * f
+        y = (c @ np.linalg.solve(1j * w * np.eye(len(a)) - a, b) + d)[:, :6] @ force
+        case = iso.case(f, force=force)
+        s = np.real(case.joint_force / case.axial_force[:, None])
+        want = np.concatenate([case.source_velocity, case.axial_force, np.sum(s * case.joint_velocity, axis=1),
+                               case.axial_force])
+        for k in range(4):
+            part, ref = y[6 * k:6 * k + 6], want[6 * k:6 * k + 6]
+            assert np.abs(part - ref).max() <= 1e-9 * np.abs(ref).max(), (f, k)
+    ev = np.linalg.eigvals(a)
+    listed = sorted(m["frequency_hz"] for m in iso.modes()["coupled"])
+    ours = sorted(abs(z) / (2 * np.pi) for z in ev if z.imag >= -1e-9 * abs(z))
+    assert len(listed) == len(ours)
+    assert np.allclose(listed, ours, rtol=1e-8)
