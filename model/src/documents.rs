@@ -297,7 +297,8 @@ pub fn mode_name(model: &Model, m: &ModeShape) -> String {
 pub struct StateSpace {
     /// A (n × n).
     pub a: DMatrix<f64>,
-    /// B (n × 12): the wrench on the source, the transverse forces on the plate.
+    /// B (n × 12): the wrench on the source, the transverse forces on the
+    /// plate (on a modal foundation: forces on it along the limbs).
     pub b: DMatrix<f64>,
     /// C (24 × n): the source's twist, the axial forces, the joints' velocities and forces.
     pub c: DMatrix<f64>,

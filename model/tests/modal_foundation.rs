@@ -505,6 +505,12 @@ fn the_coupled_mobility_has_the_joints_three_directions() {
 /// part `Σ φ φᵀ/ω_r²` plus a positive definite residual of about a tenth
 /// of it; returns the `[foundation]` table.
 fn flexible_with_residual(dir: &Path) -> String {
+    flexible_with_compliance(dir, 0.1)
+}
+
+/// [`flexible_with_residual`] with a residual of `share` of the modes' part
+/// (0: the modes' own sum, whose residual is round-off).
+fn flexible_with_compliance(dir: &Path, share: f64) -> String {
     let table = flexible_files(dir, 1.0, 1.0);
     let cfg = read(dir, &with_foundation(&table, true)).expect("reads");
     let isolator_model::config::FoundationKind::Modal(m) = &cfg.foundation.kind else {
@@ -514,7 +520,7 @@ fn flexible_with_residual(dir: &Path) -> String {
     let scale = modal.iter().fold(0.0, |a: f64, x| a.max(x.abs()));
     let mut rng = test_support::Lcg::new(3);
     let b = nalgebra::DMatrix::from_fn(18, 18, |_, _| rng.centred());
-    let extra = (&b * b.transpose() / 18.0 + nalgebra::DMatrix::identity(18, 18) * 0.5) * (0.1 * scale);
+    let extra = (&b * b.transpose() / 18.0 + nalgebra::DMatrix::identity(18, 18) * 0.5) * (share * scale);
     let mut csv = String::from("# the frame's static compliance at the joints, m/N\n");
     for a in 0..18 {
         let row: Vec<String> = (0..18)
@@ -541,6 +547,15 @@ fn the_time_domain_of_a_modal_foundation_is_its_mobility_model() {
     let dir = scratch("time");
     let frame = flexible_files(&dir, 1.0, 1.0);
     let residual = flexible_with_residual(&dir);
+    // a static compliance that is the kept modes' own sum: its residual is
+    // round-off of either sign, which the time domain must take as none
+    // (inverted, it would be springs of ±1e22 N/m: poles far in the right
+    // half-plane)
+    let own = {
+        let sub = dir.join("own");
+        std::fs::create_dir_all(&sub).expect("a folder");
+        flexible_with_compliance(&sub, 0.0).replace("\"frame", "\"own/frame")
+    };
     let plate = plate_files(
         &dir,
         Units {
@@ -553,6 +568,7 @@ fn the_time_domain_of_a_modal_foundation_is_its_mobility_model() {
     let masses = "joint_masses = [0.3, 0.2, 0.2, 0.1, 0.1, 0.1]\n";
     for (name, table, states) in [
         ("frame", frame.clone(), 2 * 18),
+        ("frame with its modes' own compliance", own, 2 * 18),
         ("frame with joint masses", format!("{frame}{masses}"), 2 * 18),
         ("frame with a residual", residual, 2 * 18 + 6),
         ("plate as modal data", plate, 2 * 36 + 6),
@@ -578,6 +594,26 @@ fn the_time_domain_of_a_modal_foundation_is_its_mobility_model() {
             ] {
                 let e = off(&got, &want);
                 assert!(e < 1e-9, "{name}: {what} at {f} Hz off by {e:e}");
+            }
+        }
+        // its inputs 7–12, forces on the foundation along the limbs, as the
+        // coupled mobility Γ over the joints' three directions gives them
+        // (the frequency domain's dual assembly): the source's twist and the
+        // joints' velocities along the limbs under f S_i at joint i
+        for f in [5.0, 61.0, 200.0] {
+            let (g, h) = (
+                model.coupled_mobility_matrix(f).expect("Γ"),
+                real.frequency_response(f).expect("H"),
+            );
+            for i in 0..6 {
+                let from_i = |row: usize| (0..3).map(|k| g[(row, 6 + 3 * i + k)] * s[i][k]).sum::<C64>();
+                let want: Vec<C64> = (0..6)
+                    .map(from_i)
+                    .chain((0..6).map(|j| (0..3).map(|l| from_i(6 + 3 * j + l) * s[j][l]).sum::<C64>()))
+                    .collect();
+                let got: Vec<C64> = (0..6).chain(12..18).map(|r| h[(r, 6 + i)]).collect();
+                let e = off(&got, &want);
+                assert!(e < 1e-9, "{name}: input {} at {f} Hz off by {e:e}", 7 + i);
             }
         }
         // the exact stepper on its steady state: the mobility model at every

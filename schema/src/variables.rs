@@ -414,7 +414,26 @@ pub struct Params {
     /// A modal foundation (docs/foundations.md) instead of the plate: its
     /// data, read from the FMU's resources; the plate's values are then
     /// unused.
-    pub modal: Option<Box<isolator_model::modal_foundation::ModalConfig>>,
+    pub modal: Option<SharedModal>,
+}
+
+/// A modal foundation's data as the parameters hold it: shared, not copied,
+/// by every copy of the parameters (an FMU copies them on each set and
+/// state), equal at once when it is the same data.
+#[derive(Debug, Clone)]
+pub struct SharedModal(pub std::sync::Arc<isolator_model::modal_foundation::ModalConfig>);
+
+impl PartialEq for SharedModal {
+    fn eq(&self, other: &Self) -> bool {
+        std::sync::Arc::ptr_eq(&self.0, &other.0) || *self.0 == *other.0
+    }
+}
+
+impl std::ops::Deref for SharedModal {
+    type Target = isolator_model::modal_foundation::ModalConfig;
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
 }
 
 impl Params {
@@ -494,7 +513,7 @@ impl Params {
             start_steady: false,
             preload_stiffness: cfg.preload_stiffness,
             modal: match &cfg.foundation.kind {
-                FoundationKind::Modal(m) => Some(m.clone()),
+                FoundationKind::Modal(m) => Some(SharedModal(std::sync::Arc::new((**m).clone()))),
                 _ => None,
             },
         })
@@ -513,7 +532,7 @@ impl Params {
     pub fn to_config(&self, name: &str) -> IsolatorConfig {
         let v = |a: &[f64; 3]| Vector3::new(a[0], a[1], a[2]);
         let kind = if let Some(m) = &self.modal {
-            FoundationKind::Modal(m.clone())
+            FoundationKind::Modal(Box::new((*m.0).clone()))
         } else if self.rigid {
             FoundationKind::Rigid
         } else {

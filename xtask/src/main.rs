@@ -1,9 +1,10 @@
 //! `cargo xtask <task>`: the project's build and demo tasks.
 //!
-//! * `fmu [--config F] [--platforms P,…]` — builds the four FMUs and
-//!   `IsolatorSystem.ssp` in `target/fmu/`, with binaries for linux64,
-//!   win64 and darwin64 when the cross tools are installed
-//!   (`scripts/cross-env`), else for linux64 alone.
+//! * `fmu [--config F] [--platforms P,…] [--out-dir D]` — builds the four
+//!   FMUs and `IsolatorSystem.ssp` in `target/fmu/` (or D), with binaries
+//!   for linux64, win64 and darwin64 when the cross tools are installed
+//!   (`scripts/cross-env`), else for linux64 alone; on a modal foundation
+//!   the three FMUs it can be, its data in their resources (docs/fmus.md §4).
 //! * `cosim` — co-simulates the three component FMUs with the harness
 //!   master and prints the convergence table against `MultiDimIsolator`.
 //! * `demo` — the README's main job on the built-in paper preset: builds the
@@ -36,7 +37,7 @@ fn main() -> ExitCode {
         Some("wheel") => wheel(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             println!(
-                "usage: cargo xtask <task>\n\n  fmu [--config FILE] [--platforms linux64,win64,darwin64|all] [--out-dir DIR]\n                         build the four FMUs, IsolatorSystem.ssp and IsolatorSystemExcited.ssp in target/fmu/ (or DIR) (defaults: that isolator, else the paper preset;\n                         every platform when scripts/cross-env has installed the cross tools, else linux64 alone)\n  cosim                  co-simulate RigidSource + IsolatorMount + PlateFoundation and compare with MultiDimIsolator\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/\n  wheel [--platforms linux64,win64,darwin64|all]\n                         the Python package as abi3 wheels in target/wheels/ (linux64, darwin64), checked (default, and all: both)"
+                "usage: cargo xtask <task>\n\n  fmu [--config FILE] [--platforms linux64,win64,darwin64|all] [--out-dir DIR]\n                         build the four FMUs, IsolatorSystem.ssp and IsolatorSystemExcited.ssp in target/fmu/ (or DIR) (a modal foundation: three FMUs, no SSP) (defaults: that isolator, else the paper preset;\n                         every platform when scripts/cross-env has installed the cross tools, else linux64 alone)\n  cosim                  co-simulate RigidSource + IsolatorMount + PlateFoundation and compare with MultiDimIsolator\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/\n  wheel [--platforms linux64,win64,darwin64|all]\n                         the Python package as abi3 wheels in target/wheels/ (linux64, darwin64), checked (default, and all: both)"
             );
             Ok(())
         }
@@ -242,6 +243,13 @@ fn wheel(args: &[String]) -> Result<(), String> {
 fn cosim(args: &[String]) -> Result<(), String> {
     let built = fmu(args)?;
     let dir = built.fmu.parent().ok_or("no target/fmu")?.to_path_buf();
+    if !dir.join("PlateFoundation.fmu").exists() {
+        return Err(
+            "cosim: the description's foundation is modal, and a component FMU of it (and so the SSP) is not \
+             available yet"
+                .into(),
+        );
+    }
     cosim::table(&dir, &root().join("target/cosim"))
 }
 

@@ -1,4 +1,5 @@
-//! `cargo xtask fmu`: builds the four FMUs in `target/fmu/` (docs/fmus.md §1) from
+//! `cargo xtask fmu`: builds the four FMUs in `target/fmu/` (docs/fmus.md §1; on
+//! a modal foundation three, its data in their resources, and no SSP) from
 //! their variable tables (plain Rust data, the library is never loaded), the
 //! template in `modelDescription-template/`, the compiled cdylib (one per
 //! platform, the same binary in all four: the GUID an importer passes says
@@ -99,6 +100,28 @@ pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets, out_dir
     // a modal foundation's data travels in the resources, beside config.toml
     let (config_text, extra) = config.self_contained(&config_text).map_err(|e| e.to_string())?;
     let modal = !extra.is_empty();
+    let config = if modal {
+        // described from the copy the FMU will read (its GUID is the copy's,
+        // the frequencies' trip through hertz included), and realisable
+        let folder = root.join(BUILD_DIR).join("modal-resources");
+        std::fs::create_dir_all(&folder).map_err(|e| format!("cannot create {}: {e}", folder.display()))?;
+        for (name, contents) in &extra {
+            std::fs::write(folder.join(name), contents).map_err(|e| format!("cannot write {name}: {e}"))?;
+        }
+        let copy = IsolatorConfig::from_toml_str(&config_text, "resources/config.toml", Some(&folder))
+            .map_err(|e| format!("the FMU's own copy of {}: {e}", config_path.display()))?;
+        isolator_model::Model::new(&copy)
+            .and_then(|m| isolator_model::statespace::Realisation::new(&m))
+            .map_err(|e| {
+                format!(
+                    "{}: this isolator has no time domain for an FMU: {e}",
+                    config_path.display()
+                )
+            })?;
+        copy
+    } else {
+        config
+    };
     let template_path = root.join("modelDescription-template/modelDescription.xml.in");
     let template =
         std::fs::read_to_string(&template_path).map_err(|e| format!("cannot read {}: {e}", template_path.display()))?;

@@ -191,6 +191,41 @@ impl Projected {
         &self.residual
     }
 
+    /// The residual along the limbs as the time domain takes it: `None`
+    /// where it is round-off — its largest entry below 1e-9 of the joints'
+    /// static compliance along the limbs (a static compliance that is the
+    /// kept modes' own sum leaves only that) — else its stiffness
+    /// `(D R Dᵀ)⁻¹`, of the symmetric part, which must be positive definite
+    /// with a condition number below 1e12 (a spring in series with each
+    /// limb); an error names `foundation.static_compliance` otherwise.
+    pub fn residual_stiffness(&self) -> Result<Option<Matrix6<f64>>, Error> {
+        let r = (self.residual + self.residual.transpose()) * 0.5;
+        let modal = (0..6)
+            .map(|i| {
+                (0..self.n)
+                    .map(|m| self.psi(i, m) * self.psi(i, m) / self.wn2[m])
+                    .sum::<f64>()
+                    + r[(i, i)]
+            })
+            .fold(0.0, f64::max);
+        if r.amax() <= 1e-9 * modal {
+            return Ok(None);
+        }
+        let eig = r.symmetric_eigenvalues();
+        let (lo, hi) = (eig.min(), eig.max());
+        if lo.is_nan() || lo <= 1e-12 * hi {
+            return Err(Error::field(
+                "foundation.static_compliance",
+                format!(
+                    "the residual compliance along the limbs, D R Dᵀ, is not positive definite enough for the time \
+                     domain (eigenvalues {lo:.3e} to {hi:.3e} m/N): give a static compliance whose residual is \
+                     positive along the limbs, or static_compliance = \"none\""
+                ),
+            ));
+        }
+        Ok(r.cholesky().map(|c| c.inverse()))
+    }
+
     /// `R Dᵀ` (18×6), m/N: the joints' residual displacements under unit
     /// forces along the limbs.
     pub fn residual_columns(&self) -> &SMatrix<f64, JOINT_DOFS, 6> {

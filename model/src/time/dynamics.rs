@@ -179,7 +179,7 @@ pub fn state_count(which: Which, model: &Model) -> usize {
         (crate::system::Foundation::Plate(p), _) => (p.modes.len(), p.config.residual_flexibility),
         // the joints along the limbs are DOFs of their own with a residual
         // (crate::statespace::modal_matrices)
-        (crate::system::Foundation::Modal(_), Some(p)) => (p.n_modes(), p.axial_residual().iter().any(|&x| x != 0.0)),
+        (crate::system::Foundation::Modal(_), Some(p)) => (p.n_modes(), matches!(p.residual_stiffness(), Ok(Some(_)))),
         _ => (0, false),
     };
     let joints = if residual { 6 } else { 0 };

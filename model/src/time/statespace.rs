@@ -549,8 +549,8 @@ pub(crate) fn plate_matrices(p: &crate::plate::ClampedPlate, jm: &[f64; 6]) -> R
 /// joints would need all 18 directions as DOFs, which is refused.
 pub(crate) fn modal_matrices(p: &crate::modal_mobility::Projected, jm: &[f64; 6]) -> Result<PlateMatrices, Error> {
     let nm = p.n_modes();
-    let rp = p.axial_residual();
-    let residual = rp.iter().any(|&x| x != 0.0);
+    let kr = p.residual_stiffness()?;
+    let residual = kr.is_some();
     let masses = jm.iter().any(|&m| m != 0.0);
     if residual && masses {
         return Err(Error::field(
@@ -573,14 +573,7 @@ pub(crate) fn modal_matrices(p: &crate::modal_mobility::Projected, jm: &[f64; 6]
         K[(r, r)] = k;
         C[(r, r)] = c;
     }
-    if residual {
-        let kr = rp.try_inverse().ok_or_else(|| {
-            Error::field(
-                "foundation.static_compliance",
-                "the residual compliance along the limbs, D R Dᵀ, is singular: the time domain needs it \
-                 invertible (or static_compliance = \"none\")",
-            )
-        })?;
+    if let Some(kr) = kr {
         let mut T = DMatrix::zeros(6, n);
         for i in 0..6 {
             T[(i, nm + i)] = 1.0;

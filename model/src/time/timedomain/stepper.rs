@@ -407,6 +407,7 @@ impl Stepper {
     /// `(∫₀ʰ e^{A_z τ} dτ) w₀ / h`, and the rows, linear in `w`, the input
     /// and the steady phasor, take the means of all three.
     pub fn step_mean(&mut self, h: f64) -> Sample {
+        debug_assert!(h > 0.0);
         let k = self.slot(h);
         let m = self.model.clone();
         let c = &self.cache[k];
