@@ -30,10 +30,6 @@ use pyo3::types::PyDict;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
-/// The most threads one call starts (more than a machine's cores only
-/// costs: each thread has its stack).
-const MAX_THREADS: usize = 1024;
-
 /// The most frequencies of one call (as `isolator sweep`).
 const MAX_FREQUENCIES: usize = isolator_model::sweep::MAX_POINTS;
 
@@ -92,10 +88,9 @@ fn overflow(force_given: bool, at: f64) -> Error {
 
 /// Runs `work` on `threads` threads (all cores if `None`).
 fn on_threads<T: Send>(threads: Option<usize>, work: impl FnOnce() -> T + Send) -> Result<T, Error> {
-    match threads {
+    // the command's bound (four per core, 16 at least)
+    match isolator_model::sweep::check_threads("threads", threads, " (or None: all cores)")? {
         None => Ok(work()),
-        Some(0) => Err(Error::field("threads", "must be ≥ 1 (or None: all cores)")),
-        Some(n) if n > MAX_THREADS => Err(Error::field("threads", format!("at most {MAX_THREADS}, got {n}"))),
         Some(n) => Ok(rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()

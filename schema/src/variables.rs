@@ -774,9 +774,15 @@ pub fn table_of(kind: ModelKind, p: &Params, n_states: usize) -> Vec<Variable> {
             let (powers, energies) = b.power_outputs();
             b.motion_outputs();
             b.limb_params(true);
-            b.preload_param();
+            // on a modal foundation the bottom joints are the data's nodes,
+            // and the preload stiffness is not available: no parameters
+            if p.modal.is_none() {
+                b.preload_param();
+            }
             b.top_coordinates();
-            b.bottom_coordinates();
+            if p.modal.is_none() {
+                b.bottom_coordinates();
+            }
             b.source_params();
             if p.modal.is_some() {
                 b.modal_params();
@@ -1859,6 +1865,13 @@ mod tests {
         let d = describe(ModelKind::MultiDimIsolator, &cfg, false).expect("described");
         let names: Vec<&str> = d.rows.iter().map(|v| v.name.as_str()).collect();
         assert!(names.contains(&"foundation.nModes") && !names.iter().any(|n| n.starts_with("plate.")));
+        // nothing an instance could set and never start with: the bottom
+        // joints are the nodes, the preload stiffness is refused there
+        assert!(
+            !names
+                .iter()
+                .any(|n| n.starts_with("A[") || *n == "limbs.preloadStiffness")
+        );
         // 2 (6 + 3 modes) + 3 energies: no joint DOFs without a residual
         assert_eq!(d.n_states, 21);
         let guid = |c: &IsolatorConfig| {

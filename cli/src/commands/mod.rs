@@ -89,16 +89,7 @@ pub(crate) fn short(x: f64) -> String {
 /// `--threads` checked: at least 1, at most four per core (16 at least):
 /// more only add overhead, and a pool of 10⁵ threads takes minutes to start.
 pub(crate) fn threads(n: Option<usize>) -> Result<Option<usize>, Error> {
-    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
-    let most = (4 * cores).max(16);
-    match n {
-        Some(0) => Err(Error::field("--threads", "must be ≥ 1")),
-        Some(n) if n > most => Err(Error::field(
-            "--threads",
-            format!("must be ≤ {most} (four per core of the {cores} here, 16 at least), got {n}"),
-        )),
-        n => Ok(n),
-    }
+    isolator_model::sweep::check_threads("--threads", n, "")
 }
 
 /// Adds the config file's line to an assembly error.

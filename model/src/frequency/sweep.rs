@@ -63,6 +63,33 @@ impl From<&Response> for SweepPoint {
 /// The most frequencies one sweep computes (about 2 GB of results).
 pub const MAX_POINTS: usize = 10_000_000;
 
+/// The most threads one call may ask for: four per core of this machine,
+/// 16 at least (more only add overhead, and a pool of 10⁵ threads takes
+/// minutes to start). The command's `--threads` and the package's
+/// `threads=` are both held to it.
+pub fn max_threads() -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    (4 * cores).max(16)
+}
+
+/// A number of threads asked for under the name `name` (`--threads`,
+/// `threads`), checked: at least 1, at most [`max_threads`]; `None` (all
+/// cores) as it is. `unset` says what not giving it means, for the message.
+pub fn check_threads(name: &str, n: Option<usize>, unset: &str) -> Result<Option<usize>, Error> {
+    let most = max_threads();
+    match n {
+        Some(0) => Err(Error::field(name, format!("must be ≥ 1{unset}"))),
+        Some(n) if n > most => Err(Error::field(
+            name,
+            format!(
+                "must be ≤ {most} (four per core of the {} here, 16 at least), got {n}",
+                std::thread::available_parallelism().map_or(1, |c| c.get())
+            ),
+        )),
+        n => Ok(n),
+    }
+}
+
 /// `points` frequencies from `from` to `to` Hz inclusive, linearly or
 /// logarithmically spaced.
 pub fn frequencies(from: f64, to: f64, points: usize, log: bool) -> Result<Vec<f64>, Error> {

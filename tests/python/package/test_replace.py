@@ -95,6 +95,7 @@ def test_bad_text_and_files_say_where(tmp_path):
         (lambda i: i.sweep([[1.0, 2.0]]), "1-D"),
         (lambda i: i.sweep(["a"]), "frequencies_hz"),
         (lambda i: i.sweep([10.0], threads=0), "threads"),
+        (lambda i: i.sweep([10.0], threads=10**6), "threads: must be ≤"),  # the command's bound, four per core
         (lambda i: i.sweep_variants({"limbs.damping": 1.0}, [10.0]), "list of dicts"),
         (lambda i: i.sweep_variants([{}, {"limbs.damping[0]": -5.0}], [10.0]), "changes[1]: limbs.damping[0]"),
     ],
