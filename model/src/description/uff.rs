@@ -320,6 +320,23 @@ impl<'a> Reader<'a> {
                 format!("mode {number}: the frequency must be > 0 Hz, got {frequency_hz}"),
             ));
         }
+        // a structure that stands must not move freely: what is below is a
+        // rigid-body mode (of a free FE model), what is above no structure's
+        if frequency_hz < MIN_MODE_HZ {
+            return Err(self.error(
+                n8,
+                format!(
+                    "mode {number} at {frequency_hz:e} Hz: below {MIN_MODE_HZ} Hz it is a rigid-body mode (the FE \
+                     model is free); a foundation is held: leave such modes out of the file"
+                ),
+            ));
+        }
+        if frequency_hz > MAX_MODE_HZ {
+            return Err(self.error(
+                n8,
+                format!("mode {number} at {frequency_hz:e} Hz: above {MAX_MODE_HZ:e} Hz no structure has modes"),
+            ));
+        }
         if modal_mass <= 0.0 {
             return Err(self.error(
                 n8,
@@ -438,6 +455,13 @@ impl UffModal {
         Ok(UffModal { units, nodes, modes })
     }
 }
+
+/// Modes below this frequency (Hz) are refused as rigid-body modes: a
+/// foundation is held (op2_to_unv.py leaves them out with `--min-frequency`).
+pub const MIN_MODE_HZ: f64 = 1e-3;
+
+/// Modes above this frequency (Hz) are refused: no structure has them.
+pub const MAX_MODE_HZ: f64 = 1e9;
 
 /// Writes a universal file of `nodes` (dataset 2411) and real normal
 /// `modes` (dataset 55, three translations per node) in `units` (dataset
@@ -589,6 +613,15 @@ mod tests {
     #[test]
     fn bad_files_name_the_dataset_the_line_and_the_problem() {
         let good = two_modes();
+        // a rigid-body mode of a free model, and an absurd frequency
+        fails(
+            &good.replacen(&e25(12.5), &e25(1e-200), 1),
+            &["dataset 55", "line", "rigid-body mode", "leave such modes out"],
+        );
+        fails(
+            &good.replacen(&e25(12.5), &e25(1e12), 1),
+            &["dataset 55", "no structure"],
+        );
         // complex shapes (data type 5)
         fails(
             &good.replacen(
