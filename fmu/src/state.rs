@@ -388,7 +388,7 @@ mod tests {
     #[test]
     fn forged_states_are_refused_in_every_fmu() {
         let cfg = IsolatorConfig::paper();
-        for kind in ModelKind::ALL {
+        for kind in ModelKind::set(false) {
             let (_, table, guid) = test_instance(kind, &cfg);
             let fresh = || test_instance(kind, &cfg).0;
             // a genuine state of other parameter values (every non-zero real

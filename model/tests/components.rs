@@ -3,7 +3,7 @@
 //! between components) they converge to the monolithic time-domain model at
 //! first order in the step.
 
-use isolator_model::components::{Mount, PlateFoundation, RigidSource};
+use isolator_model::components::{FoundationComponent, Mount, RigidSource};
 use isolator_model::timedomain::{CosineExcitation, Stepper, TimeDomainModel};
 use isolator_model::{IsolatorConfig, Model};
 use nalgebra::{DMatrix, Vector3};
@@ -58,7 +58,7 @@ fn cosim_error(model: &Model, h: f64) -> f64 {
     let mut mono = Stepper::new(td, 0.0, [0.0; 6], false);
     let mut source = RigidSource::new(model, 120.0, A).unwrap();
     let mut mount = Mount::new(model).unwrap();
-    let mut plate = PlateFoundation::new(model).unwrap();
+    let mut plate = FoundationComponent::new(model).unwrap();
     let steps = (0.05 / h).round() as usize;
     let mut worst: f64 = 0.0;
     let mut scale: f64 = 0.0;
@@ -119,17 +119,17 @@ fn the_plate_is_exact_for_forces_varying_linearly_over_a_step() {
     let h = 2e-3;
     // one ramp step of h, four of h/4 (the ramp's value at each start):
     // exact integration makes them agree to rounding
-    let mut one = PlateFoundation::new(&model).unwrap();
+    let mut one = FoundationComponent::new(&model).unwrap();
     let (f, r) = ramp(0.0);
     one.step_ramp(h, &f, &r);
-    let mut four = PlateFoundation::new(&model).unwrap();
+    let mut four = FoundationComponent::new(&model).unwrap();
     for k in 0..4 {
         let (f, r) = ramp(k as f64 * h / 4.0);
         four.step_ramp(h / 4.0, &f, &r);
     }
     // and many held steps at the mid-step values converge to it (O(δ²))
     let n = 4000;
-    let mut held = PlateFoundation::new(&model).unwrap();
+    let mut held = FoundationComponent::new(&model).unwrap();
     for k in 0..n {
         let (f, _) = ramp((k as f64 + 0.5) * h / n as f64);
         held.step(h / n as f64, &f);
@@ -155,8 +155,8 @@ fn the_plate_is_exact_for_forces_varying_linearly_over_a_step() {
         );
     }
     // a ramp of zero rate is the held step
-    let mut a = PlateFoundation::new(&model).unwrap();
-    let mut b = PlateFoundation::new(&model).unwrap();
+    let mut a = FoundationComponent::new(&model).unwrap();
+    let mut b = FoundationComponent::new(&model).unwrap();
     let (f, _) = ramp(0.0);
     a.step(h, &f);
     b.step_ramp(h, &f, &[Vector3::zeros(); 6]);
@@ -244,14 +244,14 @@ fn jacobians(d: &mut dyn isolator_model::dynamics::Dynamics) -> [DMatrix<f64>; 4
 /// axial forces, transverse joint velocities and forces over a wrench at c),
 /// in the realisation's order.
 fn coupled_response(model: &Model, f_hz: f64) -> DMatrix<C64> {
-    use isolator_model::dynamics::{MountDynamics, PlateDynamics, SourceDynamics};
+    use isolator_model::dynamics::{FoundationDynamics, MountDynamics, SourceDynamics};
     let mut parts: [Box<dyn isolator_model::dynamics::Dynamics>; 3] = [
         Box::new(SourceDynamics(RigidSource::new(model, 120.0, [0.0; 6]).unwrap())),
         Box::new(MountDynamics {
             mount: Mount::new(model).unwrap(),
             t: 0.0,
         }),
-        Box::new(PlateDynamics::new(model, 0.0).unwrap()),
+        Box::new(FoundationDynamics::new(model, 0.0).unwrap()),
     ];
     let jac: Vec<[DMatrix<f64>; 4]> = parts.iter_mut().map(|d| jacobians(d.as_mut())).collect();
     let ns: Vec<usize> = jac.iter().map(|j| j[0].nrows()).collect();

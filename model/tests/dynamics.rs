@@ -4,7 +4,7 @@
 //! and the representation switch.
 
 use isolator_model::components::{Mount, RigidSource};
-use isolator_model::dynamics::{Dynamics, IsolatorDynamics, MountDynamics, PlateDynamics, SourceDynamics};
+use isolator_model::dynamics::{Dynamics, FoundationDynamics, IsolatorDynamics, MountDynamics, SourceDynamics};
 use isolator_model::statespace::Realisation;
 use isolator_model::timedomain::CosineExcitation;
 use isolator_model::{IsolatorConfig, Model};
@@ -39,7 +39,7 @@ fn every_model() -> Vec<(&'static str, Box<dyn Dynamics>)> {
                 RigidSource::new(&model, 120.0, EXCITATION.amplitude).unwrap(),
             )),
         ),
-        ("plate", Box::new(PlateDynamics::new(&model, 0.0).unwrap())),
+        ("plate", Box::new(FoundationDynamics::new(&model, 0.0).unwrap())),
         ("mount with the preload stiffness", {
             let mut cfg = IsolatorConfig::paper();
             cfg.preload_stiffness = true;
@@ -333,8 +333,13 @@ fn the_state_count_is_known_before_assembly() {
             "{:?}",
             cfg.foundation
         );
-        if let Ok(p) = PlateDynamics::new(&model, 0.0) {
-            assert_eq!(state_count(Which::Plate, &model), p.n_states(), "{:?}", cfg.foundation);
+        if let Ok(p) = FoundationDynamics::new(&model, 0.0) {
+            assert_eq!(
+                state_count(Which::Foundation, &model),
+                p.n_states(),
+                "{:?}",
+                cfg.foundation
+            );
         }
         let mount = Mount::new(&model).unwrap();
         assert_eq!(

@@ -822,3 +822,185 @@ fn a_self_contained_copy_reads_as_the_original() {
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_dir_all(&there).ok();
 }
+
+/// The state-space matrices `(A, B, C)` of a foundation component, read
+/// column by column from its exact directional derivatives
+/// (`A δx + B δu`, `C δx`).
+fn component_matrices(
+    d: &mut isolator_model::dynamics::FoundationDynamics,
+) -> (nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>) {
+    use isolator_model::dynamics::Dynamics;
+    let n = d.n_states();
+    let (mut a, mut b, mut c) = (
+        nalgebra::DMatrix::zeros(n, n),
+        nalgebra::DMatrix::zeros(n, 18),
+        nalgebra::DMatrix::zeros(18, n),
+    );
+    let u = [0.0; 18];
+    let (mut rate, mut y) = (vec![0.0; n], vec![0.0; 18]);
+    for k in 0..n + 18 {
+        let mut dx = vec![0.0; n];
+        let mut du = [0.0; 18];
+        if k < n {
+            dx[k] = 1.0;
+        } else {
+            du[k - n] = 1.0;
+        }
+        d.directional(&u, &dx, &du, &mut rate, &mut y);
+        for r in 0..n {
+            if k < n {
+                a[(r, k)] = rate[r];
+            } else {
+                b[(r, k - n)] = rate[r];
+            }
+        }
+        if k < n {
+            for r in 0..18 {
+                c[(r, k)] = y[r];
+            }
+        } else {
+            assert!(y.iter().all(|&x| x == 0.0), "no feedthrough");
+        }
+    }
+    (a, b, c)
+}
+
+#[test]
+fn a_modal_foundation_alone_is_its_mobility_in_three_directions() {
+    use isolator_model::dynamics::{FoundationDynamics, Which, state_count};
+    let dir = scratch("component");
+    let frame = flexible_files(&dir, 1.0, 1.0);
+    let residual = flexible_with_residual(&dir);
+    let own = {
+        let sub = dir.join("own");
+        std::fs::create_dir_all(&sub).expect("a folder");
+        flexible_with_compliance(&sub, 0.0).replace("\"frame", "\"own/frame")
+    };
+    let masses = "joint_masses = [0.4, 0.6, 0.5, 0.3, 0.7, 0.45]\n";
+    // (table, states): without a residual the joint masses collapse onto the
+    // 12 modes; with one the joints' 18 directions are DOFs of their own
+    for (name, table, states) in [
+        ("frame, massless joints", frame.clone(), 24),
+        ("frame, joint masses", format!("{frame}{masses}"), 24),
+        ("the modes' own compliance", own.clone(), 24),
+        ("residual, joint masses", format!("{residual}{masses}"), 60),
+    ] {
+        let cfg = read(&dir, &with_foundation(&table, true)).expect(name);
+        let model = Model::new(&cfg).expect(name);
+        let Foundation::Modal(m) = &model.foundation else {
+            panic!("modal")
+        };
+        let mut d = FoundationDynamics::new(&model, 0.0).expect(name);
+        assert_eq!(
+            (d.component().n_states(), state_count(Which::Foundation, &model)),
+            (states, states),
+            "{name}"
+        );
+        let (a, b, c) = component_matrices(&mut d);
+        let n = a.nrows();
+        let mut worst: f64 = 0.0;
+        let mut in_plane: f64 = 0.0;
+        for f in FREQS {
+            let w = 2.0 * std::f64::consts::PI * f;
+            let want = m.mobility_with_masses(w, &model.joint_mass).expect("mobility");
+            let jw = nalgebra::DMatrix::<C64>::from_diagonal_element(n, n, C64::new(0.0, w));
+            let lhs = jw - a.map(|x| C64::new(x, 0.0));
+            let got = c.map(|x| C64::new(x, 0.0)) * lhs.lu().solve(&b.map(|x| C64::new(x, 0.0))).expect("regular");
+            let scale = biggest(want.iter());
+            worst = worst.max(block_off(18, |i, j| got[(i, j)], |i, j| want[(i, j)], scale));
+            // a force along x moves the joints along z too: all three directions live
+            in_plane = in_plane.max(got[(2, 0)].norm() / scale);
+        }
+        assert!(worst < 1e-9, "{name}: C(jω − A)⁻¹B against γ₃ off by {worst:e}");
+        assert!(in_plane > 1e-3, "{name}: x-to-z coupling {in_plane:e}");
+    }
+    // a residual with a massless joint: the velocity would follow the
+    // force's rate, refused naming the joint
+    let cfg = read(&dir, &with_foundation(&residual, true)).expect("reads");
+    let model = Model::new(&cfg).expect("the whole system has it");
+    let e = FoundationDynamics::new(&model, 0.0).err().expect("refused");
+    assert_eq!(e.path, "foundation.joint_masses[0]", "{e}");
+}
+
+#[test]
+fn the_modal_foundation_alone_steps_ramps_exactly_and_couples_to_the_whole() {
+    use isolator_model::components::{FoundationComponent, Mount, RigidSource};
+    use isolator_model::timedomain::{CosineExcitation, Stepper, TimeDomainModel};
+    use nalgebra::Vector3;
+    use std::sync::Arc;
+    let dir = scratch("component-steps");
+    let frame = flexible_files(&dir, 1.0, 1.0);
+    let cfg = read(&dir, &with_foundation(&frame, true)).expect("reads");
+    let model = Model::new(&cfg).expect("model");
+    // one ramp step of h and four of h/4 agree to rounding
+    let f0: [Vector3<f64>; 6] = std::array::from_fn(|i| Vector3::new(0.7 - 0.1 * i as f64, -0.2, 3.0 + i as f64));
+    let rate: [Vector3<f64>; 6] = std::array::from_fn(|i| Vector3::new(-9.0, 40.0 * i as f64, 400.0 - 50.0 * i as f64));
+    let at = |t: f64| -> [Vector3<f64>; 6] { std::array::from_fn(|i| f0[i] + rate[i] * t) };
+    let h = 2e-3;
+    let mut one = FoundationComponent::new(&model).expect("component");
+    one.step_ramp(h, &f0, &rate);
+    let mut four = FoundationComponent::new(&model).expect("component");
+    for k in 0..4 {
+        four.step_ramp(h / 4.0, &at(k as f64 * h / 4.0), &rate);
+    }
+    let (v1, v4) = (one.joint_velocities(), four.joint_velocities());
+    let scale = v1.iter().map(|v| v.amax()).fold(0.0, f64::max);
+    assert!(
+        scale > 1e-6 && v1.iter().all(|v| v.x != 0.0 && v.y != 0.0),
+        "it moves in its plane too"
+    );
+    for i in 0..6 {
+        assert!(
+            (v1[i] - v4[i]).amax() < 1e-11 * scale,
+            "joint {}: {} vs {}",
+            i + 1,
+            v1[i],
+            v4[i]
+        );
+    }
+    // source, mount and foundation coupled explicitly (Jacobi, held
+    // values) converge to the whole system at first order in the step
+    let amplitude = [1.0, 0.0, 1.0, 0.0, 1.0, 0.0];
+    let error = |h: f64| -> f64 {
+        let exc = CosineExcitation {
+            frequency_hz: 120.0,
+            amplitude,
+        };
+        let td = Arc::new(TimeDomainModel::new(&model, Some(exc)).expect("time domain"));
+        let mut mono = Stepper::new(td, 0.0, [0.0; 6], false);
+        let mut source = RigidSource::new(&model, 120.0, amplitude).expect("source");
+        let mut mount = Mount::new(&model).expect("mount");
+        let mut found = FoundationComponent::new(&model).expect("foundation");
+        // per group (axial forces, joint velocities along the limbs): the
+        // largest difference and the largest value
+        let (mut worst, mut scale) = ([0.0f64; 2], [0.0f64; 2]);
+        for _ in 0..(0.05 / h).round() as usize {
+            let vb = source.joint_velocities();
+            let va = found.joint_velocities();
+            let f = mount.forces(&vb, &va);
+            let o = mono.outputs();
+            for i in 0..6 {
+                // the whole system's joint velocity is along the limb
+                let along = model.geometry.S[i].dot(&va[i]);
+                for (g, (x, y)) in [(f.axial[i], o.axial_force[i]), (along, o.joint_velocity[i])]
+                    .into_iter()
+                    .enumerate()
+                {
+                    worst[g] = worst[g].max((x - y).abs());
+                    scale[g] = scale[g].max(y.abs());
+                }
+            }
+            source.step(h, &f.top, &[0.0; 6]);
+            found.step(h, &f.bottom);
+            mount.step(h, &vb, &va);
+            mono.step(h);
+        }
+        (worst[0] / scale[0]).max(worst[1] / scale[1])
+    };
+    let errors: Vec<f64> = [4e-5, 2e-5, 1e-5].iter().map(|&h| error(h)).collect();
+    for w in errors.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!((0.8..1.3).contains(&order), "observed order {order} from {errors:?}");
+    }
+    assert!(errors[2] < 0.01, "at h = 1e-5 s: {}", errors[2]);
+}

@@ -400,7 +400,7 @@ mod tests {
 
     #[test]
     fn every_row_is_in_exactly_one_variable_in_order() {
-        for kind in ModelKind::ALL {
+        for kind in ModelKind::set(false) {
             let (t, t3) = t3(kind);
             let mut seen = vec![0; t.len()];
             for v in t3.vars.iter().filter(|v| v.role == Role::Rows) {

@@ -31,16 +31,41 @@ pub enum ModelKind {
     RigidSource,
     /// The clamped plate with joint masses: joint forces in, velocities out.
     PlateFoundation,
+    /// A modal foundation (docs/foundations.md): joint forces in, velocities
+    /// out, all three directions.
+    ModalFoundation,
 }
 
 impl ModelKind {
-    /// All four, in the order the xtask builds them.
-    pub const ALL: [ModelKind; 4] = [
+    /// All five (one binary serves them all).
+    pub const ALL: [ModelKind; 5] = [
         ModelKind::MultiDimIsolator,
         ModelKind::IsolatorMount,
         ModelKind::RigidSource,
         ModelKind::PlateFoundation,
+        ModelKind::ModalFoundation,
     ];
+
+    /// The four FMUs of a configuration, in the order the xtask builds
+    /// them: the whole system, the mount, the source and the foundation of
+    /// its kind (`modal`: a modal foundation, else the plate).
+    pub fn set(modal: bool) -> [ModelKind; 4] {
+        [
+            ModelKind::MultiDimIsolator,
+            ModelKind::IsolatorMount,
+            ModelKind::RigidSource,
+            if modal {
+                ModelKind::ModalFoundation
+            } else {
+                ModelKind::PlateFoundation
+            },
+        ]
+    }
+
+    /// Whether this is a foundation alone (the plate or a modal one).
+    pub fn is_foundation(self) -> bool {
+        matches!(self, ModelKind::PlateFoundation | ModelKind::ModalFoundation)
+    }
 
     /// The modelIdentifier (and the shared library's file stem).
     pub fn identifier(self) -> &'static str {
@@ -49,6 +74,7 @@ impl ModelKind {
             ModelKind::IsolatorMount => "IsolatorMount",
             ModelKind::RigidSource => "RigidSource",
             ModelKind::PlateFoundation => "PlateFoundation",
+            ModelKind::ModalFoundation => "ModalFoundation",
         }
     }
 
@@ -63,7 +89,7 @@ impl ModelKind {
             ModelKind::MultiDimIsolator => 6,
             ModelKind::IsolatorMount => 27,
             ModelKind::RigidSource => 15,
-            ModelKind::PlateFoundation => 18,
+            ModelKind::PlateFoundation | ModelKind::ModalFoundation => 18,
         }
     }
 
@@ -73,7 +99,7 @@ impl ModelKind {
             ModelKind::MultiDimIsolator => layout::SYS_OUTPUTS,
             ModelKind::IsolatorMount => layout::MOUNT_OUTPUTS,
             ModelKind::RigidSource => layout::SOURCE_OUTPUTS,
-            ModelKind::PlateFoundation => layout::PLATE_OUTPUTS,
+            ModelKind::PlateFoundation | ModelKind::ModalFoundation => layout::FOUNDATION_OUTPUTS,
         }
     }
 
@@ -785,7 +811,7 @@ pub fn table_of(kind: ModelKind, p: &Params, n_states: usize) -> Vec<Variable> {
             }
             b.source_params();
             if p.modal.is_some() {
-                b.modal_params();
+                b.modal_params(true);
             } else {
                 b.plate_params(true);
             }
@@ -899,20 +925,22 @@ pub fn table_of(kind: ModelKind, p: &Params, n_states: usize) -> Vec<Variable> {
             // the twist outputs are the states; their derivatives are locals
             b.source_states(&twist);
         }
-        ModelKind::PlateFoundation => {
+        ModelKind::PlateFoundation | ModelKind::ModalFoundation => {
+            let plate = kind == ModelKind::PlateFoundation;
             for i in 0..6 {
                 for a in 0..3 {
                     b.input(
                         format!("bottom[{}].F{}", i + 1, XYZ[a]),
                         "N",
                         format!(
-                            "force {} on the plate at bottom joint A{}{}",
+                            "force {} on the {} at bottom joint A{}{}",
                             XYZ[a],
+                            if plate { "plate" } else { "foundation" },
                             i + 1,
-                            if a < 2 {
-                                " (in-plane: taken by the rigid in-plane support)"
-                            } else {
-                                " (transverse, +z down)"
+                            match (plate, a < 2) {
+                                (true, true) => " (in-plane: taken by the rigid in-plane support)",
+                                (true, false) => " (transverse, +z down)",
+                                (false, _) => " (global axes, z down)",
                             }
                         ),
                         3 * i + a,
@@ -928,25 +956,31 @@ pub fn table_of(kind: ModelKind, p: &Params, n_states: usize) -> Vec<Variable> {
                             "velocity {} of bottom joint A{}{}",
                             XYZ[a],
                             i + 1,
-                            if a < 2 {
-                                " (in-plane: always 0)"
-                            } else {
-                                " (transverse, +z down)"
+                            match (plate, a < 2) {
+                                (true, true) => " (in-plane: always 0)",
+                                (true, false) => " (transverse, +z down)",
+                                (false, _) => " (global axes, z down)",
                             }
                         ),
                         3 * i + a,
                     );
                 }
             }
-            b.bottom_coordinates();
-            b.plate_params(false);
+            if plate {
+                b.bottom_coordinates();
+                b.plate_params(false);
+            } else {
+                // the joints are the data's nodes
+                b.modal_params(false);
+            }
             b.states(
                 n_states,
                 &|k| {
                     (
                         format!(
-                            "modal coordinate {} of the plate with its joint masses (real modal form)",
-                            k + 1
+                            "modal coordinate {} of the {} with its joint masses (real modal form)",
+                            k + 1,
+                            if plate { "plate" } else { "foundation" }
                         ),
                         "",
                     )
@@ -1074,7 +1108,7 @@ impl Builder<'_> {
 
     /// A modal foundation's parameters: its joint masses (the modal data
     /// itself is the FMU's resource, fixed when it is built).
-    fn modal_params(&mut self) {
+    fn modal_params(&mut self, system: bool) {
         if let Some(m) = &self.p.modal {
             let d = &m.data;
             let n = d.omega.len() as i32;
@@ -1105,23 +1139,33 @@ impl Builder<'_> {
                 None,
             );
         }
-        self.param(
-            "foundation.staticJointMasses".into(),
-            None,
-            "joint masses from the static preload m_i = f_i S_iz / g (else joint[i].mass)".into(),
-            field!(Boolean, |i| static_joint_masses)(0),
-            Range::Any,
-            Some(("foundation.joint_masses", None)),
-        );
+        if system {
+            self.param(
+                "foundation.staticJointMasses".into(),
+                None,
+                "joint masses from the static preload m_i = f_i S_iz / g (else joint[i].mass)".into(),
+                field!(Boolean, |i| static_joint_masses)(0),
+                Range::Any,
+                Some(("foundation.joint_masses", None)),
+            );
+        }
         for i in 0..6 {
             self.param(
                 format!("joint[{}].mass", i + 1),
                 Some("kg"),
-                format!(
-                    "mass at bottom joint A{} in x, y and z when foundation.staticJointMasses is false (with a \
-                     residual compliance the time domain needs 0)",
-                    i + 1
-                ),
+                if system {
+                    format!(
+                        "mass at bottom joint A{} in x, y and z when foundation.staticJointMasses is false (with a \
+                         residual compliance the whole system needs 0)",
+                        i + 1
+                    )
+                } else {
+                    format!(
+                        "mass at bottom joint A{} in x, y and z (with a residual compliance the foundation alone \
+                         needs one at every joint)",
+                        i + 1
+                    )
+                },
                 field!(Real, |i| joint_mass[i])(i),
                 Range::NonNegative,
                 Some(("foundation.joint_masses", Some(i))),
@@ -1608,7 +1652,7 @@ pub fn which(kind: ModelKind) -> isolator_model::dynamics::Which {
         ModelKind::MultiDimIsolator => Which::Isolator,
         ModelKind::IsolatorMount => Which::Mount,
         ModelKind::RigidSource => Which::Source,
-        ModelKind::PlateFoundation => Which::Plate,
+        ModelKind::PlateFoundation | ModelKind::ModalFoundation => Which::Foundation,
     }
 }
 
@@ -1690,12 +1734,21 @@ impl<'c> Describer<'c> {
                 p
             }
         };
+        if kind == ModelKind::ModalFoundation && defaults.modal.is_none() {
+            return Err(Error::field(
+                "foundation.kind",
+                "the ModalFoundation FMU needs kind = \"modal\"",
+            ));
+        }
+        if kind == ModelKind::ModalFoundation {
+            defaults.static_joint_masses = false;
+        }
         if kind == ModelKind::PlateFoundation {
             if defaults.modal.is_some() {
                 return Err(Error::field(
                     "foundation.kind",
-                    "the PlateFoundation FMU needs kind = \"clamped-plate\" (a component FMU of a modal \
-                     foundation is not available yet; MultiDimIsolator is)",
+                    "the PlateFoundation FMU needs kind = \"clamped-plate\" (a modal foundation's component is \
+                     ModalFoundation)",
                 ));
             }
             if defaults.rigid {
@@ -1714,6 +1767,9 @@ impl<'c> Describer<'c> {
                 m
             }
         };
+        if kind.is_foundation() {
+            isolator_model::components::FoundationComponent::available(&model)?;
+        }
         let n_states = isolator_model::dynamics::state_count(which(kind), &model);
         let warnings = isolator_model::statics::static_warnings(&model);
         let rows = table_of(kind, &defaults, n_states);
@@ -1757,7 +1813,7 @@ pub fn assemble(
     built: Option<&isolator_model::Model>,
 ) -> Result<(Box<dyn isolator_model::dynamics::Dynamics>, String), Error> {
     use isolator_model::components::{Mount, RigidSource};
-    use isolator_model::dynamics::{Dynamics, IsolatorDynamics, MountDynamics, PlateDynamics, SourceDynamics};
+    use isolator_model::dynamics::{Dynamics, FoundationDynamics, IsolatorDynamics, MountDynamics, SourceDynamics};
     use isolator_model::timedomain::CosineExcitation;
     let fresh;
     let model = match built {
@@ -1813,8 +1869,22 @@ pub fn assemble(
             (Box::new(SourceDynamics(s)), log)
         }
         ModelKind::PlateFoundation => {
-            let d = PlateDynamics::new(model, t0)?;
+            let d = FoundationDynamics::new(model, t0)?;
             let log = format!("{} states, {} plate modes", d.n_states(), model.plate_mode_count());
+            (Box::new(d), log)
+        }
+        ModelKind::ModalFoundation => {
+            let d = FoundationDynamics::new(model, t0)?;
+            let log = format!(
+                "{} states, {} foundation modes{}",
+                d.n_states(),
+                params.modal.as_ref().map_or(0, |m| m.data.omega.len()),
+                if d.n_states() > 2 * params.modal.as_ref().map_or(0, |m| m.data.omega.len()) {
+                    ", the joints' 18 directions on the residual compliance"
+                } else {
+                    ""
+                }
+            );
             (Box::new(d), log)
         }
     })
@@ -1884,6 +1954,45 @@ mod tests {
         // the plate's component FMU refuses it, naming the kind
         let e = describe(ModelKind::PlateFoundation, &cfg, false).expect_err("no plate");
         assert_eq!(e.path, "foundation.kind");
+    }
+
+    /// The modal foundation alone: 18 forces in, 18 velocities out, its
+    /// joint masses as parameters (no preload flag: the source is not
+    /// there), its states the modes'; a force along x at one joint moves it
+    /// at once as `Φ Φᵀ F` accelerates it (massless joints: M = I).
+    #[test]
+    fn the_modal_foundation_fmu_takes_forces_in_three_directions() {
+        let cfg = on_modal(0.0);
+        let d = describe(ModelKind::ModalFoundation, &cfg, false).expect("described");
+        let of = |c: Causality| d.rows.iter().filter(|v| v.causality == c).count();
+        assert_eq!((of(Causality::Input), of(Causality::Output)), (18, 18));
+        let names: Vec<&str> = d.rows.iter().map(|v| v.name.as_str()).collect();
+        assert!(names.contains(&"foundation.nModes") && names.contains(&"joint[6].mass"));
+        assert!(
+            !names
+                .iter()
+                .any(|n| n.starts_with("plate.") || n.ends_with("staticJointMasses"))
+        );
+        assert_eq!(d.n_states, 6, "2 × 3 modes");
+        let e = describe(ModelKind::ModalFoundation, &IsolatorConfig::paper(), false).expect_err("a plate");
+        assert_eq!(e.path, "foundation.kind");
+        let (mut dy, _) =
+            assemble(ModelKind::ModalFoundation, &d.defaults, "x", 0.0, Some(&d.model)).expect("assembled");
+        let mut u = [0.0; 18];
+        u[3] = 2.0; // joint 2, x
+        let mut y = [0.0; 18];
+        dy.output_rates(&u, &[0.0; 18], &mut y);
+        let isolator_model::config::FoundationKind::Modal(m) = &cfg.foundation.kind else {
+            panic!("modal")
+        };
+        for a in 0..18 {
+            let want: f64 = m.data.shapes.iter().map(|s| s[a / 3][a % 3] * s[1].x * 2.0).sum();
+            assert!(
+                (y[a] - want).abs() < 1e-12 * want.abs().max(1.0),
+                "row {a}: {} vs {want}",
+                y[a]
+            );
+        }
     }
 
     #[test]

@@ -12,7 +12,12 @@ forces, the joints' velocities along the limbs S_i · v_A,i and the limbs'
 forces on the foundation — and its energies over whole periods the 3-D
 P_in, P_out, P_diss times t, FMI 2.0 and FMI 3.0 alike (and a serialized
 state continues bit for bit in another instance); as model
-exchange (CVode at 1e-10, stiff: the joints' fast poles) the same.
+exchange (CVode at 1e-10, stiff: the joints' fast poles) the same. With
+the residual and massless joints the foundation has no component FMU (the
+build says why, naming the field), so there is no SSP; the same frame without
+its static compliance gets the ModalFoundation FMU and the SSP, which fmpy's
+simulate_ssp must run to MultiDimIsolator's axial forces and source twist at
+first order in the step, its error extrapolated to a zero step near zero.
 
 usage: python check_fmu_modal.py path/to/isolator
 """
@@ -20,6 +25,7 @@ usage: python check_fmu_modal.py path/to/isolator
 from __future__ import annotations
 
 import json
+import math
 import shutil
 import subprocess
 import sys
@@ -73,8 +79,11 @@ def main() -> int:
         case = json.loads(subprocess.run([cli, "case", "--config", str(config), "--json"], check=True,
                                          capture_output=True, text=True).stdout)
         fmus = out / "fmu"
-        subprocess.run(["cargo", "xtask", "fmu", "--config", str(config), "--platforms", "linux64",
-                        "--out-dir", str(fmus)], check=True, capture_output=True, cwd=ROOT)
+        build = subprocess.run(["cargo", "xtask", "fmu", "--config", str(config), "--platforms", "linux64",
+                                "--out-dir", str(fmus)], check=True, capture_output=True, text=True, cwd=ROOT)
+        note = next((line.strip() for line in build.stderr.splitlines() if "no ModalFoundation" in line), "")
+        check("foundation.joint_masses[0]" in note and not list(fmus.glob("*.ssp")),
+              f"the frame with its residual and massless joints has no foundation component, and so no SSP: {note}")
         # nothing of the original description is needed any more
         shutil.move(str(out / "frame"), str(out / "gone"))
         built = sorted(fmus.glob("*.fmu")) + sorted((fmus / "fmi3").glob("*.fmu"))
@@ -118,7 +127,94 @@ def main() -> int:
         # a serialized state of one instance continues bit for bit in another
         # (the foundation's data is each instance's own, never in the state)
         check(*restored(fmu2, f0))
+        system(check, out)
     return check.summary()
+
+
+# the co-simulation against the whole system: both from rest, the last two
+# periods of 120 Hz compared (as check_ssp.py does for the plate)
+T_END = 0.1
+WINDOW = 2.0 / 120.0
+
+
+def system(check: Checks, out: Path) -> None:
+    """The frame without its static compliance (no residual: the
+    foundation alone has a state-space form with massless joints): the
+    ModalFoundation FMU and the SSP of the three components, run by fmpy's
+    simulate_ssp against MultiDimIsolator from rest — the axial forces and
+    the source's twist, first order in the step towards the whole system
+    (Jacobi with a step's delay on every connection: about 2 % at 1e-5 s on
+    the frame's stiff upper modes, against 1 % at 5e-5 s on the plate)."""
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssd
+
+    fe.write_all(out / "bare", 40)
+    config = out / "bare" / "frame.toml"
+    text = config.read_text()
+    # no residual; the joints carry their static loads (massless joints on a
+    # frame's stiff upper modes would make the explicit coupling unstable at
+    # these steps: the dampers' feedthrough against next to no mass)
+    config.write_text("\n".join('joint_masses = "static"' if line.startswith("static_compliance") else line
+                                for line in text.splitlines()) + "\n")
+    fmus = out / "fmu-bare"
+    subprocess.run(["cargo", "xtask", "fmu", "--config", str(config), "--platforms", "linux64", "--out-dir",
+                    str(fmus)], check=True, capture_output=True, cwd=ROOT)
+    shutil.move(str(out / "bare"), str(out / "bare-gone"))
+    built = sorted(p.relative_to(fmus).as_posix() for d in [fmus, fmus / "fmi3"] for p in d.iterdir()
+                   if p.suffix in (".fmu", ".ssp"))
+    want = ["IsolatorMount.fmu", "IsolatorSystem.ssp", "IsolatorSystemExcited.ssp", "ModalFoundation.fmu",
+            "MultiDimIsolator.fmu", "RigidSource.fmu"]
+    expected = sorted(want + [f"fmi3/{n}" for n in want if n.endswith(".fmu")] + ["fmi3/IsolatorSystem.ssp"])
+    check(built == expected, f"without a residual: ModalFoundation and the SSPs built ({', '.join(built)})")
+    for fmu in [fmus / "ModalFoundation.fmu", fmus / "fmi3" / "ModalFoundation.fmu"]:
+        problems = validate_fmu(str(fmu))
+        check(not problems, f"fmpy validate {fmu.relative_to(out)}: {len(problems)} problems {problems[:2]}")
+    md = read_model_description(str(fmus / "ModalFoundation.fmu"))
+    ins = [v.name for v in md.modelVariables if v.causality == "input"]
+    outs2 = [v.name for v in md.modelVariables if v.causality == "output"]
+    check(len(ins) == 18 and len(outs2) == 18, f"ModalFoundation: {len(ins)} force inputs, {len(outs2)} velocity outputs")
+    ssp = str(fmus / "IsolatorSystem.ssp")
+    ssd = read_ssd(ssp, validate=True)
+    names = [e.name for e in ssd.system.elements]
+    outs = [c for c in ssd.system.connectors if c.kind == "output"]
+    check(names == ["source", "mount", "foundation"] and len(outs) == 48,
+          f"read_ssd(validate=True): elements {names}, {len(outs)} system outputs (twist, axial forces, the joints' "
+          "3-D velocities and forces)")
+    params = ssd.system.parameterBindings[0].parameterValues[0]
+    values = {p.name: float(p.value) for p in params.parameters if p.name.startswith("source.excitation.")}
+    start = {n.removeprefix("source."): v for n, v in values.items()}
+    twist = ["vx", "vy", "vz", "wx", "wy", "wz"]
+    groups = {
+        "axial forces": ([f"mount.limb[{i}].f" for i in range(1, 7)], [f"limb[{i}].f" for i in range(1, 7)]),
+        "source twist": ([f"source.source.{w}" for w in twist], [f"source.{w}" for w in twist]),
+    }
+    steps = [2e-5, 1e-5]
+    errors = {}
+    for h in steps:
+        ref = simulate_fmu(str(fmus / "MultiDimIsolator.fmu"), stop_time=T_END, step_size=h, output_interval=h,
+                           start_values=start, output=[n for g in groups.values() for n in g[1]])
+        res = simulate_ssp(ssp, stop_time=T_END, step_size=h, parameter_set=params)
+        keep = res["time"] >= T_END - WINDOW - 1e-12
+        row = {}
+        for g, (cs, mo) in groups.items():
+            worst = scale = 0.0
+            for a, b in zip(cs, mo):
+                want_ = np.interp(res["time"][keep], ref["time"], ref[b])
+                worst = max(worst, float(np.max(np.abs(res[a][keep] - want_))))
+                scale = max(scale, float(np.max(np.abs(want_))))
+            row[g] = worst / scale
+        errors[h] = row
+        print(f"     h = {h:.0e} s: " + ", ".join(f"{g} {e:.2e}" for g, e in row.items()))
+    # first order, and its limit is the whole system: the error
+    # extrapolated to h = 0 (Richardson, e₂ + (e₂ − e₁) for halved steps) is
+    # a small part of the error at the finer step
+    for g in groups:
+        e1, e2 = errors[steps[0]][g], errors[steps[1]][g]
+        order = math.log(e1 / e2) / math.log(steps[0] / steps[1])
+        limit = abs(2.0 * e2 - e1)
+        check(0.8 < order < 1.3 and limit < 0.15 * e2 and e2 < 0.05,
+              f"simulate_ssp of the modal SSP against MultiDimIsolator, {g}: first order (observed {order:.2f}), "
+              f"{e2:.2e} at h = {steps[1]:g} s (< 5 %), extrapolated to h = 0: {limit:.1e}")
 
 
 def restored(fmu: Path, f0: float) -> tuple[bool, str]:

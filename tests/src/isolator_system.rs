@@ -2,7 +2,7 @@
 //! [`crate::cosim`]: the co-simulated `IsolatorSystem` SSP against the
 //! monolithic `MultiDimIsolator` FMU at the paper's 120 Hz case. Everything
 //! that knows the isolator's variable names (`joint[i].F`, the SSP's
-//! `mount`, `plate` and `source` elements) is here; the loader and the
+//! `mount`, `plate` or `foundation` and `source` elements) is here; the loader and the
 //! master know none of them.
 
 use crate::Fmu;
@@ -11,9 +11,11 @@ use crate::cosim::{Coupling, Hold, Master, ParamValue, Ssp, check, real_paramete
 /// One communication point of the comparison: what [`GROUPS`] names.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Sample {
-    /// Forces on the foundation at the bottom joints, N.
+    /// Forces on the foundation at the bottom joints, transverse (on a modal
+    /// foundation: along the limbs, `S_i · F_A,i`), N.
     pub joint_force: [f64; 6],
-    /// Transverse velocities of the bottom joints, m/s.
+    /// Velocities of the bottom joints, transverse (on a modal foundation:
+    /// along the limbs, `S_i · v_A,i`), m/s.
     pub joint_velocity: [f64; 6],
     /// Axial forces of the limbs, N.
     pub axial_force: [f64; 6],
@@ -168,6 +170,42 @@ pub fn distance(a: &[Sample], b: &[Sample]) -> [f64; 5] {
     std::array::from_fn(|g| diff[g] / scale[g])
 }
 
+/// The limb directions `S_i = (B_j − A_i) / |B_j − A_i|` from the mount's
+/// parameters in the SSP's parameter set (`mount.A[i].x` …, `mount.B[j].x`
+/// …, `mount.limb[i].topJoint`).
+fn limb_directions(ssp: &Ssp) -> Result<[[f64; 3]; 6], String> {
+    let point = |name: &str| -> Result<[f64; 3], String> {
+        let mut p = [0.0; 3];
+        for (k, a) in ["x", "y", "z"].iter().enumerate() {
+            p[k] = real_parameter(ssp, &format!("mount.{name}.{a}"))?;
+        }
+        Ok(p)
+    };
+    let mut out = [[0.0; 3]; 6];
+    for (i, s) in out.iter_mut().enumerate() {
+        let top = match ssp
+            .parameters
+            .iter()
+            .find(|(n, _)| *n == format!("mount.limb[{}].topJoint", i + 1))
+        {
+            Some((_, ParamValue::Integer(j))) => *j,
+            _ => {
+                return Err(format!(
+                    "the SSP's parameter set has no Integer mount.limb[{}].topJoint",
+                    i + 1
+                ));
+            }
+        };
+        let (a, b) = (point(&format!("A[{}]", i + 1))?, point(&format!("B[{top}]"))?);
+        let d: Vec<f64> = (0..3).map(|k| b[k] - a[k]).collect();
+        let len = d.iter().map(|x| x * x).sum::<f64>().sqrt();
+        for k in 0..3 {
+            s[k] = d[k] / len;
+        }
+    }
+    Ok(out)
+}
+
 /// Co-simulates the SSP from rest to `t_end` at step `h` and compares it
 /// with `reference` (from [`monolithic`] with the same `h`, `t_end`, `window`).
 pub fn agreement(
@@ -185,8 +223,25 @@ pub fn agreement(
             .map(|i| m.locate(element, &name.replace("{}", &i.to_string())))
             .collect()
     };
-    let force = six(&m, "mount", "bottom[{}].Fz")?;
-    let velocity = six(&m, "plate", "bottom[{}].vz")?;
+    // a modal foundation's joints move in three directions: compared along
+    // the limbs, as MultiDimIsolator gives them
+    let modal = ssp.components.iter().any(|c| c.name == "foundation");
+    let directions = if modal {
+        limb_directions(ssp)?
+    } else {
+        [[0.0, 0.0, 1.0]; 6]
+    };
+    let (foundation, axes): (&str, &[&str]) = if modal {
+        ("foundation", &["x", "y", "z"])
+    } else {
+        ("plate", &["z"])
+    };
+    let mut force = Vec::new();
+    let mut velocity = Vec::new();
+    for a in axes {
+        force.push(six(&m, "mount", &format!("bottom[{{}}].F{a}"))?);
+        velocity.push(six(&m, foundation, &format!("bottom[{{}}].v{a}"))?);
+    }
     let axial = six(&m, "mount", "limb[{}].f")?;
     let twist: Vec<(usize, usize)> = ["vx", "vy", "vz", "wx", "wy", "wz"]
         .iter()
@@ -205,13 +260,20 @@ pub fn agreement(
             let t = k as f64 * h;
             let mut s = Sample::default();
             for j in 0..6 {
-                s.joint_force[j] = m.output(force[j]);
-                s.joint_velocity[j] = m.output(velocity[j]);
+                let s_j = &directions[j][3 - axes.len()..];
+                let (mut f, mut v) = (0.0, 0.0);
+                for (k, d) in s_j.iter().enumerate() {
+                    let (fk, vk) = (m.output(force[k][j]), m.output(velocity[k][j]));
+                    f += d * fk;
+                    v += d * vk;
+                    s.power_out += fk * vk;
+                }
+                s.joint_force[j] = f;
+                s.joint_velocity[j] = v;
                 s.axial_force[j] = m.output(axial[j]);
             }
             // the excitation is the source's own: F_S = a cos Ωt
             s.power_in = (0..6).map(|j| amp[j] * (omega * t).cos() * m.output(twist[j])).sum();
-            s.power_out = (0..6).map(|j| s.joint_force[j] * s.joint_velocity[j]).sum();
             rows.push(s);
         }
         if k < steps {

@@ -101,7 +101,7 @@ fn max_abs(v: &[f64]) -> f64 {
 
 #[test]
 fn the_fmi3_variables_are_the_fmi2_rows_as_arrays() {
-    for kind in ModelKind::ALL {
+    for kind in ModelKind::set(false) {
         let p = pair(kind, "vars3");
         let md = &p.fmu3.md;
         assert!(md.has_me && md.has_cs, "{kind:?}");
@@ -133,7 +133,7 @@ fn the_fmi3_variables_are_the_fmi2_rows_as_arrays() {
 
 #[test]
 fn co_simulation_equals_the_fmi2_sibling_to_the_bit_held_and_ramped() {
-    for kind in ModelKind::ALL {
+    for kind in ModelKind::set(false) {
         let p = pair(kind, "cs3");
         let n_in = p.rows_of(Causality::Input).len();
         let mut rng = XorShift64::new(0x9e37_79b9_7f4a_7c15 ^ kind as u64);
@@ -285,7 +285,7 @@ fn the_120_hz_case_equals_the_mobility_model_as_co_simulation_and_model_exchange
 
 #[test]
 fn model_exchange_equals_the_fmi2_sibling_at_any_state() {
-    for kind in ModelKind::ALL {
+    for kind in ModelKind::set(false) {
         let p = pair(kind, "me3");
         let i2 = p.fmu2.instantiate_me("me2").unwrap();
         let i3 = p.fmu3.instantiate_me("me3").unwrap();

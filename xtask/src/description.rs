@@ -31,6 +31,10 @@ pub fn description_of(kind: ModelKind) -> &'static str {
             "The clamped circular plate under the multi-DIM isolator, with joint masses and residual flexibility: \
              forces at the six bottom joints in, their velocities out; exact for inputs held or linear over a step"
         }
+        ModelKind::ModalFoundation => {
+            "A foundation given by its modes at the six bottom joints (from a finite-element model), all three \
+             directions: forces at the joints in, their velocities out; exact for inputs held or linear over a step"
+        }
     }
 }
 
@@ -394,6 +398,15 @@ and the twist at c. No feedthrough: velocities are states.</p>"#
 Inputs: the 3-D forces on the plate at the six joints (connect the mount's <code>bottom[i].F*</code>); the in-plane components
 go into the rigid in-plane support. Outputs: the joint velocities (in-plane components are zero). No feedthrough: the joints
 carry mass — every joint needs a positive mass while the residual flexibility is on.</p>"#
+        }
+        ModelKind::ModalFoundation => {
+            r#"<p>A foundation given by its normal modes at the six bottom joints A<sub>i</sub> (a universal file of a finite-element
+model, carried in resources/ with the static compliance when there is one): the modes' 18 × N mass-normalised shapes Φ at
+the joints' x, y, z, their frequencies and viscous damping ratios. Inputs: the 3-D forces on the foundation at the six
+joints (connect the mount's <code>bottom[i].F*</code>); outputs: the joints' 3-D velocities, all three directions live.
+Without a residual compliance the joint masses (joint[i].mass, in x, y and z) collapse onto the modes, M = I + Φ<sup>T</sup>M<sub>18</sub>Φ;
+with one the joints' 18 displacements are DOFs of their own on the residual stiffness, and every joint needs a positive
+mass (a massless joint on the residual spring would move with the force's rate: no state). No feedthrough.</p>"#
         }
     }
 }

@@ -37,7 +37,7 @@ fn main() -> ExitCode {
         Some("wheel") => wheel(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             println!(
-                "usage: cargo xtask <task>\n\n  fmu [--config FILE] [--platforms linux64,win64,darwin64|all] [--out-dir DIR]\n                         build the four FMUs, IsolatorSystem.ssp and IsolatorSystemExcited.ssp in target/fmu/ (or DIR) (a modal foundation: three FMUs, no SSP) (defaults: that isolator, else the paper preset;\n                         every platform when scripts/cross-env has installed the cross tools, else linux64 alone)\n  cosim                  co-simulate RigidSource + IsolatorMount + PlateFoundation and compare with MultiDimIsolator\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/\n  wheel [--platforms linux64,win64,darwin64|all]\n                         the Python package as abi3 wheels in target/wheels/ (linux64, darwin64), checked (default, and all: both)"
+                "usage: cargo xtask <task>\n\n  fmu [--config FILE] [--platforms linux64,win64,darwin64|all] [--out-dir DIR]\n                         build the four FMUs, IsolatorSystem.ssp and IsolatorSystemExcited.ssp in target/fmu/ (or DIR) (a modal foundation: ModalFoundation, or no SSP where it has no component) (defaults: that isolator, else the paper preset;\n                         every platform when scripts/cross-env has installed the cross tools, else linux64 alone)\n  cosim [--config FILE]  co-simulate RigidSource + IsolatorMount + PlateFoundation (or ModalFoundation) and compare with MultiDimIsolator\n  demo [--config FILE]   the 120 Hz case through the mobility model, sweep CSV and figures in target/demo/\n  wheel [--platforms linux64,win64,darwin64|all]\n                         the Python package as abi3 wheels in target/wheels/ (linux64, darwin64), checked (default, and all: both)"
             );
             Ok(())
         }
@@ -146,15 +146,16 @@ fn fmu(args: &[String]) -> Result<package::Built, String> {
             b.guid
         );
     }
-    if built
+    let foundation = built
         .iter()
-        .any(|b| b.kind == fmu_schema::variables::ModelKind::PlateFoundation)
-    {
-        println!("built {out}/IsolatorSystem.ssp (RigidSource, IsolatorMount, PlateFoundation)");
+        .find(|b| b.kind.is_foundation())
+        .map(|b| b.kind.identifier());
+    if let Some(f) = foundation {
+        println!("built {out}/IsolatorSystem.ssp (RigidSource, IsolatorMount, {f})");
         println!("built {out}/IsolatorSystemExcited.ssp (the same, the excitation in the source FMU's own defaults)");
         println!(
-            "built {out}/fmi3/{{MultiDimIsolator,IsolatorMount,RigidSource,PlateFoundation}}.fmu (FMI 3.0, the same \
-             binaries) and {out}/fmi3/IsolatorSystem.ssp (SSP 2.0)"
+            "built {out}/fmi3/{{MultiDimIsolator,IsolatorMount,RigidSource,{f}}}.fmu (FMI 3.0, the same binaries) \
+             and {out}/fmi3/IsolatorSystem.ssp (SSP 2.0)"
         );
     } else {
         println!(
@@ -243,11 +244,9 @@ fn wheel(args: &[String]) -> Result<(), String> {
 fn cosim(args: &[String]) -> Result<(), String> {
     let built = fmu(args)?;
     let dir = built.fmu.parent().ok_or("no target/fmu")?.to_path_buf();
-    if !dir.join("PlateFoundation.fmu").exists() {
+    if !dir.join("IsolatorSystem.ssp").exists() {
         return Err(
-            "cosim: the description's foundation is modal, and a component FMU of it (and so the SSP) is not \
-             available yet"
-                .into(),
+            "cosim: this description's foundation has no component FMU (and so no SSP): see the build's note".into(),
         );
     }
     cosim::table(&dir, &root().join("target/cosim"))

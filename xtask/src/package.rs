@@ -140,9 +140,14 @@ pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets, out_dir
     // one library per platform serves the four FMUs
     let compiled = compile(root, epoch, targets)?;
     let extra = extra.as_slice();
-    for kind in ModelKind::ALL {
-        if modal && kind == ModelKind::PlateFoundation {
-            eprintln!("  a modal foundation: no PlateFoundation, and no SSP (its component FMU is not available yet)");
+    let mut components = true;
+    for kind in ModelKind::set(modal) {
+        if kind == ModelKind::ModalFoundation
+            && let Err(e) = fmu_schema::variables::describe(kind, &config, false)
+        {
+            // what the whole system can do, its foundation alone cannot always
+            eprintln!("  no ModalFoundation, and so no SSP: {e}");
+            components = false;
             continue;
         }
         let fmu = out_dir.join(format!("{}.fmu", kind.identifier()));
@@ -166,19 +171,26 @@ pub fn build(root: &Path, config_path: Option<&Path>, targets: &Targets, out_dir
         built.push(b);
         archives.push((kind, bytes));
     }
-    if modal {
-        // what a build of another description left here would mix with these
-        for stale in [
-            out_dir.join("PlateFoundation.fmu"),
+    // what a build of another description left here would mix with these
+    let other = if modal {
+        "PlateFoundation.fmu"
+    } else {
+        "ModalFoundation.fmu"
+    };
+    let mut stale = vec![out_dir.join(other), out3.join(other)];
+    if !components {
+        stale.extend([
+            out_dir.join("ModalFoundation.fmu"),
+            out3.join("ModalFoundation.fmu"),
             out_dir.join("IsolatorSystem.ssp"),
             out_dir.join("IsolatorSystemExcited.ssp"),
-            out3.join("PlateFoundation.fmu"),
             out3.join("IsolatorSystem.ssp"),
-        ] {
-            if stale.exists() {
-                std::fs::remove_file(&stale).map_err(|e| format!("cannot remove {}: {e}", stale.display()))?;
-            }
-        }
+        ]);
+    }
+    for stale in stale.into_iter().filter(|f| f.exists()) {
+        std::fs::remove_file(&stale).map_err(|e| format!("cannot remove {}: {e}", stale.display()))?;
+    }
+    if !components {
         return Ok(built);
     }
     let ssp_bytes = ssp::archive(&config, &archives, &date, false)?;

@@ -15,12 +15,25 @@ use crate::xml::{Xml, close, document, empty, open};
 use fmu_schema::variables::{Causality, Kind, ModelKind, Slot, Start, UNITS, Variable, describe};
 use isolator_model::IsolatorConfig;
 
-/// The element name of each component in the system.
-pub const COMPONENTS: [(&str, ModelKind); 3] = [
-    ("source", ModelKind::RigidSource),
-    ("mount", ModelKind::IsolatorMount),
-    ("plate", ModelKind::PlateFoundation),
-];
+/// The element name of each component in the system of `config`: the
+/// source, the mount and the foundation (`plate`: PlateFoundation, or
+/// `foundation`: ModalFoundation).
+pub fn components(config: &IsolatorConfig) -> [(&'static str, ModelKind); 3] {
+    [
+        ("source", ModelKind::RigidSource),
+        ("mount", ModelKind::IsolatorMount),
+        if is_modal(config) {
+            ("foundation", ModelKind::ModalFoundation)
+        } else {
+            ("plate", ModelKind::PlateFoundation)
+        },
+    ]
+}
+
+/// Whether `config`'s foundation is modal.
+fn is_modal(config: &IsolatorConfig) -> bool {
+    matches!(config.foundation.kind, isolator_model::config::FoundationKind::Modal(_))
+}
 
 /// One connection: from element (`None`: the system), from connector, to
 /// element, to connector.
@@ -28,8 +41,10 @@ pub type Link = (Option<String>, String, String, String);
 
 /// The system's outputs: (system connector, component, its output), named
 /// as `MultiDimIsolator`'s, so the SSP and the whole-system FMU can be
-/// compared name by name.
-pub fn system_outputs() -> Vec<(String, &'static str, String)> {
+/// compared name by name. On a modal foundation the joints move in three
+/// directions: `joint[i].vx` … `joint[i].Fz` (MultiDimIsolator gives them
+/// along the limbs).
+pub fn system_outputs(modal: bool) -> Vec<(String, &'static str, String)> {
     let mut out = Vec::new();
     for t in isolator_model::TWIST {
         out.push((format!("source.{t}"), "source", format!("source.{t}")));
@@ -37,11 +52,16 @@ pub fn system_outputs() -> Vec<(String, &'static str, String)> {
     for i in 1..=6 {
         out.push((format!("limb[{i}].f"), "mount", format!("limb[{i}].f")));
     }
-    for i in 1..=6 {
-        out.push((format!("joint[{i}].v"), "plate", format!("bottom[{i}].vz")));
-    }
-    for i in 1..=6 {
-        out.push((format!("joint[{i}].F"), "mount", format!("bottom[{i}].Fz")));
+    for (q, element) in [("v", if modal { "foundation" } else { "plate" }), ("F", "mount")] {
+        for i in 1..=6 {
+            if modal {
+                for a in ["x", "y", "z"] {
+                    out.push((format!("joint[{i}].{q}{a}"), element, format!("bottom[{i}].{q}{a}")));
+                }
+            } else {
+                out.push((format!("joint[{i}].{q}"), element, format!("bottom[{i}].{q}z")));
+            }
+        }
     }
     out
 }
@@ -155,9 +175,13 @@ fn open_component(w: &mut Xml, name: &str, kind: ModelKind) -> std::io::Result<(
 
 /// The SSP archive: `SystemStructure.ssd` and the three component FMUs
 /// (from `archives`) in `resources/`.
-fn ssp_archive(ssd: &str, archives: &[(ModelKind, Vec<u8>)]) -> Result<Vec<u8>, String> {
+fn ssp_archive(
+    ssd: &str,
+    archives: &[(ModelKind, Vec<u8>)],
+    components: &[(&str, ModelKind); 3],
+) -> Result<Vec<u8>, String> {
     let mut entries: Vec<(String, &[u8], u32)> = vec![("SystemStructure.ssd".into(), ssd.as_bytes(), 0o644)];
-    for (_, kind) in COMPONENTS {
+    for &(_, kind) in components {
         let (_, bytes) = archives
             .iter()
             .find(|(k, _)| *k == kind)
@@ -200,7 +224,8 @@ fn root_attributes<'a>(
 /// FMU defaults to the config's excitation (named `IsolatorSystemExcited`).
 pub fn ssd(config: &IsolatorConfig, date: &str, excited: bool) -> Result<String, String> {
     let mut tables = Vec::new();
-    for (name, kind) in COMPONENTS {
+    let components = components(config);
+    for (name, kind) in components {
         let (_, mut table) = describe(kind, config, excited && kind == ModelKind::RigidSource)
             .map(|d| (d.defaults, d.rows))
             .map_err(|e| e.to_string())?;
@@ -231,8 +256,9 @@ pub fn ssd(config: &IsolatorConfig, date: &str, excited: bool) -> Result<String,
         "IsolatorSystem"
     };
     let description = format!(
-        "The multi-DIM isolator ({}) as three FMUs: RigidSource on IsolatorMount on PlateFoundation{}",
+        "The multi-DIM isolator ({}) as three FMUs: RigidSource on IsolatorMount on {}{}",
         config.name,
+        components[2].1.identifier(),
         if excited {
             "; the source FMU's own defaults carry the excitation of the parameter set"
         } else {
@@ -255,7 +281,7 @@ pub fn ssd(config: &IsolatorConfig, date: &str, excited: bool) -> Result<String,
         .filter(|v| matches!(v.slot, Slot::Input(k) if k >= 9))
         .cloned()
         .collect();
-    let outputs = system_outputs();
+    let outputs = system_outputs(is_modal(config));
     for (name, element, from) in &outputs {
         let mut v = find(element, from)?.clone();
         v.name = name.clone();
@@ -291,7 +317,7 @@ pub fn ssd(config: &IsolatorConfig, date: &str, excited: bool) -> Result<String,
         close(w, "ssd:ParameterBinding")?;
         close(w, "ssd:ParameterBindings")?;
         open(w, "ssd:Elements", &[])?;
-        for ((name, kind), (_, table)) in COMPONENTS.iter().zip(&tables) {
+        for ((name, kind), (_, table)) in components.iter().zip(&tables) {
             open_component(w, name, *kind)?;
             for v in table
                 .iter()
@@ -343,7 +369,7 @@ pub fn archive(
     excited: bool,
 ) -> Result<Vec<u8>, String> {
     let text = ssd(config, date, excited)?;
-    ssp_archive(&text, archives)
+    ssp_archive(&text, archives, &components(config))
 }
 
 /// The system outputs of the FMI 3.0 system: (system connector, its
@@ -352,17 +378,29 @@ pub fn archive(
 /// arrays.
 pub type Output3 = (&'static str, usize, &'static str, &'static str, Vec<Vec<usize>>);
 
-/// [`system_outputs`] for the FMI 3.0 system.
-pub fn system_outputs3() -> Vec<Output3> {
+/// [`system_outputs`] for the FMI 3.0 system (on a modal foundation the
+/// joints' 18 components, x, y, z per joint).
+pub fn system_outputs3(modal: bool) -> Vec<Output3> {
     let same = |n: usize| (1..=n).map(|i| vec![i]).collect::<Vec<_>>();
     let z_of = |n: usize| (1..=n).map(|i| vec![i, 3]).collect::<Vec<_>>();
-    vec![
+    let all = || {
+        (1..=6)
+            .flat_map(|i| (1..=3).map(move |a| vec![i, a]))
+            .collect::<Vec<_>>()
+    };
+    let mut out = vec![
         ("source.v", 3, "source", "source.v", same(3)),
         ("source.w", 3, "source", "source.w", same(3)),
         ("limb.f", 6, "mount", "limb.f", same(6)),
-        ("joint.v", 6, "plate", "bottom.v", z_of(6)),
-        ("joint.F", 6, "mount", "bottom.F", z_of(6)),
-    ]
+    ];
+    if modal {
+        out.push(("joint.v", 18, "foundation", "bottom.v", all()));
+        out.push(("joint.F", 18, "mount", "bottom.F", all()));
+    } else {
+        out.push(("joint.v", 6, "plate", "bottom.v", z_of(6)));
+        out.push(("joint.F", 6, "mount", "bottom.F", z_of(6)));
+    }
+    out
 }
 
 /// `IsolatorSystem.ssp` of the FMI 3.0 components (SSP 2.0: array
@@ -372,7 +410,8 @@ pub fn system_outputs3() -> Vec<Output3> {
 pub fn archive3(config: &IsolatorConfig, archives: &[(ModelKind, Vec<u8>)], date: &str) -> Result<Vec<u8>, String> {
     use fmu_schema::fmi3::{Role, table3};
     let mut comps = Vec::new();
-    for (name, kind) in COMPONENTS {
+    let components = components(config);
+    for (name, kind) in components {
         let (_, rows) = describe(kind, config, kind == ModelKind::RigidSource)
             .map(|d| (d.defaults, d.rows))
             .map_err(|e| e.to_string())?;
@@ -380,9 +419,10 @@ pub fn archive3(config: &IsolatorConfig, archives: &[(ModelKind, Vec<u8>)], date
         comps.push((name, kind, rows, t3));
     }
     let description = format!(
-        "The multi-DIM isolator ({}) as three FMI 3.0 FMUs: RigidSource on IsolatorMount on PlateFoundation; the \
-         source FMU's own defaults carry the excitation",
-        config.name
+        "The multi-DIM isolator ({}) as three FMI 3.0 FMUs: RigidSource on IsolatorMount on {}; the source FMU's \
+         own defaults carry the excitation",
+        config.name,
+        components[2].1.identifier()
     );
     let tool = format!("isolator xtask {}", env!("CARGO_PKG_VERSION"));
     /// An array connector: `<ssc:Float64 unit>` and its dimensions.
@@ -397,7 +437,7 @@ pub fn archive3(config: &IsolatorConfig, archives: &[(ModelKind, Vec<u8>)], date
         }
         close(w, "ssd:Connector")
     }
-    let outputs = system_outputs3();
+    let outputs = system_outputs3(is_modal(config));
     let mut system_outputs = Vec::new();
     for (name, n, element, from, _) in &outputs {
         let (_, _, rows, t3) = comps.iter().find(|c| c.0 == *element).ok_or("no such element")?;
@@ -531,5 +571,5 @@ pub fn archive3(config: &IsolatorConfig, archives: &[(ModelKind, Vec<u8>)], date
         empty(w, "ssd:DefaultExperiment", &[("startTime", "0"), ("stopTime", "1")])?;
         close(w, "ssd:SystemStructureDescription")
     })?;
-    ssp_archive(&text, archives)
+    ssp_archive(&text, archives, &components)
 }

@@ -199,7 +199,7 @@ mod tests {
     fn steps_that_would_overflow_are_refused_and_the_instance_goes_on() {
         let cfg = IsolatorConfig::paper();
         let mut refused = 0;
-        for kind in ModelKind::ALL {
+        for kind in ModelKind::set(false) {
             let (mut i, table, _) = test_instance(kind, &cfg);
             i.setup_experiment(0.0, None).unwrap();
             i.enter_initialization();

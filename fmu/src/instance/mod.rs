@@ -583,7 +583,7 @@ const _: () = assert!(
         && isolator_model::dynamics::layout::SYS_OUTPUTS <= Y_CAP
         && isolator_model::dynamics::layout::MOUNT_OUTPUTS <= Y_CAP
         && isolator_model::dynamics::layout::SOURCE_OUTPUTS <= Y_CAP
-        && isolator_model::dynamics::layout::PLATE_OUTPUTS <= Y_CAP
+        && isolator_model::dynamics::layout::FOUNDATION_OUTPUTS <= Y_CAP
 );
 
 /// See [`Instance::read_plans`].

@@ -44,6 +44,44 @@ impl ModalFoundation {
         }
     }
 
+    /// The residual as the foundation component takes it (the joints'
+    /// 18 directions as DOFs on it, [`crate::components::FoundationComponent`]):
+    /// `None` where it is round-off — its largest entry below 1e-9 of the
+    /// joints' largest static compliance — else the stiffness `R⁻¹` of its
+    /// symmetric part, which must be positive definite with a condition
+    /// number below 1e12; an error names `foundation.static_compliance`
+    /// otherwise.
+    pub fn residual_stiffness(&self) -> Result<Option<M18>, Error> {
+        let r = (self.residual + self.residual.transpose()) * 0.5;
+        let modal = (0..JOINT_DOFS)
+            .map(|a| {
+                let own: f64 = (0..self.data.omega.len())
+                    .map(|m| {
+                        let p = self.data.shapes[m][a / 3][a % 3];
+                        p * p / (self.data.omega[m] * self.data.omega[m])
+                    })
+                    .sum();
+                own + r[(a, a)]
+            })
+            .fold(0.0, f64::max);
+        if r.amax() <= 1e-9 * modal {
+            return Ok(None);
+        }
+        let eig = r.symmetric_eigenvalues();
+        let (lo, hi) = (eig.min(), eig.max());
+        if lo.is_nan() || lo <= 1e-12 * hi {
+            return Err(Error::field(
+                "foundation.static_compliance",
+                format!(
+                    "the residual compliance at the joints' 18 directions is not positive definite enough for the \
+                     foundation component (eigenvalues {lo:.3e} to {hi:.3e} m/N): give a static compliance whose \
+                     residual is positive in every direction, or static_compliance = \"none\""
+                ),
+            ));
+        }
+        Ok(r.cholesky().map(|c| c.inverse()))
+    }
+
     /// `d_r(ω)` of mode r.
     fn denominator(&self, r: usize, omega: f64) -> C64 {
         let wn = self.data.omega[r];

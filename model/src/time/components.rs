@@ -7,8 +7,9 @@
 //!   out (no feedthrough: velocity is a state);
 //! * [`Mount`]: top- and bottom-joint velocities in, the forces the limbs
 //!   exert there out (the dampers feed velocity straight through to force);
-//! * [`PlateFoundation`]: forces at the six bottom joints in, their
-//!   velocities out (no feedthrough with joint masses).
+//! * [`FoundationComponent`]: forces at the six bottom joints in, their
+//!   velocities out (no feedthrough with joint masses): the plate or a
+//!   modal foundation.
 //!
 //! Linear about the static equilibrium, small motion, like docs/model.md §5:
 //! the limbs' lines S_i stay fixed. With the preload's geometric stiffness
@@ -433,60 +434,111 @@ impl RigidSource {
     }
 }
 
-/// The plate foundation with its joint masses and residual flexibility, as
-/// seen at the six bottom joints: 3-D forces in (the in-plane components go
-/// into the rigid in-plane support), 3-D velocities out (in-plane zero).
-/// Integrated exactly under held forces in real modal form.
+/// A foundation as a component, seen at the six bottom joints: 3-D forces
+/// in, 3-D velocities out, integrated exactly under held (or ramped)
+/// forces in real modal form. Two kinds:
+///
+/// * the clamped plate with its joint masses and residual flexibility: only
+///   the transverse components act (the in-plane ones go into the rigid
+///   in-plane support) and the in-plane velocities are zero;
+/// * a modal foundation (docs/foundations.md): all three directions, the
+///   18 × N shapes Φ at the joints, `M q̈ + C q̇ + K q = Bq F`, `v = Wq q̇`.
+///   Without a residual compliance `q = η`, the joint masses collapsing onto
+///   the modes, `M = I + Φᵀ M₁₈ Φ`, `Bq = Φᵀ`, `Wq = Φ`; with one (and a mass
+///   at every joint: a massless joint on the residual spring would make the
+///   velocity follow the force's rate) `q = [η; x_A]`, the joints' 18
+///   displacements DOFs of their own on the residual stiffness `R⁻¹`.
 #[derive(Debug, Clone)]
-pub struct PlateFoundation {
+pub struct FoundationComponent {
+    /// Directions per joint that act: 1 (the plate: z) or 3 (x, y, z).
+    dirs: usize,
     blocks: Vec<Block>,
     /// `A_z⁻¹ B_z`.
     ainvb: DMatrix<f64>,
     /// `A_z⁻² B_z`.
     a2b: DMatrix<f64>,
-    /// `B_z` (modal input matrix of the transverse joint forces).
+    /// `B_z` (modal input matrix of the acting joint forces).
     bz: DMatrix<f64>,
-    /// Joint velocity rows over the modal state (6 × n).
+    /// Joint velocity rows over the modal state (6·dirs × n).
     cz: DMatrix<f64>,
-    /// `C_z A_z⁻² B_z` (6 × 6).
-    cz_a2b: [[f64; 6]; 6],
-    /// `C_z B_z` (6 × 6): how a force accelerates the joints at once.
-    cz_b: [[f64; 6]; 6],
+    /// `C_z A_z⁻² B_z` (6·dirs square).
+    cz_a2b: DMatrix<f64>,
+    /// `C_z B_z` (6·dirs square): how a force accelerates the joints at once.
+    cz_b: DMatrix<f64>,
     /// The state shifted by the particular solution of the current input
     /// ramp, `w = z + A⁻¹B u(t) + A⁻²B u̇`, which obeys `ẇ = A w`.
     w: DVector<f64>,
-    /// Transverse joint forces at the current time, N.
-    held: [f64; 6],
+    /// The acting joint forces at the current time (first `6·dirs`), N.
+    held: [f64; 18],
     /// Their rate over the last step, N/s.
-    held_rate: [f64; 6],
+    held_rate: [f64; 18],
     cache: Option<(f64, Vec<[f64; 4]>)>,
 }
 
-impl PlateFoundation {
-    /// The foundation of `model`: a clamped plate whose joints all carry
-    /// mass (or with no residual flexibility), or a rigid foundation.
-    pub fn new(model: &Model) -> Result<Self, Error> {
-        let Foundation::Plate(p) = &model.foundation else {
-            return Err(Error::field(
-                "foundation.kind",
-                "the plate component needs kind = \"clamped-plate\"",
-            ));
-        };
-        let residual = p.config.residual_flexibility;
-        let jm = model.joint_mass;
-        if residual && let Some(i) = jm.iter().position(|&m| m <= 0.0) {
-            return Err(Error::field(
-                format!("foundation.joint_masses[{i}]"),
-                "the plate component alone needs a mass at every joint when the residual flexibility is on \
-                     (a massless joint on the residual spring is algebraic)",
-            ));
+/// A modal foundation's matrices as a component (see [`FoundationComponent`]).
+fn modal_component_matrices(m: &crate::modal_mobility::ModalFoundation, jm: &[f64; 6]) -> Result<PlateMatrices, Error> {
+    use crate::modal_foundation::JOINT_DOFS as N3;
+    let d = &m.data;
+    let nm = d.omega.len();
+    let phi = DMatrix::from_fn(N3, nm, |a, r| d.shapes[r][a / 3][a % 3]);
+    let residual = m.residual_stiffness()?;
+    let nj = if residual.is_some() { N3 } else { 0 };
+    let n = nm + nj;
+    let mut M = DMatrix::<f64>::zeros(n, n);
+    let mut K = DMatrix::<f64>::zeros(n, n);
+    let mut C = DMatrix::<f64>::zeros(n, n);
+    let mut Bq = DMatrix::<f64>::zeros(n, N3);
+    let mut Wq = DMatrix::<f64>::zeros(N3, n);
+    let modes: Vec<(f64, f64)> = (0..nm)
+        .map(|r| (d.omega[r] * d.omega[r], 2.0 * d.zeta[r] * d.omega[r]))
+        .collect();
+    for (r, &(k, c)) in modes.iter().enumerate() {
+        M[(r, r)] = 1.0;
+        K[(r, r)] = k;
+        C[(r, r)] = c;
+    }
+    match residual {
+        Some(kr) => {
+            // x_A − Φ η stretches the residual spring
+            let mut T = DMatrix::<f64>::zeros(N3, n);
+            T.view_mut((0, 0), (N3, nm)).copy_from(&(-&phi));
+            for a in 0..N3 {
+                T[(a, nm + a)] = 1.0;
+                M[(nm + a, nm + a)] = jm[a / 3];
+                Bq[(nm + a, a)] = 1.0;
+                Wq[(a, nm + a)] = 1.0;
+            }
+            K += T.transpose() * DMatrix::from_fn(N3, N3, |i, j| kr[(i, j)]) * &T;
         }
-        let PlateMatrices { M, K, C, Bq, Wq, .. } = plate_matrices(p, &jm)?;
+        None => {
+            Bq.view_mut((0, 0), (nm, N3)).copy_from(&phi.transpose());
+            Wq.view_mut((0, 0), (N3, nm)).copy_from(&phi);
+            let m18 = DVector::from_fn(N3, |a, _| jm[a / 3]);
+            M += phi.transpose() * DMatrix::from_diagonal(&m18) * &phi;
+        }
+    }
+    Ok(PlateMatrices { modes, M, K, C, Bq, Wq })
+}
+
+impl FoundationComponent {
+    /// The foundation of `model`: a clamped plate whose joints all carry
+    /// mass (or with no residual flexibility), or a modal foundation
+    /// without a residual compliance or with a mass at every joint. A
+    /// rigid or tabulated foundation has no component.
+    pub fn new(model: &Model) -> Result<Self, Error> {
+        Self::available(model)?;
+        let jm = model.joint_mass;
+        let (dirs, PlateMatrices { modes, M, K, C, Bq, Wq }) = match &model.foundation {
+            Foundation::Plate(p) => (1, plate_matrices(p, &jm)?),
+            Foundation::Modal(m) => (3, modal_component_matrices(m, &jm)?),
+            _ => return Err(Error::field("foundation.kind", "no foundation component of this kind")),
+        };
         let nq = M.nrows();
+        let ni = 6 * dirs;
         let minv = crate::statespace::mass_solver(&M).ok_or_else(|| {
             Error::field(
                 "foundation.joint_masses",
-                "the plate's mass matrix is not positive definite",
+                "the foundation's mass matrix is not positive definite",
             )
         })?;
         let n = 2 * nq;
@@ -494,20 +546,19 @@ impl PlateFoundation {
         A.view_mut((0, nq), (nq, nq)).copy_from(&DMatrix::identity(nq, nq));
         A.view_mut((nq, 0), (nq, nq)).copy_from(&(-minv(K.clone())));
         A.view_mut((nq, nq), (nq, nq)).copy_from(&(-minv(C)));
-        let mut B = DMatrix::<f64>::zeros(n, 6);
-        B.view_mut((nq, 0), (nq, 6)).copy_from(&minv(Bq));
-        let mut Cy = DMatrix::<f64>::zeros(6, n);
-        Cy.view_mut((0, nq), (6, nq)).copy_from(&Wq);
+        let mut B = DMatrix::<f64>::zeros(n, ni);
+        B.view_mut((nq, 0), (nq, ni)).copy_from(&minv(Bq));
+        let mut Cy = DMatrix::<f64>::zeros(ni, n);
+        Cy.view_mut((0, nq), (ni, nq)).copy_from(&Wq);
         // the modes are uncoupled oscillators but for the joints (docs/model.md §5)
-        let oscillators: Vec<crate::structured::Oscillator> = p
-            .modes
+        let oscillators: Vec<crate::structured::Oscillator> = modes
             .iter()
             .enumerate()
-            .map(|(m, md)| crate::structured::Oscillator {
+            .map(|(m, &(k, c))| crate::structured::Oscillator {
                 pos: m,
                 vel: nq + m,
-                k: md.omega * md.omega,
-                c: p.config.loss_factor * md.omega,
+                k,
+                c,
             })
             .collect();
         let (blocks, Tm, tinv) = crate::structured::modal_form(&A, &oscillators, Some((&M, &K)))?;
@@ -515,43 +566,118 @@ impl PlateFoundation {
         let ainvb = block_solve(&blocks, &bz)?;
         let a2b = block_solve(&blocks, &ainvb)?;
         let cz = &Cy * &Tm;
-        let prod = &cz * &a2b;
-        let czb = &cz * &(&tinv * &B);
-        Ok(PlateFoundation {
+        let cz_a2b = &cz * &a2b;
+        let cz_b = &cz * &bz;
+        Ok(FoundationComponent {
+            dirs,
             blocks,
             ainvb,
             a2b,
             bz,
             cz,
-            cz_a2b: std::array::from_fn(|i| std::array::from_fn(|j| prod[(i, j)])),
-            cz_b: std::array::from_fn(|i| std::array::from_fn(|j| czb[(i, j)])),
+            cz_a2b,
+            cz_b,
             w: DVector::zeros(n),
-            held: [0.0; 6],
-            held_rate: [0.0; 6],
+            held: [0.0; 18],
+            held_rate: [0.0; 18],
             cache: None,
         })
     }
 
-    /// The state `(w, held force, held rate)` for storing an FMU state.
-    pub fn state(&self) -> (Vec<f64>, [f64; 6], [f64; 6]) {
-        (self.w.as_slice().to_vec(), self.held, self.held_rate)
+    /// Whether `model`'s foundation has a component, without assembling
+    /// it: an error naming the field otherwise — a rigid or tabulated
+    /// foundation, a residual (the plate's residual flexibility, a modal
+    /// foundation's residual compliance that is not round-off) with a
+    /// massless joint (its velocity would follow the force's rate: not a
+    /// state), a modal residual that is not positive definite.
+    pub fn available(model: &Model) -> Result<(), Error> {
+        let residual = match &model.foundation {
+            Foundation::Plate(p) => p.config.residual_flexibility,
+            Foundation::Modal(m) => m.residual_stiffness()?.is_some(),
+            _ => {
+                return Err(Error::field(
+                    "foundation.kind",
+                    "a foundation component needs kind = \"clamped-plate\" or \"modal\"",
+                ));
+            }
+        };
+        if residual && let Some(i) = model.joint_mass.iter().position(|&m| m <= 0.0) {
+            return Err(Error::field(
+                format!("foundation.joint_masses[{i}]"),
+                "the foundation component alone needs a mass at every joint with a residual flexibility (a \
+                 massless joint on the residual spring moves with the force's rate: its velocity is not a state); \
+                 give joint masses, or no residual",
+            ));
+        }
+        Ok(())
     }
 
-    /// Restores a state from [`PlateFoundation::state`].
-    pub fn set_state(&mut self, w: &[f64], held: [f64; 6], held_rate: [f64; 6]) -> Result<(), Error> {
-        if w.len() != self.w.len() {
+    /// Number of joint force components that act: 6 (the plate's
+    /// transverse ones) or 18.
+    pub fn n_acting(&self) -> usize {
+        6 * self.dirs
+    }
+
+    /// The acting components of the 18 joint forces `u` (x, y, z per
+    /// joint): the transverse ones for the plate, all for a modal
+    /// foundation.
+    pub fn acting(&self, u: &[f64]) -> [f64; 18] {
+        let mut a = [0.0; 18];
+        if self.dirs == 1 {
+            for i in 0..6 {
+                a[i] = u[3 * i + 2];
+            }
+        } else {
+            a.copy_from_slice(&u[..18]);
+        }
+        a
+    }
+
+    fn acting3(&self, forces: &[Vector3<f64>; 6]) -> [f64; 18] {
+        let flat: [f64; 18] = std::array::from_fn(|k| forces[k / 3][k % 3]);
+        self.acting(&flat)
+    }
+
+    /// The 18 joint velocities (x, y, z per joint) of the acting rows `v`.
+    fn spread(&self, v: &[f64]) -> [Vector3<f64>; 6] {
+        std::array::from_fn(|i| {
+            if self.dirs == 1 {
+                Vector3::new(0.0, 0.0, v[i])
+            } else {
+                Vector3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2])
+            }
+        })
+    }
+
+    /// The state `(w, held forces, held rates)` (the acting components)
+    /// for storing an FMU state.
+    pub fn state(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let k = self.n_acting();
+        (
+            self.w.as_slice().to_vec(),
+            self.held[..k].to_vec(),
+            self.held_rate[..k].to_vec(),
+        )
+    }
+
+    /// Restores a state from [`FoundationComponent::state`].
+    pub fn set_state(&mut self, w: &[f64], held: &[f64], held_rate: &[f64]) -> Result<(), Error> {
+        let k = self.n_acting();
+        if w.len() != self.w.len() || held.len() != k || held_rate.len() != k {
             return Err(Error::field(
                 "",
                 format!(
-                    "the state has {} plate states, this plate has {}",
+                    "the state has {} + {} + {} foundation values, this foundation has {} + {k} + {k}",
                     w.len(),
+                    held.len(),
+                    held_rate.len(),
                     self.w.len()
                 ),
             ));
         }
         self.w.as_mut_slice().copy_from_slice(w);
-        self.held = held;
-        self.held_rate = held_rate;
+        self.held[..k].copy_from_slice(held);
+        self.held_rate[..k].copy_from_slice(held_rate);
         Ok(())
     }
 
@@ -560,50 +686,52 @@ impl PlateFoundation {
         self.w.len()
     }
 
-    /// Velocities of the six bottom joints (in-plane components zero).
+    /// Velocities of the six bottom joints (the plate's in-plane ones zero).
     pub fn joint_velocities(&self) -> [Vector3<f64>; 6] {
         // z = w − A⁻¹B u − A⁻²B u̇; the static part A⁻¹B u has no velocity
-        // C_z w: the columns of C_z (contiguous, six rows each) times w
-        let mut v = [0.0f64; 6];
-        for (col, w) in self.cz.as_slice().chunks_exact(6).zip(&self.w) {
-            for i in 0..6 {
-                v[i] += col[i] * w;
+        // C_z w: the columns of C_z (contiguous) times w
+        let k = self.n_acting();
+        let mut v = [0.0f64; 18];
+        for (col, w) in self.cz.as_slice().chunks_exact(k).zip(&self.w) {
+            for (vi, c) in v.iter_mut().zip(col) {
+                *vi += c * w;
             }
         }
-        std::array::from_fn(|i| {
-            let mut v = v[i];
-            for j in 0..6 {
-                v -= self.cz_a2b[i][j] * self.held_rate[j];
+        for (i, vi) in v.iter_mut().enumerate().take(k) {
+            for j in 0..k {
+                *vi -= self.cz_a2b[(i, j)] * self.held_rate[j];
             }
-            Vector3::new(0.0, 0.0, v)
-        })
+        }
+        self.spread(&v)
     }
 
     /// Accelerations of the six bottom joints now, under the forces acting
     /// now: `v̇ = C_z ż = C_z A_z w + C_z B_z (u − u_held)` (the static part
     /// has no velocity, so `C_z A_z⁻¹ B_z = 0` and the ramp term drops out).
     pub fn joint_accelerations(&self, forces: &[Vector3<f64>; 6]) -> [Vector3<f64>; 6] {
-        std::array::from_fn(|i| {
-            let mut a = 0.0;
+        let k = self.n_acting();
+        let u = self.acting3(forces);
+        let mut a = [0.0f64; 18];
+        for (i, ai) in a.iter_mut().enumerate().take(k) {
             for b in &self.blocks {
                 match *b {
-                    Block::Real { offset, sigma } => a += self.cz[(i, offset)] * sigma * self.w[offset],
+                    Block::Real { offset, sigma } => *ai += self.cz[(i, offset)] * sigma * self.w[offset],
                     Block::Pair { offset, sigma, omega } => {
                         let (w1, w2) = (self.w[offset], self.w[offset + 1]);
-                        a += self.cz[(i, offset)] * (sigma * w1 + omega * w2)
+                        *ai += self.cz[(i, offset)] * (sigma * w1 + omega * w2)
                             + self.cz[(i, offset + 1)] * (-omega * w1 + sigma * w2);
                     }
                 }
             }
-            for j in 0..6 {
-                a += self.cz_b[i][j] * (forces[j].z - self.held[j]);
+            for j in 0..k {
+                *ai += self.cz_b[(i, j)] * (u[j] - self.held[j]);
             }
-            Vector3::new(0.0, 0.0, a)
-        })
+        }
+        self.spread(&a)
     }
 
-    /// Advances by `h` under the held forces `forces` on the joints (only
-    /// the transverse components act).
+    /// Advances by `h` under the held forces `forces` on the joints (for
+    /// the plate only the transverse components act).
     pub fn step(&mut self, h: f64, forces: &[Vector3<f64>; 6]) {
         self.step_ramp(h, forces, &[Vector3::zeros(); 6]);
     }
@@ -614,12 +742,18 @@ impl PlateFoundation {
     /// shifted state `w` jumps by `A⁻¹B Δu + A⁻²B Δu̇` where the input
     /// changes and otherwise rotates block by block.
     pub fn step_ramp(&mut self, h: f64, forces: &[Vector3<f64>; 6], rates: &[Vector3<f64>; 6]) {
-        let u: [f64; 6] = std::array::from_fn(|i| forces[i].z);
-        let du: [f64; 6] = std::array::from_fn(|i| rates[i].z);
-        if u != self.held || du != self.held_rate {
+        let (u, du) = (self.acting3(forces), self.acting3(rates));
+        self.step_acting(h, &u, &du);
+    }
+
+    /// [`FoundationComponent::step_ramp`] with the acting components given
+    /// ([`FoundationComponent::acting`]).
+    pub fn step_acting(&mut self, h: f64, u: &[f64; 18], du: &[f64; 18]) {
+        let k = self.n_acting();
+        if u[..k] != self.held[..k] || du[..k] != self.held_rate[..k] {
             // column by column (contiguous): w += A⁻¹B Δu + A⁻²B Δu̇
             let n = self.w.len();
-            for j in 0..6 {
+            for j in 0..k {
                 let (d, dr) = (u[j] - self.held[j], du[j] - self.held_rate[j]);
                 if d != 0.0 {
                     for (w, a) in self.w.iter_mut().zip(&self.ainvb.as_slice()[j * n..(j + 1) * n]) {
@@ -632,8 +766,8 @@ impl PlateFoundation {
                     }
                 }
             }
-            self.held = u;
-            self.held_rate = du;
+            self.held[..k].copy_from_slice(&u[..k]);
+            self.held_rate[..k].copy_from_slice(&du[..k]);
         }
         if !matches!(&self.cache, Some((hh, _)) if *hh == h) {
             self.cache = Some((h, block_exponentials(&self.blocks, h)));
@@ -641,42 +775,50 @@ impl PlateFoundation {
         let (_, e) = self.cache.as_ref().expect("filled above");
         advance(&self.blocks, e, self.w.as_mut_slice());
         // the input at the end of the step
-        for j in 0..6 {
+        for j in 0..k {
             self.held[j] += h * self.held_rate[j];
         }
     }
 }
 
-/// The plate in total modal coordinates `z` (`ż = A_z z + B_z F`, joint
-/// velocities `C_z z`), for Model Exchange and Jacobians.
-impl PlateFoundation {
+/// The foundation in total modal coordinates `z` (`ż = A_z z + B_z F`,
+/// joint velocities `C_z z`, F the acting components), for Model Exchange
+/// and Jacobians.
+impl FoundationComponent {
     /// The total modal state `z = w − A_z⁻¹B_z F − A_z⁻²B_z Ḟ` now.
     pub fn total_state(&self, z: &mut [f64]) {
+        let k = self.n_acting();
         for (r, zr) in z.iter_mut().enumerate().take(self.w.len()) {
             let mut s = self.w[r];
-            for j in 0..6 {
+            for j in 0..k {
                 s -= self.ainvb[(r, j)] * self.held[j] + self.a2b[(r, j)] * self.held_rate[j];
             }
             *zr = s;
         }
     }
 
-    /// Takes the total modal state `z` under transverse forces `f` (held
+    /// The forces now (their acting components), as held.
+    pub fn held(&self) -> [f64; 18] {
+        self.held
+    }
+
+    /// Takes the total modal state `z` under the acting forces `f` (held
     /// from now on, no ramp).
-    pub fn load_total_state(&mut self, z: &[f64], f: [f64; 6]) {
+    pub fn load_total_state(&mut self, z: &[f64], f: &[f64; 18]) {
+        let k = self.n_acting();
         for r in 0..self.w.len() {
             let mut s = z[r];
-            for j in 0..6 {
+            for j in 0..k {
                 s += self.ainvb[(r, j)] * f[j];
             }
             self.w[r] = s;
         }
-        self.held = f;
-        self.held_rate = [0.0; 6];
+        self.held = *f;
+        self.held_rate = [0.0; 18];
     }
 
-    /// `ż = A_z z + B_z f` for transverse joint forces `f`.
-    pub fn modal_rate(&self, z: &[f64], f: &[f64; 6], out: &mut [f64]) {
+    /// `ż = A_z z + B_z f` for the acting joint forces `f`.
+    pub fn modal_rate(&self, z: &[f64], f: &[f64; 18], out: &mut [f64]) {
         for b in &self.blocks {
             match *b {
                 Block::Real { offset, sigma } => out[offset] = sigma * z[offset],
@@ -687,26 +829,30 @@ impl PlateFoundation {
                 }
             }
         }
-        for j in 0..6 {
-            if f[j] != 0.0 {
+        for (j, &fj) in f.iter().enumerate().take(self.n_acting()) {
+            if fj != 0.0 {
                 for (r, o) in out.iter_mut().enumerate() {
-                    *o += self.bz[(r, j)] * f[j];
+                    *o += self.bz[(r, j)] * fj;
                 }
             }
         }
     }
 
-    /// Transverse joint velocities `C_z z`.
-    pub fn velocities_of(&self, z: &[f64]) -> [f64; 6] {
-        std::array::from_fn(|i| (0..z.len()).map(|r| self.cz[(i, r)] * z[r]).sum())
+    /// Joint velocities `C_z z` (the plate's in-plane ones zero).
+    pub fn velocities_of(&self, z: &[f64]) -> [Vector3<f64>; 6] {
+        let v: Vec<f64> = (0..self.n_acting())
+            .map(|i| (0..z.len()).map(|r| self.cz[(i, r)] * z[r]).sum())
+            .collect();
+        self.spread(&v)
     }
 
     /// A scale of each modal coordinate: its largest static response to a
     /// unit joint force (1 where that vanishes).
     pub fn nominals(&self) -> Vec<f64> {
+        let k = self.n_acting();
         (0..self.w.len())
             .map(|r| {
-                let s = (0..6).fold(0.0f64, |m, j| m.max(self.ainvb[(r, j)].abs()));
+                let s = (0..k).fold(0.0f64, |m, j| m.max(self.ainvb[(r, j)].abs()));
                 if s > 0.0 && s.is_finite() { s } else { 1.0 }
             })
             .collect()

@@ -19,7 +19,7 @@
 //! Inputs, outputs and states are slices; their layouts are the constants
 //! of [`layout`].
 
-use crate::components::{Mount, PlateFoundation, RigidSource};
+use crate::components::{FoundationComponent, Mount, RigidSource};
 use crate::error::Error;
 use crate::system::Model;
 use crate::timedomain::{CosineExcitation, N_ROWS, ROW_OFFSETS, Stepper, StepperState, TimeDomainModel};
@@ -74,8 +74,8 @@ pub mod layout {
     pub const SOURCE_TWIST: usize = 9;
     /// Number of source outputs.
     pub const SOURCE_OUTPUTS: usize = 15;
-    /// Plate outputs: bottom-joint velocities (6 × xyz).
-    pub const PLATE_OUTPUTS: usize = 18;
+    /// Foundation outputs (plate or modal): bottom-joint velocities (6 × xyz).
+    pub const FOUNDATION_OUTPUTS: usize = 18;
 }
 
 /// What a model stores in an FMU state.
@@ -87,7 +87,7 @@ pub enum Saved {
     Component {
         /// Time, s.
         t: f64,
-        /// Mount: its state ([`Mount`]); source: the twist; plate: the modal
+        /// Mount: its state ([`Mount`]); source: the twist; foundation: the modal
         /// state, then the held forces and their rates.
         x: Vec<f64>,
     },
@@ -165,15 +165,17 @@ pub enum Which {
     Mount,
     /// The rigid source.
     Source,
-    /// The plate with joint masses.
-    Plate,
+    /// The foundation alone: the plate with joint masses, or a modal
+    /// foundation.
+    Foundation,
 }
 
 /// The number of continuous states the model `which` of `model` has, without
 /// assembling it: the isolator `2 (6 + modes + joints) − massless joints`
 /// (docs/model.md §5: the massless joint DOFs are first order) plus the
-/// three energies; the plate `2 (modes + joints)`; mount and source 6
-/// (joints: 6 with the residual flexibility, else 0).
+/// three energies; the foundation `2 (modes + joint DOFs)`; mount and
+/// source 6 (joints: 6 with the residual flexibility, else 0; the modal
+/// foundation alone: 18 with a residual compliance).
 pub fn state_count(which: Which, model: &Model) -> usize {
     let (modes, residual) = match (&model.foundation, model.projected()) {
         (crate::system::Foundation::Plate(p), _) => (p.modes.len(), p.config.residual_flexibility),
@@ -190,7 +192,17 @@ pub fn state_count(which: Which, model: &Model) -> usize {
     };
     match which {
         Which::Isolator => 2 * (6 + modes + joints) - massless + 3,
-        Which::Plate => 2 * (modes + joints),
+        Which::Foundation => match &model.foundation {
+            crate::system::Foundation::Modal(m) => {
+                let joints = if matches!(m.residual_stiffness(), Ok(Some(_))) {
+                    crate::modal_foundation::JOINT_DOFS
+                } else {
+                    0
+                };
+                2 * (m.data.omega.len() + joints)
+            }
+            _ => 2 * (modes + joints),
+        },
         Which::Mount if model.preload.is_some() => crate::components::MOUNT_MAX_STATES,
         Which::Mount | Which::Source => 6,
     }
@@ -832,69 +844,67 @@ impl Dynamics for SourceDynamics {
     }
 }
 
-// ------------------------------------------------------------------- plate
+// -------------------------------------------------------------- foundation
 
-/// The plate with joint masses (docs/fmus.md §1): bottom-joint forces in
-/// (18, only the transverse ones act), bottom-joint velocities out (18,
-/// in-plane zero). States: the plate's total modal coordinates.
+/// The foundation alone (docs/fmus.md §1): bottom-joint forces in (18; the
+/// plate takes only the transverse ones), bottom-joint velocities out (18;
+/// the plate's in-plane ones zero). States: the total modal coordinates.
 #[derive(Clone)]
-pub struct PlateDynamics {
-    plate: Box<PlateFoundation>,
+pub struct FoundationDynamics {
+    foundation: Box<FoundationComponent>,
     t: f64,
     /// Model-exchange representation `z`, authoritative while set.
     cont: Option<Vec<f64>>,
     scratch: Vec<f64>,
 }
 
-fn transverse(u: &[f64]) -> [f64; 6] {
-    std::array::from_fn(|i| u[3 * i + 2])
+fn put_joints(v: &[Vector3<f64>; 6], y: &mut [f64]) {
+    put3(y, 0, v);
 }
 
-fn put_plate(v: &[f64; 6], y: &mut [f64]) {
-    for i in 0..6 {
-        y[3 * i] = 0.0;
-        y[3 * i + 1] = 0.0;
-        y[3 * i + 2] = v[i];
-    }
-}
-
-impl PlateDynamics {
-    /// The plate of `model`, at rest at `t0`.
+impl FoundationDynamics {
+    /// The foundation of `model`, at rest at `t0`.
     pub fn new(model: &Model, t0: f64) -> Result<Self, Error> {
-        let plate = PlateFoundation::new(model)?;
-        let n = plate.n_states();
-        Ok(PlateDynamics {
-            plate: Box::new(plate),
+        let foundation = FoundationComponent::new(model)?;
+        let n = foundation.n_states();
+        Ok(FoundationDynamics {
+            foundation: Box::new(foundation),
             t: t0,
             cont: None,
             scratch: vec![0.0; 2 * n],
         })
     }
 
+    /// The component it runs.
+    pub fn component(&self) -> &FoundationComponent {
+        &self.foundation
+    }
+
     fn flush(&mut self, u: &[f64]) {
         if let Some(z) = self.cont.take() {
-            self.plate.load_total_state(&z, transverse(u));
+            let f = self.foundation.acting(u);
+            self.foundation.load_total_state(&z, &f);
         }
     }
 
     fn load_z(&mut self) {
-        let n = self.plate.n_states();
+        let n = self.foundation.n_states();
         match &self.cont {
             Some(z) => self.scratch[..n].copy_from_slice(z),
-            None => self.plate.total_state(&mut self.scratch[..n]),
+            None => self.foundation.total_state(&mut self.scratch[..n]),
         }
     }
 }
 
-impl Dynamics for PlateDynamics {
+impl Dynamics for FoundationDynamics {
     fn n_inputs(&self) -> usize {
         18
     }
     fn n_outputs(&self) -> usize {
-        layout::PLATE_OUTPUTS
+        layout::FOUNDATION_OUTPUTS
     }
     fn n_states(&self) -> usize {
-        self.plate.n_states()
+        self.foundation.n_states()
     }
     fn time(&self) -> f64 {
         self.t
@@ -904,95 +914,86 @@ impl Dynamics for PlateDynamics {
     }
     fn outputs(&mut self, _u: &[f64], y: &mut [f64], _all: bool) {
         let v = match &self.cont {
-            Some(z) => self.plate.velocities_of(z),
-            None => {
-                let v = self.plate.joint_velocities();
-                std::array::from_fn(|i| v[i].z)
-            }
+            Some(z) => self.foundation.velocities_of(z),
+            None => self.foundation.joint_velocities(),
         };
-        put_plate(&v, y);
+        put_joints(&v, y);
     }
     fn output_rates(&mut self, u: &[f64], _du: &[f64], dy: &mut [f64]) {
         let a = match &self.cont {
             Some(z) => {
                 let n = z.len();
                 let (_, zd) = self.scratch.split_at_mut(n);
-                self.plate.modal_rate(z, &transverse(u), zd);
-                self.plate.velocities_of(zd)
+                self.foundation.modal_rate(z, &self.foundation.acting(u), zd);
+                self.foundation.velocities_of(zd)
             }
-            None => {
-                let a = self.plate.joint_accelerations(&vec3s::<6>(u));
-                std::array::from_fn(|i| a[i].z)
-            }
+            None => self.foundation.joint_accelerations(&vec3s::<6>(u)),
         };
-        put_plate(&a, dy);
+        put_joints(&a, dy);
     }
     fn step(&mut self, h: f64, u: &[f64], du: &[f64]) {
         self.flush(u);
-        self.plate.step_ramp(h, &vec3s::<6>(u), &vec3s::<6>(du));
+        self.foundation.step_ramp(h, &vec3s::<6>(u), &vec3s::<6>(du));
         self.t += h;
     }
     fn states(&mut self, _u: &[f64], x: &mut [f64]) {
-        let n = self.plate.n_states();
+        let n = self.foundation.n_states();
         self.load_z();
         x[..n].copy_from_slice(&self.scratch[..n]);
     }
     fn set_states(&mut self, _u: &[f64], x: &[f64]) {
-        let n = self.plate.n_states();
+        let n = self.foundation.n_states();
         match &mut self.cont {
             Some(z) => z.copy_from_slice(&x[..n]),
             None => self.cont = Some(x[..n].to_vec()),
         }
     }
     fn derivatives(&mut self, u: &[f64], dx: &mut [f64]) {
-        let n = self.plate.n_states();
+        let n = self.foundation.n_states();
         self.load_z();
-        self.plate.modal_rate(&self.scratch[..n], &transverse(u), &mut dx[..n]);
+        let f = self.foundation.acting(u);
+        self.foundation.modal_rate(&self.scratch[..n], &f, &mut dx[..n]);
     }
     fn nominals(&self, x: &mut [f64]) {
-        let n = self.plate.n_states();
-        x[..n].copy_from_slice(&self.plate.nominals());
+        let n = self.foundation.n_states();
+        x[..n].copy_from_slice(&self.foundation.nominals());
     }
     fn directional(&mut self, _u: &[f64], dx: &[f64], du: &[f64], d_rate: &mut [f64], d_y: &mut [f64]) {
-        let n = self.plate.n_states();
-        self.plate.modal_rate(&dx[..n], &transverse(du), &mut d_rate[..n]);
-        put_plate(&self.plate.velocities_of(&dx[..n]), d_y);
+        let n = self.foundation.n_states();
+        let f = self.foundation.acting(du);
+        self.foundation.modal_rate(&dx[..n], &f, &mut d_rate[..n]);
+        put_joints(&self.foundation.velocities_of(&dx[..n]), d_y);
     }
     fn save(&mut self) -> Saved {
-        let held = {
-            let (_, h, _) = self.plate.state();
-            h
-        };
         if let Some(z) = self.cont.take() {
-            self.plate.load_total_state(&z, held);
+            let held = self.foundation.held();
+            self.foundation.load_total_state(&z, &held);
         }
-        let (mut x, held, rate) = self.plate.state();
+        let (mut x, held, rate) = self.foundation.state();
         x.extend_from_slice(&held);
         x.extend_from_slice(&rate);
         Saved::Component { t: self.t, x }
     }
     fn restore(&mut self, s: &Saved) -> Result<(), Error> {
-        let n = self.plate.n_states();
+        let n = self.foundation.n_states();
+        let k = self.foundation.n_acting();
         match s {
-            Saved::Component { t, x } if x.len() == n + 12 => {
-                self.plate.set_state(
-                    &x[..n],
-                    std::array::from_fn(|k| x[n + k]),
-                    std::array::from_fn(|k| x[n + 6 + k]),
-                )?;
+            Saved::Component { t, x } if x.len() == n + 2 * k => {
+                self.foundation.set_state(&x[..n], &x[n..n + k], &x[n + k..])?;
                 self.cont = None;
                 self.t = *t;
                 Ok(())
             }
-            Saved::Component { x, .. } => Err(wrong_state(x.len(), n + 12)),
+            Saved::Component { x, .. } => Err(wrong_state(x.len(), n + 2 * k)),
             _ => Err(Error::field("", "the stored state belongs to another kind of model")),
         }
     }
     fn restart(&mut self, t0: f64, _u: &[f64], _steady: bool) {
-        let n = self.plate.n_states();
-        self.plate
-            .set_state(&vec![0.0; n], [0.0; 6], [0.0; 6])
-            .expect("a state of the plate's own size");
+        let n = self.foundation.n_states();
+        let k = self.foundation.n_acting();
+        self.foundation
+            .set_state(&vec![0.0; n], &vec![0.0; k], &vec![0.0; k])
+            .expect("a state of the foundation's own size");
         self.cont = None;
         self.t = t0;
     }
