@@ -230,8 +230,20 @@ fn flexible_files(dir: &Path, in_plane: f64, transverse: f64) -> String {
 fn a_foundation_that_moves_in_its_plane_balances_its_power_and_is_reciprocal() {
     let dir = scratch("frame");
     let table = flexible_files(&dir, 1.0, 1.0);
-    for masses in ["\"none\"", "[0.3, 0.2, 0.2, 0.1, 0.1, 0.1]"] {
-        let text = with_foundation(&format!("{table}joint_masses = {masses}\n"), true);
+    // massless limbs, and rods (limbs with distributed mass: two internal
+    // end DOFs each) among massless ones
+    let rods = "mass = [0.4, 0.0, 0.25, 0.0, 0.0, 0.3]\n";
+    for (masses, limbs) in [
+        ("\"none\"", ""),
+        ("[0.3, 0.2, 0.2, 0.1, 0.1, 0.1]", ""),
+        ("\"none\"", rods),
+        ("[0.3, 0.2, 0.2, 0.1, 0.1, 0.1]", rods),
+    ] {
+        let text = with_foundation(&format!("{table}joint_masses = {masses}\n"), true).replacen(
+            "top_joint",
+            &format!("{limbs}top_joint"),
+            1,
+        );
         let model = Model::new(&read(&dir, &text).expect("reads")).expect("assembles");
         for f in FREQS {
             let r = model.solve(f, &general_force()).expect("solves");
@@ -438,8 +450,20 @@ fn bad_modal_descriptions_name_the_field() {
 fn the_coupled_mobility_has_the_joints_three_directions() {
     let dir = scratch("gamma");
     let table = flexible_files(&dir, 1.0, 1.0);
-    for masses in ["\"none\"", "[0.3, 0.2, 0.2, 0.1, 0.1, 0.1]"] {
-        let text = with_foundation(&format!("{table}joint_masses = {masses}\n"), true);
+    // massless limbs, and rods (limbs with distributed mass: two internal
+    // end DOFs each) among massless ones
+    let rods = "mass = [0.4, 0.0, 0.25, 0.0, 0.0, 0.3]\n";
+    for (masses, limbs) in [
+        ("\"none\"", ""),
+        ("[0.3, 0.2, 0.2, 0.1, 0.1, 0.1]", ""),
+        ("\"none\"", rods),
+        ("[0.3, 0.2, 0.2, 0.1, 0.1, 0.1]", rods),
+    ] {
+        let text = with_foundation(&format!("{table}joint_masses = {masses}\n"), true).replacen(
+            "top_joint",
+            &format!("{limbs}top_joint"),
+            1,
+        );
         let model = Model::new(&read(&dir, &text).expect("reads")).expect("assembles");
         assert_eq!(model.joint_dofs(), 18);
         for f in FREQS {
@@ -454,12 +478,15 @@ fn the_coupled_mobility_has_the_joints_three_directions() {
                 want.extend(r.joint_velocity_xyz[i].iter().copied());
             }
             let off = (0..24).map(|k| (v[k] - want[k]).norm()).fold(0.0, f64::max) / biggest(&want);
-            assert!(off < 1e-10, "{masses} {f} Hz: Γ F differs from the case by {off:e}");
+            assert!(
+                off < 1e-10,
+                "{masses} {limbs:?} {f} Hz: Γ F differs from the case by {off:e}"
+            );
             // reciprocity
             let asym = block_off(24, |a, b| g[(b, a)], |a, b| g[(a, b)], biggest(g.iter()));
             assert!(
                 asym < 1e-11,
-                "{masses} {f} Hz: Γ asymmetric by {asym:e} of its largest entry"
+                "{masses} {limbs:?} {f} Hz: Γ asymmetric by {asym:e} of its largest entry"
             );
         }
     }
@@ -474,28 +501,41 @@ fn the_coupled_mobility_has_the_joints_three_directions() {
         1.0,
         "\"static\"",
     );
-    let modal = Model::new(&read(&pdir, &with_foundation(&ptable, true)).expect("reads")).expect("assembles");
-    let plate = Model::new(&paper()).expect("paper");
-    let z: Vec<usize> = (0..6).chain((0..6).map(|i| 6 + 3 * i + 2)).collect();
-    for f in [3.0, 40.0, 120.0] {
-        let (a, b) = (
-            modal.coupled_mobility_matrix(f).expect("modal Γ"),
-            plate.coupled_mobility_matrix(f).expect("Γ"),
+    let with_rods = |text: String| text.replacen("top_joint", "mass = [0.4, 0.0, 0.25, 0.0, 0.0, 0.3]\ntop_joint", 1);
+    for rod in [false, true] {
+        let mut modal_text = with_foundation(&ptable, true);
+        let mut plate_text = isolator_model::config::PAPER_PRESET_TOML.to_string();
+        if rod {
+            modal_text = with_rods(modal_text);
+            plate_text = with_rods(plate_text);
+        }
+        let modal = Model::new(&read(&pdir, &modal_text).expect("reads")).expect("assembles");
+        let plate = Model::new(&read(&pdir, &plate_text).expect("reads")).expect("paper");
+        assert_eq!(
+            plate.limbs[0].model != isolator_model::system::LimbModel::SpringDamper,
+            rod
         );
-        let off = block_off(12, |i, j| a[(z[i], z[j])], |i, j| b[(i, j)], biggest(b.iter()));
-        assert!(
-            off < 1e-10,
-            "{f} Hz: the plate's Γ through the modal path differs by {off:e}"
-        );
-        let g3 = modal.joint_mobility(f).expect("γ₃");
-        let g = plate.joint_mobility(f).expect("γ");
-        let off = block_off(
-            6,
-            |i, j| g3[(3 * i + 2, 3 * j + 2)],
-            |i, j| g[(i, j)],
-            biggest(g.iter()),
-        );
-        assert!(off < 1e-10, "{f} Hz: γ₃'s z block differs from γ by {off:e}");
+        let z: Vec<usize> = (0..6).chain((0..6).map(|i| 6 + 3 * i + 2)).collect();
+        for f in [3.0, 40.0, 120.0] {
+            let (a, b) = (
+                modal.coupled_mobility_matrix(f).expect("modal Γ"),
+                plate.coupled_mobility_matrix(f).expect("Γ"),
+            );
+            let off = block_off(12, |i, j| a[(z[i], z[j])], |i, j| b[(i, j)], biggest(b.iter()));
+            assert!(
+                off < 1e-10,
+                "{f} Hz: the plate's Γ through the modal path differs by {off:e}"
+            );
+            let g3 = modal.joint_mobility(f).expect("γ₃");
+            let g = plate.joint_mobility(f).expect("γ");
+            let off = block_off(
+                6,
+                |i, j| g3[(3 * i + 2, 3 * j + 2)],
+                |i, j| g[(i, j)],
+                biggest(g.iter()),
+            );
+            assert!(off < 1e-10, "{f} Hz: γ₃'s z block differs from γ by {off:e}");
+        }
     }
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_dir_all(&pdir).ok();

@@ -170,42 +170,6 @@ pub fn distance(a: &[Sample], b: &[Sample]) -> [f64; 5] {
     std::array::from_fn(|g| diff[g] / scale[g])
 }
 
-/// The limb directions `S_i = (B_j − A_i) / |B_j − A_i|` from the mount's
-/// parameters in the SSP's parameter set (`mount.A[i].x` …, `mount.B[j].x`
-/// …, `mount.limb[i].topJoint`).
-fn limb_directions(ssp: &Ssp) -> Result<[[f64; 3]; 6], String> {
-    let point = |name: &str| -> Result<[f64; 3], String> {
-        let mut p = [0.0; 3];
-        for (k, a) in ["x", "y", "z"].iter().enumerate() {
-            p[k] = real_parameter(ssp, &format!("mount.{name}.{a}"))?;
-        }
-        Ok(p)
-    };
-    let mut out = [[0.0; 3]; 6];
-    for (i, s) in out.iter_mut().enumerate() {
-        let top = match ssp
-            .parameters
-            .iter()
-            .find(|(n, _)| *n == format!("mount.limb[{}].topJoint", i + 1))
-        {
-            Some((_, ParamValue::Integer(j))) => *j,
-            _ => {
-                return Err(format!(
-                    "the SSP's parameter set has no Integer mount.limb[{}].topJoint",
-                    i + 1
-                ));
-            }
-        };
-        let (a, b) = (point(&format!("A[{}]", i + 1))?, point(&format!("B[{top}]"))?);
-        let d: Vec<f64> = (0..3).map(|k| b[k] - a[k]).collect();
-        let len = d.iter().map(|x| x * x).sum::<f64>().sqrt();
-        for k in 0..3 {
-            s[k] = d[k] / len;
-        }
-    }
-    Ok(out)
-}
-
 /// Co-simulates the SSP from rest to `t_end` at step `h` and compares it
 /// with `reference` (from [`monolithic`] with the same `h`, `t_end`, `window`).
 pub fn agreement(
@@ -226,11 +190,6 @@ pub fn agreement(
     // a modal foundation's joints move in three directions: compared along
     // the limbs, as MultiDimIsolator gives them
     let modal = ssp.components.iter().any(|c| c.name == "foundation");
-    let directions = if modal {
-        limb_directions(ssp)?
-    } else {
-        [[0.0, 0.0, 1.0]; 6]
-    };
     let (foundation, axes): (&str, &[&str]) = if modal {
         ("foundation", &["x", "y", "z"])
     } else {
@@ -255,29 +214,49 @@ pub fn agreement(
     let steps = (t_end / h).round() as usize;
     let first = steps + 1 - reference.len();
     let mut rows = Vec::with_capacity(reference.len());
+    // per sample and joint the mount's force on the foundation and the
+    // foundation's velocity, in the directions compared
+    let mut raw: Vec<[([f64; 3], [f64; 3]); 6]> = Vec::with_capacity(reference.len());
     for k in 0..=steps {
         if k >= first {
             let t = k as f64 * h;
             let mut s = Sample::default();
-            for j in 0..6 {
-                let s_j = &directions[j][3 - axes.len()..];
-                let (mut f, mut v) = (0.0, 0.0);
-                for (k, d) in s_j.iter().enumerate() {
-                    let (fk, vk) = (m.output(force[k][j]), m.output(velocity[k][j]));
-                    f += d * fk;
-                    v += d * vk;
-                    s.power_out += fk * vk;
+            let mut here = [([0.0; 3], [0.0; 3]); 6];
+            for (j, (f3, v3)) in here.iter_mut().enumerate() {
+                for a in 0..axes.len() {
+                    (f3[a], v3[a]) = (m.output(force[a][j]), m.output(velocity[a][j]));
+                    s.power_out += f3[a] * v3[a];
                 }
-                s.joint_force[j] = f;
-                s.joint_velocity[j] = v;
                 s.axial_force[j] = m.output(axial[j]);
             }
+            raw.push(here);
             // the excitation is the source's own: F_S = a cos Ωt
             s.power_in = (0..6).map(|j| amp[j] * (omega * t).cos() * m.output(twist[j])).sum();
             rows.push(s);
         }
         if k < steps {
             m.step(h)?;
+        }
+    }
+    // the limb directions: the mount exerts f_i S_i on the foundation, so
+    // S_i is that force over the axial force, taken where it is largest
+    // (the plate's rows are z alone)
+    let directions: [[f64; 3]; 6] = std::array::from_fn(|j| {
+        if !modal {
+            return [1.0, 0.0, 0.0];
+        }
+        let at = (0..rows.len())
+            .max_by(|&a, &b| rows[a].axial_force[j].abs().total_cmp(&rows[b].axial_force[j].abs()))
+            .unwrap_or(0);
+        match (rows.get(at), raw.get(at)) {
+            (Some(r), Some(here)) => here[j].0.map(|x| x / r.axial_force[j]),
+            _ => [0.0; 3],
+        }
+    });
+    for (s, here) in rows.iter_mut().zip(&raw) {
+        for (j, (f, v)) in here.iter().enumerate() {
+            s.joint_force[j] = (0..3).map(|a| directions[j][a] * f[a]).sum();
+            s.joint_velocity[j] = (0..3).map(|a| directions[j][a] * v[a]).sum();
         }
     }
     let errors = distance(&rows, reference);

@@ -896,25 +896,26 @@ impl Model {
     /// The coupled mobility Γ (Eq. 37) over the source's six DOFs and
     /// [`Model::joint_dofs`] joint DOFs: [`Model::coupled_mobility`], or on
     /// a modal foundation the same dual assembly with the joints' three
-    /// directions, `Y = blkdiag(Y_S, γ₃)`, row i of the interface
-    /// `[J_S,i, −S_iᵀ at joint i]` (massless limbs).
+    /// directions, `Y = blkdiag(Y_S, γ₃, rods)`: a massless limb's interface
+    /// row is `[J_S,i, −S_iᵀ at joint i]` with its flexibility, a rod's two
+    /// rows join its ends' axial velocities to the source's joint
+    /// (`J_S,i v_S − v_top`) and to the foundation's (`v_bottom − S_i · v_A,i`)
+    /// through its two-port mobility (Eq. 24–26), its end DOFs internal.
     pub fn coupled_mobility_matrix(&self, f_hz: f64) -> Result<DMatrix<C64>, Error> {
         let Some(p) = &self.projected else {
             let g = self.coupled_mobility(f_hz)?;
             return Ok(DMatrix::from_fn(12, 12, |i, j| g[(i, j)]));
         };
-        if let Some(i) = self.limbs.iter().position(|l| l.model != LimbModel::SpringDamper) {
-            return Err(Error::field(
-                format!("limbs.mass[{i}]"),
-                "the coupled mobility of rod limbs on a modal foundation is not available yet; \
-                 case, sweep and study are",
-            ));
-        }
         let omega = Self::omega(f_hz)?;
         let g3 = self
             .modal_mobility(f_hz)?
             .ok_or_else(|| Error::field("foundation.kind", "not modal"))?;
-        let n = 24;
+        let rods: Vec<(usize, (C64, C64))> = (0..6)
+            .filter_map(|i| self.limbs[i].rod_mobility(omega).map(|m| (i, m)))
+            .collect();
+        let outer = 24;
+        let n = outer + 2 * rods.len();
+        let rows = 6 + rods.len();
         let mut y = DMatrix::<C64>::zeros(n, n);
         let ys = self.source.mobility(omega);
         for i in 0..6 {
@@ -927,25 +928,41 @@ impl Model {
                 y[(6 + i, 6 + j)] = g3[(i, j)];
             }
         }
-        let mut b = DMatrix::<C64>::zeros(6, n);
+        let mut b = DMatrix::<C64>::zeros(rows, n);
+        let mut flex = DMatrix::<C64>::zeros(rows, rows);
         for i in 0..6 {
             for k in 0..6 {
                 b[(i, k)] = C64::new(self.J_S[(i, k)], 0.0);
             }
+            let bottom_row = match rods.iter().position(|&(r, _)| r == i) {
+                None => {
+                    flex[(i, i)] = self.limbs[i].flexibility(omega);
+                    i
+                }
+                Some(r) => {
+                    let (b11, b12) = rods[r].1;
+                    let (t, bo) = (outer + 2 * r, outer + 2 * r + 1);
+                    y[(t, t)] = b11;
+                    y[(t, bo)] = b12;
+                    y[(bo, t)] = b12;
+                    y[(bo, bo)] = b11;
+                    b[(i, t)] = C64::new(-1.0, 0.0);
+                    b[(6 + r, bo)] = C64::new(1.0, 0.0);
+                    6 + r
+                }
+            };
             for k in 0..3 {
-                b[(i, 6 + 3 * i + k)] = C64::new(-p.directions[i][k], 0.0);
+                b[(bottom_row, 6 + 3 * i + k)] = C64::new(-p.directions[i][k], 0.0);
             }
         }
         let by = &b * &y;
-        let mut interface = &by * b.transpose();
-        for i in 0..6 {
-            interface[(i, i)] += self.limbs[i].flexibility(omega);
-        }
+        let interface = &by * b.transpose() + flex;
         let x = interface
             .lu()
             .solve(&by)
             .ok_or_else(|| singular(omega, "the interface problem"))?;
-        Ok(&y - by.transpose() * x)
+        let full = &y - by.transpose() * x;
+        Ok(full.view((0, 0), (outer, outer)).into_owned())
     }
 
     fn dual_matrices(&self, omega: f64, gamma: &Matrix6<C64>) -> Result<Dual, Error> {
