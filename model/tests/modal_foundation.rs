@@ -1044,3 +1044,41 @@ fn the_modal_foundation_alone_steps_ramps_exactly_and_couples_to_the_whole() {
     }
     assert!(errors[2] < 0.01, "at h = 1e-5 s: {}", errors[2]);
 }
+
+/// The sweep's passes over the modes take four frequencies at a time (the
+/// command's with the joints' z components alone): every point keeps the
+/// bits of its own `solve`, wherever it falls in a pass, and a bad
+/// frequency is reported as such.
+#[test]
+fn four_frequencies_per_pass_are_each_their_own_solve() {
+    use isolator_model::sweep::{SweepPoint, sweep_into};
+    let dir = scratch("passes");
+    let table = flexible_files(&dir, 1.0, 1.0);
+    let model = Model::new(&read(&dir, &with_foundation(&table, true)).expect("reads")).expect("assembles");
+    let force = general_force();
+    // 11 frequencies: two passes of four and three one by one; then shifted by one
+    let freqs: Vec<f64> = (0..11).map(|k| 3.0 + 17.3 * k as f64).collect();
+    for shift in [0usize, 1] {
+        let fs = &freqs[shift..];
+        let mut seen = 0;
+        model.solve_each(fs, &force, |k, r| {
+            let r = r.expect("solves");
+            let alone = model.solve(fs[k], &force).expect("solves");
+            assert_eq!(format!("{r:?}"), format!("{alone:?}"), "point {k} of the passes");
+            seen += 1;
+            true
+        });
+        assert_eq!(seen, fs.len());
+        let mut out = vec![SweepPoint::default(); fs.len()];
+        sweep_into(&model, &force, fs, &mut out).expect("sweeps");
+        for (k, p) in out.iter().enumerate() {
+            let want = SweepPoint::from(&model.solve(fs[k], &force).expect("solves"));
+            assert_eq!(format!("{p:?}"), format!("{want:?}"), "sweep point {k}");
+        }
+    }
+    let mut bad = freqs.clone();
+    bad[5] = -1.0;
+    let mut out = vec![SweepPoint::default(); bad.len()];
+    let e = sweep_into(&model, &force, &bad, &mut out).expect_err("a negative frequency");
+    assert_eq!(e.path, "frequency", "{e}");
+}

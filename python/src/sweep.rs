@@ -1,7 +1,7 @@
 //! `Isolator.sweep`'s arrays, written in place: each frequency's response
 //! goes straight into its row of every output array (no vector of
 //! responses in between), the frequencies in chunks on the pool's threads.
-//! Every point is the model's own solve, so the numbers do not depend on
+//! Every point is the model's own solve (`Model::solve_each`), so the numbers do not depend on
 //! the number of threads.
 
 use isolator_model::documents::sweep_row;
@@ -216,15 +216,27 @@ pub(crate) fn sweep(model: &Model, freqs: &[f64], force: &Vector6<C64>, width: u
         .into_par_iter()
         .filter_map(|mut rows| {
             let mut row = Vec::with_capacity(width);
-            for i in 0..rows.frequency.len() {
-                let k = rows.first + i;
-                match model.solve(freqs[k], force) {
-                    Ok(r) if finite(&r) => rows.write(i, &r, force, width, &mut row),
-                    Ok(_) => return Some((k, Stop::Overflow(freqs[k]))),
-                    Err(e) => return Some((k, Stop::Failed(e))),
+            let first = rows.first;
+            let mut stop = None;
+            // four frequencies per pass over a modal foundation's modes
+            model.solve_each(&freqs[first..first + rows.frequency.len()], force, |i, r| {
+                let k = first + i;
+                match r {
+                    Ok(r) if finite(&r) => {
+                        rows.write(i, &r, force, width, &mut row);
+                        true
+                    }
+                    Ok(_) => {
+                        stop = Some((k, Stop::Overflow(freqs[k])));
+                        false
+                    }
+                    Err(e) => {
+                        stop = Some((k, Stop::Failed(e)));
+                        false
+                    }
                 }
-            }
-            None
+            });
+            stop
         })
         .min_by_key(|(k, _)| *k);
     match failure {

@@ -16,7 +16,7 @@
 
 use crate::C64;
 use crate::error::Error;
-use crate::kernels::{Kernels, ModalRows};
+use crate::kernels::{Kernels, MODAL_FREQS, ModalForces, ModalRows, Reciprocals};
 use crate::modal_foundation::{JOINT_DOFS, M18, ModalData};
 use crate::plate::UPPER;
 use nalgebra::{Matrix6, SMatrix, Vector3, Vector6};
@@ -270,28 +270,71 @@ impl Projected {
         &self.residual_columns
     }
 
-    /// `D γ₃ Dᵀ` without joint masses (module docs). Allocation-free.
+    /// `D γ₃ Dᵀ` without joint masses (module docs). Allocation-free; the
+    /// same bits as lane l of [`Projected::axial4`] at ω.
     pub fn axial(&self, omega: f64) -> Matrix6<C64> {
-        let (re, im) = self.kernels.modal_axial(&self.rows(), omega);
-        let jw = C64::new(0.0, omega);
-        let mut out = Matrix6::zeros();
-        for (k, &(i, j)) in UPPER.iter().enumerate() {
-            let v = jw * C64::new(re[k] + self.residual[(i, j)], im[k]);
-            out[(i, j)] = v;
-            out[(j, i)] = v;
-        }
-        out
+        let [a, ..] = self.axial4(&[omega; MODAL_FREQS], &mut Reciprocals::default());
+        a
+    }
+
+    /// [`Projected::axial`] at four frequencies in one pass over the modes
+    /// (each lane's bits its own); the modes' `1/d_r` stay in `recip` for
+    /// [`Projected::joint_velocities4`] at the same frequencies.
+    pub(crate) fn axial4(&self, omega: &[f64; MODAL_FREQS], recip: &mut Reciprocals) -> [Matrix6<C64>; MODAL_FREQS] {
+        let (re, im) = self.kernels.modal_axial4(&self.rows(), omega, recip);
+        std::array::from_fn(|l| {
+            let jw = C64::new(0.0, omega[l]);
+            let mut out = Matrix6::zeros();
+            for (k, &(i, j)) in UPPER.iter().enumerate() {
+                let v = jw * C64::new(re[k][l] + self.residual[(i, j)], im[k][l]);
+                out[(i, j)] = v;
+                out[(j, i)] = v;
+            }
+            out
+        })
     }
 
     /// The joints' velocities `v_A = γ₃ Dᵀ f` under the limbs' bottom
-    /// forces `f` (along S_i), without joint masses. Allocation-free.
+    /// forces `f` (along S_i), without joint masses. Allocation-free; the
+    /// same bits as a lane of [`Projected::joint_velocities4`].
     pub fn joint_velocities(&self, omega: f64, force: &Vector6<C64>) -> [Vector3<C64>; 6] {
-        let fr: [f64; 6] = std::array::from_fn(|i| force[i].re);
-        let fi: [f64; 6] = std::array::from_fn(|i| force[i].im);
-        let (re, im) = self.kernels.modal_velocity(&self.rows(), omega, &fr, &fi);
-        let rf = self.residual_columns.map(|x| C64::new(x, 0.0)) * force;
-        let jw = C64::new(0.0, omega);
-        std::array::from_fn(|i| Vector3::from_fn(|k, _| jw * (C64::new(re[3 * i + k], im[3 * i + k]) + rf[3 * i + k])))
+        let w = [omega; MODAL_FREQS];
+        let mut recip = Reciprocals::default();
+        self.axial4(&w, &mut recip);
+        let [v, ..] = self.joint_velocities4(&w, &recip, &[*force; MODAL_FREQS], false);
+        v
+    }
+
+    /// [`Projected::joint_velocities`] at four frequencies in one pass over
+    /// the modes, `force[l]` at `omega[l]`, `recip` from
+    /// [`Projected::axial4`] at these frequencies; with `transverse` only
+    /// the z components (x and y left 0).
+    pub(crate) fn joint_velocities4(
+        &self,
+        omega: &[f64; MODAL_FREQS],
+        recip: &Reciprocals,
+        force: &[Vector6<C64>; MODAL_FREQS],
+        transverse: bool,
+    ) -> [[Vector3<C64>; 6]; MODAL_FREQS] {
+        let f = ModalForces {
+            re: std::array::from_fn(|i| std::array::from_fn(|l| force[l][i].re)),
+            im: std::array::from_fn(|i| std::array::from_fn(|l| force[l][i].im)),
+        };
+        let (re, im) = self.kernels.modal_velocity4(&self.rows(), recip, &f, transverse);
+        std::array::from_fn(|l| {
+            let rf = self.residual_columns.map(|x| C64::new(x, 0.0)) * force[l];
+            let jw = C64::new(0.0, omega[l]);
+            std::array::from_fn(|i| {
+                Vector3::from_fn(|k, _| {
+                    let a = 3 * i + k;
+                    if transverse && k != 2 {
+                        C64::new(0.0, 0.0)
+                    } else {
+                        jw * (C64::new(re[a][l], im[a][l]) + rf[a])
+                    }
+                })
+            })
+        })
     }
 }
 

@@ -156,9 +156,18 @@ pub fn frequencies(from: f64, to: f64, points: usize, log: bool) -> Result<Vec<f
 /// ```
 pub fn sweep_into(model: &Model, force: &Vector6<C64>, freqs: &[f64], out: &mut [SweepPoint]) -> Result<(), Error> {
     assert_eq!(freqs.len(), out.len(), "one output slot per frequency");
-    for (f, slot) in freqs.iter().zip(out.iter_mut()) {
-        let r = model.solve(*f, force)?;
-        *slot = SweepPoint::from(&r);
-    }
-    Ok(())
+    // a point keeps the joints' z components: on a modal foundation the
+    // others are not computed
+    let mut failed = None;
+    model.solve_each_with(freqs, force, true, |k, r| match r {
+        Ok(r) => {
+            out[k] = SweepPoint::from(&r);
+            true
+        }
+        Err(e) => {
+            failed = Some(e);
+            false
+        }
+    });
+    failed.map_or(Ok(()), Err)
 }

@@ -9,6 +9,7 @@ use crate::config::{FoundationKind, IsolatorConfig, JointMasses, STANDARD_GRAVIT
 use crate::dense6::{M6, solve6};
 use crate::error::Error;
 use crate::geometry::{Geometry, wrench_about_origin};
+use crate::kernels::{MODAL_FREQS, Reciprocals};
 use crate::modal_mobility::{ModalFoundation, Projected};
 use crate::plate::ClampedPlate;
 use crate::tabulated::TabulatedMobility;
@@ -508,34 +509,64 @@ impl Model {
         m: &ModalFoundation,
         p: &Projected,
     ) -> Result<Response, Error> {
-        let masses = self.joint_mass.iter().any(|&x| x > 0.0);
-        let (gax, gamma3) = if masses {
-            let g = m.mobility_with_masses(omega, &self.joint_mass)?;
-            (p.d * g * p.d.transpose(), Some(g))
-        } else {
-            (p.axial(omega), None)
-        };
+        if self.joint_mass.iter().all(|&x| x == 0.0) {
+            // the same bits as any lane of a pass over four frequencies
+            let [r, ..] = self.solve_modal4(&[f_hz; MODAL_FREQS], force, p, false, &mut Reciprocals::default());
+            return r;
+        }
+        let g = m.mobility_with_masses(omega, &self.joint_mass)?;
+        let gax = p.d * g * p.d.transpose();
         let (v_s, f_top, f_bot) = self.coupled(omega, force, &gax)?;
-        let velocity_xyz = match &gamma3 {
-            Some(g) => {
-                let v = g * (p.d.transpose() * f_bot);
-                std::array::from_fn(|i| Vector3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2]))
-            }
-            None => p.joint_velocities(omega, &f_bot),
-        };
+        let v = g * (p.d.transpose() * f_bot);
+        let velocity_xyz = std::array::from_fn(|i| Vector3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2]));
+        Ok(self.modal_finish(f_hz, force, (v_s, f_top, f_bot), velocity_xyz, &gax, p))
+    }
+
+    /// A modal foundation without joint masses at four frequencies `f_hz`
+    /// (each already a valid frequency), one pass over the modes for the
+    /// limbs' mobility and one for the joints' velocities (with
+    /// `transverse` their z components alone, x and y left 0: what a sweep
+    /// point keeps).
+    fn solve_modal4(
+        &self,
+        f_hz: &[f64; MODAL_FREQS],
+        force: &Vector6<C64>,
+        p: &Projected,
+        transverse: bool,
+        recip: &mut Reciprocals,
+    ) -> [Result<Response, Error>; MODAL_FREQS] {
+        let omega: [f64; MODAL_FREQS] = std::array::from_fn(|l| 2.0 * std::f64::consts::PI * f_hz[l]);
+        let gax = p.axial4(&omega, recip);
+        let ends: [Result<Ends, Error>; MODAL_FREQS] = std::array::from_fn(|l| self.coupled(omega[l], force, &gax[l]));
+        let f_bot: [Vector6<C64>; MODAL_FREQS] =
+            std::array::from_fn(|l| ends[l].as_ref().map_or_else(|_| Vector6::zeros(), |e| e.2));
+        let velocity = p.joint_velocities4(&omega, recip, &f_bot, transverse);
+        let mut ends = ends.into_iter();
+        std::array::from_fn(|l| {
+            let e = ends.next().expect("one per lane")?;
+            Ok(self.modal_finish(f_hz[l], force, e, velocity[l], &gax[l], p))
+        })
+    }
+
+    /// The response on a modal foundation from the coupled solution, the
+    /// joints' 3-D velocities and the limbs' mobility `gax = D γ₃ Dᵀ`: the
+    /// limbs' forces `f_i S_i` on the foundation, the joints' velocities
+    /// along the limbs `S_i · v_A,i = (gax f)_i` and the power into the
+    /// foundation `½ Re Σ (f_i S_i)ᴴ v_A,i = ½ Re Σ f̄_i (gax f)_i` (Eq. 39
+    /// with 3-D forces; the sums of the 3-D products, by S_i · v_A,i).
+    fn modal_finish(
+        &self,
+        f_hz: f64,
+        force: &Vector6<C64>,
+        (v_s, f_top, f_bot): Ends,
+        velocity_xyz: [Vector3<C64>; 6],
+        gax: &Matrix6<C64>,
+        p: &Projected,
+    ) -> Response {
         let s = &p.directions;
         let force_xyz: [Vector3<C64>; 6] = std::array::from_fn(|i| s[i].map(|x| C64::new(x, 0.0)) * f_bot[i]);
-        let along = Vector6::from_fn(|i, _| {
-            velocity_xyz[i][0] * s[i].x + velocity_xyz[i][1] * s[i].y + velocity_xyz[i][2] * s[i].z
-        });
-        let power_out = 0.5
-            * (0..6)
-                .map(|i| {
-                    (0..3)
-                        .map(|k| (force_xyz[i][k].conj() * velocity_xyz[i][k]).re)
-                        .sum::<f64>()
-                })
-                .sum::<f64>();
+        let along = mat_vec(gax, &f_bot);
+        let power_out = 0.5 * (0..6).map(|i| (f_bot[i].conj() * along[i]).re).sum::<f64>();
         let joints = Joints {
             velocity: Vector6::from_fn(|i, _| velocity_xyz[i][2]),
             force: Vector6::from_fn(|i, _| force_xyz[i][2]),
@@ -544,7 +575,75 @@ impl Model {
             velocity_xyz,
             force_xyz,
         };
-        Ok(self.finish(f_hz, force, v_s, f_top, f_bot, joints))
+        self.finish(f_hz, force, v_s, f_top, f_bot, joints)
+    }
+
+    /// [`Model::solve`] at each of `freqs`, in order, `visit(k, result)`
+    /// after each (stopping where it returns false): the same bits as one
+    /// `solve` per frequency, on a modal foundation without joint masses
+    /// four frequencies per pass over the modes.
+    pub fn solve_each(
+        &self,
+        freqs: &[f64],
+        force: &Vector6<C64>,
+        visit: impl FnMut(usize, Result<Response, Error>) -> bool,
+    ) {
+        self.solve_each_with(freqs, force, false, visit);
+    }
+
+    /// [`Model::solve_each`]; with `transverse`, on a modal foundation
+    /// without joint masses, the responses' joint velocities are their z
+    /// components alone (x and y 0 and `joint_velocity_along` computed from
+    /// z alone: for a sweep point only, which keeps z).
+    pub(crate) fn solve_each_with(
+        &self,
+        freqs: &[f64],
+        force: &Vector6<C64>,
+        transverse: bool,
+        mut visit: impl FnMut(usize, Result<Response, Error>) -> bool,
+    ) {
+        let batched = match (&self.foundation, &self.projected) {
+            (Foundation::Modal(_), Some(p))
+                if self.preload.is_none()
+                    && self.joint_mass.iter().all(|&x| x == 0.0)
+                    && check_force(force).is_ok() =>
+            {
+                Some(p)
+            }
+            _ => None,
+        };
+        let Some(p) = batched else {
+            for (k, &f) in freqs.iter().enumerate() {
+                if !visit(k, self.solve(f, force)) {
+                    return;
+                }
+            }
+            return;
+        };
+        let mut recip = Reciprocals::default();
+        for (c, chunk) in freqs.chunks(MODAL_FREQS).enumerate() {
+            let k0 = c * MODAL_FREQS;
+            if chunk.len() < MODAL_FREQS || chunk.iter().any(|&f| Self::omega(f).is_err()) {
+                // the last few, or a bad frequency among them: one by one
+                // (the same bits)
+                for (j, &f) in chunk.iter().enumerate() {
+                    if !visit(k0 + j, self.solve(f, force)) {
+                        return;
+                    }
+                }
+                continue;
+            }
+            let f4: [f64; MODAL_FREQS] = std::array::from_fn(|l| chunk[l]);
+            for (j, r) in self
+                .solve_modal4(&f4, force, p, transverse, &mut recip)
+                .into_iter()
+                .enumerate()
+            {
+                if !visit(k0 + j, r) {
+                    return;
+                }
+            }
+        }
     }
 
     /// [`Model::solve`] with the foundation's γ already evaluated.

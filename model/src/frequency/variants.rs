@@ -128,8 +128,19 @@ impl Shared {
                 }
             }
             _ => {
-                for (k, &f) in self.freqs.iter().enumerate() {
-                    visit(k, &model.solve(f, &self.force)?);
+                let mut failed = None;
+                model.solve_each(&self.freqs, &self.force, |k, r| match r {
+                    Ok(r) => {
+                        visit(k, &r);
+                        true
+                    }
+                    Err(e) => {
+                        failed = Some(e);
+                        false
+                    }
+                });
+                if let Some(e) = failed {
+                    return Err(e);
                 }
             }
         }

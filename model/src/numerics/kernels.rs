@@ -53,34 +53,51 @@ impl Kernels {
         Kernels { wide: false }
     }
 
-    /// A modal foundation's projected mobility sums `Σ_r ψψᵀ / d_r(ω)`
-    /// (re, im of the 21 entries, [`ModalRows`]); both compilations give
-    /// the same bits.
-    pub(crate) fn modal_axial(self, rows: &ModalRows<'_>, omega: f64) -> ([f64; 21], [f64; 21]) {
+    /// A modal foundation's projected mobility sums `Σ_r ψψᵀ / d_r(ω)` at
+    /// four frequencies at once (re, im of the 21 entries, a lane per
+    /// frequency, [`ModalRows`]); both compilations give the same bits,
+    /// and a lane's bits do not depend on the other lanes.
+    /// The modes' `1/d_r` at the four frequencies are left in `recip`
+    /// for [`Kernels::modal_velocity4`].
+    pub(crate) fn modal_axial4(
+        self,
+        rows: &ModalRows<'_>,
+        omega: &Lanes4,
+        recip: &mut Reciprocals,
+    ) -> ([Lanes4; 21], [Lanes4; 21]) {
+        recip.fit(rows.n);
         #[cfg(target_arch = "x86_64")]
         if self.wide {
             // SAFETY: `wide` is set only where the processor has AVX2 and FMA.
-            return unsafe { modal_axial_avx2(rows, omega) };
+            return unsafe { modal_axial4_avx2(rows, omega, recip) };
         }
-        modal_axial_body(rows, omega)
+        modal_axial4_body::<false>(rows, omega, recip)
     }
 
     /// A modal foundation's joint velocities' sums `Σ_r φ_r (ψ_r · f)/d_r`
-    /// (re, im of the 18 directions) for the limbs' forces `f = fr + j fi`;
-    /// both compilations give the same bits.
-    pub(crate) fn modal_velocity(
+    /// at four frequencies at once (re, im of the 18 directions, a lane per
+    /// frequency) for the limbs' forces `f = fr + j fi` of each; with
+    /// `transverse` only the z rows (2, 5, …, 17; the others 0). Both
+    /// compilations give the same bits, a lane's independent of the others.
+    /// `recip` holds the modes' `1/d_r` at these frequencies, from
+    /// [`Kernels::modal_axial4`].
+    pub(crate) fn modal_velocity4(
         self,
         rows: &ModalRows<'_>,
-        omega: f64,
-        fr: &[f64; 6],
-        fi: &[f64; 6],
-    ) -> ([f64; 18], [f64; 18]) {
+        recip: &Reciprocals,
+        force: &ModalForces,
+        transverse: bool,
+    ) -> ([Lanes4; 18], [Lanes4; 18]) {
+        assert!(
+            recip.re.len() == rows.n && recip.im.len() == rows.n,
+            "the reciprocals of these modes"
+        );
         #[cfg(target_arch = "x86_64")]
         if self.wide {
             // SAFETY: `wide` is set only where the processor has AVX2 and FMA.
-            return unsafe { modal_velocity_avx2(rows, omega, fr, fi) };
+            return unsafe { modal_velocity4_avx2(rows, recip, force, transverse) };
         }
-        modal_velocity_body(rows, omega, fr, fi)
+        modal_velocity4_body::<false>(rows, recip, force, transverse)
     }
 
     /// `out += A w` for the column-major `M × w.len()` matrix `a`
@@ -856,8 +873,8 @@ mod tests {
 
     #[test]
     fn modal_sums_are_the_plain_sums_and_the_same_bits_in_both_compilations() {
-        // block edges: fewer modes than lanes, a block and a lane less, more than a block
-        for n in [1usize, 7, 16, 511, 513, 700] {
+        // block edges: one mode, less than a block, a block, a block and one, several blocks
+        for n in [1usize, 7, 64, 65, 511, 700] {
             let wn2: Vec<f64> = values(n, 21 + n as u64).iter().map(|x| 1e4 * (1.5 + x)).collect();
             let damp: Vec<f64> = values(n, 22 + n as u64).iter().map(|x| 2.0 + x).collect();
             let psi = values(6 * n, 23 + n as u64);
@@ -877,50 +894,70 @@ mod tests {
                 psi: &psi,
                 phi: &phi,
             };
-            let omega = 97.0;
-            let fr = [0.3, -0.2, 1.0, 0.5, 0.0, -0.7];
-            let fi = [0.1, 0.0, -0.4, 0.2, 0.9, 0.3];
-            let inv = |r: usize| {
-                let d = crate::C64::new(wn2[r] - omega * omega, damp[r] * omega);
+            // four frequencies, one of them twice: a lane's bits are its own
+            let omega = [97.0, 12.5, 97.0, 3000.0];
+            let f = ModalForces {
+                re: std::array::from_fn(|i| {
+                    std::array::from_fn(|l| [0.3, -0.2, 1.0, 0.5, 0.0, -0.7][i] * (1.0 + l as f64))
+                }),
+                im: std::array::from_fn(|i| {
+                    std::array::from_fn(|l| [0.1, 0.0, -0.4, 0.2, 0.9, 0.3][i] - 0.1 * l as f64)
+                }),
+            };
+            let inv = |r: usize, l: usize| {
+                let d = crate::C64::new(wn2[r] - omega[l] * omega[l], damp[r] * omega[l]);
                 1.0 / d
             };
             let [a, b] = compilations();
-            let (ar, ai) = a.modal_axial(&rows, omega);
-            let (br, bi) = b.modal_axial(&rows, omega);
-            let (vr, vi) = a.modal_velocity(&rows, omega, &fr, &fi);
-            let (wr, wi) = b.modal_velocity(&rows, omega, &fr, &fi);
-            for k in 0..21 {
-                assert_eq!(
-                    (ar[k].to_bits(), ai[k].to_bits()),
-                    (br[k].to_bits(), bi[k].to_bits()),
-                    "n = {n}, k = {k}"
-                );
-                let plain: crate::C64 = (0..n).map(|r| inv(r) * outer[k * n + r]).sum();
-                let scale: f64 = (0..n)
-                    .map(|r| inv(r).norm() * outer[k * n + r].abs())
-                    .sum::<f64>()
-                    .max(1e-300);
-                assert!(
-                    (crate::C64::new(ar[k], ai[k]) - plain).norm() <= 1e-13 * scale,
-                    "n = {n}, k = {k}"
-                );
-            }
-            for q in 0..18 {
-                assert_eq!(
-                    (vr[q].to_bits(), vi[q].to_bits()),
-                    (wr[q].to_bits(), wi[q].to_bits()),
-                    "n = {n}, q = {q}"
-                );
-                let term = |r: usize| {
-                    let s: crate::C64 = (0..6).map(|i| crate::C64::new(fr[i], fi[i]) * psi[i * n + r]).sum();
-                    s * inv(r) * phi[q * n + r]
-                };
-                let plain: crate::C64 = (0..n).map(term).sum();
-                let scale: f64 = (0..n).map(|r| term(r).norm()).sum::<f64>().max(1e-300);
-                assert!(
-                    (crate::C64::new(vr[q], vi[q]) - plain).norm() <= 1e-13 * scale,
-                    "n = {n}, q = {q}"
-                );
+            let (mut ra, mut rb) = (Reciprocals::default(), Reciprocals::default());
+            let (ar, ai) = a.modal_axial4(&rows, &omega, &mut ra);
+            let (br, bi) = b.modal_axial4(&rows, &omega, &mut rb);
+            let (vr, vi) = a.modal_velocity4(&rows, &ra, &f, false);
+            let (wr, wi) = b.modal_velocity4(&rows, &rb, &f, false);
+            let (zr, zi) = a.modal_velocity4(&rows, &ra, &f, true);
+            for l in 0..MODAL_FREQS {
+                for k in 0..21 {
+                    assert_eq!(
+                        (ar[k][l].to_bits(), ai[k][l].to_bits()),
+                        (br[k][l].to_bits(), bi[k][l].to_bits()),
+                        "n = {n}, k = {k}, lane {l}"
+                    );
+                    assert_eq!(
+                        (ar[k][0].to_bits(), ai[k][0].to_bits()),
+                        (ar[k][2].to_bits(), ai[k][2].to_bits())
+                    );
+                    let plain: crate::C64 = (0..n).map(|r| inv(r, l) * outer[k * n + r]).sum();
+                    let scale: f64 = (0..n)
+                        .map(|r| inv(r, l).norm() * outer[k * n + r].abs())
+                        .sum::<f64>()
+                        .max(1e-300);
+                    assert!(
+                        (crate::C64::new(ar[k][l], ai[k][l]) - plain).norm() <= 1e-13 * scale,
+                        "n = {n}, k = {k}, lane {l}"
+                    );
+                }
+                for q in 0..18 {
+                    assert_eq!(
+                        (vr[q][l].to_bits(), vi[q][l].to_bits()),
+                        (wr[q][l].to_bits(), wi[q][l].to_bits()),
+                        "n = {n}, q = {q}, lane {l}"
+                    );
+                    // the transverse rows alone: the same bits there, zero elsewhere
+                    let z = if q % 3 == 2 { (vr[q][l], vi[q][l]) } else { (0.0, 0.0) };
+                    assert_eq!((zr[q][l].to_bits(), zi[q][l].to_bits()), (z.0.to_bits(), z.1.to_bits()));
+                    let term = |r: usize| {
+                        let s: crate::C64 = (0..6)
+                            .map(|i| crate::C64::new(f.re[i][l], f.im[i][l]) * psi[i * n + r])
+                            .sum();
+                        s * inv(r, l) * phi[q * n + r]
+                    };
+                    let plain: crate::C64 = (0..n).map(term).sum();
+                    let scale: f64 = (0..n).map(|r| term(r).norm()).sum::<f64>().max(1e-300);
+                    assert!(
+                        (crate::C64::new(vr[q][l], vi[q][l]) - plain).norm() <= 1e-13 * scale,
+                        "n = {n}, q = {q}, lane {l}"
+                    );
+                }
             }
         }
     }
@@ -1041,137 +1078,268 @@ pub(crate) struct ModalRows<'a> {
     pub phi: &'a [f64],
 }
 
-/// Modes per block of the sums (the blocks' 1/d_r live on the stack).
-const MODAL_BLOCK: usize = 512;
+/// Frequencies per pass over a modal foundation's modes: each mode's row
+/// values are loaded once for all four.
+pub(crate) const MODAL_FREQS: usize = 4;
 
-/// Lanes of the sums' partial accumulators: four AVX2 registers of four
-/// (independent chains, so the additions' latency does not bind), the
-/// same order of operations in both compilations.
-const MODAL_LANES: usize = 16;
+/// One real number per frequency of a pass.
+pub(crate) type Lanes4 = [f64; MODAL_FREQS];
 
-/// The modes' reciprocal denominators `1/d_r(ω)` of block `r0..r0 + m`.
+/// The limbs' bottom forces at the four frequencies of a pass: re and im
+/// of each limb, a lane per frequency.
+pub(crate) struct ModalForces {
+    pub re: [Lanes4; 6],
+    pub im: [Lanes4; 6],
+}
+
+/// Modes per block of the sums.
+const MODAL_BLOCK: usize = 64;
+
+/// The modes' `1/d_r(ω)` at the four frequencies of a pass (re, im, a
+/// lane per frequency): the sums of the limbs' mobility leave them for the
+/// joints' velocities at the same frequencies.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Reciprocals {
+    pub re: Vec<Lanes4>,
+    pub im: Vec<Lanes4>,
+}
+
+impl Reciprocals {
+    /// `n` modes long (allocating only when it grows).
+    fn fit(&mut self, n: usize) {
+        self.re.resize(n, [0.0; MODAL_FREQS]);
+        self.im.resize(n, [0.0; MODAL_FREQS]);
+    }
+}
+
+/// The modes' reciprocal denominators `1/d_r(ω)` of block `r0..r0 + m` at
+/// the four frequencies.
 #[inline(always)]
-fn reciprocals(
-    p: &ModalRows<'_>,
-    omega: f64,
-    r0: usize,
-    m: usize,
-    ir: &mut [f64; MODAL_BLOCK],
-    ii: &mut [f64; MODAL_BLOCK],
-) {
-    let w2 = omega * omega;
+fn reciprocals4(p: &ModalRows<'_>, omega: &Lanes4, r0: usize, m: usize, ir: &mut [Lanes4], ii: &mut [Lanes4]) {
+    let mut w2 = [0.0; MODAL_FREQS];
+    for l in 0..MODAL_FREQS {
+        w2[l] = omega[l] * omega[l];
+    }
     let (wn2, damp) = (&p.wn2[r0..r0 + m], &p.damp[r0..r0 + m]);
     for r in 0..m {
-        let (dr, di) = (wn2[r] - w2, damp[r] * omega);
-        let s = 1.0 / (dr * dr + di * di);
-        ir[r] = dr * s;
-        ii[r] = -di * s;
-    }
-}
-
-/// `re[l] += Σ_{r ≡ l mod MODAL_LANES} row[r] x[r]` and the same of `y`
-/// into `im`, over a block.
-#[inline(always)]
-fn dot2_into(row: &[f64], x: &[f64], y: &[f64], re: &mut [f64; MODAL_LANES], im: &mut [f64; MODAL_LANES]) {
-    let m = row.len();
-    let full = m - m % MODAL_LANES;
-    for ((a, b), c) in row[..full]
-        .chunks_exact(MODAL_LANES)
-        .zip(x[..full].chunks_exact(MODAL_LANES))
-        .zip(y[..full].chunks_exact(MODAL_LANES))
-    {
-        for l in 0..MODAL_LANES {
-            re[l] += a[l] * b[l];
-            im[l] += a[l] * c[l];
+        for l in 0..MODAL_FREQS {
+            let (dr, di) = (wn2[r] - w2[l], damp[r] * omega[l]);
+            let s = 1.0 / dr.mul_add(dr, di * di);
+            ir[r][l] = dr * s;
+            ii[r][l] = -di * s;
         }
     }
-    for r in full..m {
-        re[r - full] += row[r] * x[r];
-        im[r - full] += row[r] * y[r];
-    }
 }
 
-/// The sum of the lanes, pairwise.
-fn lanes(acc: &[f64; MODAL_LANES]) -> f64 {
-    let mut v = *acc;
-    let mut w = MODAL_LANES;
-    while w > 1 {
-        w /= 2;
-        for l in 0..w {
-            v[l] += v[l + w];
-        }
-    }
-    v[0]
-}
-
-/// `(Σ_r ψψᵀ Re 1/d_r, Σ_r ψψᵀ Im 1/d_r)` over the 21 entries.
+/// Rows `first..first + K` (each `n` long) of `all`, over the block
+/// `r0..r0 + m`.
 #[inline(always)]
-fn modal_axial_body(p: &ModalRows<'_>, omega: f64) -> ([f64; 21], [f64; 21]) {
-    let (mut re, mut im) = ([[0.0; MODAL_LANES]; 21], [[0.0; MODAL_LANES]; 21]);
-    let (mut ir, mut ii) = ([0.0; MODAL_BLOCK], [0.0; MODAL_BLOCK]);
-    let mut r0 = 0;
-    while r0 < p.n {
-        let m = MODAL_BLOCK.min(p.n - r0);
-        reciprocals(p, omega, r0, m, &mut ir, &mut ii);
-        for k in 0..21 {
-            let row = &p.outer[k * p.n + r0..k * p.n + r0 + m];
-            dot2_into(row, &ir[..m], &ii[..m], &mut re[k], &mut im[k]);
-        }
-        r0 += m;
+fn block_rows<'a, const K: usize>(all: &'a [f64], n: usize, index: &[usize; K], r0: usize, m: usize) -> [&'a [f64]; K] {
+    let mut out: [&[f64]; K] = [&[]; K];
+    for k in 0..K {
+        out[k] = &all[index[k] * n + r0..index[k] * n + r0 + m];
     }
-    (
-        std::array::from_fn(|k| lanes(&re[k])),
-        std::array::from_fn(|k| lanes(&im[k])),
-    )
+    out
 }
 
-/// `Σ_r φ_r (ψ_r · f)/d_r` over the 18 joint directions (re, im).
+/// `re[k] += Σ_r rows[k][r] x[r]`, `im[k] += Σ_r rows[k][r] y[r]` over a
+/// block, lane by lane, by fused multiply-adds mode after mode: `K ≤ 6`
+/// rows keep their `2K` sums in registers while each mode's `x`, `y` are
+/// loaded once.
 #[inline(always)]
-fn modal_velocity_body(p: &ModalRows<'_>, omega: f64, fr: &[f64; 6], fi: &[f64; 6]) -> ([f64; 18], [f64; 18]) {
-    let (mut re, mut im) = ([[0.0; MODAL_LANES]; 18], [[0.0; MODAL_LANES]; 18]);
-    let (mut qr, mut qi) = ([0.0; MODAL_BLOCK], [0.0; MODAL_BLOCK]);
-    let w2 = omega * omega;
-    let mut r0 = 0;
-    while r0 < p.n {
-        let m = MODAL_BLOCK.min(p.n - r0);
-        // q_r = (ψ_r · f) / d_r, mode by mode (the loop vectorises over r)
-        let psi: [&[f64]; 6] = std::array::from_fn(|i| &p.psi[i * p.n + r0..i * p.n + r0 + m]);
-        let (wn2, damp) = (&p.wn2[r0..r0 + m], &p.damp[r0..r0 + m]);
-        for r in 0..m {
-            let (mut sr, mut si) = (psi[0][r] * fr[0], psi[0][r] * fi[0]);
-            for i in 1..6 {
-                sr += psi[i][r] * fr[i];
-                si += psi[i][r] * fi[i];
+fn group_sums<const K: usize, const WIDE: bool>(
+    rows: &[&[f64]; K],
+    x: &[Lanes4],
+    y: &[Lanes4],
+    re: &mut [Lanes4; K],
+    im: &mut [Lanes4; K],
+) {
+    let m = x.len();
+    for row in rows {
+        assert!(row.len() == m && y.len() == m, "a block's rows and reciprocals");
+    }
+    #[cfg(target_arch = "x86_64")]
+    if WIDE {
+        // SAFETY: WIDE is true only inside the AVX2 and FMA compilation;
+        // every row and both reciprocal slices are m long (asserted above).
+        unsafe { group_sums_avx2(rows, x, y, re, im) };
+        return;
+    }
+    let (mut ar, mut ai) = (*re, *im);
+    for r in 0..m {
+        let (xr, yr) = (x[r], y[r]);
+        for k in 0..K {
+            let o = rows[k][r];
+            for l in 0..MODAL_FREQS {
+                ar[k][l] = o.mul_add(xr[l], ar[k][l]);
+                ai[k][l] = o.mul_add(yr[l], ai[k][l]);
             }
-            let (dr, di) = (wn2[r] - w2, damp[r] * omega);
-            let s = 1.0 / (dr * dr + di * di);
-            let (ir, ii) = (dr * s, -di * s);
-            qr[r] = sr * ir - si * ii;
-            qi[r] = sr * ii + si * ir;
         }
-        for a in 0..18 {
-            let row = &p.phi[a * p.n + r0..a * p.n + r0 + m];
-            dot2_into(row, &qr[..m], &qi[..m], &mut re[a], &mut im[a]);
+    }
+    (*re, *im) = (ar, ai);
+}
+
+/// [`group_sums`] in `2K` AVX2 registers of sums (the compiler left to
+/// itself spills half of them): the same fused multiply-adds in the same
+/// order, so the same bits.
+///
+/// # Safety
+/// The processor must have AVX2 and FMA; every row and `y` must be as long
+/// as `x`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn group_sums_avx2<const K: usize>(
+    rows: &[&[f64]; K],
+    x: &[Lanes4],
+    y: &[Lanes4],
+    re: &mut [Lanes4; K],
+    im: &mut [Lanes4; K],
+) {
+    use std::arch::x86_64::*;
+    // SAFETY (all loads and stores): re, im have K lanes of four; x, y and
+    // each row have x.len() entries (the caller's contract).
+    unsafe {
+        let mut ar = [_mm256_setzero_pd(); K];
+        let mut ai = [_mm256_setzero_pd(); K];
+        let mut at = [std::ptr::null::<f64>(); K];
+        for k in 0..K {
+            ar[k] = _mm256_loadu_pd(re[k].as_ptr());
+            ai[k] = _mm256_loadu_pd(im[k].as_ptr());
+            at[k] = rows[k].as_ptr();
+        }
+        let (xp, yp) = (x.as_ptr() as *const f64, y.as_ptr() as *const f64);
+        for r in 0..x.len() {
+            let xr = _mm256_loadu_pd(xp.add(MODAL_FREQS * r));
+            let yr = _mm256_loadu_pd(yp.add(MODAL_FREQS * r));
+            for k in 0..K {
+                let o = _mm256_broadcast_sd(&*at[k].add(r));
+                ar[k] = _mm256_fmadd_pd(o, xr, ar[k]);
+                ai[k] = _mm256_fmadd_pd(o, yr, ai[k]);
+            }
+        }
+        for k in 0..K {
+            _mm256_storeu_pd(re[k].as_mut_ptr(), ar[k]);
+            _mm256_storeu_pd(im[k].as_mut_ptr(), ai[k]);
+        }
+    }
+}
+
+/// Sums of the rows `index` into entries `index` of `re`, `im`.
+#[inline(always)]
+fn sums_into<const K: usize, const WIDE: bool>(
+    all: &[f64],
+    n: usize,
+    index: [usize; K],
+    (r0, x, y): (usize, &[Lanes4], &[Lanes4]),
+    out: (&mut [Lanes4], &mut [Lanes4]),
+    first: usize,
+) {
+    let rows = block_rows(all, n, &index, r0, x.len());
+    let (mut re, mut im) = ([[0.0; MODAL_FREQS]; K], [[0.0; MODAL_FREQS]; K]);
+    re.copy_from_slice(&out.0[first..first + K]);
+    im.copy_from_slice(&out.1[first..first + K]);
+    group_sums::<K, WIDE>(&rows, x, y, &mut re, &mut im);
+    out.0[first..first + K].copy_from_slice(&re);
+    out.1[first..first + K].copy_from_slice(&im);
+}
+
+/// `(Σ_r ψψᵀ Re 1/d_r, Σ_r ψψᵀ Im 1/d_r)` over the 21 entries, four
+/// frequencies at a time.
+#[inline(always)]
+fn modal_axial4_body<const WIDE: bool>(
+    p: &ModalRows<'_>,
+    omega: &Lanes4,
+    recip: &mut Reciprocals,
+) -> ([Lanes4; 21], [Lanes4; 21]) {
+    let (mut re, mut im) = ([[0.0; MODAL_FREQS]; 21], [[0.0; MODAL_FREQS]; 21]);
+    let mut r0 = 0;
+    while r0 < p.n {
+        let m = MODAL_BLOCK.min(p.n - r0);
+        let (ir, ii) = (&mut recip.re[r0..r0 + m], &mut recip.im[r0..r0 + m]);
+        reciprocals4(p, omega, r0, m, ir, ii);
+        let block = (r0, &*ir, &*ii);
+        sums_into::<6, WIDE>(p.outer, p.n, [0, 1, 2, 3, 4, 5], block, (&mut re, &mut im), 0);
+        sums_into::<6, WIDE>(p.outer, p.n, [6, 7, 8, 9, 10, 11], block, (&mut re, &mut im), 6);
+        sums_into::<6, WIDE>(p.outer, p.n, [12, 13, 14, 15, 16, 17], block, (&mut re, &mut im), 12);
+        sums_into::<3, WIDE>(p.outer, p.n, [18, 19, 20], block, (&mut re, &mut im), 18);
+        r0 += m;
+    }
+    (re, im)
+}
+
+/// `Σ_r φ_r (ψ_r · f)/d_r` over the 18 joint directions (re, im; with
+/// `transverse` the z rows alone), four frequencies at a time.
+#[inline(always)]
+fn modal_velocity4_body<const WIDE: bool>(
+    p: &ModalRows<'_>,
+    recip: &Reciprocals,
+    f: &ModalForces,
+    transverse: bool,
+) -> ([Lanes4; 18], [Lanes4; 18]) {
+    let (mut re, mut im) = ([[0.0; MODAL_FREQS]; 18], [[0.0; MODAL_FREQS]; 18]);
+    let (mut qr, mut qi) = ([[0.0; MODAL_FREQS]; MODAL_BLOCK], [[0.0; MODAL_FREQS]; MODAL_BLOCK]);
+    let mut r0 = 0;
+    while r0 < p.n {
+        let m = MODAL_BLOCK.min(p.n - r0);
+        // q_r = (ψ_r · f) / d_r, mode by mode
+        let (ir, ii) = (&recip.re[r0..r0 + m], &recip.im[r0..r0 + m]);
+        let psi = block_rows(p.psi, p.n, &[0, 1, 2, 3, 4, 5], r0, m);
+        for r in 0..m {
+            let (mut sr, mut si) = ([0.0; MODAL_FREQS], [0.0; MODAL_FREQS]);
+            for i in 0..6 {
+                let ps = psi[i][r];
+                for l in 0..MODAL_FREQS {
+                    sr[l] = ps.mul_add(f.re[i][l], sr[l]);
+                    si[l] = ps.mul_add(f.im[i][l], si[l]);
+                }
+            }
+            for l in 0..MODAL_FREQS {
+                let (xr, xi) = (ir[r][l], ii[r][l]);
+                qr[r][l] = sr[l].mul_add(xr, -(si[l] * xi));
+                qi[r][l] = sr[l].mul_add(xi, si[l] * xr);
+            }
+        }
+        let block = (r0, &qr[..m], &qi[..m]);
+        if transverse {
+            let z = [2, 5, 8, 11, 14, 17];
+            let rows = block_rows(p.phi, p.n, &z, r0, m);
+            let (mut zr, mut zi) = ([[0.0; MODAL_FREQS]; 6], [[0.0; MODAL_FREQS]; 6]);
+            for k in 0..6 {
+                zr[k] = re[z[k]];
+                zi[k] = im[z[k]];
+            }
+            group_sums::<6, WIDE>(&rows, block.1, block.2, &mut zr, &mut zi);
+            for k in 0..6 {
+                re[z[k]] = zr[k];
+                im[z[k]] = zi[k];
+            }
+        } else {
+            sums_into::<6, WIDE>(p.phi, p.n, [0, 1, 2, 3, 4, 5], block, (&mut re, &mut im), 0);
+            sums_into::<6, WIDE>(p.phi, p.n, [6, 7, 8, 9, 10, 11], block, (&mut re, &mut im), 6);
+            sums_into::<6, WIDE>(p.phi, p.n, [12, 13, 14, 15, 16, 17], block, (&mut re, &mut im), 12);
         }
         r0 += m;
     }
-    (
-        std::array::from_fn(|a| lanes(&re[a])),
-        std::array::from_fn(|a| lanes(&im[a])),
-    )
+    (re, im)
 }
 
-/// [`modal_axial_body`] compiled for AVX2: the same operations in the same order
-/// (Rust never fuses a multiply and an add), so the same bits.
+/// [`modal_axial4_body`] compiled for AVX2 and FMA: the same operations in
+/// the same order (every multiply-add fused in both), so the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn modal_axial_avx2(p: &ModalRows<'_>, omega: f64) -> ([f64; 21], [f64; 21]) {
-    modal_axial_body(p, omega)
+fn modal_axial4_avx2(p: &ModalRows<'_>, omega: &Lanes4, recip: &mut Reciprocals) -> ([Lanes4; 21], [Lanes4; 21]) {
+    modal_axial4_body::<true>(p, omega, recip)
 }
 
-/// [`modal_velocity_body`] compiled for AVX2 (the same bits).
+/// [`modal_velocity4_body`] compiled for AVX2 and FMA (the same bits).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn modal_velocity_avx2(p: &ModalRows<'_>, omega: f64, fr: &[f64; 6], fi: &[f64; 6]) -> ([f64; 18], [f64; 18]) {
-    modal_velocity_body(p, omega, fr, fi)
+fn modal_velocity4_avx2(
+    p: &ModalRows<'_>,
+    recip: &Reciprocals,
+    f: &ModalForces,
+    transverse: bool,
+) -> ([Lanes4; 18], [Lanes4; 18]) {
+    modal_velocity4_body::<true>(p, recip, f, transverse)
 }
