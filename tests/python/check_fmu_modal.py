@@ -173,6 +173,7 @@ def system(check: Checks, out: Path) -> None:
     ins = [v.name for v in md.modelVariables if v.causality == "input"]
     outs2 = [v.name for v in md.modelVariables if v.causality == "output"]
     check(len(ins) == 18 and len(outs2) == 18, f"ModalFoundation: {len(ins)} force inputs, {len(outs2)} velocity outputs")
+    check(*component_restored(fmus / "ModalFoundation.fmu"))
     ssp = str(fmus / "IsolatorSystem.ssp")
     ssd = read_ssd(ssp, validate=True)
     names = [e.name for e in ssd.system.elements]
@@ -258,6 +259,54 @@ def restored(fmu: Path, f0: float) -> tuple[bool, str]:
     shutil.rmtree(unzipped, ignore_errors=True)
     return worst == 0.0, (f"a serialized state ({len(saved)} bytes) restored into a fresh instance continues bit "
                           f"for bit over 40 steps, all {len(outs)} outputs (max difference {worst:g})")
+
+
+def component_restored(fmu: Path) -> tuple[bool, str]:
+    """ModalFoundation under held forces in all three directions: it moves
+    in all three, and a serialized state (the modes' state and the held
+    forces) restored into a fresh instance continues bit for bit."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    outs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    unzipped = extract(str(fmu))
+    h = 1e-4
+
+    def started(name: str) -> FMU2Slave:
+        s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="ModalFoundation", instanceName=name)
+        s.instantiate()
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        return s
+
+    a = started("a")
+    a.setReal([vr["bottom[1].Fx"], vr["bottom[3].Fy"], vr["bottom[5].Fz"]], [2.0, -1.0, 3.0])
+    t = 0.0
+    for _ in range(40):
+        a.doStep(t, h)
+        t += h
+    moved = a.getReal(outs)
+    live = [max(abs(moved[3 * i + k]) for i in range(6)) for k in range(3)]
+    saved = a.serializeFMUstate(a.getFMUstate())
+    b = started("b")
+    b.setFMUstate(b.deSerializeFMUstate(saved))
+    worst = 0.0
+    for _ in range(40):
+        a.doStep(t, h)
+        b.doStep(t, h)
+        t += h
+        worst = max(worst, max(abs(x - y) for x, y in zip(a.getReal(outs), b.getReal(outs))))
+    for s in (a, b):
+        s.terminate()
+        s.freeInstance()
+    shutil.rmtree(unzipped, ignore_errors=True)
+    return worst == 0.0 and min(live) > 0.0, (
+        f"ModalFoundation under held 3-D forces moves in x, y and z (largest |v| {live[0]:.1e}, {live[1]:.1e}, "
+        f"{live[2]:.1e} m/s), and a serialized state ({len(saved)} bytes) continues bit for bit in a fresh "
+        f"instance over 40 steps (max difference {worst:g})")
 
 
 if __name__ == "__main__":

@@ -249,7 +249,12 @@ pub fn agreement(
             .max_by(|&a, &b| rows[a].axial_force[j].abs().total_cmp(&rows[b].axial_force[j].abs()))
             .unwrap_or(0);
         match (rows.get(at), raw.get(at)) {
-            (Some(r), Some(here)) => here[j].0.map(|x| x / r.axial_force[j]),
+            (Some(r), Some(here)) => {
+                let f = here[j].0;
+                let n = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+                let sign = if r.axial_force[j] < 0.0 { -1.0 } else { 1.0 };
+                if n > 0.0 { f.map(|x| sign * x / n) } else { [0.0; 3] }
+            }
             _ => [0.0; 3],
         }
     });

@@ -1,6 +1,7 @@
-//! `cargo xtask cosim`: the SSP system (RigidSource + IsolatorMount +
-//! PlateFoundation) co-simulated by the harness master against the
-//! monolithic `MultiDimIsolator`, at the paper's 120 Hz case, for several
+//! `cargo xtask cosim [--config FILE]`: the SSP system (RigidSource +
+//! IsolatorMount + PlateFoundation, or ModalFoundation) co-simulated by the
+//! harness master against the monolithic `MultiDimIsolator`, at the
+//! description's 120 Hz case (the paper's by default), for several
 //! communication steps, couplings and holds; prints the convergence table
 //! with the observed order of convergence.
 

@@ -15,9 +15,17 @@ use quick_xml::events::{BytesStart, Event};
 pub const DESCRIPTION: &str = "Weakly coupled parallel multi-DIM isolator: a rigid cylindrical source on six \
 spring-damper limbs (3-2-1) on a clamped circular plate, integrated exactly for held inputs";
 
-/// What FMU `kind` is, in one sentence.
-pub fn description_of(kind: ModelKind) -> &'static str {
+/// What the whole-system FMU of an isolator on a modal foundation is, in
+/// one sentence.
+pub const DESCRIPTION_MODAL: &str = "Weakly coupled parallel multi-DIM isolator: a rigid cylindrical source on six \
+spring-damper limbs (3-2-1) on a foundation given by its modes at the joints (a finite-element model, the joints moving \
+in three directions), integrated exactly for held inputs";
+
+/// What FMU `kind` is, in one sentence (`modal`: of an isolator on a modal
+/// foundation).
+pub fn description_of(kind: ModelKind, modal: bool) -> &'static str {
     match kind {
+        ModelKind::MultiDimIsolator if modal => DESCRIPTION_MODAL,
         ModelKind::MultiDimIsolator => DESCRIPTION,
         ModelKind::IsolatorMount => {
             "The six spring-damper limbs of the multi-DIM isolator as a two-port with spherical joints: joint \
@@ -319,7 +327,7 @@ pub fn render(
         ("{{modelName}}", escape_attr(id)),
         ("{{modelIdentifier}}", escape_attr(id)),
         ("{{guid}}", escape_attr(guid)),
-        ("{{description}}", escape_attr(description_of(kind))),
+        ("{{description}}", escape_attr(description_of(kind, p.modal.is_some()))),
         ("{{canInterpolateInputs}}", kind.can_interpolate_inputs().to_string()),
         (
             "{{maxOutputDerivativeOrder}}",
@@ -360,9 +368,18 @@ pub(crate) fn html(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
-/// What FMU `kind` models, as HTML paragraphs.
-pub(crate) fn models(kind: ModelKind) -> &'static str {
+/// What FMU `kind` models, as HTML paragraphs (`modal`: on a modal
+/// foundation).
+pub(crate) fn models(kind: ModelKind, modal: bool) -> &'static str {
     match kind {
+        ModelKind::MultiDimIsolator if modal => {
+            r#"<p>A rigid source (solid cylinder) at its centre of mass c stands on six limbs, each a massless spring ∥ damper between a
+top joint B<sub>j</sub> and a bottom joint A<sub>i</sub> (spherical joints: axial forces only). The bottom joints stand on a
+foundation given by its normal modes at the six joints (a universal file of a finite-element model, carried in resources/ with
+the static compliance when there is one): mass-normalised shapes in x, y and z, viscous modal damping, the residual flexibility
+of the modes left out, optional joint masses. Each limb pushes its joint along its own axis and feels the joint's motion along
+it, so the joints move in three directions. The model is linear about the static equilibrium: gravity is not an input.</p>"#
+        }
         ModelKind::MultiDimIsolator => {
             r#"<p>A rigid source (solid cylinder) at its centre of mass c stands on six limbs, each a massless spring ∥ damper between a
 top joint B<sub>j</sub> and a bottom joint A<sub>i</sub> (spherical joints: axial forces only). The bottom joints stand on a
@@ -437,6 +454,8 @@ pub fn documentation(
     config_name: &str,
     platforms: &[(&str, &str)],
 ) -> String {
+    // an isolator on a modal foundation: its FMUs carry the data's mode count
+    let modal = table.iter().any(|v| v.name == "foundation.nModes");
     let mut binaries = String::new();
     for (folder, needs) in platforms {
         binaries.push_str(&format!(
@@ -474,7 +493,7 @@ pub fn documentation(
 {models}
 <h2>Conventions</h2>
 <ul>
-<li>SI units; global frame with z pointing down (along gravity); origin at the centre of the plate's mid-plane.</li>
+<li>SI units; global frame with z pointing down (along gravity); {origin}.</li>
 {conventions}
 </ul>
 <h2>Numerics</h2>
@@ -491,9 +510,22 @@ pub fn documentation(
 </body></html>
 "#,
         id = kind.identifier(),
-        desc = html(description_of(kind)),
-        models = models(kind),
-        conventions = if kind == ModelKind::MultiDimIsolator {
+        desc = html(description_of(kind, modal)),
+        models = models(kind, modal),
+        origin = if modal {
+            "origin and axes those of the finite-element model's nodes (z down)"
+        } else {
+            "origin at the centre of the plate's mid-plane"
+        },
+        conventions = if kind == ModelKind::MultiDimIsolator && modal {
+            r#"<li>Axial forces <code>limb[i].f</code> are positive in tension. <code>joint[i].F</code> is the force limb i exerts on the
+foundation along its axis (the 3-D force is it times S<sub>i</sub>); <code>joint[i].v</code> the velocity of bottom joint i along
+the limb, S<sub>i</sub>·v<sub>A,i</sub>; <code>power.out</code> is the 3-D power into the foundation.</li>
+<li>The inputs <code>source.Fx</code> … <code>source.Mz</code> are a wrench at the source's centre of mass, held constant over each
+communication step (zero-order hold) or, with fmi2SetRealInputDerivatives, varying linearly over it (first-order hold), integrated
+exactly either way, energies included. The internal excitation <code>excitation.*</code> adds
+<code>amplitude·cos(2π f t)</code>, integrated exactly; <code>excitation.startSteady</code> starts on its periodic steady state.</li>"#
+        } else if kind == ModelKind::MultiDimIsolator {
             r#"<li>Axial forces <code>limb[i].f</code> are positive in tension. <code>joint[i].F</code> is the transverse (+z) force the isolator
 exerts on the plate; <code>joint[i].v</code> the transverse velocity of bottom joint i.</li>
 <li>The inputs <code>source.Fx</code> … <code>source.Mz</code> are a wrench at the source's centre of mass, held constant over each

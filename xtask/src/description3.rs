@@ -172,7 +172,7 @@ pub fn render3(
         ("{{modelName}}", escape_attr(id)),
         ("{{modelIdentifier}}", escape_attr(id)),
         ("{{instantiationToken}}", escape_attr(token)),
-        ("{{description}}", escape_attr(description_of(kind))),
+        ("{{description}}", escape_attr(description_of(kind, p.modal.is_some()))),
         (
             "{{maxOutputDerivativeOrder}}",
             kind.max_output_derivative_order().to_string(),

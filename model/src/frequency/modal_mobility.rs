@@ -79,7 +79,12 @@ impl ModalFoundation {
                 ),
             ));
         }
-        Ok(r.cholesky().map(|c| c.inverse()))
+        r.cholesky().map(|c| Some(c.inverse())).ok_or_else(|| {
+            Error::field(
+                "foundation.static_compliance",
+                "the residual compliance at the joints has no Cholesky factor",
+            )
+        })
     }
 
     /// `d_r(ω)` of mode r.
@@ -261,7 +266,12 @@ impl Projected {
                 ),
             ));
         }
-        Ok(r.cholesky().map(|c| c.inverse()))
+        r.cholesky().map(|c| Some(c.inverse())).ok_or_else(|| {
+            Error::field(
+                "foundation.static_compliance",
+                "the residual compliance along the limbs has no Cholesky factor",
+            )
+        })
     }
 
     /// `R Dᵀ` (18×6), m/N: the joints' residual displacements under unit
@@ -270,8 +280,9 @@ impl Projected {
         &self.residual_columns
     }
 
-    /// `D γ₃ Dᵀ` without joint masses (module docs). Allocation-free; the
-    /// same bits as lane l of [`Projected::axial4`] at ω.
+    /// `D γ₃ Dᵀ` without joint masses (module docs); the same bits as a
+    /// lane of [`Projected::axial4`] at ω (allocates the modes'
+    /// reciprocals: a sweep takes [`crate::system::Model::solve_each`]).
     pub fn axial(&self, omega: f64) -> Matrix6<C64> {
         let [a, ..] = self.axial4(&[omega; MODAL_FREQS], &mut Reciprocals::default());
         a
@@ -295,8 +306,9 @@ impl Projected {
     }
 
     /// The joints' velocities `v_A = γ₃ Dᵀ f` under the limbs' bottom
-    /// forces `f` (along S_i), without joint masses. Allocation-free; the
-    /// same bits as a lane of [`Projected::joint_velocities4`].
+    /// forces `f` (along S_i), without joint masses; the same bits as a
+    /// lane of [`Projected::joint_velocities4`] (allocates, as
+    /// [`Projected::axial`]).
     pub fn joint_velocities(&self, omega: f64, force: &Vector6<C64>) -> [Vector3<C64>; 6] {
         let w = [omega; MODAL_FREQS];
         let mut recip = Reciprocals::default();

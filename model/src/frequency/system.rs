@@ -430,7 +430,7 @@ impl Model {
                 return Err(Error::field(
                     "foundation.kind",
                     "a modal foundation's joints move in three directions, so it has no 6×6 transverse \
-                     mobility: what needs one (frf, the coupled mobility) is not available for kind = \"modal\" yet",
+                     mobility: take its 18×18 joint mobility or the 24×24 coupled mobility instead",
                 ));
             }
         }
@@ -592,9 +592,10 @@ impl Model {
     }
 
     /// [`Model::solve_each`]; with `transverse`, on a modal foundation
-    /// without joint masses, the responses' joint velocities are their z
-    /// components alone (x and y 0 and `joint_velocity_along` computed from
-    /// z alone: for a sweep point only, which keeps z).
+    /// without joint masses, the responses' 3-D joint velocities are their
+    /// z components alone (x and y 0; everything else, the velocities
+    /// along the limbs and P_out included, as always): for a sweep point
+    /// only, which keeps z. Allocates the modes' reciprocals once.
     pub(crate) fn solve_each_with(
         &self,
         freqs: &[f64],

@@ -18,7 +18,10 @@
 //! so the fused kernels give outputs only, and the same processor always
 //! takes the same path, so the Linux and Windows binaries still give the
 //! same bits on one machine. Other architectures run the
-//! baseline code. The choice is made when a model is assembled and kept in
+//! baseline code. A modal foundation's sums over its modes are the
+//! exception the other way: both versions fuse every multiply-add (the
+//! baseline x86-64 one by `libm`'s correctly rounded `fma`, aarch64 by its
+//! own instruction), so they give the same bits on every machine. The choice is made when a model is assembled and kept in
 //! it ([`Kernels::detect`]); there is no global state of ours.
 
 /// Output rows of the time-domain model (the most the matrix-vector kernel
@@ -1112,10 +1115,30 @@ impl Reciprocals {
     }
 }
 
+/// `a b + c` with one rounding: the FMA instruction where the compilation
+/// has it (the AVX2 one, aarch64's), else `libm`'s correctly rounded
+/// `fma` (not the C library's, which some toolchains round wrongly): the
+/// same bits either way.
+#[inline(always)]
+fn fused<const WIDE: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if WIDE || cfg!(target_arch = "aarch64") {
+        a.mul_add(b, c)
+    } else {
+        libm::fma(a, b, c)
+    }
+}
+
 /// The modes' reciprocal denominators `1/d_r(ω)` of block `r0..r0 + m` at
 /// the four frequencies.
 #[inline(always)]
-fn reciprocals4(p: &ModalRows<'_>, omega: &Lanes4, r0: usize, m: usize, ir: &mut [Lanes4], ii: &mut [Lanes4]) {
+fn reciprocals4<const WIDE: bool>(
+    p: &ModalRows<'_>,
+    omega: &Lanes4,
+    r0: usize,
+    m: usize,
+    ir: &mut [Lanes4],
+    ii: &mut [Lanes4],
+) {
     let mut w2 = [0.0; MODAL_FREQS];
     for l in 0..MODAL_FREQS {
         w2[l] = omega[l] * omega[l];
@@ -1124,7 +1147,7 @@ fn reciprocals4(p: &ModalRows<'_>, omega: &Lanes4, r0: usize, m: usize, ir: &mut
     for r in 0..m {
         for l in 0..MODAL_FREQS {
             let (dr, di) = (wn2[r] - w2[l], damp[r] * omega[l]);
-            let s = 1.0 / dr.mul_add(dr, di * di);
+            let s = 1.0 / fused::<WIDE>(dr, dr, di * di);
             ir[r][l] = dr * s;
             ii[r][l] = -di * s;
         }
@@ -1171,8 +1194,8 @@ fn group_sums<const K: usize, const WIDE: bool>(
         for k in 0..K {
             let o = rows[k][r];
             for l in 0..MODAL_FREQS {
-                ar[k][l] = o.mul_add(xr[l], ar[k][l]);
-                ai[k][l] = o.mul_add(yr[l], ai[k][l]);
+                ar[k][l] = fused::<WIDE>(o, xr[l], ar[k][l]);
+                ai[k][l] = fused::<WIDE>(o, yr[l], ai[k][l]);
             }
         }
     }
@@ -1257,7 +1280,7 @@ fn modal_axial4_body<const WIDE: bool>(
     while r0 < p.n {
         let m = MODAL_BLOCK.min(p.n - r0);
         let (ir, ii) = (&mut recip.re[r0..r0 + m], &mut recip.im[r0..r0 + m]);
-        reciprocals4(p, omega, r0, m, ir, ii);
+        reciprocals4::<WIDE>(p, omega, r0, m, ir, ii);
         let block = (r0, &*ir, &*ii);
         sums_into::<6, WIDE>(p.outer, p.n, [0, 1, 2, 3, 4, 5], block, (&mut re, &mut im), 0);
         sums_into::<6, WIDE>(p.outer, p.n, [6, 7, 8, 9, 10, 11], block, (&mut re, &mut im), 6);
@@ -1290,14 +1313,14 @@ fn modal_velocity4_body<const WIDE: bool>(
             for i in 0..6 {
                 let ps = psi[i][r];
                 for l in 0..MODAL_FREQS {
-                    sr[l] = ps.mul_add(f.re[i][l], sr[l]);
-                    si[l] = ps.mul_add(f.im[i][l], si[l]);
+                    sr[l] = fused::<WIDE>(ps, f.re[i][l], sr[l]);
+                    si[l] = fused::<WIDE>(ps, f.im[i][l], si[l]);
                 }
             }
             for l in 0..MODAL_FREQS {
                 let (xr, xi) = (ir[r][l], ii[r][l]);
-                qr[r][l] = sr[l].mul_add(xr, -(si[l] * xi));
-                qi[r][l] = sr[l].mul_add(xi, si[l] * xr);
+                qr[r][l] = fused::<WIDE>(sr[l], xr, -(si[l] * xi));
+                qi[r][l] = fused::<WIDE>(sr[l], xi, si[l] * xr);
             }
         }
         let block = (r0, &qr[..m], &qi[..m]);

@@ -840,9 +840,10 @@ impl FoundationComponent {
 
     /// Joint velocities `C_z z` (the plate's in-plane ones zero).
     pub fn velocities_of(&self, z: &[f64]) -> [Vector3<f64>; 6] {
-        let v: Vec<f64> = (0..self.n_acting())
-            .map(|i| (0..z.len()).map(|r| self.cz[(i, r)] * z[r]).sum())
-            .collect();
+        let mut v = [0.0f64; 18];
+        for (i, vi) in v.iter_mut().enumerate().take(self.n_acting()) {
+            *vi = (0..z.len()).map(|r| self.cz[(i, r)] * z[r]).sum();
+        }
         self.spread(&v)
     }
 
