@@ -226,37 +226,51 @@ fn flexible_files(dir: &Path, in_plane: f64, transverse: f64) -> String {
     "[foundation]\nkind = \"modal\"\nfile = \"frame.unv\"\njoint_nodes = [1, 2, 3, 4, 5, 6]\n".to_string()
 }
 
-#[test]
-fn a_foundation_that_moves_in_its_plane_balances_its_power_and_is_reciprocal() {
-    let dir = scratch("frame");
-    let table = flexible_files(&dir, 1.0, 1.0);
-    // massless limbs, and rods (limbs with distributed mass: two internal
-    // end DOFs each) among massless ones
+/// The isolator on the frame of `table` (in `dir`) four ways: without and
+/// with joint masses, massless limbs and rods (limbs with distributed mass:
+/// two internal end DOFs each) among massless ones; with a label each.
+fn frame_variants(dir: &Path, table: &str) -> Vec<(String, Model)> {
     let rods = "mass = [0.4, 0.0, 0.25, 0.0, 0.0, 0.3]\n";
-    for (masses, limbs) in [
+    [
         ("\"none\"", ""),
         ("[0.3, 0.2, 0.2, 0.1, 0.1, 0.1]", ""),
         ("\"none\"", rods),
         ("[0.3, 0.2, 0.2, 0.1, 0.1, 0.1]", rods),
-    ] {
+    ]
+    .into_iter()
+    .map(|(masses, limbs)| {
         let text = with_foundation(&format!("{table}joint_masses = {masses}\n"), true).replacen(
             "top_joint",
             &format!("{limbs}top_joint"),
             1,
         );
-        let model = Model::new(&read(&dir, &text).expect("reads")).expect("assembles");
+        let model = Model::new(&read(dir, &text).expect("reads")).expect("assembles");
+        assert_eq!(
+            model.limbs[0].model != isolator_model::system::LimbModel::SpringDamper,
+            !limbs.is_empty()
+        );
+        (format!("joint masses {masses}, limbs {limbs:?}"), model)
+    })
+    .collect()
+}
+
+#[test]
+fn a_foundation_that_moves_in_its_plane_balances_its_power_and_is_reciprocal() {
+    let dir = scratch("frame");
+    let table = flexible_files(&dir, 1.0, 1.0);
+    for (variant, model) in frame_variants(&dir, &table) {
         for f in FREQS {
             let r = model.solve(f, &general_force()).expect("solves");
             // what goes in is dissipated in the limbs or goes into the foundation (3-D)
             let balance = (r.power_in - r.power_out - r.power_dissipated).abs() / r.power_in;
-            assert!(balance < 1e-9, "{masses} {f} Hz: power balance off by {balance:e}");
-            assert!(r.power_out > 0.0, "{masses} {f} Hz: a damped foundation takes power");
+            assert!(balance < 1e-9, "{variant} {f} Hz: power balance off by {balance:e}");
+            assert!(r.power_out > 0.0, "{variant} {f} Hz: a damped foundation takes power");
             // γ₃ is symmetric (reciprocity), with the joint masses too
             let g = model.modal_mobility(f).expect("mobility").expect("modal");
             let asym = block_off(18, |a, b| g[(b, a)], |a, b| g[(a, b)], biggest(g.iter()));
             assert!(
                 asym < 1e-12,
-                "{masses} {f} Hz: γ₃ asymmetric by {asym:e} of its largest entry"
+                "{variant} {f} Hz: γ₃ asymmetric by {asym:e} of its largest entry"
             );
         }
     }
@@ -450,21 +464,7 @@ fn bad_modal_descriptions_name_the_field() {
 fn the_coupled_mobility_has_the_joints_three_directions() {
     let dir = scratch("gamma");
     let table = flexible_files(&dir, 1.0, 1.0);
-    // massless limbs, and rods (limbs with distributed mass: two internal
-    // end DOFs each) among massless ones
-    let rods = "mass = [0.4, 0.0, 0.25, 0.0, 0.0, 0.3]\n";
-    for (masses, limbs) in [
-        ("\"none\"", ""),
-        ("[0.3, 0.2, 0.2, 0.1, 0.1, 0.1]", ""),
-        ("\"none\"", rods),
-        ("[0.3, 0.2, 0.2, 0.1, 0.1, 0.1]", rods),
-    ] {
-        let text = with_foundation(&format!("{table}joint_masses = {masses}\n"), true).replacen(
-            "top_joint",
-            &format!("{limbs}top_joint"),
-            1,
-        );
-        let model = Model::new(&read(&dir, &text).expect("reads")).expect("assembles");
+    for (variant, model) in frame_variants(&dir, &table) {
         assert_eq!(model.joint_dofs(), 18);
         for f in FREQS {
             let g = model.coupled_mobility_matrix(f).expect("Γ");
@@ -478,15 +478,12 @@ fn the_coupled_mobility_has_the_joints_three_directions() {
                 want.extend(r.joint_velocity_xyz[i].iter().copied());
             }
             let off = (0..24).map(|k| (v[k] - want[k]).norm()).fold(0.0, f64::max) / biggest(&want);
-            assert!(
-                off < 1e-10,
-                "{masses} {limbs:?} {f} Hz: Γ F differs from the case by {off:e}"
-            );
+            assert!(off < 1e-10, "{variant} {f} Hz: Γ F differs from the case by {off:e}");
             // reciprocity
             let asym = block_off(24, |a, b| g[(b, a)], |a, b| g[(a, b)], biggest(g.iter()));
             assert!(
                 asym < 1e-11,
-                "{masses} {limbs:?} {f} Hz: Γ asymmetric by {asym:e} of its largest entry"
+                "{variant} {f} Hz: Γ asymmetric by {asym:e} of its largest entry"
             );
         }
     }
@@ -1061,13 +1058,14 @@ fn four_frequencies_per_pass_are_each_their_own_solve() {
     for shift in [0usize, 1] {
         let fs = &freqs[shift..];
         let mut seen = 0;
-        model.solve_each(fs, &force, |k, r| {
-            let r = r.expect("solves");
-            let alone = model.solve(fs[k], &force).expect("solves");
-            assert_eq!(format!("{r:?}"), format!("{alone:?}"), "point {k} of the passes");
-            seen += 1;
-            true
-        });
+        model
+            .solve_each(fs, &force, |k, r| {
+                let alone = model.solve(fs[k], &force).expect("solves");
+                assert_eq!(format!("{:?}", r?), format!("{alone:?}"), "point {k} of the passes");
+                seen += 1;
+                Ok::<(), isolator_model::Error>(())
+            })
+            .expect("solves");
         assert_eq!(seen, fs.len());
         let mut out = vec![SweepPoint::default(); fs.len()];
         sweep_into(&model, &force, fs, &mut out).expect("sweeps");

@@ -217,26 +217,20 @@ pub(crate) fn sweep(model: &Model, freqs: &[f64], force: &Vector6<C64>, width: u
         .filter_map(|mut rows| {
             let mut row = Vec::with_capacity(width);
             let first = rows.first;
-            let mut stop = None;
             // four frequencies per pass over a modal foundation's modes
-            model.solve_each(&freqs[first..first + rows.frequency.len()], force, |i, r| {
-                let k = first + i;
-                match r {
-                    Ok(r) if finite(&r) => {
-                        rows.write(i, &r, force, width, &mut row);
-                        true
+            model
+                .solve_each(&freqs[first..first + rows.frequency.len()], force, |i, r| {
+                    let k = first + i;
+                    match r {
+                        Ok(r) if finite(&r) => {
+                            rows.write(i, &r, force, width, &mut row);
+                            Ok(())
+                        }
+                        Ok(_) => Err((k, Stop::Overflow(freqs[k]))),
+                        Err(e) => Err((k, Stop::Failed(e))),
                     }
-                    Ok(_) => {
-                        stop = Some((k, Stop::Overflow(freqs[k])));
-                        false
-                    }
-                    Err(e) => {
-                        stop = Some((k, Stop::Failed(e)));
-                        false
-                    }
-                }
-            });
-            stop
+                })
+                .err()
         })
         .min_by_key(|(k, _)| *k);
     match failure {

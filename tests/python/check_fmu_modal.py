@@ -218,7 +218,12 @@ def system(check: Checks, out: Path) -> None:
               f"{e2:.2e} at h = {steps[1]:g} s (< 5 %), extrapolated to h = 0: {limit:.1e}")
 
 
-def restored(fmu: Path, f0: float) -> tuple[bool, str]:
+def resumed(fmu: Path, h: float, start: dict, inputs: dict, late: dict) -> tuple[float, int, list, int]:
+    """Instance a of `fmu` (`start` set before initialization, `inputs`
+    after it) runs 40 steps of h, takes `late`, and its serialized state is
+    restored into a fresh instance b; both run 40 steps more. Returns the
+    largest difference of their outputs, the state's bytes, a's outputs at
+    the save and how many outputs there are."""
     from fmpy import extract
     from fmpy.fmi2 import FMU2Slave
 
@@ -226,70 +231,27 @@ def restored(fmu: Path, f0: float) -> tuple[bool, str]:
     vr = {v.name: v.valueReference for v in md.modelVariables}
     outs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
     unzipped = extract(str(fmu))
-    h = 1.0 / (f0 * 25)
 
     def started(name: str) -> FMU2Slave:
-        s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="MultiDimIsolator", instanceName=name)
+        s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName=name)
         s.instantiate()
         s.setupExperiment(startTime=0.0)
-        s.setReal([vr["excitation.frequency"], vr["excitation.Fz"], vr["excitation.My"]], [f0, 1.0, 1.0])
+        if start:
+            s.setReal([vr[n] for n in start], list(start.values()))
         s.enterInitializationMode()
         s.exitInitializationMode()
         return s
 
     a = started("a")
+    if inputs:
+        a.setReal([vr[n] for n in inputs], list(inputs.values()))
     t = 0.0
     for _ in range(40):
         a.doStep(t, h)
         t += h
-    a.setReal([vr["source.Fx"]], [3.0])
-    saved = a.serializeFMUstate(a.getFMUstate())
-    b = started("b")
-    b.setFMUstate(b.deSerializeFMUstate(saved))
-    worst = 0.0
-    for _ in range(40):
-        a.doStep(t, h)
-        b.doStep(t, h)
-        t += h
-        ya, yb = a.getReal(outs), b.getReal(outs)
-        worst = max(worst, max(abs(x - y) for x, y in zip(ya, yb)))
-    for s in (a, b):
-        s.terminate()
-        s.freeInstance()
-    shutil.rmtree(unzipped, ignore_errors=True)
-    return worst == 0.0, (f"a serialized state ({len(saved)} bytes) restored into a fresh instance continues bit "
-                          f"for bit over 40 steps, all {len(outs)} outputs (max difference {worst:g})")
-
-
-def component_restored(fmu: Path) -> tuple[bool, str]:
-    """ModalFoundation under held forces in all three directions: it moves
-    in all three, and a serialized state (the modes' state and the held
-    forces) restored into a fresh instance continues bit for bit."""
-    from fmpy import extract
-    from fmpy.fmi2 import FMU2Slave
-
-    md = read_model_description(str(fmu))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    outs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
-    unzipped = extract(str(fmu))
-    h = 1e-4
-
-    def started(name: str) -> FMU2Slave:
-        s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="ModalFoundation", instanceName=name)
-        s.instantiate()
-        s.setupExperiment(startTime=0.0)
-        s.enterInitializationMode()
-        s.exitInitializationMode()
-        return s
-
-    a = started("a")
-    a.setReal([vr["bottom[1].Fx"], vr["bottom[3].Fy"], vr["bottom[5].Fz"]], [2.0, -1.0, 3.0])
-    t = 0.0
-    for _ in range(40):
-        a.doStep(t, h)
-        t += h
-    moved = a.getReal(outs)
-    live = [max(abs(moved[3 * i + k]) for i in range(6)) for k in range(3)]
+    a.setReal([vr[n] for n in late], list(late.values()))
+    at_save = a.getReal(outs)
     saved = a.serializeFMUstate(a.getFMUstate())
     b = started("b")
     b.setFMUstate(b.deSerializeFMUstate(saved))
@@ -303,9 +265,26 @@ def component_restored(fmu: Path) -> tuple[bool, str]:
         s.terminate()
         s.freeInstance()
     shutil.rmtree(unzipped, ignore_errors=True)
+    return worst, len(saved), at_save, len(outs)
+
+
+def restored(fmu: Path, f0: float) -> tuple[bool, str]:
+    start = {"excitation.frequency": f0, "excitation.Fz": 1.0, "excitation.My": 1.0}
+    worst, size, _, n = resumed(fmu, 1.0 / (f0 * 25), start, {}, {"source.Fx": 3.0})
+    return worst == 0.0, (f"a serialized state ({size} bytes) restored into a fresh instance continues bit "
+                          f"for bit over 40 steps, all {n} outputs (max difference {worst:g})")
+
+
+def component_restored(fmu: Path) -> tuple[bool, str]:
+    """ModalFoundation under held forces in all three directions: it moves
+    in all three, and a serialized state (the modes' state and the held
+    forces) restored into a fresh instance continues bit for bit."""
+    forces = {"bottom[1].Fx": 2.0, "bottom[3].Fy": -1.0, "bottom[5].Fz": 3.0}
+    worst, size, moved, _ = resumed(fmu, 1e-4, {}, forces, {"bottom[2].Fy": 0.5})
+    live = [max(abs(moved[3 * i + k]) for i in range(6)) for k in range(3)]
     return worst == 0.0 and min(live) > 0.0, (
         f"ModalFoundation under held 3-D forces moves in x, y and z (largest |v| {live[0]:.1e}, {live[1]:.1e}, "
-        f"{live[2]:.1e} m/s), and a serialized state ({len(saved)} bytes) continues bit for bit in a fresh "
+        f"{live[2]:.1e} m/s), and a serialized state ({size} bytes) continues bit for bit in a fresh "
         f"instance over 40 steps (max difference {worst:g})")
 
 

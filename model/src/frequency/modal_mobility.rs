@@ -64,27 +64,12 @@ impl ModalFoundation {
                 own + r[(a, a)]
             })
             .fold(0.0, f64::max);
-        if r.amax() <= 1e-9 * modal {
-            return Ok(None);
-        }
-        let eig = r.symmetric_eigenvalues();
-        let (lo, hi) = (eig.min(), eig.max());
-        if lo.is_nan() || lo <= 1e-12 * hi {
-            return Err(Error::field(
-                "foundation.static_compliance",
-                format!(
-                    "the residual compliance at the joints' 18 directions is not positive definite enough for the \
-                     foundation component (eigenvalues {lo:.3e} to {hi:.3e} m/N): give a static compliance whose \
-                     residual is positive in every direction, or static_compliance = \"none\""
-                ),
-            ));
-        }
-        r.cholesky().map(|c| Some(c.inverse())).ok_or_else(|| {
-            Error::field(
-                "foundation.static_compliance",
-                "the residual compliance at the joints has no Cholesky factor",
-            )
-        })
+        let seen = (
+            "at the joints' 18 directions",
+            "the foundation component",
+            "in every direction",
+        );
+        Ok(residual_spring(r.as_slice(), JOINT_DOFS, modal, seen)?.map(|k| M18::from_column_slice(&k)))
     }
 
     /// `d_r(ω)` of mode r.
@@ -251,27 +236,8 @@ impl Projected {
                     + r[(i, i)]
             })
             .fold(0.0, f64::max);
-        if r.amax() <= 1e-9 * modal {
-            return Ok(None);
-        }
-        let eig = r.symmetric_eigenvalues();
-        let (lo, hi) = (eig.min(), eig.max());
-        if lo.is_nan() || lo <= 1e-12 * hi {
-            return Err(Error::field(
-                "foundation.static_compliance",
-                format!(
-                    "the residual compliance along the limbs, D R Dᵀ, is not positive definite enough for the time \
-                     domain (eigenvalues {lo:.3e} to {hi:.3e} m/N): give a static compliance whose residual is \
-                     positive along the limbs, or static_compliance = \"none\""
-                ),
-            ));
-        }
-        r.cholesky().map(|c| Some(c.inverse())).ok_or_else(|| {
-            Error::field(
-                "foundation.static_compliance",
-                "the residual compliance along the limbs has no Cholesky factor",
-            )
-        })
+        let seen = ("along the limbs, D R Dᵀ,", "the time domain", "along the limbs");
+        Ok(residual_spring(r.as_slice(), 6, modal, seen)?.map(|k| Matrix6::from_column_slice(&k)))
     }
 
     /// `R Dᵀ` (18×6), m/N: the joints' residual displacements under unit
@@ -348,6 +314,40 @@ impl Projected {
             })
         })
     }
+}
+
+/// The spring of a symmetric residual compliance `r` (`n × n`, column
+/// major, m/N), as the time domain takes it: `None` where it is round-off —
+/// its largest entry below 1e-9 of `scale`, the joints' largest static
+/// compliance in the same directions — else `r⁻¹` (column major), which
+/// needs `r` positive definite with a condition number below 1e12; an error
+/// names `foundation.static_compliance` otherwise, saying where the
+/// residual was seen, for what, and where it must be positive (`seen`).
+fn residual_spring(r: &[f64], n: usize, scale: f64, seen: (&str, &str, &str)) -> Result<Option<Vec<f64>>, Error> {
+    let r = nalgebra::DMatrix::from_column_slice(n, n, r);
+    if r.amax() <= 1e-9 * scale {
+        return Ok(None);
+    }
+    let (at, purpose, positive) = seen;
+    let eig = r.clone().symmetric_eigenvalues();
+    let (lo, hi) = (eig.min(), eig.max());
+    if lo.is_nan() || lo <= 1e-12 * hi {
+        return Err(Error::field(
+            "foundation.static_compliance",
+            format!(
+                "the residual compliance {at} is not positive definite enough for {purpose} (eigenvalues {lo:.3e} to \
+                 {hi:.3e} m/N): give a static compliance whose residual is positive {positive}, or \
+                 static_compliance = \"none\""
+            ),
+        ));
+    }
+    let k = r.cholesky().map(|c| c.inverse()).ok_or_else(|| {
+        Error::field(
+            "foundation.static_compliance",
+            format!("the residual compliance {at} has no Cholesky factor"),
+        )
+    })?;
+    Ok(Some(k.as_slice().to_vec()))
 }
 
 /// D (6×18): row i is S_iᵀ at joint i's three columns.

@@ -158,16 +158,8 @@ pub fn sweep_into(model: &Model, force: &Vector6<C64>, freqs: &[f64], out: &mut 
     assert_eq!(freqs.len(), out.len(), "one output slot per frequency");
     // a point keeps the joints' z components: on a modal foundation the
     // others are not computed
-    let mut failed = None;
-    model.solve_each_with(freqs, force, true, |k, r| match r {
-        Ok(r) => {
-            out[k] = SweepPoint::from(&r);
-            true
-        }
-        Err(e) => {
-            failed = Some(e);
-            false
-        }
-    });
-    failed.map_or(Ok(()), Err)
+    model.solve_each_with(freqs, force, true, |k, r| {
+        out[k] = SweepPoint::from(&r?);
+        Ok(())
+    })
 }

@@ -579,16 +579,17 @@ impl Model {
     }
 
     /// [`Model::solve`] at each of `freqs`, in order, `visit(k, result)`
-    /// after each (stopping where it returns false): the same bits as one
-    /// `solve` per frequency, on a modal foundation without joint masses
-    /// four frequencies per pass over the modes.
-    pub fn solve_each(
+    /// after each, stopping at the first error `visit` returns (which is
+    /// returned): the same bits as one `solve` per frequency, on a modal
+    /// foundation without joint masses four frequencies per pass over the
+    /// modes.
+    pub fn solve_each<E>(
         &self,
         freqs: &[f64],
         force: &Vector6<C64>,
-        visit: impl FnMut(usize, Result<Response, Error>) -> bool,
-    ) {
-        self.solve_each_with(freqs, force, false, visit);
+        visit: impl FnMut(usize, Result<Response, Error>) -> Result<(), E>,
+    ) -> Result<(), E> {
+        self.solve_each_with(freqs, force, false, visit)
     }
 
     /// [`Model::solve_each`]; with `transverse`, on a modal foundation
@@ -596,13 +597,13 @@ impl Model {
     /// z components alone (x and y 0; everything else, the velocities
     /// along the limbs and P_out included, as always): for a sweep point
     /// only, which keeps z. Allocates the modes' reciprocals once.
-    pub(crate) fn solve_each_with(
+    pub(crate) fn solve_each_with<E>(
         &self,
         freqs: &[f64],
         force: &Vector6<C64>,
         transverse: bool,
-        mut visit: impl FnMut(usize, Result<Response, Error>) -> bool,
-    ) {
+        mut visit: impl FnMut(usize, Result<Response, Error>) -> Result<(), E>,
+    ) -> Result<(), E> {
         let batched = match (&self.foundation, &self.projected) {
             (Foundation::Modal(_), Some(p))
                 if self.preload.is_none()
@@ -615,11 +616,9 @@ impl Model {
         };
         let Some(p) = batched else {
             for (k, &f) in freqs.iter().enumerate() {
-                if !visit(k, self.solve(f, force)) {
-                    return;
-                }
+                visit(k, self.solve(f, force))?;
             }
-            return;
+            return Ok(());
         };
         let mut recip = Reciprocals::default();
         for (c, chunk) in freqs.chunks(MODAL_FREQS).enumerate() {
@@ -628,9 +627,7 @@ impl Model {
                 // the last few, or a bad frequency among them: one by one
                 // (the same bits)
                 for (j, &f) in chunk.iter().enumerate() {
-                    if !visit(k0 + j, self.solve(f, force)) {
-                        return;
-                    }
+                    visit(k0 + j, self.solve(f, force))?;
                 }
                 continue;
             }
@@ -640,11 +637,10 @@ impl Model {
                 .into_iter()
                 .enumerate()
             {
-                if !visit(k0 + j, r) {
-                    return;
-                }
+                visit(k0 + j, r)?;
             }
         }
+        Ok(())
     }
 
     /// [`Model::solve`] with the foundation's γ already evaluated.

@@ -128,20 +128,10 @@ impl Shared {
                 }
             }
             _ => {
-                let mut failed = None;
-                model.solve_each(&self.freqs, &self.force, |k, r| match r {
-                    Ok(r) => {
-                        visit(k, &r);
-                        true
-                    }
-                    Err(e) => {
-                        failed = Some(e);
-                        false
-                    }
-                });
-                if let Some(e) = failed {
-                    return Err(e);
-                }
+                model.solve_each(&self.freqs, &self.force, |k, r| {
+                    visit(k, &r?);
+                    Ok(())
+                })?;
             }
         }
         Ok(())
