@@ -446,15 +446,19 @@ fn bad_modal_descriptions_name_the_field() {
     for (c, p) in coupled.iter().zip(&poles) {
         assert!((c["frequency_hz"].as_f64().expect("Hz") - p.frequency_hz).abs() <= 1e-9 * p.frequency_hz);
     }
-    // a residual with joint masses has no time domain here: refused by name
-    let both = with_foundation(
-        &table.replace("joint_masses = \"none\"", "joint_masses = \"static\""),
+    // a residual with joint masses needs a mass at every joint: a massless
+    // one is refused by name
+    let some = with_foundation(
+        &table.replace(
+            "joint_masses = \"none\"",
+            "joint_masses = [0.3, 0.0, 0.2, 0.1, 0.1, 0.1]",
+        ),
         true,
     );
-    let model = Model::new(&read(&dir, &both).expect("reads")).expect("assembles");
+    let model = Model::new(&read(&dir, &some).expect("reads")).expect("assembles");
     let e = isolator_model::statespace::Realisation::new(&model).expect_err("refused");
     assert!(
-        e.path == "foundation.joint_masses" && e.reason.contains("residual"),
+        e.path == "foundation.joint_masses[1]" && e.reason.contains("residual"),
         "{e}"
     );
     std::fs::remove_dir_all(&dir).ok();
@@ -607,12 +611,24 @@ fn the_time_domain_of_a_modal_foundation_is_its_mobility_model() {
         ("frame", frame.clone(), 2 * 18),
         ("frame with its modes' own compliance", own, 2 * 18),
         ("frame with joint masses", format!("{frame}{masses}"), 2 * 18),
-        ("frame with a residual", residual, 2 * 18 + 6),
+        ("frame with a residual", residual.clone(), 2 * 18 + 6),
+        // the joints' 18 directions as DOFs of their own on the residual spring
+        (
+            "frame with a residual and joint masses",
+            format!("{residual}{masses}"),
+            2 * (18 + 18),
+        ),
         ("plate as modal data", plate, 2 * 36 + 6),
     ] {
         let model = Model::new(&read(&dir, &with_foundation(&table, true)).expect("reads")).expect("assembles");
         let real = Realisation::new(&model).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(real.n_states(), states, "{name}");
+        // what the FMU declares before it assembles: these and the three energies
+        assert_eq!(
+            isolator_model::dynamics::state_count(isolator_model::dynamics::Which::Isolator, &model),
+            states + 3,
+            "{name}"
+        );
         let s = &model.geometry.S;
         // the realisation's frequency response is the 3-D mobility model's:
         // its joint rows are the bottom ends' velocities and forces along the limbs
@@ -769,7 +785,11 @@ fn held_inputs_on_a_modal_foundation_step_exactly() {
             "joint masses",
             format!("{frame}joint_masses = [0.3, 0.2, 0.2, 0.1, 0.1, 0.1]\n"),
         ),
-        ("a residual", residual),
+        ("a residual", residual.clone()),
+        (
+            "a residual and joint masses",
+            format!("{residual}joint_masses = [0.3, 0.2, 0.2, 0.1, 0.1, 0.1]\n"),
+        ),
     ] {
         let model = Model::new(&read(&dir, &with_foundation(&table, true)).expect("reads")).expect("assembles");
         // the zero-order hold from the dense first-order form, exp([[A, B], [0, 0]] h)

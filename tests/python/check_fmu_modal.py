@@ -14,8 +14,9 @@ P_in, P_out, P_diss times t, FMI 2.0 and FMI 3.0 alike (and a serialized
 state continues bit for bit in another instance); as model
 exchange (CVode at 1e-10, stiff: the joints' fast poles) the same. With
 the residual and massless joints the foundation has no component FMU (the
-build says why, naming the field), so there is no SSP; the same frame without
-its static compliance gets the ModalFoundation FMU and the SSP, which fmpy's
+build says why, naming the field), so there is no SSP; the same frame with
+its joints carrying their static loads (the joints' 18 directions DOFs of
+their own on the residual spring) gets the ModalFoundation FMU and the SSP, which fmpy's
 simulate_ssp must run to MultiDimIsolator's axial forces and source twist at
 first order in the step, its error extrapolated to a zero step near zero.
 
@@ -138,34 +139,37 @@ WINDOW = 2.0 / 120.0
 
 
 def system(check: Checks, out: Path) -> None:
-    """The frame without its static compliance (no residual: the
-    foundation alone has a state-space form with massless joints): the
-    ModalFoundation FMU and the SSP of the three components, run by fmpy's
-    simulate_ssp against MultiDimIsolator from rest — the axial forces and
-    the source's twist, first order in the step towards the whole system
-    (Jacobi with a step's delay on every connection: about 2 % at 1e-5 s on
-    the frame's stiff upper modes, against 1 % at 5e-5 s on the plate)."""
+    """The frame with its static compliance, its joints carrying their
+    static loads (a residual with a mass at every joint: the joints' 18
+    directions are DOFs of their own, in the foundation alone and in the
+    whole system): the ModalFoundation FMU and the SSP of the three
+    components, run by fmpy's simulate_ssp against MultiDimIsolator from
+    rest — the axial forces and the source's twist, first order in the
+    step towards the whole system (Jacobi with a step's delay on every
+    connection: about 2 % at 1e-5 s on the frame's stiff upper modes,
+    against 1 % at 5e-5 s on the plate)."""
     from fmpy.ssp.simulation import simulate_ssp
     from fmpy.ssp.ssd import read_ssd
 
-    fe.write_all(out / "bare", 40)
-    config = out / "bare" / "frame.toml"
+    fe.write_all(out / "massive", 40)
+    config = out / "massive" / "frame.toml"
     text = config.read_text()
-    # no residual; the joints carry their static loads (massless joints on a
-    # frame's stiff upper modes would make the explicit coupling unstable at
-    # these steps: the dampers' feedthrough against next to no mass)
-    config.write_text("\n".join('joint_masses = "static"' if line.startswith("static_compliance") else line
+    # the joints carry their static loads (massless joints have no
+    # component on the residual spring; on a frame's stiff upper modes they
+    # would also make the explicit coupling unstable at these steps: the
+    # dampers' feedthrough against next to no mass)
+    config.write_text("\n".join(line + '\njoint_masses = "static"' if line.startswith("static_compliance") else line
                                 for line in text.splitlines()) + "\n")
-    fmus = out / "fmu-bare"
+    fmus = out / "fmu-massive"
     subprocess.run(["cargo", "xtask", "fmu", "--config", str(config), "--platforms", "linux64", "--out-dir",
                     str(fmus)], check=True, capture_output=True, cwd=ROOT)
-    shutil.move(str(out / "bare"), str(out / "bare-gone"))
+    shutil.move(str(out / "massive"), str(out / "massive-gone"))
     built = sorted(p.relative_to(fmus).as_posix() for d in [fmus, fmus / "fmi3"] for p in d.iterdir()
                    if p.suffix in (".fmu", ".ssp"))
     want = ["IsolatorMount.fmu", "IsolatorSystem.ssp", "IsolatorSystemExcited.ssp", "ModalFoundation.fmu",
             "MultiDimIsolator.fmu", "RigidSource.fmu"]
     expected = sorted(want + [f"fmi3/{n}" for n in want if n.endswith(".fmu")] + ["fmi3/IsolatorSystem.ssp"])
-    check(built == expected, f"without a residual: ModalFoundation and the SSPs built ({', '.join(built)})")
+    check(built == expected, f"a residual and joint masses: ModalFoundation and the SSPs built ({', '.join(built)})")
     for fmu in [fmus / "ModalFoundation.fmu", fmus / "fmi3" / "ModalFoundation.fmu"]:
         problems = validate_fmu(str(fmu))
         check(not problems, f"fmpy validate {fmu.relative_to(out)}: {len(problems)} problems {problems[:2]}")

@@ -22,7 +22,7 @@
 use crate::error::Error;
 use crate::modal::{Block, advance, block_exponentials, block_solve};
 use crate::portable;
-use crate::statespace::{PlateMatrices, plate_matrices};
+use crate::statespace::{PlateMatrices, modal_joint_matrices, plate_matrices};
 use crate::system::{Foundation, LimbModel, Model};
 use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, SVector, Vector3};
 
@@ -475,51 +475,6 @@ pub struct FoundationComponent {
     cache: Option<(f64, Vec<[f64; 4]>)>,
 }
 
-/// A modal foundation's matrices as a component (see [`FoundationComponent`]).
-fn modal_component_matrices(m: &crate::modal_mobility::ModalFoundation, jm: &[f64; 6]) -> Result<PlateMatrices, Error> {
-    use crate::modal_foundation::JOINT_DOFS as N3;
-    let d = &m.data;
-    let nm = d.omega.len();
-    let phi = DMatrix::from_fn(N3, nm, |a, r| d.shapes[r][a / 3][a % 3]);
-    let residual = m.residual_stiffness()?;
-    let nj = if residual.is_some() { N3 } else { 0 };
-    let n = nm + nj;
-    let mut M = DMatrix::<f64>::zeros(n, n);
-    let mut K = DMatrix::<f64>::zeros(n, n);
-    let mut C = DMatrix::<f64>::zeros(n, n);
-    let mut Bq = DMatrix::<f64>::zeros(n, N3);
-    let mut Wq = DMatrix::<f64>::zeros(N3, n);
-    let modes: Vec<(f64, f64)> = (0..nm)
-        .map(|r| (d.omega[r] * d.omega[r], 2.0 * d.zeta[r] * d.omega[r]))
-        .collect();
-    for (r, &(k, c)) in modes.iter().enumerate() {
-        M[(r, r)] = 1.0;
-        K[(r, r)] = k;
-        C[(r, r)] = c;
-    }
-    match residual {
-        Some(kr) => {
-            // x_A − Φ η stretches the residual spring
-            let mut T = DMatrix::<f64>::zeros(N3, n);
-            T.view_mut((0, 0), (N3, nm)).copy_from(&(-&phi));
-            for a in 0..N3 {
-                T[(a, nm + a)] = 1.0;
-                M[(nm + a, nm + a)] = jm[a / 3];
-                Bq[(nm + a, a)] = 1.0;
-                Wq[(a, nm + a)] = 1.0;
-            }
-            K += T.transpose() * DMatrix::from_fn(N3, N3, |i, j| kr[(i, j)]) * &T;
-        }
-        None => {
-            Bq.view_mut((0, 0), (nm, N3)).copy_from(&phi.transpose());
-            Wq.view_mut((0, 0), (N3, nm)).copy_from(&phi);
-            let m18 = DVector::from_fn(N3, |a, _| jm[a / 3]);
-            M += phi.transpose() * DMatrix::from_diagonal(&m18) * &phi;
-        }
-    }
-    Ok(PlateMatrices { modes, M, K, C, Bq, Wq })
-}
-
 impl FoundationComponent {
     /// The foundation of `model`: a clamped plate whose joints all carry
     /// mass (or with no residual flexibility), or a modal foundation
@@ -530,7 +485,7 @@ impl FoundationComponent {
         let jm = model.joint_mass;
         let (dirs, PlateMatrices { modes, M, K, C, Bq, Wq }) = match &model.foundation {
             Foundation::Plate(p) => (1, plate_matrices(p, &jm)?),
-            Foundation::Modal(m) => (3, modal_component_matrices(m, &jm)?),
+            Foundation::Modal(m) => (3, modal_joint_matrices(m, &jm)?),
             _ => return Err(Error::field("foundation.kind", "no foundation component of this kind")),
         };
         let nq = M.nrows();

@@ -174,18 +174,33 @@ pub enum Which {
 /// assembling it: the isolator `2 (6 + modes + joints) − massless joints`
 /// (docs/model.md §5: the massless joint DOFs are first order) plus the
 /// three energies; the foundation `2 (modes + joint DOFs)`; mount and
-/// source 6 (joints: 6 with the residual flexibility, else 0; the modal
-/// foundation alone: 18 with a residual compliance).
+/// source 6 (joints: 6 with the residual flexibility, else 0; on a modal
+/// foundation with a residual compliance 6 along the limbs, or 18 with
+/// joint masses, and 18 for the modal foundation alone).
 pub fn state_count(which: Which, model: &Model) -> usize {
-    let (modes, residual) = match (&model.foundation, model.projected()) {
-        (crate::system::Foundation::Plate(p), _) => (p.modes.len(), p.config.residual_flexibility),
-        // the joints along the limbs are DOFs of their own with a residual
+    let masses = model.joint_mass.iter().any(|&m| m != 0.0);
+    let (modes, joints) = match (&model.foundation, model.projected()) {
+        (crate::system::Foundation::Plate(p), _) => (p.modes.len(), if p.config.residual_flexibility { 6 } else { 0 }),
+        // with a residual the joints are DOFs of their own: along the limbs
+        // for massless joints, in their 18 directions with joint masses
         // (crate::statespace::modal_matrices)
-        (crate::system::Foundation::Modal(_), Some(p)) => (p.n_modes(), matches!(p.residual_stiffness(), Ok(Some(_)))),
-        _ => (0, false),
+        (crate::system::Foundation::Modal(m), Some(p)) => (
+            p.n_modes(),
+            match p.residual_stiffness() {
+                Ok(Some(_)) if masses => {
+                    if matches!(m.residual_stiffness(), Ok(Some(_))) {
+                        crate::modal_foundation::JOINT_DOFS
+                    } else {
+                        0
+                    }
+                }
+                Ok(Some(_)) => 6,
+                _ => 0,
+            },
+        ),
+        _ => (0, 0),
     };
-    let joints = if residual { 6 } else { 0 };
-    let massless = if residual {
+    let massless = if joints == 6 {
         model.joint_mass.iter().filter(|&&m| m == 0.0).count()
     } else {
         0

@@ -124,11 +124,11 @@ impl Realisation {
                     "a tabulated foundation has no time-domain realisation; use \"clamped-plate\", \"modal\" or \"rigid\"",
                 ));
             }
-            Foundation::Modal(_) => {
+            Foundation::Modal(m) => {
                 let p = model
                     .projected()
                     .ok_or_else(|| Error::field("foundation.kind", "not projected"))?;
-                let fm = modal_matrices(p, &model.joint_mass)?;
+                let fm = modal_matrices(m, p, &model.joint_mass)?;
                 let nj = fm.M.nrows() - p.n_modes();
                 // the limbs see the joints' displacements along their axes
                 (p.n_modes(), nj, Some(fm), [1.0; 6])
@@ -545,20 +545,40 @@ pub(crate) fn plate_matrices(p: &crate::plate::ClampedPlate, jm: &[f64; 6]) -> R
 /// matrices hold with `ψ` for `Φ_J`, `D R Dᵀ` for R and `D = I`; external
 /// forces act at the joints along the limbs. Joint masses move the joints
 /// in three directions: without a residual they collapse onto the modes,
-/// `M = I + Φᵀ M₁₈ Φ` (Φ the 18 × N shapes at the joints); with one, the
-/// joints would need all 18 directions as DOFs, which is refused.
-pub(crate) fn modal_matrices(p: &crate::modal_mobility::Projected, jm: &[f64; 6]) -> Result<PlateMatrices, Error> {
+/// `M = I + Φᵀ M₁₈ Φ` (Φ the 18 × N shapes at the joints); with one, every
+/// joint needs a mass and the joints' 18 directions are DOFs of their own
+/// ([`modal_joint_matrices`], seen along the limbs: `Wq = D W₁₈`,
+/// `Bq = B₁₈ Dᵀ`).
+pub(crate) fn modal_matrices(
+    m: &crate::modal_mobility::ModalFoundation,
+    p: &crate::modal_mobility::Projected,
+    jm: &[f64; 6],
+) -> Result<PlateMatrices, Error> {
     let nm = p.n_modes();
     let kr = p.residual_stiffness()?;
     let residual = kr.is_some();
     let masses = jm.iter().any(|&m| m != 0.0);
     if residual && masses {
-        return Err(Error::field(
-            "foundation.joint_masses",
-            "the time domain of a modal foundation with both a residual compliance and joint masses is not \
-             available (the joints would move in all three directions as DOFs of their own); use \
-             joint_masses = \"none\" or static_compliance = \"none\"",
-        ));
+        if let Some(i) = jm.iter().position(|&m| m <= 0.0) {
+            return Err(Error::field(
+                format!("foundation.joint_masses[{i}]"),
+                format!(
+                    "with a residual compliance and joint masses every joint needs a mass (joint A{} has none: \
+                     on the residual spring it would move with the force's rate in the directions its limb does \
+                     not damp); give every joint a mass, joint_masses = \"none\", or static_compliance = \"none\"",
+                    i + 1
+                ),
+            ));
+        }
+        let f = modal_joint_matrices(m, jm)?;
+        let dm = DMatrix::from_fn(6, crate::modal_foundation::JOINT_DOFS, |i, a| {
+            if a / 3 == i { p.directions[i][a % 3] } else { 0.0 }
+        });
+        return Ok(PlateMatrices {
+            Bq: &f.Bq * dm.transpose(),
+            Wq: &dm * &f.Wq,
+            ..f
+        });
     }
     let nj = if residual { 6 } else { 0 };
     let n = nm + nj;
@@ -594,6 +614,61 @@ pub(crate) fn modal_matrices(p: &crate::modal_mobility::Projected, jm: &[f64; 6]
         if masses {
             let phi = DMatrix::from_fn(crate::modal_foundation::JOINT_DOFS, nm, |a, r| p.phi(a, r));
             let m18 = DVector::from_fn(crate::modal_foundation::JOINT_DOFS, |a, _| jm[a / 3]);
+            M += phi.transpose() * DMatrix::from_diagonal(&m18) * &phi;
+        }
+    }
+    Ok(PlateMatrices { modes, M, K, C, Bq, Wq })
+}
+
+/// A modal foundation with its joint masses over `[η; x_A]` in the joints'
+/// 18 directions (the foundation component, [`crate::components::FoundationComponent`],
+/// and the whole system with a residual and joint masses): without a
+/// residual compliance `q = η`, the joint masses collapsing onto the
+/// modes, `M = I + Φᵀ M₁₈ Φ`, `Bq = Φᵀ`, `Wq = Φ`; with one the joints'
+/// 18 displacements x_A are DOFs of their own, `K = diag ω_r² + Tᵀ R⁻¹ T`
+/// with `T = [−Φ, I]` (x_A − Φη stretches the residual spring),
+/// `M = blkdiag(I, M₁₈)`, `Bq`, `Wq` at x_A.
+pub(crate) fn modal_joint_matrices(
+    m: &crate::modal_mobility::ModalFoundation,
+    jm: &[f64; 6],
+) -> Result<PlateMatrices, Error> {
+    use crate::modal_foundation::JOINT_DOFS as N3;
+    let d = &m.data;
+    let nm = d.omega.len();
+    let phi = DMatrix::from_fn(N3, nm, |a, r| d.shapes[r][a / 3][a % 3]);
+    let residual = m.residual_stiffness()?;
+    let nj = if residual.is_some() { N3 } else { 0 };
+    let n = nm + nj;
+    let mut M = DMatrix::<f64>::zeros(n, n);
+    let mut K = DMatrix::<f64>::zeros(n, n);
+    let mut C = DMatrix::<f64>::zeros(n, n);
+    let mut Bq = DMatrix::<f64>::zeros(n, N3);
+    let mut Wq = DMatrix::<f64>::zeros(N3, n);
+    let modes: Vec<(f64, f64)> = (0..nm)
+        .map(|r| (d.omega[r] * d.omega[r], 2.0 * d.zeta[r] * d.omega[r]))
+        .collect();
+    for (r, &(k, c)) in modes.iter().enumerate() {
+        M[(r, r)] = 1.0;
+        K[(r, r)] = k;
+        C[(r, r)] = c;
+    }
+    match residual {
+        Some(kr) => {
+            // x_A − Φ η stretches the residual spring
+            let mut T = DMatrix::<f64>::zeros(N3, n);
+            T.view_mut((0, 0), (N3, nm)).copy_from(&(-&phi));
+            for a in 0..N3 {
+                T[(a, nm + a)] = 1.0;
+                M[(nm + a, nm + a)] = jm[a / 3];
+                Bq[(nm + a, a)] = 1.0;
+                Wq[(a, nm + a)] = 1.0;
+            }
+            K += T.transpose() * DMatrix::from_fn(N3, N3, |i, j| kr[(i, j)]) * &T;
+        }
+        None => {
+            Bq.view_mut((0, 0), (nm, N3)).copy_from(&phi.transpose());
+            Wq.view_mut((0, 0), (N3, nm)).copy_from(&phi);
+            let m18 = DVector::from_fn(N3, |a, _| jm[a / 3]);
             M += phi.transpose() * DMatrix::from_diagonal(&m18) * &phi;
         }
     }
