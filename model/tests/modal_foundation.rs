@@ -124,15 +124,26 @@ fn the_plate_written_as_modal_data_is_the_plate() {
         length: 1000.0,
         force: 1.0,
     };
-    for (name, units, mass, masses, keep_bottom) in [
-        ("si", si, 1.0, "\"static\"", true),
-        ("mm", mm, 2.5e-3, "\"static\"", false),
-        ("none", si, 4.0, "\"none\"", true),
+    // with the preload's geometric stiffness too: on a modal foundation it
+    // acts on the joints' x, y and z (24 × 24), which the plate's zero
+    // in-plane shapes reduce to the plate's 12 × 12
+    for (name, units, mass, masses, keep_bottom, preload) in [
+        ("si", si, 1.0, "\"static\"", true, false),
+        ("mm", mm, 2.5e-3, "\"static\"", false, false),
+        ("none", si, 4.0, "\"none\"", true, false),
+        ("si-preload", si, 1.0, "\"static\"", true, true),
+        ("none-preload", si, 4.0, "\"none\"", true, true),
     ] {
         let dir = scratch(name);
         let table = plate_files(&dir, units, mass, masses);
-        let modal = Model::new(&read(&dir, &with_foundation(&table, keep_bottom)).expect("reads")).expect("assembles");
+        let mut text = with_foundation(&table, keep_bottom);
+        if preload {
+            text = text.replace("top_joint = [", "preload_stiffness = true\ntop_joint = [");
+        }
+        let modal = Model::new(&read(&dir, &text).expect("reads")).expect("assembles");
+        assert_eq!(modal.preload_xyz.is_some(), preload, "{name}");
         let mut cfg = paper();
+        cfg.preload_stiffness = preload;
         if masses == "\"none\"" {
             cfg.foundation.joint_masses = isolator_model::config::JointMasses::None;
         }
@@ -294,6 +305,91 @@ fn a_foundation_that_moves_in_its_plane_balances_its_power_and_is_reciprocal() {
     std::fs::remove_dir_all(&transverse_dir).ok();
 }
 
+/// The preload's geometric stiffness on a foundation that moves in its
+/// plane (docs/model.md §3.1 with the joints' x, y, z): it is conservative,
+/// so power still balances with its turned forces in P_out; Γ stays
+/// reciprocal; the transmitted resultant is still the source's
+/// Newton–Euler balance about c (with the weight's lever arm as the source
+/// moves); it changes the answer near the mount's modes; the 3-D joint
+/// forces are the limbs' `f_bot S_i` and the turned static forces; and
+/// the time domain, which does not carry it, refuses it by name.
+#[test]
+fn the_preload_stiffness_on_a_modal_foundation_balances_and_is_reciprocal() {
+    use isolator_model::config::STANDARD_GRAVITY;
+    let dir = scratch("preload");
+    let table = flexible_files(&dir, 1.0, 1.0);
+    for (name, plain) in frame_variants(&dir, &table) {
+        let mut cfg = plain.config.clone();
+        cfg.preload_stiffness = true;
+        let model = Model::new(&cfg).expect("assembles");
+        let massless = plain
+            .limbs
+            .iter()
+            .all(|l| l.model == isolator_model::system::LimbModel::SpringDamper);
+        let m = model.source.M.map(|x| C64::new(x, 0.0));
+        let mut changed: f64 = 0.0;
+        for f in FREQS {
+            let r = model.solve(f, &general_force()).expect("solves");
+            let balance = (r.power_in - r.power_out - r.power_dissipated).abs() / r.power_in.abs();
+            assert!(balance < 1e-9, "{name}: power balance at {f} Hz: {balance:e}");
+            // P_out from the 3-D forces and velocities, and the forces the
+            // limbs' and the turned static ones (not along the limbs alone)
+            let p3: f64 = 0.5
+                * (0..6)
+                    .map(|i| {
+                        (0..3)
+                            .map(|k| (r.joint_force_xyz[i][k].conj() * r.joint_velocity_xyz[i][k]).re)
+                            .sum::<f64>()
+                    })
+                    .sum::<f64>();
+            assert!((p3 - r.power_out).abs() <= 1e-12 * r.power_in.abs(), "{name}");
+            let across = (0..6)
+                .map(|i| {
+                    let s = model.geometry.S[i].map(|x| C64::new(x, 0.0));
+                    (r.joint_force_xyz[i] - s * r.axial_force_bottom[i]).norm()
+                })
+                .fold(0.0, f64::max);
+            assert!(across > 0.0, "{name}: the turned forces are there");
+            let w = 2.0 * std::f64::consts::PI * f;
+            let jw = C64::new(0.0, w);
+            if massless {
+                let du = r.source_velocity.fixed_rows::<3>(0) / jw;
+                let weight =
+                    nalgebra::Vector3::new(0.0, 0.0, model.source.mass * STANDARD_GRAVITY).map(|x| C64::new(x, 0.0));
+                let lever = du.cross(&weight);
+                let mut newton = general_force() - m * r.source_velocity * jw;
+                for k in 0..3 {
+                    newton[3 + k] += lever[k];
+                }
+                let e = rel(&r.transmitted_wrench, &newton);
+                assert!(e < 1e-9, "{name}: W_C at {f} Hz: {e:e}");
+            }
+            let g = model.coupled_mobility_matrix(f).expect("Γ");
+            let scale = g.iter().map(|z| z.norm()).fold(0.0, f64::max);
+            let asym = (&g - g.transpose()).iter().map(|z| z.norm()).fold(0.0, f64::max) / scale;
+            assert!(asym < 1e-9, "{name}: Γ reciprocal at {f} Hz: {asym:e}");
+            // Γ's first six columns are the case's response to F_S
+            let u = g.columns(0, 6) * nalgebra::DVector::from_iterator(6, general_force().iter().copied());
+            let want: Vec<C64> = r
+                .source_velocity
+                .iter()
+                .copied()
+                .chain(r.joint_velocity_xyz.iter().flat_map(|v| v.iter().copied()))
+                .collect();
+            let e = off(u.as_slice(), &want);
+            assert!(e < 1e-9, "{name}: Γ [F_S; 0] at {f} Hz: {e:e}");
+            let p = plain.solve(f, &general_force()).expect("solves");
+            changed = changed.max(rel(&r.source_velocity, &p.source_velocity));
+        }
+        assert!(changed > 1e-2, "{name}: the preload changes the answer ({changed:e})");
+        if massless {
+            let e = isolator_model::statespace::Realisation::new(&model).expect_err("not in the time domain");
+            assert_eq!(e.path, "limbs.preload_stiffness", "{e}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn stiff_modes_approach_the_rigid_foundation_as_their_compliance() {
     // modes at f_r: the foundation's compliance ~ 1/ω_r², so the departure
@@ -407,8 +503,6 @@ fn bad_modal_descriptions_name_the_field() {
     // the joints of the description and the file's nodes must agree
     let moved = with_foundation(&table, true).replacen("-0.039384", "-0.039", 1);
     fails(moved, "joints.bottom[0]", "from its node 11");
-    let preload = with_foundation(&table, true).replace("top_joint = [", "preload_stiffness = true\ntop_joint = [");
-    fails(preload, "limbs.preload_stiffness", "modal foundation");
     // the static compliance: its size and its symmetry
     std::fs::write(dir.join("short.csv"), "1, 2\n").expect("write");
     fails(

@@ -23,6 +23,11 @@ fn rotation(theta: &Vector3<f64>) -> Matrix3<f64> {
 /// The exact potential of springs (free lengths from the static forces) and
 /// gravity, at x = [u; θ; w].
 fn potential(model: &Model, x: &[f64; 12]) -> f64 {
+    potential_at(model, x, |i| Vector3::new(0.0, 0.0, x[6 + i]))
+}
+
+/// The same with bottom joint i displaced by `moved(i)`.
+fn potential_at(model: &Model, x: &[f64], moved: impl Fn(usize) -> Vector3<f64>) -> f64 {
     let g = &model.geometry;
     let c = model.source.centre;
     let u = Vector3::new(x[0], x[1], x[2]);
@@ -32,22 +37,27 @@ fn potential(model: &Model, x: &[f64; 12]) -> f64 {
         let k = model.limbs[i].stiffness;
         let free = g.length[i] - model.static_axial_force[i] / k;
         let top = c + u + r * (g.top[g.top_joint[i]] - c);
-        let bottom = g.bottom[i] + Vector3::new(0.0, 0.0, x[6 + i]);
+        let bottom = g.bottom[i] + moved(i);
         v += 0.5 * k * ((top - bottom).norm() - free).powi(2);
     }
     v
 }
 
-fn fd_hessian(model: &Model, h: f64) -> SMatrix<f64, 12, 12> {
+/// The central-difference Hessian of `v` over N coordinates, step h.
+fn fd_hessian_of<const N: usize>(v: impl Fn(&[f64; N]) -> f64, h: f64) -> SMatrix<f64, N, N> {
     let at = |a: usize, sa: f64, b: usize, sb: f64| {
-        let mut x = [0.0; 12];
+        let mut x = [0.0; N];
         x[a] += sa * h;
         x[b] += sb * h;
-        potential(model, &x)
+        v(&x)
     };
     SMatrix::from_fn(|a, b| {
         (at(a, 1.0, b, 1.0) - at(a, 1.0, b, -1.0) - at(a, -1.0, b, 1.0) + at(a, -1.0, b, -1.0)) / (4.0 * h * h)
     })
+}
+
+fn fd_hessian(model: &Model, h: f64) -> SMatrix<f64, 12, 12> {
+    fd_hessian_of::<12>(|x| potential(model, x), h)
 }
 
 /// The axial (elastic) stiffness over the same coordinates: k_i (Sᵀ δd_i)².
@@ -86,6 +96,61 @@ fn elastic_plus_geometric_stiffness_is_the_hessian_of_the_exact_potential() {
         assert!((kg - kg.transpose()).abs().max() < 1e-12 * kg.abs().max());
         // the geometric part is not small for the paper's soft limbs
         assert!(kg.abs().max() > 0.05 * scale, "{}", kg.abs().max() / scale);
+    }
+}
+
+/// With the joints moving in x, y and z (a modal foundation): the elastic
+/// stiffness `k_i (S_iᵀ δd_i)²` with `δd_i = J_S,i q_S − S_i · u_A,i` plus
+/// `geometric_stiffness_xyz` is the Hessian of the exact potential over
+/// `[u; θ; u_A]`, and its joints' z rows and columns are the transverse
+/// one's.
+#[test]
+fn the_geometric_stiffness_with_joints_moving_in_three_directions_is_the_hessian() {
+    use isolator_model::preload::geometric_stiffness_xyz;
+    let mut tilted = paper();
+    tilted.top = [
+        Vector3::new(0.02, 0.15, -0.30),
+        Vector3::new(-0.13, -0.06, -0.31),
+        Vector3::new(0.12, -0.08, -0.29),
+    ];
+    tilted.limbs[1].top_joint = 0;
+    tilted.limbs[3].top_joint = 1;
+    tilted.source.centre = Some(Vector3::new(0.01, -0.005, -0.43));
+    for cfg in [paper(), tilted] {
+        let model = Model::new(&cfg).unwrap();
+        let g = &model.geometry;
+        let f = &model.static_axial_force;
+        let kg = geometric_stiffness_xyz(g, &model.source.centre, f);
+        let mut elastic = SMatrix::<f64, 24, 24>::zeros();
+        for i in 0..6 {
+            let mut row = SMatrix::<f64, 1, 24>::zeros();
+            for j in 0..6 {
+                row[j] = model.J_S[(i, j)];
+            }
+            for k in 0..3 {
+                row[6 + 3 * i + k] = -g.S[i][k];
+            }
+            elastic += row.transpose() * row * model.limbs[i].stiffness;
+        }
+        let want = fd_hessian_of::<24>(
+            |x| potential_at(&model, x, |i| Vector3::new(x[6 + 3 * i], x[7 + 3 * i], x[8 + 3 * i])),
+            1e-4,
+        );
+        let got = elastic + kg;
+        let err = (got - want).abs().max() / want.abs().max();
+        assert!(err < 1e-6, "Hessian mismatch {err:e}");
+        assert!((kg - kg.transpose()).abs().max() < 1e-12 * kg.abs().max());
+        // the joints' in-plane coupling is there (a limb's lateral spring
+        // f/L across it), and the z part is the plate's matrix
+        let lateral = (0..6).map(|i| kg[(6 + 3 * i, 6 + 3 * i)].abs()).fold(0.0, f64::max);
+        assert!(lateral > 1e-3 * kg.abs().max(), "{lateral:e}");
+        let kz = geometric_stiffness(g, &model.source.centre, f);
+        let z = |a: usize| if a < 6 { a } else { 6 + 3 * (a - 6) + 2 };
+        let e = (0..12)
+            .flat_map(|a| (0..12).map(move |b| (a, b)))
+            .map(|(a, b)| (kz[(a, b)] - kg[(z(a), z(b))]).abs())
+            .fold(0.0, f64::max);
+        assert!(e <= 1e-12 * kz.abs().max(), "z part off by {e:e}");
     }
 }
 

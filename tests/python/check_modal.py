@@ -56,7 +56,7 @@ class Direct:
     """The isolator on the frame, no modes: the source (rigid, Eq. 22), the
     limbs (spring ∥ damper) and the frame's dynamic compliance at the joints."""
 
-    def __init__(self, cfg: dict, frame: fe.Frame, zeta: float) -> None:
+    def __init__(self, cfg: dict, frame: fe.Frame, zeta: float, preload: bool = False) -> None:
         src, jn, lb = cfg["source"], cfg["joints"], cfg["limbs"]
         top = np.array(jn["top"], float)
         self.bottom = fe.JOINTS
@@ -77,6 +77,26 @@ class Direct:
         w, phi = frame.modes()
         self.C = self.M @ phi @ np.diag(2 * zeta * w) @ phi.T @ self.M
         self.joints = frame.joint_dofs()
+        self.Kg = self.geometric(B, cm, m) if preload else None
+
+    def geometric(self, B: np.ndarray, cm: np.ndarray, m: float) -> np.ndarray:
+        """The preload's geometric stiffness over [u; θ; u_A] (24 x 24): the
+        limbs' static forces under the weight (JSᵀ f = W, tension
+        positive, z down), each limb a lateral spring f/L across its axis
+        between its top (moving with the source) and its joint, and the
+        second-order rotation of the lever arms."""
+        f = np.linalg.solve(self.JS.T, np.array([0.0, 0.0, m * 9.80665, 0.0, 0.0, 0.0]))
+        L = np.linalg.norm(B - self.bottom, axis=1)
+        K = np.zeros((24, 24))
+        for i in range(6):
+            s, r = self.S[i], B[i] - cm
+            T = np.zeros((3, 24))
+            T[:, :3] = np.eye(3)
+            T[:, 3:6] = -np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+            T[:, 6 + 3 * i:9 + 3 * i] = -np.eye(3)
+            K += T.T @ ((f[i] / L[i]) * (np.eye(3) - np.outer(s, s))) @ T
+            K[3:6, 3:6] += f[i] * (0.5 * (np.outer(r, s) + np.outer(s, r)) - np.dot(s, r) * np.eye(3))
+        return K
 
     def dual(self, f_hz: float):
         """Y = blkdiag(Y_S, γ₃) from the direct compliance, the signed
@@ -92,6 +112,9 @@ class Direct:
             Bm[i, :6] = self.JS[i]
             Bm[i, 6 + 3 * i:9 + 3 * i] = -self.S[i]
         flex = 1j * w / (self.k + 1j * w * self.c)
+        if self.Kg is not None:
+            # the geometric stiffness joins source and joints: its impedance Kg/(jω) in parallel
+            Y = np.linalg.inv(np.linalg.inv(Y) + self.Kg / (1j * w))
         return Y, Bm, flex
 
     def coupled(self, f_hz: float) -> np.ndarray:
@@ -107,6 +130,8 @@ class Direct:
         u = Y @ (F - Bm.T @ lam)
         vS, vA = u[:6], u[6:].reshape(6, 3)
         FA = self.S * lam[:, None]
+        if self.Kg is not None:
+            FA = FA - (self.Kg[6:, :] @ (u / (1j * 2 * math.pi * f_hz))).reshape(6, 3)
         return {
             "axial_force": lam,
             "source_velocity": vS,
@@ -140,6 +165,17 @@ def main() -> int:
         failures += not ok
         print(f"{'ok ' if ok else 'FAIL'} the frame with all {frame.K.shape[0]} modes equals its direct dynamic "
               f"compliance coupled in 3-D: {e:.1e} (< 1e-9) over {len(FREQS)} frequencies")
+        # and with the preload's geometric stiffness, in the joints' three directions
+        text = (out / "frame.toml").read_text()
+        (out / "preload.toml").write_text(text.replace("[limbs]\n", "[limbs]\npreload_stiffness = true\n", 1))
+        preloaded = Direct(cfg, frame, fe.DAMPING_RATIO, preload=True)
+        e = max(worst(case(cli, out / "preload.toml", f), preloaded.solve(f, FORCE)) for f in FREQS)
+        moved = max(worst(case(cli, out / "preload.toml", f), direct.solve(f, FORCE)) for f in FREQS[:3])
+        ok = e < 1e-9 and moved > 1e-3
+        failures += not ok
+        print(f"{'ok ' if ok else 'FAIL'} with the preload stiffness (limbs.preload_stiffness): the direct model with "
+              f"the geometric stiffness over the source and the joints' x, y, z to {e:.1e} (< 1e-9); without it "
+              f"{moved:.1e} off below 50 Hz")
         # isolator frf: Γ with the joints' three directions, as pyuff reads its UFF 58
         import pyuff
 

@@ -521,13 +521,6 @@ impl IsolatorConfig {
         }
         if let FoundationKind::Modal(m) = &self.foundation.kind {
             crate::modal_foundation::check_joints(&self.bottom, m)?;
-            if self.preload_stiffness {
-                return Err(Error::field(
-                    "limbs.preload_stiffness",
-                    "not available with a modal foundation yet (the preload's geometric stiffness is written \
-                     for joints that move transversely only); remove it or use \"clamped-plate\"",
-                ));
-            }
         }
         if let JointMasses::Given(m) = self.foundation.joint_masses {
             for (i, v) in m.iter().enumerate() {

@@ -32,26 +32,56 @@ pub(crate) fn cross_matrix(r: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -r.z, r.y, r.z, 0.0, -r.x, -r.y, r.x, 0.0)
 }
 
-/// The geometric stiffness of the axial forces `f` (tension positive) in
-/// the limbs of `geometry`, with rotations taken about `centre`
-/// (docs/model.md §3.1; the module's formula).
-pub fn geometric_stiffness(geometry: &Geometry, centre: &Vector3<f64>, f: &Vector6<f64>) -> GeometricStiffness {
-    let mut k = GeometricStiffness::zeros();
-    let ez = Vector3::new(0.0, 0.0, 1.0);
+/// The geometric stiffness over `x = [u; θ; u_A]` with the bottom joints'
+/// displacements in x, y and z (`u_A,i` at columns `6 + 3i …`, 24 × 24): a
+/// foundation whose joints move in three directions (a modal one).
+pub type GeometricStiffnessXyz = SMatrix<f64, 24, 24>;
+
+/// `Σ_i T_iᵀ (f_i/L_i)(I − S_i S_iᵀ) T_i + blkdiag(0, K_θθ, 0)` over N
+/// coordinates, `T_i = [I, −[r_i]×, joint i's columns]` with the joint's
+/// columns written by `joint(i, T_i)` (the module's formula).
+fn assembled<const N: usize>(
+    geometry: &Geometry,
+    centre: &Vector3<f64>,
+    f: &Vector6<f64>,
+    joint: impl Fn(usize, &mut SMatrix<f64, 3, N>),
+) -> SMatrix<f64, N, N> {
+    let mut k = SMatrix::<f64, N, N>::zeros();
     for i in 0..6 {
         let s = geometry.S[i];
         let r = geometry.top[geometry.top_joint[i]] - centre;
         let lateral = (Matrix3::identity() - s * s.transpose()) * (f[i] / geometry.length[i]);
-        // T_i = [I, −[r]×, −e_z at column 6 + i]
-        let mut t = SMatrix::<f64, 3, 12>::zeros();
+        let mut t = SMatrix::<f64, 3, N>::zeros();
         t.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
         t.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-cross_matrix(&r)));
-        t.fixed_view_mut::<3, 1>(0, 6 + i).copy_from(&(-ez));
+        joint(i, &mut t);
         k += t.transpose() * lateral * t;
     }
     let mut rot = k.fixed_view_mut::<3, 3>(3, 3);
     rot += rotation_stiffness(geometry, centre, f);
     k
+}
+
+/// The geometric stiffness of the axial forces `f` (tension positive) in
+/// the limbs of `geometry`, with rotations taken about `centre`
+/// (docs/model.md §3.1; the module's formula), the joints moving along z.
+pub fn geometric_stiffness(geometry: &Geometry, centre: &Vector3<f64>, f: &Vector6<f64>) -> GeometricStiffness {
+    let ez = Vector3::new(0.0, 0.0, 1.0);
+    // T_i = [I, −[r]×, −e_z at column 6 + i]
+    assembled::<12>(geometry, centre, f, |i, t| {
+        t.fixed_view_mut::<3, 1>(0, 6 + i).copy_from(&(-ez));
+    })
+}
+
+/// [`geometric_stiffness`] with the joints moving in x, y and z (a modal
+/// foundation, docs/foundations.md): `T_i = [I, −[r]×, −I at columns
+/// 6 + 3i …]`. Its rows and columns of the joints' z are
+/// [`geometric_stiffness`]'s of w.
+pub fn geometric_stiffness_xyz(geometry: &Geometry, centre: &Vector3<f64>, f: &Vector6<f64>) -> GeometricStiffnessXyz {
+    assembled::<24>(geometry, centre, f, |i, t| {
+        t.fixed_view_mut::<3, 3>(0, 6 + 3 * i)
+            .copy_from(&(-Matrix3::identity()));
+    })
 }
 
 /// `K_θθ = Σ_i f_i [½ (r_i S_iᵀ + S_i r_iᵀ) − (S_i·r_i) I]` (`r_i = B_j − c`):
@@ -89,10 +119,24 @@ pub fn turned_force<T: ComplexField<RealField = f64> + Copy>(
     dth: &Vector3<T>,
     w: T,
 ) -> (Vector3<T>, Vector3<T>) {
+    turned_force_xyz(s, arm, f0, length, du, dth, &Vector3::new(T::zero(), T::zero(), w))
+}
+
+/// [`turned_force`] for a joint that moves by `δA` in x, y and z:
+/// `δd = δu + θ × r − δA`, `δF = (f⁰/L)(I − S Sᵀ) δd`, and the moment
+/// `δA × f⁰ S`.
+pub fn turned_force_xyz<T: ComplexField<RealField = f64> + Copy>(
+    s: &Vector3<f64>,
+    arm: &Vector3<f64>,
+    f0: f64,
+    length: f64,
+    du: &Vector3<T>,
+    dth: &Vector3<T>,
+    da: &Vector3<T>,
+) -> (Vector3<T>, Vector3<T>) {
     let real = |v: &Vector3<f64>| v.map(T::from_real);
     let sc = real(s);
-    let dw = Vector3::new(T::zero(), T::zero(), w);
-    let dd = *du + dth.cross(&real(arm)) - dw;
+    let dd = *du + dth.cross(&real(arm)) - da;
     let df = (dd - sc * sc.dot(&dd)) * T::from_real(f0 / length);
-    (df, dw.cross(&(sc * T::from_real(f0))))
+    (df, da.cross(&(sc * T::from_real(f0))))
 }

@@ -295,6 +295,10 @@ pub struct Model {
     /// The geometric stiffness of the static preload over `[u; θ; w]`
     /// (docs/model.md §3.1), when `[limbs] preload_stiffness` is on.
     pub preload: Option<crate::preload::GeometricStiffness>,
+    /// On a modal foundation with the preload stiffness: the same over
+    /// `[u; θ; u_A]` with the joints' x, y and z (24 × 24), which its
+    /// frequency domain takes (`preload` is then its rows and columns of z).
+    pub preload_xyz: Option<Box<crate::preload::GeometricStiffnessXyz>>,
     /// A modal foundation projected on the limbs' directions.
     projected: Option<Projected>,
     /// `J_S M_S⁻¹ J_Sᵀ` (α22 = this / jω).
@@ -387,6 +391,13 @@ impl Model {
         let preload = config
             .preload_stiffness
             .then(|| crate::preload::geometric_stiffness(&geometry, &centre, &static_axial_force));
+        let preload_xyz = (config.preload_stiffness && projected.is_some()).then(|| {
+            Box::new(crate::preload::geometric_stiffness_xyz(
+                &geometry,
+                &centre,
+                &static_axial_force,
+            ))
+        });
         Ok(Model {
             config: config.clone(),
             geometry,
@@ -398,6 +409,7 @@ impl Model {
             static_axial_force,
             joint_mass,
             preload,
+            preload_xyz,
             projected,
             Q,
             JMinv,
@@ -874,6 +886,9 @@ impl Model {
         let omega = Self::omega(f_hz)?;
         check_force(force)?;
         check_force(plate_force)?;
+        if self.projected.is_some() {
+            return self.solve_modal_dual(f_hz, omega, force, plate_force);
+        }
         let gamma = self.foundation_mobility(omega)?;
         let dual = self.dual_matrices(omega, &gamma)?;
         let n = dual.y.nrows();
@@ -900,12 +915,19 @@ impl Model {
             let x = SVector::<C64, 12>::from_fn(|k, _| u[k] / C64::new(0.0, omega));
             self.preload_forces(kg, &x)
         });
-        if let Some((fc, _)) = &geometric {
+        if let Some((fc, _, _)) = &geometric {
             joint_force += fc;
         }
-        let joints = self.transverse(joint_velocity, joint_force, &f_bot);
+        let mut joints = self.transverse(joint_velocity, joint_force, &f_bot);
+        if let Some((_, turned, _)) = &geometric {
+            // the turned static forces in x, y and z (the in-plane parts go
+            // into the plate's rigid in-plane support; z is `fc` above)
+            for i in 0..6 {
+                joints.force_xyz[i] += turned[i];
+            }
+        }
         let mut r = self.finish(f_hz, force, v_s, f_top, f_bot, joints);
-        if let Some((_, w)) = geometric {
+        if let Some((_, _, w)) = geometric {
             r.transmitted_wrench += w;
         }
         Ok(r)
@@ -913,14 +935,15 @@ impl Model {
 
     /// The preload's share of what the isolator exerts on the foundation at
     /// the displacements `x = [u; θ; w]` (docs/model.md §3.1): the transverse
-    /// joint forces `−K_g[w, ·] x`, and the variation of the resultant about
-    /// c, `Σ_i [δF_i; (A_i − c) × δF_i + δA_i × f⁰_i S_i]` with the turned
-    /// static force `δF_i = (f⁰_i/L_i)(I − S_i S_iᵀ) δd_i` and `δA_i = e_z w_i`.
+    /// joint forces `−K_g[w, ·] x`, the turned static forces
+    /// `δF_i = (f⁰_i/L_i)(I − S_i S_iᵀ) δd_i` in x, y, z (their z the first),
+    /// and the variation of the resultant about c,
+    /// `Σ_i [δF_i; (A_i − c) × δF_i + δA_i × f⁰_i S_i]` with `δA_i = e_z w_i`.
     fn preload_forces(
         &self,
         kg: &crate::preload::GeometricStiffness,
         x: &SVector<C64, 12>,
-    ) -> (Vector6<C64>, Vector6<C64>) {
+    ) -> (Vector6<C64>, [Vector3<C64>; 6], Vector6<C64>) {
         let kc = kg.map(|v| C64::new(v, 0.0));
         let gx = kc * x;
         let fc = Vector6::from_fn(|i, _| -gx[6 + i]);
@@ -928,6 +951,7 @@ impl Model {
         let c = self.source.centre;
         let (du, dth) = (Vector3::new(x[0], x[1], x[2]), Vector3::new(x[3], x[4], x[5]));
         let mut w = Vector6::<C64>::zeros();
+        let mut turned = [Vector3::<C64>::zeros(); 6];
         for i in 0..6 {
             let r = g.top[g.top_joint[i]] - c;
             let f0 = self.static_axial_force[i];
@@ -937,8 +961,9 @@ impl Model {
                 w[k] += df[k];
                 w[3 + k] += m[k];
             }
+            turned[i] = df;
         }
-        (fc, w)
+        (fc, turned, w)
     }
 
     /// The coupled mobility of Eq. 37, `[v_S; v_C] = Γ [F_S; F_C]` with F_C
@@ -998,18 +1023,40 @@ impl Model {
     /// (`J_S,i v_S − v_top`) and to the foundation's (`v_bottom − S_i · v_A,i`)
     /// through its two-port mobility (Eq. 24–26), its end DOFs internal.
     pub fn coupled_mobility_matrix(&self, f_hz: f64) -> Result<DMatrix<C64>, Error> {
-        let Some(p) = &self.projected else {
+        if self.projected.is_none() {
             let g = self.coupled_mobility(f_hz)?;
             return Ok(DMatrix::from_fn(12, 12, |i, j| g[(i, j)]));
-        };
+        }
         let omega = Self::omega(f_hz)?;
+        let dual = self.modal_dual(f_hz, omega)?;
+        let by = &dual.b * &dual.y;
+        let x = dual
+            .interface
+            .clone()
+            .lu()
+            .solve(&by)
+            .ok_or_else(|| singular(omega, "the interface problem"))?;
+        let full = &dual.y - by.transpose() * x;
+        Ok(full.view((0, 0), (MODAL_OUTER, MODAL_OUTER)).into_owned())
+    }
+
+    /// The dual assembly on a modal foundation ([`Model::coupled_mobility_matrix`]):
+    /// `Y = blkdiag(Y_S, γ₃, rods)` over the source, the joints' x, y, z and
+    /// each rod's two ends; with the preload stiffness `K_g` (24 × 24 over
+    /// `[u; θ; u_A]`, docs/model.md §3.1) joining source and joints,
+    /// `Y' = Y (I + K_g Y/(jω))⁻¹` on the outer 24 DOFs.
+    fn modal_dual(&self, f_hz: f64, omega: f64) -> Result<Dual, Error> {
+        let p = self
+            .projected
+            .as_ref()
+            .ok_or_else(|| Error::field("foundation.kind", "not modal"))?;
         let g3 = self
             .modal_mobility(f_hz)?
             .ok_or_else(|| Error::field("foundation.kind", "not modal"))?;
         let rods: Vec<(usize, (C64, C64))> = (0..6)
             .filter_map(|i| self.limbs[i].rod_mobility(omega).map(|m| (i, m)))
             .collect();
-        let outer = 24;
+        let outer = MODAL_OUTER;
         let n = outer + 2 * rods.len();
         let rows = 6 + rods.len();
         let mut y = DMatrix::<C64>::zeros(n, n);
@@ -1024,13 +1071,30 @@ impl Model {
                 y[(6 + i, 6 + j)] = g3[(i, j)];
             }
         }
+        if let Some(kg) = &self.preload_xyz {
+            let y24 = SMatrix::<C64, MODAL_OUTER, MODAL_OUTER>::from_fn(|i, j| y[(i, j)]);
+            let kc = kg.map(|v| C64::new(v, 0.0)) / C64::new(0.0, omega);
+            let m = SMatrix::<C64, MODAL_OUTER, MODAL_OUTER>::identity() + kc * y24;
+            let inv = m
+                .try_inverse()
+                .ok_or_else(|| singular(omega, "the source and foundation with the preload stiffness"))?;
+            let yp = y24 * inv;
+            for i in 0..outer {
+                for j in 0..outer {
+                    y[(i, j)] = yp[(i, j)];
+                }
+            }
+        }
         let mut b = DMatrix::<C64>::zeros(rows, n);
         let mut flex = DMatrix::<C64>::zeros(rows, rows);
+        let mut top_row = [0; 6];
+        let mut bottom_row = [0; 6];
         for i in 0..6 {
             for k in 0..6 {
                 b[(i, k)] = C64::new(self.J_S[(i, k)], 0.0);
             }
-            let bottom_row = match rods.iter().position(|&(r, _)| r == i) {
+            top_row[i] = i;
+            bottom_row[i] = match rods.iter().position(|&(r, _)| r == i) {
                 None => {
                     flex[(i, i)] = self.limbs[i].flexibility(omega);
                     i
@@ -1048,17 +1112,114 @@ impl Model {
                 }
             };
             for k in 0..3 {
-                b[(bottom_row, 6 + 3 * i + k)] = C64::new(-p.directions[i][k], 0.0);
+                b[(bottom_row[i], 6 + 3 * i + k)] = C64::new(-p.directions[i][k], 0.0);
             }
         }
-        let by = &b * &y;
-        let interface = &by * b.transpose() + flex;
-        let x = interface
+        let interface = &b * &y * b.transpose() + flex;
+        Ok(Dual {
+            y,
+            b,
+            interface,
+            top_row,
+            bottom_row,
+        })
+    }
+
+    /// [`Model::solve_dual`] on a modal foundation (the preload stiffness's
+    /// path there): `λ = (Bm Y' Bmᵀ + diag y)⁻¹ Bm Y' F_ext`,
+    /// `u = Y' (F_ext − Bmᵀ λ)` over [`Model::modal_dual`], `plate_force`
+    /// acting along z at the joints. The force on the foundation at joint i
+    /// is the limb's `f_bot,i S_i` and the preload's `−K_g[u_A,i, ·] x`
+    /// (`x = u/(jω)`), in three directions; P_out their power into the
+    /// joints' 3-D velocities (Eq. 39).
+    fn solve_modal_dual(
+        &self,
+        f_hz: f64,
+        omega: f64,
+        force: &Vector6<C64>,
+        plate_force: &Vector6<C64>,
+    ) -> Result<Response, Error> {
+        let dual = self.modal_dual(f_hz, omega)?;
+        let n = dual.y.nrows();
+        let mut fext = DVector::<C64>::zeros(n);
+        for k in 0..6 {
+            fext[k] = force[k];
+            fext[6 + 3 * k + 2] = plate_force[k];
+        }
+        let yf = &dual.y * &fext;
+        let lambda = dual
+            .interface
+            .clone()
             .lu()
-            .solve(&by)
+            .solve(&(&dual.b * &yf))
             .ok_or_else(|| singular(omega, "the interface problem"))?;
-        let full = &y - by.transpose() * x;
-        Ok(full.view((0, 0), (outer, outer)).into_owned())
+        let u = &dual.y * (fext - dual.b.transpose() * &lambda);
+        let v_s = Vector6::from_fn(|k, _| u[k]);
+        let f_top = Vector6::from_fn(|i, _| lambda[dual.top_row[i]]);
+        let f_bot = Vector6::from_fn(|i, _| lambda[dual.bottom_row[i]]);
+        let s = &self.geometry.S;
+        let velocity_xyz: [Vector3<C64>; 6] =
+            std::array::from_fn(|i| Vector3::new(u[6 + 3 * i], u[7 + 3 * i], u[8 + 3 * i]));
+        let mut force_xyz: [Vector3<C64>; 6] = std::array::from_fn(|i| s[i].map(|x| C64::new(x, 0.0)) * f_bot[i]);
+        let mut wrench = Vector6::<C64>::zeros();
+        if let Some(kg) = &self.preload_xyz {
+            let x = SVector::<C64, MODAL_OUTER>::from_fn(|k, _| u[k] / C64::new(0.0, omega));
+            let (fc, w) = self.preload_forces_xyz(kg, &x);
+            for i in 0..6 {
+                force_xyz[i] += fc[i];
+            }
+            wrench = w;
+        }
+        let along = Vector6::from_fn(|i, _| (0..3).map(|k| velocity_xyz[i][k] * s[i][k]).sum::<C64>());
+        let power_out = 0.5
+            * (0..6)
+                .map(|i| {
+                    (0..3)
+                        .map(|k| (force_xyz[i][k].conj() * velocity_xyz[i][k]).re)
+                        .sum::<f64>()
+                })
+                .sum::<f64>();
+        let joints = Joints {
+            velocity: Vector6::from_fn(|i, _| velocity_xyz[i][2]),
+            force: Vector6::from_fn(|i, _| force_xyz[i][2]),
+            along,
+            power_out,
+            velocity_xyz,
+            force_xyz,
+        };
+        let mut r = self.finish(f_hz, force, v_s, f_top, f_bot, joints);
+        r.transmitted_wrench += wrench;
+        Ok(r)
+    }
+
+    /// [`Model::preload_forces`] with the joints moving in x, y and z, at
+    /// `x = [u; θ; u_A]`: the forces on the foundation `−K_g[u_A,i, ·] x`
+    /// (3-D) and the variation of the resultant about c,
+    /// `Σ_i [δF_i; (A_i − c) × δF_i + δA_i × f⁰_i S_i]` with `δA_i = u_A,i`.
+    fn preload_forces_xyz(
+        &self,
+        kg: &crate::preload::GeometricStiffnessXyz,
+        x: &SVector<C64, MODAL_OUTER>,
+    ) -> ([Vector3<C64>; 6], Vector6<C64>) {
+        let kc = kg.map(|v| C64::new(v, 0.0));
+        let gx = kc * x;
+        let fc = std::array::from_fn(|i| Vector3::new(-gx[6 + 3 * i], -gx[7 + 3 * i], -gx[8 + 3 * i]));
+        let g = &self.geometry;
+        let c = self.source.centre;
+        let (du, dth) = (Vector3::new(x[0], x[1], x[2]), Vector3::new(x[3], x[4], x[5]));
+        let mut w = Vector6::<C64>::zeros();
+        for i in 0..6 {
+            let r = g.top[g.top_joint[i]] - c;
+            let f0 = self.static_axial_force[i];
+            let da = Vector3::new(x[6 + 3 * i], x[7 + 3 * i], x[8 + 3 * i]);
+            let (df, shift) = crate::preload::turned_force_xyz(&g.S[i], &r, f0, g.length[i], &du, &dth, &da);
+            let m = (g.bottom[i] - c).map(|a| C64::new(a, 0.0)).cross(&df) + shift;
+            for k in 0..3 {
+                w[k] += df[k];
+                w[3 + k] += m[k];
+            }
+        }
+        (fc, w)
     }
 
     fn dual_matrices(&self, omega: f64, gamma: &Matrix6<C64>) -> Result<Dual, Error> {
@@ -1153,6 +1314,10 @@ impl Model {
         self.solve(e.frequency, &f)
     }
 }
+
+/// The outer DOFs of the dual assembly on a modal foundation: the source's
+/// six and the joints' x, y, z.
+const MODAL_OUTER: usize = 24;
 
 struct Dual {
     y: DMatrix<C64>,

@@ -125,6 +125,15 @@ impl Realisation {
                 ));
             }
             Foundation::Modal(m) => {
+                if model.preload.is_some() {
+                    return Err(Error::field(
+                        "limbs.preload_stiffness",
+                        "the preload's geometric stiffness on a modal foundation is in the frequency domain only \
+                         (its forces act across the limbs, on the joints' motion in all three directions, which \
+                         the time domain's joint rows along the limbs do not carry); remove it for the time domain \
+                         and the FMUs",
+                    ));
+                }
                 let p = model
                     .projected()
                     .ok_or_else(|| Error::field("foundation.kind", "not projected"))?;
