@@ -18,7 +18,10 @@ build says why, naming the field), so there is no SSP; the same frame with
 its joints carrying their static loads (the joints' 18 directions DOFs of
 their own on the residual spring) gets the ModalFoundation FMU and the SSP, which fmpy's
 simulate_ssp must run to MultiDimIsolator's axial forces and source twist at
-first order in the step, its error extrapolated to a zero step near zero.
+first order in the step, its error extrapolated to a zero step near zero;
+ModalFoundation as model exchange (CVode) must equal its co-simulation
+under held forces, and a serialized state with a byte changed must be
+refused with a message (or restore harmlessly), never crash the importer.
 
 usage: python check_fmu_modal.py path/to/isolator
 """
@@ -178,6 +181,9 @@ def system(check: Checks, out: Path) -> None:
     outs2 = [v.name for v in md.modelVariables if v.causality == "output"]
     check(len(ins) == 18 and len(outs2) == 18, f"ModalFoundation: {len(ins)} force inputs, {len(outs2)} velocity outputs")
     check(*component_restored(fmus / "ModalFoundation.fmu"))
+    for fmu in [fmus / "ModalFoundation.fmu", fmus / "fmi3" / "ModalFoundation.fmu"]:
+        check(*component_exchange(fmu, out))
+    check(*component_forged(fmus / "ModalFoundation.fmu"))
     ssp = str(fmus / "IsolatorSystem.ssp")
     ssd = read_ssd(ssp, validate=True)
     names = [e.name for e in ssd.system.elements]
@@ -290,6 +296,99 @@ def component_restored(fmu: Path) -> tuple[bool, str]:
         f"ModalFoundation under held 3-D forces moves in x, y and z (largest |v| {live[0]:.1e}, {live[1]:.1e}, "
         f"{live[2]:.1e} m/s), and a serialized state ({size} bytes) continues bit for bit in a fresh "
         f"instance over 40 steps (max difference {worst:g})")
+
+
+def component_exchange(fmu: Path, out: Path) -> tuple[bool, str]:
+    """ModalFoundation as model exchange (CVode, tight: the joints on the
+    residual spring are fast) against its co-simulation, which is exact for
+    held forces: the same 18 velocities under held 3-D forces."""
+    md = read_model_description(str(fmu))
+    fmi3 = md.fmiVersion.startswith("3")
+    outs = [v.name for v in md.modelVariables if v.causality == "output"]
+    forces = {"bottom[1].Fx": 2.0, "bottom[3].Fy": -1.0, "bottom[5].Fz": 3.0, "bottom[6].Fx": -0.5}
+    if fmi3:
+        start = {}
+        variables = {v.name: v for v in md.modelVariables}
+        for n, x in forces.items():
+            name, k = fmi3_element(md, n)
+            size = math.prod(int(d.start) for d in variables[name].dimensions)
+            start.setdefault(name, [0.0] * size)[k] = x
+        outs = sorted({fmi3_element(md, n)[0] for n in outs})
+    else:
+        start = forces
+    h, stop = 1e-4, 0.02
+    cs = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=stop, step_size=h, output_interval=h,
+                      start_values=start, output=outs)
+    me = simulate_fmu(str(fmu), fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-11,
+                      stop_time=stop, output_interval=h, start_values=start, output=outs)
+    n = min(len(cs), len(me))
+    a = np.column_stack([np.asarray(cs[c][:n]).reshape(n, -1) for c in outs])
+    b = np.column_stack([np.asarray(me[c][:n]).reshape(n, -1) for c in outs])
+    scale = float(np.max(np.abs(a)))
+    e = float(np.max(np.abs(a - b))) / scale
+    return n > 100 and a.shape[1] == 18 and scale > 0 and e < 1e-8, (
+        f"{fmu.relative_to(out)} as model exchange (CVode) under held 3-D forces: its 18 velocities equal the "
+        f"co-simulation's (exact for held inputs) to {e:.1e} of their largest over {n} points (< 1e-8)")
+
+
+def component_forged(fmu: Path) -> tuple[bool, str]:
+    """A serialized state of ModalFoundation with one byte changed is
+    refused (fmi2Error), or restores to an instance that still steps to
+    finite outputs: never a crash of the importer."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+
+    from ctypes import byref
+    from fmpy import fmi2
+
+    md = read_model_description(str(fmu))
+    outs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    unzipped = extract(str(fmu))
+    # the FMU's messages kept, not printed (one refusal per forged state)
+    said: list[str] = []
+    callbacks = fmi2.fmi2CallbackFunctions()
+    callbacks.logger = fmi2.fmi2CallbackLoggerTYPE(lambda env, name, status, category, message:
+                                                   said.append(message.decode(errors="replace")))
+    callbacks.allocateMemory = fmi2.defaultCallbacks.allocateMemory
+    callbacks.freeMemory = fmi2.defaultCallbacks.freeMemory
+    from fmpy.logging import addLoggerProxy
+    addLoggerProxy(byref(callbacks))
+
+    def started(name: str) -> FMU2Slave:
+        i = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName=name)
+        i.instantiate(callbacks=callbacks)
+        i.setupExperiment(startTime=0.0)
+        i.enterInitializationMode()
+        i.exitInitializationMode()
+        return i
+
+    s = started("saved")
+    s.doStep(0.0, 1e-4)
+    good = bytes(s.serializeFMUstate(s.getFMUstate()))
+    s.terminate()
+    s.freeInstance()
+    refused = harmless = 0
+    for at in range(0, len(good), max(1, len(good) // 40)):
+        bad = bytearray(good)
+        bad[at] ^= 0x5A
+        # a fresh instance each time: after fmi2Error only fmi2FreeInstance
+        # (or fmi2Reset) is allowed
+        i = started("forged")
+        try:
+            i.setFMUstate(i.deSerializeFMUstate(bytes(bad)))
+            i.doStep(1e-4, 1e-4)
+            if all(math.isfinite(x) for x in i.getReal(outs)):
+                harmless += 1
+        except Exception:  # fmpy raises on fmi2Error: the state was refused
+            refused += 1
+        i.freeInstance()
+    shutil.rmtree(unzipped, ignore_errors=True)
+    tried = len(range(0, len(good), max(1, len(good) // 40)))
+    named = sum("corrupt" in m or "serialized state" in m for m in said)
+    return refused + harmless == tried and refused > 0 and named >= refused, (
+        f"ModalFoundation: {tried} serialized states with one byte changed: {refused} refused (each saying why, "
+        f"e.g. \"{said[0] if said else ''}\"), {harmless} restored and stepping to finite outputs, none crashed")
 
 
 if __name__ == "__main__":
