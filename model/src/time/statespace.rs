@@ -485,10 +485,9 @@ impl ModeShape {
     }
 }
 
-/// The plate alone with its joint masses over `[η; w]` (docs/model.md §5; `w`,
-/// the joint DOFs, only with residual flexibility, else they collapse onto
-/// `Φ_J η`): `M = blkdiag(I, diag m)`, `K = diag(ω_n²) + Tᵀ R⁻¹ T`,
-/// `C = diag(η ω_n)`, transverse joint forces `Bq`, joint displacements `Wq`.
+/// A foundation with its joint masses over `[η; w]` ([`joint_matrices`];
+/// `w`, the joint DOFs, only with a residual): M, K, C, the joint forces'
+/// `Bq`, the joint displacements `Wq`.
 pub(crate) struct PlateMatrices {
     /// Each mode's `(ω_r², 2ζ_r ω_r)`, in the order of its coordinates.
     pub modes: Vec<(f64, f64)>,
@@ -499,53 +498,104 @@ pub(crate) struct PlateMatrices {
     pub Wq: DMatrix<f64>,
 }
 
+/// The plate alone with its joint masses over `[η; w]` (docs/model.md §5; `w`,
+/// the joint DOFs, only with residual flexibility, else they collapse onto
+/// `Φ_J η`): [`joint_matrices`] of its transverse shapes at the joints, the
+/// residual flexibility's inverse and the joint masses; `C = diag(η ω_n)`.
 pub(crate) fn plate_matrices(p: &crate::plate::ClampedPlate, jm: &[f64; 6]) -> Result<PlateMatrices, Error> {
-    let nm = p.modes.len();
-    let nj = if p.config.residual_flexibility { 6 } else { 0 };
-    let n = nm + nj;
-    let mut M = DMatrix::<f64>::zeros(n, n);
-    let mut K = DMatrix::<f64>::zeros(n, n);
-    let mut C = DMatrix::<f64>::zeros(n, n);
-    let mut Bq = DMatrix::<f64>::zeros(n, 6);
-    let mut Wq = DMatrix::<f64>::zeros(6, n);
-    for (m, md) in p.modes.iter().enumerate() {
-        M[(m, m)] = 1.0;
-        K[(m, m)] = md.omega * md.omega;
-        C[(m, m)] = p.config.loss_factor * md.omega;
-    }
-    if nj == 6 {
+    let shapes = DMatrix::from_fn(6, p.modes.len(), |i, m| p.phi[m][i]);
+    let residual = if p.config.residual_flexibility {
         let kr = p.residual.try_inverse().ok_or_else(|| {
             Error::field(
                 "foundation.residual_flexibility",
                 "the residual flexibility R is singular at these joints",
             )
         })?;
-        let mut T = DMatrix::zeros(6, n);
-        for i in 0..6 {
-            T[(i, nm + i)] = 1.0;
-            for (m, ph) in p.phi.iter().enumerate() {
-                T[(i, m)] = -ph[i];
-            }
-            M[(nm + i, nm + i)] = jm[i];
-            Bq[(nm + i, i)] = 1.0;
-            Wq[(i, nm + i)] = 1.0;
-        }
-        K += T.transpose() * DMatrix::from_fn(6, 6, |i, j| kr[(i, j)]) * &T;
+        Some(DMatrix::from_fn(6, 6, |i, j| kr[(i, j)]))
     } else {
-        for i in 0..6 {
-            for (m, ph) in p.phi.iter().enumerate() {
-                Bq[(m, i)] = ph[i];
-                Wq[(i, m)] = ph[i];
+        None
+    };
+    let masses = DVector::from_row_slice(jm);
+    Ok(joint_matrices(JointForm {
+        modes: p
+            .modes
+            .iter()
+            .map(|md| (md.omega * md.omega, p.config.loss_factor * md.omega))
+            .collect(),
+        inertia: Some((shapes.clone(), masses.clone())),
+        shapes,
+        residual,
+        masses,
+    }))
+}
+
+/// A foundation at the J joint directions that act, as
+/// [`joint_matrices`] takes it.
+pub(crate) struct JointForm {
+    /// Each mode's `(ω_r², 2ζ_r ω_r)`.
+    pub modes: Vec<(f64, f64)>,
+    /// The modes' shapes at the joint directions, `Φ_J` (J × N).
+    pub shapes: DMatrix<f64>,
+    /// The residual stiffness `R⁻¹` (J × J), if any.
+    pub residual: Option<DMatrix<f64>>,
+    /// The masses on the joint directions (J), with a residual.
+    pub masses: DVector<f64>,
+    /// Without a residual, the joint masses' part of the modal mass: the
+    /// shapes in every direction the masses move and those masses,
+    /// `Φᵀ diag(m) Φ` (none: the modes' unit masses alone).
+    pub inertia: Option<(DMatrix<f64>, DVector<f64>)>,
+}
+
+/// `M q̈ + C q̇ + K q = Bq F`, `w = Wq q` of a foundation at its joints
+/// (docs/model.md §5): without a residual `q = η`, `M = I (+ Φᵀ diag(m) Φ)`,
+/// `Bq = Φ_Jᵀ`, `Wq = Φ_J`; with one `q = [η; x_J]`, the joints'
+/// displacements DOFs of their own on the residual spring,
+/// `K = diag(ω_r²) + Tᵀ R⁻¹ T` with `T = [−Φ_J, I]` (x_J − Φ_J η stretches
+/// it), `M = blkdiag(I, diag m)`, `Bq`, `Wq` at x_J; `C = diag(2ζ_r ω_r)`.
+/// The plate, a modal foundation along the limbs and in its 18 directions
+/// are this with their shapes, residual and masses.
+pub(crate) fn joint_matrices(f: JointForm) -> PlateMatrices {
+    let (nj, nm) = f.shapes.shape();
+    let nd = if f.residual.is_some() { nj } else { 0 };
+    let n = nm + nd;
+    let mut M = DMatrix::<f64>::zeros(n, n);
+    let mut K = DMatrix::<f64>::zeros(n, n);
+    let mut C = DMatrix::<f64>::zeros(n, n);
+    let mut Bq = DMatrix::<f64>::zeros(n, nj);
+    let mut Wq = DMatrix::<f64>::zeros(nj, n);
+    for (r, &(k, c)) in f.modes.iter().enumerate() {
+        M[(r, r)] = 1.0;
+        K[(r, r)] = k;
+        C[(r, r)] = c;
+    }
+    match &f.residual {
+        Some(kr) => {
+            let mut T = DMatrix::<f64>::zeros(nj, n);
+            T.view_mut((0, 0), (nj, nm)).copy_from(&(-&f.shapes));
+            for a in 0..nj {
+                T[(a, nm + a)] = 1.0;
+                M[(nm + a, nm + a)] = f.masses[a];
+                Bq[(nm + a, a)] = 1.0;
+                Wq[(a, nm + a)] = 1.0;
+            }
+            K += T.transpose() * kr * &T;
+        }
+        None => {
+            Bq.view_mut((0, 0), (nm, nj)).copy_from(&f.shapes.transpose());
+            Wq.view_mut((0, 0), (nj, nm)).copy_from(&f.shapes);
+            if let Some((phi, m)) = &f.inertia {
+                M += phi.transpose() * DMatrix::from_diagonal(m) * phi;
             }
         }
-        M += Wq.transpose() * DMatrix::from_diagonal(&DVector::from_row_slice(jm)) * &Wq;
     }
-    let modes = p
-        .modes
-        .iter()
-        .map(|md| (md.omega * md.omega, p.config.loss_factor * md.omega))
-        .collect();
-    Ok(PlateMatrices { modes, M, K, C, Bq, Wq })
+    PlateMatrices {
+        modes: f.modes,
+        M,
+        K,
+        C,
+        Bq,
+        Wq,
+    }
 }
 
 /// A modal foundation with its joint masses over `[η; w]`, seen along the
@@ -589,44 +639,22 @@ pub(crate) fn modal_matrices(
             ..f
         });
     }
-    let nj = if residual { 6 } else { 0 };
-    let n = nm + nj;
-    let mut M = DMatrix::<f64>::zeros(n, n);
-    let mut K = DMatrix::<f64>::zeros(n, n);
-    let mut C = DMatrix::<f64>::zeros(n, n);
-    let mut Bq = DMatrix::<f64>::zeros(n, 6);
-    let mut Wq = DMatrix::<f64>::zeros(6, n);
-    let modes = p.modes();
-    for (r, &(k, c)) in modes.iter().enumerate() {
-        M[(r, r)] = 1.0;
-        K[(r, r)] = k;
-        C[(r, r)] = c;
-    }
-    if let Some(kr) = kr {
-        let mut T = DMatrix::zeros(6, n);
-        for i in 0..6 {
-            T[(i, nm + i)] = 1.0;
-            for r in 0..nm {
-                T[(i, r)] = -p.psi(i, r);
-            }
-            Bq[(nm + i, i)] = 1.0;
-            Wq[(i, nm + i)] = 1.0;
-        }
-        K += T.transpose() * DMatrix::from_fn(6, 6, |i, j| kr[(i, j)]) * &T;
-    } else {
-        for i in 0..6 {
-            for r in 0..nm {
-                Bq[(r, i)] = p.psi(i, r);
-                Wq[(i, r)] = p.psi(i, r);
-            }
-        }
-        if masses {
-            let phi = DMatrix::from_fn(crate::modal_foundation::JOINT_DOFS, nm, |a, r| p.phi(a, r));
-            let m18 = DVector::from_fn(crate::modal_foundation::JOINT_DOFS, |a, _| jm[a / 3]);
-            M += phi.transpose() * DMatrix::from_diagonal(&m18) * &phi;
-        }
-    }
-    Ok(PlateMatrices { modes, M, K, C, Bq, Wq })
+    // along the limbs: the projected shapes ψ, the residual D R Dᵀ (with
+    // massless joints only, above), the joint masses' inertia in their 18
+    // directions collapsed onto the modes
+    let n3 = crate::modal_foundation::JOINT_DOFS;
+    Ok(joint_matrices(JointForm {
+        modes: p.modes(),
+        shapes: DMatrix::from_fn(6, nm, |i, r| p.psi(i, r)),
+        residual: kr.map(|k| DMatrix::from_fn(6, 6, |i, j| k[(i, j)])),
+        masses: DVector::zeros(6),
+        inertia: masses.then(|| {
+            (
+                DMatrix::from_fn(n3, nm, |a, r| p.phi(a, r)),
+                DVector::from_fn(n3, |a, _| jm[a / 3]),
+            )
+        }),
+    }))
 }
 
 /// A modal foundation with its joint masses over `[η; x_A]` in the joints'
@@ -644,44 +672,19 @@ pub(crate) fn modal_joint_matrices(
     use crate::modal_foundation::JOINT_DOFS as N3;
     let d = &m.data;
     let nm = d.omega.len();
-    let phi = DMatrix::from_fn(N3, nm, |a, r| d.shapes[r][a / 3][a % 3]);
-    let residual = m.residual_stiffness()?;
-    let nj = if residual.is_some() { N3 } else { 0 };
-    let n = nm + nj;
-    let mut M = DMatrix::<f64>::zeros(n, n);
-    let mut K = DMatrix::<f64>::zeros(n, n);
-    let mut C = DMatrix::<f64>::zeros(n, n);
-    let mut Bq = DMatrix::<f64>::zeros(n, N3);
-    let mut Wq = DMatrix::<f64>::zeros(N3, n);
-    let modes: Vec<(f64, f64)> = (0..nm)
-        .map(|r| (d.omega[r] * d.omega[r], 2.0 * d.zeta[r] * d.omega[r]))
-        .collect();
-    for (r, &(k, c)) in modes.iter().enumerate() {
-        M[(r, r)] = 1.0;
-        K[(r, r)] = k;
-        C[(r, r)] = c;
-    }
-    match residual {
-        Some(kr) => {
-            // x_A − Φ η stretches the residual spring
-            let mut T = DMatrix::<f64>::zeros(N3, n);
-            T.view_mut((0, 0), (N3, nm)).copy_from(&(-&phi));
-            for a in 0..N3 {
-                T[(a, nm + a)] = 1.0;
-                M[(nm + a, nm + a)] = jm[a / 3];
-                Bq[(nm + a, a)] = 1.0;
-                Wq[(a, nm + a)] = 1.0;
-            }
-            K += T.transpose() * DMatrix::from_fn(N3, N3, |i, j| kr[(i, j)]) * &T;
-        }
-        None => {
-            Bq.view_mut((0, 0), (nm, N3)).copy_from(&phi.transpose());
-            Wq.view_mut((0, 0), (N3, nm)).copy_from(&phi);
-            let m18 = DVector::from_fn(N3, |a, _| jm[a / 3]);
-            M += phi.transpose() * DMatrix::from_diagonal(&m18) * &phi;
-        }
-    }
-    Ok(PlateMatrices { modes, M, K, C, Bq, Wq })
+    let shapes = DMatrix::from_fn(N3, nm, |a, r| d.shapes[r][a / 3][a % 3]);
+    let masses = DVector::from_fn(N3, |a, _| jm[a / 3]);
+    Ok(joint_matrices(JointForm {
+        modes: (0..nm)
+            .map(|r| (d.omega[r] * d.omega[r], 2.0 * d.zeta[r] * d.omega[r]))
+            .collect(),
+        residual: m
+            .residual_stiffness()?
+            .map(|kr| DMatrix::from_fn(N3, N3, |i, j| kr[(i, j)])),
+        inertia: Some((shapes.clone(), masses.clone())),
+        shapes,
+        masses,
+    }))
 }
 
 /// `X ↦ M⁻¹ X` for a symmetric positive definite M: a diagonal M (no joint
