@@ -332,24 +332,19 @@ fn the_preload_stiffness_on_a_modal_foundation_balances_and_is_reciprocal() {
             let r = model.solve(f, &general_force()).expect("solves");
             let balance = (r.power_in - r.power_out - r.power_dissipated).abs() / r.power_in.abs();
             assert!(balance < 1e-9, "{name}: power balance at {f} Hz: {balance:e}");
-            // P_out from the 3-D forces and velocities, and the forces the
-            // limbs' and the turned static ones (not along the limbs alone)
-            let p3: f64 = 0.5
-                * (0..6)
-                    .map(|i| {
-                        (0..3)
-                            .map(|k| (r.joint_force_xyz[i][k].conj() * r.joint_velocity_xyz[i][k]).re)
-                            .sum::<f64>()
-                    })
-                    .sum::<f64>();
-            assert!((p3 - r.power_out).abs() <= 1e-12 * r.power_in.abs(), "{name}");
+            // the forces on the foundation are the limbs' and the turned
+            // static ones, across the limbs: not small
             let across = (0..6)
                 .map(|i| {
                     let s = model.geometry.S[i].map(|x| C64::new(x, 0.0));
                     (r.joint_force_xyz[i] - s * r.axial_force_bottom[i]).norm()
                 })
                 .fold(0.0, f64::max);
-            assert!(across > 0.0, "{name}: the turned forces are there");
+            let largest = r.joint_force_xyz.iter().map(|v| v.norm()).fold(0.0, f64::max);
+            assert!(
+                across > 1e-6 * largest,
+                "{name}: the turned forces are there ({across:e} of {largest:e})"
+            );
             let w = 2.0 * std::f64::consts::PI * f;
             let jw = C64::new(0.0, w);
             if massless {

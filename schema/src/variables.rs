@@ -801,7 +801,7 @@ pub fn table_of(kind: ModelKind, p: &Params, n_states: usize) -> Vec<Variable> {
             b.motion_outputs();
             b.limb_params(true);
             // on a modal foundation the bottom joints are the data's nodes,
-            // and the preload stiffness is not available: no parameters
+            // and the preload stiffness is frequency domain only: no parameters
             if p.modal.is_none() {
                 b.preload_param();
             }
@@ -1156,7 +1156,7 @@ impl Builder<'_> {
                 if system {
                     format!(
                         "mass at bottom joint A{} in x, y and z when foundation.staticJointMasses is false (with a \
-                         residual compliance the whole system needs 0)",
+                         residual compliance all six 0, or all positive)",
                         i + 1
                     )
                 } else {
@@ -1936,7 +1936,7 @@ mod tests {
         let names: Vec<&str> = d.rows.iter().map(|v| v.name.as_str()).collect();
         assert!(names.contains(&"foundation.nModes") && !names.iter().any(|n| n.starts_with("plate.")));
         // nothing an instance could set and never start with: the bottom
-        // joints are the nodes, the preload stiffness is refused there
+        // joints are the nodes, the preload stiffness is frequency domain only there
         assert!(
             !names
                 .iter()

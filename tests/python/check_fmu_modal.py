@@ -375,18 +375,19 @@ def component_forged(fmu: Path) -> tuple[bool, str]:
         # a fresh instance each time: after fmi2Error only fmi2FreeInstance
         # (or fmi2Reset) is allowed
         i = started("forged")
+        before = len(said)
         try:
             i.setFMUstate(i.deSerializeFMUstate(bytes(bad)))
-            i.doStep(1e-4, 1e-4)
-            if all(math.isfinite(x) for x in i.getReal(outs)):
-                harmless += 1
         except Exception:  # fmpy raises on fmi2Error: the state was refused
-            refused += 1
+            # ... with a message of its own, saying why
+            refused += any("serialized state" in m for m in said[before:])
+        else:
+            i.doStep(1e-4, 1e-4)
+            harmless += all(math.isfinite(x) for x in i.getReal(outs))
         i.freeInstance()
     shutil.rmtree(unzipped, ignore_errors=True)
     tried = len(range(0, len(good), max(1, len(good) // 40)))
-    named = sum("corrupt" in m or "serialized state" in m for m in said)
-    return refused + harmless == tried and refused > 0 and named >= refused, (
+    return refused + harmless == tried and refused > 0, (
         f"ModalFoundation: {tried} serialized states with one byte changed: {refused} refused (each saying why, "
         f"e.g. \"{said[0] if said else ''}\"), {harmless} restored and stepping to finite outputs, none crashed")
 

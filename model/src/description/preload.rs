@@ -19,6 +19,12 @@
 //! stiffness (J_S, D of §3); the rest, linear in the preload f⁰ = G⁻¹ W_g
 //! (Eq. 11), is the geometric stiffness returned here. Gravity, acting at c
 //! about which θ is taken, adds nothing: its potential is linear in u.
+//!
+//! On a foundation whose joints move in x, y and z (a modal one) w becomes
+//! the joints' displacements `u_A,i` (18), `δd_i = δu − [r_i]× δθ − δu_A,i`
+//! and `T_i = [I, −[r_i]×, −I at joint i]`: the same sum over 24
+//! coordinates ([`geometric_stiffness_xyz`]), whose joints' z rows and
+//! columns are the transverse one's.
 
 use crate::geometry::Geometry;
 use nalgebra::{ComplexField, Matrix3, SMatrix, Vector3, Vector6};

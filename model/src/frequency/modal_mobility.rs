@@ -66,7 +66,7 @@ impl ModalFoundation {
             .fold(0.0, f64::max);
         let seen = (
             "at the joints' 18 directions",
-            "the foundation component",
+            "the joints as DOFs of their own (the foundation component, the time domain with joint masses)",
             "in every direction",
         );
         Ok(residual_spring(r.as_slice(), JOINT_DOFS, modal, seen)?.map(|k| M18::from_column_slice(&k)))

@@ -136,12 +136,15 @@ pub struct Response {
     pub elongation_rate: Vector6<C64>,
     /// Transverse velocity of bottom joint i, v_C,i (+z, Eq. 33).
     pub joint_velocity: Vector6<C64>,
-    /// Transverse force on the plate at joint i, `F_C,i = S_iz f_bot,i` (Eq. 34).
+    /// Transverse force on the plate at joint i, `F_C,i = S_iz f_bot,i` (Eq. 34;
+    /// with the preload stiffness plus its share, `−(K_g x)_{w_i}`).
     pub joint_force: Vector6<C64>,
     /// The resultant wrench the limbs exert on the foundation, about the
     /// source's centre of mass c (the reference point of F_S), in-plane
     /// components included: `W_C = J_Sᵀ f_bot = Σ_i [S_i; (r_i − c) × S_i] f_bot,i`
-    /// (the wrench of Eq. 34's full bottom forces, docs/model.md §4).
+    /// (the wrench of Eq. 34's full bottom forces, docs/model.md §4); with
+    /// the preload stiffness plus the turned static forces and their
+    /// moments as the joints move (docs/model.md §3.1).
     pub transmitted_wrench: Vector6<C64>,
     /// `P_in = ½ Re(F_Sᴴ v_S)` (Eq. 38), W.
     pub power_in: f64,
@@ -156,9 +159,11 @@ pub struct Response {
     /// foundation's joints move in three directions; the plate's and a
     /// tabulated foundation's only along z, `(0, 0, v_C,i)`.
     pub joint_velocity_xyz: [Vector3<C64>; 6],
-    /// The force limb i exerts on the foundation at joint i, `f_bot,i S_i`
-    /// (N), in-plane components included (the plate takes those without
-    /// moving: it is rigid in its plane).
+    /// The force the isolator exerts on the foundation at joint i (N), in
+    /// x, y, z: limb i's `f_bot,i S_i`, with the preload stiffness plus the
+    /// turned static force `(f⁰_i/L_i)(I − S_i S_iᵀ) δd_i`; in-plane
+    /// components included (the plate takes those without moving: it is
+    /// rigid in its plane).
     pub joint_force_xyz: [Vector3<C64>; 6],
 }
 
@@ -881,7 +886,9 @@ impl Model {
     /// `λ = (Bm Y Bmᵀ + diag y)⁻¹ Bm Y F_ext`, `u = Y (F_ext − Bmᵀ λ)`.
     /// Rod limbs are substructures of their own with rigid interfaces at both
     /// ends; massless limbs are interface flexibilities. `plate_force` is an
-    /// external transverse force at the joints (+z), N.
+    /// external transverse force at the joints (+z), N (on a modal
+    /// foundation too: along z, not along the limbs as the time domain's
+    /// foundation inputs are).
     pub fn solve_dual(&self, f_hz: f64, force: &Vector6<C64>, plate_force: &Vector6<C64>) -> Result<Response, Error> {
         let omega = Self::omega(f_hz)?;
         check_force(force)?;

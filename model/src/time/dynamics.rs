@@ -186,16 +186,16 @@ pub fn state_count(which: Which, model: &Model) -> usize {
         // (crate::statespace::modal_matrices)
         (crate::system::Foundation::Modal(m), Some(p)) => (
             p.n_modes(),
-            match p.residual_stiffness() {
-                Ok(Some(_)) if masses => {
-                    if matches!(m.residual_stiffness(), Ok(Some(_))) {
-                        crate::modal_foundation::JOINT_DOFS
-                    } else {
-                        0
-                    }
+            if masses {
+                if matches!(m.residual_stiffness(), Ok(Some(_))) {
+                    crate::modal_foundation::JOINT_DOFS
+                } else {
+                    0
                 }
-                Ok(Some(_)) => 6,
-                _ => 0,
+            } else if matches!(p.residual_stiffness(), Ok(Some(_))) {
+                6
+            } else {
+                0
             },
         ),
         _ => (0, 0),

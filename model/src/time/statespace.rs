@@ -57,7 +57,9 @@ pub struct Realisation {
     pub d: [f64; 6],
     /// Foundation modes in q.
     pub n_modes: usize,
-    /// Joint DOFs in q (6 with residual flexibility, else 0).
+    /// Joint DOFs in q: 6 with the plate's residual flexibility or a modal
+    /// residual with massless joints (along the limbs), 18 with a modal
+    /// residual and joint masses, else 0.
     pub n_joint: usize,
     /// With the preload stiffness: the transverse forces it adds on the
     /// plate at the joints, `F_C,g = −K_g[w, ·] [q_S; w]` over q (6 × n).
@@ -93,8 +95,10 @@ pub struct Pole {
 impl Realisation {
     /// Builds M, C, K of docs/model.md §5 and the first-order form. Rejects what
     /// has no finite-dimensional LTI realisation: rod limbs, a tabulated
-    /// foundation, hysteretic plate damping, and a massless joint whose limb
-    /// has no damper (its DOF would be algebraic).
+    /// foundation, hysteretic plate damping, a massless joint whose limb
+    /// has no damper (its DOF would be algebraic), and on a modal foundation
+    /// the preload stiffness (frequency domain only there) and a massless
+    /// joint among massive ones with a residual.
     pub fn new(model: &Model) -> Result<Self, Error> {
         for (i, l) in model.limbs.iter().enumerate() {
             if let LimbModel::Rod { .. } = l.model {
@@ -130,8 +134,8 @@ impl Realisation {
                         "limbs.preload_stiffness",
                         "the preload's geometric stiffness on a modal foundation is in the frequency domain only \
                          (its forces act across the limbs, on the joints' motion in all three directions, which \
-                         the time domain's joint rows along the limbs do not carry); remove it for the time domain \
-                         and the FMUs",
+                         the whole system's joint outputs, along the limbs, do not carry); remove it for the time \
+                         domain and the whole-system FMU",
                     ));
                 }
                 let p = model
@@ -600,25 +604,28 @@ pub(crate) fn joint_matrices(f: JointForm) -> PlateMatrices {
 
 /// A modal foundation with its joint masses over `[η; w]`, seen along the
 /// limbs (docs/foundations.md §time domain): the limbs feel only
-/// `w_i = S_i · u_A,i = Σ_r ψ_r,i η_r + (D R Dᵀ f)_i`, so the plate's
-/// matrices hold with `ψ` for `Φ_J`, `D R Dᵀ` for R and `D = I`; external
-/// forces act at the joints along the limbs. Joint masses move the joints
-/// in three directions: without a residual they collapse onto the modes,
-/// `M = I + Φᵀ M₁₈ Φ` (Φ the 18 × N shapes at the joints); with one, every
-/// joint needs a mass and the joints' 18 directions are DOFs of their own
+/// `w_i = S_i · u_A,i`. With massless joints that is
+/// `Σ_r ψ_r,i η_r + (D R Dᵀ f)_i`, so the plate's matrices hold with `ψ`
+/// for `Φ_J`, `D R Dᵀ` for R and `D = I`; external forces act at the joints
+/// along the limbs. Joint masses move the joints in three directions
 /// ([`modal_joint_matrices`], seen along the limbs: `Wq = D W₁₈`,
-/// `Bq = B₁₈ Dᵀ`).
+/// `Bq = B₁₈ Dᵀ`): without a residual they collapse onto the modes,
+/// `M = I + Φᵀ M₁₈ Φ`; with one (along the limbs or across them) the
+/// joints' 18 directions are DOFs of their own and every joint needs a
+/// mass.
 pub(crate) fn modal_matrices(
     m: &crate::modal_mobility::ModalFoundation,
     p: &crate::modal_mobility::Projected,
     jm: &[f64; 6],
 ) -> Result<PlateMatrices, Error> {
     let nm = p.n_modes();
-    let kr = p.residual_stiffness()?;
-    let residual = kr.is_some();
     let masses = jm.iter().any(|&m| m != 0.0);
-    if residual && masses {
-        if let Some(i) = jm.iter().position(|&m| m <= 0.0) {
+    if masses {
+        // the joints move in their 18 directions: a residual there (along
+        // the limbs or across them) makes them DOFs of their own, each
+        // needing a mass; without one the masses collapse onto the modes
+        let residual = p.residual_stiffness()?.is_some() || m.residual_stiffness()?.is_some();
+        if residual && let Some(i) = jm.iter().position(|&m| m <= 0.0) {
             return Err(Error::field(
                 format!("foundation.joint_masses[{i}]"),
                 format!(
@@ -639,21 +646,16 @@ pub(crate) fn modal_matrices(
             ..f
         });
     }
-    // along the limbs: the projected shapes ψ, the residual D R Dᵀ (with
-    // massless joints only, above), the joint masses' inertia in their 18
-    // directions collapsed onto the modes
-    let n3 = crate::modal_foundation::JOINT_DOFS;
+    // massless joints, along the limbs: the projected shapes ψ and the
+    // residual D R Dᵀ, the joints first-order DOFs on their limbs' dampers
     Ok(joint_matrices(JointForm {
         modes: p.modes(),
         shapes: DMatrix::from_fn(6, nm, |i, r| p.psi(i, r)),
-        residual: kr.map(|k| DMatrix::from_fn(6, 6, |i, j| k[(i, j)])),
+        residual: p
+            .residual_stiffness()?
+            .map(|k| DMatrix::from_fn(6, 6, |i, j| k[(i, j)])),
         masses: DVector::zeros(6),
-        inertia: masses.then(|| {
-            (
-                DMatrix::from_fn(n3, nm, |a, r| p.phi(a, r)),
-                DVector::from_fn(n3, |a, _| jm[a / 3]),
-            )
-        }),
+        inertia: None,
     }))
 }
 
