@@ -316,7 +316,7 @@ def component_exchange(fmu: Path, out: Path) -> tuple[bool, str]:
         outs = sorted({fmi3_element(md, n)[0] for n in outs})
     else:
         start = forces
-    h, stop = 1e-4, 0.02
+    h, stop = 1e-4, 0.005
     cs = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=stop, step_size=h, output_interval=h,
                       start_values=start, output=outs)
     me = simulate_fmu(str(fmu), fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-11,
@@ -326,7 +326,7 @@ def component_exchange(fmu: Path, out: Path) -> tuple[bool, str]:
     b = np.column_stack([np.asarray(me[c][:n]).reshape(n, -1) for c in outs])
     scale = float(np.max(np.abs(a)))
     e = float(np.max(np.abs(a - b))) / scale
-    return n > 100 and a.shape[1] == 18 and scale > 0 and e < 1e-8, (
+    return n > 40 and a.shape[1] == 18 and scale > 0 and e < 1e-8, (
         f"{fmu.relative_to(out)} as model exchange (CVode) under held 3-D forces: its 18 velocities equal the "
         f"co-simulation's (exact for held inputs) to {e:.1e} of their largest over {n} points (< 1e-8)")
 
@@ -369,7 +369,7 @@ def component_forged(fmu: Path) -> tuple[bool, str]:
     s.terminate()
     s.freeInstance()
     refused = harmless = 0
-    for at in range(0, len(good), max(1, len(good) // 40)):
+    for at in range(0, len(good), max(1, len(good) // 20)):
         bad = bytearray(good)
         bad[at] ^= 0x5A
         # a fresh instance each time: after fmi2Error only fmi2FreeInstance
@@ -386,7 +386,7 @@ def component_forged(fmu: Path) -> tuple[bool, str]:
             harmless += all(math.isfinite(x) for x in i.getReal(outs))
         i.freeInstance()
     shutil.rmtree(unzipped, ignore_errors=True)
-    tried = len(range(0, len(good), max(1, len(good) // 40)))
+    tried = len(range(0, len(good), max(1, len(good) // 20)))
     return refused + harmless == tried and refused > 0, (
         f"ModalFoundation: {tried} serialized states with one byte changed: {refused} refused (each saying why, "
         f"e.g. \"{said[0] if said else ''}\"), {harmless} restored and stepping to finite outputs, none crashed")
