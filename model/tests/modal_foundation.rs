@@ -315,7 +315,6 @@ fn a_foundation_that_moves_in_its_plane_balances_its_power_and_is_reciprocal() {
 /// the time domain, which does not carry it, refuses it by name.
 #[test]
 fn the_preload_stiffness_on_a_modal_foundation_balances_and_is_reciprocal() {
-    use isolator_model::config::STANDARD_GRAVITY;
     let dir = scratch("preload");
     let table = flexible_files(&dir, 1.0, 1.0);
     for (name, plain) in frame_variants(&dir, &table) {
@@ -326,7 +325,6 @@ fn the_preload_stiffness_on_a_modal_foundation_balances_and_is_reciprocal() {
             .limbs
             .iter()
             .all(|l| l.model == isolator_model::system::LimbModel::SpringDamper);
-        let m = model.source.M.map(|x| C64::new(x, 0.0));
         let mut changed: f64 = 0.0;
         for f in FREQS {
             let r = model.solve(f, &general_force()).expect("solves");
@@ -345,17 +343,8 @@ fn the_preload_stiffness_on_a_modal_foundation_balances_and_is_reciprocal() {
                 across > 1e-6 * largest,
                 "{name}: the turned forces are there ({across:e} of {largest:e})"
             );
-            let w = 2.0 * std::f64::consts::PI * f;
-            let jw = C64::new(0.0, w);
             if massless {
-                let du = r.source_velocity.fixed_rows::<3>(0) / jw;
-                let weight =
-                    nalgebra::Vector3::new(0.0, 0.0, model.source.mass * STANDARD_GRAVITY).map(|x| C64::new(x, 0.0));
-                let lever = du.cross(&weight);
-                let mut newton = general_force() - m * r.source_velocity * jw;
-                for k in 0..3 {
-                    newton[3 + k] += lever[k];
-                }
+                let newton = newton_euler(&model, f, &general_force(), &r.source_velocity);
                 let e = rel(&r.transmitted_wrench, &newton);
                 assert!(e < 1e-9, "{name}: W_C at {f} Hz: {e:e}");
             }

@@ -74,18 +74,24 @@ fn elastic(model: &Model) -> SMatrix<f64, 12, 12> {
     k
 }
 
-#[test]
-fn elastic_plus_geometric_stiffness_is_the_hessian_of_the_exact_potential() {
-    let mut other = paper();
-    other.top = [
+/// The paper's isolator with moved top joints, limbs regrouped and the
+/// centre of mass off the axis: no symmetry left to hide an error.
+fn tilted() -> isolator_model::IsolatorConfig {
+    let mut cfg = paper();
+    cfg.top = [
         Vector3::new(0.02, 0.15, -0.30),
         Vector3::new(-0.13, -0.06, -0.31),
         Vector3::new(0.12, -0.08, -0.29),
     ];
-    other.limbs[1].top_joint = 0;
-    other.limbs[3].top_joint = 1;
-    other.source.centre = Some(Vector3::new(0.01, -0.005, -0.43));
-    for cfg in [paper(), other] {
+    cfg.limbs[1].top_joint = 0;
+    cfg.limbs[3].top_joint = 1;
+    cfg.source.centre = Some(Vector3::new(0.01, -0.005, -0.43));
+    cfg
+}
+
+#[test]
+fn elastic_plus_geometric_stiffness_is_the_hessian_of_the_exact_potential() {
+    for cfg in [paper(), tilted()] {
         let model = Model::new(&cfg).unwrap();
         let kg = geometric_stiffness(&model.geometry, &model.source.centre, &model.static_axial_force);
         let want = fd_hessian(&model, 1e-4);
@@ -107,16 +113,7 @@ fn elastic_plus_geometric_stiffness_is_the_hessian_of_the_exact_potential() {
 #[test]
 fn the_geometric_stiffness_with_joints_moving_in_three_directions_is_the_hessian() {
     use isolator_model::preload::geometric_stiffness_xyz;
-    let mut tilted = paper();
-    tilted.top = [
-        Vector3::new(0.02, 0.15, -0.30),
-        Vector3::new(-0.13, -0.06, -0.31),
-        Vector3::new(0.12, -0.08, -0.29),
-    ];
-    tilted.limbs[1].top_joint = 0;
-    tilted.limbs[3].top_joint = 1;
-    tilted.source.centre = Some(Vector3::new(0.01, -0.005, -0.43));
-    for cfg in [paper(), tilted] {
+    for cfg in [paper(), tilted()] {
         let model = Model::new(&cfg).unwrap();
         let g = &model.geometry;
         let f = &model.static_axial_force;
@@ -191,23 +188,13 @@ fn the_preload_stiffness_in_the_frequency_domain_balances_and_is_reciprocal() {
     for cfg in [with_preload(paper()), rigid.clone()] {
         let model = Model::new(&cfg).unwrap();
         let plain = Model::new(&IsolatorConfigExt::without_preload(&cfg)).unwrap();
-        let m = model.source.M.map(|x| isolator_model::C64::new(x, 0.0));
         for f in [0.3, 2.0, 15.0, 120.0, 199.0] {
             let r = model.solve(f, &general_force()).unwrap();
             let balance = (r.power_in - r.power_out - r.power_dissipated).abs() / r.power_in.abs();
             assert!(balance < 1e-9, "power balance at {f} Hz: {balance:e}");
-            let w = 2.0 * std::f64::consts::PI * f;
             // about the fixed point c the weight's own lever arm changes as
-            // the source moves: W_C = F_S − jω M_S v_S + [0; δu × W]
-            let jw = isolator_model::C64::new(0.0, w);
-            let du = r.source_velocity.fixed_rows::<3>(0) / jw;
-            let weight = nalgebra::Vector3::new(0.0, 0.0, model.source.mass * STANDARD_GRAVITY)
-                .map(|x| isolator_model::C64::new(x, 0.0));
-            let lever = du.cross(&weight);
-            let mut newton = general_force() - m * r.source_velocity * jw;
-            for k in 0..3 {
-                newton[3 + k] += lever[k];
-            }
+            // the source moves
+            let newton = newton_euler(&model, f, &general_force(), &r.source_velocity);
             let e = rel(&r.transmitted_wrench, &newton);
             assert!(e < 1e-9, "W_C at {f} Hz: {e:e}");
             let g = model.coupled_mobility(f).unwrap();

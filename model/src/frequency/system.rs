@@ -904,14 +904,7 @@ impl Model {
             fext[k] = force[k];
             fext[6 + k] = plate_force[k];
         }
-        let yf = &dual.y * &fext;
-        let lambda = dual
-            .interface
-            .clone()
-            .lu()
-            .solve(&(&dual.b * &yf))
-            .ok_or_else(|| singular(omega, "the interface problem"))?;
-        let u = &dual.y * (fext - dual.b.transpose() * &lambda);
+        let (lambda, u) = dual.respond(omega, fext)?;
         let v_s = Vector6::from_fn(|k, _| u[k]);
         let joint_velocity = Vector6::from_fn(|i, _| u[6 + i]);
         let f_top = Vector6::from_fn(|i, _| lambda[dual.top_row[i]]);
@@ -942,27 +935,41 @@ impl Model {
 
     /// The preload's share of what the isolator exerts on the foundation at
     /// the displacements `x = [u; θ; w]` (docs/model.md §3.1): the transverse
-    /// joint forces `−K_g[w, ·] x`, the turned static forces
-    /// `δF_i = (f⁰_i/L_i)(I − S_i S_iᵀ) δd_i` in x, y, z (their z the first),
-    /// and the variation of the resultant about c,
-    /// `Σ_i [δF_i; (A_i − c) × δF_i + δA_i × f⁰_i S_i]` with `δA_i = e_z w_i`.
+    /// joint forces `−K_g[w, ·] x` (the turned forces' z, as K_g gives
+    /// them), and [`Model::turned_forces`] with `δA_i = e_z w_i`.
     fn preload_forces(
         &self,
         kg: &crate::preload::GeometricStiffness,
         x: &SVector<C64, 12>,
     ) -> (Vector6<C64>, [Vector3<C64>; 6], Vector6<C64>) {
-        let kc = kg.map(|v| C64::new(v, 0.0));
-        let gx = kc * x;
+        let gx = kg.map(|v| C64::new(v, 0.0)) * x;
         let fc = Vector6::from_fn(|i, _| -gx[6 + i]);
+        let zero = C64::new(0.0, 0.0);
+        let (turned, w) = self.turned_forces(x.fixed_rows::<6>(0).into_owned(), |i| {
+            Vector3::new(zero, zero, x[6 + i])
+        });
+        (fc, turned, w)
+    }
+
+    /// The turned static forces on the foundation at the source's
+    /// displacement `q = [u; θ]` and joint i's `δA_i = moved(i)`,
+    /// `δF_i = (f⁰_i/L_i)(I − S_i S_iᵀ) δd_i` in x, y, z (= `−K_g[A_i, ·] x`),
+    /// and the variation of the resultant about c,
+    /// `Σ_i [δF_i; (A_i − c) × δF_i + δA_i × f⁰_i S_i]` (docs/model.md §3.1).
+    fn turned_forces(
+        &self,
+        q: Vector6<C64>,
+        moved: impl Fn(usize) -> Vector3<C64>,
+    ) -> ([Vector3<C64>; 6], Vector6<C64>) {
         let g = &self.geometry;
         let c = self.source.centre;
-        let (du, dth) = (Vector3::new(x[0], x[1], x[2]), Vector3::new(x[3], x[4], x[5]));
+        let (du, dth) = (Vector3::new(q[0], q[1], q[2]), Vector3::new(q[3], q[4], q[5]));
         let mut w = Vector6::<C64>::zeros();
         let mut turned = [Vector3::<C64>::zeros(); 6];
         for i in 0..6 {
             let r = g.top[g.top_joint[i]] - c;
             let f0 = self.static_axial_force[i];
-            let (df, shift) = crate::preload::turned_force(&g.S[i], &r, f0, g.length[i], &du, &dth, x[6 + i]);
+            let (df, shift) = crate::preload::turned_force_xyz(&g.S[i], &r, f0, g.length[i], &du, &dth, &moved(i));
             let m = (g.bottom[i] - c).map(|a| C64::new(a, 0.0)).cross(&df) + shift;
             for k in 0..3 {
                 w[k] += df[k];
@@ -970,7 +977,7 @@ impl Model {
             }
             turned[i] = df;
         }
-        (fc, turned, w)
+        (turned, w)
     }
 
     /// The coupled mobility of Eq. 37, `[v_S; v_C] = Γ [F_S; F_C]` with F_C
@@ -980,15 +987,7 @@ impl Model {
     pub fn coupled_mobility(&self, f_hz: f64) -> Result<SMatrix<C64, 12, 12>, Error> {
         let omega = Self::omega(f_hz)?;
         let gamma = self.foundation_mobility(omega)?;
-        let dual = self.dual_matrices(omega, &gamma)?;
-        let by = &dual.b * &dual.y;
-        let x = dual
-            .interface
-            .clone()
-            .lu()
-            .solve(&by)
-            .ok_or_else(|| singular(omega, "the interface problem"))?;
-        let full = &dual.y - by.transpose() * x;
+        let full = self.dual_matrices(omega, &gamma)?.mobility(omega)?;
         Ok(SMatrix::<C64, 12, 12>::from_fn(|i, j| full[(i, j)]))
     }
 
@@ -1035,15 +1034,7 @@ impl Model {
             return Ok(DMatrix::from_fn(12, 12, |i, j| g[(i, j)]));
         }
         let omega = Self::omega(f_hz)?;
-        let dual = self.modal_dual(f_hz, omega)?;
-        let by = &dual.b * &dual.y;
-        let x = dual
-            .interface
-            .clone()
-            .lu()
-            .solve(&by)
-            .ok_or_else(|| singular(omega, "the interface problem"))?;
-        let full = &dual.y - by.transpose() * x;
+        let full = self.modal_dual(f_hz, omega)?.mobility(omega)?;
         Ok(full.view((0, 0), (MODAL_OUTER, MODAL_OUTER)).into_owned())
     }
 
@@ -1079,18 +1070,7 @@ impl Model {
             }
         }
         if let Some(kg) = &self.preload_xyz {
-            let y24 = SMatrix::<C64, MODAL_OUTER, MODAL_OUTER>::from_fn(|i, j| y[(i, j)]);
-            let kc = kg.map(|v| C64::new(v, 0.0)) / C64::new(0.0, omega);
-            let m = SMatrix::<C64, MODAL_OUTER, MODAL_OUTER>::identity() + kc * y24;
-            let inv = m
-                .try_inverse()
-                .ok_or_else(|| singular(omega, "the source and foundation with the preload stiffness"))?;
-            let yp = y24 * inv;
-            for i in 0..outer {
-                for j in 0..outer {
-                    y[(i, j)] = yp[(i, j)];
-                }
-            }
+            with_preload(&mut y, kg, omega)?;
         }
         let mut b = DMatrix::<C64>::zeros(rows, n);
         let mut flex = DMatrix::<C64>::zeros(rows, rows);
@@ -1136,7 +1116,7 @@ impl Model {
     /// path there): `λ = (Bm Y' Bmᵀ + diag y)⁻¹ Bm Y' F_ext`,
     /// `u = Y' (F_ext − Bmᵀ λ)` over [`Model::modal_dual`], `plate_force`
     /// acting along z at the joints. The force on the foundation at joint i
-    /// is the limb's `f_bot,i S_i` and the preload's `−K_g[u_A,i, ·] x`
+    /// is the limb's `f_bot,i S_i` and the preload's turned static force `−K_g[u_A,i, ·] x`
     /// (`x = u/(jω)`), in three directions; P_out their power into the
     /// joints' 3-D velocities (Eq. 39).
     fn solve_modal_dual(
@@ -1153,14 +1133,7 @@ impl Model {
             fext[k] = force[k];
             fext[6 + 3 * k + 2] = plate_force[k];
         }
-        let yf = &dual.y * &fext;
-        let lambda = dual
-            .interface
-            .clone()
-            .lu()
-            .solve(&(&dual.b * &yf))
-            .ok_or_else(|| singular(omega, "the interface problem"))?;
-        let u = &dual.y * (fext - dual.b.transpose() * &lambda);
+        let (lambda, u) = dual.respond(omega, fext)?;
         let v_s = Vector6::from_fn(|k, _| u[k]);
         let f_top = Vector6::from_fn(|i, _| lambda[dual.top_row[i]]);
         let f_bot = Vector6::from_fn(|i, _| lambda[dual.bottom_row[i]]);
@@ -1169,11 +1142,14 @@ impl Model {
             std::array::from_fn(|i| Vector3::new(u[6 + 3 * i], u[7 + 3 * i], u[8 + 3 * i]));
         let mut force_xyz: [Vector3<C64>; 6] = std::array::from_fn(|i| s[i].map(|x| C64::new(x, 0.0)) * f_bot[i]);
         let mut wrench = Vector6::<C64>::zeros();
-        if let Some(kg) = &self.preload_xyz {
-            let x = SVector::<C64, MODAL_OUTER>::from_fn(|k, _| u[k] / C64::new(0.0, omega));
-            let (fc, w) = self.preload_forces_xyz(kg, &x);
+        if self.preload_xyz.is_some() {
+            // the turned static forces, across the limbs, at x = u/(jω)
+            let x = |k: usize| u[k] / C64::new(0.0, omega);
+            let (turned, w) = self.turned_forces(Vector6::from_fn(|k, _| x(k)), |i| {
+                Vector3::new(x(6 + 3 * i), x(7 + 3 * i), x(8 + 3 * i))
+            });
             for i in 0..6 {
-                force_xyz[i] += fc[i];
+                force_xyz[i] += turned[i];
             }
             wrench = w;
         }
@@ -1199,36 +1175,6 @@ impl Model {
         Ok(r)
     }
 
-    /// [`Model::preload_forces`] with the joints moving in x, y and z, at
-    /// `x = [u; θ; u_A]`: the forces on the foundation `−K_g[u_A,i, ·] x`
-    /// (3-D) and the variation of the resultant about c,
-    /// `Σ_i [δF_i; (A_i − c) × δF_i + δA_i × f⁰_i S_i]` with `δA_i = u_A,i`.
-    fn preload_forces_xyz(
-        &self,
-        kg: &crate::preload::GeometricStiffnessXyz,
-        x: &SVector<C64, MODAL_OUTER>,
-    ) -> ([Vector3<C64>; 6], Vector6<C64>) {
-        let kc = kg.map(|v| C64::new(v, 0.0));
-        let gx = kc * x;
-        let fc = std::array::from_fn(|i| Vector3::new(-gx[6 + 3 * i], -gx[7 + 3 * i], -gx[8 + 3 * i]));
-        let g = &self.geometry;
-        let c = self.source.centre;
-        let (du, dth) = (Vector3::new(x[0], x[1], x[2]), Vector3::new(x[3], x[4], x[5]));
-        let mut w = Vector6::<C64>::zeros();
-        for i in 0..6 {
-            let r = g.top[g.top_joint[i]] - c;
-            let f0 = self.static_axial_force[i];
-            let da = Vector3::new(x[6 + 3 * i], x[7 + 3 * i], x[8 + 3 * i]);
-            let (df, shift) = crate::preload::turned_force_xyz(&g.S[i], &r, f0, g.length[i], &du, &dth, &da);
-            let m = (g.bottom[i] - c).map(|a| C64::new(a, 0.0)).cross(&df) + shift;
-            for k in 0..3 {
-                w[k] += df[k];
-                w[3 + k] += m[k];
-            }
-        }
-        (fc, w)
-    }
-
     fn dual_matrices(&self, omega: f64, gamma: &Matrix6<C64>) -> Result<Dual, Error> {
         let rods: Vec<usize> = (0..6)
             .filter(|&i| self.limbs[i].rod_mobility(omega).is_some())
@@ -1244,20 +1190,7 @@ impl Model {
             }
         }
         if let Some(kg) = &self.preload {
-            // the geometric stiffness joins source and foundation:
-            // Y' = (Y⁻¹ + K_g/(jω))⁻¹ = Y (I + K_g Y/(jω))⁻¹, valid for γ = 0 too
-            let y12 = SMatrix::<C64, 12, 12>::from_fn(|i, j| y[(i, j)]);
-            let kc = kg.map(|v| C64::new(v, 0.0)) / C64::new(0.0, omega);
-            let m = SMatrix::<C64, 12, 12>::identity() + kc * y12;
-            let inv = m
-                .try_inverse()
-                .ok_or_else(|| singular(omega, "the source and foundation with the preload stiffness"))?;
-            let yp = y12 * inv;
-            for i in 0..12 {
-                for j in 0..12 {
-                    y[(i, j)] = yp[(i, j)];
-                }
-            }
+            with_preload(&mut y, kg, omega)?;
         }
         let mut b = DMatrix::<C64>::zeros(rows, n);
         let mut flex = DMatrix::<C64>::zeros(rows, rows);
@@ -1332,6 +1265,53 @@ struct Dual {
     interface: DMatrix<C64>,
     top_row: [usize; 6],
     bottom_row: [usize; 6],
+}
+
+impl Dual {
+    /// `λ = (Bm Y Bmᵀ + diag y)⁻¹ Bm Y F_ext` and `u = Y (F_ext − Bmᵀ λ)`.
+    fn respond(&self, omega: f64, fext: DVector<C64>) -> Result<(DVector<C64>, DVector<C64>), Error> {
+        let yf = &self.y * &fext;
+        let lambda = self
+            .interface
+            .clone()
+            .lu()
+            .solve(&(&self.b * &yf))
+            .ok_or_else(|| singular(omega, "the interface problem"))?;
+        let u = &self.y * (fext - self.b.transpose() * &lambda);
+        Ok((lambda, u))
+    }
+
+    /// The coupled mobility over every DOF of Y,
+    /// `Y − Y Bmᵀ (Bm Y Bmᵀ + diag y)⁻¹ Bm Y` (Eq. 37).
+    fn mobility(&self, omega: f64) -> Result<DMatrix<C64>, Error> {
+        let by = &self.b * &self.y;
+        let x = self
+            .interface
+            .clone()
+            .lu()
+            .solve(&by)
+            .ok_or_else(|| singular(omega, "the interface problem"))?;
+        Ok(&self.y - by.transpose() * x)
+    }
+}
+
+/// The preload's geometric stiffness `kg` (over Y's first N DOFs: the
+/// source's and the joints') joining source and foundation (docs/model.md
+/// §3.1): `Y' = (Y⁻¹ + K_g/(jω))⁻¹ = Y (I + K_g Y/(jω))⁻¹`, valid for γ = 0.
+fn with_preload<const N: usize>(y: &mut DMatrix<C64>, kg: &SMatrix<f64, N, N>, omega: f64) -> Result<(), Error> {
+    let yn = SMatrix::<C64, N, N>::from_fn(|i, j| y[(i, j)]);
+    let kc = kg.map(|v| C64::new(v, 0.0)) / C64::new(0.0, omega);
+    let m = SMatrix::<C64, N, N>::identity() + kc * yn;
+    let inv = m
+        .try_inverse()
+        .ok_or_else(|| singular(omega, "the source and foundation with the preload stiffness"))?;
+    let yp = yn * inv;
+    for i in 0..N {
+        for j in 0..N {
+            y[(i, j)] = yp[(i, j)];
+        }
+    }
+    Ok(())
 }
 
 /// `a x` by plain loops (nalgebra's generic complex product is slower here).

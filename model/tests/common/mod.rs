@@ -113,3 +113,28 @@ pub fn assert_realisation_matches_the_mobility_model(model: &isolator_model::Mod
         }
     }
 }
+
+/// The source's Newton–Euler balance about the fixed point c with the
+/// preload stiffness: what the limbs must pass on to the foundation at f_hz
+/// for the wrench `force` and the twist `v_s`,
+/// `W_C = F_S − jω M_S v_S + [0; δu × W]` (the weight's own lever arm about
+/// c changes as the source moves by δu = v/(jω), a term the geometric
+/// stiffness alone carries).
+pub fn newton_euler(
+    model: &isolator_model::Model,
+    f_hz: f64,
+    force: &Vector6<C64>,
+    v_s: &Vector6<C64>,
+) -> Vector6<C64> {
+    let jw = C64::new(0.0, 2.0 * std::f64::consts::PI * f_hz);
+    let m = model.source.M.map(|x| C64::new(x, 0.0));
+    let mut newton = force - m * v_s * jw;
+    let du = v_s.fixed_rows::<3>(0) / jw;
+    let weight =
+        Vector3::new(0.0, 0.0, model.source.mass * isolator_model::config::STANDARD_GRAVITY).map(|x| C64::new(x, 0.0));
+    let lever = du.cross(&weight);
+    for k in 0..3 {
+        newton[3 + k] += lever[k];
+    }
+    newton
+}
